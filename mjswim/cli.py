@@ -1,0 +1,185 @@
+"""``mjswim``: the command line.  Thin: parse, call the library, print a table or JSON."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .cli_common import add_params_arguments, echo, emit, forcing_from_args, params_from_args
+
+DESCRIPTION = """\
+Three-sphere low-Reynolds-number swimmer with Hill-type muscle arms (Montino & DeSimone),
+checked three ways: the leading-order theory in eps, the paper's reduced ODE model, and a
+MuJoCo multibody model. Defaults are the paper's Table 1 (two-muscle) and Table 2
+(muscle-spring). All quantities are dimensionless as in the paper: lengths in body lengths l,
+time t* = omega t (period 2 pi), tensions in mu omega l^2, work in mu omega l^3.
+"""
+
+# Subcommands provided by other modules: name -> module with add_parser(sub, parents), run(args).
+PLUGGED = ("cli_simulate",)
+
+
+def _mobility_argument(parser):
+    parser.add_argument("--mobility", choices=("oseen", "rpy", "stokes"), default="oseen",
+                        help="pair mobility of the force law (default: the paper's oseen)")
+
+
+def _fmt(x) -> str:
+    return f"{x:.6g}" if isinstance(x, float) else str(x)
+
+
+def cmd_theory(args) -> int:
+    from .theory import leading_order
+
+    params, forcing = params_from_args(args), forcing_from_args(args)
+    th = leading_order(params, forcing, args.mobility)
+    out = echo(args, params, forcing, mobility=args.mobility,
+               delta_x_per_eps2=th.delta_x_per_eps2, delta_x_oseen_per_eps2=th.delta_x_oseen_per_eps2,
+               work_per_eps2=th.work_per_eps2, zeta=th.zeta, eta_per_eps2=th.eta_per_eps2,
+               eigenvalues=[[float(e.real), float(e.imag)] for e in th.eigenvalues],
+               characteristic_polynomial=[float(c) for c in th.characteristic_polynomial],
+               routh_first_column=[float(c) for c in th.routh_first_column], stable=th.stable)
+    lines = [f"leading order in eps ({params.variant}, omega={args.omega}, mobility={args.mobility})",
+             f"  delta_x / eps^2        {th.delta_x_per_eps2: .6e}   (paper's velocity formula)",
+             f"  delta_x_oseen / eps^2  {th.delta_x_oseen_per_eps2: .6e}   (exact mean velocity)",
+             f"  W / eps^2              {th.work_per_eps2: .6e}",
+             f"  zeta = W/|delta_x|     {th.zeta: .6e}",
+             f"  eta / eps^2            {th.eta_per_eps2: .6e}",
+             "  eigenvalues of A       " + ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in th.eigenvalues),
+             f"  stable (Routh-Hurwitz) {th.stable}"]
+    emit(out, args.json, lines)
+    return 0
+
+
+def cmd_ode(args) -> int:
+    from .reduced import periodic_orbit
+
+    params, forcing = params_from_args(args), forcing_from_args(args)
+    orb = periodic_orbit(params, forcing, args.eps, args.mobility)
+    out = echo(args, params, forcing, eps=args.eps, mobility=args.mobility,
+               delta_x=orb.delta_x, delta_x_oseen=orb.delta_x_oseen, work=orb.work, zeta=orb.zeta,
+               eta=orb.eta, floquet_multipliers=[[float(m.real), float(m.imag)] for m in orb.floquet_multipliers],
+               stable=orb.stable, newton_iterations=orb.newton_iterations, residual=orb.residual,
+               rhs_evaluations=orb.rhs_evaluations,
+               Lambda_min=orb.Lambda.min(axis=1).tolist(), Lambda_max=orb.Lambda.max(axis=1).tolist(),
+               tau_max=abs(orb.tau).max(axis=1).tolist())
+    lines = [f"steady periodic orbit of the reduced model ({params.variant}, eps={args.eps}, "
+             f"omega={args.omega}, mobility={args.mobility})",
+             f"  delta_x        {orb.delta_x: .8e}   body lengths per period (paper's velocity formula)",
+             f"  delta_x_oseen  {orb.delta_x_oseen: .8e}   (exact mean of the sphere velocities)",
+             f"  W              {orb.work: .8e}",
+             f"  zeta           {orb.zeta: .8e}",
+             f"  eta            {orb.eta: .8e}",
+             "  |Floquet mult.| " + ", ".join(f"{abs(m):.4g}" for m in orb.floquet_multipliers),
+             f"  Newton: {orb.newton_iterations} iterations, residual {orb.residual:.2g}, "
+             f"{orb.rhs_evaluations} right-hand-side evaluations"]
+    emit(out, args.json, lines)
+    return 0
+
+
+def cmd_optimize(args) -> int:
+    from .optimize import optimal_frequencies, orbit_metrics, theory_metrics
+
+    # PARAMS hold at omega = 1: the optimisation varies omega itself.
+    if args.omega != 1.0:
+        from .params import ParameterError
+        raise ParameterError("optimize varies omega: give PARAMS at the reference omega = 1 "
+                             "and drop --omega")
+    params, forcing = params_from_args(args), forcing_from_args(args)
+    if args.numerical and args.eps is None:
+        from .params import ParameterError
+        raise ParameterError("--numerical needs --eps (the forcing amplitude of the orbits)")
+    eps = 1.0 if args.eps is None else args.eps
+    make = orbit_metrics if args.numerical else theory_metrics
+    metrics = make(params, forcing, eps, args.convention, args.mobility, args.velocity)
+    progress = None if args.json else (lambda s: print("  ...", s, file=sys.stderr, flush=True))
+    best = optimal_frequencies(metrics, (args.omega_min, args.omega_max), args.grid, progress=progress)
+    route = f"numerical orbit at eps={eps}" if args.numerical else "leading order"
+    out = echo(args, params, forcing, route="ode" if args.numerical else "theory",
+               eps=args.eps, convention=args.convention, velocity=args.velocity,
+               mobility=args.mobility, omega_range=[args.omega_min, args.omega_max])
+    lines = [f"optimal frequencies ({params.variant}, {route}, convention {args.convention}, "
+             f"velocity {args.velocity})"]
+    for measure, opt in best.items():
+        out[f"omega_{measure}"] = opt.omega
+        out[f"{measure}_at_optimum"] = opt.value
+        out[f"omega_{measure}_at_boundary"] = opt.at_boundary
+        flag = "   (at the end of the range: widen --omega-min/--omega-max)" if opt.at_boundary else ""
+        lines.append(f"  omega_{measure:8s} {opt.omega:.6g}   {measure} there: {opt.value:.6g}{flag}")
+    emit(out, args.json, lines)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="mjswim", description=DESCRIPTION,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("theory", help="leading-order theory: delta_x, W, zeta, eta per eps^2; stability",
+                       description="Leading-order (small eps) theory: the linearised system solved "
+                                   "harmonic by harmonic, delta_x and W at order eps^2, eigenvalues "
+                                   "and the Routh-Hurwitz test.")
+    add_params_arguments(p)
+    _mobility_argument(p)
+    p.set_defaults(func=cmd_theory)
+
+    p = sub.add_parser("ode", help="reduced ODE model: steady periodic orbit and its metrics",
+                       description="The paper's reduced model (eqs. ODEsystem1-5): the steady "
+                                   "periodic orbit by Newton on the period map, its Floquet "
+                                   "multipliers, delta_x (paper's velocity formula and exact mean), "
+                                   "W, zeta, eta.")
+    add_params_arguments(p)
+    p.add_argument("--eps", type=float, required=True, help="amplitude of the active tension sigma")
+    _mobility_argument(p)
+    p.set_defaults(func=cmd_ode)
+
+    p = sub.add_parser("optimize", help="optimal actuation frequencies for delta_x, zeta, eta",
+                       description="Optimal frequencies omega for |delta_x| (max), zeta (min) and "
+                                   "eta (max), with the physical constants fixed so that omega = 1 "
+                                   "gives PARAMS.")
+    add_params_arguments(p)
+    p.add_argument("--numerical", action="store_true",
+                   help="use the numerical periodic orbit (needs --eps) instead of the leading order")
+    p.add_argument("--eps", type=float, help="forcing amplitude (numerical route; leading-order "
+                                             "optima do not depend on it)")
+    p.add_argument("--convention", choices=("fixed-eps", "fixed-force"), default="fixed-eps",
+                   help="fixed-eps (the paper's: eps the same at every omega) or fixed-force "
+                        "(physical amplitude of S fixed, eps ~ 1/omega); default %(default)s")
+    p.add_argument("--velocity", choices=("paper", "oseen"), default="paper",
+                   help="delta_x from the paper's velocity formula or the exact mean velocity")
+    p.add_argument("--omega-min", type=float, default=0.05, help="search range (default %(default)s)")
+    p.add_argument("--omega-max", type=float, default=50.0, help="search range (default %(default)s)")
+    p.add_argument("--grid", type=int, default=25, help="log-spaced grid points before refining")
+    _mobility_argument(p)
+    p.set_defaults(func=cmd_optimize)
+
+    for name in PLUGGED:
+        try:
+            module = importlib.import_module(f".{name}", __package__)
+        except ModuleNotFoundError as err:
+            if err.name != f"{__package__}.{name}":
+                raise
+            continue
+        sp = module.add_parser(sub, [])
+        if sp is not None and sp.get_default("func") is None:
+            sp.set_defaults(func=module.run)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return 2
+    from .params import ParameterError
+    try:
+        return int(args.func(args) or 0)
+    except (ParameterError, ValueError, RuntimeError) as err:
+        print(f"mjswim {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,119 @@
+"""Optimal actuation frequency (paper, sections 2.4 and 3.4).
+
+The swimmer and the fluid are fixed: the physical constants are such that at omega = 1 the
+dimensionless numbers are ``params`` (so Js, Jp, K, H scale as 1/omega, see
+:meth:`Params.at_frequency`).  Two conventions for the forcing amplitude:
+
+* ``fixed-eps`` (the paper's): sigma = eps sigma~ with eps the same at every omega, i.e. the
+  physical active tension S grows in proportion to omega;
+* ``fixed-force``: the physical amplitude of S is fixed, so eps(omega) = eps / omega.
+
+The objectives are |delta_x| (maximised), zeta = W/|delta_x| (minimised) and eta
+(maximised), from the leading order or from the numerical periodic orbit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from .forcing import Forcing
+from .params import Params, ParameterError
+
+CONVENTIONS = ("fixed-eps", "fixed-force")
+MEASURES = ("delta_x", "zeta", "eta")
+
+
+def eps_at(omega: float, eps: float, convention: str) -> float:
+    """Forcing amplitude at frequency omega under ``convention``."""
+    if convention == "fixed-eps":
+        return eps
+    if convention == "fixed-force":
+        return eps / omega
+    raise ParameterError(f"convention={convention!r}: choose one of {', '.join(CONVENTIONS)}")
+
+
+def theory_metrics(params: Params, forcing: Forcing, eps: float, convention: str = "fixed-eps",
+                   mobility: str = "oseen", velocity: str = "paper") -> Callable[[float], dict]:
+    """omega -> {delta_x, work, zeta, eta} from the leading order."""
+    from .theory import leading_order
+
+    def at(omega: float) -> dict:
+        th = leading_order(params.at_frequency(omega), forcing, mobility)
+        e = eps_at(omega, eps, convention)
+        dx = (th.delta_x_per_eps2 if velocity == "paper" else th.delta_x_oseen_per_eps2) * e**2
+        W = th.work_per_eps2 * e**2
+        return _measures(params.alpha, dx, W)
+    return at
+
+
+def orbit_metrics(params: Params, forcing: Forcing, eps: float, convention: str = "fixed-eps",
+                  mobility: str = "oseen", velocity: str = "paper") -> Callable[[float], dict]:
+    """omega -> {delta_x, work, zeta, eta} from the numerical periodic orbit."""
+    from .reduced import periodic_orbit
+
+    def at(omega: float) -> dict:
+        orb = periodic_orbit(params.at_frequency(omega), forcing, eps_at(omega, eps, convention),
+                             mobility)
+        dx = orb.delta_x if velocity == "paper" else orb.delta_x_oseen
+        return _measures(params.alpha, dx, orb.work)
+    return at
+
+
+def _measures(alpha: float, dx: float, W: float) -> dict:
+    from .metrics import efficiency, work_per_distance
+    return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx), "eta": efficiency(alpha, dx, W)}
+
+
+def _score(measure: str, m: dict) -> float:
+    """A quantity to minimise."""
+    if measure == "delta_x":
+        return -abs(m["delta_x"])
+    if measure == "zeta":
+        return m["zeta"]
+    return -m["eta"]
+
+
+@dataclass(frozen=True)
+class Optimum:
+    omega: float
+    value: float
+    at_boundary: bool
+
+
+def optimal_frequencies(metrics: Callable[[float], dict], omega_range=(0.05, 50.0), grid: int = 25,
+                        xtol: float = 1e-4, progress: Callable[[str], None] | None = None) -> dict:
+    """Optimal omega for each measure: a log-spaced grid, then a bounded Brent search.
+
+    Returns ``{measure: Optimum}``; ``at_boundary`` flags an optimum at the end of the range.
+    """
+    lo, hi = omega_range
+    if not 0 < lo < hi:
+        raise ParameterError(f"omega range {omega_range!r} must satisfy 0 < low < high")
+    cache: dict[float, dict] = {}
+
+    def m(log_omega: float) -> dict:
+        key = round(float(log_omega), 12)
+        if key not in cache:
+            cache[key] = metrics(math.exp(key))
+            if progress:
+                progress(f"omega = {math.exp(key):.4g} ({len(cache)} evaluations)")
+        return cache[key]
+
+    logs = np.linspace(math.log(lo), math.log(hi), grid)
+    table = [m(x) for x in logs]
+    out = {}
+    for measure in MEASURES:
+        scores = np.array([_score(measure, r) for r in table])
+        k = int(np.argmin(scores))
+        if k in (0, grid - 1):
+            out[measure] = Optimum(math.exp(logs[k]), table[k][measure], True)
+            continue
+        res = minimize_scalar(lambda x: _score(measure, m(x)), bounds=(logs[k - 1], logs[k + 1]),
+                              method="bounded", options={"xatol": xtol})
+        out[measure] = Optimum(math.exp(res.x), m(res.x)[measure], False)
+    return out
