@@ -1,0 +1,81 @@
+import math
+
+import numpy as np
+import pytest
+
+from conftest import fitted_order
+from mjswim import hydro
+
+
+def test_oseen_arm_mobility_is_ode1_ode2():
+    L1, L2, a = 0.43, 0.61, 0.07
+    G, _ = hydro.arm_mobility(L1, L2, a, 1.0, "oseen")
+    cross = (1 / (6 * a) - 1 / (4 * L1) - 1 / (4 * L2) + 1 / (4 * (L1 + L2))) / math.pi
+    expected = np.array([[(1 / (2 * L1) - 1 / (3 * a)) / math.pi, cross],
+                         [cross, (1 / (2 * L2) - 1 / (3 * a)) / math.pi]])
+    assert np.allclose(G, expected, rtol=1e-14)
+
+
+def test_mean_velocity_is_eq_golestanian6():
+    # x' = (1/(L1+L2) - 1/L2) f1/(12 pi) + (1/(L1+L2) - 1/L1) f3/(12 pi), with f1 = T1, f3 = -T2
+    L1, L2, a = 0.43, 0.61, 0.07
+    T = np.array([0.3, -0.8])
+    _, w = hydro.arm_mobility(L1, L2, a, 1.0, "oseen")
+    s = L1 + L2
+    expected = ((1 / s - 1 / L2) * T[0] + (1 / s - 1 / L1) * (-T[1])) / (12 * math.pi)
+    assert w @ T == pytest.approx(expected, rel=1e-13)
+
+
+def test_stokes_mobility_gives_no_mean_velocity():
+    _, w = hydro.arm_mobility(0.5, 0.5, 0.1, 1.0, "stokes")
+    assert np.all(w == 0.0)
+
+
+@pytest.mark.parametrize("model", hydro.MOBILITIES)
+def test_derivatives_against_finite_differences(model):
+    L, a, h = np.array([0.45, 0.58]), 0.08, 1e-6
+    dG, dw = hydro.arm_mobility_derivatives(*L, a, 1.0, model)
+    for k in range(2):
+        e = np.eye(2)[k] * h
+        Gp, wp = hydro.arm_mobility(*(L + e), a, 1.0, model)
+        Gm, wm = hydro.arm_mobility(*(L - e), a, 1.0, model)
+        assert np.allclose(dG[k], (Gp - Gm) / (2 * h), atol=1e-7)
+        assert np.allclose(dw[k], (wp - wm) / (2 * h), atol=1e-7)
+    dc = hydro.paper_velocity_coefficient_derivatives(*L, a)
+    for k in range(2):
+        e = np.eye(2)[k] * h
+        num = (hydro.paper_velocity_coefficients(*(L + e), a)
+               - hydro.paper_velocity_coefficients(*(L - e), a)) / (2 * h)
+        assert np.allclose(dc[k], num, atol=1e-7)
+
+
+def test_rpy_is_oseen_times_finite_size_factor():
+    r, a = 0.37, 0.05
+    m_oseen, _ = hydro.pair_mobility(r, a, 1.0, "oseen")
+    m_rpy, _ = hydro.pair_mobility(r, a, 1.0, "rpy")
+    assert m_rpy == pytest.approx(m_oseen * (1 - 2 * a**2 / (3 * r**2)), rel=1e-14)
+
+
+def test_paper_velocity_is_the_small_radius_limit_of_the_exact_one():
+    # eq. V_0 keeps the leading order in a/L of the exact Oseen mean velocity c(L) . L'
+    alphas = np.array([0.0025, 0.005, 0.01])
+    err = []
+    for a in alphas:
+        exact = hydro.mean_velocity_one_form(0.45, 0.55, a, 1.0, "oseen")
+        paper = hydro.paper_velocity_coefficients(0.45, 0.55, a)
+        err.append(np.max(np.abs(exact - paper)) / np.max(np.abs(paper)))
+    assert fitted_order(alphas, err) == pytest.approx(1.0, abs=0.1)
+
+
+def test_geometry_errors():
+    with pytest.raises(hydro.HydroError, match="overlap"):
+        hydro.resistance_matrix(0.15, 0.5, 0.1, 1.0, "oseen")
+    with pytest.raises(hydro.HydroError, match="diverged"):
+        hydro.check_geometry(float("nan"), 0.5, 0.1)
+    with pytest.raises(ValueError, match="mobility"):
+        hydro.check_mobility("lattice-boltzmann")
+
+
+def test_resistance_inverts_mobility():
+    R = hydro.resistance_matrix(0.5, 0.5, 0.1, 1.0, "oseen")
+    assert np.allclose(R @ hydro.mobility_matrix(0.5, 0.5, 0.1, 1.0, "oseen"), np.eye(3))

@@ -1,0 +1,84 @@
+import math
+
+import numpy as np
+import pytest
+
+from conftest import fitted_order
+from mjswim.forcing import Forcing
+from mjswim.hydro import HydroError
+from mjswim.params import ParameterError, table1
+from mjswim.reduced import OrbitError, integrate, periodic_orbit
+from mjswim.theory import leading_order
+
+
+def test_orbit_is_the_limit_of_long_integration(table):
+    p, f = table
+    orb = periodic_orbit(p, f, 0.5)
+    traj = integrate(p, f, 0.5, periods=30, samples_per_period=100)
+    last = slice(-101, None)
+    # the slowest Floquet multiplier is ~0.11 per period: after 29 periods the transient is gone
+    assert np.max(np.abs(traj.Lambda[:, last] - orb.Lambda[:, ::4])) < 1e-9
+    assert np.max(np.abs(traj.tau[:, last] - orb.tau[:, ::4])) < 1e-9
+    dx_long = traj.xi[-1] - traj.xi[-101]
+    assert dx_long == pytest.approx(orb.delta_x, rel=1e-8)
+    assert traj.xi_oseen[-1] - traj.xi_oseen[-101] == pytest.approx(orb.delta_x_oseen, rel=1e-8)
+
+
+def test_orbit_state_at_is_periodic(table):
+    p, f = table
+    orb = periodic_orbit(p, f, 0.3)
+    L0, t0 = orb.state_at(0.0)
+    L1, t1 = orb.state_at(2 * math.pi)
+    assert np.allclose(L0, L1) and np.allclose(t0, t1)
+    assert np.allclose(orb.Lambda[:, 0], orb.Lambda[:, -1], atol=1e-10)
+
+
+def test_delta_x_error_against_leading_order_is_fourth_order(table):
+    # sigma -> -sigma with t -> t + pi maps orbits to orbits, so odd powers of eps vanish:
+    # delta_x = d2 eps^2 + d4 eps^4 + ...  The fitted order of the error must be 4.
+    p, f = table
+    th = leading_order(p, f)
+    eps = np.array([0.025, 0.05, 0.1])
+    orbits = [periodic_orbit(p, f, e) for e in eps]
+    for attr, lo in (("delta_x", th.delta_x_per_eps2), ("delta_x_oseen", th.delta_x_oseen_per_eps2),
+                     ("work", th.work_per_eps2)):
+        err = [getattr(o, attr) - lo * e**2 for o, e in zip(orbits, eps)]
+        assert fitted_order(eps, err) == pytest.approx(4.0, abs=0.05), attr
+    # the orbit itself converges at second order in eps after dividing by eps
+    t = orbits[0].t
+    loop_err = [np.max(np.abs(o.Lambda - th.loop(e, t))) for o, e in zip(orbits, eps)]
+    assert fitted_order(eps, loop_err) == pytest.approx(2.0, abs=0.1)
+
+
+def test_floquet_multipliers_tend_to_exp_of_the_eigenvalues(table):
+    p, f = table
+    orb = periodic_orbit(p, f, 1e-3)
+    expected = np.exp(2 * math.pi * leading_order(p, f).eigenvalues)
+    assert np.allclose(np.sort(np.abs(orb.floquet_multipliers)), np.sort(np.abs(expected)),
+                       rtol=1e-4, atol=1e-12)
+    assert orb.stable
+
+
+def test_stokes_mobility_does_not_swim(table):
+    p, f = table
+    orb = periodic_orbit(p, f, 0.5, mobility="stokes")
+    assert abs(orb.delta_x_oseen) < 1e-12
+    assert abs(orb.delta_x) > 1e-4   # the paper's formula presumes the Oseen interaction
+
+
+def test_metrics_are_consistent(table):
+    p, f = table
+    orb = periodic_orbit(p, f, 0.7)
+    assert orb.zeta == pytest.approx(orb.work / abs(orb.delta_x))
+    assert orb.eta == pytest.approx(9 * p.alpha * orb.delta_x**2 / orb.work)
+    assert orb.work > 0
+
+
+def test_collision_is_an_error_not_a_number():
+    with pytest.raises((HydroError, OrbitError), match="overlap|converge"):
+        periodic_orbit(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0), 3.0)
+
+
+def test_bad_eps():
+    with pytest.raises(ParameterError, match="eps"):
+        periodic_orbit(table1(), Forcing.first_harmonic(1.0), -0.1)
