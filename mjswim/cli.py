@@ -17,7 +17,7 @@ time t* = omega t (period 2 pi), tensions in mu omega l^2, work in mu omega l^3.
 """
 
 # Subcommands provided by other modules: name -> module with add_parser(sub, parents), run(args).
-PLUGGED = ("cli_simulate",)
+PLUGGED = ("cli_simulate", "cli_crosscheck", "cli_render", "cli_sweep")
 
 
 def _mobility_argument(parser):
