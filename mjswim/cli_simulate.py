@@ -1,0 +1,139 @@
+"""``mjswim simulate``: the MuJoCo multibody swimmer, extrapolated to St -> 0.
+
+Thin: parse, call :func:`mjswim.simulate.simulate`, print a table or ``--json``, write
+``--out`` only when asked.  Heavy imports (mujoco, scipy) happen inside :func:`run`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from .cli_common import add_params_arguments, echo, emit
+
+VARIANTS = ("two-muscle", "muscle-spring", "prescribed")
+
+
+def add_parser(subparsers, common_parents=()):
+    p = subparsers.add_parser(
+        "simulate", parents=list(common_parents),
+        help="MuJoCo multibody swimmer with Oseen hydrodynamics, extrapolated to St -> 0",
+        description="The swimmer as a MuJoCo multibody model (spheres on slide joints, Hill-type "
+                    "arms from tendons, joint damping and motors, the hydrodynamic interaction as "
+                    "a native passive force), run from the reduced model's periodic orbit and "
+                    "extrapolated to Stokes number St -> 0 (Richardson, St and dt halved "
+                    "together by default). Reports St, dt and steps with every result and the "
+                    "differences from the reduced model. --variant prescribed is the "
+                    "Najafi-Golestanian swimmer with L_i = lambda_i + d_i cos(t* + phi_i), "
+                    "compared with the Golestanian-Ajdari V0.")
+    add_params_arguments(p, variants=VARIANTS)
+    g = p.add_argument_group("STROKE (prescribed variant only; PARAMS used: --alpha (default 0.05), --lambda1)")
+    g.add_argument("--d1", type=float, default=0.05, help="amplitude of arm 1 (body lengths; default %(default)s)")
+    g.add_argument("--d2", type=float, default=0.05, help="amplitude of arm 2 (default %(default)s)")
+    g.add_argument("--phi1", type=float, default=math.pi / 2, help="phase of arm 1 (default pi/2: arm 1 leads)")
+    g.add_argument("--phi2", type=float, default=0.0, help="phase of arm 2 (default %(default)s)")
+    p.add_argument("--eps", type=float, help="amplitude of the active tension sigma (muscle variants: required)")
+    p.add_argument("--periods", type=int, default=20, help="periods to run (default %(default)s)")
+    p.add_argument("--mobility", choices=("oseen", "rpy", "stokes"), default="oseen",
+                   help="pair mobility of the force law (default: the paper's oseen)")
+    p.add_argument("--stokes-number", type=float, default=5e-3, dest="stokes_number",
+                   help="St = m omega / (6 pi mu a) of the coarsest run (default %(default)s)")
+    p.add_argument("--dt", type=float, default=2 * math.pi / 2000,
+                   help="time step of the coarsest run, rounded down to divide 2 pi "
+                        "(default 2 pi / 2000)")
+    p.add_argument("--extrapolation", choices=("joint", "st", "none"), default="joint",
+                   help="joint: St and dt halved together (default); st: St halved at fixed dt; "
+                        "none: one run")
+    p.add_argument("--levels", type=int, choices=(2, 3), default=3,
+                   help="runs in the extrapolation (default %(default)s)")
+    p.add_argument("--from-rest", action="store_true",
+                   help="start from rest instead of the reduced model's periodic orbit")
+    p.add_argument("--python", action="store_true",
+                   help="use the pure-Python hydrodynamic force instead of the native callback (slow)")
+    p.add_argument("--integrator", choices=("implicitfast", "implicit", "discrete", "euler"),
+                   help="MuJoCo integrator (default: implicitfast; discrete for prescribed)")
+    p.add_argument("--ce-fraction", type=float, default=None, dest="ce_fraction",
+                   help="contractile element's share of each muscle's rest length (default 0.6)")
+    p.add_argument("--out", metavar="FILE", help="write the trajectory (.npz)")
+    p.set_defaults(func=run)
+    return p
+
+
+def _stroke_from_args(args):
+    from .multibody import Stroke
+    from .params import ParameterError
+
+    for name in ("Js", "Jp", "K", "H", "a1", "b1", "a2", "b2", "forcing", "eps"):
+        if getattr(args, name, None) is not None:
+            raise ParameterError(f"--{name} does not apply to the prescribed swimmer (its arm "
+                                 "lengths are prescribed: use --d1 --d2 --phi1 --phi2)")
+    return Stroke(alpha=0.05 if args.alpha is None else args.alpha,
+                  lambda1=0.5 if args.lambda1 is None else args.lambda1,
+                  d=(args.d1, args.d2), phi=(args.phi1, args.phi2))
+
+
+def run(args) -> int:
+    from . import multibody
+    from .cli_common import forcing_from_args, params_from_args
+    from .params import ParameterError
+    from .simulate import simulate
+
+    prescribed = args.variant == "prescribed"
+    if prescribed:
+        params, forcing, eps = _stroke_from_args(args), None, 0.0
+    else:
+        if args.eps is None:
+            raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")
+        params, forcing, eps = params_from_args(args), forcing_from_args(args), args.eps
+    res = simulate(params, forcing, eps, periods=args.periods, mobility=args.mobility,
+                   stokes_number=args.stokes_number, timestep=args.dt,
+                   extrapolation=args.extrapolation, levels=args.levels,
+                   start="rest" if args.from_rest else "orbit",
+                   ce_fraction=multibody.DEFAULT_CE_FRACTION if args.ce_fraction is None else args.ce_fraction,
+                   integrator=args.integrator, use_native=False if args.python else None)
+    extra = dict(
+        eps=res.eps, periods=res.periods, mobility=res.mobility, delta_x=res.delta_x,
+        delta_x_raw=res.delta_x_raw, delta_x_error=res.delta_x_error,
+        observed_order=res.observed_order, extrapolation=res.extrapolation,
+        stokes_number=res.stokes_number, timestep=res.timestep, steps=res.steps,
+        levels=[{"stokes_number": lv.stokes_number, "timestep": lv.timestep, "steps": lv.steps,
+                 "delta_x": lv.delta_x} for lv in res.levels],
+        reference_delta_x=res.reference_delta_x, relative_error=res.relative_error,
+        loop_error=res.loop_error, loop_error_raw=res.loop_error_raw,
+        tension_error=res.tension_error, tension_error_raw=res.tension_error_raw,
+        steps_per_second=res.steps_per_second, bare_steps_per_second=res.bare_steps_per_second,
+        native=res.native, integrator=res.integrator, start=res.start)
+    if prescribed:
+        out = {"variant": "prescribed", "omega": args.omega, "stroke": params.as_dict(), **extra,
+               "V0_delta_x": res.V0_delta_x, "V_over_V0": res.delta_x / res.V0_delta_x}
+        ref_name = "exact mean velocity along the stroke"
+    else:
+        out = echo(args, params, forcing, **extra)
+        ref_name = "reduced model, exact mean velocity"
+    if args.out:
+        import json
+
+        import numpy as np
+        np.savez(args.out, t=res.t, Lambda=res.Lambda, tau=res.tau, xi=res.xi,
+                 summary=json.dumps(out, default=float))
+    lines = [f"MuJoCo swimmer ({res.variant}, eps={res.eps}, mobility={res.mobility}, "
+             f"{res.periods} periods, integrator {res.integrator}, "
+             f"{'native' if res.native else 'Python'} force)",
+             f"  delta_x        {res.delta_x: .10e}  body lengths, last period "
+             f"({res.extrapolation} extrapolation to St -> 0; error estimate {res.delta_x_error:.2g})",
+             f"  reference      {res.reference_delta_x: .10e}  ({ref_name}); relative error "
+             f"{res.relative_error:.3g}",
+             f"  delta_x_raw    {res.delta_x_raw: .10e}  at St={res.stokes_number:g}, dt={res.timestep:.6g}"]
+    for lv in res.levels:
+        lines.append(f"    run  St={lv.stokes_number:<10.4g} dt={lv.timestep:<10.4g} "
+                     f"steps={lv.steps:<9d} delta_x={lv.delta_x: .10e}")
+    lines.append(f"  loop error     {res.loop_error:.3g} body lengths (raw {res.loop_error_raw:.3g})")
+    if res.tension_error is not None:
+        lines.append(f"  tension error  {res.tension_error:.3g} of max|tau| (raw {res.tension_error_raw:.3g})")
+    if prescribed:
+        lines.append(f"  V / V0         {res.delta_x / res.V0_delta_x:.6g}  (Golestanian-Ajdari V0 * 2 pi = "
+                     f"{res.V0_delta_x:.6e})")
+    lines.append(f"  steps          {res.steps} in all; {res.steps_per_second:.3g} steps/s, "
+                 f"{res.steps_per_second / res.bare_steps_per_second:.2f} of bare mj_step")
+    emit(out, args.json, lines)
+    return 0
