@@ -1,0 +1,68 @@
+"""``mjswim simulate`` through the installed script."""
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+_LOCAL = Path(sys.executable).with_name("mjswim")
+SCRIPT = str(_LOCAL) if _LOCAL.exists() else shutil.which("mjswim")
+
+
+def run(*args):
+    return subprocess.run([SCRIPT, "simulate", *args], capture_output=True, text=True, timeout=600)
+
+
+def test_table1_json_fields_and_acceptance():
+    r = run("--eps", "0.7", "--periods", "20", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    for key in ("delta_x", "delta_x_raw", "stokes_number", "timestep", "steps", "loop_error",
+                "tension_error", "steps_per_second", "bare_steps_per_second", "levels",
+                "delta_x_error", "reference_delta_x", "params", "forcing"):
+        assert key in d, key
+    assert d["params"]["Js"] == [4.0, 4.0] and d["forcing"]["arm2"] == [[1, 0.25, 0.0]]
+    assert abs(d["delta_x"] / d["reference_delta_x"] - 1) < 1e-3
+    assert d["loop_error"] < 1e-3 and d["tension_error"] < 1e-3
+    assert d["stokes_number"] == 5e-3 and d["timestep"] == pytest.approx(2 * math.pi / 2000)
+    assert d["steps"] == sum(lv["steps"] for lv in d["levels"])
+
+
+def test_muscle_spring_with_options_and_out_file(tmp_path):
+    out = tmp_path / "traj.npz"
+    r = run("--variant", "muscle-spring", "--eps", "0.3", "--periods", "4", "--omega", "2",
+            "--stokes-number", "0.01", "--dt", "0.01", "--levels", "2", "--out", str(out), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["params"]["H"] == pytest.approx(2.5) and d["omega"] == 2.0
+    assert d["timestep"] <= 0.01 and (2 * math.pi / d["timestep"]) == pytest.approx(round(2 * math.pi / d["timestep"]))
+    assert len(d["levels"]) == 2 and d["delta_x"] < 0
+    with np.load(out) as z:
+        assert z["Lambda"].shape[0] == 2 and json.loads(str(z["summary"]))["delta_x"] == d["delta_x"]
+
+
+def test_stokes_mobility_does_not_swim():
+    r = run("--eps", "0.7", "--periods", "20", "--mobility", "stokes", "--levels", "2", "--json")
+    assert r.returncode == 0, r.stderr
+    assert abs(json.loads(r.stdout)["delta_x"]) < 1e-9
+
+
+def test_prescribed_table_output():
+    r = run("--variant", "prescribed", "--alpha", "0.05", "--periods", "2", "--levels", "2")
+    assert r.returncode == 0, r.stderr
+    assert "V / V0" in r.stdout and "discrete" in r.stdout
+
+
+def test_errors_exit_2_with_advice():
+    r = run("--periods", "2")
+    assert r.returncode == 2 and "--eps is required" in r.stderr
+    r = run("--variant", "prescribed", "--K", "3")
+    assert r.returncode == 2 and "does not apply" in r.stderr
+    r = run("--eps", "0.7", "--periods", "2", "--ce-fraction", "0.45")
+    assert r.returncode == 2 and "contractile element of arm 1" in r.stderr
+    assert "Traceback" not in r.stderr
