@@ -1,0 +1,541 @@
+"""Parameter sweeps: a grid of parameters and forcing coefficients through any route.
+
+A sweep is a :class:`Sweep` (what is fixed: route, variant, base parameters and forcing, eps,
+mobility, route options) and a list of :class:`Axis` (what varies, ``NAME=START:STOP:COUNT``).
+Each grid point is evaluated by :func:`evaluate_point` — a pure function of picklable values, so
+it runs the same in this process, in a :class:`concurrent.futures.ProcessPoolExecutor` or on a
+Dask cluster — and gives one CSV row:
+
+    swept inputs..., delta_x, work, zeta, eta, route extras..., error
+
+The CSV starts with ``#`` comment lines holding the metadata as JSON (``# meta: {...}``); the
+first non-comment line is the header (``pandas.read_csv(path, comment="#")`` reads it).  Rows
+are appended and flushed as points finish, so an interrupted sweep loses nothing, and a rerun
+with the same settings skips the points already in the file (:func:`run_sweep`).
+
+A point that fails (spheres collide, no periodic orbit, invalid parameters) gives a row with
+NaN metrics and the reason in ``error``; the sweep goes on.
+
+Swept names (all dimensionless, as in the paper):
+
+* PARAMS: ``omega`` (Js, Jp, K, H scale as 1/omega, :meth:`Params.at_frequency`), ``Js``,
+  ``Jp``, ``K`` (both muscle arms), ``H``, ``alpha``, ``lambda1``;
+* ``eps``, the amplitude of the active tension;
+* FORCING (first harmonic, eqs. sigmatilde1-sigmatilde2): ``a1``, ``b1``, ``a2``, ``b2``, and
+  ``phase``: arm 2's forcing advanced by ``phase`` radians, sigma~_2(t*) -> sigma~_2(t* + phase)
+  (harmonic j of arm 2 is rotated by j * phase).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable
+
+import numpy as np
+
+from .forcing import Forcing
+from .params import ParameterError, Params, preset
+
+ROUTES = ("theory", "ode", "mujoco")
+PARAM_NAMES = ("omega", "Js", "Jp", "K", "H", "alpha", "lambda1")
+FORCING_NAMES = ("a1", "b1", "a2", "b2", "phase")
+SWEEPABLE = PARAM_NAMES + ("eps",) + FORCING_NAMES
+METRICS = ("delta_x", "work", "zeta", "eta")
+EXTRAS = {
+    # theory: metrics at order eps^2; max_re_eig < 0 is the linear stability of rest.
+    "theory": ("delta_x_oseen", "eta_oseen", "max_re_eigenvalue"),
+    # ode: the steady orbit; max_floquet = max |Floquet multiplier| (< 1: stable),
+    # min_arm = shortest arm length over the orbit (spheres touch at 2 alpha).
+    "ode": ("delta_x_oseen", "eta_oseen", "max_floquet", "min_arm", "newton_iterations"),
+    # mujoco: delta_x is the centroid displacement extrapolated to St -> 0 (compare with the
+    # ode route's delta_x_oseen); work is not measured by the MuJoCo runner (NaN).
+    "mujoco": ("delta_x_error", "delta_x_raw", "reference_delta_x", "relative_error",
+               "loop_error", "steps"),
+}
+FORMAT = "mjswim-sweep"
+FORMAT_VERSION = 1
+#: Significant digits used to recognise a point already in the file.
+KEY_DIGITS = 12
+
+
+class SweepError(ParameterError):
+    """A sweep that cannot run as specified (bad --param, unknown name, mismatched file)."""
+
+
+# -- the grid ------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept input: ``count`` values from ``start`` to ``stop`` (log-spaced if ``log``),
+    or an explicit list ``values``."""
+
+    name: str
+    start: float
+    stop: float
+    count: int
+    log: bool = False
+    values: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.name not in SWEEPABLE:
+            raise SweepError(f"cannot sweep {self.name!r}: choose from {', '.join(SWEEPABLE)}")
+        if self.values is None:
+            if not isinstance(self.count, int) or self.count < 1:
+                raise SweepError(f"{self.name}: COUNT={self.count!r} must be an integer >= 1")
+            for label, v in (("START", self.start), ("STOP", self.stop)):
+                if not math.isfinite(v):
+                    raise SweepError(f"{self.name}: {label}={v!r} must be a finite number")
+            if self.log and not (self.start > 0 and self.stop > 0):
+                raise SweepError(f"--log {self.name}: START and STOP must be > 0 for a log-spaced "
+                                 f"axis (got {self.start:g}:{self.stop:g})")
+        elif self.log and any(v <= 0 for v in self.values):
+            raise SweepError(f"--log {self.name}: all values must be > 0")
+
+    def grid(self) -> np.ndarray:
+        if self.values is not None:
+            return np.array(self.values, float)
+        if self.count == 1:
+            return np.array([self.start])
+        space = np.geomspace if self.log else np.linspace
+        return space(self.start, self.stop, self.count)
+
+    def as_dict(self) -> dict:
+        d = {"name": self.name, "log": self.log}
+        if self.values is not None:
+            d["values"] = list(self.values)
+        else:
+            d.update(start=self.start, stop=self.stop, count=self.count)
+        return d
+
+
+def parse_axis(text: str, log_names: Iterable[str] = ()) -> Axis:
+    """``NAME=START:STOP:COUNT`` (or ``NAME=V1,V2,...``) -> :class:`Axis`."""
+    name, sep, spec = text.partition("=")
+    name = name.strip()
+    if not sep or not name or not spec.strip():
+        raise SweepError(f"--param {text!r}: expected NAME=START:STOP:COUNT, e.g. eps=0.1:0.7:7, "
+                         "or NAME=V1,V2,... ")
+    if name not in SWEEPABLE:
+        raise SweepError(f"--param {text!r}: cannot sweep {name!r}; choose from {', '.join(SWEEPABLE)}")
+    log = name in set(log_names)
+    if ":" in spec:
+        parts = spec.split(":")
+        if len(parts) != 3:
+            raise SweepError(f"--param {text!r}: expected NAME=START:STOP:COUNT (three fields "
+                             f"separated by ':'), got {len(parts)}")
+        try:
+            start, stop = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise SweepError(f"--param {text!r}: START and STOP must be numbers")
+        try:
+            count = int(parts[2])
+        except ValueError:
+            raise SweepError(f"--param {text!r}: COUNT={parts[2]!r} must be an integer >= 1")
+        return Axis(name, start, stop, count, log)
+    try:
+        values = tuple(float(v) for v in spec.split(","))
+    except ValueError:
+        raise SweepError(f"--param {text!r}: expected NAME=START:STOP:COUNT or a comma-separated "
+                         "list of numbers")
+    if not all(math.isfinite(v) for v in values):
+        raise SweepError(f"--param {text!r}: values must be finite")
+    return Axis(name, values[0], values[-1], len(values), log, values)
+
+
+def grid_points(axes: list[Axis]) -> list[dict]:
+    """The Cartesian product of the axes, the last varying fastest, as dicts name -> value."""
+    names = [a.name for a in axes]
+    return [dict(zip(names, (float(v) for v in combo)))
+            for combo in itertools.product(*(a.grid() for a in axes))]
+
+
+# -- what is fixed -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Sweep:
+    """Everything a sweep keeps fixed.
+
+    ``base`` holds the PARAMS overrides of the variant's table at omega = 1 (``Js``, ``Jp``, ``K``,
+    ``H``, ``alpha``, ``lambda1``, each a number or absent) and ``omega``; ``forcing`` the base
+    forcing that the swept a1..b2, phase modify; ``options`` the route's settings (mujoco:
+    keyword arguments of :func:`mjswim.simulate.simulate`).
+    """
+
+    route: str
+    variant: str
+    eps: float = 0.7
+    base: dict = field(default_factory=dict)
+    forcing: Forcing | None = None
+    mobility: str = "oseen"
+    options: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.route not in ROUTES:
+            raise SweepError(f"route={self.route!r}: choose one of {', '.join(ROUTES)}")
+        preset(self.variant)  # validates the variant
+        unknown = set(self.base) - set(PARAM_NAMES)
+        if unknown:
+            raise SweepError(f"unknown base parameter(s) {sorted(unknown)}: choose from {', '.join(PARAM_NAMES)}")
+        if self.forcing is None:
+            from .forcing import table_forcing
+            object.__setattr__(self, "forcing", table_forcing(self.variant))
+        base = {k: float(v) for k, v in self.base.items() if v is not None}
+        base.setdefault("omega", 1.0)
+        object.__setattr__(self, "base", base)
+        if self.variant == "two-muscle" and "H" in base:
+            raise SweepError("H is the passive spring of the muscle-spring variant; the two-muscle "
+                             "swimmer has none (drop it or use --variant muscle-spring)")
+
+    def outputs(self) -> tuple[str, ...]:
+        return METRICS + EXTRAS[self.route] + ("error",)
+
+    def check_axes(self, axes: list[Axis]) -> None:
+        """Raise for a grid this variant cannot take (before anything runs)."""
+        names = [a.name for a in axes]
+        if not axes:
+            raise SweepError("nothing to sweep: give at least one --param NAME=START:STOP:COUNT")
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise SweepError(f"--param given twice for {', '.join(sorted(dup))}")
+        if self.variant == "two-muscle" and "H" in names:
+            raise SweepError("cannot sweep H for the two-muscle swimmer (it has no passive spring): "
+                             "use --variant muscle-spring")
+        if self.variant == "muscle-spring":
+            bad = [n for n in ("a1", "b1") if n in names]
+            if bad:
+                raise SweepError(f"cannot sweep {', '.join(bad)} for the muscle-spring swimmer: arm 1 "
+                                 "is the passive spring; its muscle is arm 2 (a2, b2)")
+
+    def build(self, point: dict) -> tuple[Params, Forcing, float]:
+        """(params at the point's omega, forcing, eps) for one grid point."""
+        values = dict(self.base)
+        values.update({k: v for k, v in point.items() if k in PARAM_NAMES})
+        fields = preset(self.variant).as_dict()
+        for name in ("Js", "Jp", "K"):
+            if name in values:
+                fields[name] = (values[name], values[name])
+        for name in ("H", "alpha", "lambda1"):
+            if name in values:
+                fields[name] = values[name]
+        params = Params(**fields).at_frequency(values["omega"])
+        forcing = self.forcing
+        coeffs = {k: point[k] for k in ("a1", "b1", "a2", "b2") if k in point}
+        if coeffs:
+            first = forcing.coefficients(1)
+            c = {"a1": first[0, 0], "b1": first[0, 1], "a2": first[1, 0], "b2": first[1, 1]}
+            c.update(coeffs)
+            rest = [[(j, a, b) for j, a, b in arm if j != 1] for arm in forcing.arms]
+            forcing = Forcing(arm1=[(1, c["a1"], c["b1"])] + rest[0],
+                              arm2=[(1, c["a2"], c["b2"])] + rest[1])
+        if "phase" in point:
+            forcing = advance_arm2(forcing, point["phase"])
+        eps = float(point.get("eps", self.eps))
+        return params, forcing, eps
+
+    def signature(self) -> dict:
+        """What must match for a file to be resumed."""
+        return {"route": self.route, "variant": self.variant, "eps": self.eps,
+                "base": dict(sorted(self.base.items())), "forcing": self.forcing.as_dict(),
+                "mobility": self.mobility, "options": dict(sorted(self.options.items()))}
+
+
+def advance_arm2(forcing: Forcing, phase: float) -> Forcing:
+    """The forcing with sigma~_2(t*) replaced by sigma~_2(t* + phase) (phase in radians)."""
+    arm2 = []
+    for j, a, b in forcing.arm2:
+        c, s = math.cos(j * phase), math.sin(j * phase)
+        # a sin(j(t+p)) + b cos(j(t+p)) = (a c - b s) sin(jt) + (a s + b c) cos(jt)
+        arm2.append((j, a * c - b * s, a * s + b * c))
+    return Forcing(arm1=forcing.arm1, arm2=tuple(arm2))
+
+
+# -- one point -----------------------------------------------------------------------------------
+
+def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict:
+    from .metrics import efficiency
+
+    if sweep.route == "theory":
+        from .theory import leading_order
+
+        th = leading_order(params, forcing, sweep.mobility)
+        out = th.at_eps(eps)
+        out["eta_oseen"] = efficiency(params.alpha, out["delta_x_oseen"], out["work"])
+        out["max_re_eigenvalue"] = float(np.max(th.eigenvalues.real))
+        return out
+    if sweep.route == "ode":
+        from .reduced import periodic_orbit
+
+        orb = periodic_orbit(params, forcing, eps, sweep.mobility, **sweep.options)
+        return {"delta_x": orb.delta_x, "work": orb.work, "zeta": orb.zeta, "eta": orb.eta,
+                "delta_x_oseen": orb.delta_x_oseen, "eta_oseen": orb.eta_oseen,
+                "max_floquet": float(np.max(np.abs(orb.floquet_multipliers))),
+                "min_arm": float(orb.Lambda.min()), "newton_iterations": orb.newton_iterations}
+    from .simulate import simulate
+
+    res = simulate(params, forcing, eps, mobility=sweep.mobility, **sweep.options)
+    return {"delta_x": res.delta_x, "work": math.nan, "zeta": math.nan, "eta": math.nan,
+            "delta_x_error": res.delta_x_error, "delta_x_raw": res.delta_x_raw,
+            "reference_delta_x": res.reference_delta_x, "relative_error": res.relative_error,
+            "loop_error": res.loop_error, "steps": res.steps}
+
+
+def _clean_message(err: BaseException) -> str:
+    # One line, no '#' (readers that skip comments would cut the row there).
+    text = f"{type(err).__name__}: {err}"
+    return " ".join(text.replace("#", "no.").split())
+
+
+def evaluate_point(sweep: Sweep, point: dict) -> dict:
+    """One CSV row (as a dict) for ``point``; a failure gives NaN metrics and ``error``."""
+    row = dict(point)
+    try:
+        params, forcing, eps = sweep.build(point)
+        values = _metrics(sweep, params, forcing, eps)
+        error = ""
+    except Exception as err:  # a failing point must not stop the sweep: record why
+        values, error = {}, _clean_message(err)
+    for name in sweep.outputs()[:-1]:
+        v = values.get(name, math.nan)
+        row[name] = float(v) if v is not None else math.nan
+    row["error"] = error
+    return row
+
+
+def evaluate_batch(sweep: Sweep, points: list[dict]) -> list[dict]:
+    """:func:`evaluate_point` over a list (one task for a worker)."""
+    return [evaluate_point(sweep, p) for p in points]
+
+
+# -- the file ------------------------------------------------------------------------------------
+
+def point_key(point: dict, names: Iterable[str]) -> tuple:
+    """Identity of a grid point in the file: its swept values to KEY_DIGITS significant digits."""
+    return tuple(f"{float(point[n]):.{KEY_DIGITS}g}" for n in names)
+
+
+def _format(value) -> str:
+    if isinstance(value, str):
+        return value
+    if isinstance(value, float) and value.is_integer() and abs(value) < 2**53 and not math.isinf(value):
+        return repr(value)
+    return repr(float(value))
+
+
+@dataclass
+class SweepFile:
+    """A sweep's CSV: metadata comment lines, header, rows."""
+
+    path: Path
+    meta: dict
+    columns: list[str]
+    rows: list[dict]
+
+    @property
+    def inputs(self) -> list[str]:
+        return list(self.meta["inputs"])
+
+    def column(self, name: str) -> np.ndarray:
+        if name not in self.columns:
+            raise SweepError(f"{self.path}: no column {name!r}; columns are {', '.join(self.columns)}")
+        if name == "error":
+            return np.array([r["error"] for r in self.rows], dtype=object)
+        return np.array([float(r[name]) for r in self.rows], float)
+
+
+def read_sweep(path: str | Path) -> SweepFile:
+    """Read a sweep CSV written by :func:`run_sweep` (a trailing partial line is ignored)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise SweepError(f"cannot read {path}: {err.strerror}")
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]   # an interrupted write: drop the partial row
+    meta = None
+    body = []
+    for line in text.splitlines():
+        if line.startswith("#"):
+            if line.startswith("# meta: "):
+                meta = json.loads(line[len("# meta: "):])
+        elif line.strip():
+            body.append(line)
+    if meta is None or meta.get("format") != FORMAT:
+        raise SweepError(f"{path} is not an mjswim sweep file (no '# meta:' line); give another --out")
+    if not body:
+        raise SweepError(f"{path}: no header line")
+    reader = csv.reader(io.StringIO("\n".join(body) + "\n"))
+    columns = next(reader)
+    rows = [dict(zip(columns, r)) for r in reader if len(r) == len(columns)]
+    return SweepFile(path=path, meta=meta, columns=columns, rows=rows)
+
+
+def _header_text(meta: dict, columns: list[str]) -> str:
+    lines = ["# mjswim sweep: one row per grid point; metadata as JSON on the next line",
+             "# meta: " + json.dumps(meta, sort_keys=True)]
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(columns)
+    return "\n".join(lines) + "\n" + buf.getvalue()
+
+
+# -- running -------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What a call of :func:`run_sweep` did."""
+
+    path: Path
+    total: int           # points in the grid
+    computed: int        # evaluated in this call
+    skipped: int         # already in the file
+    failed: int          # of those computed, how many have an error
+    errors: tuple[tuple[dict, str], ...]   # (point, message) of the failures computed now
+    wall_s: float
+    backend: str
+
+
+def _batches(points: list[dict], size: int) -> list[list[dict]]:
+    return [points[i:i + size] for i in range(0, len(points), size)]
+
+
+def _batch_size(route: str, n: int, workers: int) -> int:
+    # A theory point takes ~0.2 ms, far below a task's overhead: group them.  Orbits and MuJoCo
+    # runs take a second each, so one per task keeps the load balanced and the file current.
+    if route != "theory":
+        return 1
+    return max(1, min(256, n // (8 * max(workers, 1))))
+
+
+def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int | None = None,
+              scheduler: str | None = None, progress: Callable | bool = False,
+              retry_errors: bool = False) -> SweepResult:
+    """Evaluate every grid point not yet in ``out`` and append its row.
+
+    ``workers``: processes on this machine (default: all cores; 1 runs in this process).
+    ``scheduler``: address of a running Dask scheduler (then ``workers`` is ignored).
+    ``progress``: True for a progress bar on stderr.  ``retry_errors``: recompute points whose
+    row in the file has an error.
+    """
+    sweep.check_axes(axes)
+    out = Path(out)
+    names = [a.name for a in axes]
+    columns = names + list(sweep.outputs())
+    meta = {"format": FORMAT, "version": FORMAT_VERSION, **sweep.signature(),
+            "inputs": names, "outputs": list(sweep.outputs()),
+            "grid": [a.as_dict() for a in axes],
+            "log": [a.name for a in axes if a.log],
+            "reference_params": preset(sweep.variant).as_dict(),
+            "phase_convention": "arm 2 advanced: sigma~_2(t*) -> sigma~_2(t* + phase)"}
+    done: set = set()
+    if out.exists() and out.stat().st_size > 0:
+        existing = read_sweep(out)
+        if existing.meta.get("inputs") != names or {k: existing.meta.get(k) for k in sweep.signature()} != sweep.signature():
+            diff = [k for k in ["inputs", *sweep.signature()]
+                    if existing.meta.get(k) != (names if k == "inputs" else sweep.signature()[k])]
+            raise SweepError(f"{out} holds a different sweep (differs in: {', '.join(diff)}); "
+                             "give another --out, or delete the file to start again")
+        text = out.read_text()
+        if not text.endswith("\n"):
+            # Interrupted in the middle of a row: cut it so the next row starts on its own line.
+            with open(out, "r+") as fh:
+                fh.truncate(len(text[: text.rfind("\n") + 1].encode()))
+        done = {point_key(r, names) for r in existing.rows if not (retry_errors and r["error"])}
+    else:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(_header_text(meta, columns))
+
+    points = grid_points(axes)
+    todo = [p for p in points if point_key(p, names) not in done]
+    # A retried point appears twice in the file; readers keep the last row of a key.
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise SweepError(f"--workers {workers}: need at least 1")
+    from .progress import Progress
+
+    bar = Progress(len(todo), f"sweep ({sweep.route})", enabled=bool(progress))
+    errors = []
+    start = time.perf_counter()
+    with open(out, "a", newline="") as fh, bar:
+        writer = csv.writer(fh, lineterminator="\n")
+
+        def write(rows):
+            for row in rows:
+                writer.writerow([_format(row[c]) for c in columns])
+                if row["error"]:
+                    errors.append(({n: row[n] for n in names}, row["error"]))
+            fh.flush()
+            bar.update(len(rows), f"{len(errors)} failed" if errors else "")
+
+        if not todo:
+            backend = "none"
+        elif scheduler is not None:
+            backend = f"dask {scheduler}"
+            _run_dask(sweep, todo, scheduler, write)
+        elif workers == 1:
+            backend = "serial"
+            for p in todo:
+                write([evaluate_point(sweep, p)])
+        else:
+            backend = f"processes x{workers}"
+            _run_processes(sweep, todo, workers, write)
+    return SweepResult(path=out, total=len(points), computed=len(todo), skipped=len(points) - len(todo),
+                       failed=len(errors), errors=tuple(errors), wall_s=time.perf_counter() - start,
+                       backend=backend)
+
+
+def _run_processes(sweep: Sweep, todo: list[dict], workers: int, write) -> None:
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    batches = _batches(todo, _batch_size(sweep.route, len(todo), workers))
+    with ProcessPoolExecutor(max_workers=min(workers, len(batches))) as pool:
+        pending = {pool.submit(evaluate_batch, sweep, b) for b in batches}
+        try:
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    write(fut.result())
+        except BaseException:
+            for fut in pending:
+                fut.cancel()
+            raise
+
+
+def _run_dask(sweep: Sweep, todo: list[dict], scheduler: str, write) -> None:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise RuntimeError("--scheduler needs Dask's distributed scheduler: "
+                           "pip install 'mjswim[cluster]'") from None
+    try:
+        client = Client(scheduler, timeout="10s", set_as_default=False)
+    except (OSError, TimeoutError) as err:
+        raise RuntimeError(f"cannot connect to the Dask scheduler at {scheduler}: {err}") from None
+    try:
+        nworkers = max(1, len(client.scheduler_info().get("workers", {})))
+        batches = _batches(todo, _batch_size(sweep.route, len(todo), nworkers))
+        futures = client.map(evaluate_batch, [sweep] * len(batches), batches, pure=False)
+        for fut in as_completed(futures):
+            write(fut.result())
+    finally:
+        client.close()
+
+
+def latest_rows(sf: SweepFile) -> list[dict]:
+    """Rows with one per point: the last written (a retried point supersedes its failure)."""
+    names = sf.inputs
+    keep = {}
+    for r in sf.rows:
+        keep[point_key(r, names)] = r
+    return list(keep.values())
+
+
+__all__ = ["Axis", "Sweep", "SweepError", "SweepFile", "SweepResult", "SWEEPABLE", "ROUTES",
+           "parse_axis", "grid_points", "evaluate_point", "run_sweep", "read_sweep", "advance_arm2",
+           "latest_rows"]
