@@ -521,7 +521,7 @@ def _run_dask(sweep: Sweep, todo: list[dict], scheduler: str, write) -> None:
         nworkers = max(1, len(client.scheduler_info().get("workers", {})))
         batches = _batches(todo, _batch_size(sweep.route, len(todo), nworkers))
         futures = client.map(evaluate_batch, [sweep] * len(batches), batches, pure=False)
-        for fut in as_completed(futures):
+        for fut in as_completed(futures, loop=client.loop):
             write(fut.result())
     finally:
         client.close()

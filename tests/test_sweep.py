@@ -1,0 +1,289 @@
+"""Sweeps: grid syntax, the CSV and its metadata, resuming, failures, processes, Dask, the CLI."""
+
+import csv
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mjswim.forcing import Forcing, table_forcing
+from mjswim.params import table1, table2
+from mjswim.sweep import (Axis, Sweep, SweepError, advance_arm2, evaluate_point, grid_points,
+                          parse_axis, read_sweep, run_sweep)
+from mjswim.theory import leading_order
+
+SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=300, cwd=cwd)
+
+
+def data_lines(path):
+    """Non-comment lines: the header first, then the rows."""
+    return [l for l in Path(path).read_text().splitlines() if l and not l.startswith("#")]
+
+
+# -- grid syntax -----------------------------------------------------------------------------
+
+def test_parse_axis_ranges_lists_and_log():
+    a = parse_axis("eps=0.1:0.7:4")
+    assert np.allclose(a.grid(), [0.1, 0.3, 0.5, 0.7])
+    assert np.allclose(parse_axis("omega=0.1:10:3", ["omega"]).grid(), [0.1, 1.0, 10.0])
+    assert parse_axis("alpha=0.05,0.1").grid().tolist() == [0.05, 0.1]
+    assert parse_axis("K=2:5:1").grid().tolist() == [2.0]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("eps", "NAME=START:STOP:COUNT"),
+    ("eps=0.1:0.7", "three fields"),
+    ("eps=0.1:0.7:0", "COUNT=0 must be an integer >= 1"),
+    ("eps=0.1:0.7:2.5", "COUNT='2.5'"),
+    ("eps=a:0.7:3", "START and STOP must be numbers"),
+    ("viscosity=1:2:3", "cannot sweep 'viscosity'"),
+    ("eps=x,y", "comma-separated"),
+])
+def test_parse_axis_errors_say_what_to_write(text, message):
+    with pytest.raises(SweepError, match=message):
+        parse_axis(text)
+
+
+def test_log_axis_needs_positive_bounds():
+    with pytest.raises(SweepError, match="must be > 0"):
+        parse_axis("omega=0:10:3", ["omega"])
+
+
+def test_grid_is_a_product_with_the_last_axis_fastest():
+    pts = grid_points([parse_axis("eps=0.1:0.2:2"), parse_axis("phase=0:1:3")])
+    assert [(p["eps"], p["phase"]) for p in pts] == [
+        (0.1, 0.0), (0.1, 0.5), (0.1, 1.0), (0.2, 0.0), (0.2, 0.5), (0.2, 1.0)]
+
+
+def test_variant_specific_names_are_refused_up_front(tmp_path):
+    with pytest.raises(SweepError, match="no passive spring"):
+        run_sweep(Sweep("theory", "two-muscle"), [parse_axis("H=1:2:2")], tmp_path / "a.csv")
+    with pytest.raises(SweepError, match="arm 1 is the passive spring"):
+        run_sweep(Sweep("theory", "muscle-spring"), [parse_axis("a1=0:1:2")], tmp_path / "b.csv")
+    with pytest.raises(SweepError, match="given twice"):
+        run_sweep(Sweep("theory", "two-muscle"), [parse_axis("eps=0:1:2"), parse_axis("eps=0:1:3")],
+                  tmp_path / "c.csv")
+    assert not (tmp_path / "a.csv").exists()
+
+
+# -- one point -------------------------------------------------------------------------------
+
+def test_phase_is_a_time_shift_of_arm_2():
+    f = Forcing(arm1=((1, 1.0, 0.0),), arm2=((1, 0.3, 0.2), (2, 0.1, -0.4)))
+    g = advance_arm2(f, 0.7)
+    t = np.linspace(0, 6, 50)
+    assert np.allclose(g.sigma_tilde(t)[1], f.sigma_tilde(t + 0.7)[1], atol=1e-14)
+    assert np.allclose(g.sigma_tilde(t)[0], f.sigma_tilde(t)[0])
+
+
+def test_point_builds_params_and_forcing_like_the_cli():
+    s = Sweep("theory", "two-muscle", eps=0.5, base={"K": 3.0})
+    params, forcing, eps = s.build({"omega": 2.0, "a2": 0.5, "alpha": 0.05})
+    assert params.K == (1.5, 1.5) and params.Js == (2.0, 2.0) and params.alpha == 0.05
+    assert forcing.coefficients(1).tolist() == [[1.0, 0.0], [0.5, 0.0]] and eps == 0.5
+
+
+def test_theory_row_matches_leading_order():
+    row = evaluate_point(Sweep("theory", "muscle-spring"), {"eps": 0.3, "H": 2.0})
+    th = leading_order(table2().__class__(**{**table2().as_dict(), "H": 2.0}),
+                       table_forcing("muscle-spring"))
+    assert row["error"] == ""
+    assert row["delta_x"] == pytest.approx(th.delta_x_per_eps2 * 0.09, rel=1e-14)
+    assert row["work"] == pytest.approx(th.work_per_eps2 * 0.09, rel=1e-14)
+    assert row["zeta"] == pytest.approx(th.zeta, rel=1e-14)
+
+
+def test_a_failing_point_gives_nan_and_the_reason():
+    row = evaluate_point(Sweep("theory", "two-muscle"), {"alpha": 0.3})
+    assert "ParameterError" in row["error"] and "need alpha < 0.25" in row["error"]
+    assert all(math.isnan(row[k]) for k in ("delta_x", "work", "zeta", "eta"))
+
+
+# -- the file --------------------------------------------------------------------------------
+
+def test_csv_header_metadata_and_rows(tmp_path):
+    out = tmp_path / "s.csv"
+    sweep = Sweep("theory", "two-muscle", eps=0.7)
+    res = run_sweep(sweep, [parse_axis("eps=0.1:0.7:3"), parse_axis("phase=0:3:4")], out, workers=1)
+    assert (res.total, res.computed, res.skipped, res.failed) == (12, 12, 0, 0)
+    lines = data_lines(out)
+    header = lines[0].split(",")
+    assert header[:6] == ["eps", "phase", "delta_x", "work", "zeta", "eta"]
+    assert header[-1] == "error" and "delta_x_oseen" in header
+    assert len(lines) == 13
+    sf = read_sweep(out)
+    assert sf.meta["route"] == "theory" and sf.meta["inputs"] == ["eps", "phase"]
+    assert sf.meta["grid"][0] == {"name": "eps", "start": 0.1, "stop": 0.7, "count": 3, "log": False}
+    # Every row is the point's own evaluation, to the last digit (repr round-trips floats).
+    for r in sf.rows:
+        ref = evaluate_point(sweep, {"eps": float(r["eps"]), "phase": float(r["phase"])})
+        assert float(r["delta_x"]) == ref["delta_x"] and float(r["eta"]) == ref["eta"]
+    # A plain CSV reader takes it once the comment lines are skipped.
+    with open(out) as fh:
+        plain = list(csv.DictReader(l for l in fh if not l.startswith("#")))
+    assert len(plain) == 12 and float(plain[0]["eps"]) == 0.1
+
+
+def test_resume_skips_points_already_in_the_file(tmp_path):
+    out = tmp_path / "s.csv"
+    sweep = Sweep("theory", "two-muscle")
+    first = run_sweep(sweep, [parse_axis("eps=0.1,0.5")], out, workers=1)   # "interrupted"
+    assert first.computed == 2
+    again = run_sweep(sweep, [parse_axis("eps=0.1:0.7:4")], out, workers=1)
+    assert (again.computed, again.skipped) == (2, 2)
+    eps = sorted(float(r["eps"]) for r in read_sweep(out).rows)
+    assert eps == pytest.approx([0.1, 0.3, 0.5, 0.7])
+    assert run_sweep(sweep, [parse_axis("eps=0.1:0.7:4")], out, workers=1).computed == 0
+
+
+def test_resume_after_a_row_cut_in_the_middle(tmp_path):
+    out = tmp_path / "s.csv"
+    sweep = Sweep("theory", "two-muscle")
+    run_sweep(sweep, [parse_axis("eps=0.1,0.3")], out, workers=1)
+    with open(out, "a") as fh:
+        fh.write("0.5,0.00123")            # killed while writing the row of eps = 0.5
+    res = run_sweep(sweep, [parse_axis("eps=0.1:0.7:4")], out, workers=1)
+    assert (res.computed, res.skipped) == (2, 2)
+    rows = read_sweep(out).rows
+    assert len(rows) == 4 and all(r["error"] == "" for r in rows)
+
+
+def test_resume_refuses_a_different_sweep(tmp_path):
+    out = tmp_path / "s.csv"
+    run_sweep(Sweep("theory", "two-muscle", eps=0.7), [parse_axis("phase=0:1:2")], out, workers=1)
+    with pytest.raises(SweepError, match="differs in: eps"):
+        run_sweep(Sweep("theory", "two-muscle", eps=0.5), [parse_axis("phase=0:1:2")], out, workers=1)
+    with pytest.raises(SweepError, match="inputs"):
+        run_sweep(Sweep("theory", "two-muscle", eps=0.7), [parse_axis("eps=0:1:2")], out, workers=1)
+
+
+def test_failures_are_rows_and_counted(tmp_path):
+    out = tmp_path / "s.csv"
+    res = run_sweep(Sweep("theory", "two-muscle"), [parse_axis("alpha=0.1,0.3")], out, workers=1)
+    assert res.failed == 1 and "alpha" in res.errors[0][0]
+    rows = {float(r["alpha"]): r for r in read_sweep(out).rows}
+    assert rows[0.1]["error"] == "" and "overlap" in rows[0.3]["error"]
+
+
+# -- where it runs ---------------------------------------------------------------------------
+
+def _by_point(path):
+    sf = read_sweep(path)
+    return {tuple(r[n] for n in sf.inputs): r for r in sf.rows}
+
+
+def test_processes_give_the_serial_rows(tmp_path):
+    axes = [parse_axis("eps=0.1:0.7:3"), parse_axis("a2=-1:1:5")]
+    sweep = Sweep("theory", "two-muscle")
+    run_sweep(sweep, axes, tmp_path / "serial.csv", workers=1)
+    res = run_sweep(sweep, axes, tmp_path / "pool.csv", workers=2)
+    assert res.backend.startswith("processes")
+    assert _by_point(tmp_path / "serial.csv") == _by_point(tmp_path / "pool.csv")
+
+
+def test_ode_route_through_processes(tmp_path):
+    from mjswim.reduced import periodic_orbit
+
+    out = tmp_path / "ode.csv"
+    res = run_sweep(Sweep("ode", "muscle-spring"), [parse_axis("eps=0.2,0.4")], out, workers=2)
+    assert res.failed == 0
+    rows = {float(r["eps"]): r for r in read_sweep(out).rows}
+    orb = periodic_orbit(table2(), table_forcing("muscle-spring"), 0.4)
+    assert float(rows[0.4]["delta_x"]) == pytest.approx(orb.delta_x, rel=1e-12)
+    assert float(rows[0.4]["max_floquet"]) == pytest.approx(np.max(np.abs(orb.floquet_multipliers)))
+
+
+def test_dask_local_cluster_gives_the_serial_rows(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    axes = [parse_axis("eps=0.1:0.7:3"), parse_axis("phase=0:3:3")]
+    sweep = Sweep("theory", "two-muscle")
+    run_sweep(sweep, axes, tmp_path / "serial.csv", workers=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        res = run_sweep(sweep, axes, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
+    assert res.backend.startswith("dask") and res.computed == 9
+    assert _by_point(tmp_path / "serial.csv") == _by_point(tmp_path / "dask.csv")
+
+
+def test_missing_dask_names_the_extra(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)    # import distributed -> ImportError
+    with pytest.raises(RuntimeError, match=r"pip install 'mjswim\[cluster\]'"):
+        run_sweep(Sweep("theory", "two-muscle"), [parse_axis("eps=0.1,0.2")], tmp_path / "s.csv",
+                  scheduler="tcp://127.0.0.1:1")
+
+
+def test_mujoco_route_one_short_point(tmp_path):
+    out = tmp_path / "mj.csv"
+    sweep = Sweep("mujoco", "two-muscle", options={"periods": 4, "extrapolation": "none"})
+    res = run_sweep(sweep, [parse_axis("eps=0.3")], out, workers=1)
+    assert res.failed == 0, res.errors
+    r = read_sweep(out).rows[0]
+    # Centroid displacement: close to the reduced model's exact mean at St = 5e-3.
+    assert float(r["delta_x"]) == pytest.approx(float(r["reference_delta_x"]), rel=0.05)
+    assert math.isnan(float(r["work"]))
+
+
+# -- the command line ------------------------------------------------------------------------
+
+def test_cli_sweep_resume_and_plots(tmp_path):
+    out = tmp_path / "s.csv"
+    args = ["sweep", "--route", "theory", "--variant", "muscle-spring", "--param", "eps=0.1:0.7:3",
+            "--param", "H=1:10:4", "--log", "H", "--workers", "2", "--out", str(out)]
+    r = cli(*args)
+    assert r.returncode == 0, r.stderr
+    assert "12 points, 12 computed" in r.stdout
+    r = cli(*args, "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert (d["computed"], d["skipped"], d["failed"]) == (0, 12, 0)
+    assert read_sweep(out).meta["log"] == ["H"]
+    curve, heat = tmp_path / "c.png", tmp_path / "h.png"
+    r = cli("sweep-plot", str(out), "--x", "H", "--z", "eta", "--out", str(curve))
+    assert r.returncode == 0, r.stderr
+    r = cli("sweep-plot", str(out), "--x", "H", "--y", "eps", "--z", "delta_x", "--out", str(heat))
+    assert r.returncode == 0, r.stderr
+    for png in (curve, heat):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_failures_are_reported_at_the_end(tmp_path):
+    r = cli("sweep", "--route", "theory", "--param", "alpha=0.1,0.3", "--workers", "1",
+            "--out", str(tmp_path / "s.csv"))
+    assert r.returncode == 0, r.stderr
+    assert "1 point(s) failed" in r.stdout and "alpha=0.3" in r.stdout
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--param", "eps=0.1:0.7"], "three fields"),
+    (["--param", "mu=1:2:3"], "cannot sweep 'mu'"),
+    (["--param", "eps=0.1:0.7:0"], "COUNT=0"),
+    (["--param", "eps=0.1:0.7:3", "--log", "alpha"], "--log alpha: not a swept input"),
+    (["--param", "alpha=0.05:0.1:2", "--alpha", "0.1"], "both fixed"),
+    ([], "nothing to sweep"),
+])
+def test_cli_bad_input_is_a_clear_error(tmp_path, extra, message):
+    r = cli("sweep", "--route", "theory", *extra, "--out", str(tmp_path / "s.csv"))
+    assert r.returncode == 2
+    assert message in r.stderr
+
+
+def test_cli_plot_errors(tmp_path):
+    out = tmp_path / "s.csv"
+    assert cli("sweep", "--route", "theory", "--param", "eps=0.1:0.7:2", "--param", "phase=0:1:2",
+               "--param", "a2=0:1:2", "--workers", "1", "--out", str(out)).returncode == 0
+    r = cli("sweep-plot", str(out), "--x", "K", "--out", str(tmp_path / "f.png"))
+    assert r.returncode == 2 and "not a swept input" in r.stderr
+    r = cli("sweep-plot", str(out), "--x", "eps", "--y", "phase", "--out", str(tmp_path / "f.png"))
+    assert r.returncode == 2 and "--where a2=VALUE" in r.stderr
+    r = cli("sweep-plot", str(out), "--x", "eps", "--y", "phase", "--where", "a2=1",
+            "--out", str(tmp_path / "f.png"))
+    assert r.returncode == 0, r.stderr
