@@ -1,0 +1,306 @@
+"""The cross-check: leading order, reduced ODE and MuJoCo on the same inputs.
+
+:func:`compare_swimmer` runs the three routes on one swimmer and measures the error budget by
+switching one source at a time.  The budget telescopes, so its rows add up exactly to the total
+difference between the leading order (paper's velocity formula) and the raw MuJoCo run:
+
+    LO(eps)  --small-eps expansion-->  ODE, paper's velocity formula
+             --paper's small-alpha velocity formula-->  ODE, exact Oseen mean
+             --integration residual (MuJoCo extrapolated to St, dt -> 0 minus ODE)-->  MuJoCo(0, 0)
+             --inertia St and time step dt-->  MuJoCo raw (St, dt)
+
+The inertia and time-step parts of the last link are also measured apart (one extra run each
+at St/2 and at dt/2, first-order estimates), and the mobility model (RPY against Oseen) is
+reported beside the chain as the size of a modelling choice the paper does not make.
+
+Nothing here imports matplotlib; :mod:`mjswim.plots` draws the figures from the data.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .forcing import Forcing, table_forcing
+from .metrics import efficiency, work_per_distance
+from .params import Params, TABLE_EPS, table1, table2
+
+LO_PAPER = "leading order (paper's velocity)"
+LOOP_EPS = {"two-muscle": (0.1, 0.3, 0.5, 0.7), "muscle-spring": (0.3, 0.5, 0.7, 0.9)}
+
+
+@dataclass(frozen=True)
+class Settings:
+    """How much to compute.  ``quick`` is about a minute on two cores."""
+
+    quick: bool = False
+    periods: int = 20
+    stokes_number: float = 5e-3
+    timestep: float = 2 * math.pi / 2000
+    levels: int = 3
+    omega_curve: tuple = tuple(np.geomspace(0.1, 10.0, 25))
+    omega_mujoco: tuple = (0.3, 1.0, 3.0)
+    loop_mujoco: bool = True
+    relax_periods: int = 8
+
+    @classmethod
+    def make(cls, quick: bool) -> "Settings":
+        if not quick:
+            return cls()
+        return cls(quick=True, periods=3, levels=2, omega_curve=tuple(np.geomspace(0.25, 8.0, 7)),
+                   omega_mujoco=(1.0,), loop_mujoco=False, relax_periods=4)
+
+
+def versions() -> dict:
+    import mujoco
+    import scipy
+
+    from . import __version__
+    return {"mjswim": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
+            "scipy": scipy.__version__, "python": platform.python_version()}
+
+
+def work_from_samples(t: np.ndarray, sigma_dot: np.ndarray, tau: np.ndarray, Lambda: np.ndarray,
+                      K) -> float:
+    """W = int sigma (tau'/K - Lambda') dt over one period from samples (eq. power).
+
+    Integrated by parts, ``W = -int sigma' (tau/K - Lambda) dt`` (sigma is periodic and the
+    boundary term vanishes on a periodic orbit), with sigma' known exactly; the trapezoidal rule
+    on a periodic integrand is spectrally accurate.  ``t`` spans one period, endpoints included.
+    """
+    total = 0.0
+    for i in range(2):
+        if K[i] is None:
+            continue
+        f = -sigma_dot[i] * (tau[i] / K[i] - Lambda[i])
+        total += float(np.trapezoid(f, t))
+    return total
+
+
+def sigma_dot(forcing: Forcing, eps: float, t: np.ndarray) -> np.ndarray:
+    out = np.zeros((2, len(t)))
+    for i, arm in enumerate(forcing.arms):
+        for j, a, b in arm:
+            out[i] += eps * j * (a * np.cos(j * t) - b * np.sin(j * t))
+    return out
+
+
+SAMPLES = 100   # samples per period of every MuJoCo run here
+
+
+def last_period(result) -> slice:
+    """Samples of the last period of a MuJoCo result recorded at SAMPLES per period."""
+    return slice(len(result.t) - SAMPLES - 1, len(result.t))
+
+
+def mujoco_metrics(result, params: Params, forcing: Forcing, eps: float) -> dict:
+    """delta_x, W, zeta, eta of a MuJoCo result (last period; delta_x extrapolated)."""
+    t, Lam, tau = result.t, result.Lambda, result.tau
+    sl = last_period(result)
+    tt = t[sl] - t[sl][0]
+    K = [params.K[i] if i in params.muscle_arms else None for i in range(2)]
+    W = work_from_samples(tt, sigma_dot(forcing, eps, t[sl]), tau[:, sl], Lam[:, sl], K)
+    dx = result.delta_x
+    return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx),
+            "eta": efficiency(params.alpha, dx, W)}
+
+
+@dataclass
+class SwimmerComparison:
+    variant: str
+    params: Params
+    forcing: Forcing
+    eps: float
+    routes: dict                 # route -> {delta_x, work, zeta, eta}
+    budget: list                 # rows {source, delta_x, relative}
+    agreement: dict              # MuJoCo against the reduced model (issue thresholds)
+    mujoco: dict                 # St, dt, steps, extrapolation error, speeds
+    loops: dict = field(default_factory=dict)
+    time_series: dict = field(default_factory=dict)
+    frequency: dict = field(default_factory=dict)
+
+
+def _row(dx, W, alpha):
+    return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx), "eta": efficiency(alpha, dx, W)}
+
+
+def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Settings,
+                    progress=lambda s: None) -> SwimmerComparison:
+    """The three routes on one swimmer, the error budget and the agreement measures."""
+    from .reduced import integrate, periodic_orbit
+    from .simulate import simulate as _simulate
+
+    def simulate(*a, **k):
+        return _simulate(*a, samples_per_period=SAMPLES, **k)
+    from .theory import leading_order
+
+    v = params.variant
+    progress(f"{v}: leading order and reduced model")
+    th = leading_order(params, forcing)
+    orb = periodic_orbit(params, forcing, eps)
+    orb_rpy = periodic_orbit(params, forcing, eps, "rpy")
+    lo = th.at_eps(eps)
+    routes = {
+        LO_PAPER: _row(lo["delta_x"], lo["work"], params.alpha),
+        "leading order (exact Oseen mean)": _row(lo["delta_x_oseen"], lo["work"], params.alpha),
+        "reduced ODE (paper's velocity)": _row(orb.delta_x, orb.work, params.alpha),
+        "reduced ODE (exact Oseen mean)": _row(orb.delta_x_oseen, orb.work, params.alpha),
+    }
+    progress(f"{v}: MuJoCo, {settings.levels} levels of St and dt, {settings.periods} periods")
+    mj = simulate(params, forcing, eps, periods=settings.periods, stokes_number=settings.stokes_number,
+                  timestep=settings.timestep, levels=settings.levels, orbit=orb)
+    routes["MuJoCo (St, dt -> 0)"] = mujoco_metrics(mj, params, forcing, eps)
+    routes["MuJoCo raw (St, dt)"] = _row(mj.delta_x_raw, routes["MuJoCo (St, dt -> 0)"]["work"], params.alpha)
+    progress(f"{v}: MuJoCo at St/2 and at dt/2 (inertia and time step apart)")
+    one = dict(periods=settings.periods, extrapolation="none", orbit=orb)
+    half_st = simulate(params, forcing, eps, stokes_number=settings.stokes_number / 2,
+                       timestep=settings.timestep, **one)
+    half_dt = simulate(params, forcing, eps, stokes_number=settings.stokes_number,
+                       timestep=settings.timestep / 2, **one)
+    raw = mj.delta_x_raw
+    ref = orb.delta_x_oseen
+    budget = [
+        ("small-eps expansion (ODE - leading order, paper's velocity)", orb.delta_x - lo["delta_x"]),
+        ("paper's small-alpha velocity formula (exact mean - eq. ODEsystem3)", orb.delta_x_oseen - orb.delta_x),
+        ("integration residual (MuJoCo at St, dt -> 0 - reduced ODE)", mj.delta_x - ref),
+        ("inertia and time step together (MuJoCo raw - extrapolated)", raw - mj.delta_x),
+    ]
+    total = raw - lo["delta_x"]
+    apart = [
+        ("inertia alone, first order: 2 (D(St) - D(St/2))", 2 * (raw - half_st.delta_x_raw)),
+        ("time step alone, first order: 2 (D(dt) - D(dt/2))", 2 * (raw - half_dt.delta_x_raw)),
+        ("mobility model (RPY - Oseen, reduced ODE, exact mean)", orb_rpy.delta_x_oseen - ref),
+    ]
+    scale = abs(lo["delta_x"])
+    rows = [{"source": s, "delta_x": d, "relative": d / scale, "in_chain": True} for s, d in budget]
+    rows.append({"source": "total (MuJoCo raw - leading order)", "delta_x": total,
+                 "relative": total / scale, "in_chain": True})
+    rows += [{"source": s, "delta_x": d, "relative": d / scale, "in_chain": False} for s, d in apart]
+    agreement = {"delta_x_relative": (mj.delta_x - ref) / abs(ref),
+                 "delta_x_error_estimate": mj.delta_x_error,
+                 "loop_error": mj.loop_error, "tension_error": mj.tension_error,
+                 "thresholds": {"delta_x_relative": 1e-3, "loop_error": 1e-3, "tension_error": 1e-3}}
+    agreement["passed"] = bool(abs(agreement["delta_x_relative"]) < 1e-3 and mj.loop_error < 1e-3
+                               and mj.tension_error < 1e-3)
+    mujoco_info = {"stokes_number": mj.stokes_number, "timestep": mj.timestep, "steps": mj.steps,
+                   "periods": mj.periods, "levels": [lv.__dict__ for lv in mj.levels],
+                   "extrapolation": mj.extrapolation, "delta_x_error": mj.delta_x_error,
+                   "steps_per_second": mj.steps_per_second,
+                   "bare_steps_per_second": mj.bare_steps_per_second, "native": mj.native}
+
+    comp = SwimmerComparison(variant=v, params=params, forcing=forcing, eps=eps, routes=routes,
+                             budget=rows, agreement=agreement, mujoco=mujoco_info)
+
+    # --- figure data: loops ------------------------------------------------------------------
+    t = orb.t
+    for e in LOOP_EPS[v]:
+        progress(f"{v}: shape loop at eps = {e}")
+        o = orb if e == eps else periodic_orbit(params, forcing, e)
+        entry = {"t": t, "ode": o.Lambda, "leading_order": th.loop(e, t)}
+        if settings.loop_mujoco or e == eps:
+            r = mj if e == eps else simulate(params, forcing, e, periods=settings.periods,
+                                             stokes_number=settings.stokes_number,
+                                             timestep=settings.timestep, levels=settings.levels, orbit=o)
+            entry["mujoco"] = r.Lambda[:, last_period(r)]
+        comp.loops[e] = entry
+
+    # --- figure data: xi(t), tau(t) from rest ------------------------------------------------
+    progress(f"{v}: relaxation from rest, {settings.relax_periods} periods")
+    traj = integrate(params, forcing, eps, settings.relax_periods, samples_per_period=100)
+    rest = simulate(params, forcing, eps, periods=settings.relax_periods, start="rest",
+                    stokes_number=settings.stokes_number, timestep=settings.timestep,
+                    extrapolation="none")
+    comp.time_series = {"ode": {"t": traj.t, "xi": traj.xi, "xi_oseen": traj.xi_oseen, "tau": traj.tau},
+                        "mujoco": {"t": rest.t, "xi": rest.xi - rest.xi[0], "tau": rest.tau},
+                        "leading_order_tau": {"t": traj.t, "tau": th.tensions(eps, traj.t)}}
+
+    # --- figure data: frequency dependence ---------------------------------------------------
+    from .optimize import optimal_frequencies, orbit_metrics, theory_metrics
+    omegas = np.asarray(settings.omega_curve)
+    progress(f"{v}: delta_x, zeta, eta against omega ({len(omegas)} orbits)")
+    lo_at, ode_at = theory_metrics(params, forcing, eps), orbit_metrics(params, forcing, eps)
+    curve_lo = [lo_at(w) for w in omegas]
+    curve_ode, curve_ode_oseen = [], []
+    for w in omegas:
+        o = periodic_orbit(params.at_frequency(w), forcing, eps)
+        curve_ode.append(_row(o.delta_x, o.work, params.alpha))
+        curve_ode_oseen.append(_row(o.delta_x_oseen, o.work, params.alpha))
+    best_lo = optimal_frequencies(lo_at, (omegas[0], omegas[-1]), grid=15)
+    best_ode = optimal_frequencies(ode_at, (omegas[0], omegas[-1]), grid=5 if settings.quick else 9,
+                                   xtol=1e-2 if settings.quick else 1e-3)
+    points = []
+    for w in settings.omega_mujoco:
+        progress(f"{v}: MuJoCo at omega = {w}")
+        p_w = params.at_frequency(w)
+        o_w = periodic_orbit(p_w, forcing, eps)
+        r = simulate(p_w, forcing, eps, periods=settings.periods, stokes_number=settings.stokes_number,
+                     timestep=settings.timestep, levels=settings.levels, orbit=o_w)
+        m = mujoco_metrics(r, p_w, forcing, eps)
+        points.append({"omega": w, **m, "delta_x_ode_oseen": o_w.delta_x_oseen})
+    comp.frequency = {
+        "omega": omegas, "leading_order": curve_lo, "ode": curve_ode, "ode_oseen": curve_ode_oseen,
+        "mujoco": points,
+        "optimum_leading_order": {k: o.omega for k, o in best_lo.items()},
+        "optimum_ode": {k: o.omega for k, o in best_ode.items()},
+    }
+    return comp
+
+
+def table_swimmers():
+    """(params, forcing, eps) of Table 1 and Table 2 at the paper's eps."""
+    return [(table1(), table_forcing("two-muscle"), TABLE_EPS),
+            (table2(), table_forcing("muscle-spring"), TABLE_EPS)]
+
+
+def errata_checks(comparisons: list[SwimmerComparison]) -> list[dict]:
+    """Claims of the paper that the routes contradict, with the numbers (see ERRATA.md)."""
+    from . import paper_formulas as pf
+    from .theory import characteristic_polynomial, leading_order, linear_system
+
+    by = {c.variant: c for c in comparisons}
+    rows = []
+    if "two-muscle" in by:
+        c = by["two-muscle"]
+        r = c.routes
+        rows.append({"claim": "Table 1: net displacement per period is negative (caption of fig. displacement)",
+                     "paper": "delta_x < 0",
+                     "routes": (f"LO {r[LO_PAPER]['delta_x']:+.4g}, "
+                                f"ODE {r['reduced ODE (exact Oseen mean)']['delta_x']:+.4g}, "
+                                f"MuJoCo {r['MuJoCo (St, dt -> 0)']['delta_x']:+.4g}"),
+                     "holds": r["MuJoCo (St, dt -> 0)"]["delta_x"] < 0})
+        p = c.params
+        Q, R = pf.QR(p.alpha)
+        rows.append({"claim": "|Q| < R for small alpha (section 2.1)", "paper": "|Q| < R",
+                     "routes": f"Q = {Q:.4f}, R = {R:.4f}", "holds": abs(Q) < R})
+        a1 = characteristic_polynomial(linear_system(p)[0])[3]
+        rows.append({"claim": "coefficient a1 of eq. characteristic_poly", "paper": f"{pf.char_poly_A(p)[3]:.4f}",
+                     "routes": f"{a1:.4f} (Faddeev-LeVerrier on A)",
+                     "holds": abs(pf.char_poly_A(p)[3] - a1) < 1e-9 * abs(a1)})
+        th = leading_order(p, Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0))
+        printed = pf.delta_x_synchronised(p, 1.0, 0.0, 0.25)
+        rows.append({"claim": "synchronised arms, (a2, b2) = 0.25 (a1, b1): factor (eta - 1)",
+                     "paper": f"{printed:.5g} eps^2", "routes": f"{th.delta_x_per_eps2:.5g} eps^2",
+                     "holds": abs(printed - th.delta_x_per_eps2) < 1e-9})
+        lo = c.frequency.get("leading_order")
+        if lo is not None:
+            from .optimize import theory_metrics
+            f = theory_metrics(p, c.forcing, 1.0)
+            slope = math.log10(abs(f(1e4)["delta_x"] / f(1e3)["delta_x"]))
+            rows.append({"claim": "delta_x = O(1/omega^2) as omega -> infinity (section 2.4)",
+                         "paper": "exponent -2", "routes": f"fitted exponent {slope:.3f}",
+                         "holds": abs(slope + 2) < 0.05})
+    if "muscle-spring" in by:
+        c = by["muscle-spring"]
+        p = c.params
+        _, F = linear_system(p)
+        rows.append({"claim": "forcing of the muscle-spring system is Jp sigma~ (eq. g_elastic)",
+                     "paper": "Jp", "routes": f"Js = {F[2, 1]:g} (ODEsystem5; orbit and MuJoCo agree with it)",
+                     "holds": False})
+        r = c.routes
+        rows.append({"claim": "Table 2 swims with the passive arm ahead (delta_x < 0)",
+                     "paper": "delta_x < 0", "routes": f"MuJoCo {r['MuJoCo (St, dt -> 0)']['delta_x']:+.4g}",
+                     "holds": r["MuJoCo (St, dt -> 0)"]["delta_x"] < 0})
+    return rows

@@ -1,0 +1,152 @@
+"""Write the cross-check's report: tables (markdown, JSON), figures (PNG) and their data (CSV)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import plots
+from .crosscheck import SwimmerComparison, versions
+
+FIGURES = ("loops", "time_series", "frequency")
+
+
+def _num(x) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    return f"{x:.6g}" if isinstance(x, (float, np.floating)) else str(x)
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    return x
+
+
+def _write_csv(path: Path, header, rows):
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def figure_data(comp: SwimmerComparison, out: Path) -> dict:
+    """CSV behind each figure; returns {figure: csv path}."""
+    v = comp.variant
+    paths = {}
+    rows = []
+    for e, entry in sorted(comp.loops.items()):
+        for src in ("ode", "leading_order", "mujoco"):
+            if src in entry:
+                L = entry[src]
+                t = entry["t"] if L.shape[1] == len(entry["t"]) else np.linspace(0, 2 * math.pi, L.shape[1])
+                rows += [[e, src, t[k], L[0, k], L[1, k]] for k in range(L.shape[1])]
+    paths["loops"] = out / f"loops_{v}.csv"
+    _write_csv(paths["loops"], ["eps", "route", "t_star", "Lambda1", "Lambda2"], rows)
+    rows = []
+    ts = comp.time_series
+    for src in ("ode", "mujoco"):
+        d = ts[src]
+        for k in range(len(d["t"])):
+            rows.append([src, d["t"][k], d["xi"][k], d.get("xi_oseen", [math.nan] * len(d["t"]))[k],
+                         d["tau"][0, k], d["tau"][1, k]])
+    paths["time_series"] = out / f"time_series_{v}.csv"
+    _write_csv(paths["time_series"], ["route", "t_star", "xi", "xi_oseen", "tau1", "tau2"], rows)
+    rows = []
+    fr = comp.frequency
+    for src in ("leading_order", "ode", "ode_oseen"):
+        for w, m in zip(fr["omega"], fr[src]):
+            rows.append([src, w, m["delta_x"], m["work"], m["zeta"], m["eta"]])
+    for p in fr["mujoco"]:
+        rows.append(["mujoco", p["omega"], p["delta_x"], p["work"], p["zeta"], p["eta"]])
+    paths["frequency"] = out / f"frequency_{v}.csv"
+    _write_csv(paths["frequency"], ["route", "omega", "delta_x", "work", "zeta", "eta"], rows)
+    return paths
+
+
+def routes_table(comp: SwimmerComparison) -> list[str]:
+    ref = comp.routes["reduced ODE (exact Oseen mean)"]
+    lines = ["| route | delta_x | W | zeta | eta | delta_x - ODE (exact mean) |",
+             "|---|---|---|---|---|---|"]
+    for name, m in comp.routes.items():
+        lines.append(f"| {name} | {_num(m['delta_x'])} | {_num(m['work'])} | {_num(m['zeta'])} | "
+                     f"{_num(m['eta'])} | {_num(m['delta_x'] - ref['delta_x'])} |")
+    return lines
+
+
+def budget_table(comp: SwimmerComparison) -> list[str]:
+    lines = ["| source (switched one at a time) | contribution to delta_x | relative to leading order |",
+             "|---|---|---|"]
+    for row in comp.budget:
+        tag = "" if row["in_chain"] else " (beside the chain)"
+        lines.append(f"| {row['source']}{tag} | {_num(row['delta_x'])} | {row['relative']:+.3%} |")
+    return lines
+
+
+def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, out: Path) -> Path:
+    """Write DIR/report.md, DIR/results.json, figures and their CSV.  Returns the report path."""
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {"versions": versions(), "settings": _jsonable(settings.__dict__)}
+    md = ["# mjswim cross-check", "",
+          "Three routes on the paper's two swimmers: the leading order in eps, the reduced ODE model "
+          "(steady periodic orbit), and the MuJoCo multibody model extrapolated to St, dt -> 0. "
+          "Dimensionless units: delta_x in body lengths per period, W in mu omega l^3.", "",
+          f"Versions: {', '.join(f'{k} {v}' for k, v in meta['versions'].items())}. "
+          f"Settings: {'quick' if settings.quick else 'full'} run, {settings.periods} MuJoCo periods, "
+          f"St = {settings.stokes_number:g}, dt = {settings.timestep:.4g}, {settings.levels} levels.", ""]
+    results = {"meta": meta, "swimmers": [], "errata": errata}
+    for comp in comparisons:
+        v = comp.variant
+        csvs = figure_data(comp, out)
+        pngs = {}
+        for fig in FIGURES:
+            pngs[fig] = out / f"{fig}_{v}.png"
+            getattr(plots, fig)(comp, pngs[fig])
+        ag = comp.agreement
+        md += [f"## {plots.TITLES[v]}, eps = {comp.eps:g}", "",
+               f"Parameters: {comp.params.as_dict()}; forcing {comp.forcing.as_dict()}.", "",
+               *routes_table(comp), "",
+               f"MuJoCo against the reduced model (same Oseen mobility): delta_x relative difference "
+               f"{ag['delta_x_relative']:+.2e} (extrapolation error estimate {ag['delta_x_error_estimate']:.1e}), "
+               f"loop error {ag['loop_error']:.2e} body lengths, tension error {ag['tension_error']:.2e} "
+               f"of max |tau|; thresholds 1e-3: {'met' if ag['passed'] else 'NOT met'}. "
+               f"MuJoCo: St = {comp.mujoco['stokes_number']:g}, dt = {comp.mujoco['timestep']:.4g}, "
+               f"{comp.mujoco['steps']} steps, {comp.mujoco['steps_per_second']:.3g} steps/s "
+               f"(bare mj_step {comp.mujoco['bare_steps_per_second']:.3g}/s, native force: {comp.mujoco['native']}).", "",
+               "### Error budget (delta_x)", "", *budget_table(comp), "",
+               "### Figures", ""]
+        for fig in FIGURES:
+            md.append(f"![{fig} {v}]({pngs[fig].name})  data: [{csvs[fig].name}]({csvs[fig].name})")
+            md.append("")
+        opt = comp.frequency
+        md += ["Optimal frequencies (omega, reference units): " + ", ".join(
+            f"{k}: ODE {opt['optimum_ode'][k]:.4g}, leading order {opt['optimum_leading_order'][k]:.4g}"
+            for k in ("delta_x", "zeta", "eta")), ""]
+        results["swimmers"].append(_jsonable({
+            "variant": v, "params": comp.params.as_dict(), "forcing": comp.forcing.as_dict(),
+            "eps": comp.eps, "routes": comp.routes, "budget": comp.budget, "agreement": comp.agreement,
+            "mujoco": comp.mujoco, "optima": {"ode": opt["optimum_ode"], "leading_order": opt["optimum_leading_order"]},
+            "figures": {k: p.name for k, p in pngs.items()}, "data": {k: p.name for k, p in csvs.items()}}))
+    md += ["## Errata: claims of the paper that the routes contradict", "",
+           "| claim | paper | routes | holds |", "|---|---|---|---|"]
+    for row in errata:
+        cells = [str(row[k]).replace("|", "\\|") for k in ("claim", "paper", "routes")]
+        md.append(f"| {' | '.join(cells)} | {'yes' if row['holds'] else 'no'} |")
+    md += ["", "See ERRATA.md in the repository for the full list with the tests that show each."]
+    (out / "report.md").write_text("\n".join(md) + "\n")
+    (out / "results.json").write_text(json.dumps(_jsonable(results), indent=2))
+    return out / "report.md"

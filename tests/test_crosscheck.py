@@ -1,0 +1,63 @@
+"""`mjswim crosscheck --quick` end to end: agreement thresholds and every output file."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mjswim.crosscheck import sigma_dot, work_from_samples
+from mjswim.forcing import table_forcing
+from mjswim.params import table1, table2
+from mjswim.reduced import periodic_orbit
+
+SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("crosscheck")
+    r = subprocess.run([SCRIPT, "crosscheck", "--quick", "--out", str(out)], capture_output=True,
+                       text=True, timeout=900)
+    return r, out
+
+
+def test_quick_crosscheck_meets_the_mujoco_thresholds(quick_run):
+    r, out = quick_run
+    assert r.returncode == 0, r.stderr[-3000:]
+    results = json.loads((out / "results.json").read_text())
+    assert {s["variant"] for s in results["swimmers"]} == {"two-muscle", "muscle-spring"}
+    for s in results["swimmers"]:
+        ag = s["agreement"]
+        assert abs(ag["delta_x_relative"]) < 1e-3
+        assert ag["loop_error"] < 1e-3 and ag["tension_error"] < 1e-3
+        # the budget telescopes: its chain rows add up to the total
+        chain = [b["delta_x"] for b in s["budget"] if b["in_chain"]]
+        assert sum(chain[:-1]) == pytest.approx(chain[-1], rel=1e-9)
+    assert "versions" in results["meta"] and "mujoco" in results["meta"]["versions"]
+
+
+def test_quick_crosscheck_writes_every_figure_and_table(quick_run):
+    r, out = quick_run
+    report = (out / "report.md").read_text()
+    for variant in ("two-muscle", "muscle-spring"):
+        for fig in ("loops", "time_series", "frequency"):
+            png, data = out / f"{fig}_{variant}.png", out / f"{fig}_{variant}.csv"
+            assert png.stat().st_size > 5000 and png.read_bytes()[:4] == b"\x89PNG"
+            assert len(data.read_text().splitlines()) > 10
+            assert png.name in report and data.name in report
+    assert "Error budget" in report and "Errata" in report
+    assert "two-muscle" in r.stdout and "within the 1e-3 thresholds" in r.stdout
+
+
+@pytest.mark.parametrize("p", [table1(), table2()])
+def test_work_from_samples_matches_the_orbit_quadrature(p):
+    # The independent route used for MuJoCo's W: integration by parts on samples.
+    f = table_forcing(p.variant)
+    orb = periodic_orbit(p, f, 0.5, samples=101)
+    K = [p.K[i] if i in p.muscle_arms else None for i in range(2)]
+    W = work_from_samples(orb.t, sigma_dot(f, 0.5, orb.t), orb.tau, orb.Lambda, K)
+    assert W == pytest.approx(orb.work, rel=1e-8)
