@@ -1,0 +1,119 @@
+"""Optimal actuation: the quadratic forms, their optima, brute force, and the reduced ODE."""
+
+import numpy as np
+import pytest
+
+from mjswim.actuation import (coefficients_of, constrained_optimum, evaluate, forcing_of,
+                              max_displacement, max_efficiency, min_zeta, quadratic_forms,
+                              time_shift)
+from mjswim.forcing import table_forcing
+from mjswim.params import table1, table2
+from mjswim.theory import leading_order
+
+
+@pytest.fixture(scope="module", params=["two-muscle", "muscle-spring"])
+def forms(request):
+    p = table1() if request.param == "two-muscle" else table2()
+    return quadratic_forms(p)
+
+
+def random_unit(n, count, seed=1):
+    x = np.random.default_rng(seed).normal(size=(count, n))
+    return x / np.linalg.norm(x, axis=1, keepdims=True)
+
+
+def test_forms_reproduce_leading_order_exactly(forms):
+    p = forms.params
+    assert np.allclose(forms.D, forms.D.T) and np.allclose(forms.W, forms.W.T)
+    for x in np.random.default_rng(3).normal(size=(5, len(forms.names))):
+        th = leading_order(p, forcing_of(x, p.variant))
+        assert forms.delta_x(x) == pytest.approx(th.delta_x_per_eps2, rel=1e-12, abs=1e-17)
+        assert forms.delta_x(x, oseen=True) == pytest.approx(th.delta_x_oseen_per_eps2, rel=1e-12, abs=1e-17)
+        assert forms.work(x) == pytest.approx(th.work_per_eps2, rel=1e-12)
+        assert forms.eta(x) == pytest.approx(th.eta_per_eps2, rel=1e-11)
+
+
+def test_work_is_positive_definite(forms):
+    assert np.all(np.linalg.eigvalsh(forms.W) > 0)
+
+
+def test_time_shift_leaves_the_metrics_unchanged(forms):
+    x = np.random.default_rng(4).normal(size=len(forms.names))
+    y = time_shift(x, 0.9)
+    assert forms.delta_x(y) == pytest.approx(forms.delta_x(x), rel=1e-12)
+    assert forms.work(y) == pytest.approx(forms.work(x), rel=1e-12)
+
+
+def test_eigen_solution_matches_brute_force(forms):
+    xs = random_unit(len(forms.names), 200_000)
+    dx = np.abs(np.einsum("ki,ij,kj->k", xs, forms.D, xs))
+    w = np.einsum("ki,ij,kj->k", xs, forms.W, xs)
+    eta = 9 * forms.params.alpha * dx**2 / w
+    best_dx, best_eta = max_displacement(forms), max_efficiency(forms)
+    assert best_dx.norm == pytest.approx(1.0) and best_eta.norm == pytest.approx(1.0)
+    # The optimum is at least the best sample, and the samples come close to it.
+    assert abs(best_dx.delta_x_per_eps2) >= dx.max() * (1 - 1e-12)
+    assert abs(best_dx.delta_x_per_eps2) == pytest.approx(dx.max(), rel=2e-3)
+    assert best_eta.eta_per_eps2 >= eta.max() * (1 - 1e-12)
+    assert best_eta.eta_per_eps2 == pytest.approx(eta.max(), rel=2e-3)
+    z = min_zeta(forms)
+    assert z.zeta <= np.min(w / dx) * (1 + 1e-12)
+
+
+def test_optimum_beats_the_paper_and_random_forcings(forms):
+    v = forms.params.variant
+    paper = coefficients_of(table_forcing(v), v)
+    paper_unit = evaluate(forms, paper / np.linalg.norm(paper))
+    best_dx, best_eta = max_displacement(forms), max_efficiency(forms)
+    assert abs(best_dx.delta_x_per_eps2) >= abs(paper_unit.delta_x_per_eps2) * (1 - 1e-12)
+    assert best_eta.eta_per_eps2 >= paper_unit.eta_per_eps2 * (1 - 1e-12)
+    for x in random_unit(len(forms.names), 50, seed=7):
+        r = evaluate(forms, x)
+        assert abs(r.delta_x_per_eps2) <= abs(best_dx.delta_x_per_eps2) * (1 + 1e-12)
+        assert r.eta_per_eps2 <= best_eta.eta_per_eps2 * (1 + 1e-12)
+    if v == "two-muscle":
+        # The paper's in-phase forcing is far from optimal: at unit norm a quarter-period lag
+        # between the arms moves the swimmer almost four times as far.
+        assert abs(best_dx.delta_x_per_eps2) > 3 * abs(paper_unit.delta_x_per_eps2)
+    else:
+        # One muscle: every unit forcing is a time shift of the paper's a~ = 1.
+        assert best_dx.delta_x_per_eps2 == pytest.approx(paper_unit.delta_x_per_eps2, rel=1e-10)
+
+
+def _inside(x):
+    return np.all(np.abs(x).reshape(-1, 2).sum(axis=1) <= 1 + 1e-9)
+
+
+def test_constrained_optimum_beats_every_admissible_sample(forms):
+    n = len(forms.names)
+    rng = np.random.default_rng(11)
+    # Samples of the product of L1 balls: interior points and boundary points.
+    xs = rng.uniform(-1, 1, size=(100_000, n))
+    xs = xs.reshape(-1, n // 2, 2)
+    xs /= np.maximum(1.0, np.abs(xs).sum(axis=2, keepdims=True))
+    xs = xs.reshape(-1, n)
+    dx = np.abs(np.einsum("ki,ij,kj->k", xs, forms.D, xs))
+    eta = 9 * forms.params.alpha * dx**2 / np.einsum("ki,ij,kj->k", xs, forms.W, xs)
+    for objective, samples in (("delta_x", dx), ("eta", eta)):
+        opt = constrained_optimum(forms, objective)
+        assert _inside(opt.x)
+        value = abs(opt.delta_x_per_eps2) if objective == "delta_x" else opt.eta_per_eps2
+        assert value >= samples.max() * (1 - 1e-9)
+        v = forms.params.variant
+        paper = evaluate(forms, coefficients_of(table_forcing(v), v))
+        ref = abs(paper.delta_x_per_eps2) if objective == "delta_x" else paper.eta_per_eps2
+        assert value >= ref * (1 - 1e-12)
+
+
+def test_reduced_ode_confirms_the_unit_norm_optimum():
+    from mjswim.reduced import periodic_orbit
+
+    Q = quadratic_forms(table1())
+    paper = coefficients_of(table_forcing("two-muscle"), "two-muscle")
+    paper = paper / np.linalg.norm(paper)
+    best = max_displacement(Q).x
+    eps = 0.1
+    orb_p = periodic_orbit(table1(), forcing_of(paper, "two-muscle"), eps)
+    orb_b = periodic_orbit(table1(), forcing_of(best, "two-muscle"), eps)
+    assert abs(orb_b.delta_x) > 3 * abs(orb_p.delta_x)
+    assert orb_b.delta_x == pytest.approx(Q.delta_x(best) * eps**2, rel=0.05)
