@@ -102,7 +102,8 @@ def run(args) -> int:
         loop_error=res.loop_error, loop_error_raw=res.loop_error_raw,
         tension_error=res.tension_error, tension_error_raw=res.tension_error_raw,
         steps_per_second=res.steps_per_second, bare_steps_per_second=res.bare_steps_per_second,
-        native=res.native, integrator=res.integrator, start=res.start)
+        native=res.native, integrator=res.integrator, implicit_drag=res.implicit_drag,
+        start=res.start)
     if prescribed:
         out = {"variant": "prescribed", "omega": args.omega, "stroke": params.as_dict(), **extra,
                "V0_delta_x": res.V0_delta_x, "V_over_V0": res.delta_x / res.V0_delta_x}

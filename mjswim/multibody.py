@@ -114,6 +114,8 @@ class Stroke:
 class Swimmer:
     """A compiled MuJoCo swimmer and what the runner needs to read it.
 
+    ``drag`` is the Stokes drag 6 pi alpha of one sphere; ``implicit_drag * drag`` of it is joint
+    damping (0 when the drag is left explicit).
     ``sphere_qpos``/``sphere_dof``: addresses of x_1, x_2, x_3 (qpos is the x coordinate).
     ``ce_qpos[i]``: address of arm i's contractile-element joint (its value is the CE length),
     ``None`` for an arm without a muscle.  ``s0[i]``/``c0[i]``: rest lengths of arm i's series
@@ -129,6 +131,7 @@ class Swimmer:
     integrator: str
     alpha: float
     drag: float
+    implicit_drag: float
     params: Params | None
     forcing: Forcing | None
     eps: float
@@ -155,19 +158,27 @@ class Swimmer:
         return float(np.mean(qpos[list(self.sphere_qpos)]))
 
     def tensions(self, data: mujoco.MjData) -> np.ndarray:
-        """tau_1, tau_2: series-spring force of a muscle arm, H (L1 - lambda1) of the spring arm,
-        minus the servo force of a prescribed arm (positive = the arm pulls its spheres together).
+        """tau_1, tau_2 of the current state (see :meth:`tensions_of`)."""
+        return self.tensions_of(data.qpos[:, None], data.actuator_force[:, None])[:, 0]
+
+    def tensions_of(self, qpos: np.ndarray, actuator_force: np.ndarray) -> np.ndarray:
+        """tau_1, tau_2 (2, n) from qpos (nq, n) and actuator forces (nu, n).
+
+        Series-spring force ``K (s - s0)`` of a muscle arm, ``H (L1 - lambda1)`` of the spring
+        arm, minus the servo force of a prescribed arm (positive: the arm pulls its spheres
+        together, as the paper's T).
         """
-        L = self.arm_lengths(data.qpos)
-        tau = np.zeros(2)
+        x = qpos[list(self.sphere_qpos)]
+        L = np.array([x[1] - x[0], x[2] - x[1]])
+        tau = np.zeros_like(L)
         for i in range(2):
             if self.ce_qpos[i] is not None:
-                s = L[i] - data.qpos[self.ce_qpos[i]]
+                s = L[i] - qpos[self.ce_qpos[i]]
                 tau[i] = self.params.K[i] * (s - self.s0[i])
             elif self.variant == "muscle-spring":
                 tau[i] = self.params.H * (L[i] - self.params.lambda1)
             else:
-                tau[i] = -data.actuator_force[i]
+                tau[i] = -actuator_force[i]
         return tau
 
     def controls(self, t: float) -> np.ndarray:
@@ -208,6 +219,24 @@ def default_integrator(variant: str) -> str:
     return "discrete" if variant == "prescribed" else "implicitfast"
 
 
+def implicit_drag_factor(alpha: float, mobility: str, lengths: np.ndarray, margin: float = 1.5) -> float:
+    """Joint damping of the spheres, in units of 6 pi alpha, that keeps the explicit part stable.
+
+    The sphere joints carry ``kappa * 6 pi alpha`` as (implicit) damping and the force adds
+    ``-(R - kappa 6 pi alpha I) v`` explicitly, with the velocity of the start of the step.  As
+    m / dt -> 0 that lagged term is stable only if every eigenvalue r of R stays below
+    ``2 kappa 6 pi alpha`` (the step maps the velocity error e to ``(1 - r / (kappa b)) e``).
+    Close spheres make R large (r up to 9 * 6 pi alpha at contact), so kappa is
+    ``max(1, r_max / (margin * 6 pi alpha))`` over the arm lengths ``lengths`` (2, n) the run
+    will see: 1 for stokes, 1.33 on Table 1's orbit at eps = 0.7.
+    """
+    b = 6.0 * math.pi * alpha
+    lengths = np.atleast_2d(np.asarray(lengths, float))
+    r_max = max(float(np.linalg.eigvalsh(hydro.resistance_matrix(L1, L2, alpha, 1.0, mobility))[-1])
+                for L1, L2 in lengths.T)
+    return max(1.0, r_max / (margin * b))
+
+
 def _set_inertia(body, mass: float) -> None:
     body.mass = mass
     body.inertia = [mass * 1e-2] * 3  # irrelevant for slide joints, positive for the compiler
@@ -229,12 +258,14 @@ def _check_settings(stokes_number: float, timestep: float, mobility: str, integr
 def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
           mobility: str = "oseen", stokes_number: float = 1e-3, timestep: float = 2 * math.pi / 2000,
           ce_fraction: float = DEFAULT_CE_FRACTION, integrator: str | None = None,
-          native_drag: bool = True) -> Swimmer:
+          native_drag: bool = True, implicit_drag: float | None = None) -> Swimmer:
     """Compile the swimmer for ``params`` (a muscle variant) or a :class:`Stroke` (prescribed).
 
     ``eps`` scales the forcing (sigma = eps * sigma~).  ``native_drag``: the isolated-sphere drag
     is joint damping (implicit); with False it is left to the explicit force, for comparison.
-    ``integrator``: None picks :func:`default_integrator`.
+    ``integrator``: None picks :func:`default_integrator`.  ``implicit_drag``: the joint damping
+    of a sphere in units of its Stokes drag 6 pi alpha (see :func:`implicit_drag_factor`; None:
+    from the rest geometry).
     """
     if integrator is None:
         integrator = default_integrator("prescribed" if isinstance(params, Stroke) else params.variant)
@@ -255,6 +286,12 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
     spec.option.timestep = timestep
     spec.option.integrator = INTEGRATORS[integrator]
     drag = 6.0 * math.pi * alpha
+    if implicit_drag is None:
+        implicit_drag = implicit_drag_factor(alpha, mobility, np.array(lambdas)[:, None])
+    if not (math.isfinite(implicit_drag) and implicit_drag >= 1.0):
+        raise ParameterError(f"implicit_drag={implicit_drag!r} must be >= 1 (joint damping in units "
+                             "of the Stokes drag 6 pi alpha)")
+    b_joint = implicit_drag * drag if native_drag else 0.0
     m_sphere = stokes_number * drag
     x0 = np.array([0.0, lambdas[0], 1.0])
     x0 -= x0.mean()
@@ -262,7 +299,7 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
         body, joint = spec.body(f"sphere{i + 1}"), spec.joint(f"x{i + 1}")
         body.pos = [x0[i], 0.0, 0.0]
         joint.ref = x0[i]
-        joint.damping = [drag if native_drag else 0.0, 0.0, 0.0]
+        joint.damping = [b_joint, 0.0, 0.0]
         _set_inertia(body, m_sphere)
         spec.geom(f"sphere{i + 1}").size = [alpha, 0.0, 0.0]
 
@@ -337,7 +374,7 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
     ctrl = [LAYOUT_VERSION, omega, float(J), float(len(rows))] + [float(v) for r in rows for v in r]
     nodes = [(ce_qpos[i], i) for i in range(2) if ce_qpos[i] is not None]
     hyd = [LAYOUT_VERSION, alpha, 1.0, float(MOBILITY_CODES[mobility]),
-           drag if native_drag else 0.0, *map(float, sphere_qpos), *map(float, sphere_dof),
+           b_joint, *map(float, sphere_qpos), *map(float, sphere_dof),
            float(len(nodes))] + [float(v) for n in nodes for v in n]
     # Written into the spec and compiled again, so that the model (and spec.to_xml()) is
     # self-contained: the addresses come from the first compile and do not change.
@@ -350,6 +387,7 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
     ctrl_rows = np.array([r + [0.0] * (width - len(r)) for r in rows], float).reshape(len(rows), width)
     return Swimmer(model=model, variant=variant, mobility=mobility, stokes_number=float(stokes_number),
                    timestep=float(timestep), integrator=integrator, alpha=float(alpha), drag=drag,
+                   implicit_drag=float(implicit_drag) if native_drag else 0.0,
                    params=None if stroke else params, forcing=forcing, eps=float(eps), stroke=stroke,
                    ce_fraction=float(ce_fraction), sphere_qpos=sphere_qpos, sphere_dof=sphere_dof,
                    ce_qpos=tuple(ce_qpos), ce_dof=tuple(ce_dof), s0=tuple(s0), c0=tuple(c0),

@@ -44,16 +44,17 @@ class DivergenceError(SimulationError):
     """The state became non-finite or MuJoCo reported a bad acceleration."""
 
 
-_CODES = {1: "non-finite state", 2: "sphere overlap", 3: "mobility not positive definite",
-          4: "contractile element length <= 0", 5: "series spring length <= 0"}
-
-
 def _raise_for(sw: Swimmer, code: int, t: float, arm: int, value: float):
     where = f"at t* = {t:.6g} (period {t / PERIOD:.3f})"
     if code == 1:
         raise DivergenceError(
             f"the state became non-finite {where}: the integration diverged; use a smaller --dt "
             "or a larger --stokes-number")
+    if code == 6:
+        raise DivergenceError(
+            f"a sphere moved more than its radius in one step {where} (velocity {value:.3g}, "
+            f"dt = {sw.timestep:.3g}): the integration is unstable; use a smaller --dt or a larger "
+            "--stokes-number")
     if code == 2:
         raise hydro.HydroError(
             f"spheres overlap {where}: arm {arm + 1} has length {value:.6g} < 2a = {2 * sw.alpha:.6g}. "
@@ -79,6 +80,10 @@ def check_state(sw: Swimmer, data: mujoco.MjData) -> None:
     q, v = data.qpos, data.qvel
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
         _raise_for(sw, 1, data.time, -1, math.nan)
+    vs = v[list(sw.sphere_dof)]
+    for i in range(3):
+        if abs(vs[i]) * sw.timestep > sw.alpha:
+            _raise_for(sw, 6, data.time, -1, vs[i])
     L = sw.arm_lengths(q)
     for i in range(2):
         if L[i] < 2.0 * sw.alpha:
@@ -92,11 +97,15 @@ def check_state(sw: Swimmer, data: mujoco.MjData) -> None:
                 _raise_for(sw, 5, data.time, i, L[i] - c)
 
 
+_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                 mujoco.mjtWarning.mjWARN_BADQACC)
+
+
 def _check_chunk(sw: Swimmer, data: mujoco.MjData) -> None:
     code = int(data.userdata[0])
     if code:
         _raise_for(sw, code, float(data.userdata[1]), int(data.userdata[2]), float(data.userdata[3]))
-    if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+    if any(data.warning[w].number > 0 for w in _BAD_WARNINGS):
         _raise_for(sw, 1, data.time, -1, math.nan)
     if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
         _raise_for(sw, 1, data.time, -1, math.nan)
@@ -229,43 +238,44 @@ def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_
     check_state(sw, d)
 
     nsamp = periods * samples_per_period + 1
-    t = np.empty(nsamp)
-    X = np.empty((3, nsamp))
-    tau = np.empty((2, nsamp))
-    chunks = _chunks(n, samples_per_period)
-    sq = list(sw.sphere_qpos)
-
-    def record(k, step):
-        t[k] = step * sw.timestep
-        X[:, k] = d.qpos[sq]
-        tau[:, k] = sw.tensions(d)
-
-    record(0, 0)
+    Q = np.empty((nsamp, m.nq))
+    F = np.empty((nsamp, m.nu))
+    steps_at = np.empty(nsamp, dtype=np.int64)
+    chunks = [int(c) for c in _chunks(n, samples_per_period)]
+    # Only copies per chunk; positions and tensions are computed from them afterwards, so the
+    # Python work per chunk stays small next to the chunk's mj_step calls.
+    Q[0], F[0], steps_at[0] = d.qpos, d.actuator_force, 0
     step = 0
     k = 1
+    warns = [d.warning[w] for w in _BAD_WARNINGS]
     wall0 = time.perf_counter()
     if use_native:
         with native.callbacks():
             for _ in range(periods):
                 for c in chunks:
-                    mujoco.mj_step(m, d, nstep=int(c))
-                    step += int(c)
-                    _check_chunk(sw, d)
-                    record(k, step)
+                    mujoco.mj_step(m, d, nstep=c)
+                    step += c
+                    if d.userdata[0] or warns[0].number or warns[1].number or warns[2].number:
+                        _check_chunk(sw, d)
+                    Q[k], F[k], steps_at[k] = d.qpos, d.actuator_force, step
                     k += 1
     else:
         for _ in range(periods):
             for c in chunks:
-                for _ in range(int(c)):
+                for _ in range(c):
                     check_state(sw, d)
                     d.ctrl[:] = sw.controls(d.time)
                     d.qfrc_applied[:] = multibody.interaction_force(sw, d.qpos, d.qvel)
                     mujoco.mj_step(m, d)
-                step += int(c)
+                step += c
                 _check_chunk(sw, d)
-                record(k, step)
+                Q[k], F[k], steps_at[k] = d.qpos, d.actuator_force, step
                 k += 1
     wall = time.perf_counter() - wall0
+    _check_chunk(sw, d)
+    t = steps_at * sw.timestep
+    X = Q[:, list(sw.sphere_qpos)].T
+    tau = sw.tensions_of(Q.T, F.T)
     xi = X.mean(axis=0)
     Lam = np.array([X[1] - X[0], X[2] - X[1]])
     last = slice(nsamp - samples_per_period - 1, nsamp)
@@ -353,6 +363,7 @@ class Result:
     periods: int
     extrapolation: str
     integrator: str
+    implicit_drag: float
     stokes_number: float
     timestep: float
     steps: int
@@ -404,14 +415,15 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
              timestep: float = PERIOD / 2000, extrapolation: str = "joint", levels: int = 3,
              start: str = "orbit", ce_fraction: float = multibody.DEFAULT_CE_FRACTION,
              integrator: str | None = None, use_native: bool | None = None,
-             samples_per_period: int = 100, orbit=None) -> Result:
+             samples_per_period: int = 100, orbit=None, implicit_drag: float | None = None) -> Result:
     """Run the MuJoCo swimmer at ``levels`` Stokes numbers and extrapolate to St -> 0.
 
     ``extrapolation``: ``"joint"`` halves St and dt together (the leading errors are first order
     in both, so one Richardson step removes both; this is the default), ``"st"`` halves St at
     fixed dt (converges to the overdamped limit of the fixed-dt scheme), ``"none"`` one run.
     The reduced model's orbit (same mobility) gives the start (``start="orbit"``) and the
-    reference.
+    reference, and the arm lengths over which :func:`multibody.implicit_drag_factor` sizes the
+    implicit part of the drag (unless ``implicit_drag`` is given).
     """
     if extrapolation not in EXTRAPOLATIONS:
         raise ParameterError(f"extrapolation={extrapolation!r}: choose one of {', '.join(EXTRAPOLATIONS)}")
@@ -431,13 +443,20 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
             from .reduced import periodic_orbit
             orbit = periodic_orbit(params, forcing, eps, mobility)
         ref = orbit.delta_x_oseen
+    if implicit_drag is None:
+        if prescribed:
+            lengths = params.lengths(np.linspace(0.0, PERIOD, 65))
+        else:
+            lengths = np.concatenate([orbit.Lambda, np.array(params.lambdas)[:, None]], axis=1)
+        implicit_drag = multibody.implicit_drag_factor(params.alpha, mobility, lengths)
 
     runs, sws = [], []
     for k in range(levels):
         St = stokes_number / 2**k
         dt = dt0 / 2**k if extrapolation == "joint" else dt0
         sw = multibody.build(params, forcing, eps, mobility=mobility, stokes_number=St, timestep=dt,
-                             ce_fraction=ce_fraction, integrator=integrator)
+                             ce_fraction=ce_fraction, integrator=integrator,
+                             implicit_drag=implicit_drag)
         runs.append(run(sw, periods, start=start, orbit=orbit,
                         samples_per_period=samples_per_period, use_native=use_native))
         sws.append(sw)
@@ -471,6 +490,7 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
     return Result(
         variant=sws[0].variant, mobility=mobility, eps=float(eps), periods=int(periods),
         extrapolation=extrapolation if levels > 1 else "none", integrator=sws[0].integrator,
+        implicit_drag=float(implicit_drag),
         stokes_number=float(stokes_number),
         timestep=dt0, steps=steps, delta_x=float(dx), delta_x_raw=r0.delta_x,
         delta_x_error=float(dx_err), observed_order=order, loop_error=loop_err(Lam),

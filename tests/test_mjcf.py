@@ -47,13 +47,14 @@ def test_mjcf_compiles_as_shipped_with_named_elements_and_camera(name):
 def test_mjspec_applies_the_parameters_of_table1():
     p = table1()
     St, dt = 2e-3, 2 * math.pi / 1000
-    sw = multibody.build(p, table_forcing(p.variant), 0.7, stokes_number=St, timestep=dt)
+    sw = multibody.build(p, table_forcing(p.variant), 0.7, stokes_number=St, timestep=dt,
+                         implicit_drag=1.25)
     m = sw.model
     drag = 6 * math.pi * p.alpha
     B = p.K[0] / p.Js[0]
     assert m.opt.timestep == dt and m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     for i in (1, 2, 3):
-        assert m.dof_damping[m.joint(f"x{i}").dofadr[0]] == pytest.approx(drag)
+        assert m.dof_damping[m.joint(f"x{i}").dofadr[0]] == pytest.approx(1.25 * drag)
         assert m.body(f"sphere{i}").mass[0] == pytest.approx(St * drag)
         assert m.geom(f"sphere{i}").size[0] == pytest.approx(p.alpha)
     for i in (1, 2):
@@ -68,6 +69,7 @@ def test_mjspec_applies_the_parameters_of_table1():
     # The model carries its own force-law description for the native callback.
     h = m.numeric("mjswim_hydro").data
     assert h[0] == 1 and h[1] == p.alpha and h[3] == multibody.MOBILITY_CODES["oseen"]
+    assert h[4] == pytest.approx(1.25 * drag)  # the part the native force must not add again
 
 
 def test_muscle_spring_uses_H_on_arm1():

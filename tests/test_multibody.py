@@ -55,7 +55,7 @@ def test_native_force_matches_python_force(mobility):
         x = d.qpos[list(sw.sphere_qpos)]
         R = hydro.resistance_matrix(x[1] - x[0], x[2] - x[1], p.alpha, 1.0, mobility)
         v = d.qvel[list(sw.sphere_dof)]
-        total = -sw.drag * v + d.qfrc_passive[list(sw.sphere_dof)]
+        total = -sw.implicit_drag * sw.drag * v + d.qfrc_passive[list(sw.sphere_dof)]
         np.testing.assert_allclose(total, -R @ v, rtol=1e-12, atol=1e-12)
         assert np.any(base)  # the springs and dashpots are there too
 
@@ -140,6 +140,21 @@ def test_large_timestep_is_stable_with_tiny_mass(orbits):
     assert abs(r.delta_x / orbit.delta_x_oseen - 1) < 0.1
 
 
+def test_close_spheres_need_more_implicit_drag():
+    """alpha = 0.2: R reaches 3.5 x 6 pi alpha, the lagged interaction with kappa = 1 is unstable
+    at St << dt and stops with a divergence error; the automatic kappa runs and agrees."""
+    p = Params(variant="two-muscle", Js=4.0, Jp=3.0, K=2.0, alpha=0.2, lambda1=0.5)
+    f = table_forcing("two-muscle")
+    orbit = periodic_orbit(p, f, 0.3)
+    kw = dict(stokes_number=1e-4, timestep=2 * math.pi / 500)
+    with pytest.raises(simulate.DivergenceError, match="unstable"):
+        simulate.run(multibody.build(p, f, 0.3, implicit_drag=1.0, **kw), 2, orbit=orbit)
+    kappa = multibody.implicit_drag_factor(p.alpha, "oseen", orbit.Lambda)
+    assert kappa > 2
+    r = simulate.run(multibody.build(p, f, 0.3, implicit_drag=kappa, **kw), 3, orbit=orbit)
+    assert abs(r.delta_x / orbit.delta_x_oseen - 1) < 0.05
+
+
 def test_richardson_on_known_series():
     h = np.array([1.0, 0.5, 0.25])
     value, err, order = simulate.richardson(3.0 + 2.0 * h + 0.1 * h**2)
@@ -221,8 +236,9 @@ def test_explicit_drag_at_tiny_mass_diverges_with_an_error(orbits):
     """Without the implicit joint damping the drag is explicit and m/(6 pi a) << dt blows up."""
     p, f, orbit = orbits("two-muscle")
     sw = multibody.build(p, f, 0.7, stokes_number=1e-4, timestep=2 * math.pi / 200, native_drag=False)
-    with pytest.raises((simulate.SimulationError, hydro.HydroError)):
-        simulate.run(sw, 1, orbit=orbit, use_native=False)
+    for use_native in ([True, False] if native.available() else [False]):
+        with pytest.raises(simulate.DivergenceError, match="unstable"):
+            simulate.run(sw, 1, orbit=orbit, use_native=use_native)
 
 
 def test_bad_settings_are_rejected_with_advice():

@@ -24,7 +24,8 @@
  *   then for each actuator: actuator id, c0, a_1, b_1, ..., a_J, b_J
  * userdata [0..3] (written, never read, by the callbacks; 0 = no error):
  *   [0] error code (1 non-finite state, 2 sphere overlap or disorder, 3 mobility not positive
- *       definite, 4 contractile element length <= 0, 5 series spring length <= 0)
+ *       definite, 4 contractile element length <= 0, 5 series spring length <= 0, 6 a sphere
+ *       moves more than its radius in one step)
  *   [1] time of the first error   [2] arm (0 or 1) or -1   [3] offending value
  */
 #include <math.h>
@@ -68,12 +69,19 @@ MJAPI void mjswim_passive(const mjModel *m, mjData *d) {
   if (!h || size < 12 || h[0] != 1.0) return;
   const mjtNum a = h[1], mu = h[2], b0 = h[4];
   const int model = (int)h[3];
+  for (int i = 0; i < m->nq; i++)
+    if (!isfinite(d->qpos[i])) { flag(m, d, 1, -1, d->qpos[i]); return; }
+  for (int i = 0; i < m->nv; i++)
+    if (!isfinite(d->qvel[i])) { flag(m, d, 1, -1, d->qvel[i]); return; }
   mjtNum x[3], v[3];
   for (int i = 0; i < 3; i++) {
     x[i] = d->qpos[(int)h[5 + i]];
     v[i] = d->qvel[(int)h[8 + i]];
-    if (!isfinite(x[i]) || !isfinite(v[i])) { flag(m, d, 1, -1, x[i]); return; }
   }
+  /* A sphere that moves more than its radius in one step is a numerical instability, not
+   * physics (swimming speeds are far below a / dt): report it before it shows as an overlap. */
+  for (int i = 0; i < 3; i++)
+    if (fabs(v[i]) * m->opt.timestep > a) { flag(m, d, 6, -1, v[i]); return; }
   const mjtNum L1 = x[1] - x[0], L2 = x[2] - x[1];
   if (L1 < 2.0 * a) { flag(m, d, 2, 0, L1); return; }
   if (L2 < 2.0 * a) { flag(m, d, 2, 1, L2); return; }
