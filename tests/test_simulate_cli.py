@@ -66,3 +66,17 @@ def test_errors_exit_2_with_advice():
     r = run("--eps", "0.7", "--periods", "2", "--ce-fraction", "0.45")
     assert r.returncode == 2 and "contractile element of arm 1" in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_without_a_c_compiler_falls_back_to_python_with_a_warning(tmp_path):
+    import os
+    env = dict(os.environ, CC=str(tmp_path / "no-such-cc"), MJSWIM_CACHE=str(tmp_path / "cache"))
+    args = ["--eps", "0.7", "--periods", "1", "--dt", "0.05", "--levels", "2", "--json"]
+    r = subprocess.run([SCRIPT, "simulate", *args], capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "native hydrodynamic callback unavailable" in r.stderr
+    slow = json.loads(r.stdout)
+    assert slow["native"] is False
+    fast = json.loads(run(*args).stdout)
+    assert fast["native"] is True
+    assert slow["delta_x"] == pytest.approx(fast["delta_x"], rel=1e-9, abs=1e-15)
