@@ -54,7 +54,9 @@ EXTRAS = {
     "theory": ("delta_x_oseen", "eta_oseen", "max_re_eigenvalue"),
     # ode: the steady orbit; max_floquet = max |Floquet multiplier| (< 1: stable),
     # min_arm = shortest arm length over the orbit (spheres touch at 2 alpha).
-    "ode": ("delta_x_oseen", "eta_oseen", "max_floquet", "min_arm", "newton_iterations"),
+    # continued = 1: Newton from rest failed and the orbit was reached by continuation in eps.
+    "ode": ("delta_x_oseen", "eta_oseen", "max_floquet", "min_arm", "newton_iterations",
+            "continued"),
     # mujoco: delta_x is the centroid displacement extrapolated to St -> 0 (compare with the
     # ode route's delta_x_oseen); work is not measured by the MuJoCo runner (NaN).
     "mujoco": ("delta_x_error", "delta_x_raw", "reference_delta_x", "relative_error",
@@ -273,11 +275,12 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict
     if sweep.route == "ode":
         from .reduced import periodic_orbit
 
-        orb = periodic_orbit(params, forcing, eps, sweep.mobility, **sweep.options)
+        orb, continued = _orbit(params, forcing, eps, sweep.mobility, sweep.options)
         return {"delta_x": orb.delta_x, "work": orb.work, "zeta": orb.zeta, "eta": orb.eta,
                 "delta_x_oseen": orb.delta_x_oseen, "eta_oseen": orb.eta_oseen,
                 "max_floquet": float(np.max(np.abs(orb.floquet_multipliers))),
-                "min_arm": float(orb.Lambda.min()), "newton_iterations": orb.newton_iterations}
+                "min_arm": float(orb.Lambda.min()), "newton_iterations": orb.newton_iterations,
+                "continued": float(continued)}
     from .simulate import simulate
 
     res = simulate(params, forcing, eps, mobility=sweep.mobility, **sweep.options)
@@ -285,6 +288,27 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict
             "delta_x_error": res.delta_x_error, "delta_x_raw": res.delta_x_raw,
             "reference_delta_x": res.reference_delta_x, "relative_error": res.relative_error,
             "loop_error": res.loop_error, "steps": res.steps}
+
+
+def _orbit(params, forcing, eps, mobility, options, steps: int = 7):
+    """The orbit from rest; if Newton fails from there (near a collision an iterate can stray
+    into one although the orbit exists), continue in eps through eps (1 - 2^-k), k < steps,
+    steps that shrink as the orbit nears the collision, then eps."""
+    from .hydro import HydroError
+    from .reduced import OrbitError, periodic_orbit
+
+    try:
+        return periodic_orbit(params, forcing, eps, mobility, **options), False
+    except (HydroError, OrbitError) as err:
+        first = err
+    y0 = None
+    try:
+        for e in [eps * (1 - 0.5**k) for k in range(1, steps)] + [eps]:
+            orb = periodic_orbit(params, forcing, float(e), mobility, y0=y0, **options)
+            y0 = orb.y0
+    except (HydroError, OrbitError):
+        raise first from None
+    return orb, True
 
 
 def _clean_message(err: BaseException) -> str:
