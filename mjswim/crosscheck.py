@@ -42,7 +42,7 @@ class Settings:
     timestep: float = 2 * math.pi / 2000
     levels: int = 3
     omega_curve: tuple = tuple(np.geomspace(0.1, 10.0, 25))
-    omega_mujoco: tuple = (0.3, 1.0, 3.0)
+    omega_mujoco: tuple = (0.3, 0.6, 1.0, 3.0)
     loop_mujoco: bool = True
     relax_periods: int = 8
 
@@ -127,14 +127,60 @@ def _row(dx, W, alpha):
     return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx), "eta": efficiency(alpha, dx, W)}
 
 
-def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Settings,
-                    progress=lambda s: None) -> SwimmerComparison:
-    """The three routes on one swimmer, the error budget and the agreement measures."""
-    from .reduced import integrate, periodic_orbit
-    from .simulate import simulate as _simulate
+def safe_ce_fraction(params: Params, orbit, margin: float = 0.5) -> float:
+    """A rest-length split (CE share of each muscle arm) that keeps every element positive.
 
-    def simulate(*a, **k):
-        return _simulate(*a, samples_per_period=SAMPLES, **k)
+    The split between the series spring and the contractile element does not enter the
+    dynamics (only the arm length and the tension do), but the MuJoCo model's internal node
+    must stay between its spheres.  On the orbit the series spring has length
+    ``s0 + tau/K`` and the CE ``L - s0 - tau/K``; this returns the middle of the feasible
+    range of ``ce_fraction = 1 - s0/lambda`` over both muscle arms, or raises if it is empty.
+    """
+    lo, hi = 0.0, 1.0
+    for i in params.muscle_arms:
+        stretch = orbit.tau[i] / params.K[i]
+        s0_min = max(0.0, -float(np.min(stretch)))
+        s0_max = float(np.min(orbit.Lambda[i] - stretch))
+        lam = params.lambdas[i]
+        lo, hi = max(lo, 1.0 - s0_max / lam), min(hi, 1.0 - s0_min / lam)
+    if not lo < hi:
+        from .simulate import SimulationError
+        raise SimulationError("no split of the muscle arms' rest length keeps both the series "
+                              "spring and the contractile element positive on this orbit: the "
+                              "arm shortens more than its series spring can give; reduce eps")
+    return lo + margin * (hi - lo)
+
+
+def _realisable(params: Params, orbit) -> bool:
+    """Whether some rest-length split keeps every muscle element at positive length."""
+    from .simulate import SimulationError
+    try:
+        safe_ce_fraction(params, orbit)
+    except SimulationError:
+        return False
+    return True
+
+
+def _simulate(params, forcing, eps, settings: Settings, **kw):
+    """A MuJoCo result at the settings' St, dt, periods and levels (keywords override)."""
+    from .simulate import simulate
+
+    args = dict(periods=settings.periods, stokes_number=settings.stokes_number,
+                timestep=settings.timestep, levels=settings.levels, samples_per_period=SAMPLES)
+    args.update(kw)
+    if args.get("orbit") is not None:
+        args.setdefault("ce_fraction", safe_ce_fraction(params, args["orbit"]))
+    return simulate(params, forcing, eps, **args)
+
+
+def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Settings,
+                      progress=lambda s: None) -> tuple[SwimmerComparison, object, object]:
+    """The metrics of every route, the error budget and MuJoCo's agreement with the ODE.
+
+    Returns the comparison (figure data still empty), the reduced model's orbit and the MuJoCo
+    result at ``eps`` so that the figures can reuse them.
+    """
+    from .reduced import periodic_orbit
     from .theory import leading_order
 
     v = params.variant
@@ -150,35 +196,31 @@ def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Sett
         "reduced ODE (exact Oseen mean)": _row(orb.delta_x_oseen, orb.work, params.alpha),
     }
     progress(f"{v}: MuJoCo, {settings.levels} levels of St and dt, {settings.periods} periods")
-    mj = simulate(params, forcing, eps, periods=settings.periods, stokes_number=settings.stokes_number,
-                  timestep=settings.timestep, levels=settings.levels, orbit=orb)
+    mj = _simulate(params, forcing, eps, settings, orbit=orb)
     routes["MuJoCo (St, dt -> 0)"] = mujoco_metrics(mj, params, forcing, eps)
     routes["MuJoCo raw (St, dt)"] = _row(mj.delta_x_raw, routes["MuJoCo (St, dt -> 0)"]["work"], params.alpha)
     progress(f"{v}: MuJoCo at St/2 and at dt/2 (inertia and time step apart)")
-    one = dict(periods=settings.periods, extrapolation="none", orbit=orb)
-    half_st = simulate(params, forcing, eps, stokes_number=settings.stokes_number / 2,
-                       timestep=settings.timestep, **one)
-    half_dt = simulate(params, forcing, eps, stokes_number=settings.stokes_number,
-                       timestep=settings.timestep / 2, **one)
+    half_st = _simulate(params, forcing, eps, settings, extrapolation="none", orbit=orb,
+                        stokes_number=settings.stokes_number / 2)
+    half_dt = _simulate(params, forcing, eps, settings, extrapolation="none", orbit=orb,
+                        timestep=settings.timestep / 2)
     raw = mj.delta_x_raw
     ref = orb.delta_x_oseen
-    budget = [
+    chain = [
         ("small-eps expansion (ODE - leading order, paper's velocity)", orb.delta_x - lo["delta_x"]),
         ("paper's small-alpha velocity formula (exact mean - eq. ODEsystem3)", orb.delta_x_oseen - orb.delta_x),
         ("integration residual (MuJoCo at St, dt -> 0 - reduced ODE)", mj.delta_x - ref),
         ("inertia and time step together (MuJoCo raw - extrapolated)", raw - mj.delta_x),
+        ("total (MuJoCo raw - leading order)", raw - lo["delta_x"]),
     ]
-    total = raw - lo["delta_x"]
-    apart = [
+    beside = [
         ("inertia alone, first order: 2 (D(St) - D(St/2))", 2 * (raw - half_st.delta_x_raw)),
         ("time step alone, first order: 2 (D(dt) - D(dt/2))", 2 * (raw - half_dt.delta_x_raw)),
         ("mobility model (RPY - Oseen, reduced ODE, exact mean)", orb_rpy.delta_x_oseen - ref),
     ]
     scale = abs(lo["delta_x"])
-    rows = [{"source": s, "delta_x": d, "relative": d / scale, "in_chain": True} for s, d in budget]
-    rows.append({"source": "total (MuJoCo raw - leading order)", "delta_x": total,
-                 "relative": total / scale, "in_chain": True})
-    rows += [{"source": s, "delta_x": d, "relative": d / scale, "in_chain": False} for s, d in apart]
+    budget = ([{"source": s, "delta_x": d, "relative": d / scale, "in_chain": True} for s, d in chain]
+              + [{"source": s, "delta_x": d, "relative": d / scale, "in_chain": False} for s, d in beside])
     agreement = {"delta_x_relative": (mj.delta_x - ref) / abs(ref),
                  "delta_x_error_estimate": mj.delta_x_error,
                  "loop_error": mj.loop_error, "tension_error": mj.tension_error,
@@ -190,62 +232,99 @@ def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Sett
                    "extrapolation": mj.extrapolation, "delta_x_error": mj.delta_x_error,
                    "steps_per_second": mj.steps_per_second,
                    "bare_steps_per_second": mj.bare_steps_per_second, "native": mj.native}
-
     comp = SwimmerComparison(variant=v, params=params, forcing=forcing, eps=eps, routes=routes,
-                             budget=rows, agreement=agreement, mujoco=mujoco_info)
+                             budget=budget, agreement=agreement, mujoco=mujoco_info)
+    return comp, orb, mj
 
-    # --- figure data: loops ------------------------------------------------------------------
-    t = orb.t
-    for e in LOOP_EPS[v]:
-        progress(f"{v}: shape loop at eps = {e}")
-        o = orb if e == eps else periodic_orbit(params, forcing, e)
-        entry = {"t": t, "ode": o.Lambda, "leading_order": th.loop(e, t)}
-        if settings.loop_mujoco or e == eps:
-            r = mj if e == eps else simulate(params, forcing, e, periods=settings.periods,
-                                             stokes_number=settings.stokes_number,
-                                             timestep=settings.timestep, levels=settings.levels, orbit=o)
-            entry["mujoco"] = r.Lambda[:, last_period(r)]
-        comp.loops[e] = entry
 
-    # --- figure data: xi(t), tau(t) from rest ------------------------------------------------
-    progress(f"{v}: relaxation from rest, {settings.relax_periods} periods")
-    traj = integrate(params, forcing, eps, settings.relax_periods, samples_per_period=100)
-    rest = simulate(params, forcing, eps, periods=settings.relax_periods, start="rest",
-                    stokes_number=settings.stokes_number, timestep=settings.timestep,
-                    extrapolation="none")
-    comp.time_series = {"ode": {"t": traj.t, "xi": traj.xi, "xi_oseen": traj.xi_oseen, "tau": traj.tau},
-                        "mujoco": {"t": rest.t, "xi": rest.xi - rest.xi[0], "tau": rest.tau},
-                        "leading_order_tau": {"t": traj.t, "tau": th.tensions(eps, traj.t)}}
+def loop_data(params: Params, forcing: Forcing, settings: Settings, progress=lambda s: None,
+              known: dict | None = None) -> dict:
+    """Shape loops at the paper's eps values: ODE, leading order, MuJoCo (figs. loops_comparison).
 
-    # --- figure data: frequency dependence ---------------------------------------------------
+    ``known``: ``{eps: (orbit, mujoco result)}`` already computed.  MuJoCo runs at every eps
+    unless ``settings.loop_mujoco`` is off (then only where known).
+    """
+    from .reduced import periodic_orbit
+    from .theory import leading_order
+
+    th = leading_order(params, forcing)
+    known = known or {}
+    out = {}
+    for e in LOOP_EPS[params.variant]:
+        progress(f"{params.variant}: shape loop at eps = {e}")
+        orb, mj = known.get(e, (None, None))
+        orb = orb or periodic_orbit(params, forcing, e)
+        entry = {"t": orb.t, "ode": orb.Lambda, "leading_order": th.loop(e, orb.t)}
+        if mj is None and settings.loop_mujoco:
+            mj = _simulate(params, forcing, e, settings, orbit=orb)
+        if mj is not None:
+            entry["mujoco"] = mj.Lambda[:, last_period(mj)]
+        out[e] = entry
+    return out
+
+
+def time_series_data(params: Params, forcing: Forcing, eps: float, settings: Settings,
+                     progress=lambda s: None) -> dict:
+    """xi(t) and tau(t) from rest: ODE, MuJoCo, leading-order tensions (figs. displacement, tensions)."""
+    from .reduced import integrate
+    from .theory import leading_order
+
+    progress(f"{params.variant}: relaxation from rest, {settings.relax_periods} periods")
+    traj = integrate(params, forcing, eps, settings.relax_periods, samples_per_period=SAMPLES)
+    rest = _simulate(params, forcing, eps, settings, periods=settings.relax_periods, start="rest",
+                     extrapolation="none")
+    th = leading_order(params, forcing)
+    return {"ode": {"t": traj.t, "xi": traj.xi, "xi_oseen": traj.xi_oseen, "tau": traj.tau},
+            "mujoco": {"t": rest.t, "xi": rest.xi - rest.xi[0], "tau": rest.tau},
+            "leading_order_tau": {"t": traj.t, "tau": th.tensions(eps, traj.t)}}
+
+
+def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Settings,
+                   progress=lambda s: None) -> dict:
+    """delta_x, W, zeta, eta against omega, optimal frequencies (figs. optimality1-3)."""
     from .optimize import optimal_frequencies, orbit_metrics, theory_metrics
-    omegas = np.asarray(settings.omega_curve)
+    from .reduced import periodic_orbit
+
+    v = params.variant
+    # the curves pass through the MuJoCo frequencies so the points can be read against them
+    omegas = np.unique(np.concatenate([settings.omega_curve, settings.omega_mujoco]))
     progress(f"{v}: delta_x, zeta, eta against omega ({len(omegas)} orbits)")
     lo_at, ode_at = theory_metrics(params, forcing, eps), orbit_metrics(params, forcing, eps)
     curve_lo = [lo_at(w) for w in omegas]
-    curve_ode, curve_ode_oseen = [], []
+    curve_ode, curve_ode_oseen, realisable = [], [], []
     for w in omegas:
-        o = periodic_orbit(params.at_frequency(w), forcing, eps)
+        p_w = params.at_frequency(w)
+        o = periodic_orbit(p_w, forcing, eps)
         curve_ode.append(_row(o.delta_x, o.work, params.alpha))
         curve_ode_oseen.append(_row(o.delta_x_oseen, o.work, params.alpha))
+        realisable.append(_realisable(p_w, o))
     best_lo = optimal_frequencies(lo_at, (omegas[0], omegas[-1]), grid=15)
     best_ode = optimal_frequencies(ode_at, (omegas[0], omegas[-1]), grid=5 if settings.quick else 9,
                                    xtol=1e-2 if settings.quick else 1e-3)
-    points = []
+    points, skipped = [], []
     for w in settings.omega_mujoco:
-        progress(f"{v}: MuJoCo at omega = {w}")
         p_w = params.at_frequency(w)
         o_w = periodic_orbit(p_w, forcing, eps)
-        r = simulate(p_w, forcing, eps, periods=settings.periods, stokes_number=settings.stokes_number,
-                     timestep=settings.timestep, levels=settings.levels, orbit=o_w)
-        m = mujoco_metrics(r, p_w, forcing, eps)
+        if not _realisable(p_w, o_w):
+            progress(f"{v}: no MuJoCo point at omega = {w}: no positive element lengths at eps = {eps}")
+            skipped.append(w)
+            continue
+        progress(f"{v}: MuJoCo at omega = {w}")
+        m = mujoco_metrics(_simulate(p_w, forcing, eps, settings, orbit=o_w), p_w, forcing, eps)
         points.append({"omega": w, **m, "delta_x_ode_oseen": o_w.delta_x_oseen})
-    comp.frequency = {
-        "omega": omegas, "leading_order": curve_lo, "ode": curve_ode, "ode_oseen": curve_ode_oseen,
-        "mujoco": points,
-        "optimum_leading_order": {k: o.omega for k, o in best_lo.items()},
-        "optimum_ode": {k: o.omega for k, o in best_ode.items()},
-    }
+    return {"omega": omegas, "leading_order": curve_lo, "ode": curve_ode, "ode_oseen": curve_ode_oseen,
+            "realisable": realisable, "mujoco": points, "mujoco_skipped": skipped,
+            "optimum_leading_order": {k: o.omega for k, o in best_lo.items()},
+            "optimum_ode": {k: o.omega for k, o in best_ode.items()}}
+
+
+def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Settings,
+                    progress=lambda s: None) -> SwimmerComparison:
+    """The three routes on one swimmer: metrics, error budget, agreement and all figure data."""
+    comp, orb, mj = routes_and_budget(params, forcing, eps, settings, progress)
+    comp.loops = loop_data(params, forcing, settings, progress, known={eps: (orb, mj)})
+    comp.time_series = time_series_data(params, forcing, eps, settings, progress)
+    comp.frequency = frequency_data(params, forcing, eps, settings, progress)
     return comp
 
 

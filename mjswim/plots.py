@@ -88,6 +88,10 @@ def frequency(comp, path):
         if fr["mujoco"]:
             ax.plot([p["omega"] for p in fr["mujoco"]], [abs(p[key]) for p in fr["mujoco"]],
                     **{**STYLE["mj"], "ms": 6})
+        bad = ~np.asarray(fr.get("realisable", [True] * len(w)), bool)
+        if bad.any():
+            ax.fill_between(w, 0, 1, where=bad, transform=ax.get_xaxis_transform(), color="0.85",
+                            label="no positive muscle element lengths at this eps")
         for src, ls in (("optimum_ode", "-"), ("optimum_leading_order", "--")):
             ax.axvline(fr[src][key], color="0.5", ls=ls, lw=0.8)
         ax.set_xscale("log")

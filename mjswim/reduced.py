@@ -200,13 +200,18 @@ class Orbit:
         return bool(np.max(np.abs(self.floquet_multipliers)) < 1.0)
 
 
+# LSODA switches between Adams (non-stiff) and BDF (stiff) methods by itself: at low omega the
+# muscles' relaxation rates (Js + Jp ~ 1/omega) make the system stiff and an explicit method
+# would need ever more steps per period; at high omega Adams is cheaper than DOP853.
+_METHOD = "LSODA"
 _TOL = dict(rtol=1e-11, atol=1e-13)
+_TOL_FINAL = dict(rtol=1e-12, atol=1e-14)
 
 
 def _period_map(model: ReducedModel, y0: np.ndarray, t0: float = 0.0):
     n = model.n
     z0 = np.concatenate([y0, np.zeros(3), np.eye(n).ravel()])
-    sol = solve_ivp(model.augmented, (t0, t0 + PERIOD), z0, method="DOP853", **_TOL)
+    sol = solve_ivp(model.augmented, (t0, t0 + PERIOD), z0, method=_METHOD, **_TOL)
     if not sol.success:
         raise OrbitError(f"integration over one period failed: {sol.message}")
     z = sol.y[:, -1]
@@ -245,7 +250,7 @@ def periodic_orbit(params: Params, forcing: Forcing, eps: float, mobility: str =
     multipliers = np.linalg.eigvals(Phi)
     # One more period from the converged start, with the quadratures and dense output.
     sol = solve_ivp(model.with_quadratures, (0.0, PERIOD), np.concatenate([y, np.zeros(3)]),
-                    method="DOP853", dense_output=True, **_TOL)
+                    method=_METHOD, dense_output=True, **_TOL_FINAL)
     nfev += sol.nfev
     t = np.linspace(0.0, PERIOD, samples)
     z = sol.sol(t)
@@ -273,7 +278,7 @@ def integrate(params: Params, forcing: Forcing, eps: float, periods: float, mobi
     t_end = periods * PERIOD
     t_eval = np.linspace(0.0, t_end, int(math.ceil(periods * samples_per_period)) + 1)
     sol = solve_ivp(model.with_quadratures, (0.0, t_end), np.concatenate([y, np.zeros(3)]),
-                    method="DOP853", t_eval=t_eval, **_TOL)
+                    method=_METHOD, t_eval=t_eval, **_TOL_FINAL)
     if not sol.success:
         raise OrbitError(f"integration failed: {sol.message}")
     tau = np.array([model.tensions(sol.y[: model.n, k]) for k in range(sol.y.shape[1])]).T

@@ -44,10 +44,7 @@ def _write_csv(path: Path, header, rows):
         w.writerows(rows)
 
 
-def figure_data(comp: SwimmerComparison, out: Path) -> dict:
-    """CSV behind each figure; returns {figure: csv path}."""
-    v = comp.variant
-    paths = {}
+def _loops_rows(comp):
     rows = []
     for e, entry in sorted(comp.loops.items()):
         for src in ("ode", "leading_order", "mujoco"):
@@ -55,27 +52,49 @@ def figure_data(comp: SwimmerComparison, out: Path) -> dict:
                 L = entry[src]
                 t = entry["t"] if L.shape[1] == len(entry["t"]) else np.linspace(0, 2 * math.pi, L.shape[1])
                 rows += [[e, src, t[k], L[0, k], L[1, k]] for k in range(L.shape[1])]
-    paths["loops"] = out / f"loops_{v}.csv"
-    _write_csv(paths["loops"], ["eps", "route", "t_star", "Lambda1", "Lambda2"], rows)
+    return ["eps", "route", "t_star", "Lambda1", "Lambda2"], rows
+
+
+def _time_series_rows(comp):
     rows = []
-    ts = comp.time_series
     for src in ("ode", "mujoco"):
-        d = ts[src]
-        for k in range(len(d["t"])):
-            rows.append([src, d["t"][k], d["xi"][k], d.get("xi_oseen", [math.nan] * len(d["t"]))[k],
-                         d["tau"][0, k], d["tau"][1, k]])
-    paths["time_series"] = out / f"time_series_{v}.csv"
-    _write_csv(paths["time_series"], ["route", "t_star", "xi", "xi_oseen", "tau1", "tau2"], rows)
-    rows = []
+        d = comp.time_series[src]
+        xi_oseen = d.get("xi_oseen", [math.nan] * len(d["t"]))
+        rows += [[src, d["t"][k], d["xi"][k], xi_oseen[k], d["tau"][0, k], d["tau"][1, k]]
+                 for k in range(len(d["t"]))]
+    return ["route", "t_star", "xi", "xi_oseen", "tau1", "tau2"], rows
+
+
+def _frequency_rows(comp):
     fr = comp.frequency
+    rows = []
     for src in ("leading_order", "ode", "ode_oseen"):
-        for w, m in zip(fr["omega"], fr[src]):
-            rows.append([src, w, m["delta_x"], m["work"], m["zeta"], m["eta"]])
-    for p in fr["mujoco"]:
-        rows.append(["mujoco", p["omega"], p["delta_x"], p["work"], p["zeta"], p["eta"]])
-    paths["frequency"] = out / f"frequency_{v}.csv"
-    _write_csv(paths["frequency"], ["route", "omega", "delta_x", "work", "zeta", "eta"], rows)
-    return paths
+        rows += [[src, w, m["delta_x"], m["work"], m["zeta"], m["eta"]] for w, m in zip(fr["omega"], fr[src])]
+    rows += [["mujoco", p["omega"], p["delta_x"], p["work"], p["zeta"], p["eta"]] for p in fr["mujoco"]]
+    return ["route", "omega", "delta_x", "work", "zeta", "eta"], rows
+
+
+_ROWS = {"loops": _loops_rows, "time_series": _time_series_rows, "frequency": _frequency_rows}
+
+
+def figure_csv(comp: SwimmerComparison, figure: str, out: Path) -> Path:
+    """Write the data behind one figure as OUT/<figure>_<variant>.csv."""
+    path = out / f"{figure}_{comp.variant}.csv"
+    _write_csv(path, *_ROWS[figure](comp))
+    return path
+
+
+def figure_data(comp: SwimmerComparison, out: Path) -> dict:
+    """CSV behind each figure; returns {figure: csv path}."""
+    return {fig: figure_csv(comp, fig, out) for fig in FIGURES}
+
+
+def errata_table(errata: list[dict]) -> list[str]:
+    lines = ["| claim | paper | routes | holds |", "|---|---|---|---|"]
+    for row in errata:
+        cells = [str(row[k]).replace("|", "\\|") for k in ("claim", "paper", "routes")]
+        lines.append(f"| {' | '.join(cells)} | {'yes' if row['holds'] else 'no'} |")
+    return lines
 
 
 def routes_table(comp: SwimmerComparison) -> list[str]:
@@ -141,11 +160,7 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
             "eps": comp.eps, "routes": comp.routes, "budget": comp.budget, "agreement": comp.agreement,
             "mujoco": comp.mujoco, "optima": {"ode": opt["optimum_ode"], "leading_order": opt["optimum_leading_order"]},
             "figures": {k: p.name for k, p in pngs.items()}, "data": {k: p.name for k, p in csvs.items()}}))
-    md += ["## Errata: claims of the paper that the routes contradict", "",
-           "| claim | paper | routes | holds |", "|---|---|---|---|"]
-    for row in errata:
-        cells = [str(row[k]).replace("|", "\\|") for k in ("claim", "paper", "routes")]
-        md.append(f"| {' | '.join(cells)} | {'yes' if row['holds'] else 'no'} |")
+    md += ["## Errata: claims of the paper that the routes contradict", "", *errata_table(errata)]
     md += ["", "See ERRATA.md in the repository for the full list with the tests that show each."]
     (out / "report.md").write_text("\n".join(md) + "\n")
     (out / "results.json").write_text(json.dumps(_jsonable(results), indent=2))

@@ -1,0 +1,25 @@
+"""Shared command line of the compare/ scripts: --quick, --out, --variant."""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from mjswim.crosscheck import Settings, table_swimmers
+
+
+def setup(doc: str):
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="fewer points and periods (about a minute)")
+    ap.add_argument("--out", default="compare/out", help="output folder (default: %(default)s)")
+    ap.add_argument("--variant", choices=("two-muscle", "muscle-spring", "both"), default="both")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+
+    def progress(msg):
+        print(f"[{time.monotonic() - t0:6.1f}s] {msg}", file=sys.stderr, flush=True)
+
+    swimmers = [s for s in table_swimmers() if args.variant in ("both", s[0].variant)]
+    return Settings.make(args.quick), out, swimmers, progress
