@@ -1,0 +1,51 @@
+"""Sweep throughput on 2 cores over 1 core, measured in one run.
+
+The same grid (Table 1, reduced-ODE route, eps x phase) is swept twice into fresh files: once
+in this process (``workers=1``) and once over a pool of 2 processes (``workers=2``, pool start-up
+included).  Prints points per second for each and their ratio (goal >= 1.8).  With
+``--route theory`` the points are ~0.2 ms each and the ratio mostly measures the pool's start-up.
+
+    python compare/bench_sweep.py [--route ode|theory|mujoco] [--points 16] [--repeat 1]
+"""
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+from mjswim.sweep import Sweep, parse_axis, run_sweep
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--route", default="ode", choices=("theory", "ode", "mujoco"))
+    ap.add_argument("--points", type=int, default=16, help="grid points (default %(default)s)")
+    ap.add_argument("--repeat", type=int, default=1, help="alternate the two timings this many times")
+    args = ap.parse_args()
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    if cores < 2:
+        raise SystemExit(f"this machine offers {cores} core(s): the 2-core measurement needs 2")
+    n_phase = 4
+    n_eps = max(1, args.points // n_phase)
+    axes = [parse_axis(f"eps=0.2:0.8:{n_eps}"), parse_axis(f"phase=0:3:{n_phase}")]
+    options = {"periods": 4, "extrapolation": "none"} if args.route == "mujoco" else {}
+    sweep = Sweep(args.route, "two-muscle", options=options)
+    rates = {1: [], 2: []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for rep in range(args.repeat):
+            for workers in (1, 2):
+                res = run_sweep(sweep, axes, Path(tmp) / f"w{workers}-{rep}.csv", workers=workers)
+                assert res.failed == 0, res.errors
+                rates[workers].append(res.computed / res.wall_s)
+    best = {w: max(r) for w, r in rates.items()}
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"sweep of {n_eps * n_phase} points, route {args.route}, {cores} cores available, "
+          f"load average {load:.2f} (other work on the cores lowers the ratio)")
+    print(f"  best of {args.repeat} alternated repeats")
+    print(f"  1 worker  (in process): {best[1]:8.3f} points/s")
+    print(f"  2 workers (processes):  {best[2]:8.3f} points/s")
+    print(f"ratio 2 cores / 1 core: {best[2] / best[1]:.2f}  (goal >= 1.8)")
+
+
+if __name__ == "__main__":
+    main()
