@@ -46,8 +46,8 @@
       <inertial pos="0 0 0" mass="0.001" diaginertia="1e-6 1e-6 1e-6"/>
       <geom name="sphere2" type="sphere" size="0.1" material="sphere"/>
       <site name="sphere2"/>
-      <body name="node2" pos="0.25 0 0">
-        <joint name="ce2" ref="0.25" damping="0.5" stiffness="1.5" springref="0.25"/>
+      <body name="node2" pos="0.3 0 0">
+        <joint name="ce2" ref="0.3" damping="0.5" stiffness="1.5" springref="0.3"/>
         <inertial pos="0 0 0" mass="0.0005" diaginertia="1e-6 1e-6 1e-6"/>
         <geom name="node2" type="sphere" size="0.02" material="node"/>
         <site name="node2"/>
@@ -65,7 +65,7 @@
       <joint joint="x2" coef="1"/>
       <joint joint="x1" coef="-1"/>
     </fixed>
-    <fixed name="series2" stiffness="2" springlength="0.25">
+    <fixed name="series2" stiffness="2" springlength="0.2">
       <joint joint="x3" coef="1"/>
       <joint joint="x2" coef="-1"/>
       <joint joint="ce2" coef="-1"/>

@@ -3,7 +3,7 @@
 
   Units are the paper's dimensionless ones (mu = omega = l = 1): lengths in body lengths,
   time t* = omega t (period 2 pi), forces in mu omega l^2.  The numbers written here are the
-  paper's Table 1 at rest so that the file opens as a sensible model in MuJoCo's own viewer;
+  paper's Table 1 at rest (rest-length split 0.6 CE / 0.4 series spring) so that the file opens as a sensible model in MuJoCo's own viewer;
   mjswim.multibody overwrites every physical value from a Params object through MjSpec.
 
   Topology (arm i joins sphere i and sphere i+1):
@@ -48,8 +48,8 @@
       <inertial pos="0 0 0" mass="0.001" diaginertia="1e-6 1e-6 1e-6"/>
       <geom name="sphere1" type="sphere" size="0.1" material="sphere"/>
       <site name="sphere1"/>
-      <body name="node1" pos="0.25 0 0">
-        <joint name="ce1" ref="0.25" damping="0.5" stiffness="1.5" springref="0.25"/>
+      <body name="node1" pos="0.3 0 0">
+        <joint name="ce1" ref="0.3" damping="0.5" stiffness="1.5" springref="0.3"/>
         <inertial pos="0 0 0" mass="0.0005" diaginertia="1e-6 1e-6 1e-6"/>
         <geom name="node1" type="sphere" size="0.02" material="node"/>
         <site name="node1"/>
@@ -60,8 +60,8 @@
       <inertial pos="0 0 0" mass="0.001" diaginertia="1e-6 1e-6 1e-6"/>
       <geom name="sphere2" type="sphere" size="0.1" material="sphere"/>
       <site name="sphere2"/>
-      <body name="node2" pos="0.25 0 0">
-        <joint name="ce2" ref="0.25" damping="0.5" stiffness="1.5" springref="0.25"/>
+      <body name="node2" pos="0.3 0 0">
+        <joint name="ce2" ref="0.3" damping="0.5" stiffness="1.5" springref="0.3"/>
         <inertial pos="0 0 0" mass="0.0005" diaginertia="1e-6 1e-6 1e-6"/>
         <geom name="node2" type="sphere" size="0.02" material="node"/>
         <site name="node2"/>
@@ -75,12 +75,12 @@
     </body>
   </worldbody>
   <tendon>
-    <fixed name="series1" stiffness="2" springlength="0.25">
+    <fixed name="series1" stiffness="2" springlength="0.2">
       <joint joint="x2" coef="1"/>
       <joint joint="x1" coef="-1"/>
       <joint joint="ce1" coef="-1"/>
     </fixed>
-    <fixed name="series2" stiffness="2" springlength="0.25">
+    <fixed name="series2" stiffness="2" springlength="0.2">
       <joint joint="x3" coef="1"/>
       <joint joint="x2" coef="-1"/>
       <joint joint="ce2" coef="-1"/>
