@@ -1,0 +1,814 @@
+"""Off-screen videos of the MuJoCo swimmer: frames, overlays, writer.
+
+The swimmer of :mod:`mjswim.multibody` is stepped exactly as :func:`mjswim.simulate.run` steps it
+(native hydrodynamic callbacks, or the pure-Python force, with the same per-chunk checks) and a
+frame is rendered every ``1 / frames_per_period`` of a period, so that a time-lapse of many
+periods fits in a few seconds of video.  Each frame shows
+
+* the three spheres, seen from the side by a camera that follows the centroid;
+* the arms: a muscle's contractile element as a thick bar and its series spring as a zigzag,
+  the passive spring (muscle-spring variant) as a zigzag, a prescribed arm as a bar, each
+  coloured by its tension tau_i (red: pulling the spheres together, blue: pushing them apart,
+  grey: slack; the scale is the largest |tau| of the reduced model's orbit);
+* a fixed marker at the start position of the centroid and a ruler every 0.05 body lengths;
+* the trace of the centroid as a space-time curve (x = centroid, time running downwards from
+  the start marker), whose slope is the net motion, a fraction of a body length per period;
+* text: t*, periods, sigma_1, sigma_2 (prescribed: L_1, L_2), net displacement so far;
+* optionally (``panel=True``) the shape loop (Lambda_1, Lambda_2) being traced, beside it.
+
+Rendering is headless.  The OpenGL backend is picked once per process (:func:`gl_backend`):
+``$MUJOCO_GL`` if the user set it, else EGL, else OSMesa, each probed in a subprocess because
+PyOpenGL fixes its platform at first import and cannot switch afterwards.  The GL context is
+made here from ``mujoco.egl`` / ``mujoco.osmesa`` directly, so it does not matter which backend
+``import mujoco`` chose earlier in the process.
+
+mujoco and the simulation modules are imported inside the functions: the backend must be
+chosen before mujoco is first imported for ``MUJOCO_GL`` to take effect everywhere.
+
+Units are the paper's dimensionless ones: lengths in body lengths, t* = omega t (period 2 pi).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import re
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Iterator
+
+import numpy as np
+
+from .params import ParameterError
+
+PERIOD = 2.0 * math.pi
+GL_BACKENDS = ("egl", "osmesa")
+INSTALL_HINT = ("install an off-screen OpenGL: EGL (Debian/Ubuntu: apt-get install libegl1 "
+                "libgl1-mesa-dri) or OSMesa (apt-get install libosmesa6), or set MUJOCO_GL to a "
+                "backend that works here")
+VIDEO_SUFFIXES = (".mp4", ".gif")
+
+# Colours (RGBA, 0..1).
+_SLACK = np.array([0.62, 0.62, 0.62, 1.0])
+_PULL = np.array([0.85, 0.08, 0.08, 1.0])
+_PUSH = np.array([0.10, 0.30, 0.90, 1.0])
+_MARK = np.array([0.15, 0.15, 0.15, 1.0])
+_TRACE = np.array([0.05, 0.55, 0.25, 1.0])
+
+
+class RenderUnavailable(RuntimeError):
+    """No off-screen OpenGL context can be made here."""
+
+
+# -- OpenGL backend --------------------------------------------------------------------------------
+
+_PROBE = """
+import mujoco, sys
+backend = sys.argv[1]
+if backend == "egl":
+    from mujoco.egl import GLContext
+elif backend == "osmesa":
+    from mujoco.osmesa import GLContext
+else:
+    from mujoco.glfw import GLContext
+ctx = GLContext(16, 16)
+ctx.make_current()
+m = mujoco.MjModel.from_xml_string("<mujoco/>")
+con = mujoco.MjrContext(m, mujoco.mjtFontScale.mjFONTSCALE_100)
+con.free()
+ctx.free()
+"""
+
+
+def _probe(backend: str) -> str | None:
+    """None if ``backend`` makes a GL context in a fresh interpreter, else the error's last line."""
+    env = dict(os.environ, MUJOCO_GL=backend)
+    env.pop("PYOPENGL_PLATFORM", None)
+    try:
+        proc = subprocess.run([sys.executable, "-c", _PROBE, backend], env=env, capture_output=True,
+                              text=True, timeout=120)
+    except (OSError, subprocess.TimeoutExpired) as err:
+        return str(err)
+    if proc.returncode == 0:
+        return None
+    lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
+    return lines[-1] if lines else f"exit status {proc.returncode}"
+
+
+def install_hint(backend: str | None = None) -> str:
+    """What to install for ``backend`` (None: any off-screen backend)."""
+    if backend == "egl":
+        return "install EGL (Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri)"
+    if backend == "osmesa":
+        return "install OSMesa (Debian/Ubuntu: apt-get install libosmesa6)"
+    return INSTALL_HINT
+
+
+@functools.lru_cache(maxsize=1)
+def gl_backend() -> str:
+    """The off-screen OpenGL backend of this process: ``$MUJOCO_GL``, else egl, else osmesa.
+
+    Each candidate is probed in a subprocess (``import mujoco`` itself fails when MUJOCO_GL names
+    a backend whose library is missing).  Sets ``MUJOCO_GL`` (if unset) so that a later
+    ``import mujoco`` agrees.  Raises :class:`RenderUnavailable` naming what to install.
+    """
+    user = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if user:
+        err = _probe(user)
+        if err is not None:
+            raise RenderUnavailable(f"MUJOCO_GL={user} cannot make an OpenGL context here ({err}): "
+                                    f"{install_hint(user)}, or unset MUJOCO_GL to try egl, then osmesa")
+        return user
+    errors = []
+    for backend in GL_BACKENDS:
+        err = _probe(backend)
+        if err is None:
+            os.environ["MUJOCO_GL"] = backend
+            return backend
+        errors.append(f"{backend}: {err}")
+    raise RenderUnavailable("no off-screen OpenGL context could be made (" + "; ".join(errors)
+                            + "): " + INSTALL_HINT)
+
+
+def _context_class(backend: str):
+    try:
+        if backend == "egl":
+            from mujoco.egl import GLContext
+        elif backend == "osmesa":
+            from mujoco.osmesa import GLContext
+        elif backend in ("glfw", "glx", "on", "1", "true", "enable", "enabled"):
+            from mujoco.glfw import GLContext
+        else:
+            raise RenderUnavailable(f"MUJOCO_GL={backend!r} is not an off-screen backend here: "
+                                    f"use egl or osmesa ({INSTALL_HINT})")
+    except ImportError as err:
+        raise RenderUnavailable(f"the {backend} OpenGL backend cannot be loaded in this process "
+                                f"({err}); {INSTALL_HINT}") from err
+    return GLContext
+
+
+# -- settings and result ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class VideoSettings:
+    """What a video looks like.  ``frames_per_period``: the time-lapse (a frame every
+    2 pi / frames_per_period of rescaled time); ``panel``: add the shape loop beside the frame,
+    ``height`` pixels square.  ``distance``: camera distance in body lengths.  ``follow``: the
+    camera follows the centroid (else it stays on the start position)."""
+
+    width: int = 640
+    height: int = 480
+    fps: int = 30
+    frames_per_period: int = 48
+    panel: bool = False
+    distance: float = 1.45
+    text: bool = True
+    follow: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if int(v) != v or v < 16 or v % 2:
+                raise ParameterError(f"{name}={v!r} must be an even number of pixels >= 16 "
+                                     "(MP4's yuv420p needs even sizes)")
+        if int(self.fps) != self.fps or self.fps < 1:
+            raise ParameterError(f"fps={self.fps!r} must be a positive integer")
+        if int(self.frames_per_period) != self.frames_per_period or self.frames_per_period < 1:
+            raise ParameterError(f"frames_per_period={self.frames_per_period!r} must be a positive "
+                                 "integer")
+        if not (math.isfinite(self.distance) and self.distance > 0):
+            raise ParameterError(f"distance={self.distance!r} must be positive (body lengths)")
+
+    @property
+    def frame_size(self) -> tuple[int, int]:
+        """(width, height) of the output frames, the panel included."""
+        return (self.width + (self.height if self.panel else 0), self.height)
+
+    def seconds(self, periods: int) -> float:
+        return (periods * self.frames_per_period + 1) / self.fps
+
+    @staticmethod
+    def frames_per_period_for(duration_s: float, periods: int, fps: int) -> int:
+        """The time-lapse that makes ``periods`` periods last about ``duration_s`` seconds."""
+        if not (math.isfinite(duration_s) and duration_s > 0):
+            raise ParameterError(f"duration={duration_s!r} must be a positive number of seconds")
+        return max(1, int(round(duration_s * fps / periods)))
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """A written video: where, how many frames of which size, and what the swimmer did."""
+
+    path: Path
+    frames: int
+    width: int
+    height: int
+    fps: int
+    seconds: float
+    periods: int
+    frames_per_period: int
+    delta_x_total: float
+    backend: str
+    native: bool
+    wall_s: float
+
+
+@dataclass
+class _Trace:
+    """What has happened so far (filled in as frames are made)."""
+
+    t: list
+    xi: list
+    Lambda: list
+    native: bool = True
+
+
+# -- drawing helpers -------------------------------------------------------------------------------
+
+def tension_colour(tau: float, scale: float) -> np.ndarray:
+    """RGBA for tension ``tau``: grey at 0, red when pulling (tau > 0), blue when pushing."""
+    s = float(np.clip(tau / scale, -1.0, 1.0)) if scale > 0 else 0.0
+    end = _PULL if s > 0 else _PUSH
+    return (1.0 - abs(s)) * _SLACK + abs(s) * end
+
+
+def _zigzag(p: np.ndarray, q: np.ndarray, amplitude: float, coils: int) -> np.ndarray:
+    """Points of a zigzag spring from p to q (along x) in the x-z plane, (2 coils + 2, 3)."""
+    n = 2 * coils
+    s = np.linspace(0.0, 1.0, n + 1)
+    pts = p[None, :] + s[:, None] * (q - p)[None, :]
+    off = np.zeros(n + 1)
+    off[1:-1:2], off[2:-1:2] = amplitude, -amplitude
+    pts[:, 2] += off
+    return pts
+
+
+def draw_polyline(img: np.ndarray, xy: np.ndarray, colour, radius: float) -> None:
+    """Draw a polyline in pixel coordinates (column, row) into ``img`` (h, w, 3) in place."""
+    xy = np.asarray(xy, float)
+    if len(xy) == 0:
+        return
+    if len(xy) == 1:
+        pts = xy
+    else:
+        seg = np.diff(xy, axis=0)
+        lens = np.maximum(np.ceil(np.hypot(seg[:, 0], seg[:, 1]) * 2).astype(int), 1)
+        pts = np.concatenate([xy[k] + np.linspace(0, 1, n, endpoint=False)[:, None] * seg[k]
+                              for k, n in enumerate(lens)] + [xy[-1:]])
+    h, w = img.shape[:2]
+    r = max(radius, 0.5)
+    ri = int(math.ceil(r))
+    dy, dx = np.mgrid[-ri:ri + 1, -ri:ri + 1]
+    disc = (dx**2 + dy**2) <= r * r + 0.25
+    dx, dy = dx[disc], dy[disc]
+    cols = np.rint(pts[:, 0]).astype(int)[:, None] + dx[None, :]
+    rows = np.rint(pts[:, 1]).astype(int)[:, None] + dy[None, :]
+    ok = (cols >= 0) & (cols < w) & (rows >= 0) & (rows < h)
+    img[rows[ok], cols[ok]] = np.asarray(colour, np.uint8)[:3]
+
+
+class _ShapePanel:
+    """The (Lambda_1, Lambda_2) plane: the reference loop drawn once with matplotlib, the traced
+    loop and the current point drawn per frame with numpy."""
+
+    def __init__(self, size: int, loop: np.ndarray, label: str):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        dpi = 100.0
+        fig = Figure(figsize=(size / dpi, size / dpi), dpi=dpi)
+        canvas = FigureCanvasAgg(fig)
+        small = size < 200
+        ax = fig.add_axes((0.2, 0.17, 0.75, 0.73) if not small else (0.02, 0.02, 0.96, 0.96))
+        ax.plot(loop[0], loop[1], color="0.75", lw=2.5 if not small else 1.0, label=label)
+        pad = 0.15 * max(np.ptp(loop[0]), np.ptp(loop[1]), 1e-3)
+        ax.set_xlim(loop[0].min() - pad, loop[0].max() + pad)
+        ax.set_ylim(loop[1].min() - pad, loop[1].max() + pad)
+        if small:
+            ax.set_xticks([])
+            ax.set_yticks([])
+        else:
+            fs = max(6.0, size / 48)
+            ax.set_xlabel(r"$\Lambda_1$", fontsize=fs)
+            ax.set_ylabel(r"$\Lambda_2$", fontsize=fs)
+            ax.tick_params(labelsize=0.8 * fs)
+            ax.set_title("shape loop", fontsize=fs)
+            ax.legend(loc="upper right", fontsize=0.7 * fs, frameon=False)
+        canvas.draw()
+        self.background = np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
+        self._transform = ax.transData
+        self._height = self.background.shape[0]
+        self.radius = max(1.0, size / 160)
+        self._drawn = None
+        self._layer = None
+
+    def pixels(self, Lambda: np.ndarray) -> np.ndarray:
+        xy = self._transform.transform(np.asarray(Lambda, float).reshape(-1, 2))
+        xy[:, 1] = self._height - xy[:, 1]
+        return xy
+
+    def frame(self, Lambda_history: np.ndarray) -> np.ndarray:
+        """The panel with the loop traced so far; draws only the segments added since the last
+        call onto a kept layer, so a long video costs the same per frame."""
+        xy = self.pixels(Lambda_history)
+        if self._drawn is None:
+            self._drawn = 0
+            self._layer = self.background.copy()
+        start = max(self._drawn - 1, 0)
+        draw_polyline(self._layer, xy[start:], (20, 140, 60), self.radius)
+        self._drawn = len(xy)
+        img = self._layer.copy()
+        draw_polyline(img, xy[-1:], (200, 20, 20), 3 * self.radius)
+        return img
+
+
+# -- the renderer ----------------------------------------------------------------------------------
+
+def _font_scale(height: int):
+    import mujoco
+
+    fs = mujoco.mjtFontScale
+    if height < 300:
+        return fs.mjFONTSCALE_50
+    if height < 700:
+        return fs.mjFONTSCALE_100
+    if height < 1100:
+        return fs.mjFONTSCALE_150
+    return fs.mjFONTSCALE_200
+
+
+class _Offscreen:
+    """A GL context of the chosen backend, an offscreen MjrContext and a scene for ``model``."""
+
+    def __init__(self, model, width: int, height: int, maxgeom: int):
+        import mujoco
+
+        self.backend = gl_backend()
+        # The offscreen buffer is sized by <visual><global offwidth offheight>: a visual-only
+        # setting, raised here when the requested frame is larger.
+        model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
+        model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
+        try:
+            self.gl = _context_class(self.backend)(width, height)
+            self.gl.make_current()
+        except RenderUnavailable:
+            raise
+        except Exception as err:  # the backends raise assorted errors on failure
+            raise RenderUnavailable(f"making a {self.backend} OpenGL context failed ({err}); "
+                                    f"{INSTALL_HINT}") from err
+        self.con = mujoco.MjrContext(model, _font_scale(height))
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.con)
+        self.scene = mujoco.MjvScene(model, maxgeom=maxgeom)
+        # No shadow map (4096^2 by default): it is most of the cost of a frame under software
+        # rendering, and a side view of spheres in a fluid has nothing to cast a shadow on.
+        self.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        self.rect = mujoco.MjrRect(0, 0, width, height)
+        self.rgb = np.empty((height, width, 3), np.uint8)
+
+    def render(self, texts) -> np.ndarray:
+        import mujoco
+
+        self.gl.make_current()
+        mujoco.mjr_render(self.rect, self.scene, self.con)
+        for gridpos, left, right in texts:
+            mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, gridpos, self.rect, left, right, self.con)
+        mujoco.mjr_readPixels(self.rgb, None, self.rect, self.con)
+        return np.flipud(self.rgb).copy()
+
+    def close(self) -> None:
+        if getattr(self, "con", None) is not None:
+            self.gl.make_current()
+            self.con.free()
+            self.con = None
+        if getattr(self, "gl", None) is not None:
+            self.gl.free()
+            self.gl = None
+
+
+class _Scene:
+    """Adds the arms, the start marker, the ruler and the centroid trace to an MjvScene."""
+
+    def __init__(self, sw, x_start: float, z_span: tuple[float, float], total_time: float,
+                 tension_scale: float):
+        import mujoco
+
+        self.sw = sw
+        m = sw.model
+
+        def body(name):
+            return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+
+        self.spheres = [body(f"sphere{i + 1}") for i in range(3)]
+        self.nodes = [body(f"node{i + 1}") for i in range(2)]
+        self.x_start = x_start
+        self.z_top, self.z_bottom = z_span
+        self.total_time = total_time
+        self.tension_scale = tension_scale
+        a = sw.alpha
+        self.bar = 0.28 * a          # half-width of a contractile element / prescribed arm
+        self.wire = 0.07 * a         # half-width of a spring's wire
+        self.coil = 0.45 * a         # amplitude of a spring's zigzag
+        self.line_px = 1.5           # set per renderer from the frame height
+
+    def _geom(self, scene, gtype, rgba):
+        import mujoco
+
+        if scene.ngeom >= scene.maxgeom:
+            return None
+        g = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(g, gtype, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+                            np.asarray(rgba, np.float32))
+        g.category = mujoco.mjtCatBit.mjCAT_DECOR
+        g.castshadow = 0  # a shadow pass per geom costs more than the geom under llvmpipe
+        scene.ngeom += 1
+        return g
+
+    def _capsule(self, scene, p, q, half_width, rgba):
+        import mujoco
+
+        if np.linalg.norm(q - p) < 1e-9:
+            return
+        g = self._geom(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, rgba)
+        if g is not None:
+            mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, half_width, p, q)
+
+    def _polyline(self, scene, pts, half_width, rgba):
+        for p, q in zip(pts[:-1], pts[1:]):
+            self._capsule(scene, p, q, half_width, rgba)
+
+    def _line(self, scene, p, q, rgba, width_px=None):
+        """A segment of fixed pixel width: far fewer vertices than a capsule, which matters
+        for software rendering (the trace has thousands of segments)."""
+        import mujoco
+
+        g = self._geom(scene, mujoco.mjtGeom.mjGEOM_LINE, rgba)
+        if g is not None:
+            mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, self.line_px if width_px is None
+                                 else width_px, p, q)
+
+    def _spring(self, scene, p, q, rgba):
+        pts = _zigzag(p, q, self.coil, 5)
+        for a, b in zip(pts[:-1], pts[1:]):
+            self._line(scene, a, b, rgba, 2.0 * self.line_px)
+
+    def add(self, scene, data, trace: _Trace) -> None:
+        import mujoco
+
+        sw = self.sw
+        xs = [data.xpos[b].copy() for b in self.spheres]
+        tau = sw.tensions(data)
+        for i in range(2):
+            p, q = xs[i], xs[i + 1]
+            c = tension_colour(tau[i], self.tension_scale)
+            if sw.ce_qpos[i] is not None:           # muscle: CE bar, then the series spring
+                node = data.xpos[self.nodes[i]].copy()
+                self._capsule(scene, p, node, self.bar, c)
+                self._spring(scene, node, q, c)
+                g = self._geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, _MARK)
+                if g is not None:
+                    g.size[:] = 1.4 * self.bar
+                    g.pos[:] = node
+            elif sw.variant == "muscle-spring":     # passive spring arm
+                self._spring(scene, p, q, c)
+            else:                                    # prescribed arm
+                self._capsule(scene, p, q, self.bar, c)
+
+        a = sw.alpha
+        y = -1.5 * a  # in front of the spheres' plane, towards the camera
+        # Start marker: a post at the centroid's start, from the axis down to the trace's end.
+        self._capsule(scene, np.array([self.x_start, y, 0.6 * self.z_top]),
+                      np.array([self.x_start, y, self.z_bottom]), 0.06 * a, _MARK)
+        g = self._geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, _MARK)
+        if g is not None:
+            g.size[:] = 0.25 * a
+            g.pos[:] = [self.x_start, y, 0.6 * self.z_top]
+        # Ruler every 0.05 body lengths (longer ticks every 0.25), fixed in the world.
+        xc = float(np.mean([p[0] for p in xs]))
+        z_r = 0.6 * self.z_top
+        for k in range(int(math.floor((xc - 1.0) / 0.05)), int(math.ceil((xc + 1.0) / 0.05)) + 1):
+            x = k * 0.05
+            big = k % 5 == 0
+            self._line(scene, np.array([x, y, z_r]), np.array([x, y, z_r - (0.5 if big else 0.25) * a]),
+                       _MARK)
+        self._line(scene, np.array([xc - 1.0, y, z_r]), np.array([xc + 1.0, y, z_r]), _MARK)
+        # Centroid trace: x = centroid, z = time running down from the marker.
+        t = np.asarray(trace.t)
+        if len(t) >= 2:
+            z = self.z_top + (self.z_bottom - self.z_top) * t / self.total_time
+            pts = np.stack([np.asarray(trace.xi), np.full(len(t), y), z], axis=1)
+            budget = max(2, scene.maxgeom - scene.ngeom - 8)
+            if len(pts) > budget:
+                pts = pts[np.unique(np.linspace(0, len(pts) - 1, budget).astype(int))]
+            pts[:, 1] = y - 0.5 * a  # in front of the start marker
+            for p, q in zip(pts[:-1], pts[1:]):
+                self._line(scene, p, q, _TRACE, 2.0 * self.line_px)
+        # Current centroid: on the axis and at the tip of the trace.
+        for zz in (0.0, z[-1] if len(t) >= 2 else self.z_top):
+            g = self._geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, _TRACE)
+            if g is not None:
+                g.size[:] = 0.2 * a
+                g.pos[:] = [xc, y if zz else -1.2 * a, zz]
+
+
+# -- frames ----------------------------------------------------------------------------------------
+
+def _start_state(sw, data, start: str, orbit) -> None:
+    from . import simulate
+
+    if start == "orbit":
+        if sw.variant == "prescribed":
+            simulate.set_stroke_state(sw, data)
+        else:
+            if orbit is None:
+                raise ParameterError("start='orbit' needs the reduced model's orbit")
+            Lambda, tau = orbit.state_at(0.0)
+            simulate.set_state(sw, data, Lambda, tau)
+    elif start == "stroke":
+        simulate.set_stroke_state(sw, data)
+    elif start == "rest":
+        simulate.set_rest_state(sw, data)
+    else:
+        raise ParameterError(f"start={start!r}: choose orbit, rest or stroke")
+    simulate.check_state(sw, data)
+
+
+def _advance(sw, data, steps: int, use_native: bool) -> None:
+    """``steps`` MuJoCo steps as :func:`mjswim.simulate.run` takes them, then its chunk check."""
+    import mujoco
+
+    from . import multibody, native, simulate
+
+    if use_native:
+        # Installed per chunk, not across the generator's yields: the callbacks are process-wide.
+        with native.callbacks():
+            mujoco.mj_step(sw.model, data, nstep=int(steps))
+    else:
+        for _ in range(int(steps)):
+            simulate.check_state(sw, data)
+            data.ctrl[:] = sw.controls(data.time)
+            data.qfrc_applied[:] = multibody.interaction_force(sw, data.qpos, data.qvel)
+            mujoco.mj_step(sw.model, data)
+    simulate._check_chunk(sw, data)
+
+
+def _resolve_native(use_native: bool | None) -> bool:
+    from . import native
+
+    if use_native is None:
+        try:
+            native.load()
+        except (native.NativeUnavailable, OSError) as err:
+            native.warn_fallback(str(err).splitlines()[0])
+            return False
+        return True
+    if use_native:
+        native.load()
+    return bool(use_native)
+
+
+def _texts(sw, t: float, net: float, settings: VideoSettings, Lambda: np.ndarray):
+    import mujoco
+
+    grid = mujoco.mjtGridPos
+    left = f"t* = {t:.2f}\nperiod {t / PERIOD:.2f}"
+    if sw.params is not None:
+        sigma = sw.eps * sw.forcing.sigma_tilde(t) + 0.0  # + 0.0: no "-0.000"
+        sigma[np.abs(sigma) < 5e-4] = 0.0
+        left += f"\nsigma1 = {sigma[0]:+.3f}\nsigma2 = {sigma[1]:+.3f}"
+    else:
+        left += f"\nL1 = {Lambda[0]:.3f}\nL2 = {Lambda[1]:.3f}"
+    eps = f", eps = {sw.eps:g}" if sw.params is not None else ""
+    top_right = f"{sw.variant}{eps}\nnet x = {net:+.4f} l"
+    bottom = "arms: red pulls, blue pushes\ngreen: centroid trace (time runs down)"
+    if settings.height < 180:  # the smallest font would cover the swimmer
+        return []
+    out = [(grid.mjGRID_TOPLEFT, left, ""), (grid.mjGRID_TOPRIGHT, top_right, "")]
+    if settings.height >= 360:
+        out.append((grid.mjGRID_BOTTOMLEFT, bottom, ""))
+    return out
+
+
+def _reference_loop(sw, orbit) -> tuple[np.ndarray, str]:
+    if sw.stroke is not None:
+        t = np.linspace(0.0, PERIOD, 401)
+        return sw.stroke.lengths(t), "prescribed stroke"
+    if orbit is not None:
+        return np.asarray(orbit.Lambda), "reduced model"
+    lam = np.array(sw.params.lambdas)
+    return np.stack([lam[0] + 0.05 * np.cos(np.linspace(0, PERIOD, 101)),
+                     lam[1] + 0.05 * np.sin(np.linspace(0, PERIOD, 101))]), "rest"
+
+
+def _tension_scale(sw, orbit) -> float:
+    if orbit is not None and sw.params is not None:
+        return float(np.max(np.abs(orbit.tau)))
+    if sw.stroke is not None:
+        # The drag of a sphere moving at the stroke's speed amplitude d omega (omega = 1).
+        return 6.0 * math.pi * sw.alpha * max(max(sw.stroke.d), 1e-3) * 2.0
+    return 0.1
+
+
+def frames(sw, periods: int, *, orbit=None, start: str = "orbit",
+           settings: VideoSettings = VideoSettings(), use_native: bool | None = None,
+           progress=None, trace: _Trace | None = None) -> Iterator[np.ndarray]:
+    """Frames (h, w, 3) uint8 of ``sw`` over ``periods`` periods: ``periods * frames_per_period
+    + 1`` of them, the first at t* = 0.
+
+    ``orbit``: the reduced model's periodic orbit (start and tension scale; muscle variants with
+    ``start="orbit"``).  ``progress``: an object with ``update()`` called once per frame.
+    A generator: frames are made as they are consumed, so a long video is never held in memory.
+    """
+    import mujoco
+
+    from . import simulate
+
+    if int(periods) != periods or periods < 1:
+        raise ParameterError(f"periods={periods!r} must be a positive integer")
+    periods = int(periods)
+    n = sw.steps_per_period
+    if abs(n * sw.timestep - PERIOD) > 1e-9 * PERIOD:
+        raise ParameterError(f"timestep={sw.timestep!r} does not divide the period 2 pi; use "
+                             "simulate.timestep_for() to pick one that does")
+    fpp = settings.frames_per_period
+    if fpp > n:
+        raise ParameterError(f"frames_per_period={fpp} is more than the {n} time steps of a period: "
+                             "use fewer frames per period or a smaller time step")
+    # Trace samples: at least ~64 a period so the centroid's wiggle is drawn smoothly.
+    sub = max(1, min(int(math.ceil(64 / fpp)), n // fpp))
+    chunks = simulate._chunks(n, fpp * sub).reshape(fpp, sub)
+    native_ok = _resolve_native(use_native)
+    data = mujoco.MjData(sw.model)
+    _start_state(sw, data, start, orbit)
+    if trace is None:
+        trace = _Trace([], [], [])
+    trace.native = native_ok
+
+    def sample():
+        trace.t.append(float(data.time))
+        trace.xi.append(sw.centroid(data.qpos))
+        trace.Lambda.append(sw.arm_lengths(data.qpos))
+
+    sample()
+    x_start = trace.xi[0]
+    a = sw.alpha
+    z_top = -(1.6 * a + 0.06)
+    decor = _Scene(sw, x_start, (z_top, z_top - 0.32), periods * PERIOD, _tension_scale(sw, orbit))
+    decor.line_px = max(1.0, settings.height / 320)
+    panel = None
+    if settings.panel:
+        loop, label = _reference_loop(sw, orbit)
+        panel = _ShapePanel(settings.height, loop, label)
+    maxgeom = 1000 + 2 * periods * fpp * sub
+    gl = _Offscreen(sw.model, settings.width, settings.height, min(maxgeom, 20000))
+    try:
+        opt = mujoco.MjvOption()
+        opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = False
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.azimuth, cam.elevation = 90.0, 0.0
+        cam.distance = settings.distance
+        z_look = 0.5 * (z_top - 0.32) + 0.12
+
+        def render() -> np.ndarray:
+            xc = sw.centroid(data.qpos)
+            cam.lookat[:] = [xc if settings.follow else x_start, 0.0, z_look]
+            mujoco.mjv_updateScene(sw.model, data, opt, None, cam, mujoco.mjtCatBit.mjCAT_ALL, gl.scene)
+            decor.add(gl.scene, data, trace)
+            texts = _texts(sw, data.time, xc - x_start, settings, trace.Lambda[-1]) if settings.text else []
+            img = gl.render(texts)
+            if panel is not None:
+                img = np.concatenate([img, panel.frame(np.array(trace.Lambda))], axis=1)
+            if progress is not None:
+                progress.update()
+            return img
+
+        yield render()
+        for _ in range(periods):
+            for row in chunks:
+                for c in row:
+                    _advance(sw, data, int(c), native_ok)
+                    sample()
+                yield render()
+    finally:
+        gl.close()
+
+
+def render(sw, periods: int, **kwargs) -> np.ndarray:
+    """All frames of :func:`frames` as one array (n, h, w, 3) uint8 (for short clips)."""
+    return np.stack(list(frames(sw, periods, **kwargs)))
+
+
+# -- files -----------------------------------------------------------------------------------------
+
+def write(frames_iter: Iterable[np.ndarray], path, fps: int) -> int:
+    """Write frames to ``path`` (.mp4: H.264 by imageio-ffmpeg; .gif: Pillow); return the count."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".mp4":
+        writer = imageio.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libx264",
+                                    pixelformat="yuv420p", macro_block_size=1, quality=8,
+                                    ffmpeg_log_level="error")
+    elif suffix == ".gif":
+        writer = imageio.get_writer(path, format="GIF", mode="I", duration=1000.0 / fps, loop=0)
+    else:
+        raise ParameterError(f"{path.name}: write .mp4 or .gif (or .png for a single frame)")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    count = 0
+    with writer:
+        for img in frames_iter:
+            writer.append_data(img)
+            count += 1
+    return count
+
+
+def write_png(img: np.ndarray, path) -> Path:
+    """One frame as a PNG (Pillow, optimised)."""
+    from PIL import Image
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(img).save(path, optimize=True)
+    return path
+
+
+def decode(path) -> np.ndarray:
+    """Read a video written by :func:`write` back as (n, h, w, 3) uint8.
+
+    MP4 through the ffmpeg binary that imageio-ffmpeg ships (a plain subprocess, so no reader
+    object is left open); GIF through Pillow.
+    """
+    path = Path(path)
+    if path.suffix.lower() == ".gif":
+        from PIL import Image, ImageSequence
+
+        with Image.open(path) as im:
+            return np.stack([np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(im)])
+    import imageio_ffmpeg
+
+    exe = imageio_ffmpeg.get_ffmpeg_exe()
+    proc = subprocess.run([exe, "-hide_banner", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "rgb24",
+                           "-"], capture_output=True, timeout=300)
+    if proc.returncode != 0:
+        raise RuntimeError(f"ffmpeg could not decode {path}: {proc.stderr.decode(errors='replace')[-400:]}")
+    m = re.search(rb"Video: .*?(\d{2,5})x(\d{2,5})", proc.stderr)
+    if m is None:
+        raise RuntimeError(f"ffmpeg did not report the frame size of {path}")
+    w, h = int(m.group(1)), int(m.group(2))
+    return np.frombuffer(proc.stdout, np.uint8).reshape(-1, h, w, 3)
+
+
+def render_to_file(sw, periods: int, path, *, orbit=None, start: str = "orbit",
+                   settings: VideoSettings = VideoSettings(), use_native: bool | None = None,
+                   progress=None) -> VideoInfo:
+    """Render ``sw`` over ``periods`` periods into ``path`` (.mp4, .gif, or .png: the last frame)."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES + (".png",):
+        raise ParameterError(f"--out {path.name}: choose a .mp4, .gif or .png file")
+    trace = _Trace([], [], [])
+    wall0 = time.perf_counter()
+    gen = frames(sw, periods, orbit=orbit, start=start, settings=settings, use_native=use_native,
+                 progress=progress, trace=trace)
+    if suffix == ".png":
+        last = None
+        for last in gen:
+            pass
+        write_png(last, path)
+        count = 1
+    else:
+        count = write(gen, path, settings.fps)
+    w, h = settings.frame_size
+    return VideoInfo(path=path, frames=count, width=w, height=h, fps=settings.fps,
+                     seconds=count / settings.fps, periods=int(periods),
+                     frames_per_period=settings.frames_per_period,
+                     delta_x_total=trace.xi[-1] - trace.xi[0], backend=gl_backend(),
+                     native=trace.native, wall_s=time.perf_counter() - wall0)
+
+
+def swimmer(params, forcing=None, eps: float = 0.0, *, mobility: str = "oseen",
+            stokes_number: float = 5e-3, dt: float = PERIOD / 2000, ce_fraction: float | None = None,
+            integrator: str | None = None):
+    """(Swimmer, orbit) ready for :func:`frames`: the multibody model and, for a muscle
+    variant, the reduced model's periodic orbit it starts on."""
+    gl_backend()  # before mujoco is imported, so that MUJOCO_GL takes effect
+    from . import multibody, simulate
+
+    kw = {} if ce_fraction is None else {"ce_fraction": ce_fraction}
+    sw = multibody.build(params, forcing, eps, mobility=mobility, stokes_number=stokes_number,
+                         timestep=simulate.timestep_for(dt), integrator=integrator, **kw)
+    orbit = None
+    if sw.params is not None:
+        from .reduced import periodic_orbit
+        orbit = periodic_orbit(params, forcing, eps, mobility)
+    return sw, orbit
+
+
+__all__ = ["VideoSettings", "VideoInfo", "RenderUnavailable", "gl_backend", "frames", "render",
+           "write", "write_png", "decode", "render_to_file", "swimmer", "tension_colour",
+           "draw_polyline"]

@@ -1,0 +1,140 @@
+"""Off-screen videos: a short clip rendered, written, decoded and checked; drawing helpers.
+
+The clips are tiny (96x72, a handful of frames) so that they run in the default test run; the
+``render`` marker only labels them (``-m "not render"`` leaves them out on a machine without
+an off-screen OpenGL).
+"""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mjswim import video
+from mjswim.forcing import table_forcing
+from mjswim.params import ParameterError, table1
+
+SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
+
+
+@pytest.fixture(scope="module")
+def two_muscle():
+    """Table 1 at eps = 0.7: the swimmer and the reduced model's orbit it starts on."""
+    return video.swimmer(table1(), table_forcing("two-muscle"), 0.7)
+
+
+def _orange_column(img):
+    """Mean column of the spheres' (orange) pixels: where the swimmer is in the frame."""
+    r, g, b = (img[..., k].astype(float) for k in range(3))
+    mask = (r > 90) & (r > 1.25 * g) & (g > 1.3 * b)
+    assert mask.sum() > 20, "no sphere pixels found"
+    return float(np.nonzero(mask)[1].mean())
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_short_clip_decodes_with_count_size_content_and_motion(two_muscle, tmp_path, suffix):
+    sw, orbit = two_muscle
+    periods, fpp = 10, 1
+    settings = video.VideoSettings(width=96, height=72, fps=10, frames_per_period=fpp,
+                                   follow=False, text=False)
+    info = video.render_to_file(sw, periods, tmp_path / f"clip{suffix}", orbit=orbit,
+                                settings=settings)
+    clip = video.decode(info.path)
+    assert info.frames == periods * fpp + 1
+    assert clip.shape == (periods * fpp + 1, 72, 96, 3)
+    # Not blank: every frame has structure (spheres on a dark background).
+    assert np.all(clip.reshape(len(clip), -1).std(axis=1) > 10)
+    # The swimmer moved: with the camera fixed on the start, the spheres' pixels shift by the
+    # net displacement (Table 1 swims towards +x, about 0.005 body lengths a period).
+    assert info.delta_x_total > 0.02
+    shift = _orange_column(clip[-1]) - _orange_column(clip[0])
+    px_per_length = 96 / (2 * 1.45 * np.tan(np.radians(22.5)) * 96 / 72)
+    assert shift == pytest.approx(info.delta_x_total * px_per_length, rel=0.5)
+    assert shift > 1.0
+
+
+@pytest.mark.render
+def test_frames_follow_the_centroid_with_overlay_and_panel(two_muscle):
+    sw, orbit = two_muscle
+    settings = video.VideoSettings(width=256, height=192, frames_per_period=4, panel=True)
+    clip = video.render(sw, 1, orbit=orbit, settings=settings)
+    assert clip.shape == (5, 192, 256 + 192, 3) and clip.dtype == np.uint8
+    assert settings.frame_size == (448, 192)
+    # Following camera: the spheres stay put in the frame (same shape after one period).
+    assert abs(_orange_column(clip[-1, 40:, :256]) - _orange_column(clip[0, 40:, :256])) < 1.0
+    # The text changes with time (top-left corner), and the panel is mostly light background.
+    assert np.any(clip[0, :30, :60] != clip[-1, :30, :60])
+    assert clip[:, :, 256:].mean() > 150
+    # The panel traces the loop: more green pixels at the end than at the start.
+    green = (clip[:, :, 256:, 1] > 100) & (clip[:, :, 256:, 0] < 80)
+    assert green[-1].sum() > green[0].sum() + 50
+
+
+@pytest.mark.render
+def test_prescribed_png_through_the_cli(tmp_path):
+    out = tmp_path / "frame.png"
+    r = subprocess.run([SCRIPT, "render", "--variant", "prescribed", "--periods", "1",
+                        "--frames-per-period", "2", "--width", "96", "--height", "72",
+                        "--out", str(out), "--json"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["frames"] == 1 and d["width"] == 96 and d["height"] == 72
+    assert d["variant"] == "prescribed" and d["gl_backend"] in ("egl", "osmesa", "glfw", "glx")
+    from PIL import Image
+
+    with Image.open(out) as im:
+        assert im.size == (96, 72)
+
+
+def test_cli_errors_name_the_fix(tmp_path):
+    r = subprocess.run([SCRIPT, "render", "--periods", "1", "--out", str(tmp_path / "x.mp4")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "--eps is required" in r.stderr
+    r = subprocess.run([SCRIPT, "render", "--eps", "0.7", "--width", "95", "--out",
+                        str(tmp_path / "x.mp4")], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "even number of pixels" in r.stderr
+
+
+def test_unusable_backend_says_what_to_install(tmp_path):
+    """A MUJOCO_GL the machine cannot serve fails with the package to install, not a traceback."""
+    code = ("import os; os.environ['MUJOCO_GL'] = 'osmesa'\n"
+            "from mjswim import video\n"
+            "try:\n    print(video.gl_backend())\n"
+            "except video.RenderUnavailable as e:\n    print('ERR', e)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("osmesa") or "libosmesa6" in r.stdout
+
+
+def test_settings_validation_and_duration():
+    with pytest.raises(ParameterError, match="even"):
+        video.VideoSettings(width=97)
+    with pytest.raises(ParameterError, match="frames_per_period"):
+        video.VideoSettings(frames_per_period=0)
+    assert video.VideoSettings.frames_per_period_for(4.0, periods=10, fps=30) == 12
+    assert video.VideoSettings(frames_per_period=12).seconds(10) == pytest.approx(121 / 30)
+    with pytest.raises(ParameterError, match="write .mp4 or .gif"):
+        video.write([], "x.avi", 30)
+
+
+def test_tension_colour_is_grey_when_slack_red_pulling_blue_pushing():
+    grey, red, blue = (video.tension_colour(t, 1.0) for t in (0.0, 2.0, -2.0))
+    assert grey[0] == grey[1] == grey[2]
+    assert red[0] > 0.8 and red[2] < 0.2 and blue[2] > 0.8 and blue[0] < 0.2
+    half = video.tension_colour(0.5, 1.0)
+    assert grey[0] < half[0] < red[0]
+
+
+def test_draw_polyline_marks_the_segment_only():
+    img = np.zeros((20, 30, 3), np.uint8)
+    video.draw_polyline(img, np.array([[2.0, 10.0], [27.0, 10.0]]), (255, 0, 0), 1.0)
+    rows = np.nonzero(img[..., 0].any(axis=1))[0]
+    cols = np.nonzero(img[..., 0].any(axis=0))[0]
+    assert rows.min() >= 9 and rows.max() <= 11
+    assert cols.min() == 1 and cols.max() == 28
+    assert not img[..., 1:].any()
