@@ -53,7 +53,7 @@ def add_parser(subparsers, common_parents=()):
     p.add_argument("--integrator", choices=("implicitfast", "implicit", "discrete", "euler"),
                    help="MuJoCo integrator (default: implicitfast; discrete for prescribed)")
     p.add_argument("--ce-fraction", type=float, default=None, dest="ce_fraction",
-                   help="contractile element's share of each muscle's rest length (default 0.6)")
+                   help="contractile element's share of each muscle's rest length (default: the middle of the range that keeps every element positive on the reduced model's orbit)")
     p.add_argument("--out", metavar="FILE", help="write the trajectory (.npz)")
     p.set_defaults(func=run)
     return p
@@ -89,7 +89,7 @@ def run(args) -> int:
                    stokes_number=args.stokes_number, timestep=args.dt,
                    extrapolation=args.extrapolation, levels=args.levels,
                    start="rest" if args.from_rest else "orbit",
-                   ce_fraction=multibody.DEFAULT_CE_FRACTION if args.ce_fraction is None else args.ce_fraction,
+                   ce_fraction=args.ce_fraction,
                    integrator=args.integrator, use_native=False if args.python else None)
     extra = dict(
         eps=res.eps, periods=res.periods, mobility=res.mobility, delta_x=res.delta_x,

@@ -127,33 +127,9 @@ def _row(dx, W, alpha):
     return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx), "eta": efficiency(alpha, dx, W)}
 
 
-def safe_ce_fraction(params: Params, orbit, margin: float = 0.5) -> float:
-    """A rest-length split (CE share of each muscle arm) that keeps every element positive.
-
-    The split between the series spring and the contractile element does not enter the
-    dynamics (only the arm length and the tension do), but the MuJoCo model's internal node
-    must stay between its spheres.  On the orbit the series spring has length
-    ``s0 + tau/K`` and the CE ``L - s0 - tau/K``; this returns the middle of the feasible
-    range of ``ce_fraction = 1 - s0/lambda`` over both muscle arms, or raises if it is empty.
-    """
-    lo, hi = 0.0, 1.0
-    for i in params.muscle_arms:
-        stretch = orbit.tau[i] / params.K[i]
-        s0_min = max(0.0, -float(np.min(stretch)))
-        s0_max = float(np.min(orbit.Lambda[i] - stretch))
-        lam = params.lambdas[i]
-        lo, hi = max(lo, 1.0 - s0_max / lam), min(hi, 1.0 - s0_min / lam)
-    if not lo < hi:
-        from .simulate import SimulationError
-        raise SimulationError("no split of the muscle arms' rest length keeps both the series "
-                              "spring and the contractile element positive on this orbit: the "
-                              "arm shortens more than its series spring can give; reduce eps")
-    return lo + margin * (hi - lo)
-
-
 def _realisable(params: Params, orbit) -> bool:
     """Whether some rest-length split keeps every muscle element at positive length."""
-    from .simulate import SimulationError
+    from .simulate import SimulationError, safe_ce_fraction
     try:
         safe_ce_fraction(params, orbit)
     except SimulationError:
@@ -168,8 +144,6 @@ def _simulate(params, forcing, eps, settings: Settings, **kw):
     args = dict(periods=settings.periods, stokes_number=settings.stokes_number,
                 timestep=settings.timestep, levels=settings.levels, samples_per_period=SAMPLES)
     args.update(kw)
-    if args.get("orbit") is not None:
-        args.setdefault("ce_fraction", safe_ce_fraction(params, args["orbit"]))
     return simulate(params, forcing, eps, **args)
 
 

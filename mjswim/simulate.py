@@ -410,10 +410,42 @@ def stroke_reference(stroke: Stroke, mobility: str, n: int = 4096) -> float:
     return float(np.sum(vals) * PERIOD / n)
 
 
+def safe_ce_fraction(params: Params, orbit, margin: float = 0.5) -> float:
+    """A rest-length split (CE share of each muscle arm) that keeps every element positive.
+
+    The split between the series spring and the contractile element does not enter the
+    dynamics (only the arm length and the tension do), but the MuJoCo model's internal node
+    must stay between its spheres.  On the orbit the series spring has length
+    ``s0 + tau/K`` and the CE ``L - s0 - tau/K``; this returns the middle of the feasible
+    range of ``ce_fraction = 1 - s0/lambda`` over both muscle arms, or raises if it is empty.
+    """
+    lo, hi = 0.0, 1.0
+    worst = None
+    for i in params.muscle_arms:
+        stretch = orbit.tau[i] / params.K[i]
+        s0_min = max(0.0, -float(np.min(stretch)))
+        s0_max = float(np.min(orbit.Lambda[i] - stretch))
+        lam = params.lambdas[i]
+        lo, hi = max(lo, 1.0 - s0_max / lam), min(hi, 1.0 - s0_min / lam)
+        if s0_min >= s0_max and worst is None:
+            worst = (i, float(np.min(stretch)), float(np.max(stretch)), float(np.min(orbit.Lambda[i])))
+    if not lo < hi:
+        detail = ""
+        if worst is not None:
+            i, smin, smax, Lmin = worst
+            detail = (f" (arm {i + 1}: the series spring's extension tau/K runs from {smin:.3g} to "
+                      f"{smax:.3g} body lengths while the arm is as short as {Lmin:.3g})")
+        raise SimulationError(
+            "no split of the muscle arms' rest length keeps both the series spring and the "
+            f"contractile element at positive length on this orbit{detail}: the paper's linear "
+            "muscle is not physically realisable here; reduce eps (or raise K)")
+    return lo + margin * (hi - lo)
+
+
 def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
              periods: int = 20, mobility: str = "oseen", stokes_number: float = 5e-3,
              timestep: float = PERIOD / 2000, extrapolation: str = "joint", levels: int = 3,
-             start: str = "orbit", ce_fraction: float = multibody.DEFAULT_CE_FRACTION,
+             start: str = "orbit", ce_fraction: float | None = None,
              integrator: str | None = None, use_native: bool | None = None,
              samples_per_period: int = 100, orbit=None, implicit_drag: float | None = None) -> Result:
     """Run the MuJoCo swimmer at ``levels`` Stokes numbers and extrapolate to St -> 0.
@@ -423,7 +455,8 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
     fixed dt (converges to the overdamped limit of the fixed-dt scheme), ``"none"`` one run.
     The reduced model's orbit (same mobility) gives the start (``start="orbit"``) and the
     reference, and the arm lengths over which :func:`multibody.implicit_drag_factor` sizes the
-    implicit part of the drag (unless ``implicit_drag`` is given).
+    implicit part of the drag (unless ``implicit_drag`` is given).  ``ce_fraction``: None picks
+    a split that keeps every element positive on the orbit (:func:`safe_ce_fraction`).
     """
     if extrapolation not in EXTRAPOLATIONS:
         raise ParameterError(f"extrapolation={extrapolation!r}: choose one of {', '.join(EXTRAPOLATIONS)}")
@@ -443,6 +476,10 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
             from .reduced import periodic_orbit
             orbit = periodic_orbit(params, forcing, eps, mobility)
         ref = orbit.delta_x_oseen
+        if ce_fraction is None:
+            ce_fraction = safe_ce_fraction(params, orbit)
+    if ce_fraction is None:
+        ce_fraction = multibody.DEFAULT_CE_FRACTION
     if implicit_drag is None:
         if prescribed:
             lengths = params.lengths(np.linspace(0.0, PERIOD, 65))

@@ -61,3 +61,17 @@ def test_work_from_samples_matches_the_orbit_quadrature(p):
     K = [p.K[i] if i in p.muscle_arms else None for i in range(2)]
     W = work_from_samples(orb.t, sigma_dot(f, 0.5, orb.t), orb.tau, orb.Lambda, K)
     assert W == pytest.approx(orb.work, rel=1e-8)
+
+
+def test_safe_split_keeps_every_element_positive_or_says_why():
+    from mjswim.simulate import SimulationError, safe_ce_fraction
+
+    p = table1()
+    orb = periodic_orbit(p, table_forcing("two-muscle"), 0.7)
+    f = safe_ce_fraction(p, orb)
+    for i in (0, 1):
+        s = (1 - f) * p.lambdas[i] + orb.tau[i] / p.K[i]      # series spring length
+        assert s.min() > 0 and (orb.Lambda[i] - s).min() > 0  # and the CE's
+    fast = p.at_frequency(3.0)   # soft series springs: the arm cannot hold their stretch
+    with pytest.raises(SimulationError, match="not physically realisable"):
+        safe_ce_fraction(fast, periodic_orbit(fast, table_forcing("two-muscle"), 0.7))
