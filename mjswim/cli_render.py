@@ -31,7 +31,9 @@ def add_parser(subparsers, common_parents=()):
     g.add_argument("--phi1", type=float, default=math.pi / 2, help="phase of arm 1 (default pi/2: arm 1 leads)")
     g.add_argument("--phi2", type=float, default=0.0, help="phase of arm 2 (default %(default)s)")
     p.add_argument("--eps", type=float, help="amplitude of the active tension sigma (muscle variants: required)")
-    p.add_argument("--periods", type=int, default=6, help="periods to show (default %(default)s)")
+    p.add_argument("--periods", type=float, default=6,
+                   help="periods to show (default %(default)s; may be fractional, e.g. 20.25 to "
+                        "end a quarter into a stroke)")
     p.add_argument("--out", required=True, metavar="FILE",
                    help="output: .mp4 (H.264), .gif, or .png (the last frame only)")
     v = p.add_argument_group("VIDEO")
@@ -85,8 +87,8 @@ def run(args) -> int:
         if args.eps is None:
             raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")
         params, forcing, eps = params_from_args(args), forcing_from_args(args), args.eps
-    if args.periods < 1:
-        raise ParameterError(f"--periods {args.periods}: need at least 1")
+    if not args.periods > 0:
+        raise ParameterError(f"--periods {args.periods}: need a positive number of periods")
     fpp = args.frames_per_period
     if args.duration is not None:
         fpp = video.VideoSettings.frames_per_period_for(args.duration, args.periods, args.fps)
@@ -97,7 +99,7 @@ def run(args) -> int:
     sw, orbit = video.swimmer(params, forcing, eps, mobility=args.mobility,
                               stokes_number=args.stokes_number, dt=args.dt,
                               ce_fraction=args.ce_fraction)
-    nframes = args.periods * settings.frames_per_period + 1
+    nframes = settings.frame_count(args.periods)
     with Progress(nframes, "render", enabled=not (args.json or args.no_progress)) as bar:
         info = video.render_to_file(sw, args.periods, args.out, orbit=orbit,
                                     start="rest" if args.from_rest else "orbit", settings=settings,
@@ -114,7 +116,7 @@ def run(args) -> int:
         out = echo(args, params, forcing, **extra)
     what = "frame" if info.frames == 1 else f"{info.frames} frames, {info.seconds:.1f} s at {info.fps} fps"
     lines = [f"wrote {info.path} ({what}, {info.width}x{info.height})",
-             f"  {sw.variant}, {info.periods} periods at {info.frames_per_period} frames a period, "
+             f"  {sw.variant}, {info.periods:g} periods at {info.frames_per_period} frames a period, "
              f"eps={eps:g}, St={sw.stokes_number:g}, dt={sw.timestep:.4g}, "
              f"{'native' if info.native else 'Python'} force, {backend} rendering, {info.wall_s:.1f} s",
              f"  centroid moved {info.delta_x_total:+.5f} body lengths "

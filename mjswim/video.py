@@ -188,11 +188,15 @@ class VideoSettings:
         """(width, height) of the output frames, the panel included."""
         return (self.width + (self.height if self.panel else 0), self.height)
 
-    def seconds(self, periods: int) -> float:
-        return (periods * self.frames_per_period + 1) / self.fps
+    def frame_count(self, periods: float) -> int:
+        """Frames of a video over ``periods`` periods, the one at t* = 0 included."""
+        return int(round(periods * self.frames_per_period)) + 1
+
+    def seconds(self, periods: float) -> float:
+        return self.frame_count(periods) / self.fps
 
     @staticmethod
-    def frames_per_period_for(duration_s: float, periods: int, fps: int) -> int:
+    def frames_per_period_for(duration_s: float, periods: float, fps: int) -> int:
         """The time-lapse that makes ``periods`` periods last about ``duration_s`` seconds."""
         if not (math.isfinite(duration_s) and duration_s > 0):
             raise ParameterError(f"duration={duration_s!r} must be a positive number of seconds")
@@ -209,7 +213,7 @@ class VideoInfo:
     height: int
     fps: int
     seconds: float
-    periods: int
+    periods: float
     frames_per_period: int
     delta_x_total: float
     backend: str
@@ -413,6 +417,7 @@ class _Scene:
         self.wire = 0.07 * a         # half-width of a spring's wire
         self.coil = 0.45 * a         # amplitude of a spring's zigzag
         self.line_px = 1.5           # set per renderer from the frame height
+        self.start_label = "start"   # drawn beside the start marker ("" for none)
 
     def _geom(self, scene, gtype, rgba):
         import mujoco
@@ -486,6 +491,7 @@ class _Scene:
         if g is not None:
             g.size[:] = 0.25 * a
             g.pos[:] = [self.x_start, y, 0.6 * self.z_top]
+            g.label = self.start_label
         # Ruler every 0.05 body lengths (longer ticks every 0.25), fixed in the world.
         xc = float(np.mean([p[0] for p in xs]))
         z_r = 0.6 * self.z_top
@@ -612,11 +618,12 @@ def _tension_scale(sw, orbit) -> float:
     return 0.1
 
 
-def frames(sw, periods: int, *, orbit=None, start: str = "orbit",
+def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
            settings: VideoSettings = VideoSettings(), use_native: bool | None = None,
            progress=None, trace: _Trace | None = None) -> Iterator[np.ndarray]:
-    """Frames (h, w, 3) uint8 of ``sw`` over ``periods`` periods: ``periods * frames_per_period
-    + 1`` of them, the first at t* = 0.
+    """Frames (h, w, 3) uint8 of ``sw`` over ``periods`` periods: ``round(periods *
+    frames_per_period) + 1`` of them (``settings.frame_count``), the first at t* = 0 and one every
+    2 pi / frames_per_period after it.  ``periods`` may be fractional (end mid-stroke).
 
     ``orbit``: the reduced model's periodic orbit (start and tension scale; muscle variants with
     ``start="orbit"``).  ``progress``: an object with ``update()`` called once per frame.
@@ -626,9 +633,8 @@ def frames(sw, periods: int, *, orbit=None, start: str = "orbit",
 
     from . import simulate
 
-    if int(periods) != periods or periods < 1:
-        raise ParameterError(f"periods={periods!r} must be a positive integer")
-    periods = int(periods)
+    if not (math.isfinite(periods) and periods > 0):
+        raise ParameterError(f"periods={periods!r} must be a positive number")
     n = sw.steps_per_period
     if abs(n * sw.timestep - PERIOD) > 1e-9 * PERIOD:
         raise ParameterError(f"timestep={sw.timestep!r} does not divide the period 2 pi; use "
@@ -637,6 +643,10 @@ def frames(sw, periods: int, *, orbit=None, start: str = "orbit",
     if fpp > n:
         raise ParameterError(f"frames_per_period={fpp} is more than the {n} time steps of a period: "
                              "use fewer frames per period or a smaller time step")
+    nframes = settings.frame_count(periods)
+    if nframes < 2:
+        raise ParameterError(f"periods={periods!r} at {fpp} frames a period is not one frame "
+                             "step: give more periods or more frames per period")
     # Trace samples: at least ~64 a period so the centroid's wiggle is drawn smoothly.
     sub = max(1, min(int(math.ceil(64 / fpp)), n // fpp))
     chunks = simulate._chunks(n, fpp * sub).reshape(fpp, sub)
@@ -656,13 +666,15 @@ def frames(sw, periods: int, *, orbit=None, start: str = "orbit",
     x_start = trace.xi[0]
     a = sw.alpha
     z_top = -(1.6 * a + 0.06)
-    decor = _Scene(sw, x_start, (z_top, z_top - 0.32), periods * PERIOD, _tension_scale(sw, orbit))
+    decor = _Scene(sw, x_start, (z_top, z_top - 0.32), (nframes - 1) * PERIOD / fpp,
+                   _tension_scale(sw, orbit))
     decor.line_px = max(1.0, settings.height / 320)
+    decor.start_label = "start" if settings.text and settings.height >= 180 else ""
     panel = None
     if settings.panel:
         loop, label = _reference_loop(sw, orbit)
         panel = _ShapePanel(settings.height, loop, label)
-    maxgeom = 1000 + 2 * periods * fpp * sub
+    maxgeom = 1000 + 2 * nframes * sub
     gl = _Offscreen(sw.model, settings.width, settings.height, min(maxgeom, 20000))
     try:
         opt = mujoco.MjvOption()
@@ -687,17 +699,16 @@ def frames(sw, periods: int, *, orbit=None, start: str = "orbit",
             return img
 
         yield render()
-        for _ in range(periods):
-            for row in chunks:
-                for c in row:
-                    _advance(sw, data, int(c), native_ok)
-                    sample()
-                yield render()
+        for k in range(nframes - 1):
+            for c in chunks[k % fpp]:
+                _advance(sw, data, int(c), native_ok)
+                sample()
+            yield render()
     finally:
         gl.close()
 
 
-def render(sw, periods: int, **kwargs) -> np.ndarray:
+def render(sw, periods: float, **kwargs) -> np.ndarray:
     """All frames of :func:`frames` as one array (n, h, w, 3) uint8 (for short clips)."""
     return np.stack(list(frames(sw, periods, **kwargs)))
 
@@ -763,7 +774,7 @@ def decode(path) -> np.ndarray:
     return np.frombuffer(proc.stdout, np.uint8).reshape(-1, h, w, 3)
 
 
-def render_to_file(sw, periods: int, path, *, orbit=None, start: str = "orbit",
+def render_to_file(sw, periods: float, path, *, orbit=None, start: str = "orbit",
                    settings: VideoSettings = VideoSettings(), use_native: bool | None = None,
                    progress=None) -> VideoInfo:
     """Render ``sw`` over ``periods`` periods into ``path`` (.mp4, .gif, or .png: the last frame)."""
@@ -785,7 +796,7 @@ def render_to_file(sw, periods: int, path, *, orbit=None, start: str = "orbit",
         count = write(gen, path, settings.fps)
     w, h = settings.frame_size
     return VideoInfo(path=path, frames=count, width=w, height=h, fps=settings.fps,
-                     seconds=count / settings.fps, periods=int(periods),
+                     seconds=count / settings.fps, periods=float(periods),
                      frames_per_period=settings.frames_per_period,
                      delta_x_total=trace.xi[-1] - trace.xi[0], backend=gl_backend(),
                      native=trace.native, wall_s=time.perf_counter() - wall0)

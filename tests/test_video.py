@@ -91,6 +91,17 @@ def test_prescribed_png_through_the_cli(tmp_path):
         assert im.size == (96, 72)
 
 
+@pytest.mark.render
+def test_python_force_renders_the_same_picture(two_muscle):
+    """The pure-Python fallback steps the same swimmer: a quarter period, same frames."""
+    sw, orbit = two_muscle
+    settings = video.VideoSettings(width=96, height=72, frames_per_period=4, text=False)
+    fast = video.render(sw, 0.25, orbit=orbit, settings=settings, use_native=None)
+    slow = video.render(sw, 0.25, orbit=orbit, settings=settings, use_native=False)
+    assert fast.shape == slow.shape == (2, 72, 96, 3)
+    assert np.abs(fast.astype(int) - slow.astype(int)).max() <= 8
+
+
 def test_cli_errors_name_the_fix(tmp_path):
     r = subprocess.run([SCRIPT, "render", "--periods", "1", "--out", str(tmp_path / "x.mp4")],
                        capture_output=True, text=True, timeout=300)
@@ -118,6 +129,7 @@ def test_settings_validation_and_duration():
         video.VideoSettings(frames_per_period=0)
     assert video.VideoSettings.frames_per_period_for(4.0, periods=10, fps=30) == 12
     assert video.VideoSettings(frames_per_period=12).seconds(10) == pytest.approx(121 / 30)
+    assert video.VideoSettings(frames_per_period=8).frame_count(20.25) == 163
     with pytest.raises(ParameterError, match="write .mp4 or .gif"):
         video.write([], "x.avi", 30)
 
