@@ -804,19 +804,31 @@ def render_to_file(sw, periods: float, path, *, orbit=None, start: str = "orbit"
 
 def swimmer(params, forcing=None, eps: float = 0.0, *, mobility: str = "oseen",
             stokes_number: float = 5e-3, dt: float = PERIOD / 2000, ce_fraction: float | None = None,
-            integrator: str | None = None):
-    """(Swimmer, orbit) ready for :func:`frames`: the multibody model and, for a muscle
-    variant, the reduced model's periodic orbit it starts on."""
+            integrator: str | None = None, implicit_drag: float | None = None):
+    """(Swimmer, orbit) ready for :func:`frames`: the multibody model built with the choices
+    :func:`mjswim.simulate.simulate` makes (rest-length split from the orbit, implicit part of
+    the drag sized over the orbit's arm lengths) and, for a muscle variant, the reduced model's
+    periodic orbit it starts on (None for the prescribed swimmer)."""
     gl_backend()  # before mujoco is imported, so that MUJOCO_GL takes effect
     from . import multibody, simulate
+    from .multibody import Stroke
 
-    kw = {} if ce_fraction is None else {"ce_fraction": ce_fraction}
-    sw = multibody.build(params, forcing, eps, mobility=mobility, stokes_number=stokes_number,
-                         timestep=simulate.timestep_for(dt), integrator=integrator, **kw)
     orbit = None
-    if sw.params is not None:
+    if isinstance(params, Stroke):
+        lengths = params.lengths(np.linspace(0.0, PERIOD, 65))
+    else:
         from .reduced import periodic_orbit
         orbit = periodic_orbit(params, forcing, eps, mobility)
+        if ce_fraction is None:
+            ce_fraction = simulate.safe_ce_fraction(params, orbit)
+        lengths = np.concatenate([orbit.Lambda, np.array(params.lambdas)[:, None]], axis=1)
+    if ce_fraction is None:
+        ce_fraction = multibody.DEFAULT_CE_FRACTION
+    if implicit_drag is None:
+        implicit_drag = multibody.implicit_drag_factor(params.alpha, mobility, lengths)
+    sw = multibody.build(params, forcing, eps, mobility=mobility, stokes_number=stokes_number,
+                         timestep=simulate.timestep_for(dt), ce_fraction=ce_fraction,
+                         integrator=integrator, implicit_drag=implicit_drag)
     return sw, orbit
 
 
