@@ -114,8 +114,13 @@ def run(args) -> int:
                   eps=TABLE_EPS if args.eps is None else args.eps, base=base, forcing=forcing,
                   mobility=args.mobility, options=options)
     show = not (args.quiet or args.json)
-    res = run_sweep(sweep, axes, args.out, workers=args.workers, scheduler=args.scheduler,
-                    progress=show, retry_errors=args.retry_errors)
+    try:
+        res = run_sweep(sweep, axes, args.out, workers=args.workers, scheduler=args.scheduler,
+                        progress=show, retry_errors=args.retry_errors)
+    except KeyboardInterrupt:
+        print(f"\nmjswim sweep: interrupted; the rows already in {args.out} are kept: rerun the "
+              "same command to compute the rest", file=sys.stderr)
+        return 130
     if args.json:
         json.dump({"out": str(res.path), "total": res.total, "computed": res.computed,
                    "skipped": res.skipped, "failed": res.failed, "backend": res.backend,

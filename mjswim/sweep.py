@@ -28,12 +28,15 @@ Swept names (all dimensionless, as in the paper):
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import itertools
 import json
 import math
 import os
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -486,7 +489,7 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
     bar = Progress(len(todo), f"sweep ({sweep.route})", enabled=bool(progress))
     errors = []
     start = time.perf_counter()
-    with open(out, "a", newline="") as fh, bar:
+    with open(out, "a", newline="") as fh, bar, _terminate_as_interrupt():
         writer = csv.writer(fh, lineterminator="\n")
 
         def write(rows):
@@ -514,21 +517,38 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
                        backend=backend)
 
 
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """Turn SIGTERM into KeyboardInterrupt while a sweep runs, so that a killed sweep stops its
+    worker processes instead of leaving them behind (the rows written so far are kept)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def _run_processes(sweep: Sweep, todo: list[dict], workers: int, write) -> None:
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     batches = _batches(todo, _batch_size(sweep.route, len(todo), workers))
-    with ProcessPoolExecutor(max_workers=min(workers, len(batches))) as pool:
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(batches)))
+    try:
         pending = {pool.submit(evaluate_batch, sweep, b) for b in batches}
-        try:
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in finished:
-                    write(fut.result())
-        except BaseException:
-            for fut in pending:
-                fut.cancel()
-            raise
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                write(fut.result())
+    finally:
+        # On an interrupt, drop the queued points at once (the rows written so far are kept).
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_dask(sweep: Sweep, todo: list[dict], scheduler: str, write) -> None:

@@ -287,3 +287,28 @@ def test_cli_plot_errors(tmp_path):
     r = cli("sweep-plot", str(out), "--x", "eps", "--y", "phase", "--where", "a2=1",
             "--out", str(tmp_path / "f.png"))
     assert r.returncode == 0, r.stderr
+
+
+def test_cli_killed_sweep_keeps_its_rows_and_resumes(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "s.csv"
+    args = ["sweep", "--route", "ode", "--variant", "muscle-spring", "--param", "eps=0.1:0.8:8",
+            "--workers", "2", "--quiet", "--out", str(out)]
+    proc = subprocess.Popen([SCRIPT, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not out.exists() or len(data_lines(out)) < 3):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    kept = len(data_lines(out)) - 1
+    if proc.returncode == 0:
+        pytest.skip("the sweep finished before it could be interrupted")
+    assert proc.returncode == 130 and "rerun the same command" in err
+    assert 2 <= kept < 8
+    r = cli(*args, "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["skipped"] == kept and d["computed"] == 8 - kept
+    assert sorted(float(r["eps"]) for r in read_sweep(out).rows) == pytest.approx(np.linspace(0.1, 0.8, 8))
