@@ -312,3 +312,15 @@ def test_cli_killed_sweep_keeps_its_rows_and_resumes(tmp_path):
     d = json.loads(r.stdout)
     assert d["skipped"] == kept and d["computed"] == 8 - kept
     assert sorted(float(r["eps"]) for r in read_sweep(out).rows) == pytest.approx(np.linspace(0.1, 0.8, 8))
+
+
+def test_cli_scheduler_address(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "s.csv"
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        r = cli("sweep", "--route", "theory", "--param", "eps=0.1:0.7:4", "--scheduler",
+                cluster.scheduler_address, "--json", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["backend"].startswith("dask tcp://") and d["computed"] == 4 and d["failed"] == 0
