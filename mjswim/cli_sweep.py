@@ -215,8 +215,14 @@ def run_plot(args) -> int:
         Z = np.full((len(ys), len(xs)), np.nan)
         for r in rows:
             Z[np.searchsorted(ys, float(r[args.y])), np.searchsorted(xs, float(r[args.x]))] = float(r[args.z])
+        style = {}
+        finite = Z[np.isfinite(Z)]
+        if finite.size and finite.min() < 0 < finite.max():
+            # A signed output (delta_x): diverging colours centred on zero.
+            lim = float(np.max(np.abs(finite)))
+            style = {"cmap": "RdBu_r", "vmin": -lim, "vmax": lim}
         mesh = ax.pcolormesh(_edges(xs, args.x in logs), _edges(ys, args.y in logs),
-                             np.ma.masked_invalid(Z), shading="flat")
+                             np.ma.masked_invalid(Z), shading="flat", **style)
         fig.colorbar(mesh, ax=ax, label=args.z)
         ax.set_ylabel(args.y)
         if args.x in logs:
