@@ -65,7 +65,8 @@ def add_parser(subparsers, common_parents=()):
     s.add_argument("--python", action="store_true",
                    help="use the pure-Python hydrodynamic force instead of the native callback (slow)")
     s.add_argument("--ce-fraction", type=float, default=None, dest="ce_fraction",
-                   help="contractile element's share of each muscle's rest length (default: a split that keeps every element positive on the orbit, as simulate picks)")
+                   help="contractile element's share of each muscle's rest length (default: a "
+                        "split that keeps every element positive on the orbit, as simulate picks)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
     return p

@@ -418,6 +418,7 @@ class _Scene:
         self.coil = 0.45 * a         # amplitude of a spring's zigzag
         self.line_px = 1.5           # set per renderer from the frame height
         self.start_label = "start"   # drawn beside the start marker ("" for none)
+        self.trace_segments = 1000   # most segments drawn of the trace
 
     def _geom(self, scene, gtype, rgba):
         import mujoco
@@ -506,7 +507,9 @@ class _Scene:
         if len(t) >= 2:
             z = self.z_top + (self.z_bottom - self.z_top) * t / self.total_time
             pts = np.stack([np.asarray(trace.xi), np.full(len(t), y), z], axis=1)
-            budget = max(2, scene.maxgeom - scene.ngeom - 8)
+            # A few segments a pixel of the trace's height is all the eye can see; more only
+            # costs Python time per frame.
+            budget = max(2, min(scene.maxgeom - scene.ngeom - 8, self.trace_segments))
             if len(pts) > budget:
                 pts = pts[np.unique(np.linspace(0, len(pts) - 1, budget).astype(int))]
             pts[:, 1] = y - 0.5 * a  # in front of the start marker
@@ -620,7 +623,7 @@ def _tension_scale(sw, orbit) -> float:
 
 def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
            settings: VideoSettings = VideoSettings(), use_native: bool | None = None,
-           progress=None, trace: _Trace | None = None) -> Iterator[np.ndarray]:
+           progress=None, trace: _Trace | None = None, last_only: bool = False) -> Iterator[np.ndarray]:
     """Frames (h, w, 3) uint8 of ``sw`` over ``periods`` periods: ``round(periods *
     frames_per_period) + 1`` of them (``settings.frame_count``), the first at t* = 0 and one every
     2 pi / frames_per_period after it.  ``periods`` may be fractional (end mid-stroke).
@@ -628,6 +631,7 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
     ``orbit``: the reduced model's periodic orbit (start and tension scale; muscle variants with
     ``start="orbit"``).  ``progress``: an object with ``update()`` called once per frame.
     A generator: frames are made as they are consumed, so a long video is never held in memory.
+    ``last_only``: step through but render (and yield) only the last frame.
     """
     import mujoco
 
@@ -670,6 +674,7 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
                    _tension_scale(sw, orbit))
     decor.line_px = max(1.0, settings.height / 320)
     decor.start_label = "start" if settings.text and settings.height >= 180 else ""
+    decor.trace_segments = 2 * settings.height
     panel = None
     if settings.panel:
         loop, label = _reference_loop(sw, orbit)
@@ -698,11 +703,19 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
                 progress.update()
             return img
 
-        yield render()
+        if last_only:
+            if progress is not None:
+                progress.update()
+        else:
+            yield render()
         for k in range(nframes - 1):
             for c in chunks[k % fpp]:
                 _advance(sw, data, int(c), native_ok)
                 sample()
+            if last_only and k < nframes - 2:
+                if progress is not None:
+                    progress.update()
+                continue
             yield render()
     finally:
         gl.close()
@@ -785,7 +798,7 @@ def render_to_file(sw, periods: float, path, *, orbit=None, start: str = "orbit"
     trace = _Trace([], [], [])
     wall0 = time.perf_counter()
     gen = frames(sw, periods, orbit=orbit, start=start, settings=settings, use_native=use_native,
-                 progress=progress, trace=trace)
+                 progress=progress, trace=trace, last_only=suffix == ".png")
     if suffix == ".png":
         last = None
         for last in gen:
