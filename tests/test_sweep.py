@@ -1,6 +1,7 @@
 """Sweeps: grid syntax, the CSV and its metadata, resuming, failures, processes, Dask, the CLI."""
 
 import csv
+import dataclasses
 import json
 import math
 import shutil
@@ -94,8 +95,7 @@ def test_point_builds_params_and_forcing_like_the_cli():
 
 def test_theory_row_matches_leading_order():
     row = evaluate_point(Sweep("theory", "muscle-spring"), {"eps": 0.3, "H": 2.0})
-    th = leading_order(table2().__class__(**{**table2().as_dict(), "H": 2.0}),
-                       table_forcing("muscle-spring"))
+    th = leading_order(dataclasses.replace(table2(), H=2.0), table_forcing("muscle-spring"))
     assert row["error"] == ""
     assert row["delta_x"] == pytest.approx(th.delta_x_per_eps2 * 0.09, rel=1e-14)
     assert row["work"] == pytest.approx(th.work_per_eps2 * 0.09, rel=1e-14)
