@@ -229,8 +229,11 @@ def loop_data(params: Params, forcing: Forcing, settings: Settings, progress=lam
         orb, mj = known.get(e, (None, None))
         orb = orb or periodic_orbit(params, forcing, e)
         entry = {"t": orb.t, "ode": orb.Lambda, "leading_order": th.loop(e, orb.t)}
-        if mj is None and settings.loop_mujoco:
+        entry["realisable"] = _realisable(params, orb)
+        if mj is None and settings.loop_mujoco and entry["realisable"]:
             mj = _simulate(params, forcing, e, settings, orbit=orb)
+        elif mj is None and settings.loop_mujoco:
+            progress(f"{params.variant}: no MuJoCo loop at eps = {e}: no positive element lengths")
         if mj is not None:
             entry["mujoco"] = mj.Lambda[:, last_period(mj)]
         out[e] = entry

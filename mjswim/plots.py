@@ -27,7 +27,7 @@ def _save(fig, path):
 def loops(comp, path):
     """Shape loops (Lambda1, Lambda2): numerical, leading order, MuJoCo (figs. loops_comparison)."""
     fig, ax = plt.subplots(figsize=(5.2, 4.6))
-    first, first_mj = True, True
+    first, first_mj, skipped = True, True, []
     for e, entry in sorted(comp.loops.items()):
         lab = (lambda k: STYLE[k]["label"]) if first else (lambda k: None)
         ax.plot(*entry["ode"], **{**STYLE["ode"], "label": "reduced ODE (numerical)" if first else None})
@@ -36,10 +36,19 @@ def loops(comp, path):
             mj = entry["mujoco"][:, ::4]
             ax.plot(*mj, **{**STYLE["mj"], "label": "MuJoCo (St, dt -> 0)" if first_mj else None})
             first_mj = False
-        i = int(np.argmax(entry["ode"][0]))
-        ax.annotate(f"$\\epsilon$={e:g}", entry["ode"][:, i], fontsize=7, xytext=(3, 0),
-                    textcoords="offset points")
+        L = entry["ode"]
+        axis = int(np.ptp(L[1]) > np.ptp(L[0]))   # label at the far end of the long axis
+        i = int(np.argmax(L[axis]))
+        ax.annotate(f"$\\epsilon$={e:g}", L[:, i], fontsize=7,
+                    xytext=(3, 0) if axis == 0 else (0, 3), textcoords="offset points",
+                    ha="left" if axis == 0 else "center", va="center" if axis == 0 else "bottom")
+        if not entry.get("realisable", True):
+            skipped.append(e)
         first = False
+    if skipped:
+        ax.text(0.02, 0.02, "no MuJoCo at $\\epsilon$ = " + ", ".join(f"{e:g}" for e in skipped)
+                + ":\nthe muscle would need negative element lengths", transform=ax.transAxes,
+                fontsize=7, va="bottom")
     ax.set_xlabel(r"$\Lambda_1 = L_1/l$")
     ax.set_ylabel(r"$\Lambda_2 = L_2/l$")
     ax.set_title(f"shape loops, {TITLES[comp.variant]}", fontsize=9)

@@ -112,7 +112,7 @@ def budget_table(comp: SwimmerComparison) -> list[str]:
              "|---|---|---|"]
     for row in comp.budget:
         tag = "" if row["in_chain"] else " (beside the chain)"
-        lines.append(f"| {row['source']}{tag} | {_num(row['delta_x'])} | {row['relative']:+.3%} |")
+        lines.append(f"| {row['source']}{tag} | {_num(row['delta_x'])} | {100 * row['relative']:+.3g} % |")
     return lines
 
 
@@ -152,6 +152,15 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
             md.append(f"![{fig} {v}]({pngs[fig].name})  data: [{csvs[fig].name}]({csvs[fig].name})")
             md.append("")
         opt = comp.frequency
+        bad_eps = [e for e, entry in sorted(comp.loops.items()) if not entry.get("realisable", True)]
+        bad_w = [w for w, ok in zip(opt["omega"], opt.get("realisable", [])) if not ok]
+        if bad_eps or bad_w:
+            md += ["Where the paper's linear muscle is not physically realisable (no split of the "
+                   "rest length keeps the series spring and the contractile element at positive "
+                   "length on the orbit; MuJoCo is not run there): "
+                   + (f"eps = {', '.join(f'{e:g}' for e in bad_eps)} at omega = 1; " if bad_eps else "")
+                   + (f"omega >= {min(bad_w):.3g} at eps = {comp.eps:g} (of the frequencies sampled)."
+                      if bad_w else ""), ""]
         md += ["Optimal frequencies (omega, reference units): " + ", ".join(
             f"{k}: ODE {opt['optimum_ode'][k]:.4g}, leading order {opt['optimum_leading_order'][k]:.4g}"
             for k in ("delta_x", "zeta", "eta")), ""]
