@@ -172,7 +172,8 @@ def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Se
     progress(f"{v}: MuJoCo, {settings.levels} levels of St and dt, {settings.periods} periods")
     mj = _simulate(params, forcing, eps, settings, orbit=orb)
     routes["MuJoCo (St, dt -> 0)"] = mujoco_metrics(mj, params, forcing, eps)
-    routes["MuJoCo raw (St, dt)"] = _row(mj.delta_x_raw, routes["MuJoCo (St, dt -> 0)"]["work"], params.alpha)
+    # the raw run's delta_x; W is that of the extrapolated samples (the raw tensions are not kept)
+    routes["MuJoCo raw delta_x (St, dt)"] = _row(mj.delta_x_raw, routes["MuJoCo (St, dt -> 0)"]["work"], params.alpha)
     progress(f"{v}: MuJoCo at St/2 and at dt/2 (inertia and time step apart)")
     half_st = _simulate(params, forcing, eps, settings, extrapolation="none", orbit=orb,
                         stokes_number=settings.stokes_number / 2)
