@@ -6,7 +6,6 @@ Thin: parse, call :func:`mjswim.simulate.simulate`, print a table or ``--json``,
 
 from __future__ import annotations
 
-import argparse
 import math
 
 from .cli_common import add_params_arguments, echo, emit
@@ -73,7 +72,6 @@ def _stroke_from_args(args):
 
 
 def run(args) -> int:
-    from . import multibody
     from .cli_common import forcing_from_args, params_from_args
     from .params import ParameterError
     from .simulate import simulate
@@ -93,7 +91,7 @@ def run(args) -> int:
                    integrator=args.integrator, use_native=False if args.python else None)
     extra = dict(
         eps=res.eps, periods=res.periods, mobility=res.mobility, delta_x=res.delta_x,
-        delta_x_raw=res.delta_x_raw, delta_x_error=res.delta_x_error,
+        delta_x_raw=res.delta_x_raw, delta_x_error=res.delta_x_error, work=res.work,
         observed_order=res.observed_order, extrapolation=res.extrapolation,
         stokes_number=res.stokes_number, timestep=res.timestep, steps=res.steps,
         levels=[{"stokes_number": lv.stokes_number, "timestep": lv.timestep, "steps": lv.steps,

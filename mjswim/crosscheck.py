@@ -63,31 +63,6 @@ def versions() -> dict:
             "scipy": scipy.__version__, "python": platform.python_version()}
 
 
-def work_from_samples(t: np.ndarray, sigma_dot: np.ndarray, tau: np.ndarray, Lambda: np.ndarray,
-                      K) -> float:
-    """W = int sigma (tau'/K - Lambda') dt over one period from samples (eq. power).
-
-    Integrated by parts, ``W = -int sigma' (tau/K - Lambda) dt`` (sigma is periodic and the
-    boundary term vanishes on a periodic orbit), with sigma' known exactly; the trapezoidal rule
-    on a periodic integrand is spectrally accurate.  ``t`` spans one period, endpoints included.
-    """
-    total = 0.0
-    for i in range(2):
-        if K[i] is None:
-            continue
-        f = -sigma_dot[i] * (tau[i] / K[i] - Lambda[i])
-        total += float(np.trapezoid(f, t))
-    return total
-
-
-def sigma_dot(forcing: Forcing, eps: float, t: np.ndarray) -> np.ndarray:
-    out = np.zeros((2, len(t)))
-    for i, arm in enumerate(forcing.arms):
-        for j, a, b in arm:
-            out[i] += eps * j * (a * np.cos(j * t) - b * np.sin(j * t))
-    return out
-
-
 SAMPLES = 100   # samples per period of every MuJoCo run here
 
 
@@ -96,14 +71,9 @@ def last_period(result) -> slice:
     return slice(len(result.t) - SAMPLES - 1, len(result.t))
 
 
-def mujoco_metrics(result, params: Params, forcing: Forcing, eps: float) -> dict:
-    """delta_x, W, zeta, eta of a MuJoCo result (last period; delta_x extrapolated)."""
-    t, Lam, tau = result.t, result.Lambda, result.tau
-    sl = last_period(result)
-    tt = t[sl] - t[sl][0]
-    K = [params.K[i] if i in params.muscle_arms else None for i in range(2)]
-    W = work_from_samples(tt, sigma_dot(forcing, eps, t[sl]), tau[:, sl], Lam[:, sl], K)
-    dx = result.delta_x
+def mujoco_metrics(result, params: Params) -> dict:
+    """delta_x (extrapolated), W, zeta, eta of a MuJoCo result over its last period."""
+    dx, W = result.delta_x, result.work
     return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx),
             "eta": efficiency(params.alpha, dx, W)}
 
@@ -171,7 +141,7 @@ def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Se
     }
     progress(f"{v}: MuJoCo, {settings.levels} levels of St and dt, {settings.periods} periods")
     mj = _simulate(params, forcing, eps, settings, orbit=orb)
-    routes["MuJoCo (St, dt -> 0)"] = mujoco_metrics(mj, params, forcing, eps)
+    routes["MuJoCo (St, dt -> 0)"] = mujoco_metrics(mj, params)
     # the raw run's delta_x; W is that of the extrapolated samples (the raw tensions are not kept)
     routes["MuJoCo raw delta_x (St, dt)"] = _row(mj.delta_x_raw, routes["MuJoCo (St, dt -> 0)"]["work"], params.alpha)
     progress(f"{v}: MuJoCo at St/2 and at dt/2 (inertia and time step apart)")
@@ -288,7 +258,7 @@ def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Setti
             skipped.append(w)
             continue
         progress(f"{v}: MuJoCo at omega = {w}")
-        m = mujoco_metrics(_simulate(p_w, forcing, eps, settings, orbit=o_w), p_w, forcing, eps)
+        m = mujoco_metrics(_simulate(p_w, forcing, eps, settings, orbit=o_w), p_w)
         points.append({"omega": w, **m, "delta_x_ode_oseen": o_w.delta_x_oseen})
     return {"omega": omegas, "leading_order": curve_lo, "ode": curve_ode, "ode_oseen": curve_ode_oseen,
             "realisable": realisable, "mujoco": points, "mujoco_skipped": skipped,

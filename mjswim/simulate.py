@@ -19,12 +19,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
-from . import hydro, multibody, native
+from . import hydro, metrics, multibody, native
 from .forcing import Forcing
 from .multibody import Stroke, Swimmer
 from .params import ParameterError, Params
@@ -195,6 +195,61 @@ def _chunks(steps_per_period: int, samples: int) -> np.ndarray:
     return np.diff(edges)
 
 
+def start_state(sw: Swimmer, data: mujoco.MjData, start: str, orbit=None) -> None:
+    """Set ``data`` to the start of a run and check it.
+
+    ``"orbit"``: the reduced model's periodic orbit at t = 0 (``orbit``), so that no relaxation
+    transient is carried (the prescribed swimmer starts on its stroke); ``"rest"``; ``"stroke"``.
+    """
+    if start == "orbit":
+        if sw.variant == "prescribed":
+            set_stroke_state(sw, data)
+        else:
+            if orbit is None:
+                raise ParameterError("start='orbit' needs the reduced model's orbit")
+            Lambda, tau = orbit.state_at(0.0)
+            set_state(sw, data, Lambda, tau)
+    elif start == "stroke":
+        set_stroke_state(sw, data)
+    elif start == "rest":
+        set_rest_state(sw, data)
+    else:
+        raise ParameterError(f"start={start!r}: choose orbit, rest or stroke")
+    check_state(sw, data)
+
+
+def python_steps(sw: Swimmer, data: mujoco.MjData, steps: int) -> None:
+    """The pure-Python reference path: before every ``mj_step`` check the state, set the
+    controls and write the interaction force into ``qfrc_applied`` (no callbacks)."""
+    for _ in range(int(steps)):
+        check_state(sw, data)
+        data.ctrl[:] = sw.controls(data.time)
+        data.qfrc_applied[:] = multibody.interaction_force(sw, data.qpos, data.qvel)
+        mujoco.mj_step(sw.model, data)
+
+
+def model_choices(params: Params | Stroke, mobility: str, orbit=None, ce_fraction: float | None = None,
+                  implicit_drag: float | None = None) -> tuple[float, float]:
+    """(ce_fraction, implicit_drag) as every MuJoCo run makes them unless given.
+
+    The rest-length split from the orbit (:func:`safe_ce_fraction`), the implicit share of the
+    drag sized over the arm lengths the run will see (:func:`multibody.implicit_drag_factor`).
+    """
+    if isinstance(params, Stroke):
+        lengths = params.lengths(np.linspace(0.0, PERIOD, 65))
+    else:
+        if orbit is None:
+            raise ParameterError("a muscle swimmer's model choices need the reduced model's orbit")
+        if ce_fraction is None:
+            ce_fraction = safe_ce_fraction(params, orbit)
+        lengths = np.concatenate([orbit.Lambda, np.array(params.lambdas)[:, None]], axis=1)
+    if ce_fraction is None:
+        ce_fraction = multibody.DEFAULT_CE_FRACTION
+    if implicit_drag is None:
+        implicit_drag = multibody.implicit_drag_factor(params.alpha, mobility, lengths)
+    return ce_fraction, implicit_drag
+
+
 def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_per_period: int = 100,
         use_native: bool | None = None) -> Run:
     """Advance ``sw`` for ``periods`` periods; record ``samples_per_period`` samples per period.
@@ -221,21 +276,7 @@ def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_
             use_native = False
     m = sw.model
     d = mujoco.MjData(m)
-    if start == "orbit":
-        if sw.variant == "prescribed":
-            set_stroke_state(sw, d)
-        else:
-            if orbit is None:
-                raise ParameterError("start='orbit' needs the reduced model's orbit")
-            Lambda, tau = orbit.state_at(0.0)
-            set_state(sw, d, Lambda, tau)
-    elif start == "stroke":
-        set_stroke_state(sw, d)
-    elif start == "rest":
-        set_rest_state(sw, d)
-    else:
-        raise ParameterError(f"start={start!r}: choose orbit, rest or stroke")
-    check_state(sw, d)
+    start_state(sw, d, start, orbit)
 
     nsamp = periods * samples_per_period + 1
     Q = np.empty((nsamp, m.nq))
@@ -262,11 +303,7 @@ def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_
     else:
         for _ in range(periods):
             for c in chunks:
-                for _ in range(c):
-                    check_state(sw, d)
-                    d.ctrl[:] = sw.controls(d.time)
-                    d.qfrc_applied[:] = multibody.interaction_force(sw, d.qpos, d.qvel)
-                    mujoco.mj_step(m, d)
+                python_steps(sw, d, c)
                 step += c
                 _check_chunk(sw, d)
                 Q[k], F[k], steps_at[k] = d.qpos, d.actuator_force, step
@@ -390,6 +427,20 @@ class Result:
     tau: np.ndarray = field(repr=False)
     xi: np.ndarray = field(repr=False)
 
+    samples_per_period: int = 100
+
+    @property
+    def work(self) -> float | None:
+        """W of the active elements over the last period (eq. power, units mu omega l^3), from the
+        extrapolated samples; None for the prescribed stroke (no active elements)."""
+        if self.params is None:
+            return None
+        sl = slice(len(self.t) - self.samples_per_period - 1, len(self.t))
+        t = self.t[sl]
+        K = [self.params.K[i] if i in self.params.muscle_arms else None for i in range(2)]
+        return metrics.work_from_samples(t, metrics.sigma_dot(self.forcing, self.eps, t),
+                                         self.tau[:, sl], self.Lambda[:, sl], K)
+
     @property
     def relative_error(self) -> float:
         """(delta_x - reference) / |reference|."""
@@ -476,16 +527,7 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
             from .reduced import periodic_orbit
             orbit = periodic_orbit(params, forcing, eps, mobility)
         ref = orbit.delta_x_oseen
-        if ce_fraction is None:
-            ce_fraction = safe_ce_fraction(params, orbit)
-    if ce_fraction is None:
-        ce_fraction = multibody.DEFAULT_CE_FRACTION
-    if implicit_drag is None:
-        if prescribed:
-            lengths = params.lengths(np.linspace(0.0, PERIOD, 65))
-        else:
-            lengths = np.concatenate([orbit.Lambda, np.array(params.lambdas)[:, None]], axis=1)
-        implicit_drag = multibody.implicit_drag_factor(params.alpha, mobility, lengths)
+    ce_fraction, implicit_drag = model_choices(params, mobility, orbit, ce_fraction, implicit_drag)
 
     runs, sws = [], []
     for k in range(levels):
@@ -538,4 +580,4 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
         native=all(r.native for r in runs), start=start,
         levels=tuple(Level(r.stokes_number, r.timestep, r.steps, r.delta_x) for r in runs),
         params=None if prescribed else params, forcing=forcing, stroke=params if prescribed else None,
-        t=r0.t, Lambda=Lam, tau=tau, xi=xi)
+        t=r0.t, Lambda=Lam, tau=tau, xi=xi, samples_per_period=r0.samples_per_period)

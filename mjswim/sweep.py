@@ -61,7 +61,7 @@ EXTRAS = {
     "ode": ("delta_x_oseen", "eta_oseen", "max_floquet", "min_arm", "newton_iterations",
             "continued"),
     # mujoco: delta_x is the centroid displacement extrapolated to St -> 0 (compare with the
-    # ode route's delta_x_oseen); work is not measured by the MuJoCo runner (NaN).
+    # ode route's delta_x_oseen); work from the extrapolated tensions and arm lengths.
     "mujoco": ("delta_x_error", "delta_x_raw", "reference_delta_x", "relative_error",
                "loop_error", "steps"),
 }
@@ -265,7 +265,7 @@ def advance_arm2(forcing: Forcing, phase: float) -> Forcing:
 # -- one point -----------------------------------------------------------------------------------
 
 def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict:
-    from .metrics import efficiency
+    from .metrics import efficiency, work_per_distance
 
     if sweep.route == "theory":
         from .theory import leading_order
@@ -276,8 +276,6 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict
         out["max_re_eigenvalue"] = float(np.max(th.eigenvalues.real))
         return out
     if sweep.route == "ode":
-        from .reduced import periodic_orbit
-
         orb, continued = _orbit(params, forcing, eps, sweep.mobility, sweep.options)
         return {"delta_x": orb.delta_x, "work": orb.work, "zeta": orb.zeta, "eta": orb.eta,
                 "delta_x_oseen": orb.delta_x_oseen, "eta_oseen": orb.eta_oseen,
@@ -287,7 +285,9 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict
     from .simulate import simulate
 
     res = simulate(params, forcing, eps, mobility=sweep.mobility, **sweep.options)
-    return {"delta_x": res.delta_x, "work": math.nan, "zeta": math.nan, "eta": math.nan,
+    W = res.work
+    return {"delta_x": res.delta_x, "work": W, "zeta": work_per_distance(W, res.delta_x),
+            "eta": efficiency(params.alpha, res.delta_x, W),
             "delta_x_error": res.delta_x_error, "delta_x_raw": res.delta_x_raw,
             "reference_delta_x": res.reference_delta_x, "relative_error": res.relative_error,
             "loop_error": res.loop_error, "steps": res.steps}

@@ -170,7 +170,6 @@ def leading_order(params: Params, forcing: Forcing, mobility: str = "oseen") -> 
     forcing.check_active(params.muscle_arms)
     p = params
     A, F = linear_system(p, mobility)
-    n = A.shape[0]
     muscles = p.muscle_arms
     harmonics = {}
     area = 0.0   # sum_j j (a_2j b_1j - a_1j b_2j) = (1/(2 pi)) int (u1 u2' - u1' u2) dt*

@@ -525,42 +525,18 @@ class _Scene:
 
 # -- frames ----------------------------------------------------------------------------------------
 
-def _start_state(sw, data, start: str, orbit) -> None:
-    from . import simulate
-
-    if start == "orbit":
-        if sw.variant == "prescribed":
-            simulate.set_stroke_state(sw, data)
-        else:
-            if orbit is None:
-                raise ParameterError("start='orbit' needs the reduced model's orbit")
-            Lambda, tau = orbit.state_at(0.0)
-            simulate.set_state(sw, data, Lambda, tau)
-    elif start == "stroke":
-        simulate.set_stroke_state(sw, data)
-    elif start == "rest":
-        simulate.set_rest_state(sw, data)
-    else:
-        raise ParameterError(f"start={start!r}: choose orbit, rest or stroke")
-    simulate.check_state(sw, data)
-
-
 def _advance(sw, data, steps: int, use_native: bool) -> None:
     """``steps`` MuJoCo steps as :func:`mjswim.simulate.run` takes them, then its chunk check."""
     import mujoco
 
-    from . import multibody, native, simulate
+    from . import native, simulate
 
     if use_native:
         # Installed per chunk, not across the generator's yields: the callbacks are process-wide.
         with native.callbacks():
             mujoco.mj_step(sw.model, data, nstep=int(steps))
     else:
-        for _ in range(int(steps)):
-            simulate.check_state(sw, data)
-            data.ctrl[:] = sw.controls(data.time)
-            data.qfrc_applied[:] = multibody.interaction_force(sw, data.qpos, data.qvel)
-            mujoco.mj_step(sw.model, data)
+        simulate.python_steps(sw, data, steps)
     simulate._check_chunk(sw, data)
 
 
@@ -656,7 +632,7 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
     chunks = simulate._chunks(n, fpp * sub).reshape(fpp, sub)
     native_ok = _resolve_native(use_native)
     data = mujoco.MjData(sw.model)
-    _start_state(sw, data, start, orbit)
+    simulate.start_state(sw, data, start, orbit)
     if trace is None:
         trace = _Trace([], [], [])
     trace.native = native_ok
@@ -827,18 +803,11 @@ def swimmer(params, forcing=None, eps: float = 0.0, *, mobility: str = "oseen",
     from .multibody import Stroke
 
     orbit = None
-    if isinstance(params, Stroke):
-        lengths = params.lengths(np.linspace(0.0, PERIOD, 65))
-    else:
+    if not isinstance(params, Stroke):
         from .reduced import periodic_orbit
         orbit = periodic_orbit(params, forcing, eps, mobility)
-        if ce_fraction is None:
-            ce_fraction = simulate.safe_ce_fraction(params, orbit)
-        lengths = np.concatenate([orbit.Lambda, np.array(params.lambdas)[:, None]], axis=1)
-    if ce_fraction is None:
-        ce_fraction = multibody.DEFAULT_CE_FRACTION
-    if implicit_drag is None:
-        implicit_drag = multibody.implicit_drag_factor(params.alpha, mobility, lengths)
+    ce_fraction, implicit_drag = simulate.model_choices(params, mobility, orbit, ce_fraction,
+                                                        implicit_drag)
     sw = multibody.build(params, forcing, eps, mobility=mobility, stokes_number=stokes_number,
                          timestep=simulate.timestep_for(dt), ce_fraction=ce_fraction,
                          integrator=integrator, implicit_drag=implicit_drag)

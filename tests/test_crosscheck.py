@@ -6,10 +6,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from mjswim.crosscheck import sigma_dot, work_from_samples
+from mjswim.metrics import sigma_dot, work_from_samples
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
 from mjswim.reduced import periodic_orbit
@@ -75,3 +74,14 @@ def test_safe_split_keeps_every_element_positive_or_says_why():
     fast = p.at_frequency(3.0)   # soft series springs: the arm cannot hold their stretch
     with pytest.raises(SimulationError, match="not physically realisable"):
         safe_ce_fraction(fast, periodic_orbit(fast, table_forcing("two-muscle"), 0.7))
+
+
+@pytest.mark.parametrize("p", [table1(), table2()])
+def test_mujoco_work_agrees_with_the_reduced_model(p):
+    from mjswim.simulate import simulate
+
+    f = table_forcing(p.variant)
+    orb = periodic_orbit(p, f, 0.7)
+    res = simulate(p, f, 0.7, periods=2, levels=2, orbit=orb)
+    # the tension error is ~1e-5 of max |tau| after extrapolation at these settings
+    assert res.work == pytest.approx(orb.work, rel=1e-4)

@@ -1,10 +1,8 @@
-import numpy as np
 import pytest
 
 from conftest import fitted_order
 from mjswim.optimize import eps_at, optimal_frequencies, orbit_metrics, theory_metrics
 from mjswim.params import ParameterError
-from mjswim.theory import leading_order
 
 
 def test_erratum_asymptotic_exponents(table):

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from mjswim.forcing import Forcing, table_forcing
-from mjswim.params import table1, table2
-from mjswim.sweep import (Axis, Sweep, SweepError, advance_arm2, evaluate_point, grid_points,
+from mjswim.params import table2
+from mjswim.sweep import (Sweep, SweepError, advance_arm2, evaluate_point, grid_points,
                           parse_axis, read_sweep, run_sweep)
 from mjswim.theory import leading_order
 
@@ -229,7 +229,12 @@ def test_mujoco_route_one_short_point(tmp_path):
     r = read_sweep(out).rows[0]
     # Centroid displacement: close to the reduced model's exact mean at St = 5e-3.
     assert float(r["delta_x"]) == pytest.approx(float(r["reference_delta_x"]), rel=0.05)
-    assert math.isnan(float(r["work"]))
+    from mjswim.forcing import table_forcing
+    from mjswim.params import table1
+    from mjswim.reduced import periodic_orbit
+    # W from the run's tensions and arm lengths, one run at St = 5e-3: within a few percent
+    assert float(r["work"]) == pytest.approx(periodic_orbit(table1(), table_forcing("two-muscle"), 0.3).work,
+                                             rel=0.05)
 
 
 # -- the command line ------------------------------------------------------------------------

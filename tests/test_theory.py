@@ -4,10 +4,9 @@ import numpy as np
 import pytest
 
 from mjswim.forcing import Forcing
-from mjswim.params import Params, table1, table2
+from mjswim.params import Params, table1
 from mjswim.reduced import ReducedModel
-from mjswim.theory import (characteristic_polynomial, leading_order, linear_system,
-                           routh_hurwitz)
+from mjswim.theory import leading_order, linear_system, routh_hurwitz
 
 
 def numerical_jacobian(model, y, h=1e-7):
