@@ -13,7 +13,6 @@ PNG (max |multiplier| and min arm - 2 alpha against eps, thresholds marked).
 import argparse
 import csv
 import dataclasses
-import math
 from pathlib import Path
 
 from mjswim.forcing import table_forcing
