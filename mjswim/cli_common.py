@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 
@@ -35,6 +36,28 @@ def add_params_arguments(parser: argparse.ArgumentParser, *, variants=("two-musc
                    help='JSON {"arm1": [[j, a_j, b_j], ...], "arm2": [...]} (a_j multiplies '
                         "sin(j t*), b_j cos(j t*)); replaces --a1 ... --b2")
     parser.add_argument("--json", action="store_true", help="print JSON for scripts instead of a table")
+
+
+def add_stroke_arguments(parser: argparse.ArgumentParser) -> None:
+    """The prescribed stroke L_i = lambda_i + d_i cos(t* + phi_i) (Najafi-Golestanian)."""
+    g = parser.add_argument_group("STROKE (prescribed variant only; PARAMS used: --alpha (default 0.05), --lambda1)")
+    g.add_argument("--d1", type=float, default=0.05, help="amplitude of arm 1 (body lengths; default %(default)s)")
+    g.add_argument("--d2", type=float, default=0.05, help="amplitude of arm 2 (default %(default)s)")
+    g.add_argument("--phi1", type=float, default=math.pi / 2, help="phase of arm 1 (default pi/2: arm 1 leads)")
+    g.add_argument("--phi2", type=float, default=0.0, help="phase of arm 2 (default %(default)s)")
+
+
+def stroke_from_args(args):
+    from .multibody import Stroke
+    from .params import ParameterError
+
+    for name in ("Js", "Jp", "K", "H", "a1", "b1", "a2", "b2", "forcing", "eps"):
+        if getattr(args, name, None) is not None:
+            raise ParameterError(f"--{name} does not apply to the prescribed swimmer (its arm "
+                                 "lengths are prescribed: use --d1 --d2 --phi1 --phi2)")
+    return Stroke(alpha=0.05 if args.alpha is None else args.alpha,
+                  lambda1=0.5 if args.lambda1 is None else args.lambda1,
+                  d=(args.d1, args.d2), phi=(args.phi1, args.phi2))
 
 
 def params_from_args(args, variant: str | None = None):

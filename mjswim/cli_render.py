@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from .cli_common import add_params_arguments, echo, emit
+from .cli_common import add_params_arguments, add_stroke_arguments, echo, emit
 
 VARIANTS = ("two-muscle", "muscle-spring", "prescribed")
 
@@ -25,11 +25,7 @@ def add_parser(subparsers, common_parents=()):
                     "fits many periods in a few seconds. Starts on the reduced model's periodic "
                     "orbit, as simulate does.")
     add_params_arguments(p, variants=VARIANTS)
-    g = p.add_argument_group("STROKE (prescribed variant only; PARAMS used: --alpha (default 0.05), --lambda1)")
-    g.add_argument("--d1", type=float, default=0.05, help="amplitude of arm 1 (body lengths; default %(default)s)")
-    g.add_argument("--d2", type=float, default=0.05, help="amplitude of arm 2 (default %(default)s)")
-    g.add_argument("--phi1", type=float, default=math.pi / 2, help="phase of arm 1 (default pi/2: arm 1 leads)")
-    g.add_argument("--phi2", type=float, default=0.0, help="phase of arm 2 (default %(default)s)")
+    add_stroke_arguments(p)
     p.add_argument("--eps", type=float, help="amplitude of the active tension sigma (muscle variants: required)")
     p.add_argument("--periods", type=float, default=6,
                    help="periods to show (default %(default)s; may be fractional, e.g. 20.25 to "
@@ -76,14 +72,13 @@ def run(args) -> int:
     from . import video  # light: mujoco is imported after the GL backend is chosen
 
     backend = video.gl_backend()
-    from .cli_common import forcing_from_args, params_from_args
-    from .cli_simulate import _stroke_from_args
+    from .cli_common import forcing_from_args, params_from_args, stroke_from_args
     from .params import ParameterError
     from .progress import Progress
 
     prescribed = args.variant == "prescribed"
     if prescribed:
-        params, forcing, eps = _stroke_from_args(args), None, 0.0
+        params, forcing, eps = stroke_from_args(args), None, 0.0
     else:
         if args.eps is None:
             raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from .cli_common import add_params_arguments, echo, emit
+from .cli_common import add_params_arguments, add_stroke_arguments, echo, emit
 
 VARIANTS = ("two-muscle", "muscle-spring", "prescribed")
 
@@ -26,11 +26,7 @@ def add_parser(subparsers, common_parents=()):
                     "Najafi-Golestanian swimmer with L_i = lambda_i + d_i cos(t* + phi_i), "
                     "compared with the Golestanian-Ajdari V0.")
     add_params_arguments(p, variants=VARIANTS)
-    g = p.add_argument_group("STROKE (prescribed variant only; PARAMS used: --alpha (default 0.05), --lambda1)")
-    g.add_argument("--d1", type=float, default=0.05, help="amplitude of arm 1 (body lengths; default %(default)s)")
-    g.add_argument("--d2", type=float, default=0.05, help="amplitude of arm 2 (default %(default)s)")
-    g.add_argument("--phi1", type=float, default=math.pi / 2, help="phase of arm 1 (default pi/2: arm 1 leads)")
-    g.add_argument("--phi2", type=float, default=0.0, help="phase of arm 2 (default %(default)s)")
+    add_stroke_arguments(p)
     p.add_argument("--eps", type=float, help="amplitude of the active tension sigma (muscle variants: required)")
     p.add_argument("--periods", type=int, default=20, help="periods to run (default %(default)s)")
     p.add_argument("--mobility", choices=("oseen", "rpy", "stokes"), default="oseen",
@@ -58,27 +54,14 @@ def add_parser(subparsers, common_parents=()):
     return p
 
 
-def _stroke_from_args(args):
-    from .multibody import Stroke
-    from .params import ParameterError
-
-    for name in ("Js", "Jp", "K", "H", "a1", "b1", "a2", "b2", "forcing", "eps"):
-        if getattr(args, name, None) is not None:
-            raise ParameterError(f"--{name} does not apply to the prescribed swimmer (its arm "
-                                 "lengths are prescribed: use --d1 --d2 --phi1 --phi2)")
-    return Stroke(alpha=0.05 if args.alpha is None else args.alpha,
-                  lambda1=0.5 if args.lambda1 is None else args.lambda1,
-                  d=(args.d1, args.d2), phi=(args.phi1, args.phi2))
-
-
 def run(args) -> int:
-    from .cli_common import forcing_from_args, params_from_args
+    from .cli_common import forcing_from_args, params_from_args, stroke_from_args
     from .params import ParameterError
     from .simulate import simulate
 
     prescribed = args.variant == "prescribed"
     if prescribed:
-        params, forcing, eps = _stroke_from_args(args), None, 0.0
+        params, forcing, eps = stroke_from_args(args), None, 0.0
     else:
         if args.eps is None:
             raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")
