@@ -31,11 +31,11 @@ def add_parser(subparsers, common_parents=()):
     p.add_argument("--periods", type=int, default=20, help="periods to run (default %(default)s)")
     p.add_argument("--mobility", choices=("oseen", "rpy", "stokes"), default="oseen",
                    help="pair mobility of the force law (default: the paper's oseen)")
-    p.add_argument("--stokes-number", type=float, default=5e-3, dest="stokes_number",
+    p.add_argument("--stokes-number", type=float, default=1e-2, dest="stokes_number",
                    help="St = m omega / (6 pi mu a) of the coarsest run (default %(default)s)")
-    p.add_argument("--dt", type=float, default=2 * math.pi / 2000,
+    p.add_argument("--dt", type=float, default=2 * math.pi / 1000,
                    help="time step of the coarsest run, rounded down to divide 2 pi "
-                        "(default 2 pi / 2000)")
+                        "(default 2 pi / 1000)")
     p.add_argument("--extrapolation", choices=("joint", "st", "none"), default="joint",
                    help="joint: St and dt halved together (default); st: St halved at fixed dt; "
                         "none: one run")

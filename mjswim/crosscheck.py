@@ -38,8 +38,8 @@ class Settings:
 
     quick: bool = False
     periods: int = 20
-    stokes_number: float = 5e-3
-    timestep: float = 2 * math.pi / 2000
+    stokes_number: float = 1e-2          # the defaults of mjswim simulate
+    timestep: float = 2 * math.pi / 1000
     levels: int = 3
     omega_curve: tuple = tuple(np.geomspace(0.1, 10.0, 25))
     omega_mujoco: tuple = (0.3, 0.6, 1.0, 3.0)

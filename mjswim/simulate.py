@@ -31,6 +31,11 @@ from .params import ParameterError, Params
 
 PERIOD = 2.0 * math.pi
 
+# Defaults of the coarsest run: with three levels (St and dt halved together) 20 periods take
+# 140 000 steps and agree with the reduced model to ~1e-6 on Table 1 (compare/bench_mujoco.py).
+DEFAULT_STOKES_NUMBER = 1e-2
+DEFAULT_TIMESTEP = PERIOD / 1000
+
 
 class SimulationError(RuntimeError):
     """The MuJoCo run stopped on a state where its numbers would be meaningless."""
@@ -494,8 +499,8 @@ def safe_ce_fraction(params: Params, orbit, margin: float = 0.5) -> float:
 
 
 def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
-             periods: int = 20, mobility: str = "oseen", stokes_number: float = 5e-3,
-             timestep: float = PERIOD / 2000, extrapolation: str = "joint", levels: int = 3,
+             periods: int = 20, mobility: str = "oseen", stokes_number: float | None = None,
+             timestep: float | None = None, extrapolation: str = "joint", levels: int = 3,
              start: str = "orbit", ce_fraction: float | None = None,
              integrator: str | None = None, use_native: bool | None = None,
              samples_per_period: int = 100, orbit=None, implicit_drag: float | None = None) -> Result:
@@ -509,6 +514,8 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
     implicit part of the drag (unless ``implicit_drag`` is given).  ``ce_fraction``: None picks
     a split that keeps every element positive on the orbit (:func:`safe_ce_fraction`).
     """
+    stokes_number = DEFAULT_STOKES_NUMBER if stokes_number is None else stokes_number
+    timestep = DEFAULT_TIMESTEP if timestep is None else timestep
     if extrapolation not in EXTRAPOLATIONS:
         raise ParameterError(f"extrapolation={extrapolation!r}: choose one of {', '.join(EXTRAPOLATIONS)}")
     if extrapolation == "none":

@@ -86,7 +86,9 @@ def test_table_eps07_20_periods_matches_reduced_model(variant, orbits):
     assert res.tension_error < 1e-3
     # The estimate is honest: the actual error is within a few estimates.
     assert abs(res.delta_x - res.reference_delta_x) < 10 * res.delta_x_error + 1e-12
-    assert res.steps == 20 * (2000 + 4000 + 8000)
+    # the default run: within 1e-4 of the reduced model in at most 2e5 steps
+    assert res.steps == 20 * (1000 + 2000 + 4000) <= 200_000
+    assert abs(res.relative_error) < 1e-4
     assert (res.delta_x < 0) == (variant == "muscle-spring")  # passive arm ahead (Montino-DeSimone)
 
 
