@@ -7,7 +7,7 @@ ratio for a pure CPU loop (what the two cores give at that moment: on a shared o
 hyper-threaded machine it is below 2, and no sweep can beat it).  With
 ``--route theory`` the points are ~0.2 ms each and the ratio mostly measures the pool's start-up.
 
-    python compare/bench_sweep.py [--route ode|theory|mujoco] [--points 32] [--repeat 1]
+    python compare/bench_sweep.py [--route ode|theory|mujoco] [--points 64] [--repeat 1]
 """
 
 import argparse
@@ -44,7 +44,7 @@ def machine_ratio(n=3_000_000):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--route", default="ode", choices=("theory", "ode", "mujoco"))
-    ap.add_argument("--points", type=int, default=32, help="grid points (default %(default)s)")
+    ap.add_argument("--points", type=int, default=64, help="grid points (default %(default)s; fewer lets process start-up weigh on the ratio)")
     ap.add_argument("--repeat", type=int, default=1, help="alternate the two timings this many times")
     args = ap.parse_args()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
