@@ -60,7 +60,8 @@ def cmd_ode(args) -> int:
     out = echo(args, params, forcing, eps=args.eps, mobility=args.mobility,
                delta_x=orb.delta_x, delta_x_oseen=orb.delta_x_oseen, work=orb.work, zeta=orb.zeta,
                eta=orb.eta, floquet_multipliers=[[float(m.real), float(m.imag)] for m in orb.floquet_multipliers],
-               stable=orb.stable, newton_iterations=orb.newton_iterations, residual=orb.residual,
+               stable=orb.stable, realisable=orb.realisable,
+               newton_iterations=orb.newton_iterations, residual=orb.residual,
                rhs_evaluations=orb.rhs_evaluations,
                Lambda_min=orb.Lambda.min(axis=1).tolist(), Lambda_max=orb.Lambda.max(axis=1).tolist(),
                tau_max=abs(orb.tau).max(axis=1).tolist())
@@ -74,6 +75,9 @@ def cmd_ode(args) -> int:
              "  |Floquet mult.| " + ", ".join(f"{abs(m):.4g}" for m in orb.floquet_multipliers),
              f"  Newton: {orb.newton_iterations} iterations, residual {orb.residual:.2g}, "
              f"{orb.rhs_evaluations} right-hand-side evaluations"]
+    if not orb.realisable:
+        lines.append("  note: no split of a muscle's rest length keeps its series spring and "
+                     "contractile element at positive length on this orbit (realisable: false)")
     emit(out, args.json, lines)
     return 0
 
@@ -106,6 +110,10 @@ def cmd_optimize(args) -> int:
         out[f"{measure}_at_optimum"] = opt.value
         out[f"omega_{measure}_at_boundary"] = opt.at_boundary
         flag = "   (at the end of the range: widen --omega-min/--omega-max)" if opt.at_boundary else ""
+        if opt.realisable is not None:
+            out[f"omega_{measure}_realisable"] = opt.realisable
+            if not opt.realisable:
+                flag += "   (the muscle needs negative element lengths there)"
         lines.append(f"  omega_{measure:8s} {opt.omega:.6g}   {measure} there: {opt.value:.6g}{flag}")
     emit(out, args.json, lines)
     return 0

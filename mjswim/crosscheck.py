@@ -97,16 +97,6 @@ def _row(dx, W, alpha):
     return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx), "eta": efficiency(alpha, dx, W)}
 
 
-def _realisable(params: Params, orbit) -> bool:
-    """Whether some rest-length split keeps every muscle element at positive length."""
-    from .simulate import SimulationError, safe_ce_fraction
-    try:
-        safe_ce_fraction(params, orbit)
-    except SimulationError:
-        return False
-    return True
-
-
 def _simulate(params, forcing, eps, settings: Settings, **kw):
     """A MuJoCo result at the settings' St, dt, periods and levels (keywords override)."""
     from .simulate import simulate
@@ -200,7 +190,7 @@ def loop_data(params: Params, forcing: Forcing, settings: Settings, progress=lam
         orb, mj = known.get(e, (None, None))
         orb = orb or periodic_orbit(params, forcing, e)
         entry = {"t": orb.t, "ode": orb.Lambda, "leading_order": th.loop(e, orb.t)}
-        entry["realisable"] = _realisable(params, orb)
+        entry["realisable"] = orb.realisable
         if mj is None and settings.loop_mujoco and entry["realisable"]:
             mj = _simulate(params, forcing, e, settings, orbit=orb)
         elif mj is None and settings.loop_mujoco:
@@ -245,7 +235,7 @@ def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Setti
         o = periodic_orbit(p_w, forcing, eps)
         curve_ode.append(_row(o.delta_x, o.work, params.alpha))
         curve_ode_oseen.append(_row(o.delta_x_oseen, o.work, params.alpha))
-        realisable.append(_realisable(p_w, o))
+        realisable.append(o.realisable)
     best_lo = optimal_frequencies(lo_at, (omegas[0], omegas[-1]), grid=15)
     best_ode = optimal_frequencies(ode_at, (omegas[0], omegas[-1]), grid=5 if settings.quick else 9,
                                    xtol=1e-2 if settings.quick else 1e-3)
@@ -253,7 +243,7 @@ def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Setti
     for w in settings.omega_mujoco:
         p_w = params.at_frequency(w)
         o_w = periodic_orbit(p_w, forcing, eps)
-        if not _realisable(p_w, o_w):
+        if not o_w.realisable:
             progress(f"{v}: no MuJoCo point at omega = {w}: no positive element lengths at eps = {eps}")
             skipped.append(w)
             continue

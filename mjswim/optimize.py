@@ -60,7 +60,7 @@ def orbit_metrics(params: Params, forcing: Forcing, eps: float, convention: str 
         orb = periodic_orbit(params.at_frequency(omega), forcing, eps_at(omega, eps, convention),
                              mobility)
         dx = orb.delta_x if velocity == "paper" else orb.delta_x_oseen
-        return _measures(params.alpha, dx, orb.work)
+        return {**_measures(params.alpha, dx, orb.work), "realisable": orb.realisable}
     return at
 
 
@@ -83,6 +83,7 @@ class Optimum:
     omega: float
     value: float
     at_boundary: bool
+    realisable: bool | None = None   # numerical route: muscle elements positive at the optimum
 
 
 def optimal_frequencies(metrics: Callable[[float], dict], omega_range=(0.05, 50.0), grid: int = 25,
@@ -111,9 +112,11 @@ def optimal_frequencies(metrics: Callable[[float], dict], omega_range=(0.05, 50.
         scores = np.array([_score(measure, r) for r in table])
         k = int(np.argmin(scores))
         if k in (0, grid - 1):
-            out[measure] = Optimum(math.exp(logs[k]), table[k][measure], True)
+            out[measure] = Optimum(math.exp(logs[k]), table[k][measure], True,
+                                   table[k].get("realisable"))
             continue
         res = minimize_scalar(lambda x: _score(measure, m(x)), bounds=(logs[k - 1], logs[k + 1]),
                               method="bounded", options={"xatol": xtol})
-        out[measure] = Optimum(math.exp(res.x), m(res.x)[measure], False)
+        best = m(res.x)
+        out[measure] = Optimum(math.exp(res.x), best[measure], False, best.get("realisable"))
     return out

@@ -37,6 +37,10 @@ class OrbitError(RuntimeError):
     """The periodic orbit could not be found (no convergence, divergence, collision)."""
 
 
+class UnrealisableMuscle(OrbitError):
+    """On this orbit a muscle would need a series spring or contractile element of negative length."""
+
+
 class ReducedModel:
     """Right-hand side of the reduced model for one parameter set, forcing and eps."""
 
@@ -199,11 +203,52 @@ class Orbit:
     def stable(self) -> bool:
         return bool(np.max(np.abs(self.floquet_multipliers)) < 1.0)
 
+    @property
+    def realisable(self) -> bool:
+        """Whether some rest-length split keeps every muscle element at positive length."""
+        try:
+            rest_length_split(self.params, self)
+        except UnrealisableMuscle:
+            return False
+        return True
+
 
 # LSODA switches between Adams (non-stiff) and BDF (stiff) methods by itself: at low omega the
 # muscles' relaxation rates (Js + Jp ~ 1/omega) make the system stiff and an explicit method
 # would need ever more steps per period; at high omega Adams is cheaper than DOP853.
 _METHOD = "LSODA"
+def rest_length_split(params: Params, orbit, margin: float = 0.5) -> float:
+    """A rest-length split (CE share of each muscle arm) that keeps every element positive.
+
+    The split between the series spring and the contractile element does not enter the
+    dynamics (only the arm length and the tension do), but neither element can have a negative
+    length, and the MuJoCo model's internal node must stay between its spheres.  On the orbit the series spring has length
+    ``s0 + tau/K`` and the CE ``L - s0 - tau/K``; this returns the middle of the feasible
+    range of ``ce_fraction = 1 - s0/lambda`` over both muscle arms, or raises if it is empty.
+    """
+    lo, hi = 0.0, 1.0
+    worst = None
+    for i in params.muscle_arms:
+        stretch = orbit.tau[i] / params.K[i]
+        s0_min = max(0.0, -float(np.min(stretch)))
+        s0_max = float(np.min(orbit.Lambda[i] - stretch))
+        lam = params.lambdas[i]
+        lo, hi = max(lo, 1.0 - s0_max / lam), min(hi, 1.0 - s0_min / lam)
+        if s0_min >= s0_max and worst is None:
+            worst = (i, float(np.min(stretch)), float(np.max(stretch)), float(np.min(orbit.Lambda[i])))
+    if not lo < hi:
+        detail = ""
+        if worst is not None:
+            i, smin, smax, Lmin = worst
+            detail = (f" (arm {i + 1}: the series spring's extension tau/K runs from {smin:.3g} to "
+                      f"{smax:.3g} body lengths while the arm is as short as {Lmin:.3g})")
+        raise UnrealisableMuscle(
+            "no split of the muscle arms' rest length keeps both the series spring and the "
+            f"contractile element at positive length on this orbit{detail}: the paper's linear "
+            "muscle is not physically realisable here; reduce eps (or raise K)")
+    return lo + margin * (hi - lo)
+
+
 _TOL = dict(rtol=1e-11, atol=1e-13)
 _TOL_FINAL = dict(rtol=1e-12, atol=1e-14)
 

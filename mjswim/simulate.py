@@ -28,6 +28,7 @@ from . import hydro, metrics, multibody, native
 from .forcing import Forcing
 from .multibody import Stroke, Swimmer
 from .params import ParameterError, Params
+from .reduced import rest_length_split
 
 PERIOD = 2.0 * math.pi
 
@@ -237,7 +238,7 @@ def model_choices(params: Params | Stroke, mobility: str, orbit=None, ce_fractio
                   implicit_drag: float | None = None) -> tuple[float, float]:
     """(ce_fraction, implicit_drag) as every MuJoCo run makes them unless given.
 
-    The rest-length split from the orbit (:func:`safe_ce_fraction`), the implicit share of the
+    The rest-length split from the orbit (:func:`mjswim.reduced.rest_length_split`), the implicit share of the
     drag sized over the arm lengths the run will see (:func:`multibody.implicit_drag_factor`).
     """
     if isinstance(params, Stroke):
@@ -246,7 +247,7 @@ def model_choices(params: Params | Stroke, mobility: str, orbit=None, ce_fractio
         if orbit is None:
             raise ParameterError("a muscle swimmer's model choices need the reduced model's orbit")
         if ce_fraction is None:
-            ce_fraction = safe_ce_fraction(params, orbit)
+            ce_fraction = rest_length_split(params, orbit)
         lengths = np.concatenate([orbit.Lambda, np.array(params.lambdas)[:, None]], axis=1)
     if ce_fraction is None:
         ce_fraction = multibody.DEFAULT_CE_FRACTION
@@ -466,38 +467,6 @@ def stroke_reference(stroke: Stroke, mobility: str, n: int = 4096) -> float:
     return float(np.sum(vals) * PERIOD / n)
 
 
-def safe_ce_fraction(params: Params, orbit, margin: float = 0.5) -> float:
-    """A rest-length split (CE share of each muscle arm) that keeps every element positive.
-
-    The split between the series spring and the contractile element does not enter the
-    dynamics (only the arm length and the tension do), but the MuJoCo model's internal node
-    must stay between its spheres.  On the orbit the series spring has length
-    ``s0 + tau/K`` and the CE ``L - s0 - tau/K``; this returns the middle of the feasible
-    range of ``ce_fraction = 1 - s0/lambda`` over both muscle arms, or raises if it is empty.
-    """
-    lo, hi = 0.0, 1.0
-    worst = None
-    for i in params.muscle_arms:
-        stretch = orbit.tau[i] / params.K[i]
-        s0_min = max(0.0, -float(np.min(stretch)))
-        s0_max = float(np.min(orbit.Lambda[i] - stretch))
-        lam = params.lambdas[i]
-        lo, hi = max(lo, 1.0 - s0_max / lam), min(hi, 1.0 - s0_min / lam)
-        if s0_min >= s0_max and worst is None:
-            worst = (i, float(np.min(stretch)), float(np.max(stretch)), float(np.min(orbit.Lambda[i])))
-    if not lo < hi:
-        detail = ""
-        if worst is not None:
-            i, smin, smax, Lmin = worst
-            detail = (f" (arm {i + 1}: the series spring's extension tau/K runs from {smin:.3g} to "
-                      f"{smax:.3g} body lengths while the arm is as short as {Lmin:.3g})")
-        raise SimulationError(
-            "no split of the muscle arms' rest length keeps both the series spring and the "
-            f"contractile element at positive length on this orbit{detail}: the paper's linear "
-            "muscle is not physically realisable here; reduce eps (or raise K)")
-    return lo + margin * (hi - lo)
-
-
 def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
              periods: int = 20, mobility: str = "oseen", stokes_number: float | None = None,
              timestep: float | None = None, extrapolation: str = "joint", levels: int = 3,
@@ -512,7 +481,7 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
     The reduced model's orbit (same mobility) gives the start (``start="orbit"``) and the
     reference, and the arm lengths over which :func:`multibody.implicit_drag_factor` sizes the
     implicit part of the drag (unless ``implicit_drag`` is given).  ``ce_fraction``: None picks
-    a split that keeps every element positive on the orbit (:func:`safe_ce_fraction`).
+    a split that keeps every element positive on the orbit (:func:`mjswim.reduced.rest_length_split`).
     """
     stokes_number = DEFAULT_STOKES_NUMBER if stokes_number is None else stokes_number
     timestep = DEFAULT_TIMESTEP if timestep is None else timestep

@@ -82,3 +82,10 @@ def test_bad_input_gives_a_clear_error(args, message):
     assert r.returncode != 0
     assert message in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_ode_says_when_the_muscle_is_not_realisable():
+    ok = json.loads(run("ode", "--variant", "muscle-spring", "--eps", "0.7", "--json").stdout)
+    bad = run("ode", "--variant", "muscle-spring", "--eps", "0.9")
+    assert ok["realisable"] is True
+    assert bad.returncode == 0 and "realisable: false" in bad.stdout

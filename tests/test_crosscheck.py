@@ -63,17 +63,20 @@ def test_work_from_samples_matches_the_orbit_quadrature(p):
 
 
 def test_safe_split_keeps_every_element_positive_or_says_why():
-    from mjswim.simulate import SimulationError, safe_ce_fraction
+    from mjswim.reduced import UnrealisableMuscle, rest_length_split
 
     p = table1()
     orb = periodic_orbit(p, table_forcing("two-muscle"), 0.7)
-    f = safe_ce_fraction(p, orb)
+    f = rest_length_split(p, orb)
+    assert orb.realisable
     for i in (0, 1):
         s = (1 - f) * p.lambdas[i] + orb.tau[i] / p.K[i]      # series spring length
         assert s.min() > 0 and (orb.Lambda[i] - s).min() > 0  # and the CE's
     fast = p.at_frequency(3.0)   # soft series springs: the arm cannot hold their stretch
-    with pytest.raises(SimulationError, match="not physically realisable"):
-        safe_ce_fraction(fast, periodic_orbit(fast, table_forcing("two-muscle"), 0.7))
+    orb_fast = periodic_orbit(fast, table_forcing("two-muscle"), 0.7)
+    assert not orb_fast.realisable
+    with pytest.raises(UnrealisableMuscle, match="not physically realisable"):
+        rest_length_split(fast, orb_fast)
 
 
 @pytest.mark.parametrize("p", [table1(), table2()])
