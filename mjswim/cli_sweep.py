@@ -231,7 +231,9 @@ def run_plot(args) -> int:
             ax.set_yscale("log")
     ax.set_xlabel(args.x)
     fixed = ", ".join(f"{n}={v:.4g}" for n, v in where.items())
-    ax.set_title(f"{meta['route']} route, {meta['variant']}, eps={meta['eps']:g}"
+    swept = {g["name"] for g in meta.get("grid", [])}
+    base_eps = "" if "eps" in swept else f", eps={meta['eps']:g}"
+    ax.set_title(f"{meta['route']} route, {meta['variant']}{base_eps}"
                  + (f", {fixed}" if fixed else ""), fontsize=9)
     fig.tight_layout()
     fig.savefig(args.out, dpi=120)
