@@ -6,7 +6,8 @@ import argparse
 import importlib
 import sys
 
-from .cli_common import add_params_arguments, echo, emit, forcing_from_args, params_from_args
+from .cli_common import (add_mobility_argument, add_params_arguments, echo, emit, forcing_from_args,
+                         params_from_args)
 
 DESCRIPTION = """\
 Three-sphere low-Reynolds-number swimmer with Hill-type muscle arms (Montino & DeSimone),
@@ -18,11 +19,6 @@ time t* = omega t (period 2 pi), tensions in mu omega l^2, work in mu omega l^3.
 
 # Subcommands provided by other modules: name -> module with add_parser(sub, parents), run(args).
 PLUGGED = ("cli_simulate", "cli_crosscheck", "cli_render", "cli_sweep")
-
-
-def _mobility_argument(parser):
-    parser.add_argument("--mobility", choices=("oseen", "rpy", "stokes"), default="oseen",
-                        help="pair mobility of the force law (default: the paper's oseen)")
 
 
 def _fmt(x) -> str:
@@ -129,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "harmonic by harmonic, delta_x and W at order eps^2, eigenvalues "
                                    "and the Routh-Hurwitz test.")
     add_params_arguments(p)
-    _mobility_argument(p)
+    add_mobility_argument(p)
     p.set_defaults(func=cmd_theory)
 
     p = sub.add_parser("ode", help="reduced ODE model: steady periodic orbit and its metrics",
@@ -139,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "W, zeta, eta.")
     add_params_arguments(p)
     p.add_argument("--eps", type=float, required=True, help="amplitude of the active tension sigma")
-    _mobility_argument(p)
+    add_mobility_argument(p)
     p.set_defaults(func=cmd_ode)
 
     p = sub.add_parser("optimize", help="optimal actuation frequencies for delta_x, zeta, eta",
@@ -159,7 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--omega-min", type=float, default=0.05, help="search range (default %(default)s)")
     p.add_argument("--omega-max", type=float, default=50.0, help="search range (default %(default)s)")
     p.add_argument("--grid", type=int, default=25, help="log-spaced grid points before refining")
-    _mobility_argument(p)
+    add_mobility_argument(p)
     p.set_defaults(func=cmd_optimize)
 
     for name in PLUGGED:

@@ -38,6 +38,33 @@ def add_params_arguments(parser: argparse.ArgumentParser, *, variants=("two-musc
     parser.add_argument("--json", action="store_true", help="print JSON for scripts instead of a table")
 
 
+#: Variants of the MuJoCo commands: the two muscle swimmers and the prescribed stroke.
+MUJOCO_VARIANTS = ("two-muscle", "muscle-spring", "prescribed")
+
+
+def add_mobility_argument(parser) -> None:
+    parser.add_argument("--mobility", choices=("oseen", "rpy", "stokes"), default="oseen",
+                        help="pair mobility of the force law (default: the paper's oseen)")
+
+
+def add_mujoco_arguments(parser, *, extrapolated: bool) -> None:
+    """Options of a MuJoCo run.  Defaults are None: :mod:`mjswim.simulate` owns the values."""
+    run = "the coarsest run" if extrapolated else "the run"
+    add_mobility_argument(parser)
+    parser.add_argument("--stokes-number", type=float, default=None, dest="stokes_number",
+                        help=f"St = m omega / (6 pi mu a) of {run} (default 1e-2)")
+    parser.add_argument("--dt", type=float, default=None,
+                        help=f"time step of {run}, rounded down to divide 2 pi (default 2 pi / 1000)")
+    parser.add_argument("--from-rest", action="store_true",
+                        help="start from rest instead of the reduced model's periodic orbit")
+    parser.add_argument("--python", action="store_true",
+                        help="use the pure-Python hydrodynamic force instead of the native callback (slow)")
+    parser.add_argument("--ce-fraction", type=float, default=None, dest="ce_fraction",
+                        help="contractile element's share of each muscle's rest length (default: "
+                             "the middle of the range that keeps every element positive on the "
+                             "reduced model's orbit)")
+
+
 def add_stroke_arguments(parser: argparse.ArgumentParser) -> None:
     """The prescribed stroke L_i = lambda_i + d_i cos(t* + phi_i) (Najafi-Golestanian)."""
     g = parser.add_argument_group("STROKE (prescribed variant only; PARAMS used: --alpha (default 0.05), --lambda1)")

@@ -6,11 +6,8 @@ chosen before mujoco is imported (``MUJOCO_GL=egl`` unless the user set it, else
 
 from __future__ import annotations
 
-import math
-
-from .cli_common import add_params_arguments, add_stroke_arguments, echo, emit
-
-VARIANTS = ("two-muscle", "muscle-spring", "prescribed")
+from .cli_common import (MUJOCO_VARIANTS, add_mujoco_arguments, add_params_arguments,
+                         add_stroke_arguments, echo, emit)
 
 
 def add_parser(subparsers, common_parents=()):
@@ -24,7 +21,7 @@ def add_parser(subparsers, common_parents=()):
                     "slope is the net motion. A time-lapse of --frames-per-period frames a period "
                     "fits many periods in a few seconds. Starts on the reduced model's periodic "
                     "orbit, as simulate does.")
-    add_params_arguments(p, variants=VARIANTS)
+    add_params_arguments(p, variants=MUJOCO_VARIANTS)
     add_stroke_arguments(p)
     p.add_argument("--eps", type=float, help="amplitude of the active tension sigma (muscle variants: required)")
     p.add_argument("--periods", type=float, default=6,
@@ -50,19 +47,7 @@ def add_parser(subparsers, common_parents=()):
                    help="keep the camera on the start position instead of following the centroid")
     v.add_argument("--no-text", action="store_true", help="no text overlay")
     s = p.add_argument_group("SIMULATION")
-    s.add_argument("--mobility", choices=("oseen", "rpy", "stokes"), default="oseen",
-                   help="pair mobility of the force law (default: the paper's oseen)")
-    s.add_argument("--stokes-number", type=float, default=5e-3, dest="stokes_number",
-                   help="St = m omega / (6 pi mu a) (default %(default)s; one run, no extrapolation)")
-    s.add_argument("--dt", type=float, default=2 * math.pi / 2000,
-                   help="time step, rounded down to divide 2 pi (default 2 pi / 2000)")
-    s.add_argument("--from-rest", action="store_true",
-                   help="start from rest instead of the reduced model's periodic orbit")
-    s.add_argument("--python", action="store_true",
-                   help="use the pure-Python hydrodynamic force instead of the native callback (slow)")
-    s.add_argument("--ce-fraction", type=float, default=None, dest="ce_fraction",
-                   help="contractile element's share of each muscle's rest length (default: a "
-                        "split that keeps every element positive on the orbit, as simulate picks)")
+    add_mujoco_arguments(s, extrapolated=False)
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
     return p

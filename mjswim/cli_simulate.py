@@ -6,11 +6,8 @@ Thin: parse, call :func:`mjswim.simulate.simulate`, print a table or ``--json``,
 
 from __future__ import annotations
 
-import math
-
-from .cli_common import add_params_arguments, add_stroke_arguments, echo, emit
-
-VARIANTS = ("two-muscle", "muscle-spring", "prescribed")
+from .cli_common import (MUJOCO_VARIANTS, add_mujoco_arguments, add_params_arguments,
+                         add_stroke_arguments, echo, emit)
 
 
 def add_parser(subparsers, common_parents=()):
@@ -25,30 +22,18 @@ def add_parser(subparsers, common_parents=()):
                     "differences from the reduced model. --variant prescribed is the "
                     "Najafi-Golestanian swimmer with L_i = lambda_i + d_i cos(t* + phi_i), "
                     "compared with the Golestanian-Ajdari V0.")
-    add_params_arguments(p, variants=VARIANTS)
+    add_params_arguments(p, variants=MUJOCO_VARIANTS)
     add_stroke_arguments(p)
     p.add_argument("--eps", type=float, help="amplitude of the active tension sigma (muscle variants: required)")
     p.add_argument("--periods", type=int, default=20, help="periods to run (default %(default)s)")
-    p.add_argument("--mobility", choices=("oseen", "rpy", "stokes"), default="oseen",
-                   help="pair mobility of the force law (default: the paper's oseen)")
-    p.add_argument("--stokes-number", type=float, default=1e-2, dest="stokes_number",
-                   help="St = m omega / (6 pi mu a) of the coarsest run (default %(default)s)")
-    p.add_argument("--dt", type=float, default=2 * math.pi / 1000,
-                   help="time step of the coarsest run, rounded down to divide 2 pi "
-                        "(default 2 pi / 1000)")
+    add_mujoco_arguments(p, extrapolated=True)
     p.add_argument("--extrapolation", choices=("joint", "st", "none"), default="joint",
                    help="joint: St and dt halved together (default); st: St halved at fixed dt; "
                         "none: one run")
     p.add_argument("--levels", type=int, choices=(2, 3), default=3,
                    help="runs in the extrapolation (default %(default)s)")
-    p.add_argument("--from-rest", action="store_true",
-                   help="start from rest instead of the reduced model's periodic orbit")
-    p.add_argument("--python", action="store_true",
-                   help="use the pure-Python hydrodynamic force instead of the native callback (slow)")
     p.add_argument("--integrator", choices=("implicitfast", "implicit", "discrete", "euler"),
                    help="MuJoCo integrator (default: implicitfast; discrete for prescribed)")
-    p.add_argument("--ce-fraction", type=float, default=None, dest="ce_fraction",
-                   help="contractile element's share of each muscle's rest length (default: the middle of the range that keeps every element positive on the reduced model's orbit)")
     p.add_argument("--out", metavar="FILE", help="write the trajectory (.npz)")
     p.set_defaults(func=run)
     return p

@@ -10,7 +10,7 @@ import json
 import math
 import sys
 
-from .cli_common import add_params_arguments, forcing_from_args, params_from_args
+from .cli_common import add_mobility_argument, add_params_arguments, forcing_from_args, params_from_args
 
 SWEEP_DESCRIPTION = """\
 Evaluate a grid of parameters and forcing coefficients through one route (theory: leading
@@ -40,8 +40,7 @@ def add_parser(subparsers, parents=()):
     add_params_arguments(p)
     p.add_argument("--eps", type=float, default=None,
                    help="amplitude of the active tension when not swept (default: the paper's 0.7)")
-    p.add_argument("--mobility", choices=("oseen", "rpy", "stokes"), default="oseen",
-                   help="pair mobility of the force law (default: the paper's oseen)")
+    add_mobility_argument(p)
     g = p.add_argument_group("GRID")
     g.add_argument("--param", action="append", default=[], metavar="NAME=START:STOP:COUNT",
                    help="a swept input (repeat for a grid; the last varies fastest); "

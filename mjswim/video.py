@@ -792,12 +792,13 @@ def render_to_file(sw, periods: float, path, *, orbit=None, start: str = "orbit"
 
 
 def swimmer(params, forcing=None, eps: float = 0.0, *, mobility: str = "oseen",
-            stokes_number: float = 5e-3, dt: float = PERIOD / 2000, ce_fraction: float | None = None,
+            stokes_number: float | None = None, dt: float | None = None, ce_fraction: float | None = None,
             integrator: str | None = None, implicit_drag: float | None = None):
     """(Swimmer, orbit) ready for :func:`frames`: the multibody model built with the choices
     :func:`mjswim.simulate.simulate` makes (rest-length split from the orbit, implicit part of
-    the drag sized over the orbit's arm lengths) and, for a muscle variant, the reduced model's
-    periodic orbit it starts on (None for the prescribed swimmer)."""
+    the drag sized over the orbit's arm lengths; St and dt default to simulate's) and, for a
+    muscle variant, the reduced model's periodic orbit it starts on (None for the prescribed
+    swimmer)."""
     gl_backend()  # before mujoco is imported, so that MUJOCO_GL takes effect
     from . import multibody, simulate
     from .multibody import Stroke
@@ -808,6 +809,8 @@ def swimmer(params, forcing=None, eps: float = 0.0, *, mobility: str = "oseen",
         orbit = periodic_orbit(params, forcing, eps, mobility)
     ce_fraction, implicit_drag = simulate.model_choices(params, mobility, orbit, ce_fraction,
                                                         implicit_drag)
+    stokes_number = simulate.DEFAULT_STOKES_NUMBER if stokes_number is None else stokes_number
+    dt = simulate.DEFAULT_TIMESTEP if dt is None else dt
     sw = multibody.build(params, forcing, eps, mobility=mobility, stokes_number=stokes_number,
                          timestep=simulate.timestep_for(dt), ce_fraction=ce_fraction,
                          integrator=integrator, implicit_drag=implicit_drag)

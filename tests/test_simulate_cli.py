@@ -29,7 +29,9 @@ def test_table1_json_fields_and_acceptance():
     assert d["params"]["Js"] == [4.0, 4.0] and d["forcing"]["arm2"] == [[1, 0.25, 0.0]]
     assert abs(d["delta_x"] / d["reference_delta_x"] - 1) < 1e-3
     assert d["loop_error"] < 1e-3 and d["tension_error"] < 1e-3
-    assert d["stokes_number"] == 1e-2 and d["timestep"] == pytest.approx(2 * math.pi / 1000)
+    from mjswim.simulate import DEFAULT_STOKES_NUMBER, DEFAULT_TIMESTEP
+    assert d["stokes_number"] == DEFAULT_STOKES_NUMBER == 1e-2   # the values --help names
+    assert d["timestep"] == pytest.approx(DEFAULT_TIMESTEP) == 2 * math.pi / 1000
     assert "work" in d and d["steps"] <= 200_000
     assert d["steps"] == sum(lv["steps"] for lv in d["levels"])
 
