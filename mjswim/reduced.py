@@ -54,6 +54,7 @@ class ReducedModel:
         self.mobility = hydro.check_mobility(mobility)
         self.muscles = params.muscle_arms
         self.n = 2 + len(self.muscles)
+        self._last_key, self._last = None, None
         self.rest = np.array([params.lambda1, params.lambda2] + [0.0] * len(self.muscles))
         # (j, [a_1j, a_2j], [b_1j, b_2j]) for a fast sigma(t).
         self._harm = [(j, c[:, 0].copy(), c[:, 1].copy())
@@ -78,9 +79,14 @@ class ReducedModel:
         return tau
 
     def _geometry(self, y):
-        L1, L2 = y[0], y[1]
-        hydro.check_geometry(L1, L2, self.params.alpha)
-        return hydro.arm_mobility(L1, L2, self.params.alpha, 1.0, self.mobility)
+        """(G, w) at the arm lengths of ``y``.  The state, its quadratures and the Jacobian ask
+        for the same lengths at each evaluation, so the last answer is kept."""
+        key = (float(y[0]), float(y[1]))
+        if key != self._last_key:
+            hydro.check_geometry(*key, self.params.alpha)
+            self._last = hydro.arm_mobility(*key, self.params.alpha, 1.0, self.mobility)
+            self._last_key = key
+        return self._last
 
     # -- vector field -----------------------------------------------------------------------
     def rates(self, t: float, y: np.ndarray):
@@ -129,7 +135,7 @@ class ReducedModel:
         """(y', [xi' (paper's formula), xi' (exact mean), power])."""
         p = self.params
         dy, dL, tau, sig = self.rates(t, y)
-        _, w = hydro.arm_mobility(y[0], y[1], p.alpha, 1.0, self.mobility)
+        _, w = self._geometry(y)
         c = hydro.paper_velocity_coefficients(y[0], y[1], p.alpha)
         power = 0.0
         for k, i in enumerate(self.muscles):
