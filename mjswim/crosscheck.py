@@ -63,12 +63,7 @@ def versions() -> dict:
             "scipy": scipy.__version__, "python": platform.python_version()}
 
 
-SAMPLES = 100   # samples per period of every MuJoCo run here
-
-
-def last_period(result) -> slice:
-    """Samples of the last period of a MuJoCo result recorded at SAMPLES per period."""
-    return slice(len(result.t) - SAMPLES - 1, len(result.t))
+SAMPLES = 100   # samples per period of every run here (MuJoCo and the ODE's time series)
 
 
 def mujoco_metrics(result, params: Params) -> dict:
@@ -84,10 +79,10 @@ class SwimmerComparison:
     params: Params
     forcing: Forcing
     eps: float
-    routes: dict                 # route -> {delta_x, work, zeta, eta}
-    budget: list                 # rows {source, delta_x, relative}
-    agreement: dict              # MuJoCo against the reduced model (issue thresholds)
-    mujoco: dict                 # St, dt, steps, extrapolation error, speeds
+    routes: dict = field(default_factory=dict)      # route -> {delta_x, work, zeta, eta}
+    budget: list = field(default_factory=list)      # rows {source, delta_x, relative}
+    agreement: dict = field(default_factory=dict)   # MuJoCo against the reduced model
+    mujoco: dict = field(default_factory=dict)      # St, dt, steps, extrapolation error, speeds
     loops: dict = field(default_factory=dict)
     time_series: dict = field(default_factory=dict)
     frequency: dict = field(default_factory=dict)
@@ -196,7 +191,7 @@ def loop_data(params: Params, forcing: Forcing, settings: Settings, progress=lam
         elif mj is None and settings.loop_mujoco:
             progress(f"{params.variant}: no MuJoCo loop at eps = {e}: no positive element lengths")
         if mj is not None:
-            entry["mujoco"] = mj.Lambda[:, last_period(mj)]
+            entry["mujoco"] = mj.Lambda[:, mj.last_period()]
         out[e] = entry
     return out
 
@@ -231,14 +226,15 @@ def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Setti
     curve_lo = [lo_at(w) for w in omegas]
     curve_ode, curve_ode_oseen, realisable = [], [], []
     for w in omegas:
-        p_w = params.at_frequency(w)
-        o = periodic_orbit(p_w, forcing, eps)
+        o = periodic_orbit(params.at_frequency(w), forcing, eps)
         curve_ode.append(_row(o.delta_x, o.work, params.alpha))
         curve_ode_oseen.append(_row(o.delta_x_oseen, o.work, params.alpha))
         realisable.append(o.realisable)
-    best_lo = optimal_frequencies(lo_at, (omegas[0], omegas[-1]), grid=15)
-    best_ode = optimal_frequencies(ode_at, (omegas[0], omegas[-1]), grid=5 if settings.quick else 9,
-                                   xtol=1e-2 if settings.quick else 1e-3)
+    best_lo = optimal_frequencies(lo_at, known=dict(zip(omegas, curve_lo)))
+    # the curve's orbits are the grid; only Brent's refinement solves new ones
+    best_ode = optimal_frequencies(
+        ode_at, known={w: {**row, "realisable": ok} for w, row, ok in zip(omegas, curve_ode, realisable)},
+        xtol=1e-2 if settings.quick else 1e-3)
     points, skipped = [], []
     for w in settings.omega_mujoco:
         p_w = params.at_frequency(w)
@@ -301,14 +297,12 @@ def errata_checks(comparisons: list[SwimmerComparison]) -> list[dict]:
         rows.append({"claim": "synchronised arms, (a2, b2) = 0.25 (a1, b1): factor (eta - 1)",
                      "paper": f"{printed:.5g} eps^2", "routes": f"{th.delta_x_per_eps2:.5g} eps^2",
                      "holds": abs(printed - th.delta_x_per_eps2) < 1e-9})
-        lo = c.frequency.get("leading_order")
-        if lo is not None:
-            from .optimize import theory_metrics
-            f = theory_metrics(p, c.forcing, 1.0)
-            slope = math.log10(abs(f(1e4)["delta_x"] / f(1e3)["delta_x"]))
-            rows.append({"claim": "delta_x = O(1/omega^2) as omega -> infinity (section 2.4)",
-                         "paper": "exponent -2", "routes": f"fitted exponent {slope:.3f}",
-                         "holds": abs(slope + 2) < 0.05})
+        from .optimize import theory_metrics
+        f = theory_metrics(p, c.forcing, 1.0)
+        slope = math.log10(abs(f(1e4)["delta_x"] / f(1e3)["delta_x"]))
+        rows.append({"claim": "delta_x = O(1/omega^2) as omega -> infinity (section 2.4)",
+                     "paper": "exponent -2", "routes": f"fitted exponent {slope:.3f}",
+                     "holds": abs(slope + 2) < 0.05})
     if "muscle-spring" in by:
         c = by["muscle-spring"]
         p = c.params

@@ -87,15 +87,26 @@ class Optimum:
 
 
 def optimal_frequencies(metrics: Callable[[float], dict], omega_range=(0.05, 50.0), grid: int = 25,
-                        xtol: float = 1e-4, progress: Callable[[str], None] | None = None) -> dict:
+                        xtol: float = 1e-4, progress: Callable[[str], None] | None = None,
+                        known: dict[float, dict] | None = None) -> dict:
     """Optimal omega for each measure: a log-spaced grid, then a bounded Brent search.
 
-    Returns ``{measure: Optimum}``; ``at_boundary`` flags an optimum at the end of the range.
+    ``known``: metrics already computed, ``{omega: metrics}``; when given, its frequencies are
+    the grid (``omega_range`` and ``grid`` are then not used) and only the refinement calls
+    ``metrics``.  Returns ``{measure: Optimum}``; ``at_boundary`` flags an optimum at the end of
+    the range.
     """
-    lo, hi = omega_range
-    if not 0 < lo < hi:
-        raise ParameterError(f"omega range {omega_range!r} must satisfy 0 < low < high")
     cache: dict[float, dict] = {}
+    if known:
+        for w, row in known.items():
+            cache[round(math.log(w), 12)] = row
+        logs = np.array(sorted(cache))
+        grid = len(logs)
+    else:
+        lo, hi = omega_range
+        if not 0 < lo < hi:
+            raise ParameterError(f"omega range {omega_range!r} must satisfy 0 < low < high")
+        logs = np.linspace(math.log(lo), math.log(hi), grid)
 
     def m(log_omega: float) -> dict:
         key = round(float(log_omega), 12)
@@ -105,7 +116,6 @@ def optimal_frequencies(metrics: Callable[[float], dict], omega_range=(0.05, 50.
                 progress(f"omega = {math.exp(key):.4g} ({len(cache)} evaluations)")
         return cache[key]
 
-    logs = np.linspace(math.log(lo), math.log(hi), grid)
     table = [m(x) for x in logs]
     out = {}
     for measure in MEASURES:

@@ -435,13 +435,17 @@ class Result:
 
     samples_per_period: int = 100
 
+    def last_period(self) -> slice:
+        """The samples of the last period (endpoints included)."""
+        return slice(len(self.t) - self.samples_per_period - 1, len(self.t))
+
     @property
     def work(self) -> float | None:
         """W of the active elements over the last period (eq. power, units mu omega l^3), from the
         extrapolated samples; None for the prescribed stroke (no active elements)."""
         if self.params is None:
             return None
-        sl = slice(len(self.t) - self.samples_per_period - 1, len(self.t))
+        sl = self.last_period()
         t = self.t[sl]
         K = [self.params.K[i] if i in self.params.muscle_arms else None for i in range(2)]
         return metrics.work_from_samples(t, metrics.sigma_dot(self.forcing, self.eps, t),

@@ -52,3 +52,22 @@ def test_bad_convention_and_range():
         eps_at(1.0, 0.5, "fixed-power")
     with pytest.raises(ParameterError, match="range"):
         optimal_frequencies(lambda w: {}, omega_range=(2.0, 1.0))
+
+
+def test_known_grid_gives_the_same_optima_without_recomputing(table):
+    import numpy as np
+
+    p, f = table
+    at = theory_metrics(p, f, 0.5)
+    omegas = np.geomspace(0.1, 10.0, 15)
+    calls = []
+
+    def counting(w):
+        calls.append(w)
+        return at(w)
+
+    plain = optimal_frequencies(at, (0.1, 10.0), grid=15)
+    seeded = optimal_frequencies(counting, known={w: at(w) for w in omegas})
+    assert all(not np.any(np.isclose(c, omegas, rtol=1e-12)) for c in calls)  # grid not redone
+    for k in plain:
+        assert seeded[k].omega == pytest.approx(plain[k].omega, rel=1e-3)
