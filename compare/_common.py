@@ -23,3 +23,19 @@ def setup(doc: str):
 
     swimmers = [s for s in table_swimmers() if args.variant in ("both", s[0].variant)]
     return Settings.make(args.quick), out, swimmers, progress
+
+
+def figure_script(doc: str, figure: str, compute) -> None:
+    """Run one figure for each swimmer: ``compute(params, forcing, eps, settings, progress)``
+    gives the figure's data, which goes into a SwimmerComparison, a PNG and its CSV."""
+    from mjswim import plots
+    from mjswim.crosscheck import SwimmerComparison
+    from mjswim.report import figure_csv
+
+    settings, out, swimmers, progress = setup(doc)
+    for params, forcing, eps in swimmers:
+        comp = SwimmerComparison(params.variant, params, forcing, eps)
+        setattr(comp, figure, compute(params, forcing, eps, settings, progress))
+        png = out / f"{figure}_{params.variant}.png"
+        getattr(plots, figure)(comp, png)
+        print(png, figure_csv(comp, figure, out))

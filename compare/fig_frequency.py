@@ -6,16 +6,8 @@ Writes OUT/frequency_<variant>.png and .csv.
     python compare/fig_frequency.py [--quick] [--out compare/out]
 """
 
-from _common import setup
+from _common import figure_script
 
-from mjswim import plots
-from mjswim.crosscheck import SwimmerComparison, frequency_data
-from mjswim.report import figure_csv
+from mjswim.crosscheck import frequency_data
 
-settings, out, swimmers, progress = setup(__doc__)
-for params, forcing, eps in swimmers:
-    comp = SwimmerComparison(params.variant, params, forcing, eps, {}, [], {}, {})
-    comp.frequency = frequency_data(params, forcing, eps, settings, progress)
-    plots.frequency(comp, out / f"frequency_{params.variant}.png")
-    figure_csv(comp, "frequency", out)
-    print(out / f"frequency_{params.variant}.png", comp.frequency["optimum_ode"])
+figure_script(__doc__, "frequency", frequency_data)

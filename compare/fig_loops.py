@@ -5,16 +5,8 @@ and loops_comparison_elastic).  Writes OUT/loops_<variant>.png and .csv.
     python compare/fig_loops.py [--quick] [--out compare/out]
 """
 
-from _common import setup
+from _common import figure_script
 
-from mjswim import plots
-from mjswim.crosscheck import SwimmerComparison, loop_data
-from mjswim.report import figure_csv
+from mjswim.crosscheck import loop_data
 
-settings, out, swimmers, progress = setup(__doc__)
-for params, forcing, eps in swimmers:
-    comp = SwimmerComparison(params.variant, params, forcing, eps, {}, [], {}, {})
-    comp.loops = loop_data(params, forcing, settings, progress)
-    plots.loops(comp, out / f"loops_{params.variant}.png")
-    figure_csv(comp, "loops", out)
-    print(out / f"loops_{params.variant}.png")
+figure_script(__doc__, "loops", lambda p, f, e, s, pr: loop_data(p, f, s, pr))

@@ -1,0 +1,28 @@
+"""The compare/ studies run (short versions): every figure script writes its PNG and CSV."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("script", ["fig_loops.py", "fig_time_series.py"])
+def test_figure_script_writes_png_and_csv(script, tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "compare" / script), "--quick", "--variant",
+                        "muscle-spring", "--out", str(tmp_path)], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    figure = script[len("fig_"):-len(".py")]
+    png, data = tmp_path / f"{figure}_muscle-spring.png", tmp_path / f"{figure}_muscle-spring.csv"
+    assert png.read_bytes()[:4] == b"\x89PNG" and len(data.read_text().splitlines()) > 10
+
+
+def test_orbit_benchmark_meets_its_goal():
+    r = subprocess.run([sys.executable, str(ROOT / "compare" / "bench_orbit.py")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    ratio = float(r.stdout.split("ratio omega=100 / omega=1:")[1].split()[0])
+    assert ratio <= 2.0   # right-hand-side counts: deterministic, not a timing
