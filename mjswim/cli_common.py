@@ -87,6 +87,17 @@ def stroke_from_args(args):
                   d=(args.d1, args.d2), phi=(args.phi1, args.phi2))
 
 
+def swimmer_from_args(args):
+    """(params or Stroke, forcing, eps) of a MuJoCo command (``--variant prescribed``: the stroke)."""
+    from .params import ParameterError
+
+    if args.variant == "prescribed":
+        return stroke_from_args(args), None, 0.0
+    if args.eps is None:
+        raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")
+    return params_from_args(args), forcing_from_args(args), args.eps
+
+
 def params_from_args(args, variant: str | None = None):
     """The dimensionless parameters at ``args.omega`` (the table, overridden by options)."""
     from .params import Params, preset

@@ -57,17 +57,12 @@ def run(args) -> int:
     from . import video  # light: mujoco is imported after the GL backend is chosen
 
     backend = video.gl_backend()
-    from .cli_common import forcing_from_args, params_from_args, stroke_from_args
+    from .cli_common import swimmer_from_args
     from .params import ParameterError
     from .progress import Progress
 
     prescribed = args.variant == "prescribed"
-    if prescribed:
-        params, forcing, eps = stroke_from_args(args), None, 0.0
-    else:
-        if args.eps is None:
-            raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")
-        params, forcing, eps = params_from_args(args), forcing_from_args(args), args.eps
+    params, forcing, eps = swimmer_from_args(args)
     if not args.periods > 0:
         raise ParameterError(f"--periods {args.periods}: need a positive number of periods")
     fpp = args.frames_per_period

@@ -40,17 +40,11 @@ def add_parser(subparsers, common_parents=()):
 
 
 def run(args) -> int:
-    from .cli_common import forcing_from_args, params_from_args, stroke_from_args
-    from .params import ParameterError
+    from .cli_common import swimmer_from_args
     from .simulate import simulate
 
     prescribed = args.variant == "prescribed"
-    if prescribed:
-        params, forcing, eps = stroke_from_args(args), None, 0.0
-    else:
-        if args.eps is None:
-            raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")
-        params, forcing, eps = params_from_args(args), forcing_from_args(args), args.eps
+    params, forcing, eps = swimmer_from_args(args)
     res = simulate(params, forcing, eps, periods=args.periods, mobility=args.mobility,
                    stokes_number=args.stokes_number, timestep=args.dt,
                    extrapolation=args.extrapolation, levels=args.levels,
