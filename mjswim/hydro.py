@@ -1,14 +1,24 @@
-"""The one hydrodynamic force law, shared by the reduced model and the MuJoCo model.
+"""The one hydrodynamic force law, shared by the reduced models and the MuJoCo plugin.
 
-Three spheres of radius ``a`` on a line, in a fluid of viscosity ``mu``.  The velocities ``v``
-and the forces ``f`` the spheres exert on the fluid (projected on the axis) are related by
-``v = M(x) f`` (paper, eqs. oseen1-oseen3); the fluid exerts ``-f = -R(x) v`` on the spheres
-with ``R = M^-1``.  Mobility models for the pair term along the line of centres:
+N spheres of radii ``a_i`` at positions ``x_i`` (3D) in a fluid of viscosity ``mu``.  The
+velocities ``v`` and the forces ``f`` the spheres exert on the fluid are related by ``v = M(x) f``
+(paper, eqs. oseen1-oseen3, for three spheres on a line); the fluid exerts ``-f = -R(x) v`` on the
+spheres with ``R = M^-1``.  ``M`` is made of 3x3 blocks: ``I / (6 pi mu a_i)`` on the diagonal
+and, for a pair at separation ``r = x_j - x_i``, ``A(r) I + B(r) r r^T / r^2`` with
 
-* ``oseen``: ``1 / (4 pi mu r)``, the paper's (point forces);
-* ``rpy``: Rotne-Prager-Yamakawa, ``(1 / (4 pi mu r)) (1 - 2 a^2 / (3 r^2))`` (finite size);
-* ``stokes``: no interaction; the swimmer then cannot move (each sphere feels only its own
-  Stokes drag, and the arm forces sum to zero).
+* ``oseen``: ``A = B = 1 / (8 pi mu r)``, the paper's (point forces);
+* ``rpy``: Rotne-Prager-Yamakawa for unequal spheres (Zuk et al., J. Fluid Mech. 741, R5,
+  2014), ``A = (1 + (a_i^2 + a_j^2) / (3 r^2)) / (8 pi mu r)``,
+  ``B = (1 - (a_i^2 + a_j^2) / r^2) / (8 pi mu r)``, for separated spheres ``r > a_i + a_j``;
+  positive definite for every such configuration;
+* ``stokes``: no interaction; a swimmer then cannot translate (each sphere feels only its own
+  Stokes drag, and the internal forces sum to zero).
+
+Along the line of centres the pair term is ``A + B``: ``1 / (4 pi mu r)`` for Oseen and
+``(1 / (4 pi mu r)) (1 - (a_i^2 + a_j^2) / (3 r^2))`` for RPY.  The collinear three-sphere
+functions below (:func:`mobility_matrix`, :func:`arm_mobility`, ...) are that axial projection
+of the same pair coefficients, so the paper's reduced model, the general bead model and the
+MuJoCo plugin (``mjswim/native``, tested against :func:`mobility_3n`) share one force law.
 
 Units are whatever the caller uses consistently; the dimensionless model uses ``mu = 1`` and
 lengths in body lengths, so ``a = alpha``.
@@ -20,6 +30,8 @@ import math
 
 import numpy as np
 
+from .errors import HydroError
+
 MOBILITIES = ("oseen", "rpy", "stokes")
 
 # f = E T: arm tensions (arm 1, arm 2) to forces the spheres exert on the fluid
@@ -27,28 +39,117 @@ MOBILITIES = ("oseen", "rpy", "stokes")
 E = np.array([[1.0, 0.0], [-1.0, 1.0], [0.0, -1.0]])
 
 
-class HydroError(ValueError):
-    """The geometry is outside where the mobility model holds (overlap, loss of definiteness)."""
-
-
 def check_mobility(model: str) -> str:
     if model not in MOBILITIES:
-        raise ValueError(f"mobility={model!r}: choose one of {', '.join(MOBILITIES)}")
+        raise HydroError(f"mobility={model!r}: choose one of {', '.join(MOBILITIES)}")
     return model
 
 
-def pair_mobility(r: float, a: float, mu: float, model: str) -> tuple[float, float]:
-    """Pair mobility along the line of centres at distance ``r`` and its derivative in ``r``."""
-    if model == "oseen":
-        m = 1.0 / (4.0 * math.pi * mu * r)
-        return m, -m / r
-    if model == "rpy":
-        c = 1.0 / (4.0 * math.pi * mu)
-        return c * (1.0 / r - 2.0 * a * a / (3.0 * r**3)), c * (-1.0 / r**2 + 2.0 * a * a / r**4)
+def pair_coefficients(r: float, ai: float, aj: float, mu: float, model: str) -> tuple[float, float, float, float]:
+    """``(A, B, dA/dr, dB/dr)`` of the pair block ``A I + B r r^T / r^2`` at distance ``r``."""
     if model == "stokes":
-        return 0.0, 0.0
-    raise ValueError(f"mobility={model!r}: choose one of {', '.join(MOBILITIES)}")
+        return 0.0, 0.0, 0.0, 0.0
+    c = 1.0 / (8.0 * math.pi * mu)
+    if model == "oseen":
+        A = c / r
+        return A, A, -A / r, -A / r
+    if model == "rpy":
+        s = ai * ai + aj * aj
+        A = c * (1.0 / r + s / (3.0 * r**3))
+        B = c * (1.0 / r - s / r**3)
+        return A, B, c * (-1.0 / r**2 - s / r**4), c * (-1.0 / r**2 + 3.0 * s / r**4)
+    raise HydroError(f"mobility={model!r}: choose one of {', '.join(MOBILITIES)}")
 
+
+def pair_mobility(r: float, a: float, mu: float, model: str) -> tuple[float, float]:
+    """Pair mobility along the line of centres, ``A + B``, at distance ``r`` and its derivative
+    in ``r`` (equal spheres of radius ``a``)."""
+    A, B, dA, dB = pair_coefficients(r, a, a, mu, model)
+    return A + B, dA + dB
+
+
+# -- N spheres in 3D -----------------------------------------------------------------------------
+
+def _spheres(x, radii) -> tuple[np.ndarray, np.ndarray]:
+    x = np.asarray(x, float)
+    if x.ndim != 2 or x.shape[1] != 3 or len(x) < 1:
+        raise HydroError(f"sphere positions must be an (N, 3) array, got shape {x.shape}")
+    a = np.broadcast_to(np.asarray(radii, float), (len(x),)).copy()
+    return x, a
+
+
+def check_spheres(x, radii) -> None:
+    """Raise :class:`HydroError` for non-finite positions, non-positive radii, or two spheres
+    that overlap (``|x_j - x_i| <= a_i + a_j``; the mobility relations need separated spheres)."""
+    x, a = _spheres(x, radii)
+    if not np.all(np.isfinite(x)):
+        raise HydroError("a sphere position is not finite: the integration diverged")
+    if not np.all(np.isfinite(a) & (a > 0)):
+        raise HydroError(f"sphere radii must be positive and finite, got {a.tolist()}")
+    n = len(x)
+    for i in range(n):
+        for j in range(i + 1, n):
+            r = float(np.linalg.norm(x[j] - x[i]))
+            if r <= a[i] + a[j]:
+                raise HydroError(
+                    f"spheres {i} and {j} overlap: their centres are {r:.6g} apart, less than the sum "
+                    f"of their radii {a[i] + a[j]:.6g}. The mobility relations hold only for "
+                    "separated spheres; reduce the stroke or forcing amplitude, or the radii")
+
+
+def mobility_3n(x, radii, mu: float, model: str) -> np.ndarray:
+    """The (3N, 3N) mobility with ``v = M f`` (sphere i's velocity in rows 3i..3i+2)."""
+    check_mobility(model)
+    x, a = _spheres(x, radii)
+    n = len(x)
+    M = np.zeros((3 * n, 3 * n))
+    eye = np.eye(3)
+    for i in range(n):
+        M[3 * i:3 * i + 3, 3 * i:3 * i + 3] = eye / (6.0 * math.pi * mu * a[i])
+        for j in range(i + 1, n):
+            d = x[j] - x[i]
+            r = float(np.linalg.norm(d))
+            A, B, _, _ = pair_coefficients(r, a[i], a[j], mu, model)
+            block = A * eye + B * np.outer(d, d) / (r * r)
+            M[3 * i:3 * i + 3, 3 * j:3 * j + 3] = block
+            M[3 * j:3 * j + 3, 3 * i:3 * i + 3] = block
+    return M
+
+
+def mobility_cholesky(x, radii, mu: float, model: str) -> np.ndarray:
+    """Lower Cholesky factor of :func:`mobility_3n`; checks overlap and definiteness."""
+    check_spheres(x, radii)
+    M = mobility_3n(x, radii, mu, model)
+    try:
+        return np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        lam = float(np.linalg.eigvalsh(M)[0])
+        raise HydroError(
+            f"the {model} mobility matrix of these {len(M) // 3} spheres is not positive definite "
+            f"(smallest eigenvalue {lam:.3g}): the spheres are too close for this mobility model; "
+            "reduce the amplitude or the radii, or use --mobility rpy") from None
+
+
+def resistance_3n(x, radii, mu: float, model: str) -> np.ndarray:
+    """``R = M^-1`` (3N, 3N): the fluid exerts ``-R v`` on the spheres."""
+    L = mobility_cholesky(x, radii, mu, model)
+    inv = np.linalg.inv(L)
+    return inv.T @ inv
+
+
+def drag_forces(x, radii, v, mu: float, model: str) -> np.ndarray:
+    """Forces (N, 3) the fluid exerts on spheres moving with velocities ``v`` (N, 3): ``-R v``.
+
+    This is the force the MuJoCo plugin applies (less the part carried as joint damping); it
+    solves ``M y = v`` by Cholesky, as the plugin does each step.
+    """
+    L = mobility_cholesky(x, radii, mu, model)
+    v = np.asarray(v, float).reshape(-1)
+    y = np.linalg.solve(L.T, np.linalg.solve(L, v))
+    return -y.reshape(-1, 3)
+
+
+# -- three spheres on a line (the paper's swimmer) ------------------------------------------------
 
 def check_geometry(L1: float, L2: float, a: float) -> None:
     """Raise :class:`HydroError` if two spheres overlap (an arm shorter than 2a)."""
@@ -63,7 +164,8 @@ def check_geometry(L1: float, L2: float, a: float) -> None:
 
 
 def mobility_matrix(L1: float, L2: float, a: float, mu: float, model: str) -> np.ndarray:
-    """The 3x3 mobility ``M`` with ``v = M f`` for arm lengths L1, L2 (eqs. oseen1-oseen3)."""
+    """The 3x3 mobility ``M`` with ``v = M f`` for arm lengths L1, L2 (eqs. oseen1-oseen3): the
+    axial block of :func:`mobility_3n` for three equal spheres on a line."""
     self_term = 1.0 / (6.0 * math.pi * mu * a)
     m12, _ = pair_mobility(L1, a, mu, model)
     m23, _ = pair_mobility(L2, a, mu, model)

@@ -25,12 +25,9 @@ from importlib import resources
 from pathlib import Path
 
 import mujoco
+from .errors import PluginUnavailable as NativeUnavailable
 
 SOURCE = "hydro_callbacks.c"
-
-
-class NativeUnavailable(RuntimeError):
-    """The native callbacks cannot be built here (no C compiler, or compilation failed)."""
 
 
 def _source_text() -> str:

@@ -18,12 +18,9 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from .errors import ParameterError
 
 VARIANTS = ("two-muscle", "muscle-spring")
-
-
-class ParameterError(ValueError):
-    """Raised for a parameter set that does not describe a valid swimmer."""
 
 
 def _pair(value, name: str) -> tuple[float, float]:

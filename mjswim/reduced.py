@@ -26,15 +26,12 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import hydro
+from .errors import OrbitError
 from .forcing import Forcing
 from .params import Params, ParameterError
 
 PERIOD = 2.0 * math.pi
 VELOCITIES = ("paper", "oseen")
-
-
-class OrbitError(RuntimeError):
-    """The periodic orbit could not be found (no convergence, divergence, collision)."""
 
 
 class UnrealisableMuscle(OrbitError):

@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 
 from . import hydro, metrics, multibody, native
+from .errors import SimulationError
 from .forcing import Forcing
 from .multibody import Stroke, Swimmer
 from .params import ParameterError, Params
@@ -36,10 +37,6 @@ PERIOD = 2.0 * math.pi
 # 140 000 steps and agree with the reduced model to ~1e-6 on Table 1 (compare/bench_mujoco.py).
 DEFAULT_STOKES_NUMBER = 1e-2
 DEFAULT_TIMESTEP = PERIOD / 1000
-
-
-class SimulationError(RuntimeError):
-    """The MuJoCo run stopped on a state where its numbers would be meaningless."""
 
 
 class NodeCrossingError(SimulationError):

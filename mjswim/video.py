@@ -44,6 +44,7 @@ from typing import Iterable, Iterator
 import numpy as np
 
 from .params import ParameterError
+from .errors import RenderUnavailable
 
 PERIOD = 2.0 * math.pi
 GL_BACKENDS = ("egl", "osmesa")
@@ -58,10 +59,6 @@ _PULL = np.array([0.85, 0.08, 0.08, 1.0])
 _PUSH = np.array([0.10, 0.30, 0.90, 1.0])
 _MARK = np.array([0.15, 0.15, 0.15, 1.0])
 _TRACE = np.array([0.05, 0.55, 0.25, 1.0])
-
-
-class RenderUnavailable(RuntimeError):
-    """No off-screen OpenGL context can be made here."""
 
 
 # -- OpenGL backend --------------------------------------------------------------------------------

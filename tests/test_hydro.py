@@ -79,3 +79,67 @@ def test_geometry_errors():
 def test_resistance_inverts_mobility():
     R = hydro.resistance_matrix(0.5, 0.5, 0.1, 1.0, "oseen")
     assert np.allclose(R @ hydro.mobility_matrix(0.5, 0.5, 0.1, 1.0, "oseen"), np.eye(3))
+
+
+# -- N spheres in 3D ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("model", hydro.MOBILITIES)
+def test_collinear_3d_mobility_projects_onto_the_paper_matrix(model):
+    # Three equal spheres on the x axis, forces along x: the xx entries are eqs. oseen1-oseen3.
+    L1, L2, a = 0.43, 0.61, 0.07
+    x = np.array([[0.0, 0, 0], [L1, 0, 0], [L1 + L2, 0, 0]])
+    M3 = hydro.mobility_3n(x, a, 1.0, model)
+    assert np.allclose(M3[0::3, 0::3], hydro.mobility_matrix(L1, L2, a, 1.0, model), rtol=1e-14)
+
+
+def test_rpy_block_is_the_published_pair_mobility():
+    # shared/paper/README.md: (1/(8 pi mu r)) [(1 + 2a^2/(3r^2)) I + (1 - 2a^2/r^2) r r^T / r^2]
+    a, d = 0.05, np.array([0.1, -0.2, 0.25])
+    r = np.linalg.norm(d)
+    M = hydro.mobility_3n(np.array([[0.0, 0, 0], d]), a, 1.0, "rpy")
+    expected = ((1 + 2 * a**2 / (3 * r**2)) * np.eye(3) + (1 - 2 * a**2 / r**2) * np.outer(d, d) / r**2) \
+        / (8 * math.pi * r)
+    assert np.allclose(M[:3, 3:], expected, rtol=1e-14)
+
+
+@pytest.mark.parametrize("model", hydro.MOBILITIES)
+def test_3d_mobility_is_symmetric_and_rotation_covariant(model):
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(5, 3))
+    a = rng.uniform(0.02, 0.08, size=5)
+    M = hydro.mobility_3n(x, a, 1.3, model)
+    assert np.allclose(M, M.T, rtol=0, atol=0)
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    Qb = np.kron(np.eye(5), Q)
+    assert np.allclose(hydro.mobility_3n(x @ Q.T, a, 1.3, model), Qb @ M @ Qb.T, atol=1e-13)
+
+
+def test_pair_coefficient_derivatives_against_finite_differences():
+    h = 1e-6
+    for model in hydro.MOBILITIES:
+        _, _, dA, dB = hydro.pair_coefficients(0.3, 0.05, 0.07, 1.0, model)
+        Ap, Bp, _, _ = hydro.pair_coefficients(0.3 + h, 0.05, 0.07, 1.0, model)
+        Am, Bm, _, _ = hydro.pair_coefficients(0.3 - h, 0.05, 0.07, 1.0, model)
+        assert dA == pytest.approx((Ap - Am) / (2 * h), rel=1e-7, abs=1e-12)
+        assert dB == pytest.approx((Bp - Bm) / (2 * h), rel=1e-7, abs=1e-12)
+
+
+def test_rpy_stays_positive_definite_near_contact_where_oseen_does_not():
+    # Eight equal spheres in a line, each pair 1e-3 a from contact: the point-force (Oseen)
+    # mobility has a negative eigenvalue there (-0.0072), RPY's smallest is 0.106.
+    a = 0.1
+    x = np.array([[2 * a * (1 + 1e-3) * k, 0, 0] for k in range(8)])
+    hydro.mobility_cholesky(x, a, 1.0, "rpy")
+    with pytest.raises(hydro.HydroError, match="not positive definite"):
+        hydro.mobility_cholesky(x, a, 1.0, "oseen")
+
+
+def test_drag_forces_invert_the_mobility_and_overlap_is_refused():
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(4, 3))
+    a = np.full(4, 0.05)
+    f = rng.normal(size=(4, 3))
+    v = (hydro.mobility_3n(x, a, 1.0, "rpy") @ f.ravel()).reshape(4, 3)
+    assert np.allclose(hydro.drag_forces(x, a, v, 1.0, "rpy"), -f, rtol=1e-12, atol=1e-12)
+    with pytest.raises(hydro.HydroError, match="spheres 0 and 1 overlap"):
+        hydro.check_spheres(np.array([[0.0, 0, 0], [0.09, 0, 0]]), 0.05)
