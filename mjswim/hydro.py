@@ -31,8 +31,7 @@ import math
 import numpy as np
 
 from .errors import HydroError
-
-MOBILITIES = ("oseen", "rpy", "stokes")
+from .settings import MOBILITIES
 
 # f = E T: arm tensions (arm 1, arm 2) to forces the spheres exert on the fluid
 # (eqs. balance1-balance3); the arm lengths change as L' = -E^T v (eqs. kine1-kine2).

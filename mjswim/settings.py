@@ -1,0 +1,151 @@
+"""Settings of each stage, as frozen dataclasses that own their defaults.
+
+One object per stage: :class:`RunSettings` (a MuJoCo run and its extrapolation to the
+overdamped limit), :class:`OrbitSettings` (the periodic-orbit solver).  The command line reads
+its defaults and help texts from here, results echo the settings that produced them
+(:meth:`as_dict`), and every choice is checked where the object is made: a misspelt value is a
+:class:`~mjswim.errors.ParameterError` naming the choices, never a silent default.
+
+Kept free of heavy imports (no mujoco, scipy) so that ``mjswim --help`` stays instant.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from .errors import ParameterError
+
+PERIOD = 2.0 * math.pi
+"""One period in the rescaled time t* = omega t."""
+
+MOBILITIES = ("oseen", "rpy", "stokes")
+EXTRAPOLATIONS = ("joint", "st", "none")
+INTEGRATORS = ("implicitfast", "implicit", "discrete", "euler")
+FORCE_PATHS = ("auto", "plugin", "python")
+STARTS = ("orbit", "rest", "stroke")
+ORBIT_SOLVERS = ("shooting",)
+
+
+def check_choice(name: str, value, choices) -> str:
+    """``value`` if it is one of ``choices``, else a ParameterError naming them."""
+    if value not in choices:
+        raise ParameterError(f"{name}={value!r}: choose one of {', '.join(map(str, choices))}")
+    return value
+
+
+def _positive(name: str, value, hint: str = "") -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}={value!r} must be a number{hint}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ParameterError(f"{name}={value!r} must be a positive finite number{hint}")
+    return v
+
+
+class _Settings:
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def replace(self, **changes):
+        """A copy with ``changes`` (None values are ignored: "use the default")."""
+        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+
+@dataclass(frozen=True)
+class RunSettings(_Settings):
+    """A MuJoCo run of the swimmer and its extrapolation to St, dt -> 0.
+
+    ``stokes_number`` St = m omega / (6 pi mu a) and ``timestep`` (rescaled time, rounded down to
+    divide 2 pi) of the coarsest run; ``levels`` runs with St (and, for ``"joint"``, dt) halved
+    each time, extrapolated by Richardson (``"joint"``: St and dt halved together; ``"st"``: St
+    halved at fixed dt; ``"none"``: one run).  With the defaults, 20 periods take 140 000 steps
+    and agree with the reduced model to ~3e-7 on Table 1 (compare/bench_mujoco.py).
+    ``integrator`` None: implicitfast for the muscle swimmers, discrete for prescribed arms.
+    ``ce_fraction`` None: the middle of the rest-length splits that keep every muscle element at
+    positive length on the reduced model's orbit.  ``implicit_drag`` None: sized over the orbit.
+    ``force_path``: ``"plugin"`` (the native engine plugin), ``"python"`` (the pure-Python force
+    through qfrc_applied, slow), ``"auto"`` (the plugin where it can be built, else Python with
+    a warning).  ``start``: ``"orbit"`` (the reduced model's periodic orbit at t* = 0; the
+    prescribed swimmer starts on its stroke), ``"rest"``, ``"stroke"``.
+    """
+
+    periods: int = 20
+    stokes_number: float = 1e-2
+    timestep: float = PERIOD / 1000
+    levels: int = 3
+    extrapolation: str = "joint"
+    mobility: str = "oseen"
+    integrator: str | None = None
+    ce_fraction: float | None = None
+    implicit_drag: float | None = None
+    force_path: str = "auto"
+    start: str = "orbit"
+    samples_per_period: int = 100
+
+    def __post_init__(self) -> None:
+        if isinstance(self.periods, bool) or int(self.periods) != self.periods or self.periods < 1:
+            raise ParameterError(f"periods={self.periods!r} must be a positive integer")
+        object.__setattr__(self, "periods", int(self.periods))
+        object.__setattr__(self, "stokes_number", _positive(
+            "stokes_number", self.stokes_number, " (the masses regularise the overdamped model; "
+            "St -> 0 is reached by extrapolation, not by St = 0)"))
+        dt = _positive("timestep", self.timestep, " (rescaled time; the period is 2 pi)")
+        if dt > 0.5:
+            raise ParameterError(f"timestep={dt!r} must be at most 0.5 (the period is 2 pi)")
+        object.__setattr__(self, "timestep", dt)
+        check_choice("extrapolation", self.extrapolation, EXTRAPOLATIONS)
+        if self.extrapolation == "none":
+            object.__setattr__(self, "levels", 1)
+        elif self.levels not in (2, 3):
+            raise ParameterError(f"levels={self.levels!r}: an extrapolation uses 2 or 3 runs "
+                                 "(or extrapolation='none' for one run)")
+        check_choice("mobility", self.mobility, MOBILITIES)
+        if self.integrator is not None:
+            check_choice("integrator", self.integrator, INTEGRATORS)
+        if self.ce_fraction is not None and not 0.0 < self.ce_fraction < 1.0:
+            raise ParameterError(f"ce_fraction={self.ce_fraction!r} must lie in (0, 1): the "
+                                 "contractile element and the series spring share the arm's rest length")
+        if self.implicit_drag is not None and not (math.isfinite(self.implicit_drag)
+                                                   and self.implicit_drag >= 1.0):
+            raise ParameterError(f"implicit_drag={self.implicit_drag!r} must be >= 1 (joint damping "
+                                 "in units of the Stokes drag 6 pi alpha)")
+        check_choice("force_path", self.force_path, FORCE_PATHS)
+        check_choice("start", self.start, STARTS)
+        if int(self.samples_per_period) != self.samples_per_period or self.samples_per_period < 1:
+            raise ParameterError(f"samples_per_period={self.samples_per_period!r} must be a "
+                                 "positive integer")
+
+    @property
+    def steps_per_period(self) -> int:
+        """Steps of the coarsest run in one period (the timestep rounded down to divide 2 pi)."""
+        return int(math.ceil(PERIOD / self.timestep - 1e-9))
+
+
+@dataclass(frozen=True)
+class OrbitSettings(_Settings):
+    """The periodic-orbit solver of the reduced models.
+
+    ``solver``: ``"shooting"`` (Newton on the period map, monodromy from the variational
+    equations); converged when the period map moves the start by less than ``tol`` (max norm),
+    within ``max_iter`` Newton iterations; ``samples``: points of the stored orbit over one period.
+    """
+
+    solver: str = "shooting"
+    tol: float = 1e-10
+    max_iter: int = 30
+    samples: int = 401
+
+    def __post_init__(self) -> None:
+        check_choice("solver", self.solver, ORBIT_SOLVERS)
+        _positive("tol", self.tol)
+        if int(self.max_iter) != self.max_iter or self.max_iter < 1:
+            raise ParameterError(f"max_iter={self.max_iter!r} must be a positive integer")
+        if int(self.samples) != self.samples or self.samples < 2:
+            raise ParameterError(f"samples={self.samples!r} must be an integer >= 2")
+
+
+__all__ = ["RunSettings", "OrbitSettings", "check_choice", "PERIOD", "MOBILITIES",
+           "EXTRAPOLATIONS", "INTEGRATORS", "FORCE_PATHS", "STARTS", "ORBIT_SOLVERS"]
