@@ -5,18 +5,39 @@
   Arm 1 (spheres 1-2, the tail) is the passive spring of constant H: the fixed tendon spring1
   = x2 - x1 with stiffness H and spring length lambda1.  Arm 2 (spheres 2-3) is the muscle,
   built as in two_muscle.xml: node 2 is a child of sphere 2 on the relative slide joint ce2
-  (dashpot B = damping, parallel spring k_p = stiffness, motor muscle2 with gear -1) and the
+  (dashpot B = damping, parallel spring k_p = stiffness, actuator muscle2 with gear -1, driven by the engine plugin
+  mjswim.signal) and the
   fixed tendon series2 = x3 - x2 - ce2 is the series spring k_s.
+
+  The hydrodynamic interaction is the engine plugin mjswim.hydro declared in <extension>.
 
   Dimensionless units (mu = omega = l = 1).  The values below are the paper's Table 2 at rest;
   mjswim.multibody overwrites every physical value from a Params object through MjSpec.
 -->
 <mujoco model="mjswim_muscle_spring">
   <compiler angle="radian" autolimits="true"/>
+  <extension>
+    <!-- The engine plugins of mjswim (mjswim/plugin.py builds and registers them; see the
+         README for opening this file in MuJoCo's viewer).  Values: Table 2 at eps = 0.7. -->
+    <plugin plugin="mjswim.hydro">
+      <instance name="hydro">
+        <config key="bodies" value="sphere1 sphere2 sphere3"/>
+        <config key="radius" value="0.1"/>
+        <config key="viscosity" value="1"/>
+        <config key="mobility" value="oseen"/>
+        <config key="damping" value="1.884955592153876"/>
+        <config key="nodes" value="ce2 sphere2 sphere3"/>
+      </instance>
+    </plugin>
+    <plugin plugin="mjswim.signal">
+      <instance name="sigma2">
+        <config key="harmonics" value="1 0.7 0"/>
+      </instance>
+    </plugin>
+  </extension>
   <option timestep="0.002" integrator="implicitfast" gravity="0 0 0" density="0" viscosity="0">
     <flag contact="disable" autoreset="disable"/>
   </option>
-  <size nuserdata="4"/>
   <statistic center="0 0 0" extent="1.2"/>
   <visual>
     <global offwidth="1280" offheight="720"/>
@@ -92,11 +113,7 @@
     </spatial>
   </tendon>
   <actuator>
-    <motor name="muscle2" joint="ce2" gear="-1"/>
+    <!-- Active tension sigma_2(t*) of the muscle, a Fourier series in time (mjswim.signal). -->
+    <plugin name="muscle2" instance="sigma2" joint="ce2" gear="-1"/>
   </actuator>
-  <custom>
-    <!-- Filled in by mjswim.multibody: layout documented in mjswim/native/hydro_callbacks.c. -->
-    <numeric name="mjswim_hydro" size="20"/>
-    <numeric name="mjswim_ctrl" size="64"/>
-  </custom>
 </mujoco>

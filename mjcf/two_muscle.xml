@@ -11,20 +11,42 @@
                = the isolated-sphere Stokes drag, integrated implicitly;
     node i     child of sphere i on a relative slide joint ce_i (qpos = length of the
                contractile element): damping B (dashpot), stiffness k_p with springref = rest
-               length of the CE (parallel spring), motor muscle_i with gear -1 (S > 0 contracts);
+               length of the CE (parallel spring), actuator muscle_i with gear -1 (S > 0 contracts), whose
+               force sigma_i(t) is the engine plugin mjswim.signal (a Fourier series);
     series_i   fixed tendon x_{i+1} - x_i - ce_i = length of the series spring, stiffness k_s.
   Fixed tendons are linear and signed, so no element can reverse its pull when a length
   passes through zero; the runner still stops if a node leaves the segment between its spheres.
   The spatial tendons draw_* have no stiffness: they only make the arms visible.
-  The hydrodynamic interaction between the spheres is a custom passive force; the numeric
-  mjswim_hydro tells it which model this is (see mjswim/native/hydro_callbacks.c).
+  The hydrodynamic interaction between the spheres is the engine plugin mjswim.hydro declared
+  in <extension> (a passive force, with per-step checks; see mjswim/plugin.py).
 -->
 <mujoco model="mjswim_two_muscle">
   <compiler angle="radian" autolimits="true"/>
+  <extension>
+    <!-- The engine plugins of mjswim (mjswim/plugin.py builds and registers them; see the
+         README for opening this file in MuJoCo's viewer).  Values: Table 1 at eps = 0.7. -->
+    <plugin plugin="mjswim.hydro">
+      <instance name="hydro">
+        <config key="bodies" value="sphere1 sphere2 sphere3"/>
+        <config key="radius" value="0.1"/>
+        <config key="viscosity" value="1"/>
+        <config key="mobility" value="oseen"/>
+        <config key="damping" value="1.884955592153876"/>
+        <config key="nodes" value="ce1 sphere1 sphere2 ce2 sphere2 sphere3"/>
+      </instance>
+    </plugin>
+    <plugin plugin="mjswim.signal">
+      <instance name="sigma1">
+        <config key="harmonics" value="1 0.7 0"/>
+      </instance>
+      <instance name="sigma2">
+        <config key="harmonics" value="1 0.175 0"/>
+      </instance>
+    </plugin>
+  </extension>
   <option timestep="0.002" integrator="implicitfast" gravity="0 0 0" density="0" viscosity="0">
     <flag contact="disable" autoreset="disable"/>
   </option>
-  <size nuserdata="4"/>
   <statistic center="0 0 0" extent="1.2"/>
   <visual>
     <global offwidth="1280" offheight="720"/>
@@ -111,12 +133,8 @@
     </spatial>
   </tendon>
   <actuator>
-    <motor name="muscle1" joint="ce1" gear="-1"/>
-    <motor name="muscle2" joint="ce2" gear="-1"/>
+    <!-- Active tension sigma_i(t*) of each muscle, a Fourier series in time (mjswim.signal). -->
+    <plugin name="muscle1" instance="sigma1" joint="ce1" gear="-1"/>
+    <plugin name="muscle2" instance="sigma2" joint="ce2" gear="-1"/>
   </actuator>
-  <custom>
-    <!-- Filled in by mjswim.multibody: layout documented in mjswim/native/hydro_callbacks.c. -->
-    <numeric name="mjswim_hydro" size="20"/>
-    <numeric name="mjswim_ctrl" size="64"/>
-  </custom>
 </mujoco>

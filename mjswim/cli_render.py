@@ -73,19 +73,21 @@ def run(args) -> int:
                                    distance=args.distance, text=not args.no_text,
                                    follow=not args.fixed_camera)
     sw, orbit = video.swimmer(params, forcing, eps, mobility=args.mobility,
-                              stokes_number=args.stokes_number, dt=args.dt,
-                              ce_fraction=args.ce_fraction)
+                              stokes_number=args.stokes_number, timestep=args.dt,
+                              ce_fraction=args.ce_fraction,
+                              force_path="python" if args.python else None)
     nframes = settings.frame_count(args.periods)
     with Progress(nframes, "render", enabled=not (args.json or args.no_progress)) as bar:
         info = video.render_to_file(sw, args.periods, args.out, orbit=orbit,
                                     start="rest" if args.from_rest else "orbit", settings=settings,
-                                    use_native=False if args.python else None, progress=bar)
+                                    progress=bar)
     extra = dict(out=str(info.path), frames=info.frames, width=info.width, height=info.height,
                  fps=info.fps, seconds=info.seconds, periods=info.periods,
                  frames_per_period=info.frames_per_period, delta_x_total=info.delta_x_total,
                  delta_x_per_period=info.delta_x_total / info.periods, eps=eps,
                  mobility=args.mobility, stokes_number=sw.stokes_number, timestep=sw.timestep,
-                 gl_backend=backend, native=info.native, wall_s=info.wall_s)
+                 gl_backend=backend, native=info.force_path == "plugin",
+                 force_path=info.force_path, wall_s=info.wall_s)
     if prescribed:
         out = {"variant": "prescribed", "omega": args.omega, "stroke": params.as_dict(), **extra}
     else:
@@ -94,7 +96,7 @@ def run(args) -> int:
     lines = [f"wrote {info.path} ({what}, {info.width}x{info.height})",
              f"  {sw.variant}, {info.periods:g} periods at {info.frames_per_period} frames a period, "
              f"eps={eps:g}, St={sw.stokes_number:g}, dt={sw.timestep:.4g}, "
-             f"{'native' if info.native else 'Python'} force, {backend} rendering, {info.wall_s:.1f} s",
+             f"{'engine plugin' if info.force_path == 'plugin' else 'Python'} force, {backend} rendering, {info.wall_s:.1f} s",
              f"  centroid moved {info.delta_x_total:+.5f} body lengths "
              f"({info.delta_x_total / info.periods:+.3e} a period, one run at finite St)"]
     emit(out, args.json, lines)

@@ -41,6 +41,7 @@ def add_parser(subparsers, common_parents=()):
 
 def run(args) -> int:
     from .cli_common import swimmer_from_args
+    from .crosscheck import agreement
     from .simulate import simulate
 
     prescribed = args.variant == "prescribed"
@@ -48,9 +49,10 @@ def run(args) -> int:
     res = simulate(params, forcing, eps, periods=args.periods, mobility=args.mobility,
                    stokes_number=args.stokes_number, timestep=args.dt,
                    extrapolation=args.extrapolation, levels=args.levels,
-                   start="rest" if args.from_rest else "orbit",
-                   ce_fraction=args.ce_fraction,
-                   integrator=args.integrator, use_native=False if args.python else None)
+                   start="rest" if args.from_rest else None,
+                   ce_fraction=args.ce_fraction, integrator=args.integrator,
+                   force_path="python" if args.python else None)
+    ag = agreement(res)
     extra = dict(
         eps=res.eps, periods=res.periods, mobility=res.mobility, delta_x=res.delta_x,
         delta_x_raw=res.delta_x_raw, delta_x_error=res.delta_x_error, work=res.work,
@@ -58,15 +60,15 @@ def run(args) -> int:
         stokes_number=res.stokes_number, timestep=res.timestep, steps=res.steps,
         levels=[{"stokes_number": lv.stokes_number, "timestep": lv.timestep, "steps": lv.steps,
                  "delta_x": lv.delta_x} for lv in res.levels],
-        reference_delta_x=res.reference_delta_x, relative_error=res.relative_error,
-        loop_error=res.loop_error, loop_error_raw=res.loop_error_raw,
-        tension_error=res.tension_error, tension_error_raw=res.tension_error_raw,
+        reference_delta_x=ag.reference_delta_x, relative_error=ag.relative_error,
+        loop_error=ag.loop_error, loop_error_raw=ag.loop_error_raw,
+        tension_error=ag.tension_error, tension_error_raw=ag.tension_error_raw,
         steps_per_second=res.steps_per_second, bare_steps_per_second=res.bare_steps_per_second,
-        native=res.native, integrator=res.integrator, implicit_drag=res.implicit_drag,
-        start=res.start)
+        native=res.force_path == "plugin", force_path=res.force_path, integrator=res.integrator,
+        implicit_drag=res.implicit_drag, start=res.start, settings=res.settings.as_dict())
     if prescribed:
         out = {"variant": "prescribed", "omega": args.omega, "stroke": params.as_dict(), **extra,
-               "V0_delta_x": res.V0_delta_x, "V_over_V0": res.delta_x / res.V0_delta_x}
+               "V0_delta_x": ag.V0_delta_x, "V_over_V0": res.delta_x / ag.V0_delta_x}
         ref_name = "exact mean velocity along the stroke"
     else:
         out = echo(args, params, forcing, **extra)
@@ -79,21 +81,21 @@ def run(args) -> int:
                  summary=json.dumps(out, default=float))
     lines = [f"MuJoCo swimmer ({res.variant}, eps={res.eps}, mobility={res.mobility}, "
              f"{res.periods} periods, integrator {res.integrator}, "
-             f"{'native' if res.native else 'Python'} force)",
+             f"{'engine plugin' if res.force_path == 'plugin' else 'Python'} force)",
              f"  delta_x        {res.delta_x: .10e}  body lengths, last period "
              f"({res.extrapolation} extrapolation to St -> 0; error estimate {res.delta_x_error:.2g})",
-             f"  reference      {res.reference_delta_x: .10e}  ({ref_name}); relative error "
-             f"{res.relative_error:.3g}",
+             f"  reference      {ag.reference_delta_x: .10e}  ({ref_name}); relative error "
+             f"{ag.relative_error:.3g}",
              f"  delta_x_raw    {res.delta_x_raw: .10e}  at St={res.stokes_number:g}, dt={res.timestep:.6g}"]
     for lv in res.levels:
         lines.append(f"    run  St={lv.stokes_number:<10.4g} dt={lv.timestep:<10.4g} "
                      f"steps={lv.steps:<9d} delta_x={lv.delta_x: .10e}")
-    lines.append(f"  loop error     {res.loop_error:.3g} body lengths (raw {res.loop_error_raw:.3g})")
-    if res.tension_error is not None:
-        lines.append(f"  tension error  {res.tension_error:.3g} of max|tau| (raw {res.tension_error_raw:.3g})")
+    lines.append(f"  loop error     {ag.loop_error:.3g} body lengths (raw {ag.loop_error_raw:.3g})")
+    if ag.tension_error is not None:
+        lines.append(f"  tension error  {ag.tension_error:.3g} of max|tau| (raw {ag.tension_error_raw:.3g})")
     if prescribed:
-        lines.append(f"  V / V0         {res.delta_x / res.V0_delta_x:.6g}  (Golestanian-Ajdari V0 * 2 pi = "
-                     f"{res.V0_delta_x:.6e})")
+        lines.append(f"  V / V0         {res.delta_x / ag.V0_delta_x:.6g}  (Golestanian-Ajdari V0 * 2 pi = "
+                     f"{ag.V0_delta_x:.6e})")
     lines.append(f"  steps          {res.steps} in all; {res.steps_per_second:.3g} steps/s, "
                  f"{res.steps_per_second / res.bare_steps_per_second:.2f} of bare mj_step")
     emit(out, args.json, lines)

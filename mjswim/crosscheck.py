@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .forcing import Forcing, table_forcing
-from .metrics import efficiency, work_per_distance
+from .metrics import measures
 from .params import Params, TABLE_EPS, table1, table2
 
 LO_PAPER = "leading order (paper's velocity)"
@@ -68,9 +68,65 @@ SAMPLES = 100   # samples per period of every run here (MuJoCo and the ODE's tim
 
 def mujoco_metrics(result, params: Params) -> dict:
     """delta_x (extrapolated), W, zeta, eta of a MuJoCo result over its last period."""
-    dx, W = result.delta_x, result.work
-    return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx),
-            "eta": efficiency(params.alpha, dx, W)}
+    return measures(params.alpha, result.delta_x, result.work)
+
+
+@dataclass(frozen=True)
+class Agreement:
+    """A MuJoCo result against the reduced model's orbit it started from (same mobility), or for
+    the prescribed stroke against the exact mean velocity along the stroke.
+
+    ``reference_delta_x``: the orbit's ``delta_x_oseen`` (the stroke's quadrature,
+    :func:`mjswim.simulate.stroke_reference`); ``relative_error`` = (delta_x - reference) /
+    |reference|; ``loop_error`` (body lengths) and ``tension_error`` (in units of max |tau| of
+    the reference; None for the stroke) are max differences over the last period, of the
+    extrapolated samples and (``*_raw``) of the run at the requested St and dt.
+    ``V0_delta_x``: the Golestanian-Ajdari leading order (prescribed stroke only).
+    """
+
+    reference_delta_x: float
+    relative_error: float
+    loop_error: float
+    loop_error_raw: float
+    tension_error: float | None
+    tension_error_raw: float | None
+    V0_delta_x: float | None = None
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def agreement(result) -> Agreement:
+    """How a :class:`mjswim.simulate.Result` agrees with its reference (see :class:`Agreement`)."""
+    from .simulate import stroke_reference
+
+    r0 = result.runs[0]
+    last = r0.last_period()
+    tl = r0.t[last]
+    if result.stroke is not None:
+        ref = stroke_reference(result.stroke, result.mobility)
+        L_ref, tau_ref = result.stroke.lengths(tl), None
+    else:
+        orbit = result.orbit
+        ref = orbit.delta_x_oseen
+        states = [orbit.state_at(t) for t in tl]
+        L_ref = np.array([st[0] for st in states]).T
+        tau_ref = np.array([st[1] for st in states]).T
+
+    def loop_err(L):
+        return float(np.max(np.abs(L[:, last] - L_ref)))
+
+    def tension_err(T):
+        if tau_ref is None:
+            return None
+        return float(np.max(np.abs(T[:, last] - tau_ref))) / float(np.max(np.abs(tau_ref)))
+
+    return Agreement(
+        reference_delta_x=float(ref),
+        relative_error=(result.delta_x - ref) / abs(ref) if ref != 0 else math.nan,
+        loop_error=loop_err(result.Lambda), loop_error_raw=loop_err(r0.Lambda),
+        tension_error=tension_err(result.tau), tension_error_raw=tension_err(r0.tau),
+        V0_delta_x=result.stroke.golestanian_ajdari() if result.stroke is not None else None)
 
 
 @dataclass
@@ -89,7 +145,7 @@ class SwimmerComparison:
 
 
 def _row(dx, W, alpha):
-    return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx), "eta": efficiency(alpha, dx, W)}
+    return measures(alpha, dx, W)
 
 
 def _simulate(params, forcing, eps, settings: Settings, **kw):
@@ -151,19 +207,21 @@ def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Se
     scale = abs(lo["delta_x"])
     budget = ([{"source": s, "delta_x": d, "relative": d / scale, "in_chain": True} for s, d in chain]
               + [{"source": s, "delta_x": d, "relative": d / scale, "in_chain": False} for s, d in beside])
-    agreement = {"delta_x_relative": (mj.delta_x - ref) / abs(ref),
+    ag = agreement(mj)
+    agreement_row = {"delta_x_relative": (mj.delta_x - ref) / abs(ref),
                  "delta_x_error_estimate": mj.delta_x_error,
-                 "loop_error": mj.loop_error, "tension_error": mj.tension_error,
+                 "loop_error": ag.loop_error, "tension_error": ag.tension_error,
                  "thresholds": {"delta_x_relative": 1e-3, "loop_error": 1e-3, "tension_error": 1e-3}}
-    agreement["passed"] = bool(abs(agreement["delta_x_relative"]) < 1e-3 and mj.loop_error < 1e-3
-                               and mj.tension_error < 1e-3)
+    agreement_row["passed"] = bool(abs(agreement_row["delta_x_relative"]) < 1e-3
+                                   and ag.loop_error < 1e-3 and ag.tension_error < 1e-3)
     mujoco_info = {"stokes_number": mj.stokes_number, "timestep": mj.timestep, "steps": mj.steps,
                    "periods": mj.periods, "levels": [lv.__dict__ for lv in mj.levels],
                    "extrapolation": mj.extrapolation, "delta_x_error": mj.delta_x_error,
                    "steps_per_second": mj.steps_per_second,
-                   "bare_steps_per_second": mj.bare_steps_per_second, "native": mj.native}
+                   "bare_steps_per_second": mj.bare_steps_per_second, "force_path": mj.force_path,
+                   "settings": mj.settings.as_dict()}
     comp = SwimmerComparison(variant=v, params=params, forcing=forcing, eps=eps, routes=routes,
-                             budget=budget, agreement=agreement, mujoco=mujoco_info)
+                             budget=budget, agreement=agreement_row, mujoco=mujoco_info)
     return comp, orb, mj
 
 

@@ -96,14 +96,11 @@ class Forcing:
         """The forcing with the two arms exchanged."""
         return Forcing(arm1=self.arm2, arm2=self.arm1)
 
-    def sigma_tilde(self, t: float | np.ndarray) -> np.ndarray:
-        """sigma~_1, sigma~_2 at rescaled time ``t`` (shape (2,) or (2, len(t)))."""
+    def sigma_tilde(self, t: float | np.ndarray, derivative: int = 0) -> np.ndarray:
+        """sigma~_1, sigma~_2 at rescaled time ``t`` (shape (2,) + shape of t), or their
+        ``derivative``-th derivative in t*."""
         t = np.asarray(t, dtype=float)
-        out = np.zeros((2,) + t.shape)
-        for i, arm in enumerate(self.arms):
-            for j, a, b in arm:
-                out[i] += a * np.sin(j * t) + b * np.cos(j * t)
-        return out
+        return np.stack([fourier(t, arm, derivative=derivative) for arm in self.arms])
 
     def check_active(self, muscle_arms: tuple[int, ...]) -> None:
         """Raise if a passive arm is forced or no muscle arm is."""
@@ -117,6 +114,29 @@ class Forcing:
         return {"arm1": [list(h) for h in self.arm1], "arm2": [list(h) for h in self.arm2]}
 
 
+def fourier(t, harmonics, c0: float = 0.0, omega: float = 1.0, derivative: int = 0) -> np.ndarray:
+    """``c0 + sum_j a_j sin(j omega t) + b_j cos(j omega t)`` for ``harmonics`` = ((j, a_j, b_j),
+    ...), or its ``derivative``-th derivative in t.
+
+    The one evaluation of a Fourier series in the package: the active tensions sigma~, the
+    drives of the MuJoCo model's actuators (whose engine plugin ``mjswim.signal`` computes the
+    same series in C, tested against this) and their derivatives all come from here.
+    """
+    t = np.asarray(t, dtype=float)
+    if derivative < 0 or int(derivative) != derivative:
+        raise ParameterError(f"derivative={derivative!r} must be an integer >= 0")
+    out = np.full(t.shape, float(c0) if derivative == 0 else 0.0)
+    for j, a, b in harmonics:
+        w = j * omega
+        phase = w * t
+        # d^k/dt^k [a sin + b cos] cycles through (a, b) -> (-b, a) times w per derivative.
+        ca, cb = a, b
+        for _ in range(int(derivative)):
+            ca, cb = -cb * w, ca * w
+        out = out + ca * np.sin(phase) + cb * np.cos(phase)
+    return out
+
+
 def table_forcing(variant: str) -> Forcing:
     """The forcing of the paper's tables: Table 1 (a~1 = 1, a~2 = 0.25), Table 2 (a~ = 1)."""
     if variant == "two-muscle":
@@ -126,4 +146,4 @@ def table_forcing(variant: str) -> Forcing:
     raise ParameterError(f"unknown variant {variant!r}")
 
 
-__all__ = ["Forcing", "Harmonic", "table_forcing", "TABLE_EPS"]
+__all__ = ["Forcing", "Harmonic", "fourier", "table_forcing", "TABLE_EPS"]

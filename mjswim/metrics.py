@@ -21,6 +21,13 @@ def efficiency(alpha: float, delta_x: float, work: float) -> float:
     return math.nan if work == 0.0 else 9.0 * alpha * delta_x**2 / work
 
 
+def measures(alpha: float, delta_x: float, work: float) -> dict:
+    """The per-period measures of a route: ``{delta_x, work, zeta, eta}`` (zeta = W/|delta_x|,
+    eta = 9 alpha delta_x^2 / W), the one place they are put together."""
+    return {"delta_x": delta_x, "work": work, "zeta": work_per_distance(work, delta_x),
+            "eta": efficiency(alpha, delta_x, work)}
+
+
 def work_from_samples(t: np.ndarray, dsigma: np.ndarray, tau: np.ndarray, Lambda: np.ndarray,
                       K) -> float:
     """W = int sigma (tau'/K - Lambda') dt over one period from samples (eq. power).
@@ -40,8 +47,4 @@ def work_from_samples(t: np.ndarray, dsigma: np.ndarray, tau: np.ndarray, Lambda
 
 def sigma_dot(forcing, eps: float, t: np.ndarray) -> np.ndarray:
     """d sigma_i / dt* of sigma = eps * sigma~ (a Forcing), shape (2, len(t))."""
-    out = np.zeros((2, len(t)))
-    for i, arm in enumerate(forcing.arms):
-        for j, a, b in arm:
-            out[i] += eps * j * (a * np.cos(j * t) - b * np.sin(j * t))
-    return out
+    return eps * forcing.sigma_tilde(t, derivative=1)

@@ -12,9 +12,24 @@ and the tension of the arm is the series-spring force ``tau = K (s - s0)``, whic
 eq. ODEsystem4/ODEsystem5 (eq. ODE3/ODE4 in physical units) when the node between the series
 spring and the contractile element (CE) is massless.  The passive spring of the muscle-spring
 variant is a fixed tendon of stiffness ``H`` (eq. tau1_elastic).  Each sphere carries its
-isolated Stokes drag ``6 pi alpha`` as joint damping, so that MuJoCo's implicitfast integrator
-treats the stiff part of the drag implicitly; the hydrodynamic interaction (the rest of
-``-R(q) v``) is added by the force in :mod:`mjswim.native` or :func:`interaction_force`.
+isolated Stokes drag ``6 pi alpha`` (times a factor kappa >= 1, :func:`implicit_drag_factor`) as
+joint damping, so that MuJoCo's implicitfast integrator treats the stiff part of the drag
+implicitly.
+
+Everything else is declared in the MJCF as MuJoCo engine plugins (:mod:`mjswim.plugin`, C
+source in ``mjswim/native/``), so a model is self-contained: ``mj_step``, ``mujoco.rollout``
+and the viewer run it with its hydrodynamics, per model and thread-safe:
+
+* ``mjswim.hydro`` (a passive force): the rest of the fluid force, ``-(R(q) - kappa 6 pi alpha
+  I) v`` with ``R = M^-1`` the resistance of :mod:`mjswim.hydro`'s mobility, and the per-step
+  checks (overlap, definiteness, a muscle node leaving its segment, divergence);
+* ``mjswim.signal`` (an actuator): a Fourier series in time, the active tension sigma_i(t*) of
+  each muscle, and the feed-forward ``k_p L_ref + k_v L_ref'`` of each prescribed arm (whose
+  stiff ``-k_p L - k_v L'`` is a builtin affine bias, integrated implicitly).
+
+Without a C compiler the plugins are stripped (:func:`strip_plugins`) and the same force and
+signals are applied from Python, through ``qfrc_applied`` and ``ctrl`` (:func:`interaction_force`,
+:meth:`Swimmer.controls`): slower, same numbers.
 
 Masses regularise the overdamped dynamics.  With the Stokes number ``St = m omega / (6 pi mu
 a)``, a sphere has mass ``St * 6 pi alpha`` and a node mass ``St * B``: every inertial
@@ -36,23 +51,24 @@ import mujoco
 import numpy as np
 
 from . import hydro
-from .forcing import Forcing
+from .forcing import Forcing, fourier
 from .params import ParameterError, Params
+from .settings import check_choice
 
 VARIANTS = ("two-muscle", "muscle-spring", "prescribed")
 MJCF_FILES = {"two-muscle": "two_muscle.xml", "muscle-spring": "muscle_spring.xml",
               "prescribed": "prescribed.xml"}
-MOBILITY_CODES = {"stokes": 0, "oseen": 1, "rpy": 2}
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
                "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
                "euler": mujoco.mjtIntegrator.mjINT_EULER}
-LAYOUT_VERSION = 1.0
 DEFAULT_CE_FRACTION = 0.6
-# Servo of the prescribed swimmer, relative to the sphere drag 6 pi alpha: the arm follows its
+# Servo of a prescribed arm, relative to the sphere drag 6 pi alpha: the arm follows its
 # reference with a velocity error of order (tension) / k_v and a position time constant k_v/k_p.
 SERVO_KV = 1e4
 SERVO_RATE = 20.0
+#: Names of the hydro plugin instance and of the drive instances in the MJCF files.
+HYDRO_INSTANCE = "hydro"
 
 
 @dataclass(frozen=True)
@@ -111,16 +127,40 @@ class Stroke:
 
 
 @dataclass(frozen=True)
+class Signal:
+    """A time signal driving one actuator: ``c0 + sum_j a_j sin(j omega t) + b_j cos(j omega t)``.
+
+    The same numbers are the config of the actuator's ``mjswim.signal`` plugin instance
+    (``instance``) and, on the Python force path, the control written each step.
+    """
+
+    actuator: int
+    instance: str
+    c0: float
+    omega: float
+    harmonics: tuple[tuple[int, float, float], ...]
+
+    def value(self, t):
+        return fourier(t, self.harmonics, self.c0, self.omega)
+
+    def config(self) -> dict:
+        """The plugin instance's config attributes (strings, as MJCF holds them)."""
+        flat = " ".join(f"{j:d} {a!r} {b!r}" for j, a, b in self.harmonics)
+        return {"c0": repr(float(self.c0)), "omega": repr(float(self.omega)), "harmonics": flat}
+
+
+@dataclass(frozen=True)
 class Swimmer:
-    """A compiled MuJoCo swimmer and what the runner needs to read it.
+    """A compiled MuJoCo swimmer and what a runner needs to read it.
 
     ``drag`` is the Stokes drag 6 pi alpha of one sphere; ``implicit_drag * drag`` of it is joint
-    damping (0 when the drag is left explicit).
-    ``sphere_qpos``/``sphere_dof``: addresses of x_1, x_2, x_3 (qpos is the x coordinate).
-    ``ce_qpos[i]``: address of arm i's contractile-element joint (its value is the CE length),
-    ``None`` for an arm without a muscle.  ``s0[i]``/``c0[i]``: rest lengths of arm i's series
-    spring and CE.  ``ctrl_rows``: the Fourier table of the controls, one row per actuator,
-    ``[actuator id, c0, a_1, b_1, ...]`` (the same numbers the native control reads).
+    damping.  ``sphere_qpos``/``sphere_dof``: addresses of x_1, x_2, x_3 (qpos is the x
+    coordinate).  ``ce_qpos[i]``: address of arm i's contractile-element joint (its value is the CE
+    length), ``None`` for an arm without a muscle.  ``s0[i]``/``c0[i]``: rest lengths of arm i's
+    series spring and CE.  ``signals``: the drives of the actuators (muscle tensions, servo
+    feed-forward).  ``force_path``: ``"plugin"`` (the model carries the engine plugins) or
+    ``"python"`` (stripped: the runner applies :func:`interaction_force` and :meth:`controls`).
+    ``hydro_state``: address in ``plugin_state`` of the hydro plugin's error record (plugin path).
     """
 
     model: mujoco.MjModel = field(repr=False, compare=False)
@@ -143,8 +183,10 @@ class Swimmer:
     ce_dof: tuple[int | None, int | None]
     s0: tuple[float | None, float | None]
     c0: tuple[float | None, float | None]
-    ctrl_omega: float
-    ctrl_rows: np.ndarray = field(repr=False, compare=False)
+    signals: tuple[Signal, ...]
+    force_path: str
+    hydro_state: int | None
+    arm_actuators: tuple[tuple[int, ...], tuple[int, ...]]
 
     @property
     def steps_per_period(self) -> int:
@@ -165,8 +207,8 @@ class Swimmer:
         """tau_1, tau_2 (2, n) from qpos (nq, n) and actuator forces (nu, n).
 
         Series-spring force ``K (s - s0)`` of a muscle arm, ``H (L1 - lambda1)`` of the spring
-        arm, minus the servo force of a prescribed arm (positive: the arm pulls its spheres
-        together, as the paper's T).
+        arm, minus the actuator forces along a prescribed arm (servo bias and feed-forward;
+        positive: the arm pulls its spheres together, as the paper's T).
         """
         x = qpos[list(self.sphere_qpos)]
         L = np.array([x[1] - x[0], x[2] - x[1]])
@@ -178,27 +220,53 @@ class Swimmer:
             elif self.variant == "muscle-spring":
                 tau[i] = self.params.H * (L[i] - self.params.lambda1)
             else:
-                tau[i] = -actuator_force[i]
+                tau[i] = -actuator_force[list(self.arm_actuators[i])].sum(axis=0)
         return tau
 
     def controls(self, t: float) -> np.ndarray:
-        """ctrl at time ``t``: the same Fourier series as the native mjcb_control."""
+        """ctrl at time ``t`` on the Python force path: each signal on its (motor) actuator."""
         u = np.zeros(self.model.nu)
-        for row in self.ctrl_rows:
-            value = row[1]
-            for j in range(1, (len(row) - 2) // 2 + 1):
-                phase = j * self.ctrl_omega * t
-                value += row[2 * j] * math.sin(phase) + row[2 * j + 1] * math.cos(phase)
-            u[int(row[0])] = value
+        for sig in self.signals:
+            u[sig.actuator] = sig.value(t)
         return u
 
 
-def load_spec(variant: str) -> mujoco.MjSpec:
-    """The one loader: the variant's MJCF from the installed package ``mjswim.mjcf``."""
+def load_spec(variant: str, *, plugins: bool = True) -> mujoco.MjSpec:
+    """The one loader: the variant's MJCF from the installed package ``mjswim.mjcf``.
+
+    ``plugins``: keep the engine plugins the file declares (the library is built and
+    registered first, :func:`mjswim.plugin.load`), or strip them (:func:`strip_plugins`) for the
+    pure-Python force path.
+    """
     if variant not in MJCF_FILES:
         raise ParameterError(f"variant={variant!r}: choose one of {', '.join(VARIANTS)}")
     text = resources.files("mjswim.mjcf").joinpath(MJCF_FILES[variant]).read_text()
-    return mujoco.MjSpec.from_string(text)
+    if plugins:
+        from . import plugin
+        plugin.load()
+        return mujoco.MjSpec.from_string(text)
+    return mujoco.MjSpec.from_string(strip_plugins(text))
+
+
+def strip_plugins(xml: str) -> str:
+    """The same MJCF without mjswim's engine plugins, for the pure-Python force path.
+
+    The ``<extension>`` block goes, and each actuator driven by an ``mjswim.signal`` instance
+    becomes a motor on the same transmission (same name, joint or tendon, gear), whose control
+    the Python path sets from the same Fourier series each step (:attr:`Swimmer.signals`).
+    """
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(xml)
+    for ext in root.findall("extension"):
+        root.remove(ext)
+    for block in root.findall("actuator"):
+        for el in block:
+            if el.tag == "plugin":
+                el.tag = "motor"
+                for key in ("plugin", "instance"):
+                    el.attrib.pop(key, None)
+    return ET.tostring(root, encoding="unicode")
 
 
 def mjcf_names() -> list[str]:
@@ -242,8 +310,43 @@ def _set_inertia(body, mass: float) -> None:
     body.inertia = [mass * 1e-2] * 3  # irrelevant for slide joints, positive for the compiler
 
 
-def _check_settings(stokes_number: float, timestep: float, mobility: str, integrator: str) -> None:
+def resolve_force_path(force_path: str) -> str:
+    """``"plugin"`` or ``"python"``: ``"auto"`` is the plugin where it can be built here, else
+    the Python force with one warning per process (:func:`mjswim.plugin.warn_fallback`)."""
+    check_choice("force_path", force_path, ("auto", "plugin", "python"))
+    if force_path != "auto":
+        return force_path
+    from . import plugin
+    try:
+        plugin.load()
+    except plugin.PluginUnavailable as err:
+        plugin.warn_fallback(str(err))
+        return "python"
+    return "plugin"
+
+
+def _instance(spec: mujoco.MjSpec, name: str):
+    for p in spec.plugins:
+        if p.name == name:
+            return p
+    raise ParameterError(f"the MJCF declares no plugin instance {name!r}")
+
+
+def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
+          mobility: str = "oseen", stokes_number: float = 1e-3, timestep: float = 2 * math.pi / 2000,
+          ce_fraction: float = DEFAULT_CE_FRACTION, integrator: str | None = None,
+          implicit_drag: float | None = None, force_path: str = "auto") -> Swimmer:
+    """Compile the swimmer for ``params`` (a muscle variant) or a :class:`Stroke` (prescribed).
+
+    ``eps`` scales the forcing (sigma = eps * sigma~).  ``integrator``: None picks
+    :func:`default_integrator`.  ``implicit_drag``: the joint damping of a sphere in units of its
+    Stokes drag 6 pi alpha (see :func:`implicit_drag_factor`; None: from the rest geometry).
+    ``force_path``: ``"plugin"``, ``"python"`` or ``"auto"`` (:func:`resolve_force_path`).
+    """
+    if integrator is None:
+        integrator = default_integrator("prescribed" if isinstance(params, Stroke) else params.variant)
     hydro.check_mobility(mobility)
+    check_choice("integrator", integrator, tuple(INTEGRATORS))
     if not (math.isfinite(stokes_number) and stokes_number > 0):
         raise ParameterError(
             f"stokes_number={stokes_number!r} must be positive: the masses regularise the "
@@ -251,25 +354,6 @@ def _check_settings(stokes_number: float, timestep: float, mobility: str, integr
     if not (math.isfinite(timestep) and 0 < timestep <= 0.5):
         raise ParameterError(f"timestep={timestep!r} must lie in (0, 0.5] (dimensionless; the "
                              "period is 2 pi)")
-    if integrator not in INTEGRATORS:
-        raise ParameterError(f"integrator={integrator!r}: choose one of {', '.join(INTEGRATORS)}")
-
-
-def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
-          mobility: str = "oseen", stokes_number: float = 1e-3, timestep: float = 2 * math.pi / 2000,
-          ce_fraction: float = DEFAULT_CE_FRACTION, integrator: str | None = None,
-          native_drag: bool = True, implicit_drag: float | None = None) -> Swimmer:
-    """Compile the swimmer for ``params`` (a muscle variant) or a :class:`Stroke` (prescribed).
-
-    ``eps`` scales the forcing (sigma = eps * sigma~).  ``native_drag``: the isolated-sphere drag
-    is joint damping (implicit); with False it is left to the explicit force, for comparison.
-    ``integrator``: None picks :func:`default_integrator`.  ``implicit_drag``: the joint damping
-    of a sphere in units of its Stokes drag 6 pi alpha (see :func:`implicit_drag_factor`; None:
-    from the rest geometry).
-    """
-    if integrator is None:
-        integrator = default_integrator("prescribed" if isinstance(params, Stroke) else params.variant)
-    _check_settings(stokes_number, timestep, mobility, integrator)
     if isinstance(params, Stroke):
         variant, stroke, alpha, lambdas = "prescribed", params, params.alpha, params.lambdas
     else:
@@ -282,16 +366,17 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
     if not 0.0 < ce_fraction < 1.0:
         raise ParameterError(f"ce_fraction={ce_fraction!r} must lie in (0, 1): the CE and the "
                              "series spring share the arm's rest length")
-    spec = load_spec(variant)
+    force_path = resolve_force_path(force_path)
+    spec = load_spec(variant, plugins=force_path == "plugin")
     spec.option.timestep = timestep
     spec.option.integrator = INTEGRATORS[integrator]
     drag = 6.0 * math.pi * alpha
     if implicit_drag is None:
         implicit_drag = implicit_drag_factor(alpha, mobility, np.array(lambdas)[:, None])
-    if not (math.isfinite(implicit_drag) and implicit_drag >= 1.0):
+    if not (implicit_drag == 0.0 or (math.isfinite(implicit_drag) and implicit_drag >= 1.0)):
         raise ParameterError(f"implicit_drag={implicit_drag!r} must be >= 1 (joint damping in units "
-                             "of the Stokes drag 6 pi alpha)")
-    b_joint = implicit_drag * drag if native_drag else 0.0
+                             "of the Stokes drag 6 pi alpha), or 0 to leave the whole drag explicit")
+    b_joint = implicit_drag * drag
     m_sphere = stokes_number * drag
     x0 = np.array([0.0, lambdas[0], 1.0])
     x0 -= x0.mean()
@@ -304,19 +389,21 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
         spec.geom(f"sphere{i + 1}").size = [alpha, 0.0, 0.0]
 
     s0, c0 = [None, None], [None, None]
-    rows = []
+    drives = []          # (actuator name, instance name, c0, harmonics)
+    nodes = []           # hydro plugin's node checks: CE joint, body A, body B
     if variant == "prescribed":
         kv = SERVO_KV * drag
         kp = SERVO_RATE * kv
         for i in range(2):
-            act = spec.actuator(f"servo{i + 1}")
-            act.gainprm[0] = 1.0
-            act.biasprm[:3] = [0.0, -kp, -kv]
-        omega = 1.0
+            spec.actuator(f"servo{i + 1}").biasprm[:3] = [0.0, -kp, -kv]
+            # L = lam + d cos(t + p) = lam + d cos p cos t - d sin p sin t; L' = -d sin(t + p):
+            # feed-forward kp L + kv L'.
+            d, ph, lam = stroke.d[i], stroke.phi[i], lambdas[i]
+            sin_c = -kp * d * math.sin(ph) - kv * d * math.cos(ph)
+            cos_c = kp * d * math.cos(ph) - kv * d * math.sin(ph)
+            drives.append((f"drive{i + 1}", f"drive{i + 1}", kp * lam, ((1, sin_c, cos_c),)))
     else:
-        omega = 1.0
-        muscles = params.muscle_arms
-        for i in muscles:
+        for i in params.muscle_arms:
             K, Js, Jp = params.K[i], params.Js[i], params.Jp[i]
             B = K / Js
             c0[i] = ce_fraction * lambdas[i]
@@ -331,15 +418,28 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
             tendon = spec.tendon(f"series{i + 1}")
             tendon.stiffness = [K, 0.0, 0.0]
             tendon.springlength = [s0[i], s0[i]]
+            harmonics = tuple((j, eps * a, eps * b) for j, a, b in forcing.arms[i])
+            drives.append((f"muscle{i + 1}", f"sigma{i + 1}", 0.0, harmonics))
+            nodes.append((f"ce{i + 1}", f"sphere{i + 1}", f"sphere{i + 2}"))
         if variant == "muscle-spring":
             spring = spec.tendon("spring1")
             spring.stiffness = [params.H, 0.0, 0.0]
             spring.springlength = [lambdas[0], lambdas[0]]
 
+    if force_path == "plugin":
+        _instance(spec, HYDRO_INSTANCE).config = {
+            "bodies": "sphere1 sphere2 sphere3", "radius": repr(float(alpha)), "viscosity": "1",
+            "mobility": mobility, "damping": repr(float(b_joint)),
+            "nodes": " ".join(" ".join(n) for n in nodes)}
+        for _, inst, c, harm in drives:
+            _instance(spec, inst).config = Signal(0, inst, c, 1.0, harm).config()
     model = spec.compile()
 
     def jid(name):
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+    def aid(name):
+        return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
 
     sphere_j = [jid(f"x{i + 1}") for i in range(3)]
     sphere_qpos = tuple(int(model.jnt_qposadr[j]) for j in sphere_j)
@@ -349,55 +449,26 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
         j = jid(f"ce{i + 1}")
         if j >= 0:
             ce_qpos[i], ce_dof[i] = int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j])
-
-    # Control table: sigma_i = eps * sum_j a_ij sin(j t) + b_ij cos(j t) on muscle i, or the
-    # servo reference k_p L_ref + k_v L_ref' for a prescribed arm.
-    if variant == "prescribed":
-        J = 1
-        for i in range(2):
-            aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo{i + 1}")
-            d, p, lam = stroke.d[i], stroke.phi[i], lambdas[i]
-            # L = lam + d cos(t + p) = lam + d cos p cos t - d sin p sin t; L' = -d sin(t + p).
-            sin_c = -kp * d * math.sin(p) - kv * d * math.cos(p)
-            cos_c = kp * d * math.cos(p) - kv * d * math.sin(p)
-            rows.append([aid, kp * lam, sin_c, cos_c])
-    else:
-        harmonics = forcing.harmonics
-        J = max(harmonics) if harmonics else 0
-        for i in params.muscle_arms:
-            aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"muscle{i + 1}")
-            row = [aid, 0.0] + [0.0] * (2 * J)
-            for j in range(1, J + 1):
-                a, b = forcing.coefficients(j)[i]
-                row[2 * j], row[2 * j + 1] = eps * a, eps * b
-            rows.append(row)
-    ctrl = [LAYOUT_VERSION, omega, float(J), float(len(rows))] + [float(v) for r in rows for v in r]
-    nodes = [(ce_qpos[i], i) for i in range(2) if ce_qpos[i] is not None]
-    hyd = [LAYOUT_VERSION, alpha, 1.0, float(MOBILITY_CODES[mobility]),
-           b_joint, *map(float, sphere_qpos), *map(float, sphere_dof),
-           float(len(nodes))] + [float(v) for n in nodes for v in n]
-    # Written into the spec and compiled again, so that the model (and spec.to_xml()) is
-    # self-contained: the addresses come from the first compile and do not change.
-    for name, data in (("mjswim_hydro", hyd), ("mjswim_ctrl", ctrl)):
-        num = spec.numeric(name)
-        num.data = data
-        num.size = len(data)
-    model = spec.compile()
-    width = max(len(r) for r in rows) if rows else 2
-    ctrl_rows = np.array([r + [0.0] * (width - len(r)) for r in rows], float).reshape(len(rows), width)
+    signals = tuple(Signal(aid(act), inst, float(c), 1.0, harm) for act, inst, c, harm in drives)
+    arm_actuators = tuple(tuple(a for a in (aid(f"servo{i + 1}"), aid(f"drive{i + 1}")) if a >= 0)
+                          for i in range(2))
+    hydro_state = None
+    if force_path == "plugin":
+        inst = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PLUGIN, HYDRO_INSTANCE)
+        hydro_state = int(model.plugin_stateadr[inst])
     return Swimmer(model=model, variant=variant, mobility=mobility, stokes_number=float(stokes_number),
                    timestep=float(timestep), integrator=integrator, alpha=float(alpha), drag=drag,
-                   implicit_drag=float(implicit_drag) if native_drag else 0.0,
-                   params=None if stroke else params, forcing=forcing, eps=float(eps), stroke=stroke,
-                   ce_fraction=float(ce_fraction), sphere_qpos=sphere_qpos, sphere_dof=sphere_dof,
-                   ce_qpos=tuple(ce_qpos), ce_dof=tuple(ce_dof), s0=tuple(s0), c0=tuple(c0),
-                   ctrl_omega=omega, ctrl_rows=ctrl_rows)
+                   implicit_drag=float(implicit_drag), params=None if stroke else params,
+                   forcing=forcing, eps=float(eps), stroke=stroke, ce_fraction=float(ce_fraction),
+                   sphere_qpos=sphere_qpos, sphere_dof=sphere_dof, ce_qpos=tuple(ce_qpos),
+                   ce_dof=tuple(ce_dof), s0=tuple(s0), c0=tuple(c0), signals=signals,
+                   force_path=force_path, hydro_state=hydro_state, arm_actuators=arm_actuators)
 
 
 def interaction_force(sw: Swimmer, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
     """Generalised force of the fluid beyond the joint damping, ``-(R(q) - b0 I) v`` (nv,).
 
-    The pure-Python reference of the native mjcb_passive: ``R`` from :func:`hydro.resistance_matrix`
+    The pure-Python reference of the ``mjswim.hydro`` plugin: ``R`` from :func:`hydro.resistance_matrix`
     (eqs. oseen1-oseen3), which raises :class:`hydro.HydroError` on overlap or loss of
     definiteness.
     """

@@ -216,3 +216,26 @@ def preset(variant: str) -> Params:
     if variant == "muscle-spring":
         return table2()
     raise ParameterError(f"variant={variant!r}: choose one of {', '.join(VARIANTS)}")
+
+
+OVERRIDABLE = ("Js", "Jp", "K", "H", "alpha", "lambda1")
+
+
+def preset_with(variant: str, *, omega: float = 1.0, **overrides) -> Params:
+    """The variant's table with PARAMS overridden, at ``omega`` times the reference frequency.
+
+    ``overrides``: any of Js, Jp, K (a number: both muscle arms), H, alpha, lambda1; None keeps
+    the table's value.  The one place a preset is modified (the command line and the sweep use it).
+    """
+    unknown = set(overrides) - set(OVERRIDABLE)
+    if unknown:
+        raise ParameterError(f"unknown parameter(s) {', '.join(sorted(unknown))}: choose from "
+                             f"{', '.join(OVERRIDABLE)}")
+    values = {k: v for k, v in overrides.items() if v is not None}
+    if variant == "two-muscle" and "H" in values:
+        raise ParameterError("H is the passive spring of the muscle-spring variant; the two-muscle "
+                             "swimmer has none (drop it or use --variant muscle-spring)")
+    fields = preset(variant).as_dict()
+    for name, value in values.items():
+        fields[name] = (value, value) if name in ("Js", "Jp", "K") else value
+    return Params(**fields).at_frequency(omega)

@@ -145,7 +145,7 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
                f"of max |tau|; thresholds 1e-3: {'met' if ag['passed'] else 'NOT met'}. "
                f"MuJoCo: St = {comp.mujoco['stokes_number']:g}, dt = {comp.mujoco['timestep']:.4g}, "
                f"{comp.mujoco['steps']} steps, {comp.mujoco['steps_per_second']:.3g} steps/s "
-               f"(bare mj_step {comp.mujoco['bare_steps_per_second']:.3g}/s, native force: {comp.mujoco['native']}).", "",
+               f"(bare mj_step {comp.mujoco['bare_steps_per_second']:.3g}/s, force path: {comp.mujoco['force_path']}).", "",
                "### Error budget (delta_x)", "", *budget_table(comp), "",
                "### Figures", ""]
         for fig in FIGURES:

@@ -65,7 +65,7 @@ class RunSettings(_Settings):
     and agree with the reduced model to ~3e-7 on Table 1 (compare/bench_mujoco.py).
     ``integrator`` None: implicitfast for the muscle swimmers, discrete for prescribed arms.
     ``ce_fraction`` None: the middle of the rest-length splits that keep every muscle element at
-    positive length on the reduced model's orbit.  ``implicit_drag`` None: sized over the orbit.
+    positive length on the reduced model's orbit.  ``implicit_drag`` None: sized over the orbit (0: the whole drag explicit).
     ``force_path``: ``"plugin"`` (the native engine plugin), ``"python"`` (the pure-Python force
     through qfrc_applied, slow), ``"auto"`` (the plugin where it can be built, else Python with
     a warning).  ``start``: ``"orbit"`` (the reduced model's periodic orbit at t* = 0; the
@@ -108,10 +108,10 @@ class RunSettings(_Settings):
         if self.ce_fraction is not None and not 0.0 < self.ce_fraction < 1.0:
             raise ParameterError(f"ce_fraction={self.ce_fraction!r} must lie in (0, 1): the "
                                  "contractile element and the series spring share the arm's rest length")
-        if self.implicit_drag is not None and not (math.isfinite(self.implicit_drag)
-                                                   and self.implicit_drag >= 1.0):
+        if self.implicit_drag is not None and not (
+                self.implicit_drag == 0.0 or (math.isfinite(self.implicit_drag) and self.implicit_drag >= 1.0)):
             raise ParameterError(f"implicit_drag={self.implicit_drag!r} must be >= 1 (joint damping "
-                                 "in units of the Stokes drag 6 pi alpha)")
+                                 "in units of the Stokes drag 6 pi alpha), or 0 (all explicit)")
         check_choice("force_path", self.force_path, FORCE_PATHS)
         check_choice("start", self.start, STARTS)
         if int(self.samples_per_period) != self.samples_per_period or self.samples_per_period < 1:

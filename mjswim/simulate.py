@@ -1,15 +1,13 @@
-"""Run the MuJoCo swimmer, check it as it goes, extrapolate to the overdamped limit.
+"""Run the MuJoCo swimmer and extrapolate to the overdamped limit.
 
-* :func:`run` advances a :class:`~mjswim.multibody.Swimmer` for a number of periods with
-  ``mujoco.mj_step(m, d, nstep=k)`` in chunks, the hydrodynamic interaction coming from the
-  native mjcb_passive (:mod:`mjswim.native`), or from the pure-Python reference (write
-  ``qfrc_applied`` before every ``mj_step``) when no C compiler is available or when asked.
-  Every step is checked (natively, or in Python): sphere overlap, loss of definiteness of the
-  mobility, a contractile element or a series spring whose length reaches zero, non-finite
-  state.  Any of these stops the run with an exception naming the cause; no number is returned.
-* :func:`simulate` does two or three runs at Stokes numbers St, St/2, St/4 and extrapolates
-  (Richardson, first order in St, then second) to St -> 0, with an error estimate, and compares
-  with the reduced model's periodic orbit (:func:`mjswim.reduced.periodic_orbit`).
+* :func:`run` advances a :class:`~mjswim.multibody.Swimmer` for a number of periods through the
+  one stepping loop (:func:`mjswim.runner.run`), recording samples; the engine plugins (or, on
+  the Python force path, the same force and checks in Python) stop it with an exception naming
+  the cause if the state leaves where the numbers mean anything.
+* :func:`simulate` does two or three runs at Stokes numbers St, St/2, St/4 (and time steps
+  halved with them) and extrapolates (Richardson, :func:`richardson`) to St, dt -> 0, with an
+  error estimate.  It starts on the reduced model's periodic orbit; the comparison with that
+  orbit is the cross-check's (:func:`mjswim.crosscheck.agreement`).
 
 Units are the paper's dimensionless ones; delta_x is the net displacement of the centroid of the
 three spheres over the last period, in body lengths.
@@ -24,94 +22,16 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from . import hydro, metrics, multibody, native
-from .errors import SimulationError
+from . import hydro, metrics, multibody, runner
+from .errors import SimulationError  # noqa: F401  (re-exported with the runner's errors)
 from .forcing import Forcing
 from .multibody import Stroke, Swimmer
 from .params import ParameterError, Params
 from .reduced import rest_length_split
+from .runner import DivergenceError, NodeCrossingError, check_state  # noqa: F401
+from .settings import PERIOD, RunSettings
 
-PERIOD = 2.0 * math.pi
-
-# Defaults of the coarsest run: with three levels (St and dt halved together) 20 periods take
-# 140 000 steps and agree with the reduced model to ~1e-6 on Table 1 (compare/bench_mujoco.py).
-DEFAULT_STOKES_NUMBER = 1e-2
-DEFAULT_TIMESTEP = PERIOD / 1000
-
-
-class NodeCrossingError(SimulationError):
-    """A muscle's internal node reached one of its spheres (CE or series spring length <= 0)."""
-
-
-class DivergenceError(SimulationError):
-    """The state became non-finite or MuJoCo reported a bad acceleration."""
-
-
-def _raise_for(sw: Swimmer, code: int, t: float, arm: int, value: float):
-    where = f"at t* = {t:.6g} (period {t / PERIOD:.3f})"
-    if code == 1:
-        raise DivergenceError(
-            f"the state became non-finite {where}: the integration diverged; use a smaller --dt "
-            "or a larger --stokes-number")
-    if code == 6:
-        raise DivergenceError(
-            f"a sphere moved more than its radius in one step {where} (velocity {value:.3g}, "
-            f"dt = {sw.timestep:.3g}): the integration is unstable; use a smaller --dt or a larger "
-            "--stokes-number")
-    if code == 2:
-        raise hydro.HydroError(
-            f"spheres overlap {where}: arm {arm + 1} has length {value:.6g} < 2a = {2 * sw.alpha:.6g}. "
-            "The mobility relations hold only for separated spheres; reduce the forcing amplitude "
-            "eps or the radius alpha")
-    if code == 3:
-        raise hydro.HydroError(
-            f"the {sw.mobility} mobility matrix is not positive definite {where} (pivot {value:.3g}): "
-            "the spheres are too close for this mobility model; use a smaller eps or alpha, or "
-            "--mobility rpy")
-    if code in (4, 5):
-        part = "contractile element" if code == 4 else "series spring"
-        raise NodeCrossingError(
-            f"the {part} of arm {arm + 1} reached length {value:.6g} <= 0 {where}: the internal "
-            f"node left the segment between its spheres. Reduce eps, or move the rest-length "
-            f"split (ce_fraction = {sw.ce_fraction:g}, CE rest length {sw.c0[arm]:.4g}, series "
-            f"spring {sw.s0[arm]:.4g}) towards the element that runs out of length")
-    raise SimulationError(f"unknown error code {code} {where}")
-
-
-def check_state(sw: Swimmer, data: mujoco.MjData) -> None:
-    """Python version of the native per-step checks: raise if the state is not admissible."""
-    q, v = data.qpos, data.qvel
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-        _raise_for(sw, 1, data.time, -1, math.nan)
-    vs = v[list(sw.sphere_dof)]
-    for i in range(3):
-        if abs(vs[i]) * sw.timestep > sw.alpha:
-            _raise_for(sw, 6, data.time, -1, vs[i])
-    L = sw.arm_lengths(q)
-    for i in range(2):
-        if L[i] < 2.0 * sw.alpha:
-            _raise_for(sw, 2, data.time, i, L[i])
-    for i in range(2):
-        if sw.ce_qpos[i] is not None:
-            c = q[sw.ce_qpos[i]]
-            if not c > 0:
-                _raise_for(sw, 4, data.time, i, c)
-            if not L[i] - c > 0:
-                _raise_for(sw, 5, data.time, i, L[i] - c)
-
-
-_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                 mujoco.mjtWarning.mjWARN_BADQACC)
-
-
-def _check_chunk(sw: Swimmer, data: mujoco.MjData) -> None:
-    code = int(data.userdata[0])
-    if code:
-        _raise_for(sw, code, float(data.userdata[1]), int(data.userdata[2]), float(data.userdata[3]))
-    if any(data.warning[w].number > 0 for w in _BAD_WARNINGS):
-        _raise_for(sw, 1, data.time, -1, math.nan)
-    if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
-        _raise_for(sw, 1, data.time, -1, math.nan)
+DEFAULTS = RunSettings()
 
 
 # -- initial state -------------------------------------------------------------------------------
@@ -141,7 +61,6 @@ def set_state(sw: Swimmer, data: mujoco.MjData, Lambda, tau, t: float = 0.0) -> 
             data.qpos[sw.ce_qpos[i]] = c
             data.qvel[sw.ce_dof[i]] = (tau[i] - sigma[i] - Jp * B * (c - sw.c0[i])) / B
     mujoco.mj_forward(sw.model, data)
-    data.userdata[:] = 0.0
 
 
 def set_stroke_state(sw: Swimmer, data: mujoco.MjData, t: float = 0.0) -> None:
@@ -157,7 +76,6 @@ def set_stroke_state(sw: Swimmer, data: mujoco.MjData, t: float = 0.0) -> None:
     data.qpos[list(sw.sphere_qpos)] = x
     data.qvel[list(sw.sphere_dof)] = u + vc
     mujoco.mj_forward(sw.model, data)
-    data.userdata[:] = 0.0
 
 
 def set_rest_state(sw: Swimmer, data: mujoco.MjData) -> None:
@@ -184,18 +102,13 @@ class Run:
     steps: int
     periods: int
     samples_per_period: int
-    native: bool
+    force_path: str
     start: str
     wall_s: float
     steps_per_second: float
 
     def last_period(self) -> slice:
         return slice(len(self.t) - self.samples_per_period - 1, len(self.t))
-
-
-def _chunks(steps_per_period: int, samples: int) -> np.ndarray:
-    edges = np.round(np.linspace(0, steps_per_period, samples + 1)).astype(int)
-    return np.diff(edges)
 
 
 def start_state(sw: Swimmer, data: mujoco.MjData, start: str, orbit=None) -> None:
@@ -221,16 +134,6 @@ def start_state(sw: Swimmer, data: mujoco.MjData, start: str, orbit=None) -> Non
     check_state(sw, data)
 
 
-def python_steps(sw: Swimmer, data: mujoco.MjData, steps: int) -> None:
-    """The pure-Python reference path: before every ``mj_step`` check the state, set the
-    controls and write the interaction force into ``qfrc_applied`` (no callbacks)."""
-    for _ in range(int(steps)):
-        check_state(sw, data)
-        data.ctrl[:] = sw.controls(data.time)
-        data.qfrc_applied[:] = multibody.interaction_force(sw, data.qpos, data.qvel)
-        mujoco.mj_step(sw.model, data)
-
-
 def model_choices(params: Params | Stroke, mobility: str, orbit=None, ce_fraction: float | None = None,
                   implicit_drag: float | None = None) -> tuple[float, float]:
     """(ce_fraction, implicit_drag) as every MuJoCo run makes them unless given.
@@ -254,80 +157,43 @@ def model_choices(params: Params | Stroke, mobility: str, orbit=None, ce_fractio
 
 
 def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_per_period: int = 100,
-        use_native: bool | None = None) -> Run:
+        hooks=()) -> Run:
     """Advance ``sw`` for ``periods`` periods; record ``samples_per_period`` samples per period.
 
     ``start``: ``"orbit"`` (the reduced model's periodic orbit at t = 0, given as ``orbit``, so
     that no relaxation transient is carried), ``"rest"``, or for the prescribed swimmer
-    ``"stroke"``.  ``use_native``: None = native if it can be built (else warn and fall back to
-    Python), True = native or raise, False = the pure-Python reference.
+    ``"stroke"``.  ``hooks``: more :class:`mjswim.runner.Hook` objects (progress, frames).
     """
-    if int(periods) != periods or periods < 1:
+    if isinstance(periods, bool) or int(periods) != periods or periods < 1:
         raise ParameterError(f"periods={periods!r} must be a positive integer")
     periods = int(periods)
     n = sw.steps_per_period
     if abs(n * sw.timestep - PERIOD) > 1e-9 * PERIOD:
         raise ParameterError(f"timestep={sw.timestep!r} does not divide the period 2 pi; use "
                              "timestep_for() to pick one that does")
-    samples_per_period = max(1, min(samples_per_period, n))
-    if use_native is None:
-        use_native = True
-        try:
-            native.load()
-        except (native.NativeUnavailable, OSError) as err:
-            native.warn_fallback(str(err).splitlines()[0])
-            use_native = False
-    m = sw.model
-    d = mujoco.MjData(m)
+    samples_per_period = max(1, min(int(samples_per_period), n))
+    d = mujoco.MjData(sw.model)
     start_state(sw, d, start, orbit)
-
-    nsamp = periods * samples_per_period + 1
-    Q = np.empty((nsamp, m.nq))
-    F = np.empty((nsamp, m.nu))
-    steps_at = np.empty(nsamp, dtype=np.int64)
-    chunks = [int(c) for c in _chunks(n, samples_per_period)]
-    # Only copies per chunk; positions and tensions are computed from them afterwards, so the
-    # Python work per chunk stays small next to the chunk's mj_step calls.
-    Q[0], F[0], steps_at[0] = d.qpos, d.actuator_force, 0
-    step = 0
-    k = 1
-    warns = [d.warning[w] for w in _BAD_WARNINGS]
+    rec = runner.Recorder()
     wall0 = time.perf_counter()
-    if use_native:
-        with native.callbacks():
-            for _ in range(periods):
-                for c in chunks:
-                    mujoco.mj_step(m, d, nstep=c)
-                    step += c
-                    if d.userdata[0] or warns[0].number or warns[1].number or warns[2].number:
-                        _check_chunk(sw, d)
-                    Q[k], F[k], steps_at[k] = d.qpos, d.actuator_force, step
-                    k += 1
-    else:
-        for _ in range(periods):
-            for c in chunks:
-                python_steps(sw, d, c)
-                step += c
-                _check_chunk(sw, d)
-                Q[k], F[k], steps_at[k] = d.qpos, d.actuator_force, step
-                k += 1
+    steps = runner.run(sw, d, runner.chunks(n, samples_per_period, periods), [rec, *hooks])
     wall = time.perf_counter() - wall0
-    _check_chunk(sw, d)
-    t = steps_at * sw.timestep
-    X = Q[:, list(sw.sphere_qpos)].T
-    tau = sw.tensions_of(Q.T, F.T)
+    t = rec.steps * sw.timestep
+    X = rec.qpos[:, list(sw.sphere_qpos)].T
+    tau = sw.tensions_of(rec.qpos.T, rec.actuator_force.T)
     xi = X.mean(axis=0)
     Lam = np.array([X[1] - X[0], X[2] - X[1]])
+    nsamp = len(t)
     last = slice(nsamp - samples_per_period - 1, nsamp)
     dx = float(xi[-1] - xi[last.start])
     return Run(t=t, x=X, Lambda=Lam, tau=tau, xi=xi, delta_x=dx, stokes_number=sw.stokes_number,
-               timestep=sw.timestep, steps=step, periods=periods,
-               samples_per_period=samples_per_period, native=bool(use_native), start=start,
-               wall_s=wall, steps_per_second=step / wall if wall > 0 else math.inf)
+               timestep=sw.timestep, steps=steps, periods=periods,
+               samples_per_period=samples_per_period, force_path=sw.force_path, start=start,
+               wall_s=wall, steps_per_second=steps / wall if wall > 0 else math.inf)
 
 
 def bare_steps_per_second(sw: Swimmer, steps: int) -> float:
-    """Rate of plain ``mj_step`` on the same compiled model, no callbacks, no checks."""
+    """Rate of plain ``mj_step`` on the same compiled model: the plugins run, no hooks."""
     d = mujoco.MjData(sw.model)
     mujoco.mj_forward(sw.model, d)
     t0 = time.perf_counter()
@@ -343,10 +209,7 @@ def timestep_for(dt: float) -> float:
     return PERIOD / math.ceil(PERIOD / dt - 1e-9)
 
 
-# -- extrapolation to St -> 0 and comparison with the reduced model -------------------------------
-
-EXTRAPOLATIONS = ("joint", "st", "none")
-
+# -- extrapolation to St -> 0 ---------------------------------------------------------------------
 
 def richardson(values) -> tuple[np.ndarray, np.ndarray, float | None]:
     """Extrapolate values at h, h/2, h/4 (first order in h, then second) to h -> 0.
@@ -387,50 +250,63 @@ class Result:
     """A MuJoCo result with everything that produced it.
 
     ``delta_x``: net centroid displacement over the last period (body lengths), extrapolated to
-    St -> 0 unless ``extrapolation == "none"``; ``delta_x_raw``: the run at the requested St and
-    dt; ``delta_x_error``: the extrapolation's error estimate.  ``loop_error`` (body lengths)
-    and ``tension_error`` (in units of max |tau| of the reference) are max differences over the
-    last period from the reduced model's orbit with the same mobility (the prescribed stroke for
-    the prescribed swimmer); ``*_raw`` the same for the run at the requested St and dt.
-    ``reference_delta_x``: the reduced model's exact mean (``orb.delta_x_oseen``), or for the
-    prescribed swimmer the quadrature of the exact mean velocity along the stroke; ``V0_delta_x``
-    the Golestanian-Ajdari leading order (prescribed only).
+    St -> 0 unless ``settings.extrapolation == "none"``; ``delta_x_raw``: the run at the
+    requested St and dt; ``delta_x_error``: the extrapolation's error estimate;
+    ``observed_order``: of the three-level extrapolation.  ``t``, ``Lambda``, ``tau``, ``xi``:
+    the extrapolated samples; ``runs``: each run's own.  ``settings``: the settings as used (the
+    rest-length split and implicit drag filled in), ``orbit``: the reduced model's periodic orbit
+    the runs started from (None for the prescribed stroke).
     """
 
     variant: str
-    mobility: str
     eps: float
-    periods: int
-    extrapolation: str
+    settings: RunSettings
     integrator: str
-    implicit_drag: float
-    stokes_number: float
     timestep: float
     steps: int
     delta_x: float
     delta_x_raw: float
     delta_x_error: float
     observed_order: float | None
-    loop_error: float
-    loop_error_raw: float
-    tension_error: float | None
-    tension_error_raw: float | None
-    reference_delta_x: float
-    V0_delta_x: float | None
     steps_per_second: float
     bare_steps_per_second: float
-    native: bool
-    start: str
+    force_path: str
     levels: tuple[Level, ...]
     params: Params | None = field(repr=False)
     forcing: Forcing | None = field(repr=False)
     stroke: Stroke | None = field(repr=False)
+    orbit: object = field(repr=False)
+    runs: tuple[Run, ...] = field(repr=False)
     t: np.ndarray = field(repr=False)
     Lambda: np.ndarray = field(repr=False)
     tau: np.ndarray = field(repr=False)
     xi: np.ndarray = field(repr=False)
-
     samples_per_period: int = 100
+
+    # The settings' fields a report quotes, under the names results have always had.
+    @property
+    def mobility(self) -> str:
+        return self.settings.mobility
+
+    @property
+    def periods(self) -> int:
+        return self.settings.periods
+
+    @property
+    def stokes_number(self) -> float:
+        return self.settings.stokes_number
+
+    @property
+    def extrapolation(self) -> str:
+        return self.settings.extrapolation
+
+    @property
+    def implicit_drag(self) -> float:
+        return self.settings.implicit_drag
+
+    @property
+    def start(self) -> str:
+        return self.settings.start
 
     def last_period(self) -> slice:
         """The samples of the last period (endpoints included)."""
@@ -448,12 +324,6 @@ class Result:
         return metrics.work_from_samples(t, metrics.sigma_dot(self.forcing, self.eps, t),
                                          self.tau[:, sl], self.Lambda[:, sl], K)
 
-    @property
-    def relative_error(self) -> float:
-        """(delta_x - reference) / |reference|."""
-        ref = self.reference_delta_x
-        return (self.delta_x - ref) / abs(ref) if ref != 0 else math.nan
-
 
 def stroke_reference(stroke: Stroke, mobility: str, n: int = 4096) -> float:
     """Exact net displacement per period of the prescribed stroke under ``mobility``.
@@ -468,93 +338,78 @@ def stroke_reference(stroke: Stroke, mobility: str, n: int = 4096) -> float:
     return float(np.sum(vals) * PERIOD / n)
 
 
-def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
-             periods: int = 20, mobility: str = "oseen", stokes_number: float | None = None,
-             timestep: float | None = None, extrapolation: str = "joint", levels: int = 3,
-             start: str = "orbit", ce_fraction: float | None = None,
-             integrator: str | None = None, use_native: bool | None = None,
-             samples_per_period: int = 100, orbit=None, implicit_drag: float | None = None) -> Result:
-    """Run the MuJoCo swimmer at ``levels`` Stokes numbers and extrapolate to St -> 0.
+def swimmer(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
+            settings: RunSettings | None = None, orbit=None, level: int = 0,
+            **overrides) -> tuple[Swimmer, object, RunSettings]:
+    """The MuJoCo swimmer of one run as every run is made: ``(swimmer, orbit, settings)``.
 
-    ``extrapolation``: ``"joint"`` halves St and dt together (the leading errors are first order
-    in both, so one Richardson step removes both; this is the default), ``"st"`` halves St at
-    fixed dt (converges to the overdamped limit of the fixed-dt scheme), ``"none"`` one run.
-    The reduced model's orbit (same mobility) gives the start (``start="orbit"``) and the
-    reference, and the arm lengths over which :func:`multibody.implicit_drag_factor` sizes the
-    implicit part of the drag (unless ``implicit_drag`` is given).  ``ce_fraction``: None picks
-    a split that keeps every element positive on the orbit (:func:`mjswim.reduced.rest_length_split`).
+    The reduced model's orbit (computed unless given; None for the prescribed stroke), the
+    rest-length split and the implicit share of the drag sized over it
+    (:func:`model_choices`), the force path resolved; ``level`` k has St / 2^k and, for the
+    joint extrapolation, dt / 2^k.  The settings come back with those choices filled in, so a
+    result can say how it was obtained.  :func:`simulate` and the video both build here.
     """
-    stokes_number = DEFAULT_STOKES_NUMBER if stokes_number is None else stokes_number
-    timestep = DEFAULT_TIMESTEP if timestep is None else timestep
-    if extrapolation not in EXTRAPOLATIONS:
-        raise ParameterError(f"extrapolation={extrapolation!r}: choose one of {', '.join(EXTRAPOLATIONS)}")
-    if extrapolation == "none":
-        levels = 1
-    if levels not in (1, 2, 3) or (extrapolation != "none" and levels == 1):
-        raise ParameterError(f"levels={levels!r}: extrapolation uses 2 or 3 runs")
-    hydro.check_mobility(mobility)
-    dt0 = timestep_for(timestep)
+    settings = (settings or DEFAULTS).replace(**overrides)
     prescribed = isinstance(params, Stroke)
     if prescribed:
-        if start == "orbit":
-            start = "stroke"
-        ref = stroke_reference(params, mobility)
-    else:
-        if orbit is None:
-            from .reduced import periodic_orbit
-            orbit = periodic_orbit(params, forcing, eps, mobility)
-        ref = orbit.delta_x_oseen
-    ce_fraction, implicit_drag = model_choices(params, mobility, orbit, ce_fraction, implicit_drag)
+        orbit = None
+    elif orbit is None:
+        from .reduced import periodic_orbit
+        orbit = periodic_orbit(params, forcing, eps, settings.mobility)
+    ce_fraction, implicit_drag = model_choices(params, settings.mobility, orbit,
+                                               settings.ce_fraction, settings.implicit_drag)
+    start = "stroke" if prescribed and settings.start == "orbit" else settings.start
+    settings = settings.replace(ce_fraction=None if prescribed else ce_fraction,
+                                implicit_drag=implicit_drag, start=start,
+                                force_path=multibody.resolve_force_path(settings.force_path))
+    dt = timestep_for(settings.timestep)
+    sw = multibody.build(params, forcing, eps, mobility=settings.mobility,
+                         stokes_number=settings.stokes_number / 2**level,
+                         timestep=dt / 2**level if settings.extrapolation == "joint" else dt,
+                         ce_fraction=ce_fraction, integrator=settings.integrator,
+                         implicit_drag=implicit_drag, force_path=settings.force_path)
+    return sw, orbit, settings
 
-    runs, sws = [], []
-    for k in range(levels):
-        St = stokes_number / 2**k
-        dt = dt0 / 2**k if extrapolation == "joint" else dt0
-        sw = multibody.build(params, forcing, eps, mobility=mobility, stokes_number=St, timestep=dt,
-                             ce_fraction=ce_fraction, integrator=integrator,
-                             implicit_drag=implicit_drag)
-        runs.append(run(sw, periods, start=start, orbit=orbit,
-                        samples_per_period=samples_per_period, use_native=use_native))
-        sws.append(sw)
+
+def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
+             settings: RunSettings | None = None, orbit=None, **overrides) -> Result:
+    """Run the MuJoCo swimmer at ``settings.levels`` Stokes numbers and extrapolate to St -> 0.
+
+    ``settings``: a :class:`~mjswim.settings.RunSettings` (default: its defaults); keyword
+    ``overrides`` replace its fields (``periods=``, ``stokes_number=``, ``timestep=``,
+    ``mobility=``, ...; None keeps the default).  Extrapolation ``"joint"`` halves St and dt
+    together (the leading errors are first order in both, so one Richardson step removes both;
+    the default), ``"st"`` halves St at fixed dt (the overdamped limit of the fixed-dt scheme),
+    ``"none"`` one run.  The reduced model's orbit (same mobility; computed unless ``orbit`` is
+    given) gives the start (``start="orbit"``) and the arm lengths over which
+    :func:`multibody.implicit_drag_factor` sizes the implicit part of the drag and
+    :func:`mjswim.reduced.rest_length_split` the rest-length split (unless set).
+    """
+    settings = (settings or DEFAULTS).replace(**overrides)
+    prescribed = isinstance(params, Stroke)
+    if not prescribed and not (math.isfinite(eps) and eps > 0):
+        raise ParameterError(f"eps={eps!r}: the MuJoCo swimmer needs an active tension eps > 0 "
+                             "(at eps = 0 nothing moves and the relative errors are undefined)")
+    first, orbit, settings = swimmer(params, forcing, eps, settings=settings, orbit=orbit)
+    sws = [first] + [swimmer(params, forcing, eps, settings=settings, orbit=orbit, level=k)[0]
+                     for k in range(1, settings.levels)]
+    runs = [run(sw, settings.periods, start=settings.start, orbit=orbit,
+                samples_per_period=settings.samples_per_period) for sw in sws]
     dx, dx_err, order = richardson([r.delta_x for r in runs])
     Lam, _, _ = richardson([r.Lambda for r in runs])
     tau, _, _ = richardson([r.tau for r in runs])
     xi, _, _ = richardson([r.xi for r in runs])
-    r0 = runs[0]
-    last = r0.last_period()
-    tl = r0.t[last]
-    if prescribed:
-        L_ref = params.lengths(tl)
-        tau_ref = None
-    else:
-        states = [orbit.state_at(tt) for tt in tl]
-        L_ref = np.array([s[0] for s in states]).T
-        tau_ref = np.array([s[1] for s in states]).T
-
-    def loop_err(L):
-        return float(np.max(np.abs(L[:, last] - L_ref)))
-
-    def tension_err(T):
-        if tau_ref is None:
-            return None
-        scale = float(np.max(np.abs(tau_ref)))
-        return float(np.max(np.abs(T[:, last] - tau_ref))) / scale
-
     steps = sum(r.steps for r in runs)
     wall = sum(r.wall_s for r in runs)
-    bare = bare_steps_per_second(sws[-1], min(runs[-1].steps, 200_000))
+    bare = bare_steps_per_second(sws[-1], min(runs[-1].steps, 20_000))
+    r0 = runs[0]
     return Result(
-        variant=sws[0].variant, mobility=mobility, eps=float(eps), periods=int(periods),
-        extrapolation=extrapolation if levels > 1 else "none", integrator=sws[0].integrator,
-        implicit_drag=float(implicit_drag),
-        stokes_number=float(stokes_number),
-        timestep=dt0, steps=steps, delta_x=float(dx), delta_x_raw=r0.delta_x,
-        delta_x_error=float(dx_err), observed_order=order, loop_error=loop_err(Lam),
-        loop_error_raw=loop_err(r0.Lambda), tension_error=tension_err(tau),
-        tension_error_raw=tension_err(r0.tau), reference_delta_x=float(ref),
-        V0_delta_x=params.golestanian_ajdari() if prescribed else None,
+        variant=sws[0].variant, eps=float(eps), settings=settings, integrator=sws[0].integrator,
+        timestep=sws[0].timestep, steps=steps, delta_x=float(dx), delta_x_raw=r0.delta_x,
+        delta_x_error=float(dx_err), observed_order=order,
         steps_per_second=steps / wall if wall > 0 else math.inf, bare_steps_per_second=bare,
-        native=all(r.native for r in runs), start=start,
+        force_path=sws[0].force_path,
         levels=tuple(Level(r.stokes_number, r.timestep, r.steps, r.delta_x) for r in runs),
         params=None if prescribed else params, forcing=forcing, stroke=params if prescribed else None,
-        t=r0.t, Lambda=Lam, tau=tau, xi=xi, samples_per_period=r0.samples_per_period)
+        orbit=orbit, runs=tuple(runs), t=r0.t, Lambda=Lam, tau=tau, xi=xi,
+        samples_per_period=r0.samples_per_period)

@@ -282,15 +282,17 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict
                 "max_floquet": float(np.max(np.abs(orb.floquet_multipliers))),
                 "min_arm": float(orb.Lambda.min()), "newton_iterations": orb.newton_iterations,
                 "continued": float(continued)}
+    from .crosscheck import agreement
     from .simulate import simulate
 
     res = simulate(params, forcing, eps, mobility=sweep.mobility, **sweep.options)
+    ag = agreement(res)
     W = res.work
     return {"delta_x": res.delta_x, "work": W, "zeta": work_per_distance(W, res.delta_x),
             "eta": efficiency(params.alpha, res.delta_x, W),
             "delta_x_error": res.delta_x_error, "delta_x_raw": res.delta_x_raw,
-            "reference_delta_x": res.reference_delta_x, "relative_error": res.relative_error,
-            "loop_error": res.loop_error, "steps": res.steps}
+            "reference_delta_x": ag.reference_delta_x, "relative_error": ag.relative_error,
+            "loop_error": ag.loop_error, "steps": res.steps}
 
 
 def _orbit(params, forcing, eps, mobility, options, steps: int = 7):
@@ -445,7 +447,8 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
               retry_errors: bool = False) -> SweepResult:
     """Evaluate every grid point not yet in ``out`` and append its row.
 
-    ``workers``: processes on this machine (default: all cores; 1 runs in this process).
+    ``workers``: processes on this machine, threads for the mujoco route (default: all cores;
+    1 runs in this process).
     ``scheduler``: address of a running Dask scheduler (then ``workers`` is ignored).
     ``progress``: True for a progress bar on stderr.  ``retry_errors``: recompute points whose
     row in the file has an error.
@@ -509,6 +512,11 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
             backend = "serial"
             for p in todo:
                 write([evaluate_point(sweep, p)])
+        elif sweep.route == "mujoco":
+            # MuJoCo steps outside the GIL and its engine plugins are per model: threads share
+            # one process (one plugin library, no start-up per worker).
+            backend = f"threads x{workers}"
+            _run_threads(sweep, todo, workers, write)
         else:
             backend = f"processes x{workers}"
             _run_processes(sweep, todo, workers, write)
@@ -548,6 +556,20 @@ def _run_processes(sweep: Sweep, todo: list[dict], workers: int, write) -> None:
                 write(fut.result())
     finally:
         # On an interrupt, drop the queued points at once (the rows written so far are kept).
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _run_threads(sweep: Sweep, todo: list[dict], workers: int, write) -> None:
+    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+
+    pool = ThreadPoolExecutor(max_workers=min(workers, len(todo)))
+    try:
+        pending = {pool.submit(evaluate_point, sweep, p) for p in todo}
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                write([fut.result()])
+    finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
 

@@ -1,8 +1,9 @@
 """Off-screen videos of the MuJoCo swimmer: frames, overlays, writer.
 
-The swimmer of :mod:`mjswim.multibody` is stepped exactly as :func:`mjswim.simulate.run` steps it
-(native hydrodynamic callbacks, or the pure-Python force, with the same per-chunk checks) and a
-frame is rendered every ``1 / frames_per_period`` of a period, so that a time-lapse of many
+The swimmer of :mod:`mjswim.multibody` is stepped by the one runner loop
+(:func:`mjswim.runner.samples`, as :func:`mjswim.simulate.run` steps it: engine plugins or the
+pure-Python force, the same checks) and a frame is rendered with ``mujoco.Renderer`` every
+``1 / frames_per_period`` of a period, so that a time-lapse of many
 periods fits in a few seconds of video.  Each frame shows
 
 * the three spheres, seen from the side by a camera that follows the centroid;
@@ -18,12 +19,12 @@ periods fits in a few seconds of video.  Each frame shows
 
 Rendering is headless.  The OpenGL backend is picked once per process (:func:`gl_backend`):
 ``$MUJOCO_GL`` if the user set it, else EGL, else OSMesa, each probed in a subprocess because
-PyOpenGL fixes its platform at first import and cannot switch afterwards.  The GL context is
-made here from ``mujoco.egl`` / ``mujoco.osmesa`` directly, so it does not matter which backend
-``import mujoco`` chose earlier in the process.
+PyOpenGL fixes its platform at first import and cannot switch afterwards.  ``mujoco.Renderer``
+uses the backend that ``import mujoco`` chose from ``$MUJOCO_GL``, so :func:`gl_backend` sets it
+before mujoco is first imported (``mjswim render`` does); if mujoco was imported with another
+backend, :func:`renderer` says so instead of failing inside OpenGL.  Text is drawn with Pillow.
 
-mujoco and the simulation modules are imported inside the functions: the backend must be
-chosen before mujoco is first imported for ``MUJOCO_GL`` to take effect everywhere.
+mujoco and the simulation modules are imported inside the functions, for the same reason.
 
 Units are the paper's dimensionless ones: lengths in body lengths, t* = omega t (period 2 pi).
 """
@@ -44,9 +45,9 @@ from typing import Iterable, Iterator
 import numpy as np
 
 from .params import ParameterError
+from .settings import PERIOD
 from .errors import RenderUnavailable
 
-PERIOD = 2.0 * math.pi
 GL_BACKENDS = ("egl", "osmesa")
 INSTALL_HINT = ("install an off-screen OpenGL: EGL (Debian/Ubuntu: apt-get install libegl1 "
                 "libgl1-mesa-dri) or OSMesa (apt-get install libosmesa6), or set MUJOCO_GL to a "
@@ -131,23 +132,6 @@ def gl_backend() -> str:
                             + "): " + INSTALL_HINT)
 
 
-def _context_class(backend: str):
-    try:
-        if backend == "egl":
-            from mujoco.egl import GLContext
-        elif backend == "osmesa":
-            from mujoco.osmesa import GLContext
-        elif backend in ("glfw", "glx", "on", "1", "true", "enable", "enabled"):
-            from mujoco.glfw import GLContext
-        else:
-            raise RenderUnavailable(f"MUJOCO_GL={backend!r} is not an off-screen backend here: "
-                                    f"use egl or osmesa ({INSTALL_HINT})")
-    except ImportError as err:
-        raise RenderUnavailable(f"the {backend} OpenGL backend cannot be loaded in this process "
-                                f"({err}); {INSTALL_HINT}") from err
-    return GLContext
-
-
 # -- settings and result ---------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -214,18 +198,8 @@ class VideoInfo:
     frames_per_period: int
     delta_x_total: float
     backend: str
-    native: bool
+    force_path: str
     wall_s: float
-
-
-@dataclass
-class _Trace:
-    """What has happened so far (filled in as frames are made)."""
-
-    t: list
-    xi: list
-    Lambda: list
-    native: bool = True
 
 
 # -- drawing helpers -------------------------------------------------------------------------------
@@ -276,6 +250,8 @@ class _ShapePanel:
     """The (Lambda_1, Lambda_2) plane: the reference loop drawn once with matplotlib, the traced
     loop and the current point drawn per frame with numpy."""
 
+    TRACED = (20, 140, 60)
+
     def __init__(self, size: int, loop: np.ndarray, label: str):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
@@ -286,6 +262,9 @@ class _ShapePanel:
         small = size < 200
         ax = fig.add_axes((0.2, 0.17, 0.75, 0.73) if not small else (0.02, 0.02, 0.96, 0.96))
         ax.plot(loop[0], loop[1], color="0.75", lw=2.5 if not small else 1.0, label=label)
+        # The traced loop is drawn per frame with numpy in this colour; an empty line of the same
+        # colour gives it its legend entry.
+        ax.plot([], [], color=np.array(self.TRACED) / 255, lw=1.5, label="MuJoCo, traced so far")
         pad = 0.15 * max(np.ptp(loop[0]), np.ptp(loop[1]), 1e-3)
         ax.set_xlim(loop[0].min() - pad, loop[0].max() + pad)
         ax.set_ylim(loop[1].min() - pad, loop[1].max() + pad)
@@ -320,7 +299,7 @@ class _ShapePanel:
             self._drawn = 0
             self._layer = self.background.copy()
         start = max(self._drawn - 1, 0)
-        draw_polyline(self._layer, xy[start:], (20, 140, 60), self.radius)
+        draw_polyline(self._layer, xy[start:], self.TRACED, self.radius)
         self._drawn = len(xy)
         img = self._layer.copy()
         draw_polyline(img, xy[-1:], (200, 20, 20), 3 * self.radius)
@@ -342,52 +321,35 @@ def _font_scale(height: int):
     return fs.mjFONTSCALE_200
 
 
-class _Offscreen:
-    """A GL context of the chosen backend, an offscreen MjrContext and a scene for ``model``."""
+def renderer(model, width: int, height: int, maxgeom: int):
+    """A ``mujoco.Renderer`` for ``model`` at ``width`` x ``height``, or RenderUnavailable.
 
-    def __init__(self, model, width: int, height: int, maxgeom: int):
-        import mujoco
+    The off-screen buffer is sized by ``<visual><global offwidth offheight>``, a visual-only
+    setting, raised here when the requested frame is larger.  MuJoCo picks its OpenGL backend
+    when it is first imported (from ``$MUJOCO_GL``): :func:`gl_backend` must run before that.
+    """
+    backend = gl_backend()
+    import mujoco
+    from mujoco.rendering.classic import gl_context
 
-        self.backend = gl_backend()
-        # The offscreen buffer is sized by <visual><global offwidth offheight>: a visual-only
-        # setting, raised here when the requested frame is larger.
-        model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
-        model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
-        try:
-            self.gl = _context_class(self.backend)(width, height)
-            self.gl.make_current()
-        except RenderUnavailable:
-            raise
-        except Exception as err:  # the backends raise assorted errors on failure
-            raise RenderUnavailable(f"making a {self.backend} OpenGL context failed ({err}); "
-                                    f"{INSTALL_HINT}") from err
-        self.con = mujoco.MjrContext(model, _font_scale(height))
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.con)
-        self.scene = mujoco.MjvScene(model, maxgeom=maxgeom)
-        # No shadow map (4096^2 by default): it is most of the cost of a frame under software
-        # rendering, and a side view of spheres in a fluid has nothing to cast a shadow on.
-        self.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        self.rect = mujoco.MjrRect(0, 0, width, height)
-        self.rgb = np.empty((height, width, 3), np.uint8)
-
-    def render(self, texts) -> np.ndarray:
-        import mujoco
-
-        self.gl.make_current()
-        mujoco.mjr_render(self.rect, self.scene, self.con)
-        for gridpos, left, right in texts:
-            mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, gridpos, self.rect, left, right, self.con)
-        mujoco.mjr_readPixels(self.rgb, None, self.rect, self.con)
-        return np.flipud(self.rgb).copy()
-
-    def close(self) -> None:
-        if getattr(self, "con", None) is not None:
-            self.gl.make_current()
-            self.con.free()
-            self.con = None
-        if getattr(self, "gl", None) is not None:
-            self.gl.free()
-            self.gl = None
+    chosen = getattr(gl_context, "_MUJOCO_GL", backend) or "glfw"
+    if chosen != backend:
+        raise RenderUnavailable(
+            f"mujoco was imported with MUJOCO_GL={chosen!r} before an off-screen backend was "
+            f"chosen; set MUJOCO_GL={backend} in the environment before importing mujoco "
+            "(mjswim render does this itself)")
+    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
+    model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
+    try:
+        r = mujoco.Renderer(model, height=height, width=width, max_geom=maxgeom,
+                            font_scale=_font_scale(height))
+    except Exception as err:  # the GL backends raise assorted errors on failure
+        raise RenderUnavailable(f"making a {backend} OpenGL context failed ({err}); "
+                                f"{INSTALL_HINT}") from err
+    # No shadow map (4096^2 by default): it is most of the cost of a frame under software
+    # rendering, and a side view of spheres in a fluid has nothing to cast a shadow on.
+    r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+    return r
 
 
 class _Scene:
@@ -439,10 +401,6 @@ class _Scene:
         if g is not None:
             mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, half_width, p, q)
 
-    def _polyline(self, scene, pts, half_width, rgba):
-        for p, q in zip(pts[:-1], pts[1:]):
-            self._capsule(scene, p, q, half_width, rgba)
-
     def _line(self, scene, p, q, rgba, width_px=None):
         """A segment of fixed pixel width: far fewer vertices than a capsule, which matters
         for software rendering (the trace has thousands of segments)."""
@@ -458,7 +416,7 @@ class _Scene:
         for a, b in zip(pts[:-1], pts[1:]):
             self._line(scene, a, b, rgba, 2.0 * self.line_px)
 
-    def add(self, scene, data, trace: _Trace) -> None:
+    def add(self, scene, data, trace: "TraceHook") -> None:
         import mujoco
 
         sw = self.sw
@@ -522,40 +480,24 @@ class _Scene:
 
 # -- frames ----------------------------------------------------------------------------------------
 
-def _advance(sw, data, steps: int, use_native: bool) -> None:
-    """``steps`` MuJoCo steps as :func:`mjswim.simulate.run` takes them, then its chunk check."""
-    import mujoco
-
-    from . import native, simulate
-
-    if use_native:
-        # Installed per chunk, not across the generator's yields: the callbacks are process-wide.
-        with native.callbacks():
-            mujoco.mj_step(sw.model, data, nstep=int(steps))
-    else:
-        simulate.python_steps(sw, data, steps)
-    simulate._check_chunk(sw, data)
+_FONT_CACHE: dict = {}
 
 
-def _resolve_native(use_native: bool | None) -> bool:
-    from . import native
+def _font(px: int):
+    """DejaVu Sans (shipped with matplotlib) at ``px`` pixels, for the text drawn on a frame."""
+    if px not in _FONT_CACHE:
+        from matplotlib import font_manager
+        from PIL import ImageFont
 
-    if use_native is None:
-        try:
-            native.load()
-        except (native.NativeUnavailable, OSError) as err:
-            native.warn_fallback(str(err).splitlines()[0])
-            return False
-        return True
-    if use_native:
-        native.load()
-    return bool(use_native)
+        path = font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans"))
+        _FONT_CACHE[px] = ImageFont.truetype(path, px)
+    return _FONT_CACHE[px]
 
 
-def _texts(sw, t: float, net: float, settings: VideoSettings, Lambda: np.ndarray):
-    import mujoco
-
-    grid = mujoco.mjtGridPos
+def _texts(sw, t: float, net: float, settings: VideoSettings, Lambda: np.ndarray) -> dict:
+    """Text blocks by corner: ``{"top-left": ..., "top-right": ..., "bottom-left": ...}``."""
+    if settings.height < 180:  # even the smallest text would cover the swimmer
+        return {}
     left = f"t* = {t:.2f}\nperiod {t / PERIOD:.2f}"
     if sw.params is not None:
         sigma = sw.eps * sw.forcing.sigma_tilde(t) + 0.0  # + 0.0: no "-0.000"
@@ -564,14 +506,32 @@ def _texts(sw, t: float, net: float, settings: VideoSettings, Lambda: np.ndarray
     else:
         left += f"\nL1 = {Lambda[0]:.3f}\nL2 = {Lambda[1]:.3f}"
     eps = f", eps = {sw.eps:g}" if sw.params is not None else ""
-    top_right = f"{sw.variant}{eps}\nnet x = {net:+.4f} l"
-    bottom = "arms: red pulls, blue pushes\ngreen: centroid trace (time runs down)"
-    if settings.height < 180:  # the smallest font would cover the swimmer
-        return []
-    out = [(grid.mjGRID_TOPLEFT, left, ""), (grid.mjGRID_TOPRIGHT, top_right, "")]
+    out = {"top-left": left,
+           "top-right": f"{sw.variant}{eps}\nnet x = {net:+.4f} body lengths"}
     if settings.height >= 360:
-        out.append((grid.mjGRID_BOTTOMLEFT, bottom, ""))
+        out["bottom-left"] = "arms: red pulls, blue pushes\ngreen: centroid trace (time runs down)"
     return out
+
+
+def _draw_texts(img: np.ndarray, texts: dict, height: int) -> np.ndarray:
+    """``img`` with the text blocks drawn in its corners (Pillow, light on the dark background)."""
+    if not texts:
+        return img
+    from PIL import Image, ImageDraw
+
+    pil = Image.fromarray(img)
+    draw = ImageDraw.Draw(pil)
+    font = _font(max(9, int(round(height / 36))))
+    pad = max(4, height // 60)
+    w, h = pil.size
+    for corner, text in texts.items():
+        box = draw.multiline_textbbox((0, 0), text, font=font, spacing=3)
+        tw, th = box[2] - box[0], box[3] - box[1]
+        x = pad if corner.endswith("left") else w - pad - tw
+        y = pad if corner.startswith("top") else h - pad - th
+        draw.multiline_text((x - box[0], y - box[1]), text, fill=(235, 235, 235), font=font, spacing=3,
+                            align="left" if corner.endswith("left") else "right")
+    return np.asarray(pil)
 
 
 def _reference_loop(sw, orbit) -> tuple[np.ndarray, str]:
@@ -579,7 +539,7 @@ def _reference_loop(sw, orbit) -> tuple[np.ndarray, str]:
         t = np.linspace(0.0, PERIOD, 401)
         return sw.stroke.lengths(t), "prescribed stroke"
     if orbit is not None:
-        return np.asarray(orbit.Lambda), "reduced model"
+        return np.asarray(orbit.Lambda), "reduced model, steady orbit"
     lam = np.array(sw.params.lambdas)
     return np.stack([lam[0] + 0.05 * np.cos(np.linspace(0, PERIOD, 101)),
                      lam[1] + 0.05 * np.sin(np.linspace(0, PERIOD, 101))]), "rest"
@@ -594,21 +554,42 @@ def _tension_scale(sw, orbit) -> float:
     return 0.1
 
 
+class TraceHook:
+    """Records the centroid and the arm lengths at every sample of a run (a runner hook)."""
+
+    def __init__(self):
+        self.t, self.xi, self.Lambda = [], [], []
+
+    def start(self, sw, data, nsamples):
+        pass
+
+    def sample(self, sw, data, step):
+        self.t.append(float(data.time))
+        self.xi.append(sw.centroid(data.qpos))
+        self.Lambda.append(sw.arm_lengths(data.qpos))
+
+    def finish(self, sw, data):
+        pass
+
+
 def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
-           settings: VideoSettings = VideoSettings(), use_native: bool | None = None,
-           progress=None, trace: _Trace | None = None, last_only: bool = False) -> Iterator[np.ndarray]:
+           settings: VideoSettings = VideoSettings(), progress=None, trace: TraceHook | None = None,
+           last_only: bool = False) -> Iterator[np.ndarray]:
     """Frames (h, w, 3) uint8 of ``sw`` over ``periods`` periods: ``round(periods *
     frames_per_period) + 1`` of them (``settings.frame_count``), the first at t* = 0 and one every
     2 pi / frames_per_period after it.  ``periods`` may be fractional (end mid-stroke).
 
-    ``orbit``: the reduced model's periodic orbit (start and tension scale; muscle variants with
-    ``start="orbit"``).  ``progress``: an object with ``update()`` called once per frame.
-    A generator: frames are made as they are consumed, so a long video is never held in memory.
-    ``last_only``: step through but render (and yield) only the last frame.
+    The swimmer is stepped by the one runner loop (:func:`mjswim.runner.samples`: the same
+    force path and checks as :func:`mjswim.simulate.run`), and a frame rendered with
+    ``mujoco.Renderer`` when one is due.  ``orbit``: the reduced model's periodic orbit (start
+    and tension scale; muscle variants with ``start="orbit"``).  ``progress``: an object with
+    ``update()`` called once per frame.  A generator: frames are made as they are consumed, so a
+    long video is never held in memory.  ``last_only``: step through but render (and yield) only
+    the last frame.
     """
     import mujoco
 
-    from . import simulate
+    from . import runner, simulate
 
     if not (math.isfinite(periods) and periods > 0):
         raise ParameterError(f"periods={periods!r} must be a positive number")
@@ -626,24 +607,13 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
                              "step: give more periods or more frames per period")
     # Trace samples: at least ~64 a period so the centroid's wiggle is drawn smoothly.
     sub = max(1, min(int(math.ceil(64 / fpp)), n // fpp))
-    chunks = simulate._chunks(n, fpp * sub).reshape(fpp, sub)
-    native_ok = _resolve_native(use_native)
+    steps = runner.chunks(n, fpp * sub, int(math.ceil(periods)))[:(nframes - 1) * sub]
     data = mujoco.MjData(sw.model)
     simulate.start_state(sw, data, start, orbit)
-    if trace is None:
-        trace = _Trace([], [], [])
-    trace.native = native_ok
-
-    def sample():
-        trace.t.append(float(data.time))
-        trace.xi.append(sw.centroid(data.qpos))
-        trace.Lambda.append(sw.arm_lengths(data.qpos))
-
-    sample()
-    x_start = trace.xi[0]
+    trace = TraceHook() if trace is None else trace
     a = sw.alpha
     z_top = -(1.6 * a + 0.06)
-    decor = _Scene(sw, x_start, (z_top, z_top - 0.32), (nframes - 1) * PERIOD / fpp,
+    decor = _Scene(sw, sw.centroid(data.qpos), (z_top, z_top - 0.32), (nframes - 1) * PERIOD / fpp,
                    _tension_scale(sw, orbit))
     decor.line_px = max(1.0, settings.height / 320)
     decor.start_label = "start" if settings.text and settings.height >= 180 else ""
@@ -652,40 +622,38 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
     if settings.panel:
         loop, label = _reference_loop(sw, orbit)
         panel = _ShapePanel(settings.height, loop, label)
-    maxgeom = 1000 + 2 * nframes * sub
-    gl = _Offscreen(sw.model, settings.width, settings.height, min(maxgeom, 20000))
+    maxgeom = min(1000 + 2 * nframes * sub, 20000)
+    gl = renderer(sw.model, settings.width, settings.height, maxgeom)
+    opt = mujoco.MjvOption()
+    opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = False
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.azimuth, cam.elevation = 90.0, 0.0
+    cam.distance = settings.distance
+    z_look = 0.5 * (z_top - 0.32) + 0.12
+    x_start = decor.x_start
+
+    def render() -> np.ndarray:
+        xc = sw.centroid(data.qpos)
+        cam.lookat[:] = [xc if settings.follow else x_start, 0.0, z_look]
+        gl.update_scene(data, camera=cam, scene_option=opt)
+        decor.add(gl.scene, data, trace)
+        img = gl.render()
+        if settings.text:
+            img = _draw_texts(img, _texts(sw, data.time, xc - x_start, settings, trace.Lambda[-1]),
+                              settings.height)
+        if panel is not None:
+            img = np.concatenate([img, panel.frame(np.array(trace.Lambda))], axis=1)
+        if progress is not None:
+            progress.update()
+        return img
+
     try:
-        opt = mujoco.MjvOption()
-        opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = False
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.azimuth, cam.elevation = 90.0, 0.0
-        cam.distance = settings.distance
-        z_look = 0.5 * (z_top - 0.32) + 0.12
-
-        def render() -> np.ndarray:
-            xc = sw.centroid(data.qpos)
-            cam.lookat[:] = [xc if settings.follow else x_start, 0.0, z_look]
-            mujoco.mjv_updateScene(sw.model, data, opt, None, cam, mujoco.mjtCatBit.mjCAT_ALL, gl.scene)
-            decor.add(gl.scene, data, trace)
-            texts = _texts(sw, data.time, xc - x_start, settings, trace.Lambda[-1]) if settings.text else []
-            img = gl.render(texts)
-            if panel is not None:
-                img = np.concatenate([img, panel.frame(np.array(trace.Lambda))], axis=1)
-            if progress is not None:
-                progress.update()
-            return img
-
-        if last_only:
-            if progress is not None:
-                progress.update()
-        else:
-            yield render()
-        for k in range(nframes - 1):
-            for c in chunks[k % fpp]:
-                _advance(sw, data, int(c), native_ok)
-                sample()
-            if last_only and k < nframes - 2:
+        for k, _ in enumerate(runner.samples(sw, data, steps, [trace])):
+            if k % sub:
+                continue
+            last = k == len(steps)
+            if last_only and not last:
                 if progress is not None:
                     progress.update()
                 continue
@@ -761,17 +729,16 @@ def decode(path) -> np.ndarray:
 
 
 def render_to_file(sw, periods: float, path, *, orbit=None, start: str = "orbit",
-                   settings: VideoSettings = VideoSettings(), use_native: bool | None = None,
-                   progress=None) -> VideoInfo:
+                   settings: VideoSettings = VideoSettings(), progress=None) -> VideoInfo:
     """Render ``sw`` over ``periods`` periods into ``path`` (.mp4, .gif, or .png: the last frame)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in VIDEO_SUFFIXES + (".png",):
         raise ParameterError(f"--out {path.name}: choose a .mp4, .gif or .png file")
-    trace = _Trace([], [], [])
+    trace = TraceHook()
     wall0 = time.perf_counter()
-    gen = frames(sw, periods, orbit=orbit, start=start, settings=settings, use_native=use_native,
-                 progress=progress, trace=trace, last_only=suffix == ".png")
+    gen = frames(sw, periods, orbit=orbit, start=start, settings=settings, progress=progress,
+                 trace=trace, last_only=suffix == ".png")
     if suffix == ".png":
         last = None
         for last in gen:
@@ -785,35 +752,22 @@ def render_to_file(sw, periods: float, path, *, orbit=None, start: str = "orbit"
                      seconds=count / settings.fps, periods=float(periods),
                      frames_per_period=settings.frames_per_period,
                      delta_x_total=trace.xi[-1] - trace.xi[0], backend=gl_backend(),
-                     native=trace.native, wall_s=time.perf_counter() - wall0)
+                     force_path=sw.force_path, wall_s=time.perf_counter() - wall0)
 
 
-def swimmer(params, forcing=None, eps: float = 0.0, *, mobility: str = "oseen",
-            stokes_number: float | None = None, dt: float | None = None, ce_fraction: float | None = None,
-            integrator: str | None = None, implicit_drag: float | None = None):
-    """(Swimmer, orbit) ready for :func:`frames`: the multibody model built with the choices
-    :func:`mjswim.simulate.simulate` makes (rest-length split from the orbit, implicit part of
-    the drag sized over the orbit's arm lengths; St and dt default to simulate's) and, for a
-    muscle variant, the reduced model's periodic orbit it starts on (None for the prescribed
-    swimmer)."""
+def swimmer(params, forcing=None, eps: float = 0.0, *, settings=None, **overrides):
+    """(Swimmer, orbit) ready for :func:`frames`: the model of the first run of
+    :func:`mjswim.simulate.simulate` with the same settings (:func:`mjswim.simulate.swimmer`:
+    rest-length split and implicit drag from the orbit, St and dt, force path) and, for a muscle
+    variant, the reduced model's periodic orbit it starts on (None for the prescribed swimmer).
+    ``overrides``: fields of :class:`mjswim.settings.RunSettings`."""
     gl_backend()  # before mujoco is imported, so that MUJOCO_GL takes effect
-    from . import multibody, simulate
-    from .multibody import Stroke
+    from . import simulate
 
-    orbit = None
-    if not isinstance(params, Stroke):
-        from .reduced import periodic_orbit
-        orbit = periodic_orbit(params, forcing, eps, mobility)
-    ce_fraction, implicit_drag = simulate.model_choices(params, mobility, orbit, ce_fraction,
-                                                        implicit_drag)
-    stokes_number = simulate.DEFAULT_STOKES_NUMBER if stokes_number is None else stokes_number
-    dt = simulate.DEFAULT_TIMESTEP if dt is None else dt
-    sw = multibody.build(params, forcing, eps, mobility=mobility, stokes_number=stokes_number,
-                         timestep=simulate.timestep_for(dt), ce_fraction=ce_fraction,
-                         integrator=integrator, implicit_drag=implicit_drag)
+    sw, orbit, _ = simulate.swimmer(params, forcing, eps, settings=settings, **overrides)
     return sw, orbit
 
 
-__all__ = ["VideoSettings", "VideoInfo", "RenderUnavailable", "gl_backend", "frames", "render",
-           "write", "write_png", "decode", "render_to_file", "swimmer", "tension_colour",
-           "draw_polyline"]
+__all__ = ["VideoSettings", "VideoInfo", "RenderUnavailable", "TraceHook", "gl_backend", "frames",
+           "render", "write", "write_png", "decode", "render_to_file", "swimmer", "tension_colour",
+           "draw_polyline", "renderer"]

@@ -1,8 +1,17 @@
 import numpy as np
 import pytest
 
+from mjswim import video
+from mjswim.errors import RenderUnavailable
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
+
+# MuJoCo picks its OpenGL backend when it is first imported (the test modules import it while
+# being collected): choose an off-screen one first, as `mjswim render` does.
+try:
+    video.gl_backend()
+except RenderUnavailable:
+    pass  # the render tests then report what to install
 
 
 @pytest.fixture(params=["two-muscle", "muscle-spring"])

@@ -1,5 +1,6 @@
-"""The MJCF files: they compile as shipped, name every element, have a camera and visible arms,
-take their parameters through MjSpec, and give identical runs twice."""
+"""The MJCF files: they compile as shipped (with their engine plugins, and stripped of them for
+the Python force path), name every element, have a camera and visible arms, take their
+parameters through MjSpec, and give identical runs twice."""
 
 import math
 from importlib import resources
@@ -8,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjswim import multibody, native, simulate
+from mjswim import multibody, plugin, simulate
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
 
@@ -20,16 +21,25 @@ def test_every_variant_has_a_file_in_the_package():
     assert set(FILES) <= shipped
 
 
+@pytest.mark.parametrize("with_plugins", [True, False])
 @pytest.mark.parametrize("name", FILES)
-def test_mjcf_compiles_as_shipped_with_named_elements_and_camera(name):
-    # As MuJoCo's own tools would open it: straight from the XML, no MjSpec edits.
+def test_mjcf_compiles_as_shipped_with_named_elements_and_camera(name, with_plugins):
+    # As MuJoCo's own tools would open it: straight from the XML, no MjSpec edits (once the
+    # plugin library is registered), or stripped of the plugins for the Python force path.
     xml = resources.files("mjswim.mjcf").joinpath(name).read_text()
+    if with_plugins:
+        if not plugin.available():
+            pytest.skip("no C compiler")
+        plugin.load()
+    else:
+        xml = multibody.strip_plugins(xml)
     model = mujoco.MjModel.from_xml_string(xml)
+    assert model.nplugin == (0 if not with_plugins else (3 if "prescribed" in name or "two" in name else 2))
     assert model.ncam >= 1
     for obj, count in ((mujoco.mjtObj.mjOBJ_BODY, model.nbody), (mujoco.mjtObj.mjOBJ_JOINT, model.njnt),
                        (mujoco.mjtObj.mjOBJ_GEOM, model.ngeom), (mujoco.mjtObj.mjOBJ_SITE, model.nsite),
                        (mujoco.mjtObj.mjOBJ_TENDON, model.ntendon), (mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu),
-                       (mujoco.mjtObj.mjOBJ_CAMERA, model.ncam), (mujoco.mjtObj.mjOBJ_NUMERIC, model.nnumeric)):
+                       (mujoco.mjtObj.mjOBJ_CAMERA, model.ncam), (mujoco.mjtObj.mjOBJ_PLUGIN, model.nplugin)):
         start = 1 if obj == mujoco.mjtObj.mjOBJ_BODY else 0  # the world body has no name
         for i in range(start, count):
             assert mujoco.mj_id2name(model, obj, i), f"{name}: unnamed {obj} {i}"
@@ -66,10 +76,25 @@ def test_mjspec_applies_the_parameters_of_table1():
         t = m.tendon(f"series{i}").id
         assert m.tendon_stiffness[t] == pytest.approx(p.K[0])
         assert m.tendon_lengthspring[t][0] == pytest.approx(0.4 * 0.5)
-    # The model carries its own force-law description for the native callback.
-    h = m.numeric("mjswim_hydro").data
-    assert h[0] == 1 and h[1] == p.alpha and h[3] == multibody.MOBILITY_CODES["oseen"]
-    assert h[4] == pytest.approx(1.25 * drag)  # the part the native force must not add again
+    # The drives: sigma_i = eps sigma~_i on each muscle, from the same Fourier series.
+    t = np.linspace(0.0, 7.0, 11)
+    for sig, i in zip(sw.signals, (0, 1)):
+        np.testing.assert_allclose(sig.value(t), 0.7 * table_forcing(p.variant).sigma_tilde(t)[i],
+                                   rtol=1e-15, atol=1e-15)
+    if sw.force_path == "plugin":
+        # The model carries its own force-law description for the engine plugin.
+        config = plugin_config(m, multibody.HYDRO_INSTANCE)
+        assert float(config["radius"]) == p.alpha and config["mobility"] == "oseen"
+        assert float(config["damping"]) == pytest.approx(1.25 * drag)  # not to be added again
+        assert config["nodes"].split() == ["ce1", "sphere1", "sphere2", "ce2", "sphere2", "sphere3"]
+
+
+def plugin_config(model, instance: str) -> dict:
+    """The config attributes of a plugin instance of a compiled model (key -> string)."""
+    k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PLUGIN, instance)
+    names = plugin.ATTRIBUTES[plugin.instance_plugin(model, k)]
+    raw = bytes(model.plugin_attr[model.plugin_attradr[k]:]).split(b"\0")
+    return {n: v.decode() for n, v in zip(names, raw)}
 
 
 def test_muscle_spring_uses_H_on_arm1():
@@ -97,18 +122,3 @@ def test_two_runs_are_identical(variant):
     assert np.array_equal(a.x, b.x) and np.array_equal(a.tau, b.tau) and a.delta_x == b.delta_x
 
 
-@pytest.mark.skipif(not native.available(), reason="no C compiler")
-def test_callbacks_leave_other_models_alone_and_are_restored():
-    xml = """<mujoco><worldbody><body><joint type="slide" damping="1"/><geom size=".1"/>
-             </body></worldbody><actuator><motor joint="0" name="m"/></actuator></mujoco>"""
-    xml = xml.replace('joint="0"', 'joint="j"').replace('<joint type', '<joint name="j" type')
-    m = mujoco.MjModel.from_xml_string(xml)
-    d1, d2 = mujoco.MjData(m), mujoco.MjData(m)
-    d1.qvel[0] = d2.qvel[0] = 1.0
-    d1.ctrl[0] = d2.ctrl[0] = 0.3
-    mujoco.mj_step(m, d1, nstep=50)
-    before = (mujoco.get_mjcb_passive(), mujoco.get_mjcb_control())
-    with native.callbacks():
-        mujoco.mj_step(m, d2, nstep=50)
-    assert (mujoco.get_mjcb_passive(), mujoco.get_mjcb_control()) == before
-    assert np.array_equal(d1.qpos, d2.qpos) and np.array_equal(d1.qvel, d2.qvel)

@@ -1,5 +1,5 @@
-"""The MuJoCo swimmer against the reduced model, the native force against the Python one,
-convergence in the Stokes number, and the errors that must stop a run."""
+"""The MuJoCo swimmer against the reduced model, the engine plugin's force against the Python
+one, convergence in the Stokes number, and the errors that must stop a run."""
 
 import math
 
@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 
 from conftest import fitted_order
-from mjswim import hydro, multibody, native, simulate
+from mjswim import hydro, multibody, plugin, runner, simulate
+from mjswim.crosscheck import agreement
 from mjswim.forcing import table_forcing
 from mjswim.params import Params, table1, table2
 from mjswim.reduced import periodic_orbit
 
-needs_native = pytest.mark.skipif(not native.available(), reason="no C compiler")
+needs_plugin = pytest.mark.skipif(not plugin.available(), reason="no C compiler")
+FORCE_PATHS = ["plugin", "python"] if plugin.available() else ["python"]
 
 
 @pytest.fixture(scope="module")
@@ -31,48 +33,55 @@ def orbits():
 
 # -- the force law -------------------------------------------------------------------------------
 
-@needs_native
+@needs_plugin
 @pytest.mark.parametrize("mobility", hydro.MOBILITIES)
-def test_native_force_matches_python_force(mobility):
+def test_plugin_force_matches_python_force(mobility):
     p, f = table1(), table_forcing("two-muscle")
-    sw = multibody.build(p, f, 0.7, mobility=mobility)
-    m, d = sw.model, mujoco.MjData(sw.model)
+    with_plugin = multibody.build(p, f, 0.7, mobility=mobility, force_path="plugin")
+    without = multibody.build(p, f, 0.7, mobility=mobility, force_path="python")
+    m1, d1 = with_plugin.model, mujoco.MjData(with_plugin.model)
+    m0, d0 = without.model, mujoco.MjData(without.model)
+    assert m1.nq == m0.nq and m1.nv == m0.nv and with_plugin.sphere_dof == without.sphere_dof
     rng = np.random.default_rng(1)
-    lib = native.load()
     for _ in range(20):
-        mujoco.mj_resetData(m, d)
-        d.qpos[list(sw.sphere_qpos)] = [-0.5, 0.0, 0.5] + rng.uniform(-0.1, 0.1, 3)
-        d.qvel[:] = rng.normal(size=m.nv)
-        mujoco.mj_fwdPosition(m, d)
-        mujoco.mj_fwdVelocity(m, d)  # passive forces without the callback
-        base = d.qfrc_passive.copy()
-        d.qfrc_passive[:] = 0.0
-        lib.mjswim_passive(m._address, d._address)
-        expected = multibody.interaction_force(sw, d.qpos, d.qvel)
-        np.testing.assert_allclose(d.qfrc_passive, expected, rtol=1e-12, atol=1e-12)
-        assert d.userdata[0] == 0
+        for m, d in ((m1, d1), (m0, d0)):
+            mujoco.mj_resetData(m, d)
+        q = d0.qpos.copy()
+        q[list(without.sphere_qpos)] = [-0.5, 0.0, 0.5] + rng.uniform(-0.1, 0.1, 3)
+        v = rng.normal(size=m0.nv)
+        for m, d in ((m1, d1), (m0, d0)):
+            d.qpos[:], d.qvel[:] = q, v
+            mujoco.mj_forward(m, d)
+        # the plugin model's passive force = springs, dashpots and joint damping (the same in
+        # both models) + the hydrodynamic interaction
+        expected = d0.qfrc_passive + multibody.interaction_force(without, q, v)
+        np.testing.assert_allclose(d1.qfrc_passive, expected, rtol=1e-12, atol=1e-12)
+        assert d1.plugin_state[with_plugin.hydro_state] == 0
         # Total fluid force on the spheres: joint damping + interaction = -R v.
-        x = d.qpos[list(sw.sphere_qpos)]
+        x = q[list(without.sphere_qpos)]
         R = hydro.resistance_matrix(x[1] - x[0], x[2] - x[1], p.alpha, 1.0, mobility)
-        v = d.qvel[list(sw.sphere_dof)]
-        total = -sw.implicit_drag * sw.drag * v + d.qfrc_passive[list(sw.sphere_dof)]
-        np.testing.assert_allclose(total, -R @ v, rtol=1e-12, atol=1e-12)
-        assert np.any(base)  # the springs and dashpots are there too
+        vs = v[list(without.sphere_dof)]
+        springs = d0.qfrc_passive[list(without.sphere_dof)] + without.implicit_drag * without.drag * vs
+        total = -with_plugin.implicit_drag * with_plugin.drag * vs + \
+            d1.qfrc_passive[list(with_plugin.sphere_dof)] - springs
+        np.testing.assert_allclose(total, -R @ vs, rtol=1e-12, atol=1e-12)
 
 
-@needs_native
+@needs_plugin
 @pytest.mark.parametrize("variant", ["two-muscle", "muscle-spring", "prescribed"])
-def test_native_run_matches_python_reference_run(variant, orbits):
+def test_plugin_run_matches_python_reference_run(variant, orbits):
+    """The same run on both force paths: the engine plugins (force and drives in C) against the
+    stripped model stepped from Python (qfrc_applied and ctrl), to round-off."""
     if variant == "prescribed":
-        sw, orbit = multibody.build(multibody.Stroke(), timestep=2 * math.pi / 200), None
+        args, orbit = (multibody.Stroke(),), None
     else:
         p, f, orbit = orbits(variant)
-        sw = multibody.build(p, f, 0.7, timestep=2 * math.pi / 200)
-    a = simulate.run(sw, 1, orbit=orbit, use_native=True)
-    b = simulate.run(sw, 1, orbit=orbit, use_native=False)
-    assert a.native and not b.native
+        args = (p, f, 0.7)
+    a, b = (simulate.run(multibody.build(*args, timestep=2 * math.pi / 200, force_path=path), 1,
+                         orbit=orbit) for path in ("plugin", "python"))
+    assert a.force_path == "plugin" and b.force_path == "python"
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(a.tau, b.tau, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.tau, b.tau, rtol=0, atol=1e-12 * max(1.0, np.abs(b.tau).max()))
 
 
 # -- the reduced model's answers -----------------------------------------------------------------
@@ -81,14 +90,15 @@ def test_native_run_matches_python_reference_run(variant, orbits):
 def test_table_eps07_20_periods_matches_reduced_model(variant, orbits):
     p, f, orbit = orbits(variant)
     res = simulate.simulate(p, f, 0.7, periods=20, orbit=orbit)
-    assert abs(res.relative_error) < 1e-3
-    assert res.loop_error < 1e-3
-    assert res.tension_error < 1e-3
+    ag = agreement(res)
+    assert abs(ag.relative_error) < 1e-3
+    assert ag.loop_error < 1e-3
+    assert ag.tension_error < 1e-3
     # The estimate is honest: the actual error is within a few estimates.
-    assert abs(res.delta_x - res.reference_delta_x) < 10 * res.delta_x_error + 1e-12
+    assert abs(res.delta_x - ag.reference_delta_x) < 10 * res.delta_x_error + 1e-12
     # the default run: within 1e-4 of the reduced model in at most 2e5 steps
     assert res.steps == 20 * (1000 + 2000 + 4000) <= 200_000
-    assert abs(res.relative_error) < 1e-4
+    assert abs(ag.relative_error) < 1e-4
     assert (res.delta_x < 0) == (variant == "muscle-spring")  # passive arm ahead (Montino-DeSimone)
 
 
@@ -102,7 +112,8 @@ def test_stokes_mobility_does_not_move(orbits):
 def test_from_rest_relaxes_to_the_orbit(orbits):
     p, f, orbit = orbits("two-muscle")
     res = simulate.simulate(p, f, 0.7, periods=20, start="rest", orbit=orbit, levels=2)
-    assert abs(res.relative_error) < 1e-3 and res.loop_error < 1e-3
+    ag = agreement(res)
+    assert abs(ag.relative_error) < 1e-3 and ag.loop_error < 1e-3
 
 
 def test_error_falls_with_stokes_number_first_order(orbits):
@@ -172,15 +183,16 @@ def test_prescribed_stroke_tends_to_golestanian_ajdari():
     for alpha in (0.1, 0.05, 0.025):
         st = multibody.Stroke(alpha=alpha, d=(0.02, 0.02))
         res = simulate.simulate(st, periods=2, levels=2)
+        ag = agreement(res)
         assert res.delta_x > 0  # arm 1 leads: towards sphere 3
-        assert res.relative_error == pytest.approx(0, abs=1e-4)  # the exact mean velocity
-        ratios.append(res.delta_x / res.V0_delta_x)
+        assert ag.relative_error == pytest.approx(0, abs=1e-4)  # the exact mean velocity
+        ratios.append(res.delta_x / ag.V0_delta_x)
     excess = np.array(ratios) - 1
     assert np.all(excess > 0) and np.all(np.diff(excess) < 0)
     assert fitted_order([0.1, 0.05, 0.025], excess) == pytest.approx(1.0, abs=0.2)
     swapped = simulate.simulate(multibody.Stroke(alpha=0.05, d=(0.02, 0.02), phi=(0.0, math.pi / 2)),
                                 periods=2, levels=2)
-    assert swapped.delta_x == pytest.approx(-ratios[1] * swapped.V0_delta_x * -1, rel=1e-3)
+    assert swapped.delta_x == pytest.approx(ratios[1] * agreement(swapped).V0_delta_x, rel=1e-3)
     assert swapped.delta_x < 0
 
 
@@ -200,28 +212,39 @@ def test_series_spring_too_short_stops_with_node_crossing(orbits):
         simulate.run(sw, 2, orbit=orbit)
 
 
-@pytest.mark.parametrize("use_native", [True, False])
-def test_sphere_overlap_stops_the_run(use_native):
-    if use_native and not native.available():
-        pytest.skip("no C compiler")
+@pytest.mark.parametrize("force_path", FORCE_PATHS)
+def test_sphere_overlap_stops_the_run(force_path):
     # Big spheres (2a = 0.4 of the rest length 0.5): arm 1 shrinks below 2a in the first period.
     p = Params(variant="two-muscle", Js=4.0, Jp=3.0, K=2.0, alpha=0.2, lambda1=0.5)
     f = table_forcing("two-muscle")
-    sw = multibody.build(p, f, 0.7, ce_fraction=0.5)
+    sw = multibody.build(p, f, 0.7, ce_fraction=0.5, force_path=force_path)
     with pytest.raises(hydro.HydroError, match="spheres overlap"):
-        simulate.run(sw, 2, start="rest", use_native=use_native)
+        simulate.run(sw, 2, start="rest")
 
 
-@needs_native
-def test_mobility_not_positive_definite_is_reported():
-    # No separated pair of spheres loses definiteness with oseen or rpy (smallest eigenvalue of
-    # M stays above 0.11 / (6 pi a)); break the model's force-law record to reach the check.
+@needs_plugin
+def test_plugin_error_records_become_named_errors():
+    # The plugin writes its first error into its state (tests/test_plugin.py triggers each one
+    # in C); the runner turns the record into the swimmer's own words.
     p, f = table1(), table_forcing("two-muscle")
-    sw = multibody.build(p, f, 0.7)
-    h = sw.model.numeric("mjswim_hydro")
-    sw.model.numeric_data[h.adr[0] + 2] = -1.0  # mu < 0
-    with pytest.raises(hydro.HydroError, match="not positive definite"):
-        simulate.run(sw, 1, start="rest", use_native=True)
+    sw = multibody.build(p, f, 0.7, force_path="plugin")
+    d = mujoco.MjData(sw.model)
+    mujoco.mj_forward(sw.model, d)
+    check = runner.Checks()
+    check.start(sw, d, 1)
+    cases = {"INDEFINITE": (hydro.HydroError, "not positive definite"),
+             "OVERLAP": (hydro.HydroError, "arm 2 has length 0.15"),
+             "CE_LENGTH": (simulate.NodeCrossingError, "contractile element of arm 2"),
+             "SERIES_LENGTH": (simulate.NodeCrossingError, "series spring of arm 1"),
+             "UNSTABLE": (simulate.DivergenceError, "unstable"),
+             "NONFINITE": (simulate.DivergenceError, "diverged")}
+    node = {"CE_LENGTH": 1, "SERIES_LENGTH": 0}
+    for name, (error, text) in cases.items():
+        code = next(c for c, e in plugin.ERRORS.items() if e.name == name)
+        i, j = (1, 2) if name == "OVERLAP" else (node.get(name, 0), -1)
+        d.plugin_state[sw.hydro_state:sw.hydro_state + 5] = [code, 1.5, i, j, 0.15]
+        with pytest.raises(error, match=text):
+            check.sample(sw, d, 0)
 
 
 def test_non_finite_state_is_divergence(orbits):
@@ -234,13 +257,14 @@ def test_non_finite_state_is_divergence(orbits):
         simulate.check_state(sw, d)
 
 
-def test_explicit_drag_at_tiny_mass_diverges_with_an_error(orbits):
+@pytest.mark.parametrize("force_path", FORCE_PATHS)
+def test_explicit_drag_at_tiny_mass_diverges_with_an_error(orbits, force_path):
     """Without the implicit joint damping the drag is explicit and m/(6 pi a) << dt blows up."""
     p, f, orbit = orbits("two-muscle")
-    sw = multibody.build(p, f, 0.7, stokes_number=1e-4, timestep=2 * math.pi / 200, native_drag=False)
-    for use_native in ([True, False] if native.available() else [False]):
-        with pytest.raises(simulate.DivergenceError, match="unstable"):
-            simulate.run(sw, 1, orbit=orbit, use_native=use_native)
+    sw = multibody.build(p, f, 0.7, stokes_number=1e-4, timestep=2 * math.pi / 200,
+                         implicit_drag=0.0, force_path=force_path)
+    with pytest.raises(simulate.DivergenceError, match="unstable"):
+        simulate.run(sw, 1, orbit=orbit)
 
 
 def test_bad_settings_are_rejected_with_advice():

@@ -95,9 +95,11 @@ def test_prescribed_png_through_the_cli(tmp_path):
 def test_python_force_renders_the_same_picture(two_muscle):
     """The pure-Python fallback steps the same swimmer: a quarter period, same frames."""
     sw, orbit = two_muscle
+    python_sw, _ = video.swimmer(table1(), table_forcing("two-muscle"), 0.7, force_path="python")
+    assert python_sw.force_path == "python"
     settings = video.VideoSettings(width=96, height=72, frames_per_period=4, text=False)
-    fast = video.render(sw, 0.25, orbit=orbit, settings=settings, use_native=None)
-    slow = video.render(sw, 0.25, orbit=orbit, settings=settings, use_native=False)
+    fast = video.render(sw, 0.25, orbit=orbit, settings=settings)
+    slow = video.render(python_sw, 0.25, orbit=orbit, settings=settings)
     assert fast.shape == slow.shape == (2, 72, 96, 3)
     assert np.abs(fast.astype(int) - slow.astype(int)).max() <= 8
 
