@@ -1,10 +1,12 @@
-"""The paper's closed-form leading-order results, implemented exactly as printed.
+"""The paper's closed-form results and proof steps, implemented exactly as printed.
 
-These are *not* used to compute results: they exist so that tests can compare each printed
-formula with the linear solves of :mod:`mjswim.theory` and record where the paper is wrong
-(see ERRATA.md).  Each function names the equation it transcribes.  Only the paper's
-special cases are covered: identical muscle arms with lambda1 = lambda2 = 1/2 (section 2),
-and the muscle-spring swimmer (section 3).
+No simulation or metric of mjswim is computed from these: they are the paper's side of each
+comparison, read by the tests and by :func:`mjswim.crosscheck.errata_checks`, which set every
+printed formula against an independent route (the linear solves and the Faddeev-LeVerrier /
+Routh computations of :mod:`mjswim.theory`, the reduced model) and record where the paper is
+wrong (see ERRATA.md).  Each function names the equation (or, where the paper gives none, the
+step) it transcribes.  Only the paper's special cases are covered: identical muscle arms with
+lambda1 = lambda2 = 1/2 (section 2), and the muscle-spring swimmer (section 3).
 """
 
 from __future__ import annotations
@@ -35,7 +37,12 @@ def _identical(p: Params) -> tuple[float, float, float, float]:
 def matrix_A(p: Params) -> np.ndarray:
     """Eq. A."""
     Js, Jp, K, Jt = _identical(p)
-    Q, R = QR(p.alpha)
+    return matrix_A_of(Js, Jp, K, *QR(p.alpha))
+
+
+def matrix_A_of(Js: float, Jp: float, K: float, Q: float, R: float) -> np.ndarray:
+    """Eq. A for given Q and R (so that it can be evaluated beyond the admissible alpha)."""
+    Jt = Js + Jp
     return np.array([[0, 0, Q, R], [0, 0, R, Q], [Jp * K, 0, K * Q - Jt, K * R],
                      [0, Jp * K, K * R, K * Q - Jt]], float)
 
@@ -51,11 +58,52 @@ def char_poly_A(p: Params) -> np.ndarray:
     return np.array([1.0, a3, a2, a1, a0])
 
 
+def routh_b3_steps(p: Params) -> tuple[float, float]:
+    """The second and third lines of the derivation of b3 = a2 - a1/a3 in section 2.1:
+
+    ``a2 + (2 Jp K Q J~ - Jp (KQ)^2 + Jp (KR)^2) / (2 (J~ - KQ))`` and
+    ``a2 + Jp K Q / 2 + Jp K Q (J~ - (KR)^2/(KQ)) / (2 (J~ - KQ))``, with the printed a2.
+    """
+    Js, Jp, K, Jt = _identical(p)
+    Q, R = QR(p.alpha)
+    a2 = char_poly_A(p)[2]
+    line2 = a2 + (2 * Jp * K * Q * Jt - Jp * (K * Q) ** 2 + Jp * (K * R) ** 2) / (2 * (Jt - K * Q))
+    line3 = a2 + Jp * K * Q / 2 + Jp * K * Q * (Jt - (K * R) ** 2 / (K * Q)) / (2 * (Jt - K * Q))
+    return line2, line3
+
+
+def routh_step_inequality(p: Params) -> tuple[float, float]:
+    """Both sides of the step "since |Q| < R, J~ - (KR)^2/(KQ) <= J~ - KQ" (section 2.1)."""
+    Js, Jp, K, Jt = _identical(p)
+    return routh_step_inequality_of(Jt, K, *QR(p.alpha))
+
+
+def routh_step_inequality_of(Jt: float, K: float, Q: float, R: float) -> tuple[float, float]:
+    """:func:`routh_step_inequality` for given J~, K, Q, R (also for Q, R no alpha gives)."""
+    return Jt - (K * R) ** 2 / (K * Q), Jt - K * Q
+
+
 def routh_b3_lower_bound(p: Params) -> float:
     """Right-hand side of eq. lower_bound_b3: K^2(Q^2-R^2) + J~^2 - 3 Jp K Q - 2 Js K Q."""
     Js, Jp, K, Jt = _identical(p)
     Q, R = QR(p.alpha)
     return K**2 * (Q**2 - R**2) + Jt**2 - 3 * Jp * K * Q - 2 * Js * K * Q
+
+
+def routh_c2_lower_bound(p: Params) -> float:
+    """The printed lower bound of a1 b3 - a3 b2 (section 2.1, the step after eq. lower_bound_b3)::
+
+        (Q^2-R^2)[2 Jp K^4 Q^2 + 2 Jp J~^2 K^2 - 4 Jp Js K^3 Q - 6 Jp^2 K^3 J~ Q]
+        - 2 Jp J~ K^3 Q (Q^2-R^2) - 2 Jp J~^3 K Q + 4 (Jp K)^2 J~ Q^2
+        + 4 Jp Js J~ (KQ)^2 + 2 (J~ - KQ)(Jp K)^2 R^2
+    """
+    Js, Jp, K, Jt = _identical(p)
+    Q, R = QR(p.alpha)
+    S = Q**2 - R**2
+    return (S * (2 * Jp * K**4 * Q**2 + 2 * Jp * Jt**2 * K**2 - 4 * Jp * Js * K**3 * Q
+                 - 6 * Jp**2 * K**3 * Jt * Q)
+            - 2 * Jp * Jt * K**3 * Q * S - 2 * Jp * Jt**3 * K * Q + 4 * (Jp * K) ** 2 * Jt * Q**2
+            + 4 * Jp * Js * Jt * (K * Q) ** 2 + 2 * (Jt - K * Q) * (Jp * K) ** 2 * R**2)
 
 
 def M_entries(p: Params, j: int = 1) -> tuple[float, float, float, float]:
@@ -171,6 +219,15 @@ def char_poly_B(p: Params) -> np.ndarray:
     return np.array([1.0, Jt - K * Q - P * H,
                      K * H * (P * Q - R**2) - P * Jt * H - Jp * K * Q,
                      Jp * K * H * (P * Q - R**2)])
+
+
+def routh_b2_elastic_numerator(p: Params) -> float:
+    """The second line of a1 a2 - a0 in section 3.1 (the numerator of b2 = (a1 a2 - a0)/a2):
+    ``(Js - QK - PH)(KH(PQ - R^2) - PH J~ - QK Jp) + Jp(-PH J~ - QK Jp)``."""
+    Js, Jp, K, Jt, H = _spring(p)
+    P, Q, R = PQR(p)
+    return ((Js - Q * K - P * H) * (K * H * (P * Q - R**2) - P * H * Jt - Q * K * Jp)
+            + Jp * (-P * H * Jt - Q * K * Jp))
 
 
 def N_entries(p: Params, j: int = 1) -> tuple[float, float]:
