@@ -90,3 +90,31 @@ def test_leading_order_velocity_formulas_agree_as_alpha_vanishes():
         ratios.append(th.delta_x_oseen_per_eps2 / th.delta_x_per_eps2 - 1)
     slope = np.polyfit(np.log([0.004, 0.008, 0.016]), np.log(np.abs(ratios)), 1)[0]
     assert slope == pytest.approx(1.0, abs=0.1)
+
+
+def test_golestanian_ajdari_first_order_coefficient_in_the_radius():
+    """V/V0 = 1 + (10/7) alpha + O(alpha^2) for equal arms with the full Oseen mobility, alpha = a
+    over the body length (compare/derive_errata.py; ERRATA.md).  V/V0 is the ratio of the curls
+    of the exact mean-velocity one-form and of eq. V_0 at rest, the small-stroke limit of the
+    prescribed stroke."""
+    from mjswim.theory import exact_velocity_curl, paper_velocity_curl
+
+    c = 10 / 7
+    alphas = np.array([0.002, 0.004, 0.008, 0.016, 0.032])
+    ratio = np.array([exact_velocity_curl(Params(alpha=a), "oseen") / paper_velocity_curl(Params(alpha=a))
+                      for a in alphas])
+    slope_c = (ratio - 1) / alphas
+    remainder = slope_c - c
+    # the remaining error is O(alpha): fitted order 1, and its coefficient tends to 81/28 (the
+    # next term of the series); remainder/alpha still moves by ~12 alpha, 7 % at alpha = 0.016
+    assert np.polyfit(np.log(alphas), np.log(remainder), 1)[0] == pytest.approx(1.0, abs=0.05)
+    assert remainder[:4] / alphas[:4] == pytest.approx(81 / 28, rel=0.08)
+    # Richardson on the two smallest radii removes the O(alpha) term: c to O(alpha^2) ~ 1e-5
+    assert 2 * slope_c[0] - slope_c[1] == pytest.approx(c, abs=1e-4)
+    # The README's "about 4 % above 1 when a is 0.05 of one arm's length" (alpha = 0.025) and
+    # "8 % at a = 0.05 of the body length": the full ratio gives 3.8 % and 8.0 %, the first-order
+    # term alone 3.6 % and 7.1 %.
+    full = [exact_velocity_curl(Params(alpha=a), "oseen") / paper_velocity_curl(Params(alpha=a)) - 1
+            for a in (0.025, 0.05)]
+    assert full == pytest.approx([0.0377, 0.0804], abs=1e-4)
+    assert [round(c * a, 3) for a in (0.025, 0.05)] == [0.036, 0.071]
