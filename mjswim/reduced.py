@@ -29,6 +29,7 @@ from . import hydro
 from .errors import OrbitError
 from .forcing import Forcing
 from .params import Params, ParameterError
+from .settings import SPANS, check_choice
 
 PERIOD = 2.0 * math.pi
 VELOCITIES = ("paper", "oseen")
@@ -208,9 +209,16 @@ class Orbit:
 
     @property
     def realisable(self) -> bool:
-        """Whether some rest-length split keeps every muscle element at positive length."""
+        """Whether some rest-length split keeps every muscle element at positive length, the
+        muscle spanning the distance between sphere centres (as the MuJoCo model's node does).
+        :meth:`realisable_with` asks the same for the stricter span between the surfaces."""
+        return self.realisable_with("centres")
+
+    def realisable_with(self, span: str = "centres") -> bool:
+        """:attr:`realisable` for a muscle that spans ``"centres"`` (length L) or only the
+        ``"surfaces"`` of its spheres (length L - 2 alpha); see :func:`rest_length_split`."""
         try:
-            rest_length_split(self.params, self)
+            rest_length_split(self.params, self, span=span)
         except UnrealisableMuscle:
             return False
         return True
@@ -220,31 +228,41 @@ class Orbit:
 # muscles' relaxation rates (Js + Jp ~ 1/omega) make the system stiff and an explicit method
 # would need ever more steps per period; at high omega Adams is cheaper than DOP853.
 _METHOD = "LSODA"
-def rest_length_split(params: Params, orbit, margin: float = 0.5) -> float:
-    """A rest-length split (CE share of each muscle arm) that keeps every element positive.
+
+
+def rest_length_split(params: Params, orbit, margin: float = 0.5, *, span: str = "centres") -> float:
+    """A rest-length split (CE share of each muscle's rest length) that keeps every element positive.
 
     The split between the series spring and the contractile element does not enter the
     dynamics (only the arm length and the tension do), but neither element can have a negative
-    length, and the MuJoCo model's internal node must stay between its spheres.  On the orbit the series spring has length
-    ``s0 + tau/K`` and the CE ``L - s0 - tau/K``; this returns the middle of the feasible
-    range of ``ce_fraction = 1 - s0/lambda`` over both muscle arms, or raises if it is empty.
+    length, and the MuJoCo model's internal node must stay between its spheres.  The muscle
+    spans ``span``: ``"centres"`` (length L, rest length lambda; the MuJoCo model's node spans
+    the centres) or ``"surfaces"`` (the gap between the sphere surfaces, length L - 2 alpha,
+    rest length lambda - 2 alpha: stricter).  With that length ``ell`` on the orbit the series
+    spring has length ``s0 + tau/K`` and the CE ``ell - s0 - tau/K``; this returns the point at
+    ``margin`` of the feasible range of ``ce_fraction = 1 - s0/ell0`` over both muscle arms
+    (``ell0`` the rest length), or raises :class:`UnrealisableMuscle` if it is empty.
     """
+    check_choice("span", span, SPANS)
+    inset = 2.0 * params.alpha if span == "surfaces" else 0.0
     lo, hi = 0.0, 1.0
     worst = None
     for i in params.muscle_arms:
         stretch = orbit.tau[i] / params.K[i]
+        length = orbit.Lambda[i] - inset
         s0_min = max(0.0, -float(np.min(stretch)))
-        s0_max = float(np.min(orbit.Lambda[i] - stretch))
-        lam = params.lambdas[i]
-        lo, hi = max(lo, 1.0 - s0_max / lam), min(hi, 1.0 - s0_min / lam)
+        s0_max = float(np.min(length - stretch))
+        rest = params.lambdas[i] - inset
+        lo, hi = max(lo, 1.0 - s0_max / rest), min(hi, 1.0 - s0_min / rest)
         if s0_min >= s0_max and worst is None:
-            worst = (i, float(np.min(stretch)), float(np.max(stretch)), float(np.min(orbit.Lambda[i])))
+            worst = (i, float(np.min(stretch)), float(np.max(stretch)), float(np.min(length)))
     if not lo < hi:
         detail = ""
         if worst is not None:
             i, smin, smax, Lmin = worst
+            what = "arm" if span == "centres" else "gap between its spheres"
             detail = (f" (arm {i + 1}: the series spring's extension tau/K runs from {smin:.3g} to "
-                      f"{smax:.3g} body lengths while the arm is as short as {Lmin:.3g})")
+                      f"{smax:.3g} body lengths while the {what} is as short as {Lmin:.3g})")
         raise UnrealisableMuscle(
             "no split of the muscle arms' rest length keeps both the series spring and the "
             f"contractile element at positive length on this orbit{detail}: the paper's linear "

@@ -26,6 +26,8 @@ INTEGRATORS = ("implicitfast", "implicit", "discrete", "euler")
 FORCE_PATHS = ("auto", "plugin", "python")
 STARTS = ("orbit", "rest", "stroke")
 ORBIT_SOLVERS = ("shooting",)
+SPANS = ("centres", "surfaces")
+"""What a muscle arm spans: the distance between sphere centres, or the gap between surfaces."""
 
 
 def check_choice(name: str, value, choices) -> str:
