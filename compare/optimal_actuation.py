@@ -6,7 +6,9 @@ the optima: unit norm (max |delta_x|, max eta), min zeta (any norm), and under t
 constraint |a~_j| + |b~_j| <= 1, next to the paper's forcing (raw, and scaled to unit norm).
 Then every forcing is run through the reduced ODE (steady orbit) at eps = 0.1 and 0.7, and
 through MuJoCo (mjswim.simulate.simulate, extrapolated to St -> 0) unless --no-mujoco.
-Writes the table as CSV (--out).
+Each forcing's gain over the paper's (|delta_x| and eta ratios) is given at two levels, labelled:
+the leading order (ratios of the eps^2 coefficients, the eps -> 0 limit) and the reduced ODE at
+that eps.  Writes the table as CSV (--out).
 
     python compare/optimal_actuation.py [--out compare/out/optimal_actuation.csv] [--no-mujoco]
 """
@@ -18,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjswim.actuation import (coefficients_of, constrained_optimum, evaluate, forcing_of,
+from mjswim.actuation import (coefficients_of, constrained_optimum, evaluate, forcing_of, gains,
                               max_displacement, max_efficiency, min_zeta, quadratic_forms)
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
@@ -76,12 +78,16 @@ def main():
         print("W (work / eps^2):\n", Q.W)
         print("eigenvalues of W:", np.linalg.eigvalsh(Q.W))
         cands = candidates(Q, v)
+        paper_x = cands[0][1].x
+        lo_gain = {name: gains(Q, opt.x, paper_x) for name, opt in cands}
         print(f"\n{'forcing':15s} {'x':>36s} {'|x|':>6s} {'dx/eps^2':>11s} {'W/eps^2':>9s} "
-              f"{'eta/eps^2':>10s} {'zeta':>7s}")
+              f"{'eta/eps^2':>10s} {'zeta':>7s}  gain over the paper's, leading order (eps -> 0)")
         for name, opt in cands:
             xs = "(" + ", ".join(f"{c:+.4f}" for c in opt.x) + ")"
+            g = lo_gain[name]
             print(f"{name:15s} {xs:>36s} {opt.norm:6.3f} {opt.delta_x_per_eps2:+11.4e} "
-                  f"{opt.work_per_eps2:9.4f} {opt.eta_per_eps2:10.3e} {opt.zeta:7.2f}")
+                  f"{opt.work_per_eps2:9.4f} {opt.eta_per_eps2:10.3e} {opt.zeta:7.2f}  "
+                  f"x{g['delta_x']:5.2f} |dx|, x{g['eta']:5.2f} eta")
         for eps in EPS:
             print(f"\n  reduced ODE{'' if args.no_mujoco else ' and MuJoCo'} at eps = {eps}")
             ref_dx = ref_eta = None
@@ -93,7 +99,9 @@ def main():
                        "theory_eta": opt.eta_per_eps2 * eps**2,
                        "ode_delta_x": math.nan, "ode_delta_x_oseen": math.nan, "ode_work": math.nan,
                        "ode_eta": math.nan, "ode_zeta": math.nan, "mujoco_delta_x": math.nan,
-                       "error": err}
+                       "gain_delta_x_leading_order": lo_gain[name]["delta_x"],
+                       "gain_eta_leading_order": lo_gain[name]["eta"],
+                       "gain_delta_x_ode": math.nan, "gain_eta_ode": math.nan, "error": err}
                 if orb is not None:
                     row.update(ode_delta_x=orb.delta_x, ode_delta_x_oseen=orb.delta_x_oseen,
                                ode_work=orb.work, ode_eta=orb.eta, ode_zeta=orb.zeta)
@@ -102,8 +110,13 @@ def main():
                         row["error"] = mj_err
                 if name == "paper":
                     ref_dx, ref_eta = row["ode_delta_x"], row["ode_eta"]
-                gain = (f"x{abs(row['ode_delta_x'] / ref_dx):5.2f} |dx|, x{row['ode_eta'] / ref_eta:5.2f} eta"
-                        if ref_dx else "")
+                gain = ""
+                if ref_dx:
+                    row.update(gain_delta_x_ode=abs(row["ode_delta_x"] / ref_dx),
+                               gain_eta_ode=row["ode_eta"] / ref_eta)
+                    gain = (f"gain: ODE at eps = {eps} x{row['gain_delta_x_ode']:5.2f} |dx|, "
+                            f"x{row['gain_eta_ode']:5.2f} eta; leading order x{lo_gain[name]['delta_x']:5.2f}, "
+                            f"x{lo_gain[name]['eta']:5.2f}")
                 print(f"  {name:15s} ode dx {row['ode_delta_x']:+.5e} (theory {row['theory_delta_x']:+.5e}) "
                       f"eta {row['ode_eta']:.3e} zeta {row['ode_zeta']:7.2f}  "
                       f"mujoco dx {row['mujoco_delta_x']:+.5e} (ode exact mean {row['ode_delta_x_oseen']:+.5e})"

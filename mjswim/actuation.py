@@ -268,6 +268,14 @@ def evaluate(Q: QuadraticForms, x, kind: str = "given", *, oseen: bool = False) 
     return _optimum(Q, kind, x, oseen, canonical=None)
 
 
+def gains(Q: QuadraticForms, x, reference, *, oseen: bool = False) -> dict:
+    """Leading-order gains of forcing ``x`` over ``reference``: ``{"delta_x": |delta_x(x)| /
+    |delta_x(reference)|, "eta": eta(x) / eta(reference)}``.  Both ratios are of O(eps^2)
+    coefficients, so they hold as eps -> 0; the reduced ODE's at finite eps differ."""
+    return {"delta_x": abs(Q.delta_x(x, oseen=oseen) / Q.delta_x(reference, oseen=oseen)),
+            "eta": Q.eta(x, oseen=oseen) / Q.eta(reference, oseen=oseen)}
+
+
 __all__ = ["COORDINATES", "QuadraticForms", "Optimum", "quadratic_forms", "forcing_of",
            "coefficients_of", "time_shift", "max_displacement", "max_efficiency", "min_zeta",
-           "constrained_optimum", "evaluate"]
+           "constrained_optimum", "evaluate", "gains"]

@@ -117,3 +117,46 @@ def test_reduced_ode_confirms_the_unit_norm_optimum():
     orb_b = periodic_orbit(table1(), forcing_of(best, "two-muscle"), eps)
     assert abs(orb_b.delta_x) > 3 * abs(orb_p.delta_x)
     assert orb_b.delta_x == pytest.approx(Q.delta_x(best) * eps**2, rel=0.05)
+
+
+def test_leading_order_gain_of_the_constrained_optimum_over_the_papers_forcing():
+    """Under |a~_j| + |b~_j| <= 1 the best forcing of Table 1 is (1, 0, 0, 1) (a quarter-period lag):
+    at leading order it swims 6.69 times as far as the paper's (1, 0, 0.25, 0) with 21.6 times the
+    efficiency.  Independent route: eq. deltax_final_formula (checked in test_paper_formulas) gives
+    delta_x(1, 0, 0, 1) / delta_x(1, 0, 1/4, 0) = (m1^2 - m2^2 + m3^2 - m4^2) / ((1 - 1/16)(m1 m4 + m2 m3))
+    up to sign."""
+    import mjswim.paper_formulas as pf
+    from mjswim.actuation import gains
+
+    p = table1()
+    Q = quadratic_forms(p)
+    paper = coefficients_of(table_forcing("two-muscle"), "two-muscle")
+    for objective in ("delta_x", "eta"):
+        opt = constrained_optimum(Q, objective)
+        assert opt.x == pytest.approx([1.0, 0.0, 0.0, 1.0], abs=1e-9)
+    g = gains(Q, opt.x, paper)
+    m1, m2, m3, m4 = pf.m_coefficients(p)
+    closed = abs((m1**2 - m2**2 + m3**2 - m4**2) / ((1 - 1 / 16) * (m1 * m4 + m2 * m3)))
+    assert g["delta_x"] == pytest.approx(closed, rel=1e-10)
+    # eta = 9 alpha delta_x^2 / W: the eta gain is the delta_x gain squared times the work ratio
+    assert g["eta"] == pytest.approx(closed**2 * Q.work(paper) / Q.work(opt.x), rel=1e-10)
+    assert (round(g["delta_x"], 3), round(g["eta"], 2)) == (6.692, 21.57)
+    # the exact Oseen mean velocity scales delta_x by the same curl for every forcing: same gains
+    assert gains(Q, opt.x, paper, oseen=True)["delta_x"] == pytest.approx(g["delta_x"], rel=1e-10)
+
+
+def test_reduced_ode_gain_at_the_papers_eps_is_larger_than_the_leading_order_one():
+    """At eps = 0.7 the reduced ODE gives 7.72 (|delta_x|) and 28.6 (eta), the figures quoted
+    before as the gains; the leading order's 6.69 and 21.6 are their eps -> 0 limits."""
+    from mjswim.reduced import periodic_orbit
+
+    p = table1()
+    paper = periodic_orbit(p, table_forcing("two-muscle"), 0.7)
+    best = periodic_orbit(p, forcing_of([1.0, 0.0, 0.0, 1.0], "two-muscle"), 0.7)
+    g_dx, g_eta = abs(best.delta_x / paper.delta_x), best.eta / paper.eta
+    assert (round(g_dx, 2), round(g_eta, 1)) == (7.72, 28.6)
+    small_p = periodic_orbit(p, table_forcing("two-muscle"), 0.05)
+    small_b = periodic_orbit(p, forcing_of([1.0, 0.0, 0.0, 1.0], "two-muscle"), 0.05)
+    # the ODE's gain tends to the leading order's as eps -> 0: at eps = 0.05 the O(eps^2)
+    # corrections are (0.05/0.7)^2 of those at 0.7, i.e. 6.69 + (7.72 - 6.69)/196 ~ 6.697
+    assert abs(small_b.delta_x / small_p.delta_x) == pytest.approx(6.692, abs=0.01)
