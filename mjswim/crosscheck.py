@@ -269,9 +269,18 @@ def table_swimmers():
 
 
 def errata_checks(comparisons: list[SwimmerComparison]) -> list[dict]:
-    """Claims of the paper that the routes contradict, with the numbers (see ERRATA.md)."""
+    """Claims of the paper set against the routes, with the numbers (see ERRATA.md).
+
+    Each row's ``holds`` is computed from its two sides: the paper's printed formula or claim
+    (:mod:`mjswim.paper_formulas`) and an independent route (the Routh table of the matrix
+    built from the force law, the linear solves, the reduced model, MuJoCo).
+    """
     from . import paper_formulas as pf
-    from .theory import characteristic_polynomial, leading_order, linear_system
+    from .reduced import ReducedModel
+    from .theory import characteristic_polynomial, leading_order, linear_system, routh_hurwitz
+
+    def close(printed, true, rel=1e-9):
+        return bool(abs(printed - true) <= rel * abs(true))
 
     by = {c.variant: c for c in comparisons}
     rows = []
@@ -286,17 +295,37 @@ def errata_checks(comparisons: list[SwimmerComparison]) -> list[dict]:
                      "holds": r["MuJoCo (St, dt -> 0)"]["delta_x"] < 0})
         p = c.params
         Q, R = pf.QR(p.alpha)
-        rows.append({"claim": "|Q| < R for small alpha (section 2.1)", "paper": "|Q| < R",
-                     "routes": f"Q = {Q:.4f}, R = {R:.4f}", "holds": abs(Q) < R})
-        a1 = characteristic_polynomial(linear_system(p)[0])[3]
+        lhs, rhs = pf.routh_step_inequality(p)
+        rows.append({"claim": "|Q| < R for small alpha (section 2.1; the Routh step it is said to support)",
+                     "paper": "|Q| < R",
+                     "routes": (f"Q = {Q:.4f}, R = {R:.4f}; the step J~ - (KR)^2/(KQ) <= J~ - KQ "
+                                f"({lhs:.4f} <= {rhs:.4f}) holds because Q^2 > R^2"),
+                     "holds": abs(Q) < R})
+        poly = characteristic_polynomial(linear_system(p)[0])
+        stable, first = routh_hurwitz(poly)
+        a1 = poly[3]
         rows.append({"claim": "coefficient a1 of eq. characteristic_poly", "paper": f"{pf.char_poly_A(p)[3]:.4f}",
-                     "routes": f"{a1:.4f} (Faddeev-LeVerrier on A)",
-                     "holds": abs(pf.char_poly_A(p)[3] - a1) < 1e-9 * abs(a1)})
+                     "routes": f"{a1:.4f} (Faddeev-LeVerrier on A)", "holds": close(pf.char_poly_A(p)[3], a1)})
+        line2, line3 = pf.routh_b3_steps(p)
+        b3 = first[2]
+        rows.append({"claim": "b3 = a2 + Jp K Q/2 + Jp K Q (J~ - (KR)^2/(KQ)) / (2 (J~ - KQ)) (section 2.1)",
+                     "paper": f"{line3:.4f}", "routes": f"b3 = {b3:.4f} (Routh table of A)",
+                     "holds": close(line3, b3)})
+        actual = a1 * b3 - poly[1] * poly[4]
+        bound = pf.routh_c2_lower_bound(p)
+        rows.append({"claim": "a1 b3 - a3 b2 >= the printed expression (section 2.1, after eq. lower_bound_b3)",
+                     "paper": f">= {bound:.2f}", "routes": f"a1 b3 - a3 b2 = {actual:.2f} (Routh table of A)",
+                     "holds": bool(actual >= bound)})
+        eig = np.linalg.eigvals(linear_system(p)[0])
+        rows.append({"claim": "every eigenvalue of A has negative real part (section 2.1's conclusion)",
+                     "paper": "yes", "routes": (f"Routh first column all positive: {stable}; max Re "
+                                                f"eigenvalue {eig.real.max():.4f}"),
+                     "holds": bool(stable and eig.real.max() < 0)})
         th = leading_order(p, Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0))
         printed = pf.delta_x_synchronised(p, 1.0, 0.0, 0.25)
         rows.append({"claim": "synchronised arms, (a2, b2) = 0.25 (a1, b1): factor (eta - 1)",
                      "paper": f"{printed:.5g} eps^2", "routes": f"{th.delta_x_per_eps2:.5g} eps^2",
-                     "holds": abs(printed - th.delta_x_per_eps2) < 1e-9})
+                     "holds": close(printed, th.delta_x_per_eps2)})
         from .optimize import theory_metrics
         f = theory_metrics(p, c.forcing, 1.0)
         slope = math.log10(abs(f(1e4)["delta_x"] / f(1e3)["delta_x"]))
@@ -306,10 +335,29 @@ def errata_checks(comparisons: list[SwimmerComparison]) -> list[dict]:
     if "muscle-spring" in by:
         c = by["muscle-spring"]
         p = c.params
-        _, F = linear_system(p)
+        # the forcing of tau_2' per unit sigma~_2, read off the reduced model's right-hand side
+        # at rest (where every other term vanishes)
+        t = math.pi / 2 if c.forcing.sigma_tilde(math.pi / 2)[1] else 0.0
+        model = ReducedModel(p, c.forcing, 1.0)
+        g = model.rhs(t, model.rest)[2] / c.forcing.sigma_tilde(t)[1]
+        printed = pf.forcing_vector_elastic(p)[2]
         rows.append({"claim": "forcing of the muscle-spring system is Jp sigma~ (eq. g_elastic)",
-                     "paper": "Jp", "routes": f"Js = {F[2, 1]:g} (ODEsystem5; orbit and MuJoCo agree with it)",
-                     "holds": False})
+                     "paper": f"Jp = {printed:g}",
+                     "routes": (f"{g:g} (Js = {p.Js[1]:g}) from the reduced model's right-hand side, "
+                                "eq. ODEsystem5; orbit and MuJoCo agree with it"),
+                     "holds": close(printed, g)})
+        P, Q, R = pf.PQR(p)
+        rows.append({"claim": "|P| < R and |Q| < R for small alpha (section 3.1)", "paper": "|P|, |Q| < R",
+                     "routes": f"P = {P:.4f}, Q = {Q:.4f}, R = {R:.4f}; a0 = Jp K H (PQ - R^2) > 0 needs PQ > R^2",
+                     "holds": abs(P) < R and abs(Q) < R})
+        cols = []
+        for a, b in ((1.0, 0.0), (0.0, 1.0)):
+            Xs, Xc = leading_order(p, Forcing(arm2=((2, a, b),))).harmonics[2]
+            cols.append([Xs[2], Xc[2]])
+        true_N = p.Js[1] * np.linalg.inv(np.array(cols).T)
+        rel = float(np.max(np.abs(pf.matrix_N(p, 2) - true_N)) / np.max(np.abs(true_N)))
+        rows.append({"claim": "appendix N(j) solves the harmonic-j problem (j = 2)", "paper": "printed N1(2), N2(2)",
+                     "routes": f"relative difference {rel:.3g} from the linear solve", "holds": rel < 1e-9})
         r = c.routes
         rows.append({"claim": "Table 2 swims with the passive arm ahead (delta_x < 0)",
                      "paper": "delta_x < 0", "routes": f"MuJoCo {r['MuJoCo (St, dt -> 0)']['delta_x']:+.4g}",

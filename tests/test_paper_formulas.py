@@ -295,3 +295,35 @@ def test_erratum_two_muscle_sign_of_delta_x():
     assert pf.delta_x_final(table1(), 1.0, 0.0, 0.25, 0.0) > 0
     th2 = leading_order(table2(), Forcing(arm2=((1, 1.0, 0.0),)))
     assert th2.delta_x_per_eps2 < 0
+
+
+def _comparisons(two, spring, dx_two, dx_spring):
+    """Comparisons as crosscheck.routes_and_budget makes them, with given delta_x on every route."""
+    from mjswim.crosscheck import LO_PAPER, SwimmerComparison
+    from mjswim.forcing import table_forcing
+
+    names = (LO_PAPER, "reduced ODE (exact Oseen mean)", "MuJoCo (St, dt -> 0)")
+    return [SwimmerComparison(p.variant, p, table_forcing(p.variant), 0.7, routes={k: {"delta_x": dx} for k in names})
+            for p, dx in ((two, dx_two), (spring, dx_spring))]
+
+
+def test_errata_rows_compute_their_verdicts():
+    """crosscheck.errata_checks: every verdict comes from its two sides, so it follows the inputs."""
+    from mjswim.crosscheck import errata_checks
+
+    dx1 = leading_order(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0)).delta_x_per_eps2 * 0.49
+    dx2 = leading_order(table2(), Forcing(arm2=((1, 1.0, 0.0),))).delta_x_per_eps2 * 0.49
+    rows = {r["claim"]: r for r in errata_checks(_comparisons(table1(), table2(), dx1, dx2))}
+    assert set(next(iter(rows.values()))) == {"claim", "paper", "routes", "holds"}
+    holding = {k for k, r in rows.items() if r["holds"]}
+    assert holding == {"every eigenvalue of A has negative real part (section 2.1's conclusion)",
+                       "Table 2 swims with the passive arm ahead (delta_x < 0)"}
+    assert len(rows) == 12
+    # the sign rows read the routes: flip them and the verdicts flip
+    flipped = {r["claim"]: r["holds"] for r in errata_checks(_comparisons(table1(), table2(), -dx1, -dx2))}
+    sign_rows = [k for k in rows if "swims" in k or "negative (caption" in k]
+    assert len(sign_rows) == 2 and all(flipped[k] != rows[k]["holds"] for k in sign_rows)
+    # eq. g_elastic's Jp is right where Jp = Js: the row says so
+    same = Params(variant="muscle-spring", Js=3.0, Jp=3.0, K=2.0, H=5.0, alpha=0.1)
+    g_row = [r for r in errata_checks(_comparisons(table1(), same, dx1, dx2)) if "g_elastic" in r["claim"]]
+    assert g_row[0]["holds"] is True and rows["forcing of the muscle-spring system is Jp sigma~ (eq. g_elastic)"]["holds"] is False
