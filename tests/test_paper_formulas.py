@@ -325,5 +325,6 @@ def test_errata_rows_compute_their_verdicts():
     assert len(sign_rows) == 2 and all(flipped[k] != rows[k]["holds"] for k in sign_rows)
     # eq. g_elastic's Jp is right where Jp = Js: the row says so
     same = Params(variant="muscle-spring", Js=3.0, Jp=3.0, K=2.0, H=5.0, alpha=0.1)
-    g_row = [r for r in errata_checks(_comparisons(table1(), same, dx1, dx2)) if "g_elastic" in r["claim"]]
-    assert g_row[0]["holds"] is True and rows["forcing of the muscle-spring system is Jp sigma~ (eq. g_elastic)"]["holds"] is False
+    g_claim = "forcing of the muscle-spring system is Jp sigma~ (eq. g_elastic)"
+    g_row = [r for r in errata_checks(_comparisons(table1(), same, dx1, dx2)) if r["claim"] == g_claim]
+    assert g_row[0]["holds"] is True and rows[g_claim]["holds"] is False
