@@ -18,7 +18,7 @@ time t* = omega t (period 2 pi), tensions in mu omega l^2, work in mu omega l^3.
 """
 
 # Subcommands provided by other modules: name -> module with add_parser(sub, parents), run(args).
-PLUGGED = ("cli_simulate", "cli_crosscheck", "cli_render", "cli_sweep")
+PLUGGED = ("cli_simulate", "cli_crosscheck", "cli_render", "cli_sweep", "cli_view")
 
 
 def _fmt(x) -> str:

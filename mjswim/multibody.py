@@ -161,9 +161,11 @@ class Swimmer:
     feed-forward).  ``force_path``: ``"plugin"`` (the model carries the engine plugins) or
     ``"python"`` (stripped: the runner applies :func:`interaction_force` and :meth:`controls`).
     ``hydro_state``: address in ``plugin_state`` of the hydro plugin's error record (plugin path).
+    ``spec``: the MjSpec it was compiled from (``spec.to_xml()`` is the swimmer as an MJCF file).
     """
 
     model: mujoco.MjModel = field(repr=False, compare=False)
+    spec: mujoco.MjSpec = field(repr=False, compare=False)
     variant: str
     mobility: str
     stokes_number: float
@@ -456,7 +458,7 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
     if force_path == "plugin":
         inst = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PLUGIN, HYDRO_INSTANCE)
         hydro_state = int(model.plugin_stateadr[inst])
-    return Swimmer(model=model, variant=variant, mobility=mobility, stokes_number=float(stokes_number),
+    return Swimmer(model=model, spec=spec, variant=variant, mobility=mobility, stokes_number=float(stokes_number),
                    timestep=float(timestep), integrator=integrator, alpha=float(alpha), drag=drag,
                    implicit_drag=float(implicit_drag), params=None if stroke else params,
                    forcing=forcing, eps=float(eps), stroke=stroke, ce_fraction=float(ce_fraction),

@@ -1,0 +1,147 @@
+"""The MuJoCo route is per model: runs in threads, `mujoco.rollout` and other models in the same
+process see exactly what they would see alone (the engine plugins keep everything in the model
+and its MjData; nothing is installed process-wide)."""
+
+import math
+import threading
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjswim import multibody, plugin, runner, simulate
+from mjswim.forcing import table_forcing
+from mjswim.params import table1, table2
+from mjswim.reduced import periodic_orbit
+
+pytestmark = pytest.mark.skipif(not plugin.available(), reason="no C compiler")
+
+FAST = dict(periods=2, levels=2, timestep=2 * math.pi / 250)
+
+
+def _in_threads(*calls):
+    """Run the calls at the same time, one thread each; return their results in order."""
+    out, errors = [None] * len(calls), []
+    barrier = threading.Barrier(len(calls))
+
+    def work(k, fn):
+        try:
+            barrier.wait()
+            out[k] = fn()
+        except BaseException as err:  # reported below, in the test's thread
+            errors.append(err)
+
+    threads = [threading.Thread(target=work, args=(k, fn)) for k, fn in enumerate(calls)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    if errors:
+        raise errors[0]
+    return out
+
+
+def test_two_swimmers_in_two_threads_match_serial_runs_bit_for_bit():
+    # The reproduction of the bug this design removes: Table 1 and Table 2 at eps = 0.7 in two
+    # threads (with process-global callbacks Table 1 came out -0.00909 instead of +0.00541).
+    cases = [(table1(), table_forcing("two-muscle")), (table2(), table_forcing("muscle-spring"))]
+    orbits = [periodic_orbit(p, f, 0.7) for p, f in cases]
+    serial = [simulate.simulate(p, f, 0.7, orbit=o, **FAST) for (p, f), o in zip(cases, orbits)]
+    threaded = _in_threads(*[lambda p=p, f=f, o=o: simulate.simulate(p, f, 0.7, orbit=o, **FAST)
+                             for (p, f), o in zip(cases, orbits)])
+    for a, b in zip(serial, threaded):
+        assert a.force_path == b.force_path == "plugin"
+        assert a.delta_x == b.delta_x and np.array_equal(a.Lambda, b.Lambda)
+        assert np.array_equal(a.tau, b.tau)
+    assert serial[0].delta_x > 0 > serial[1].delta_x
+
+
+def test_a_model_without_the_plugin_is_unaffected_by_a_swimmer_in_another_thread():
+    xml = """<mujoco><option gravity="0 0 -1"/><worldbody><body><joint name="j" type="slide"
+             damping="1"/><geom size=".1"/></body></worldbody>
+             <actuator><motor joint="j" name="m"/></actuator></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+
+    def plain():
+        d = mujoco.MjData(m)
+        d.qvel[0], d.ctrl[0] = 1.0, 0.3
+        mujoco.mj_step(m, d, nstep=20_000)
+        return d.qpos.copy(), d.qvel.copy(), d.qfrc_passive.copy()
+
+    alone = plain()
+    p, f = table1(), table_forcing("two-muscle")
+    beside, _ = _in_threads(plain, lambda: simulate.simulate(p, f, 0.7, **FAST))
+    for x, y in zip(alone, beside):
+        assert np.array_equal(x, y)
+
+
+def test_rollout_on_two_threads_matches_serial_stepping_to_the_last_bit():
+    p, f = table1(), table_forcing("two-muscle")
+    orbit = periodic_orbit(p, f, 0.7)
+    sw = multibody.build(p, f, 0.7, stokes_number=1e-2, timestep=2 * math.pi / 500,
+                         force_path="plugin")
+    m = sw.model
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    rng = np.random.default_rng(7)
+    starts = []
+    d = mujoco.MjData(m)
+    for k in range(4):
+        simulate.set_state(sw, d, *orbit.state_at(k * 1.3))
+        d.qvel[:] += 1e-3 * rng.normal(size=m.nv)
+        state = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, state, spec)
+        starts.append(state)
+    starts = np.array(starts)
+    nstep = 300
+    from mujoco import rollout
+
+    states, _ = rollout.rollout(m, [mujoco.MjData(m) for _ in range(2)], starts, nstep=nstep)
+    for k, start in enumerate(starts):
+        mujoco.mj_setState(m, d, start, spec)
+        for n in range(nstep):
+            mujoco.mj_step(m, d)
+            state = np.empty(mujoco.mj_stateSize(m, spec))
+            mujoco.mj_getState(m, d, state, spec)
+            assert np.array_equal(states[k, n], state), (k, n)
+    # the plugin state (no error) travelled with every rollout
+    assert np.all(d.plugin_state == 0)
+
+
+def test_runner_samples_are_the_runs_samples():
+    # The one loop: run() is samples() to the end, and the hooks see every sample.
+    p, f = table1(), table_forcing("two-muscle")
+    orbit = periodic_orbit(p, f, 0.7)
+    sw = multibody.build(p, f, 0.7, timestep=2 * math.pi / 200, force_path="plugin")
+    d = mujoco.MjData(sw.model)
+    simulate.start_state(sw, d, "orbit", orbit)
+    rec = runner.Recorder()
+    steps = runner.chunks(sw.steps_per_period, 10, 2)
+    seen = list(runner.samples(sw, d, steps, [rec]))
+    assert seen == list(np.cumsum([0] + steps)) and seen[-1] == 400
+    r = simulate.run(sw, 2, orbit=orbit, samples_per_period=10)
+    np.testing.assert_array_equal(rec.qpos[:, list(sw.sphere_qpos)].T, r.x)
+
+
+def _rows(path):
+    from mjswim.sweep import read_sweep
+
+    return {r["omega"]: {k: v for k, v in r.items()} for r in read_sweep(path).rows}
+
+
+def test_mujoco_sweep_on_threads_and_on_dask_with_two_threads_per_worker(tmp_path):
+    """The sweep's mujoco route in threads (locally, and as tasks of a Dask worker running two
+    threads) gives the serial rows exactly: the plugin state is per MjData."""
+    distributed = pytest.importorskip("distributed")
+    from mjswim.sweep import Sweep, parse_axis, run_sweep
+
+    sweep = Sweep("mujoco", "two-muscle", options={"periods": 2, "levels": 2,
+                                                   "timestep": 2 * math.pi / 250})
+    axes = [parse_axis("omega=0.5:1.0:4")]
+    serial = run_sweep(sweep, axes, tmp_path / "serial.csv", workers=1)
+    threads = run_sweep(sweep, axes, tmp_path / "threads.csv", workers=2)
+    assert threads.backend == "threads x2" and serial.failed == threads.failed == 0
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        dask = run_sweep(sweep, axes, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
+    assert dask.backend.startswith("dask") and dask.failed == 0
+    assert _rows(tmp_path / "serial.csv") == _rows(tmp_path / "threads.csv") == _rows(tmp_path / "dask.csv")
