@@ -37,5 +37,6 @@ def figure_script(doc: str, figure: str, compute) -> None:
         comp = SwimmerComparison(params.variant, params, forcing, eps)
         setattr(comp, figure, compute(params, forcing, eps, settings, progress))
         png = out / f"{figure}_{params.variant}.png"
-        getattr(plots, figure)(comp, png)
+        for problem in getattr(plots, figure)(comp, png):
+            print(f"{png.name}: layout: {problem}", file=sys.stderr)
         print(png, figure_csv(comp, figure, out))

@@ -27,6 +27,7 @@ import numpy as np
 from .forcing import Forcing, table_forcing
 from .metrics import efficiency, work_per_distance
 from .params import Params, TABLE_EPS, table1, table2
+from .settings import PERIOD
 
 LO_PAPER = "leading order (paper's velocity)"
 LOOP_EPS = {"two-muscle": (0.1, 0.3, 0.5, 0.7), "muscle-spring": (0.3, 0.5, 0.7, 0.9)}
@@ -85,6 +86,7 @@ class SwimmerComparison:
     mujoco: dict = field(default_factory=dict)      # St, dt, steps, extrapolation error, speeds
     loops: dict = field(default_factory=dict)
     time_series: dict = field(default_factory=dict)
+    relaxation: dict = field(default_factory=dict)
     frequency: dict = field(default_factory=dict)
 
 
@@ -207,9 +209,66 @@ def time_series_data(params: Params, forcing: Forcing, eps: float, settings: Set
     rest = _simulate(params, forcing, eps, settings, periods=settings.relax_periods, start="rest",
                      extrapolation="none")
     th = leading_order(params, forcing)
-    return {"ode": {"t": traj.t, "xi": traj.xi, "xi_oseen": traj.xi_oseen, "tau": traj.tau},
-            "mujoco": {"t": rest.t, "xi": rest.xi - rest.xi[0], "tau": rest.tau},
+    return {"ode": {"t": traj.t, "xi": traj.xi, "xi_oseen": traj.xi_oseen, "tau": traj.tau,
+                    "Lambda": traj.Lambda},
+            "mujoco": {"t": rest.t, "xi": rest.xi - rest.xi[0], "tau": rest.tau, "Lambda": rest.Lambda,
+                       "stokes_number": rest.stokes_number, "timestep": rest.timestep},
             "leading_order_tau": {"t": traj.t, "tau": th.tensions(eps, traj.t)}}
+
+
+# Below this distance from the orbit the reduced model's relaxation is at the integration's
+# tolerance (rtol 1e-12 on arm lengths ~0.5, accumulated over the periods), not its dynamics.
+_DISTANCE_FLOOR = 1e-9
+
+
+def distance_to_orbit(t: np.ndarray, Lambda: np.ndarray, orbit) -> np.ndarray:
+    """max_i |Lambda_i(t) - Lambda_i of the orbit at t| in body lengths, at every sample.
+
+    The norm of ``simulate``'s ``loop_error``, so the two can be read against each other.
+    """
+    ref = np.array([orbit.state_at(tk)[0] for tk in t]).T
+    return np.max(np.abs(np.asarray(Lambda) - ref), axis=0)
+
+
+def _per_period_max(t: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """max of ``d`` over each period [k 2 pi, (k + 1) 2 pi] (the shared end samples in both)."""
+    periods = int(math.ceil(t[-1] / PERIOD - 1e-9))
+    phase = np.asarray(t) / PERIOD
+    return np.array([d[(phase >= k - 1e-9) & (phase <= k + 1 + 1e-9)].max() for k in range(periods)])
+
+
+def relaxation_data(params: Params, forcing: Forcing, eps: float, settings: Settings,
+                    progress=lambda s: None, *, time_series: dict | None = None,
+                    orbit=None) -> dict:
+    """Shape (Lambda1, Lambda2) relaxing from rest onto the steady loop (figs. loop, loop_elastic).
+
+    The reduced model's and MuJoCo's runs from rest are those of :func:`time_series_data`
+    (``time_series``, computed if not given), ``orbit`` the steady periodic orbit at ``eps``.
+    Returns the three curves, the distance of each run to the orbit (max over both arm lengths,
+    body lengths) per period, the leading Floquet multiplier and the per-period factor by which
+    the reduced model's distance shrinks (geometric fit over the second half of the periods,
+    above the integration floor): the two agree when the relaxation is the orbit's slowest mode.
+    """
+    from .reduced import periodic_orbit
+
+    orbit = orbit or periodic_orbit(params, forcing, eps)
+    ts = time_series or time_series_data(params, forcing, eps, settings, progress)
+    progress(f"{params.variant}: distance to the steady loop from rest")
+    runs = {}
+    for route in ("ode", "mujoco"):
+        t, L = ts[route]["t"], ts[route]["Lambda"]
+        d = distance_to_orbit(t, L, orbit)
+        runs[route] = {"t": t, "Lambda": L, "distance": d, "distance_per_period": _per_period_max(t, d)}
+    per = runs["ode"]["distance_per_period"]
+    k = np.arange(len(per))
+    use = (k >= len(per) // 2) & (per > _DISTANCE_FLOOR)
+    decay = float(np.exp(np.polyfit(k[use], np.log(per[use]), 1)[0])) if use.sum() >= 2 else math.nan
+    return {**runs, "orbit": {"t": orbit.t, "Lambda": orbit.Lambda},
+            "rest": runs["ode"]["Lambda"][:, 0].copy(),
+            "floquet_multiplier": float(np.max(np.abs(orbit.floquet_multipliers))),
+            "decay_per_period": decay,
+            "mujoco_settings": {"stokes_number": ts["mujoco"]["stokes_number"],
+                                "timestep": ts["mujoco"]["timestep"]}}
 
 
 def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Settings,
@@ -258,6 +317,8 @@ def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Sett
     comp, orb, mj = routes_and_budget(params, forcing, eps, settings, progress)
     comp.loops = loop_data(params, forcing, settings, progress, known={eps: (orb, mj)})
     comp.time_series = time_series_data(params, forcing, eps, settings, progress)
+    comp.relaxation = relaxation_data(params, forcing, eps, settings, progress,
+                                      time_series=comp.time_series, orbit=orb)
     comp.frequency = frequency_data(params, forcing, eps, settings, progress)
     return comp
 

@@ -1,92 +1,322 @@
-"""Figures of the cross-check (matplotlib, off-screen).  Each takes a SwimmerComparison."""
+"""Figures of the cross-check (matplotlib, off-screen).  Each takes a SwimmerComparison.
+
+Every figure function writes one PNG and returns the layout problems it finds in it
+(:func:`crowded`: a legend or label over a curve, two labels over each other, text cut off by
+the figure's edge), an empty list when there are none.  Legends go in a corner of the axes
+that no curve or label passes through, chosen from the drawn data, else outside the axes.
+"""
 
 from __future__ import annotations
-
-import math
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.ticker import NullFormatter  # noqa: E402
+from matplotlib.collections import LineCollection, PathCollection  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.text import Text  # noqa: E402
+from matplotlib.ticker import MaxNLocator, NullFormatter  # noqa: E402
+
+from .settings import PERIOD  # noqa: E402
 
 TITLES = {"two-muscle": "two muscle-like arms (Table 1)",
           "muscle-spring": "one muscle, one passive spring (Table 2)"}
 STYLE = {"ode": dict(color="tab:blue", lw=1.6, label="reduced ODE, paper's velocity"),
          "lo": dict(color="tab:red", lw=1.4, ls="--", label="leading order"),
          "mj": dict(color="k", marker="o", ms=3.5, ls="none", mfc="none", label="MuJoCo")}
+DPI = 90
+CORNERS = ("upper left", "upper right", "lower right", "lower left")
+_PAD_PX = 2.0     # a text closer than this to a curve counts as touching it (half a marker)
 
 
-def _save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
+# -- layout: where curves are, what covers them ----------------------------------------------------
+
+def _densify(xy: np.ndarray, step: float = 2.0) -> np.ndarray:
+    """Points along the polyline ``xy`` (display pixels) at most ``step`` apart."""
+    if len(xy) < 2:
+        return xy
+    d = np.diff(xy, axis=0)
+    n = np.clip(np.ceil(np.hypot(d[:, 0], d[:, 1]) / step), 1, 4000).astype(int)
+    s = np.concatenate([np.arange(m) / m for m in n])
+    k = np.repeat(np.arange(len(d)), n)
+    return np.vstack([xy[k] + d[k] * s[:, None], xy[-1:]])
+
+
+def curve_points(ax) -> np.ndarray:
+    """(n, 2) display coordinates of everything drawn as a curve or marker in ``ax``, lines
+    filled in between their vertices, clipped to the axes (what a text must not cover)."""
+    parts = []
+    for line in ax.get_lines():
+        if not line.get_visible():
+            continue
+        xy = line.get_transform().transform(np.asarray(line.get_xydata(), float))
+        xy = xy[np.isfinite(xy).all(axis=1)]
+        if line.get_linestyle() not in ("None", "none", "", " "):
+            xy = _densify(xy)
+        parts.append(xy)
+    for coll in ax.collections:
+        if isinstance(coll, LineCollection):
+            tr = coll.get_transform()
+            parts += [_densify(tr.transform(np.asarray(seg, float))) for seg in coll.get_segments()]
+        elif isinstance(coll, PathCollection):
+            parts.append(coll.get_offset_transform().transform(np.asarray(coll.get_offsets(), float)))
+    if not parts:
+        return np.empty((0, 2))
+    pts = np.vstack(parts)
+    box = ax.bbox
+    inside = ((pts[:, 0] >= box.x0) & (pts[:, 0] <= box.x1) & (pts[:, 1] >= box.y0) & (pts[:, 1] <= box.y1))
+    return pts[inside]
+
+
+def _covers(bbox, pts: np.ndarray, pad: float = _PAD_PX) -> bool:
+    if not len(pts):
+        return False
+    return bool(np.any((pts[:, 0] > bbox.x0 - pad) & (pts[:, 0] < bbox.x1 + pad)
+                       & (pts[:, 1] > bbox.y0 - pad) & (pts[:, 1] < bbox.y1 + pad)))
+
+
+def _text_boxes(fig, renderer) -> list[tuple[str, object, int | None]]:
+    """(name, display bbox, index of its axes or None) of every legend and free text (labels,
+    notes; not titles or tick labels)."""
+    boxes = []
+    for i, ax in enumerate(fig.axes):
+        if ax.get_legend() is not None:
+            boxes.append((f"legend of axes {i}", ax.get_legend().get_window_extent(renderer), i))
+        for t in ax.texts:
+            if t.get_visible() and t.get_text():
+                # the text alone: an annotation's extent would include its leader line
+                boxes.append((f"text {t.get_text()!r}", Text.get_window_extent(t, renderer), i))
+    boxes += [(f"figure legend {i}", leg.get_window_extent(renderer), None)
+              for i, leg in enumerate(fig.legends)]
+    return boxes
+
+
+def crowded(fig) -> list[str]:
+    """Layout problems of ``fig`` as drawn: each legend or free text that covers a curve or
+    marker (of any axes), overlaps another text or another axes (its frame, ticks and labels),
+    or is cut off by the figure's edge."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    pts = [curve_points(ax) for ax in fig.axes]
+    pts = np.vstack(pts) if pts else np.empty((0, 2))
+    frames = [ax.get_tightbbox(renderer) for ax in fig.axes]
+    boxes = _text_boxes(fig, renderer)
+    problems = []
+    fb = fig.bbox
+    for k, (name, bb, owner) in enumerate(boxes):
+        if _covers(bb, pts):
+            problems.append(f"{name} covers a curve")
+        for other, bb2, _ in boxes[k + 1:]:
+            if bb.overlaps(bb2):
+                problems.append(f"{name} overlaps {other}")
+        for j, frame in enumerate(frames):
+            if j != owner and bb.overlaps(frame):
+                problems.append(f"{name} overlaps axes {j}")
+        if bb.x0 < fb.x0 - 1 or bb.y0 < fb.y0 - 1 or bb.x1 > fb.x1 + 1 or bb.y1 > fb.y1 + 1:
+            problems.append(f"{name} is cut off by the figure's edge")
+    return problems
+
+
+def _inside(bb, box) -> bool:
+    return bb.x0 >= box.x0 and bb.y0 >= box.y0 and bb.x1 <= box.x1 and bb.y1 <= box.y1
+
+
+def legend(ax, corners=CORNERS, outside: str = "right", ncol_outside: int = 1, **kw):
+    """A legend in the first corner of ``ax`` where it fits and covers no curve and no other
+    text, else outside the axes (``outside``: "right", or "below" in ``ncol_outside`` columns).
+    Call once everything else is drawn and laid out, and lay the figure out again after it."""
+    fig = ax.figure
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    pts = curve_points(ax)
+    own = f"legend of axes {fig.axes.index(ax)}"
+    others = [bb for name, bb, _ in _text_boxes(fig, renderer) if name != own]
+    for loc in corners:
+        leg = ax.legend(loc=loc, **kw)
+        bb = leg.get_window_extent(renderer)
+        if _inside(bb, ax.bbox) and not _covers(bb, pts) and not any(bb.overlaps(o) for o in others):
+            return leg
+    if outside == "below":
+        return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), borderaxespad=0.0,
+                         ncol=ncol_outside, **kw)
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, **kw)
+
+
+def _save(fig, path) -> list[str]:
+    problems = crowded(fig)
+    fig.savefig(path, dpi=DPI)
     plt.close(fig)
+    return problems
 
 
-def loops(comp, path):
+def _px_per_unit(ax) -> float:
+    """Display pixels per data unit along x (equal aspect: along y too)."""
+    (x0, _), (x1, _) = ax.transData.transform([(0.0, 0.0), (1.0, 0.0)])
+    return abs(x1 - x0)
+
+
+# -- figures ---------------------------------------------------------------------------------------
+
+def _label_loops(ax, labelled: list[tuple[float, np.ndarray]], extent: np.ndarray, fontsize=7):
+    """eps labels beyond the far end of the outermost loop, each joined by a leader line to the
+    far point of its own loop, so that no label sits on a loop.
+
+    The labels stand in a row across the loops' long axis, the outermost loop's level with its
+    far point and the inner ones stepped to one side of it: the leader lines then never cross.
+    ``extent``: (2, n) every point drawn, which the labels must clear.
+    """
+    if not labelled:
+        return
+    L_out = labelled[-1][1]
+    axis = int(np.ptp(L_out[1]) > np.ptp(L_out[0]))  # the long axis of the loops
+    other = 1 - axis
+    far = [L[:, int(np.argmax(L[axis]))] for _, L in labelled]
+    ha, va = ("left", "center") if axis == 0 else ("center", "bottom")
+    anns = [ax.annotate(f"$\\epsilon$={e:g}", xy=p, xytext=p, textcoords="data", fontsize=fontsize,
+                        ha=ha, va=va, annotation_clip=False,
+                        arrowprops=dict(arrowstyle="-", color="0.45", lw=0.6, shrinkA=1.5, shrinkB=0.0))
+            for (e, _), p in zip(labelled, far)]
+    fig = ax.figure
+    for _ in range(3):  # the labels move the data limits, the limits the pixels per unit
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        ppu = _px_per_unit(ax)
+        sizes = np.array([[Text.get_window_extent(a, r).width, Text.get_window_extent(a, r).height]
+                          for a in anns]) / ppu
+        # step between neighbouring labels across the long axis, clearance beyond the far end
+        step = 1.35 * sizes[:, other].max() if axis == 0 else 1.2 * sizes[:, other].max()
+        clear = extent[axis].max() + 8.0 / ppu
+        n = len(anns)
+        corners = []
+        for i, a in enumerate(anns):
+            pos = np.empty(2)
+            pos[axis] = clear
+            pos[other] = far[-1][other] + (n - 1 - i) * step
+            a.xyann = tuple(pos)
+            w, h = sizes[i]
+            if axis == 0:   # ha left, va center
+                corners += [(pos[0], pos[1] - h / 2), (pos[0] + w, pos[1] + h / 2)]
+            else:           # ha center, va bottom
+                corners += [(pos[0] - w / 2, pos[1]), (pos[0] + w / 2, pos[1] + h)]
+        ax.update_datalim(np.array(corners))
+        ax.autoscale_view()
+
+
+def loops(comp, path) -> list[str]:
     """Shape loops (Lambda1, Lambda2): numerical, leading order, MuJoCo (figs. loops_comparison)."""
-    fig, ax = plt.subplots(figsize=(5.2, 4.6))
-    first, first_mj, skipped = True, True, []
+    fig, ax = plt.subplots(figsize=(5.4, 4.8), dpi=DPI)
+    first, first_mj, skipped, labelled, drawn = True, True, [], [], []
     for e, entry in sorted(comp.loops.items()):
         lab = (lambda k: STYLE[k]["label"]) if first else (lambda k: None)
         ax.plot(*entry["ode"], **{**STYLE["ode"], "label": "reduced ODE (numerical)" if first else None})
         ax.plot(*entry["leading_order"], **{**STYLE["lo"], "label": lab("lo")})
+        drawn += [entry["ode"], entry["leading_order"]]
         if "mujoco" in entry:
             mj = entry["mujoco"][:, ::4]
             ax.plot(*mj, **{**STYLE["mj"], "label": "MuJoCo (St, dt -> 0)" if first_mj else None})
             first_mj = False
-        L = entry["ode"]
-        axis = int(np.ptp(L[1]) > np.ptp(L[0]))   # label at the far end of the long axis
-        i = int(np.argmax(L[axis]))
-        ax.annotate(f"$\\epsilon$={e:g}", L[:, i], fontsize=7,
-                    xytext=(3, 0) if axis == 0 else (0, 3), textcoords="offset points",
-                    ha="left" if axis == 0 else "center", va="center" if axis == 0 else "bottom")
+        labelled.append((e, entry["ode"]))
         if not entry.get("realisable", True):
             skipped.append(e)
         first = False
+    title = f"shape loops, {TITLES[comp.variant]}"
     if skipped:
-        ax.text(0.02, 0.02, "no MuJoCo at $\\epsilon$ = " + ", ".join(f"{e:g}" for e in skipped)
-                + ":\nthe muscle would need negative element lengths", transform=ax.transAxes,
-                fontsize=7, va="bottom")
+        title += ("\nno MuJoCo at $\\epsilon$ = " + ", ".join(f"{e:g}" for e in skipped)
+                  + ": the muscle would need negative element lengths")
+    ax.set_title(title, fontsize=8)
     ax.set_xlabel(r"$\Lambda_1 = L_1/l$")
     ax.set_ylabel(r"$\Lambda_2 = L_2/l$")
-    ax.set_title(f"shape loops, {TITLES[comp.variant]}", fontsize=9)
     ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(fontsize=7, loc="best")
-    _save(fig, path)
+    fig.tight_layout()
+    _label_loops(ax, labelled, np.hstack(drawn))
+    legend(ax, fontsize=7)
+    return _save(fig, path)
 
 
-def time_series(comp, path):
+def relaxation(comp, path) -> list[str]:
+    """(Lambda1, Lambda2) from rest onto the steady loop, and the distance to it per period
+    (figs. loop and loop_elastic)."""
+    rx = comp.relaxation
+    ode, mj, orb = rx["ode"], rx["mujoco"], rx["orbit"]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10.0, 4.4), dpi=DPI,
+                                 gridspec_kw={"width_ratios": [1.25, 1.0]})
+    periods = ode["t"] / PERIOD
+    L = np.asarray(ode["Lambda"])
+    seg = np.stack([L[:, :-1].T, L[:, 1:].T], axis=1)
+    lc = LineCollection(seg, cmap="viridis", lw=1.3, array=0.5 * (periods[:-1] + periods[1:]))
+    lc.set_clim(periods[0], periods[-1])
+    a1.add_collection(lc)
+    a1.plot([], [], color=matplotlib.colormaps["viridis"](0.6), lw=1.3,
+            label="reduced ODE from rest (colour: time)")
+    a1.plot(*orb["Lambda"], color="tab:red", lw=1.5, ls="--", label="steady periodic orbit (Newton)")
+    a1.plot(*np.asarray(mj["Lambda"])[:, ::10], **{**STYLE["mj"], "ms": 3,
+            "label": f"MuJoCo from rest (St = {rx['mujoco_settings']['stokes_number']:g})"})
+    a1.plot(*rx["rest"], marker="x", color="k", ms=7, ls="none", label="rest")
+    cb = fig.colorbar(lc, ax=a1, pad=0.02, fraction=0.05)
+    cb.set_label(r"$t^*/2\pi$ (periods)", fontsize=8)
+    a1.autoscale_view()
+    a1.set_aspect("equal", adjustable="datalim")
+    a1.set_xlabel(r"$\Lambda_1 = L_1/l$")
+    a1.set_ylabel(r"$\Lambda_2 = L_2/l$")
+    a1.set_title("shape from rest onto the closed loop", fontsize=8)
+    k = np.arange(1, len(ode["distance_per_period"]) + 1)
+    a2.semilogy(k, ode["distance_per_period"], color="tab:blue", marker="o", ms=4, label="reduced ODE")
+    a2.semilogy(np.arange(1, len(mj["distance_per_period"]) + 1), mj["distance_per_period"],
+                **{**STYLE["mj"], "ms": 6, "label": "MuJoCo (finite St and dt)"})
+    mu = rx["floquet_multiplier"]
+    d = ode["distance_per_period"]
+    if len(d) > 1:
+        a2.semilogy(k[1:], d[1] * mu ** (k[1:] - 2), color="0.4", ls=":", lw=1.2,
+                    label=f"$|\\mu_1|^k$, Floquet multiplier $|\\mu_1|$ = {mu:.4g}")
+    a2.xaxis.set_major_locator(MaxNLocator(integer=True))
+    a2.set_xlabel("period k")
+    a2.set_ylabel(r"max over period k of $|\Lambda_i - \Lambda_i^{\rm orbit}|$")
+    a2.set_title(f"distance to the loop: shrinks by {rx['decay_per_period']:.4g} a period", fontsize=8)
+    fig.suptitle(f"relaxation from rest, $\\epsilon$ = {comp.eps:g}, {TITLES[comp.variant]}", fontsize=9)
+    fig.tight_layout()
+    legend(a1, fontsize=7, outside="below", ncol_outside=2)
+    legend(a2, fontsize=7, outside="below")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def time_series(comp, path) -> list[str]:
     """xi(t) from rest and tau_1, tau_2(t) (figs. displacement and tensions)."""
     ts = comp.time_series
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.0, 5.2), sharex=True)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.6, 5.6), dpi=DPI, sharex=True)
     ode, mj = ts["ode"], ts["mujoco"]
-    a1.plot(ode["t"] / (2 * math.pi), ode["xi"], color="tab:blue", label=r"ODE, paper's velocity (ODEsystem3)")
-    a1.plot(ode["t"] / (2 * math.pi), ode["xi_oseen"], color="tab:green", label="ODE, exact Oseen mean")
-    a1.plot(mj["t"][::5] / (2 * math.pi), mj["xi"][::5], **{**STYLE["mj"], "label": "MuJoCo (from rest)"})
+    a1.plot(ode["t"] / PERIOD, ode["xi"], color="tab:blue", label="ODE, paper's velocity (ODEsystem3)")
+    a1.plot(ode["t"] / PERIOD, ode["xi_oseen"], color="tab:green", label="ODE, exact Oseen mean")
+    a1.plot(mj["t"][::5] / PERIOD, mj["xi"][::5], **{**STYLE["mj"], "label": "MuJoCo (from rest)"})
     a1.set_ylabel(r"$\xi = x/l$")
-    a1.legend(fontsize=7)
     fig.suptitle(f"position and tensions from rest, $\\epsilon$={comp.eps:g}, {TITLES[comp.variant]}",
                  fontsize=9)
     lo = ts["leading_order_tau"]
-    for i, c in ((0, "tab:blue"), (1, "tab:orange")):
-        a2.plot(ode["t"] / (2 * math.pi), ode["tau"][i], color=c, label=f"$\\tau_{i + 1}$ ODE")
-        a2.plot(lo["t"] / (2 * math.pi), lo["tau"][i], color=c, ls="--", lw=1,
-                label=f"$\\tau_{i + 1}$ leading order (periodic)")
-        a2.plot(mj["t"][::5] / (2 * math.pi), mj["tau"][i][::5], color=c, marker="o", ms=3,
-                ls="none", mfc="none", label=f"$\\tau_{i + 1}$ MuJoCo")
+    colours = ("tab:blue", "tab:orange")
+    for i, c in enumerate(colours):
+        a2.plot(ode["t"] / PERIOD, ode["tau"][i], color=c)
+        a2.plot(lo["t"] / PERIOD, lo["tau"][i], color=c, ls="--", lw=1)
+        a2.plot(mj["t"][::5] / PERIOD, mj["tau"][i][::5], color=c, marker="o", ms=3, ls="none", mfc="none")
     a2.set_xlabel(r"$t^*/2\pi$ (periods)")
     a2.set_ylabel(r"$\tau_i = T_i/(\mu\omega l^2)$")
-    a2.legend(fontsize=6, ncol=3, loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
-    _save(fig, path)
+    fig.tight_layout()
+    legend(a1, fontsize=8)
+    # colour says which arm, style which route: five entries instead of six
+    handles = [Line2D([], [], color=c, lw=2, label=f"$\\tau_{i + 1}$") for i, c in enumerate(colours)]
+    handles += [Line2D([], [], color="0.3", label="reduced ODE"),
+                Line2D([], [], color="0.3", ls="--", lw=1, label="leading order (periodic)"),
+                Line2D([], [], color="0.3", marker="o", ms=4, ls="none", mfc="none", label="MuJoCo")]
+    legend(a2, handles=handles, fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
 
 
-def frequency(comp, path):
+def frequency(comp, path) -> list[str]:
     """delta_x, zeta, eta against omega (figs. optimality1-3 and their elastic versions)."""
     fr = comp.frequency
     w = np.asarray(fr["omega"])
-    fig, axes = plt.subplots(1, 3, figsize=(11, 3.6))
+    fig, axes = plt.subplots(1, 3, figsize=(11, 4.3), dpi=DPI, layout="constrained")
     labels = {"delta_x": r"$|\Delta x|$ (body lengths / period)", "zeta": r"$\zeta = W/|\Delta x|$",
               "eta": r"Lighthill $\eta = 9\alpha\Delta x^2/W$"}
     for ax, key in zip(axes, ("delta_x", "zeta", "eta")):
@@ -100,9 +330,9 @@ def frequency(comp, path):
         bad = ~np.asarray(fr.get("realisable", [True] * len(w)), bool)
         if bad.any():
             ax.fill_between(w, 0, 1, where=bad, transform=ax.get_xaxis_transform(), color="0.85",
-                            label="no positive muscle element lengths at this eps")
-        for src, ls in (("optimum_ode", "-"), ("optimum_leading_order", "--")):
-            ax.axvline(fr[src][key], color="0.5", ls=ls, lw=0.8)
+                            label="no positive muscle element lengths at this eps (not realisable)")
+        for src, ls, who in (("optimum_ode", "-", "ODE"), ("optimum_leading_order", "--", "leading order")):
+            ax.axvline(fr[src][key], color="0.5", ls=ls, lw=0.8, label=f"optimum, {who}")
         ax.set_xscale("log")
         ax.set_yscale("log")
         for axis in (ax.xaxis, ax.yaxis):
@@ -111,7 +341,8 @@ def frequency(comp, path):
         ax.set_ylabel(labels[key])
         ax.set_title(f"{key}: optimum $\\omega$ = {fr['optimum_ode'][key]:.3g} (ODE), "
                      f"{fr['optimum_leading_order'][key]:.3g} (LO)", fontsize=8)
-    axes[0].legend(fontsize=7)
+    # one legend for the three panels, below them: it covers none of their curves
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=8)
     fig.suptitle(f"{TITLES[comp.variant]}, $\\epsilon$ = {comp.eps:g} (fixed), "
                  "physical constants fixed (Js, Jp, K, H ~ 1/omega)", fontsize=9)
-    _save(fig, path)
+    return _save(fig, path)

@@ -12,7 +12,7 @@ import numpy as np
 from . import plots
 from .crosscheck import SwimmerComparison, versions
 
-FIGURES = ("loops", "time_series", "frequency")
+FIGURES = ("loops", "relaxation", "time_series", "frequency")
 
 
 def _num(x) -> str:
@@ -55,6 +55,16 @@ def _loops_rows(comp):
     return ["eps", "route", "t_star", "Lambda1", "Lambda2"], rows
 
 
+def _relaxation_rows(comp):
+    rx = comp.relaxation
+    rows = []
+    for src in ("ode", "mujoco", "orbit"):
+        d = rx[src]
+        dist = d.get("distance", np.zeros(len(d["t"])))
+        rows += [[src, d["t"][k], d["Lambda"][0][k], d["Lambda"][1][k], dist[k]] for k in range(len(d["t"]))]
+    return ["route", "t_star", "Lambda1", "Lambda2", "distance_to_orbit"], rows
+
+
 def _time_series_rows(comp):
     rows = []
     for src in ("ode", "mujoco"):
@@ -74,7 +84,8 @@ def _frequency_rows(comp):
     return ["route", "omega", "delta_x", "work", "zeta", "eta"], rows
 
 
-_ROWS = {"loops": _loops_rows, "time_series": _time_series_rows, "frequency": _frequency_rows}
+_ROWS = {"loops": _loops_rows, "relaxation": _relaxation_rows, "time_series": _time_series_rows,
+         "frequency": _frequency_rows}
 
 
 def figure_csv(comp: SwimmerComparison, figure: str, out: Path) -> Path:
@@ -84,9 +95,75 @@ def figure_csv(comp: SwimmerComparison, figure: str, out: Path) -> Path:
     return path
 
 
+def figures_of(comp: SwimmerComparison) -> list[str]:
+    """The figures whose data ``comp`` holds, in the report's order."""
+    return [fig for fig in FIGURES if getattr(comp, fig)]
+
+
 def figure_data(comp: SwimmerComparison, out: Path) -> dict:
     """CSV behind each figure; returns {figure: csv path}."""
-    return {fig: figure_csv(comp, fig, out) for fig in FIGURES}
+    return {fig: figure_csv(comp, fig, out) for fig in figures_of(comp)}
+
+
+def realisable_at(omega, realisable, w: float) -> bool | None:
+    """Whether the muscle is realisable at frequency ``w``, read from the curve's orbits.
+
+    ``omega`` (increasing) and ``realisable`` are the sampled frequencies and their orbits'
+    flags.  True or False when the samples on both sides of ``w`` (or one equal to it) agree,
+    None when they differ (the boundary lies between them) or ``w`` is outside the samples.
+    """
+    omega = np.asarray(omega, float)
+    flags = np.asarray(realisable, bool)
+    exact = np.isclose(omega, w, rtol=1e-12, atol=0.0)
+    if exact.any():
+        return bool(flags[np.argmax(exact)])
+    k = int(np.searchsorted(omega, w))
+    if k == 0 or k == len(omega):
+        return None
+    return bool(flags[k - 1]) if flags[k - 1] == flags[k] else None
+
+
+def _optimum_note(fr, w: float) -> str:
+    ok = realisable_at(fr["omega"], fr.get("realisable", [True] * len(fr["omega"])), w)
+    if ok is None and fr.get("realisable") is not None and not all(fr["realisable"]):
+        om = np.asarray(fr["omega"])
+        k = int(np.clip(np.searchsorted(om, w), 1, len(om) - 1))
+        return (f" (at the edge of the realisable range: between omega = {om[k - 1]:.3g} and "
+                f"{om[k]:.3g} the muscle stops being realisable)")
+    return " (muscle not realisable there)" if ok is False else ""
+
+
+def optima_lines(comp: SwimmerComparison) -> list[str]:
+    """The optimal frequencies, each marked where the muscle is not realisable at it."""
+    opt = comp.frequency
+    text = "Optimal frequencies (omega, reference units): " + ", ".join(
+        f"{k}: ODE {opt['optimum_ode'][k]:.4g}{_optimum_note(opt, opt['optimum_ode'][k])}, "
+        f"leading order {opt['optimum_leading_order'][k]:.4g}"
+        f"{_optimum_note(opt, opt['optimum_leading_order'][k])}"
+        for k in ("delta_x", "zeta", "eta"))
+    lines = [text, ""]
+    marked = "not realisable" in text or "edge of the realisable" in text
+    if marked:
+        lines += [f"Where an optimum is marked not realisable, the orbits at the frequencies sampled on "
+                  f"both sides of it have no split of the muscle's rest length with positive element "
+                  f"lengths at eps = {comp.eps:g} (the shaded range of the frequency figure): it is the "
+                  "optimum of the paper's linear model, not of a muscle that could be built.", ""]
+    return lines
+
+
+def relaxation_lines(comp: SwimmerComparison) -> list[str]:
+    rx = comp.relaxation
+    if not rx:
+        return []
+    ode, mj = rx["ode"]["distance_per_period"], rx["mujoco"]["distance_per_period"]
+    ms = rx["mujoco_settings"]
+    return [f"Relaxation from rest (figure relaxation, the paper's figures loop and loop_elastic): the "
+            f"reduced model's distance to the steady loop falls from {ode[0]:.3g} (first period) to "
+            f"{ode[-1]:.3g} body lengths (period {len(ode)}), by a factor {rx['decay_per_period']:.5g} "
+            f"a period; the leading Floquet multiplier of the orbit is |mu1| = "
+            f"{rx['floquet_multiplier']:.5g}. MuJoCo from rest (St = {ms['stokes_number']:g}, "
+            f"dt = {ms['timestep']:.4g}, not extrapolated) settles at {mj[-1]:.3g} body lengths from "
+            f"the loop, the offset of its finite St and dt.", ""]
 
 
 def errata_table(errata: list[dict]) -> list[str]:
@@ -130,11 +207,12 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
     results = {"meta": meta, "swimmers": [], "errata": errata}
     for comp in comparisons:
         v = comp.variant
+        figures = figures_of(comp)
         csvs = figure_data(comp, out)
-        pngs = {}
-        for fig in FIGURES:
+        pngs, layout = {}, {}
+        for fig in figures:
             pngs[fig] = out / f"{fig}_{v}.png"
-            getattr(plots, fig)(comp, pngs[fig])
+            layout[fig] = getattr(plots, fig)(comp, pngs[fig])
         ag = comp.agreement
         md += [f"## {plots.TITLES[v]}, eps = {comp.eps:g}", "",
                f"Parameters: {comp.params.as_dict()}; forcing {comp.forcing.as_dict()}.", "",
@@ -148,9 +226,10 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
                f"(bare mj_step {comp.mujoco['bare_steps_per_second']:.3g}/s, native force: {comp.mujoco['native']}).", "",
                "### Error budget (delta_x)", "", *budget_table(comp), "",
                "### Figures", ""]
-        for fig in FIGURES:
+        for fig in figures:
             md.append(f"![{fig} {v}]({pngs[fig].name})  data: [{csvs[fig].name}]({csvs[fig].name})")
             md.append("")
+        md += relaxation_lines(comp)
         opt = comp.frequency
         bad_eps = [e for e, entry in sorted(comp.loops.items()) if not entry.get("realisable", True)]
         bad_w = [w for w, ok in zip(opt["omega"], opt.get("realisable", [])) if not ok]
@@ -161,14 +240,15 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
                    + (f"eps = {', '.join(f'{e:g}' for e in bad_eps)} at omega = 1; " if bad_eps else "")
                    + (f"omega >= {min(bad_w):.3g} at eps = {comp.eps:g} (of the frequencies sampled)."
                       if bad_w else ""), ""]
-        md += ["Optimal frequencies (omega, reference units): " + ", ".join(
-            f"{k}: ODE {opt['optimum_ode'][k]:.4g}, leading order {opt['optimum_leading_order'][k]:.4g}"
-            for k in ("delta_x", "zeta", "eta")), ""]
+        md += optima_lines(comp)
         results["swimmers"].append(_jsonable({
             "variant": v, "params": comp.params.as_dict(), "forcing": comp.forcing.as_dict(),
             "eps": comp.eps, "routes": comp.routes, "budget": comp.budget, "agreement": comp.agreement,
             "mujoco": comp.mujoco, "optima": {"ode": opt["optimum_ode"], "leading_order": opt["optimum_leading_order"]},
-            "figures": {k: p.name for k, p in pngs.items()}, "data": {k: p.name for k, p in csvs.items()}}))
+            "relaxation": {k: comp.relaxation[k] for k in ("floquet_multiplier", "decay_per_period")}
+            if comp.relaxation else {},
+            "figures": {k: p.name for k, p in pngs.items()}, "data": {k: p.name for k, p in csvs.items()},
+            "layout_problems": layout}))
     md += ["## Errata: claims of the paper that the routes contradict", "", *errata_table(errata)]
     md += ["", "See ERRATA.md in the repository for the full list with the tests that show each."]
     (out / "report.md").write_text("\n".join(md) + "\n")

@@ -9,7 +9,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("script", ["fig_loops.py", "fig_time_series.py"])
+@pytest.mark.parametrize("script", ["fig_loops.py", "fig_relaxation.py", "fig_time_series.py"])
 def test_figure_script_writes_png_and_csv(script, tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "compare" / script), "--quick", "--variant",
                         "muscle-spring", "--out", str(tmp_path)], capture_output=True, text=True,
@@ -18,6 +18,7 @@ def test_figure_script_writes_png_and_csv(script, tmp_path):
     figure = script[len("fig_"):-len(".py")]
     png, data = tmp_path / f"{figure}_muscle-spring.png", tmp_path / f"{figure}_muscle-spring.csv"
     assert png.read_bytes()[:4] == b"\x89PNG" and len(data.read_text().splitlines()) > 10
+    assert "layout:" not in r.stderr, r.stderr   # mjswim.plots found no label or legend on a curve
 
 
 def test_orbit_benchmark_meets_its_goal():

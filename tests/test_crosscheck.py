@@ -1,11 +1,13 @@
 """`mjswim crosscheck --quick` end to end: agreement thresholds and every output file."""
 
 import json
+import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mjswim.metrics import sigma_dot, work_from_samples
@@ -33,17 +35,109 @@ def test_quick_crosscheck_meets_the_mujoco_thresholds(quick_run):
         ag = s["agreement"]
         assert abs(ag["delta_x_relative"]) < 1e-3
         assert ag["loop_error"] < 1e-3 and ag["tension_error"] < 1e-3
-        # the budget telescopes: its chain rows add up to the total
-        chain = [b["delta_x"] for b in s["budget"] if b["in_chain"]]
-        assert sum(chain[:-1]) == pytest.approx(chain[-1], rel=1e-9)
     assert "versions" in results["meta"] and "mujoco" in results["meta"]["versions"]
+
+
+def _budget(swimmer) -> dict:
+    """Budget rows by the name of the quantity (the label up to its parenthesis)."""
+    return {b["source"].split(" (")[0].split(":")[0]: b for b in swimmer["budget"]}
+
+
+@pytest.mark.parametrize("variant", ["two-muscle", "muscle-spring"])
+def test_budget_rows_are_the_differences_they_name(quick_run, variant):
+    # Each row recomputed here from its own runs, as its label defines it: a row that took the
+    # wrong velocity formula, orbit, run or sign would not match.  Same code on the same inputs
+    # (MuJoCo is deterministic), so to round-off.
+    from mjswim.crosscheck import SAMPLES, Settings, table_swimmers
+    from mjswim.simulate import simulate
+    from mjswim.theory import leading_order
+
+    _, out = quick_run
+    sw = next(s for s in json.loads((out / "results.json").read_text())["swimmers"] if s["variant"] == variant)
+    p, f, eps = next(t for t in table_swimmers() if t[0].variant == variant)
+    st = Settings.make(quick=True)
+    lo = leading_order(p, f).at_eps(eps)["delta_x"]
+    orb, orb_rpy = periodic_orbit(p, f, eps), periodic_orbit(p, f, eps, "rpy")
+    run = dict(periods=st.periods, samples_per_period=SAMPLES, orbit=orb, stokes_number=st.stokes_number,
+               timestep=st.timestep)
+    extrapolated = simulate(p, f, eps, levels=st.levels, **run).delta_x
+    raw = simulate(p, f, eps, extrapolation="none", **run).delta_x
+    half_st = simulate(p, f, eps, extrapolation="none", **{**run, "stokes_number": st.stokes_number / 2}).delta_x
+    half_dt = simulate(p, f, eps, extrapolation="none", **{**run, "timestep": st.timestep / 2}).delta_x
+    expected = {
+        "small-eps expansion": orb.delta_x - lo,
+        "paper's small-alpha velocity formula": orb.delta_x_oseen - orb.delta_x,
+        "integration residual": extrapolated - orb.delta_x_oseen,
+        "inertia and time step together": raw - extrapolated,
+        "total": raw - lo,
+        "inertia alone, first order": 2 * (raw - half_st),
+        "time step alone, first order": 2 * (raw - half_dt),
+        "mobility model": orb_rpy.delta_x_oseen - orb.delta_x_oseen,
+    }
+    rows = _budget(sw)
+    assert set(rows) == set(expected)
+    for name, value in expected.items():
+        assert rows[name]["delta_x"] == pytest.approx(value, rel=1e-9, abs=1e-15), name
+        assert rows[name]["relative"] == pytest.approx(value / abs(lo), rel=1e-9, abs=1e-13), name
+    # and the routes table holds the quantities the rows are differences of
+    r = sw["routes"]
+    assert r["leading order (paper's velocity)"]["delta_x"] == pytest.approx(lo, rel=1e-12)
+    assert r["reduced ODE (exact Oseen mean)"]["delta_x"] == pytest.approx(orb.delta_x_oseen, rel=1e-12)
+    assert r["MuJoCo raw delta_x (St, dt)"]["delta_x"] == pytest.approx(raw, rel=1e-9)
+
+
+def test_inertia_and_time_step_parts_add_up_to_their_joint_part(quick_run):
+    # D(St, dt) - D(0, 0) = a St + b dt + O(St^2, St dt, dt^2): the two first-order estimates
+    # measured apart must add up to the part measured together up to the second-order terms,
+    # relatively O(St, dt) ~ 1e-2 (measured: 0.1-0.3 % quick, 0.5-1 % full).  3 % fails if either
+    # estimate were off by a factor or a sign.
+    _, out = quick_run
+    for sw in json.loads((out / "results.json").read_text())["swimmers"]:
+        rows = _budget(sw)
+        apart = rows["inertia alone, first order"]["delta_x"] + rows["time step alone, first order"]["delta_x"]
+        assert apart == pytest.approx(rows["inertia and time step together"]["delta_x"], rel=3e-2)
+
+
+def test_every_figure_is_laid_out_clear_of_its_curves(quick_run):
+    # the layout check of mjswim.plots on the real figures: no legend or eps label on a curve,
+    # none over another or cut off
+    _, out = quick_run
+    for sw in json.loads((out / "results.json").read_text())["swimmers"]:
+        assert set(sw["layout_problems"]) == {"loops", "relaxation", "time_series", "frequency"}
+        assert all(problems == [] for problems in sw["layout_problems"].values()), sw["layout_problems"]
+
+
+def test_report_says_where_an_optimum_is_not_realisable(quick_run):
+    _, out = quick_run
+    report = (out / "report.md").read_text()
+    table1, table2 = report.split("## one muscle, one passive spring")
+    opt1 = next(line for line in table1.splitlines() if line.startswith("Optimal frequencies"))
+    opt2 = next(line for line in table2.splitlines() if line.startswith("Optimal frequencies"))
+    # Table 1's optima (omega < 1) lie where the muscle is realisable; Table 2's (omega ~ 1.7-3)
+    # in the range shaded in its figure, for the ODE's optimum and the leading order's alike
+    assert "realisable" not in opt1
+    for k in ("delta_x", "zeta", "eta"):
+        part = re.search(rf"(?:: |, ){k}: (.*?)(?=, (?:zeta|eta): |$)", opt2).group(1)
+        assert part.count("not realisable") + part.count("edge of the realisable range") == 2, part
+    assert "delta_x: ODE 3.0" in opt2 and "(muscle not realisable there), leading order 3.0" in opt2
+
+
+def test_realisable_at_reads_the_sampled_orbits():
+    from mjswim.report import realisable_at
+
+    omega, ok = [0.5, 1.0, 2.0, 4.0], [True, True, False, False]
+    assert realisable_at(omega, ok, 0.7) is True
+    assert realisable_at(omega, ok, 3.0) is False
+    assert realisable_at(omega, ok, 2.0) is False          # on a sample: its own flag
+    assert realisable_at(omega, ok, 1.5) is None           # the boundary lies in between
+    assert realisable_at(omega, ok, 8.0) is None           # outside the samples: unknown
 
 
 def test_quick_crosscheck_writes_every_figure_and_table(quick_run):
     r, out = quick_run
     report = (out / "report.md").read_text()
     for variant in ("two-muscle", "muscle-spring"):
-        for fig in ("loops", "time_series", "frequency"):
+        for fig in ("loops", "relaxation", "time_series", "frequency"):
             png, data = out / f"{fig}_{variant}.png", out / f"{fig}_{variant}.csv"
             assert png.stat().st_size > 5000 and png.read_bytes()[:4] == b"\x89PNG"
             assert len(data.read_text().splitlines()) > 10
@@ -88,3 +182,97 @@ def test_mujoco_work_agrees_with_the_reduced_model(p):
     res = simulate(p, f, 0.7, periods=2, levels=2, orbit=orb)
     # the tension error is ~1e-5 of max |tau| after extrapolation at these settings
     assert res.work == pytest.approx(orb.work, rel=1e-4)
+
+
+@pytest.fixture(scope="module", params=["two-muscle", "muscle-spring"])
+def relaxation(request):
+    import dataclasses
+
+    from mjswim.crosscheck import Settings, relaxation_data
+
+    p = table1() if request.param == "two-muscle" else table2()
+    f = table_forcing(p.variant)
+    orb = periodic_orbit(p, f, 0.7)
+    settings = dataclasses.replace(Settings.make(quick=True), relax_periods=7)
+    return p, f, orb, relaxation_data(p, f, 0.7, settings, orbit=orb)
+
+
+def test_relaxation_from_rest_shrinks_at_the_leading_floquet_multiplier(relaxation):
+    # Two routes to one number: the monodromy matrix of Newton's converged orbit, and the
+    # reduced model integrated from rest.  Fitted over periods 4-7, where the next mode has
+    # faded to (|mu2|/|mu1|)^3 < 1e-3 of the distance (Table 1; Table 2's mu2 ~ 1e-10).
+    p, f, orb, rx = relaxation
+    assert rx["floquet_multiplier"] == pytest.approx(np.max(np.abs(orb.floquet_multipliers)))
+    assert rx["decay_per_period"] == pytest.approx(rx["floquet_multiplier"], rel=5e-3)
+    d = rx["ode"]["distance_per_period"]
+    assert len(d) == 7 and d[0] > 0.1 and np.all(np.diff(d) < 0)   # from rest (0.19 away) onto the loop
+    assert np.allclose(rx["rest"], p.lambdas) and np.allclose(rx["ode"]["Lambda"][:, 0], p.lambdas)
+
+
+def test_mujoco_from_rest_settles_where_mujoco_from_the_orbit_runs(relaxation):
+    # At finite St and dt MuJoCo's own cycle is offset from the reduced model's loop; started from
+    # rest it must reach the same offset as a run started on the orbit (simulate's loop_error_raw,
+    # same norm).  Transients left: 0.19 |mu1|^6 from rest, O(offset) |mu1|^5 from the orbit,
+    # both below 1e-3 of the offset.
+    from mjswim.crosscheck import SAMPLES
+    from mjswim.simulate import simulate
+
+    p, f, orb, rx = relaxation
+    on_orbit = simulate(p, f, 0.7, periods=6, extrapolation="none", samples_per_period=SAMPLES, orbit=orb)
+    assert rx["mujoco"]["distance_per_period"][-1] == pytest.approx(on_orbit.loop_error_raw, rel=1e-3)
+    assert on_orbit.loop_error_raw > 100 * rx["ode"]["distance_per_period"][-1]
+
+
+def _ellipses(eps_values, wide: bool):
+    t = np.linspace(0, 2 * np.pi, 401)
+    out = {}
+    for e in eps_values:
+        a, b = 0.3 * e, 0.05 * e
+        L = np.array([0.5 + a * np.cos(t), 0.5 + b * np.sin(t)] if wide else
+                     [0.5 + b * np.sin(t), 0.5 + a * np.cos(t)])
+        out[e] = {"t": t, "ode": L, "leading_order": 1.02 * (L - 0.5) + 0.5, "realisable": True}
+    return out
+
+
+@pytest.mark.parametrize("wide", [True, False])
+@pytest.mark.parametrize("eps_values", [(0.1, 0.3, 0.5, 0.7), (0.6, 0.65, 0.7, 0.75, 0.8)])
+def test_loop_labels_and_legend_sit_off_the_loops(tmp_path, monkeypatch, wide, eps_values):
+    # nested loops, long axis either way, and labels crowded by close eps values: the labels
+    # must stand clear of every loop and of each other, each leader line ending on its loop's
+    # far point
+    import matplotlib.pyplot as plt
+
+    from mjswim import plots
+    from mjswim.crosscheck import SwimmerComparison
+
+    comp = SwimmerComparison("two-muscle", table1(), table_forcing("two-muscle"), 0.7)
+    comp.loops = _ellipses(eps_values, wide)
+    shown, save = [], plots._save
+    monkeypatch.setattr(plots, "_save", lambda fig, path: (shown.append(fig), save(fig, path))[1])
+    assert plots.loops(comp, tmp_path / "loops.png") == []
+    ax = shown[0].axes[0]
+    labels = [t for t in ax.texts if t.get_text().startswith("$\\epsilon$")]
+    assert len(labels) == len(eps_values)
+    axis = 0 if wide else 1
+    for t, (e, entry) in zip(labels, sorted(comp.loops.items())):
+        far = entry["ode"][:, np.argmax(entry["ode"][axis])]
+        assert np.allclose(t.xy, far) and f"={e:g}" in t.get_text()
+    plt.close("all")
+
+
+def test_crowded_finds_a_legend_on_a_curve_and_legend_finds_a_free_corner():
+    import matplotlib.pyplot as plt
+
+    from mjswim import plots
+
+    fig, ax = plt.subplots()
+    x = np.linspace(0, 1, 50)
+    ax.plot(x, x, label="diagonal")          # passes through the lower-left and upper-right corners
+    ax.legend(loc="upper right")
+    assert plots.crowded(fig) == ["legend of axes 0 covers a curve"]
+    bb = plots.legend(ax).get_window_extent()  # upper left is free of the diagonal
+    assert bb.x1 < ax.bbox.x0 + ax.bbox.width / 2 and bb.y0 > ax.bbox.y0 + ax.bbox.height / 2
+    assert plots.crowded(fig) == []
+    ax.text(0.5, 0.5, "on the line")
+    assert "text 'on the line' covers a curve" in plots.crowded(fig)
+    plt.close(fig)
