@@ -216,9 +216,10 @@ def time_series_data(params: Params, forcing: Forcing, eps: float, settings: Set
             "leading_order_tau": {"t": traj.t, "tau": th.tensions(eps, traj.t)}}
 
 
-# Below this distance from the orbit the reduced model's relaxation is at the integration's
-# tolerance (rtol 1e-12 on arm lengths ~0.5, accumulated over the periods), not its dynamics.
-_DISTANCE_FLOOR = 1e-9
+# Below this distance the relaxation is lost in the error of the two integrations it is the
+# difference of (the run from rest and the orbit's dense output, rtol 1e-12 each, accumulated
+# over the periods): Table 2's ratio per period drifts from 0.0560 to 0.0570 between 1e-7 and 4e-10.
+_DISTANCE_FLOOR = 1e-8
 
 
 def distance_to_orbit(t: np.ndarray, Lambda: np.ndarray, orbit) -> np.ndarray:
