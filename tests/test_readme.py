@@ -43,7 +43,7 @@ def quoted(pattern: str):
 
 def test_the_record_is_of_the_commands_the_readme_quotes():
     for key, command in DOCS.COMMANDS.items():
-        assert NUMBERS[key]["command"] == command, f"docs/numbers.json is stale: rerun compare/make_docs.py"
+        assert NUMBERS[key]["command"] == command, "docs/numbers.json is stale: rerun compare/make_docs.py"
     assert DOCS.COMMANDS["frame"] in README and DOCS.COMMANDS["video"] in README
     full = json.loads((ROOT / "compare" / "report" / "run.json").read_text())
     assert NUMBERS["full_crosscheck"] == full   # the full run's time as make_report recorded it
