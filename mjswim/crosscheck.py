@@ -283,7 +283,7 @@ _DISTANCE_FLOOR = 1e-8
 def distance_to_orbit(t: np.ndarray, Lambda: np.ndarray, orbit) -> np.ndarray:
     """max_i |Lambda_i(t) - Lambda_i of the orbit at t| in body lengths, at every sample.
 
-    The norm of ``simulate``'s ``loop_error``, so the two can be read against each other.
+    The norm of :class:`Agreement`'s ``loop_error``, so the two can be read against each other.
     """
     ref = np.array([orbit.state_at(tk)[0] for tk in t]).T
     return np.max(np.abs(np.asarray(Lambda) - ref), axis=0)

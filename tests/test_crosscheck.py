@@ -211,16 +211,17 @@ def test_relaxation_from_rest_shrinks_at_the_leading_floquet_multiplier(relaxati
 
 def test_mujoco_from_rest_settles_where_mujoco_from_the_orbit_runs(relaxation):
     # At finite St and dt MuJoCo's own cycle is offset from the reduced model's loop; started from
-    # rest it must reach the same offset as a run started on the orbit (simulate's loop_error_raw,
+    # rest it must reach the same offset as a run started on the orbit (its loop_error_raw,
     # same norm).  Transients left: 0.19 |mu1|^6 from rest, O(offset) |mu1|^5 from the orbit,
     # both below 1e-3 of the offset.
-    from mjswim.crosscheck import SAMPLES
+    from mjswim.crosscheck import SAMPLES, agreement
     from mjswim.simulate import simulate
 
     p, f, orb, rx = relaxation
     on_orbit = simulate(p, f, 0.7, periods=6, extrapolation="none", samples_per_period=SAMPLES, orbit=orb)
-    assert rx["mujoco"]["distance_per_period"][-1] == pytest.approx(on_orbit.loop_error_raw, rel=1e-3)
-    assert on_orbit.loop_error_raw > 100 * rx["ode"]["distance_per_period"][-1]
+    raw = agreement(on_orbit).loop_error_raw
+    assert rx["mujoco"]["distance_per_period"][-1] == pytest.approx(raw, rel=1e-3)
+    assert raw > 100 * rx["ode"]["distance_per_period"][-1]
 
 
 def _ellipses(eps_values, wide: bool):
