@@ -99,7 +99,7 @@ def quadratic_forms(params: Params, mobility: str = "oseen") -> QuadraticForms:
 
 
 @dataclass(frozen=True)
-class Optimum:
+class ForcingOptimum:
     """An optimal forcing ``x`` and its leading-order metrics per eps^2."""
 
     kind: str
@@ -128,7 +128,7 @@ def time_shift(x, phase: float) -> np.ndarray:
     return np.column_stack([x[:, 0] * c - x[:, 1] * s, x[:, 0] * s + x[:, 1] * c]).ravel()
 
 
-def _optimum(Q: QuadraticForms, kind: str, x, oseen: bool, canonical: str | None = "shift") -> Optimum:
+def _optimum(Q: QuadraticForms, kind: str, x, oseen: bool, canonical: str | None = "shift") -> ForcingOptimum:
     x = np.asarray(x, float)
     if canonical == "shift":
         # Pick the member of the time-shift family with the first arm's forcing a pure sine
@@ -140,18 +140,18 @@ def _optimum(Q: QuadraticForms, kind: str, x, oseen: bool, canonical: str | None
         # x and -x give the same metrics (a half-period shift): largest component positive.
         x = x * (1.0 if x[np.argmax(np.abs(x))] >= 0 else -1.0)
     dx, W = Q.delta_x(x, oseen=oseen), Q.work(x)
-    return Optimum(kind=kind, x=x, delta_x_per_eps2=dx, work_per_eps2=W,
+    return ForcingOptimum(kind=kind, x=x, delta_x_per_eps2=dx, work_per_eps2=W,
                    eta_per_eps2=Q.eta(x, oseen=oseen), zeta=W / abs(dx) if dx else math.inf)
 
 
-def max_displacement(Q: QuadraticForms, *, oseen: bool = False) -> Optimum:
+def max_displacement(Q: QuadraticForms, *, oseen: bool = False) -> ForcingOptimum:
     """Unit-norm x maximising |delta_x|: eigenvector of D with the largest |eigenvalue|."""
     vals, vecs = np.linalg.eigh(Q.D_oseen if oseen else Q.D)
     k = int(np.argmax(np.abs(vals)))
     return _optimum(Q, "max |delta_x|, |x| = 1", vecs[:, k], oseen)
 
 
-def min_zeta(Q: QuadraticForms, *, oseen: bool = False) -> Optimum:
+def min_zeta(Q: QuadraticForms, *, oseen: bool = False) -> ForcingOptimum:
     """x minimising zeta = W/|delta_x| (any norm; returned at |x| = 1).
 
     zeta = x^T W x / |x^T D x|, so the optimum is the generalized eigenvector of D v = mu W v
@@ -164,7 +164,7 @@ def min_zeta(Q: QuadraticForms, *, oseen: bool = False) -> Optimum:
 
 
 def max_efficiency(Q: QuadraticForms, *, oseen: bool = False, starts: int = 32,
-                   seed: int = 0) -> Optimum:
+                   seed: int = 0) -> ForcingOptimum:
     """Unit-norm x maximising eta ~ (x^T D x)^2 / (x^T W x).
 
     A smooth function on the unit sphere: multi-start quasi-Newton on y/|y| from the
@@ -203,7 +203,7 @@ def _constrained_x(p, narms):
 
 
 def constrained_optimum(Q: QuadraticForms, objective: str = "delta_x", *, oseen: bool = False,
-                        grid: int = 360, radii: int = 41) -> Optimum:
+                        grid: int = 360, radii: int = 41) -> ForcingOptimum:
     """The best x under |a~_j| + |b~_j| <= 1 on each muscle arm (the paper's constraint).
 
     ``objective``: ``"delta_x"`` (max |delta_x|) or ``"eta"`` (max eta).  Both are homogeneous of
@@ -263,7 +263,7 @@ def constrained_optimum(Q: QuadraticForms, objective: str = "delta_x", *, oseen:
     return _optimum(Q, f"{label}, |a~_j| + |b~_j| <= 1", x, oseen, canonical="sign")
 
 
-def evaluate(Q: QuadraticForms, x, kind: str = "given", *, oseen: bool = False) -> Optimum:
+def evaluate(Q: QuadraticForms, x, kind: str = "given", *, oseen: bool = False) -> ForcingOptimum:
     """The leading-order metrics of a given x, in the same form as the optima."""
     return _optimum(Q, kind, x, oseen, canonical=None)
 
@@ -276,6 +276,6 @@ def gains(Q: QuadraticForms, x, reference, *, oseen: bool = False) -> dict:
             "eta": Q.eta(x, oseen=oseen) / Q.eta(reference, oseen=oseen)}
 
 
-__all__ = ["COORDINATES", "QuadraticForms", "Optimum", "quadratic_forms", "forcing_of",
+__all__ = ["COORDINATES", "QuadraticForms", "ForcingOptimum", "quadratic_forms", "forcing_of",
            "coefficients_of", "time_shift", "max_displacement", "max_efficiency", "min_zeta",
            "constrained_optimum", "evaluate", "gains"]
