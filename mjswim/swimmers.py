@@ -1,0 +1,479 @@
+"""Bead swimmers described by a file: spheres joined by prescribed, spring and muscle arms.
+
+A swimmer file (JSON) holds, in the package's dimensionless units (mu = 1, t* = omega t, lengths
+in the reference length, forces in mu omega l^2)::
+
+    {"description": "...",
+     "mobility": "oseen",
+     "spheres": [{"radius": 0.05, "position": [0, 0, 0]}, ...],
+     "arms": [
+       {"spheres": [0, 1], "kind": "prescribed", "rest": 0.5, "amplitude": 0.05, "phase": 0.0},
+       {"spheres": [1, 2], "kind": "spring", "rest": 0.5, "stiffness": 5.0, "damping": 0.0},
+       {"spheres": [2, 3], "kind": "muscle", "rest": 0.5, "Js": 4, "Jp": 3, "K": 2,
+        "forcing": [[1, 1.0, 0.0]]}]}
+
+* a **prescribed** arm has length ``L = rest + amplitude cos(t* + phase)``;
+* a **spring** arm pulls its spheres together with the tension
+  ``stiffness (L - rest) + damping L'``;
+* a **muscle** arm is the paper's Hill arm (eqs. ODEsystem4-5) along whatever direction it has:
+  series spring ``K``, dashpot ``K/Js``, parallel spring ``Jp K / Js`` and the active tension
+  ``eps sigma~(t*)`` with ``sigma~ = sum_j a_j sin(j t*) + b_j cos(j t*)`` (``forcing`` is the
+  list of ``[j, a_j, b_j]``; ``eps`` is given when the swimmer is run).
+
+Positions are those at t* = 0; they must agree with every prescribed arm's length there.  A
+positive tension pulls the two spheres of an arm towards each other.
+
+:func:`load_swimmer` reads a file or a shipped example by name (:func:`example_names`); every
+field is checked and a bad one gives a one-line :class:`~mjswim.errors.ParameterError` that
+names it, e.g. ``arms[2].stiffness: must be a number >= 0, got "x"``.  :meth:`SwimmerSpec.as_dict`
+gives the file back (the echo of a JSON output).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Union
+
+import numpy as np
+
+from .errors import ParameterError
+from .settings import MOBILITIES
+
+ARM_KINDS = ("prescribed", "spring", "muscle")
+
+#: Tolerance on a prescribed arm's length at t* = 0 against the file's positions, relative to
+#: the arm's length.  Tight, so that the start is on the stroke to well below the 1e-8 to which
+#: the bead model reproduces the reduced model; give positions with full double precision.
+LENGTH_TOLERANCE = 1e-9
+
+_EXAMPLE_PACKAGE = "mjswim"
+_EXAMPLE_FOLDER = "swimmer_files"
+
+
+def _show(value) -> str:
+    """A value as the file would spell it (JSON), for error messages."""
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError):
+        text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _number(value, name: str, *, minimum: float | None = None, strict: bool = False) -> float:
+    """``value`` as a finite float (bools are not numbers), at least (or above) ``minimum``."""
+    bound = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParameterError(f"{name}: must be a finite number{bound}, got {_show(value)}")
+    value = float(value)
+    if minimum is not None and (value < minimum or (strict and value == minimum)):
+        raise ParameterError(f"{name}: must be a number{bound}, got {_show(value)}")
+    return value
+
+
+def _keys(data, path: str, required: tuple[str, ...], optional: tuple[str, ...]) -> None:
+    what = path or "the swimmer file"
+    if not isinstance(data, dict):
+        raise ParameterError(f"{what}: must be a JSON object, got {_show(data)}")
+    allowed = required + optional
+    for key in data:
+        if key not in allowed:
+            raise ParameterError(f"{path + '.' if path else ''}{key}: unknown key (allowed here: "
+                                 f"{', '.join(allowed)})")
+    for key in required:
+        if key not in data:
+            raise ParameterError(f"{path + '.' if path else ''}{key}: missing")
+
+
+# -- specs ---------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SphereSpec:
+    """One sphere: its radius and its centre at t* = 0."""
+
+    radius: float
+    position: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", _number(self.radius, "radius", minimum=0.0, strict=True))
+        pos = self.position
+        if isinstance(pos, np.ndarray):
+            pos = pos.tolist()
+        if not isinstance(pos, (list, tuple)) or len(pos) != 3:
+            raise ParameterError(f"position: must be a list of 3 numbers, got {_show(pos)}")
+        object.__setattr__(self, "position", tuple(_number(v, f"position[{k}]")
+                                                   for k, v in enumerate(pos)))
+
+    def as_dict(self) -> dict:
+        return {"radius": self.radius, "position": list(self.position)}
+
+
+def _sphere_pair(value) -> tuple[int, int]:
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or any(isinstance(v, bool) or not isinstance(v, int) for v in value)):
+        raise ParameterError(f"spheres: must be a list of two sphere indices, got {_show(value)}")
+    i, j = int(value[0]), int(value[1])
+    if i == j:
+        raise ParameterError(f"spheres: an arm joins two different spheres, got {_show(list(value))}")
+    return (i, j)
+
+
+@dataclass(frozen=True)
+class PrescribedArm:
+    """An arm whose length is ``rest + amplitude cos(t* + phase)``; its tension is whatever it
+    takes (solved from the prescribed rate)."""
+
+    spheres: tuple[int, int]
+    rest: float
+    amplitude: float = 0.0
+    phase: float = 0.0
+    kind = "prescribed"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "spheres", _sphere_pair(self.spheres))
+        object.__setattr__(self, "rest", _number(self.rest, "rest", minimum=0.0, strict=True))
+        object.__setattr__(self, "amplitude", _number(self.amplitude, "amplitude", minimum=0.0))
+        object.__setattr__(self, "phase", _number(self.phase, "phase"))
+        if self.amplitude >= self.rest:
+            raise ParameterError(f"amplitude: must be below rest = {self.rest:g} (the arm's length "
+                                 f"would reach zero), got {self.amplitude:g}")
+
+    def length(self, t):
+        """L(t*) = rest + amplitude cos(t* + phase)."""
+        return self.rest + self.amplitude * np.cos(np.asarray(t, float) + self.phase)
+
+    def rate(self, t):
+        """L'(t*)."""
+        return -self.amplitude * np.sin(np.asarray(t, float) + self.phase)
+
+    def as_dict(self) -> dict:
+        return {"spheres": list(self.spheres), "kind": self.kind, "rest": self.rest,
+                "amplitude": self.amplitude, "phase": self.phase}
+
+
+@dataclass(frozen=True)
+class SpringArm:
+    """A passive arm of tension ``stiffness (L - rest) + damping L'``."""
+
+    spheres: tuple[int, int]
+    rest: float
+    stiffness: float
+    damping: float = 0.0
+    kind = "spring"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "spheres", _sphere_pair(self.spheres))
+        object.__setattr__(self, "rest", _number(self.rest, "rest", minimum=0.0, strict=True))
+        object.__setattr__(self, "stiffness", _number(self.stiffness, "stiffness", minimum=0.0))
+        object.__setattr__(self, "damping", _number(self.damping, "damping", minimum=0.0))
+        if self.stiffness == 0.0 and self.damping == 0.0:
+            raise ParameterError("stiffness: a spring with stiffness 0 and damping 0 exerts no "
+                                 "force; give stiffness > 0 or drop the arm")
+
+    def as_dict(self) -> dict:
+        return {"spheres": list(self.spheres), "kind": self.kind, "rest": self.rest,
+                "stiffness": self.stiffness, "damping": self.damping}
+
+
+def _harmonics(value) -> tuple[tuple[int, float, float], ...]:
+    if not isinstance(value, (list, tuple)) or not value:
+        raise ParameterError("forcing: a muscle needs a non-empty list of harmonics [j, a_j, b_j] "
+                             f"(sigma~ = sum a_j sin(j t*) + b_j cos(j t*)), got {_show(value)}")
+    out, seen = [], set()
+    for k, term in enumerate(value):
+        where = f"forcing[{k}]"
+        if not isinstance(term, (list, tuple)) or len(term) != 3:
+            raise ParameterError(f"{where}: must be [j, a_j, b_j], got {_show(term)}")
+        j = term[0]
+        if isinstance(j, float) and j.is_integer():
+            j = int(j)
+        if isinstance(j, bool) or not isinstance(j, int) or j < 1:
+            raise ParameterError(f"{where}: the harmonic index j must be an integer >= 1 (sigma~ "
+                                 f"has zero mean), got {_show(term[0])}")
+        if j in seen:
+            raise ParameterError(f"{where}: harmonic j = {j} is given twice")
+        seen.add(j)
+        out.append((j, _number(term[1], f"{where}[1]"), _number(term[2], f"{where}[2]")))
+    if all(a == 0.0 and b == 0.0 for _, a, b in out):
+        raise ParameterError("forcing: every coefficient is zero; a muscle needs a non-zero forcing "
+                             "(use a spring arm for a passive one)")
+    return tuple(sorted(out))
+
+
+@dataclass(frozen=True)
+class MuscleArm:
+    """The paper's Hill arm (eqs. ODEsystem4-5 in the arm's own direction): state its tension
+    tau, ``tau' = -(Js + Jp) tau + Js eps sigma~ + Jp K (L - rest) + K L'``."""
+
+    spheres: tuple[int, int]
+    rest: float
+    Js: float
+    Jp: float
+    K: float
+    forcing: tuple[tuple[int, float, float], ...]
+    kind = "muscle"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "spheres", _sphere_pair(self.spheres))
+        object.__setattr__(self, "rest", _number(self.rest, "rest", minimum=0.0, strict=True))
+        for name in ("Js", "Jp", "K"):
+            object.__setattr__(self, name, _number(getattr(self, name), name, minimum=0.0, strict=True))
+        object.__setattr__(self, "forcing", _harmonics(self.forcing))
+
+    def sigma_tilde(self, t: float) -> float:
+        """sigma~(t*) of this arm (the active tension over eps)."""
+        return sum(a * math.sin(j * t) + b * math.cos(j * t) for j, a, b in self.forcing)
+
+    def as_dict(self) -> dict:
+        return {"spheres": list(self.spheres), "kind": self.kind, "rest": self.rest, "Js": self.Js,
+                "Jp": self.Jp, "K": self.K, "forcing": [list(h) for h in self.forcing]}
+
+
+ArmSpec = Union[PrescribedArm, SpringArm, MuscleArm]
+_ARM_CLASSES = {"prescribed": PrescribedArm, "spring": SpringArm, "muscle": MuscleArm}
+_ARM_FIELDS = {
+    "prescribed": (("spheres", "kind", "rest"), ("amplitude", "phase")),
+    "spring": (("spheres", "kind", "rest", "stiffness"), ("damping",)),
+    "muscle": (("spheres", "kind", "rest", "Js", "Jp", "K", "forcing"), ()),
+}
+
+
+@dataclass(frozen=True)
+class SwimmerSpec:
+    """A bead swimmer: spheres, arms, the mobility model, and a description.
+
+    Checked on construction: sphere indices in range, no arm given twice, every sphere joined
+    to the others, no two spheres overlapping at t* = 0 and no arm whose rest state or stroke
+    would make its spheres overlap, and each prescribed arm's length at t* = 0 equal (to
+    :data:`LENGTH_TOLERANCE`) to the distance of its spheres.
+    """
+
+    spheres: tuple[SphereSpec, ...]
+    arms: tuple[ArmSpec, ...]
+    mobility: str = "oseen"
+    description: str = ""
+    name: str | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "spheres", tuple(self.spheres))
+        object.__setattr__(self, "arms", tuple(self.arms))
+        if self.mobility not in MOBILITIES:
+            raise ParameterError(f"mobility: choose one of {', '.join(MOBILITIES)}, got "
+                                 f"{_show(self.mobility)}")
+        if not isinstance(self.description, str):
+            raise ParameterError(f"description: must be a string, got {_show(self.description)}")
+        n = len(self.spheres)
+        if n < 2:
+            raise ParameterError(f"spheres: a swimmer needs at least 2 spheres, got {n}")
+        if not self.arms:
+            raise ParameterError("arms: a swimmer needs at least one arm")
+        x, a = self.positions, self.radii
+        for i in range(n):
+            for j in range(i):
+                r = float(np.linalg.norm(x[i] - x[j]))
+                if r <= a[i] + a[j]:
+                    raise ParameterError(
+                        f"spheres[{i}].position: overlaps spheres[{j}] at t* = 0 (centres {r:.6g} "
+                        f"apart, radii sum {a[i] + a[j]:.6g}); move the spheres apart")
+        joined: dict[frozenset, int] = {}
+        for k, arm in enumerate(self.arms):
+            where = f"arms[{k}]"
+            for s in arm.spheres:
+                if not 0 <= s < n:
+                    raise ParameterError(f"{where}.spheres: sphere index {s} out of range (the "
+                                         f"swimmer has {n} spheres, indices 0 to {n - 1})")
+            key = frozenset(arm.spheres)
+            if key in joined:
+                raise ParameterError(f"{where}.spheres: spheres {list(arm.spheres)} are already "
+                                     f"joined by arms[{joined[key]}]")
+            joined[key] = k
+            i, j = arm.spheres
+            contact = a[i] + a[j]
+            shortest = arm.rest - arm.amplitude if arm.kind == "prescribed" else arm.rest
+            if shortest <= contact:
+                what = "amplitude" if arm.kind == "prescribed" and arm.rest > contact else "rest"
+                raise ParameterError(
+                    f"{where}.{what}: the arm would be {shortest:.6g} long, not more than the radii "
+                    f"sum {contact:.6g} of spheres {i} and {j}: they would overlap")
+            if arm.kind == "prescribed":
+                want = float(arm.length(0.0))
+                have = float(np.linalg.norm(x[j] - x[i]))
+                if abs(have - want) > LENGTH_TOLERANCE * want:
+                    raise ParameterError(
+                        f"{where}: spheres {i} and {j} are {have!r} apart at t* = 0, but the arm's "
+                        f"length there is rest + amplitude cos(phase) = {want!r}; move the spheres "
+                        "(full double precision) or change rest, amplitude or phase")
+        # Every sphere must be joined to the others: a loose sphere would be a second swimmer.
+        reached, todo = {0}, [0]
+        while todo:
+            s = todo.pop()
+            for arm in self.arms:
+                if s in arm.spheres:
+                    other = arm.spheres[1] if arm.spheres[0] == s else arm.spheres[0]
+                    if other not in reached:
+                        reached.add(other)
+                        todo.append(other)
+        if len(reached) < n:
+            loose = sorted(set(range(n)) - reached)
+            raise ParameterError(f"arms: spheres {loose} are not joined to sphere 0 by any chain of "
+                                 "arms; add an arm or remove them")
+
+    # -- views ----------------------------------------------------------------------------------
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 3) sphere centres at t* = 0."""
+        return np.array([s.position for s in self.spheres], float)
+
+    @property
+    def radii(self) -> np.ndarray:
+        return np.array([s.radius for s in self.spheres], float)
+
+    @property
+    def muscles(self) -> tuple[int, ...]:
+        """Indices of the muscle arms."""
+        return tuple(k for k, arm in enumerate(self.arms) if arm.kind == "muscle")
+
+    @property
+    def prescribed(self) -> tuple[int, ...]:
+        return tuple(k for k, arm in enumerate(self.arms) if arm.kind == "prescribed")
+
+    def with_mobility(self, mobility: str | None) -> "SwimmerSpec":
+        """The same swimmer under another mobility model (None: unchanged)."""
+        if mobility is None or mobility == self.mobility:
+            return self
+        return SwimmerSpec(self.spheres, self.arms, mobility, self.description, self.name)
+
+    def moved(self, rotation, translation=(0.0, 0.0, 0.0)) -> "SwimmerSpec":
+        """The swimmer with every position mapped by ``x -> rotation @ x + translation``."""
+        R = np.asarray(rotation, float)
+        if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-12) or np.linalg.det(R) < 0:
+            raise ParameterError("moved: rotation must be a proper 3x3 rotation matrix")
+        b = np.asarray(translation, float)
+        spheres = tuple(SphereSpec(s.radius, tuple(R @ np.array(s.position) + b)) for s in self.spheres)
+        return SwimmerSpec(spheres, self.arms, self.mobility, self.description, self.name)
+
+    def as_dict(self) -> dict:
+        """The swimmer file (JSON-able), as :func:`swimmer_from_dict` reads it."""
+        out = {"description": self.description, "mobility": self.mobility,
+               "spheres": [s.as_dict() for s in self.spheres],
+               "arms": [arm.as_dict() for arm in self.arms]}
+        if not self.description:
+            del out["description"]
+        return out
+
+
+# -- reading -------------------------------------------------------------------------------------
+
+def _arm_from_dict(data, k: int) -> ArmSpec:
+    where = f"arms[{k}]"
+    if not isinstance(data, dict):
+        raise ParameterError(f"{where}: must be a JSON object, got {_show(data)}")
+    if "kind" not in data:
+        raise ParameterError(f"{where}.kind: missing (one of {', '.join(ARM_KINDS)})")
+    kind = data["kind"]
+    if kind not in ARM_KINDS:
+        raise ParameterError(f"{where}.kind: choose one of {', '.join(ARM_KINDS)}, got {_show(kind)}")
+    required, optional = _ARM_FIELDS[kind]
+    _keys(data, where, required, optional)
+    fields = {key: value for key, value in data.items() if key != "kind"}
+    try:
+        return _ARM_CLASSES[kind](**fields)
+    except ParameterError as err:
+        raise ParameterError(f"{where}.{err}") from None
+
+
+def swimmer_from_dict(data, name: str | None = None) -> SwimmerSpec:
+    """A :class:`SwimmerSpec` from the parsed JSON of a swimmer file (every field checked)."""
+    _keys(data, "", ("spheres", "arms"), ("description", "mobility"))
+    spheres_data, arms_data = data["spheres"], data["arms"]
+    if not isinstance(spheres_data, list):
+        raise ParameterError(f"spheres: must be a list of spheres, got {_show(spheres_data)}")
+    if not isinstance(arms_data, list):
+        raise ParameterError(f"arms: must be a list of arms, got {_show(arms_data)}")
+    spheres = []
+    for k, s in enumerate(spheres_data):
+        _keys(s, f"spheres[{k}]", ("radius", "position"), ())
+        try:
+            spheres.append(SphereSpec(s["radius"], s["position"]))
+        except ParameterError as err:
+            raise ParameterError(f"spheres[{k}].{err}") from None
+    arms = [_arm_from_dict(a, k) for k, a in enumerate(arms_data)]
+    return SwimmerSpec(tuple(spheres), tuple(arms), data.get("mobility", "oseen"),
+                       data.get("description", ""), name)
+
+
+def example_names() -> tuple[str, ...]:
+    """Names of the swimmer files shipped with the package (``--swimmer NAME``)."""
+    folder = resources.files(_EXAMPLE_PACKAGE) / _EXAMPLE_FOLDER
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".json")))
+
+
+def example_path(name: str):
+    """The shipped file of example ``name``."""
+    return resources.files(_EXAMPLE_PACKAGE) / _EXAMPLE_FOLDER / f"{name}.json"
+
+
+def load_swimmer(name_or_path: str | Path) -> SwimmerSpec:
+    """Read a swimmer file, or a shipped example by name (see :func:`example_names`)."""
+    path = Path(name_or_path)
+    if path.is_file():
+        source, name = path, path.stem
+    elif str(name_or_path) in example_names():
+        source, name = example_path(str(name_or_path)), str(name_or_path)
+    else:
+        raise ParameterError(f"swimmer {str(name_or_path)!r}: no such file and no such example "
+                             f"(examples: {', '.join(example_names())})")
+    try:
+        text = source.read_text()
+    except OSError as err:
+        raise ParameterError(f"cannot read swimmer file {source}: {err.strerror}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ParameterError(f"swimmer file {source} is not valid JSON: {err}") from None
+    try:
+        return swimmer_from_dict(data, name)
+    except ParameterError as err:
+        raise ParameterError(f"swimmer file {source}: {err}") from None
+
+
+# -- the package's swimmers as files ---------------------------------------------------------------
+
+def collinear_positions(lengths) -> list[list[float]]:
+    """Positions along x of spheres joined in a chain by arms of ``lengths``, centroid at 0."""
+    x = np.concatenate([[0.0], np.cumsum(np.asarray(lengths, float))])
+    x -= x.mean()
+    return [[float(v), 0.0, 0.0] for v in x]
+
+
+def from_params(params, forcing, description: str = "") -> SwimmerSpec:
+    """The paper's swimmer (:class:`~mjswim.params.Params`, :class:`~mjswim.forcing.Forcing`)
+    as a bead swimmer: three spheres on the x axis at rest, arm 1 joining spheres 0 and 1."""
+    arms = []
+    for i in range(2):
+        rest = params.lambdas[i]
+        if i in params.muscle_arms:
+            arms.append(MuscleArm((i, i + 1), rest, params.Js[i], params.Jp[i], params.K[i],
+                                  forcing.arms[i]))
+        else:
+            arms.append(SpringArm((i, i + 1), rest, params.H))
+    spheres = tuple(SphereSpec(params.alpha, p) for p in collinear_positions(params.lambdas))
+    return SwimmerSpec(spheres, tuple(arms), "oseen", description)
+
+
+def prescribed_three_sphere(alpha: float, lambda1: float, d, phi, description: str = "") -> SwimmerSpec:
+    """The Najafi-Golestanian swimmer (``multibody.Stroke``'s fields): three spheres of radius
+    ``alpha``, arms ``L_i = lambda_i + d_i cos(t* + phi_i)``, positioned at t* = 0."""
+    lambdas = (lambda1, 1.0 - lambda1)
+    arms = tuple(PrescribedArm((i, i + 1), lambdas[i], d[i], phi[i]) for i in range(2))
+    spheres = tuple(SphereSpec(alpha, p)
+                    for p in collinear_positions([float(arm.length(0.0)) for arm in arms]))
+    return SwimmerSpec(spheres, arms, "oseen", description)
+
+
+__all__ = ["ARM_KINDS", "LENGTH_TOLERANCE", "SphereSpec", "PrescribedArm", "SpringArm", "MuscleArm",
+           "ArmSpec", "SwimmerSpec", "swimmer_from_dict", "load_swimmer", "example_names",
+           "example_path", "from_params", "prescribed_three_sphere", "collinear_positions"]
