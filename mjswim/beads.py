@@ -42,8 +42,9 @@ squares over the sphere centres) to the file's configuration, *is* that fit.  Co
 positions (it equals them where nothing but prescribed arms move the shape, and in the first
 period), ``displacement`` is ``centroid(positions[-1]) - centroid(positions[0])`` (the
 centroid is the unweighted mean of the centres) and ``rotation`` is the rotation vector of the
-rigid motion that maps ``positions[0]`` onto ``positions[-1]``.  Both are therefore invariant
-under a rigid motion of the file.
+rigid motion that maps ``positions[0]`` onto ``positions[-1]``.  Both are thus expressed in the
+file's axes: moving the file by a rigid motion (R, b) turns them by R, and leaves ``distance``
+(|displacement|) and ``angle`` (|rotation|) unchanged.
 """
 
 from __future__ import annotations
@@ -373,6 +374,8 @@ class BeadOrbit:
                 "mobility": self.mobility,
                 "displacement": [float(v) for v in self.displacement],
                 "rotation": [float(v) for v in self.rotation],
+                "distance": float(np.linalg.norm(self.displacement)),
+                "angle": float(np.linalg.norm(self.rotation)),
                 "delta_x": None if self.delta_x is None else float(self.delta_x),
                 "work": float(self.work), "zeta": float(self.zeta), "eta": float(self.eta),
                 "floquet_multipliers": [[float(m.real), float(m.imag)] for m in self.floquet_multipliers],
@@ -417,8 +420,15 @@ def _rotate_states(model: BeadModel, R: np.ndarray) -> np.ndarray:
 
 
 def _newton(model: BeadModel, y: np.ndarray, settings: OrbitSettings):
-    """Newton on ``g . Phi(y) = y`` with the gauge bordered; returns (y, Phi, g's R, its, res, nfev)."""
-    nfev, residual = 0, math.inf
+    """Newton on ``g . Phi(y) = y`` with the gauge bordered; returns (y, monodromy, g's R,
+    iterations, residual, rhs evaluations).
+
+    The monodromy is kept from one iteration to the next while the residual falls at least
+    tenfold per iteration (a chord step costs one period instead of n^2 variational equations),
+    and recomputed at the converged start unless it was taken within 1e-6 of it.
+    """
+    nfev, residual, previous = 0, math.inf, math.inf
+    Phi, at = None, None
     shortest = min(float(min(arm.rest for arm in model.spec.arms)), 1.0)
     for iteration in range(1, settings.max_iter + 1):
         yT, _, nf = _period_map(model, y, False)
@@ -427,10 +437,15 @@ def _newton(model: BeadModel, y: np.ndarray, settings: OrbitSettings):
         F = gyT - y
         residual = float(np.max(np.abs(F)))
         if residual < settings.tol:
+            if Phi is None or float(np.max(np.abs(y - at))) > 1e-6:
+                _, Phi, nf = _period_map(model, y, True)
+                nfev += nf
+            return y, Phi, R, iteration, residual, nfev
+        if Phi is None or residual > 0.1 * previous:
             _, Phi, nf = _period_map(model, y, True)
-            return y, Phi, R, iteration, residual, nfev + nf
-        _, Phi, nf = _period_map(model, y, True)
-        nfev += nf
+            nfev += nf
+            at = y.copy()
+        previous = residual
         T0 = model.rigid_tangents(y)
         Tg = model.rigid_tangents(gyT)
         p = T0.shape[1]

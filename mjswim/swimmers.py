@@ -245,6 +245,9 @@ _ARM_FIELDS = {
 class SwimmerSpec:
     """A bead swimmer: spheres, arms, the mobility model, and a description.
 
+    Two specs are equal when they describe the same swimmer (``description`` and ``name`` are
+    not compared).
+
     Checked on construction: sphere indices in range, no arm given twice, every sphere joined
     to the others, no two spheres overlapping at t* = 0 and no arm whose rest state or stroke
     would make its spheres overlap, and each prescribed arm's length at t* = 0 equal (to
@@ -254,7 +257,7 @@ class SwimmerSpec:
     spheres: tuple[SphereSpec, ...]
     arms: tuple[ArmSpec, ...]
     mobility: str = "oseen"
-    description: str = ""
+    description: str = field(default="", compare=False)
     name: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
