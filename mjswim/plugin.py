@@ -1,0 +1,570 @@
+"""The MuJoCo engine plugins of mjswim: their one table of names and numbers, build and load.
+
+``mjswim/native/mjswim_plugin.c`` registers three plugins, each configured per instance in the
+MJCF and keeping everything it computes in the ``mjData`` it is stepping (so two runs in two
+threads, or many ``mjData`` of one model in ``mujoco.rollout``, never see each other):
+
+* ``mjswim.hydro`` (passive force): the hydrodynamic force on N spheres in 3D,
+  :func:`mjswim.hydro.drag_forces` plus ``b0_i v_i`` (the part of the isolated drag the model
+  carries as implicit joint damping), with the admissibility checks of :data:`ERRORS`;
+* ``mjswim.signal`` (actuator): a Fourier series in time, the active tension
+  ``sigma(t) = eps sigma~(t)`` of :class:`mjswim.forcing.Forcing` or a servo's feed-forward;
+* ``mjswim.hill`` (actuator with one activation, the contractile-element length): the paper's
+  Hill muscle on a tendon (eqs. ODE3-ODE4).
+
+Everything the C code and Python must agree on (plugin names, config attributes, the layout of
+the plugin state, error codes, mobility codes) is defined here once; :func:`layout_header`
+writes it as the C header ``mjswim_layout.h`` that the build compiles in, and the library
+reports a digest of that table which :func:`load` checks.
+
+The library is compiled at run time with the system C compiler against the headers of the
+installed ``mujoco`` wheel and linked to that wheel's ``libmujoco`` (the ABI is exact-version:
+a library built for another MuJoCo refuses to register its plugins), into a per-user cache keyed
+by a hash of everything that goes into it.  :func:`load` registers it once per process with
+``mujoco.mj_loadPluginLibrary``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .errors import HydroError, MjswimError, ParameterError, PluginUnavailable, SimulationError
+from .settings import MOBILITIES
+
+# -- the table -----------------------------------------------------------------------------------
+
+HYDRO = "mjswim.hydro"
+SIGNAL = "mjswim.signal"
+HILL = "mjswim.hill"
+PLUGINS = (HYDRO, SIGNAL, HILL)
+
+ATTRIBUTES: dict[str, tuple[str, ...]] = {
+    # bodies: names of the N sphere bodies; radius, damping: one number or N; viscosity: mu;
+    # mobility: one of MOBILITIES; nodes: triples "cejoint bodyA bodyB" of muscle nodes.
+    HYDRO: ("bodies", "radius", "viscosity", "mobility", "damping", "nodes"),
+    # force = c0 + sum_j a_j sin(j omega t) + b_j cos(j omega t); harmonics: "j a_j b_j ...".
+    SIGNAL: ("c0", "omega", "harmonics"),
+    # tau = K (L - c - s0), act_dot = c' = (tau - sigma(t) - kp (c - c0)) / B, force = -tau;
+    # sigma(t) = sigma0 + sum_j a_j sin(j omega t) + b_j cos(j omega t), "j a_j b_j ...".
+    HILL: ("K", "kp", "B", "s0", "c0", "omega", "sigma0", "sigma_harmonics"),
+}
+
+STATE_FIELDS = ("code", "time", "i", "j", "value")
+"""Layout of the plugin state of ``mjswim.hydro`` and ``mjswim.hill``: the first error, if any
+(``code`` 0: none).  ``mjswim.signal`` has no state."""
+NSTATE = {HYDRO: len(STATE_FIELDS), SIGNAL: 0, HILL: len(STATE_FIELDS)}
+
+MOBILITY_CODES = {name: k for k, name in enumerate(MOBILITIES)}
+"""The mobility models by the code the C uses for them (the order of settings.MOBILITIES)."""
+
+
+@dataclass(frozen=True)
+class ErrorCode:
+    """One entry of the error table of the plugin state.
+
+    ``template`` is formatted with the state's fields (``time``, ``i``, ``j``, ``value``) and,
+    for code 1, ``vector`` (``qpos`` for j = 0, ``qvel`` for j = 1).  ``error`` is the exception
+    type a runner should raise for it.
+    """
+
+    code: int
+    name: str
+    meaning: str
+    template: str
+    error: type[MjswimError]
+
+    def message(self, time: float, i: int, j: int, value: float) -> str:
+        vector = {0: "qpos", 1: "qvel"}.get(j, "state")
+        return self.template.format(time=time, i=i, j=j, value=value, vector=vector)
+
+
+ERRORS: dict[int, ErrorCode] = {e.code: e for e in (
+    ErrorCode(0, "OK", "no error", "no error", MjswimError),
+    ErrorCode(1, "NONFINITE", "qpos[i] (j = 0) or qvel[i] (j = 1) is not finite; value: it",
+              "t={time:.6g}: {vector}[{i}] = {value} is not finite: the integration diverged; "
+              "reduce the timestep", SimulationError),
+    ErrorCode(2, "OVERLAP", "spheres i and j overlap, |x_j - x_i| <= a_i + a_j; value: the distance",
+              "t={time:.6g}: spheres {i} and {j} overlap (centres {value:.6g} apart, less than the "
+              "sum of their radii). The mobility relations hold only for separated spheres; "
+              "reduce the stroke or forcing amplitude, or the radii", HydroError),
+    ErrorCode(3, "INDEFINITE", "the mobility is not positive definite: Cholesky pivot of "
+              "sphere i, row j of M; value: the pivot",
+              "t={time:.6g}: the mobility matrix is not positive definite (Cholesky pivot "
+              "{value:.3g} at sphere {i}): the spheres are too close for this mobility model; "
+              "reduce the amplitude or the radii, or use mobility rpy", HydroError),
+    ErrorCode(4, "CE_LENGTH", "the contractile element of muscle i (hydro: node i; hill: "
+              "actuator i) has length <= 0; value: the length",
+              "t={time:.6g}: the contractile element of muscle {i} has length {value:.6g} <= 0: "
+              "reduce the forcing, or move the rest-length split towards the contractile "
+              "element (an mjswim.hill actuator's act is its CE length and starts at 0: set it "
+              "to c0, e.g. with a keyframe)", SimulationError),
+    ErrorCode(5, "SERIES_LENGTH", "the series spring of muscle i (hydro: node i; hill: actuator "
+              "i) has length <= 0; value: the length",
+              "t={time:.6g}: the series spring of muscle {i} has length {value:.6g} <= 0: reduce "
+              "the forcing, or move the rest-length split towards the series spring",
+              SimulationError),
+    ErrorCode(6, "UNSTABLE", "sphere i moves more than its radius in one step; value: |v_i| dt",
+              "t={time:.6g}: sphere {i} moves {value:.3g} in one step, more than its radius: the "
+              "integration is unstable (not physics); reduce the timestep", SimulationError),
+)}
+
+
+def _macro(name: str) -> str:
+    return name.upper().replace(".", "_")
+
+
+def layout_header() -> str:
+    """The C header ``mjswim_layout.h`` generated from the table above."""
+    lines = ["/* mjswim_layout.h: generated by mjswim.plugin.layout_header() from the table in",
+             " * mjswim/plugin.py; the build writes it, do not edit. */",
+             "#ifndef MJSWIM_LAYOUT_H_", "#define MJSWIM_LAYOUT_H_", ""]
+    for plugin in PLUGINS:
+        key = _macro(plugin.split(".")[1])
+        attrs = ATTRIBUTES[plugin]
+        lines.append(f'#define MJSWIM_{key}_NAME "{plugin}"')
+        lines.append(f"#define MJSWIM_{key}_NSTATE {NSTATE[plugin]}")
+        lines.append(f"#define MJSWIM_{key}_NATTRIBUTE {len(attrs)}")
+        lines.append(f"#define MJSWIM_{key}_ATTRIBUTES " + ", ".join(f'"{a}"' for a in attrs))
+        lines += [f"#define MJSWIM_{key}_{_macro(a)} {k}" for k, a in enumerate(attrs)]
+        lines.append("")
+    lines += [f"#define MJSWIM_STATE_{_macro(f)} {k}" for k, f in enumerate(STATE_FIELDS)]
+    lines.append("")
+    lines += [f"#define MJSWIM_ERR_{e.name} {e.code}  /* {e.meaning} */" for e in ERRORS.values()]
+    lines.append("")
+    lines += [f"#define MJSWIM_MOBILITY_{_macro(name)} {code}" for name, code in MOBILITY_CODES.items()]
+    lines.append(f"#define MJSWIM_NMOBILITY {len(MOBILITY_CODES)}")
+    lines.append("#define MJSWIM_MOBILITY_NAMES " + ", ".join(f'"{n}"' for n in MOBILITY_CODES))
+    lines.append("")
+    body = "\n".join(lines)
+    digest = hashlib.sha256(body.encode()).hexdigest()[:16]
+    return body + f'#define MJSWIM_LAYOUT_DIGEST "{digest}"\n\n#endif  /* MJSWIM_LAYOUT_H_ */\n'
+
+
+def layout_digest() -> str:
+    """The digest of the table that a library built from it reports."""
+    return layout_header().split('MJSWIM_LAYOUT_DIGEST "')[1].split('"')[0]
+
+
+# -- reading the plugin state --------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PluginError:
+    """The first error recorded by one plugin instance (see :data:`ERRORS`)."""
+
+    instance: int
+    plugin: str
+    code: int
+    time: float
+    i: int
+    j: int
+    value: float
+
+    @property
+    def entry(self) -> ErrorCode:
+        return ERRORS[self.code]
+
+    @property
+    def message(self) -> str:
+        if self.code not in ERRORS:
+            return f"t={self.time:.6g}: unknown error code {self.code} from {self.plugin}"
+        return f"{self.plugin}: " + self.entry.message(self.time, self.i, self.j, self.value)
+
+    def exception(self) -> MjswimError:
+        """The exception to raise for it (``raise err.exception()``)."""
+        return (self.entry.error if self.code in ERRORS else SimulationError)(self.message)
+
+
+def instance_plugin(model: mujoco.MjModel, instance: int) -> str | None:
+    """The name of the plugin of ``instance`` if it is one of mjswim's, else None."""
+    slot = int(model.plugin[instance])
+    for name, registered in _slots().items():
+        if registered == slot:
+            return name
+    return None
+
+
+def state(model: mujoco.MjModel, data: mujoco.MjData, instance: int) -> np.ndarray:
+    """The plugin state of ``instance`` (a view into ``data.plugin_state``)."""
+    adr, num = int(model.plugin_stateadr[instance]), int(model.plugin_statenum[instance])
+    return data.plugin_state[adr:adr + num]
+
+
+def errors(model: mujoco.MjModel, data: mujoco.MjData) -> list[PluginError]:
+    """The errors recorded by every mjswim instance of ``model`` in ``data``, earliest first."""
+    out = []
+    for k in range(model.nplugin):
+        name = instance_plugin(model, k)
+        if name is None or NSTATE[name] == 0:
+            continue
+        s = state(model, data, k)
+        if s[0] != 0:
+            out.append(PluginError(k, name, int(s[0]), float(s[1]), int(s[2]), int(s[3]), float(s[4])))
+    return sorted(out, key=lambda e: e.time)
+
+
+def first_error(model: mujoco.MjModel, data: mujoco.MjData) -> PluginError | None:
+    """The earliest error of :func:`errors`, or None."""
+    errs = errors(model, data)
+    return errs[0] if errs else None
+
+
+# -- configuration -------------------------------------------------------------------------------
+
+def _num(x) -> str:
+    x = float(x)
+    if not math.isfinite(x):
+        raise ParameterError(f"plugin config value {x!r} must be finite")
+    return repr(x)  # round-trips: the C reads back the same double
+
+
+def _nums(values) -> str:
+    return " ".join(_num(v) for v in np.atleast_1d(np.asarray(values, float)))
+
+
+def _harmonics(harmonics) -> str:
+    out = []
+    for term in harmonics:
+        j, a, b = term
+        if int(j) != j or j < 1:
+            raise ParameterError(f"harmonic index j={j!r} must be an integer >= 1")
+        out += [str(int(j)), _num(a), _num(b)]
+    return " ".join(out)
+
+
+def hydro_config(bodies, radius, mobility: str, *, viscosity: float = 1.0, damping=0.0,
+                 nodes=()) -> dict[str, str]:
+    """Config of an ``mjswim.hydro`` instance.
+
+    ``bodies``: names of the N sphere bodies; ``radius``, ``damping`` (b0): a number or N;
+    ``nodes``: ``(cejoint, bodyA, bodyB)`` per muscle node.
+    """
+    cfg = {"bodies": " ".join(bodies), "radius": _nums(radius), "viscosity": _num(viscosity),
+           "mobility": str(mobility), "damping": _nums(damping)}
+    if nodes:
+        cfg["nodes"] = " ".join(" ".join(map(str, triple)) for triple in nodes)
+    return cfg
+
+
+def signal_config(*, c0: float = 0.0, omega: float = 1.0, harmonics=()) -> dict[str, str]:
+    """Config of an ``mjswim.signal`` instance; ``harmonics``: ``(j, a_j, b_j)`` terms."""
+    return {"c0": _num(c0), "omega": _num(omega), "harmonics": _harmonics(harmonics)}
+
+
+def hill_config(*, K: float, B: float, s0: float, c0: float, kp: float = 0.0, omega: float = 1.0,
+                sigma0: float = 0.0, sigma_harmonics=()) -> dict[str, str]:
+    """Config of an ``mjswim.hill`` instance (series spring K and rest length s0, dashpot B,
+    parallel spring kp, CE rest length c0, active tension sigma(t) as a Fourier series)."""
+    return {"K": _num(K), "kp": _num(kp), "B": _num(B), "s0": _num(s0), "c0": _num(c0),
+            "omega": _num(omega), "sigma0": _num(sigma0),
+            "sigma_harmonics": _harmonics(sigma_harmonics)}
+
+
+def add_instance(spec: mujoco.MjSpec, plugin: str, name: str, config: dict[str, str]):
+    """Declare an instance of ``plugin`` named ``name`` in ``spec`` (its ``<extension>``)."""
+    if plugin not in PLUGINS:
+        raise ParameterError(f"plugin={plugin!r}: choose one of {', '.join(PLUGINS)}")
+    unknown = set(config) - set(ATTRIBUTES[plugin])
+    if unknown:
+        raise ParameterError(f"{plugin} has no attribute {sorted(unknown)[0]!r}: its attributes "
+                             f"are {', '.join(ATTRIBUTES[plugin])}")
+    spec.activate_plugin(plugin)
+    instance = spec.add_plugin(name=name, plugin_name=plugin, active=True)
+    instance.config = dict(config)
+    return instance
+
+
+def add_actuator(spec: mujoco.MjSpec, instance: str, plugin: str, name: str, *,
+                 joint: str | None = None, tendon: str | None = None, gear: float = 1.0):
+    """An actuator driven by the instance ``instance`` of ``plugin`` (``mjswim.signal`` or
+    ``mjswim.hill``) on ``joint`` or ``tendon``; the MJCF ``<actuator><plugin .../>`` element.
+    ``mjswim.hill`` gets its one activation (``actdim="1"``), the CE length."""
+    if plugin not in (SIGNAL, HILL):
+        raise ParameterError(f"plugin={plugin!r}: actuators are {SIGNAL} or {HILL}")
+    if (joint is None) == (tendon is None):
+        raise ParameterError("give exactly one of joint= and tendon=")
+    trn = mujoco.mjtTrn.mjTRN_JOINT if joint is not None else mujoco.mjtTrn.mjTRN_TENDON
+    act = spec.add_actuator(name=name, trntype=trn, target=joint if joint is not None else tendon,
+                            gear=[float(gear), 0, 0, 0, 0, 0], actdim=1 if plugin == HILL else 0)
+    act.plugin.plugin_name = plugin
+    act.plugin.name = instance
+    act.plugin.active = True
+    return act
+
+
+# -- build ---------------------------------------------------------------------------------------
+
+SOURCE = "mjswim_plugin.c"
+HEADER = "mjswim_layout.h"
+CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra")
+
+
+def source_text() -> str:
+    return resources.files("mjswim").joinpath("native", SOURCE).read_text()
+
+
+def include_dir() -> Path:
+    """The MuJoCo headers shipped with the installed wheel."""
+    return Path(mujoco.__file__).resolve().parent / "include"
+
+
+def mujoco_library() -> Path:
+    """The installed wheel's ``libmujoco`` (exact version: the plugin ABI is not stable)."""
+    root = Path(mujoco.__file__).resolve().parent
+    v = mujoco.__version__
+    for name in (f"libmujoco.so.{v}", f"libmujoco.{v}.dylib", "libmujoco.so", "libmujoco.dylib"):
+        if (root / name).exists():
+            return root / name
+    raise PluginUnavailable(f"no libmujoco in the mujoco package at {root} (a wheel for this "
+                            "platform ships one; the plugin needs it to link against)")
+
+
+def compiler() -> str:
+    """The C compiler: ``$CC``, else the first of cc, gcc, clang on the PATH."""
+    env = os.environ.get("CC")
+    if env:
+        path = shutil.which(env)
+        if path is None:
+            raise PluginUnavailable(f"$CC={env!r} is not an executable C compiler (unset CC to use "
+                                    "cc, gcc or clang from the PATH)")
+        return path
+    for name in ("cc", "gcc", "clang"):
+        path = shutil.which(name)
+        if path:
+            return path
+    raise PluginUnavailable("no C compiler found (install cc, gcc or clang, or set $CC)")
+
+
+def cache_dir() -> Path:
+    """``$MJSWIM_CACHE``, else ``$XDG_CACHE_HOME/mjswim``, else ``~/.cache/mjswim``."""
+    if os.environ.get("MJSWIM_CACHE"):
+        return Path(os.environ["MJSWIM_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "mjswim"
+
+
+def _compiler_identity(cc: str) -> str:
+    try:
+        proc = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30)
+        return cc + "\n" + proc.stdout
+    except (OSError, subprocess.TimeoutExpired) as err:
+        raise PluginUnavailable(f"running {cc} --version failed: {err}") from None
+
+
+def _key(cc: str, include: Path, header: str) -> str:
+    h = hashlib.sha256()
+    for part in (source_text(), header, mujoco.__version__, _compiler_identity(cc), " ".join(CFLAGS)):
+        h.update(part.encode())
+        h.update(b"\0")
+    for path in sorted((include / "mujoco").glob("*.h")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _first_error_line(stderr: str) -> str:
+    for line in stderr.splitlines():
+        if "error" in line.lower():
+            return line.strip()
+    lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
+    return lines[0] if lines else "no output"
+
+
+def build() -> Path:
+    """Compile the plugin library unless the cache holds it; return its path."""
+    cc = compiler()
+    include = include_dir()
+    header = layout_header()
+    lib = mujoco_library()
+    out = cache_dir() / f"mjswim_plugin-{_key(cc, include, header)}.so"
+    if out.exists():
+        return out
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise PluginUnavailable(f"cannot create the plugin cache {out.parent}: {err.strerror} "
+                                "(set $MJSWIM_CACHE to a writable directory)") from None
+    # Built in a temporary directory inside the cache (same file system), then renamed into
+    # place: concurrent processes may build the same library, and a rename is atomic.
+    with tempfile.TemporaryDirectory(dir=out.parent, prefix=".build-") as tmp:
+        src = Path(tmp) / SOURCE
+        src.write_text(source_text())
+        (Path(tmp) / HEADER).write_text(header)
+        staged = Path(tmp) / out.name
+        cmd = [cc, *CFLAGS, f"-I{tmp}", f"-I{include}", str(src), "-o", str(staged), str(lib),
+               f"-Wl,-rpath,{lib.parent}", "-lm"]
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        except (OSError, subprocess.TimeoutExpired) as err:
+            raise PluginUnavailable(f"running {cc} failed: {err}") from None
+        if proc.returncode != 0:
+            raise PluginUnavailable(f"compiling {SOURCE} with {cc} failed: "
+                                    f"{_first_error_line(proc.stderr)}")
+        os.replace(staged, out)
+    return out
+
+
+# -- load ----------------------------------------------------------------------------------------
+
+_lock = threading.Lock()
+_loaded: tuple[Path, ctypes.CDLL] | None = None
+_failed: dict[tuple, PluginUnavailable] = {}
+_slot_cache: dict[str, int] = {}
+
+
+def _environment() -> tuple:
+    return tuple(os.environ.get(k) for k in ("CC", "PATH", "MJSWIM_CACHE", "XDG_CACHE_HOME", "HOME"))
+
+
+def _probe_xml() -> str:
+    return f"""<mujoco>
+  <extension>
+    <plugin plugin="{HYDRO}"><instance name="hydro">
+      <config key="bodies" value="b"/><config key="radius" value="0.1"/>
+      <config key="mobility" value="oseen"/></instance></plugin>
+    <plugin plugin="{SIGNAL}"><instance name="signal"/></plugin>
+    <plugin plugin="{HILL}"><instance name="hill">
+      <config key="K" value="1"/><config key="B" value="1"/><config key="s0" value="0.5"/>
+      <config key="c0" value="0.5"/></instance></plugin>
+  </extension>
+  <worldbody>
+    <body name="b"><joint name="x" type="slide"/><geom size="0.1"/></body>
+  </worldbody>
+  <tendon><fixed name="t"><joint joint="x" coef="1"/></fixed></tendon>
+  <actuator>
+    <plugin instance="signal" joint="x"/>
+    <plugin instance="hill" tendon="t" actdim="1"/>
+  </actuator>
+</mujoco>"""
+
+
+def _load() -> tuple[Path, ctypes.CDLL]:
+    path = build()
+    mujoco.mj_loadPluginLibrary(str(path))
+    # dlopen of the same file returns the handle mj_loadPluginLibrary opened: no second
+    # registration, just access to the library's own report.
+    lib = ctypes.CDLL(str(path))
+    lib.mjswim_header_version.restype = ctypes.c_int
+    lib.mjswim_layout_digest.restype = ctypes.c_char_p
+    lib.mjswim_init_error.restype = ctypes.c_char_p
+    lib.mjswim_clear_init_error.restype = None
+    lib.mjswim_plugin_slot.restype = ctypes.c_int
+    lib.mjswim_plugin_slot.argtypes = [ctypes.c_char_p]
+    built_for, running = lib.mjswim_header_version(), mujoco.mj_version()
+    if built_for != running:
+        raise PluginUnavailable(
+            f"the plugin library {path.name} was compiled against MuJoCo headers {built_for} but "
+            f"the loaded MuJoCo library is {running}; reinstall mujoco so that headers and "
+            "library match, or delete the cache to rebuild")
+    if lib.mjswim_layout_digest().decode() != layout_digest():
+        raise PluginUnavailable(f"the plugin library {path} was built from another layout table "
+                                "than this mjswim; delete it to rebuild")
+    try:
+        model = mujoco.MjModel.from_xml_string(_probe_xml())
+        mujoco.MjData(model)
+    except Exception as err:  # mujoco raises ValueError / FatalError here
+        reason = lib.mjswim_init_error().decode() or str(err).strip().splitlines()[0]
+        raise PluginUnavailable(f"the plugins of {path.name} do not work here: {reason}") from None
+    return path, lib
+
+
+def load() -> Path:
+    """Build if needed and register the plugins in this process (once); return the library path.
+
+    Thread-safe and idempotent.  Raises :class:`PluginUnavailable` with a one-line reason.
+    """
+    global _loaded
+    with _lock:
+        if _loaded is not None:
+            return _loaded[0]
+        env = _environment()
+        if env in _failed:
+            raise _failed[env]
+        try:
+            _loaded = _load()
+        except PluginUnavailable as err:
+            _failed[env] = err
+            raise
+        return _loaded[0]
+
+
+def available() -> bool:
+    """True if the plugins can be built and registered here."""
+    return unavailable_reason() is None
+
+
+def unavailable_reason() -> str | None:
+    """Why the plugins cannot be used here (one line), or None if they can."""
+    try:
+        load()
+    except PluginUnavailable as err:
+        return str(err)
+    return None
+
+
+def _slots() -> dict[str, int]:
+    # The process-wide registry slot of each plugin (what model.plugin holds per instance).
+    if not _slot_cache:
+        load()
+        assert _loaded is not None
+        for name in PLUGINS:
+            _slot_cache[name] = int(_loaded[1].mjswim_plugin_slot(name.encode()))
+    return _slot_cache
+
+
+def init_error() -> str:
+    """Why the last plugin ``init`` in this thread failed ("" if none did since it was cleared)."""
+    load()
+    assert _loaded is not None
+    return _loaded[1].mjswim_init_error().decode()
+
+
+@contextlib.contextmanager
+def init_errors():
+    """Inside this block, a failed plugin init raises :class:`ParameterError` with the plugin's
+    reason (the attribute to fix).  MuJoCo itself only says "plugin->init failed for plugin
+    id k": compiling a model makes an mjData (a ``ValueError`` there), and so does
+    ``mujoco.MjData`` (a ``mujoco.FatalError``)."""
+    load()
+    assert _loaded is not None
+    _loaded[1].mjswim_clear_init_error()
+    try:
+        yield
+    except (ValueError, mujoco.FatalError) as err:
+        reason = init_error()
+        if reason and "plugin->init failed" in str(err):
+            raise ParameterError(reason) from err
+        raise
+
+
+def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:
+    """``spec.compile()`` with :func:`init_errors`."""
+    with init_errors():
+        return spec.compile()
+
+
+def make_data(model: mujoco.MjModel) -> mujoco.MjData:
+    """``mujoco.MjData(model)`` with :func:`init_errors`."""
+    with init_errors():
+        return mujoco.MjData(model)
+
+
+__all__ = ["HYDRO", "SIGNAL", "HILL", "PLUGINS", "ATTRIBUTES", "STATE_FIELDS", "NSTATE",
+           "MOBILITY_CODES", "ERRORS", "ErrorCode", "PluginError", "layout_header",
+           "layout_digest", "state", "errors", "first_error", "instance_plugin", "hydro_config",
+           "signal_config", "hill_config", "add_instance", "add_actuator", "build", "load", "available",
+           "unavailable_reason", "init_error", "init_errors", "compile_spec", "make_data", "compiler", "cache_dir",
+           "include_dir", "mujoco_library", "source_text"]

@@ -1,0 +1,699 @@
+"""The MuJoCo engine plugins (mjswim/native/mjswim_plugin.c) against mjswim's Python routes.
+
+Each plugin is checked against an independent Python evaluation of the same law: the hydro
+force against :func:`mjswim.hydro.drag_forces` (numpy's Cholesky), the signal against
+:meth:`Forcing.sigma_tilde`, the Hill muscle against the paper's reduced model
+(:class:`mjswim.reduced.ReducedModel`).  Then: every error code, thread safety and rollout to
+the last bit, and the build/load paths in fresh processes.
+"""
+
+import math
+import os
+import subprocess
+import sys
+import textwrap
+import threading
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+import pytest
+
+from mjswim import hydro, plugin
+from mjswim.errors import HydroError, ParameterError, PluginUnavailable, SimulationError
+from mjswim.forcing import Forcing
+from mjswim.params import Params
+from mjswim.reduced import ReducedModel
+
+REASON = plugin.unavailable_reason()
+pytestmark = pytest.mark.skipif(REASON is not None, reason=f"plugins unavailable: {REASON}")
+
+EPS = np.finfo(float).eps
+AXES = np.eye(3)
+FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+# -- models built in the tests -------------------------------------------------------------------
+
+def sphere_spec(x, radii, *, joint="slide", timestep=1e-3, mass=1.0, damping=0.0):
+    """Bodies s0.. at ``x`` (N, 3) with three slide joints (or a free joint) each and a site at
+    the centre; joint damping ``damping`` on the translational dofs."""
+    spec = mujoco.MjSpec()
+    spec.option.timestep = timestep
+    spec.option.gravity = [0, 0, 0]
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    for i, (p, a) in enumerate(zip(np.asarray(x, float), np.broadcast_to(radii, len(x)))):
+        body = spec.worldbody.add_body(name=f"s{i}", pos=list(map(float, p)))
+        if joint == "slide":
+            for c, axis in zip("xyz", AXES):
+                body.add_joint(name=f"s{i}{c}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(axis),
+                               damping=[damping, 0, 0])
+        elif joint == "free":
+            body.add_freejoint(name=f"s{i}")
+        else:  # one slide joint along x
+            body.add_joint(name=f"s{i}x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
+                           damping=[damping, 0, 0])
+        body.add_geom(size=[float(a), 0, 0], mass=mass)
+        body.add_site(name=f"c{i}")
+    return spec
+
+
+def hydro_model(x, radii, mobility, *, b0=0.0, mu=1.0, joint="slide", timestep=1e-9):
+    spec = sphere_spec(x, radii, joint=joint, timestep=timestep)
+    plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
+        [f"s{i}" for i in range(len(x))], radii, mobility, viscosity=mu, damping=b0))
+    return plugin.compile_spec(spec)
+
+
+def set_velocities(model, data, v, joint, rng):
+    n = len(v)
+    if joint == "slide":
+        data.qvel[:] = v.ravel()
+    else:  # free joints: world-frame linear velocity, and a spin that must not matter
+        q = data.qvel.reshape(n, 6)
+        q[:, :3] = v
+        q[:, 3:] = rng.normal(size=(n, 3))
+
+
+def translational(model, data, vec, joint):
+    n = model.nbody - 1
+    return vec.reshape(n, 3) if joint == "slide" else vec.reshape(n, 6)[:, :3]
+
+
+def random_spheres(rng, n, a, axis=None, chain=False):
+    """Centres of n separated spheres: uniform in a cube (or on coordinate axis ``axis``), about
+    half of them placed next to an earlier one with a gap of 1e-6 to 0.1 of the radii sum; with
+    ``chain``, each next to the previous one in roughly one direction, gaps up to 1e-3 (where
+    the Oseen mobility loses definiteness)."""
+    x = np.zeros((n, 3))
+    direction = rng.normal(size=3) if axis is None else AXES[axis]
+    for i in range(n):
+        while True:
+            if i and (chain or rng.random() < 0.5):
+                j = i - 1 if chain else rng.integers(i)
+                if axis is not None:
+                    u = AXES[axis] * (1 if chain else rng.choice([-1, 1]))
+                else:
+                    u = direction + (0.2 if chain else 3.0) * rng.normal(size=3)
+                gap = 10 ** rng.uniform(-6, -3 if chain else -1) * (a[i] + a[j])
+                p = x[j] + (a[i] + a[j] + gap) * u / np.linalg.norm(u)
+            else:
+                p = rng.uniform(-1, 1, 3) if axis is None else rng.uniform(-1, 1) * AXES[axis]
+            if all(np.linalg.norm(p - x[k]) > a[i] + a[k] for k in range(i)):
+                x[i] = p
+                break
+    return x
+
+
+def first_failing_pivot(M):
+    """The first row whose Cholesky pivot is not > 0, by the textbook loop (or None)."""
+    L = np.zeros_like(M)
+    for r in range(len(M)):
+        for c in range(r):
+            L[r, c] = (M[r, c] - L[r, :c] @ L[c, :c]) / L[c, c]
+        s = M[r, r] - L[r, :r] @ L[r, :r]
+        if not s > 0:
+            return r
+        L[r, r] = math.sqrt(s)
+    return None
+
+
+# -- the table -----------------------------------------------------------------------------------
+
+def test_the_library_reports_the_layout_table_it_was_built_from():
+    header = plugin.layout_header()
+    for code, entry in plugin.ERRORS.items():
+        assert f"#define MJSWIM_ERR_{entry.name} {code}" in header
+        entry.message(1.5, 2, 1, 0.25)  # every template formats with the state's fields
+    for name, attributes in plugin.ATTRIBUTES.items():
+        assert ", ".join(f'"{a}"' for a in attributes) in header
+    lib = plugin._loaded[1]
+    assert lib.mjswim_layout_digest().decode() == plugin.layout_digest()
+    assert lib.mjswim_header_version() == mujoco.mj_version()
+    assert plugin.STATE_FIELDS == ("code", "time", "i", "j", "value")
+
+
+# -- mjswim.hydro against mjswim.hydro.drag_forces -----------------------------------------------
+
+def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
+    # Random N, radii, positions down to 1e-6 of the radii from contact, velocities, b0, mu, all
+    # three mobilities, slide and free joints; a quarter of the cases collinear along an axis
+    # (the plugin's along-the-line solve), two fifths dense chains of 8 to 12 spheres (where
+    # Oseen loses definiteness: both sides must refuse).  Both sides solve M y = v by a backward-stable
+    # Cholesky, so each has a relative error of at most about 3N eps cond(M) in y, and they
+    # differ by at most twice that (measured: below 0.3 of one bound); the b0 v term adds
+    # eps |b0 v|.  Near a loss of definiteness the two factorisations may decide differently
+    # only if the smallest eigenvalue of M is within rounding (3N eps |M|) of zero.
+    rng = np.random.default_rng(20240611)
+    counts = {"compared": 0, "refused": 0, "collinear": 0, "near_contact": 0}
+    for case in range(300):
+        chain = case % 5 < 2
+        n = int(rng.integers(8 if chain else 1, 13))
+        a = rng.uniform(0.08, 0.12, n) if chain else rng.uniform(0.02, 0.2, n)
+        axis = int(rng.integers(3)) if case % 4 == 0 else None
+        x = random_spheres(rng, n, a, axis, chain)
+        mobility = hydro.MOBILITIES[case % 3]
+        joint = "free" if case % 2 else "slide"
+        b0 = rng.uniform(0, 2, n) if rng.random() < 0.7 else float(rng.uniform(0, 2))
+        mu = float(rng.uniform(0.5, 2.0))
+        v = rng.normal(size=(n, 3))
+        if axis is not None:
+            v = v * AXES[axis]
+            counts["collinear"] += 1
+        model = hydro_model(x, a, mobility, b0=b0, mu=mu, joint=joint)
+        data = plugin.make_data(model)
+        set_velocities(model, data, v, joint, rng)
+        mujoco.mj_forward(model, data)
+        xs = data.xpos[1:]
+        gaps = [np.linalg.norm(xs[i] - xs[j]) / (a[i] + a[j]) - 1 for i in range(n) for j in range(i)]
+        counts["near_contact"] += bool(gaps) and min(gaps) < 1e-4
+        code = plugin.state(model, data, 0)[0]
+        M = hydro.mobility_3n(xs, a, mu, mobility)
+        lam = np.linalg.eigvalsh(M)
+        try:
+            expected = hydro.drag_forces(xs, a, v, mu, mobility) + np.reshape(b0, (-1, 1)) * v
+        except HydroError:
+            counts["refused"] += 1
+            assert code == 3 or abs(lam[0]) <= 3 * n * EPS * lam[-1], (case, code)
+            continue
+        if code == 3:
+            assert abs(lam[0]) <= 3 * n * EPS * lam[-1], case
+            continue
+        assert code == 0, (case, plugin.first_error(model, data).message)
+        got = translational(model, data, data.qfrc_passive, joint)
+        drag = np.abs(expected - np.reshape(b0, (-1, 1)) * v).max()
+        scale = drag + np.abs(np.reshape(b0, (-1, 1)) * v).max()
+        tol = 2 * 3 * n * EPS * (lam[-1] / lam[0]) * drag + 4 * EPS * scale
+        assert np.abs(got - expected).max() <= tol, (case, np.abs(got - expected).max() / tol)
+        if joint == "free":  # a force at the body origin has no moment about it
+            assert np.all(data.qfrc_passive.reshape(n, 6)[:, 3:] == 0)
+        counts["compared"] += 1
+    assert counts["compared"] > 200 and counts["refused"] >= 5, counts
+    assert counts["collinear"] >= 70 and counts["near_contact"] > 20, counts
+
+
+def test_hydro_force_enters_through_the_jacobian_of_any_joint_layout():
+    # A sphere on a hinge arm (its centre moves on a circle) and one on a slide: the plugin's
+    # generalised force is J^T f with J from mj_jacBody, f from drag_forces at J qvel.
+    spec = mujoco.MjSpec()
+    spec.option.timestep = 1e-6
+    arm = spec.worldbody.add_body(name="arm", pos=[0, 0, 0])
+    arm.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+    arm.add_geom(size=[0.01, 0, 0], mass=0.1)
+    s0 = arm.add_body(name="s0", pos=[0.4, 0.1, 0.0])
+    s0.add_joint(name="radial", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+    s0.add_geom(size=[0.05, 0, 0], mass=1)
+    s1 = spec.worldbody.add_body(name="s1", pos=[-0.3, 0.2, 0.1])
+    s1.add_joint(name="slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.6, 0.8, 0])
+    s1.add_geom(size=[0.07, 0, 0], mass=1)
+    a = np.array([0.05, 0.07])
+    plugin.add_instance(spec, plugin.HYDRO, "hydro",
+                        plugin.hydro_config(["s0", "s1"], a, "rpy", damping=[0.3, 0.1]))
+    model = plugin.compile_spec(spec)
+    data = plugin.make_data(model)
+    data.qpos[:] = [0.7, 0.05, -0.2]
+    data.qvel[:] = [1.3, -0.4, 0.9]
+    mujoco.mj_forward(model, data)
+    J = np.zeros((2, 3, model.nv))
+    for i, name in enumerate(("s0", "s1")):
+        mujoco.mj_jacBody(model, data, J[i], None, model.body(name).id)
+    v = J @ data.qvel
+    f = hydro.drag_forces(data.xpos[[model.body("s0").id, model.body("s1").id]], a, v, 1.0, "rpy") \
+        + np.array([0.3, 0.1])[:, None] * v
+    expected = np.einsum("ipk,ip->k", J, f)
+    assert np.allclose(data.qfrc_passive, expected, rtol=1e-13, atol=1e-15)
+
+
+# -- error codes ---------------------------------------------------------------------------------
+
+def test_each_error_code_is_recorded_once_and_stops_the_force():
+    a = 0.1
+    x = np.array([[0.0, 0, 0], [0.5, 0, 0], [1.0, 0.2, 0]])
+
+    def fresh(**kw):
+        model = hydro_model(x, a, "oseen", timestep=1e-3, **kw)
+        data = plugin.make_data(model)
+        return model, data
+
+    # (1) non-finite: the qvel entry, its address, j = 1 for qvel
+    model, data = fresh()
+    data.qvel[4] = math.inf
+    mujoco.mj_forward(model, data)
+    code, t, i, j, value = plugin.state(model, data, 0)
+    assert (code, i, j, value) == (1, 4, 1, math.inf)
+    data.qvel[4] = 0.0
+    data.qpos[2] = math.nan
+    mujoco.mj_forward(model, data)
+    assert plugin.state(model, data, 0)[3] == 1  # the first error is kept
+    mujoco.mj_resetData(model, data)
+    assert np.all(plugin.state(model, data, 0) == 0)  # reset clears it
+    data.qpos[2] = math.nan
+    mujoco.mj_forward(model, data)
+    assert tuple(plugin.state(model, data, 0)[[0, 2, 3]]) == (1, 2, 0)
+
+    # (6) a sphere moving more than its radius in one step: value |v| dt
+    model, data = fresh()
+    data.qvel[3:6] = [120.0, 160.0, 0.0]
+    data.time = 2.5
+    mujoco.mj_forward(model, data)
+    code, t, i, j, value = plugin.state(model, data, 0)
+    assert (code, t, i, j) == (6, 2.5, 1, -1) and value == pytest.approx(200.0 * 1e-3, rel=1e-15)
+    err = plugin.first_error(model, data)
+    assert isinstance(err.exception(), SimulationError) and "timestep" in err.message
+    assert np.all(data.qfrc_passive == 0)  # no force once an error is recorded
+    data.qvel[:] = 0.1
+    mujoco.mj_step(model, data)
+    assert np.all(data.qfrc_passive == 0) and plugin.state(model, data, 0)[1] == 2.5
+
+    # (2) overlap: spheres i < j and their distance
+    model, data = fresh()
+    data.qpos[3] = -0.45  # sphere 1 to x = 0.05
+    mujoco.mj_forward(model, data)
+    code, t, i, j, value = plugin.state(model, data, 0)
+    assert (code, i, j) == (2, 0, 1) and value == pytest.approx(0.05, rel=1e-12)
+    assert isinstance(plugin.first_error(model, data).exception(), HydroError)
+
+
+@pytest.mark.parametrize("direction", ["x axis", "diagonal"])
+def test_oseen_loses_definiteness_for_eight_spheres_close_in_a_line(direction):
+    # tests/test_hydro.py: eight equal spheres in a line 1e-3 a from contact; on the x axis the
+    # plugin takes its along-the-line solve, on the diagonal the full 3N factorisation.  Both
+    # must report the row where the textbook Cholesky of mobility_3n fails, and rpy must pass.
+    a = 0.1
+    e = np.array([1.0, 0, 0]) if direction == "x axis" else np.ones(3) / math.sqrt(3)
+    x = np.array([2 * a * (1 + 1e-3) * k * e for k in range(8)])
+    row = first_failing_pivot(hydro.mobility_3n(x, a, 1.0, "oseen"))
+    assert row is not None
+    for mobility in ("oseen", "rpy"):
+        model = hydro_model(x, a, mobility)
+        data = plugin.make_data(model)
+        data.qvel[:] = np.tile(e, 8) * 0.1
+        mujoco.mj_forward(model, data)
+        code, t, i, j, value = plugin.state(model, data, 0)
+        if mobility == "rpy":
+            assert code == 0
+        else:
+            assert (code, i, j) == (3, row // 3, row) and value <= 0
+            assert "not positive definite" in plugin.first_error(model, data).message
+
+
+def two_sphere_muscle(nodes=True):
+    """Spheres s0, s1 on x, a muscle node body on a slide joint 'ce' (its CE length) inside s0."""
+    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+    node = spec.body("s0").add_body(name="node", pos=[0, 0, 0])
+    node.add_joint(name="ce", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+    node.add_geom(size=[0.01, 0, 0], mass=0.1)
+    plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
+        ["s0", "s1"], 0.1, "rpy", nodes=[("ce", "s0", "s1")] if nodes else ()))
+    return plugin.compile_spec(spec)
+
+
+def test_muscle_node_lengths_are_checked():
+    model = two_sphere_muscle()
+    data = plugin.make_data(model)
+    ce, x1 = model.joint("ce").qposadr[0], model.joint("s1x").qposadr[0]
+    data.qpos[ce] = 0.3  # CE 0.3, series spring 0.5 - 0.3
+    mujoco.mj_forward(model, data)
+    assert plugin.state(model, data, 0)[0] == 0
+    data.qpos[ce] = -0.01  # (4) CE length <= 0
+    mujoco.mj_forward(model, data)
+    assert tuple(plugin.state(model, data, 0)[[0, 2, 4]]) == (4, 0, -0.01)
+    mujoco.mj_resetData(model, data)
+    data.qpos[ce], data.qpos[x1] = 0.45, -0.05  # (5) series spring 0.45 - 0.45 <= 0
+    mujoco.mj_forward(model, data)
+    code, t, i, j, value = plugin.state(model, data, 0)
+    assert (code, i) == (5, 0) and abs(value) <= 1e-15
+
+
+# -- config errors -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("change, attribute", [
+    ({"mobility": "osen"}, "mobility"),
+    ({"radius": "0.1 0.1 0.1"}, "radius"),
+    ({"radius": "-0.1"}, "radius"),
+    ({"bodies": "s0 nobody"}, "bodies"),
+    ({"viscosity": "1 2"}, "viscosity"),
+    ({"damping": "abc"}, "damping"),
+    ({"nodes": "s0x s0"}, "nodes"),
+    ({"nodes": "notajoint s0 s1"}, "nodes"),
+])
+def test_malformed_hydro_config_fails_init_naming_the_attribute(change, attribute, monkeypatch,
+                                                                 tmp_path):
+    monkeypatch.chdir(tmp_path)  # MuJoCo's default warning handler writes MUJOCO_LOG.TXT here
+    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+    cfg = plugin.hydro_config(["s0", "s1"], 0.1, "oseen")
+    cfg.update(change)
+    plugin.add_instance(spec, plugin.HYDRO, "hydro", cfg)
+    with pytest.raises(ParameterError, match=f"mjswim.hydro instance hydro: attribute '{attribute}'"):
+        plugin.compile_spec(spec)
+
+
+def test_malformed_actuator_config_fails_init(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    cases = [
+        (plugin.HILL, {"K": "2", "B": "0.5", "s0": "0.2"}, "attribute 'c0' is required"),
+        (plugin.HILL, {"K": "0", "B": "0.5", "s0": "0.2", "c0": "0.3"}, "attribute 'K'"),
+        (plugin.SIGNAL, {"harmonics": "1 0.5"}, "triples"),
+        (plugin.SIGNAL, {"harmonics": "0.5 1 0"}, "harmonic index"),
+    ]
+    for name, cfg, message in cases:
+        spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+        plugin.add_instance(spec, name, "p", cfg)
+        plugin.add_actuator(spec, "p", name, "u", joint="s1x")
+        with pytest.raises(ParameterError, match=message):
+            plugin.compile_spec(spec)
+    # a hill actuator without its activation
+    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+    plugin.add_instance(spec, plugin.HILL, "p", plugin.hill_config(K=2, B=0.5, s0=0.2, c0=0.3))
+    plugin.add_actuator(spec, "p", plugin.HILL, "u", joint="s1x").actdim = 0
+    with pytest.raises(ParameterError, match='actdim="1"'):
+        plugin.compile_spec(spec)
+    with pytest.raises(ParameterError, match="no attribute 'stiffness'"):
+        plugin.add_instance(mujoco.MjSpec(), plugin.HILL, "p", {"stiffness": "1"})
+
+
+# -- mjswim.signal and mjswim.hill ---------------------------------------------------------------
+
+def test_signal_is_eps_sigma_tilde_at_any_time():
+    # The plugin evaluates the same sum of sines and cosines at the same phases j t; libm and
+    # numpy may differ by an ulp per term, so the tolerance is a few eps times the coefficient sum.
+    forcing = Forcing(arm1=((1, 0.8, -0.3), (2, 0.25, 0.1), (5, -0.05, 0.02)),
+                      arm2=((1, 0.3, 0.6), (3, 0.1, -0.2)))
+    eps = 0.7
+    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+    for arm, terms in enumerate(forcing.arms):
+        plugin.add_instance(spec, plugin.SIGNAL, f"sigma{arm + 1}", plugin.signal_config(
+            harmonics=[(j, eps * a, eps * b) for j, a, b in terms]))
+        plugin.add_actuator(spec, f"sigma{arm + 1}", plugin.SIGNAL, f"muscle{arm + 1}",
+                            joint=f"s{arm}x", gear=-1)
+    model = plugin.compile_spec(spec)
+    data = plugin.make_data(model)
+    rng = np.random.default_rng(5)
+    scale = eps * max(sum(abs(a) + abs(b) for _, a, b in terms) for terms in forcing.arms)
+    for t in rng.uniform(-50, 50, 100):
+        data.time = t
+        mujoco.mj_forward(model, data)
+        expected = eps * forcing.sigma_tilde(t)
+        assert np.abs(data.actuator_force - expected).max() <= 8 * EPS * scale
+        assert np.array_equal(data.qfrc_actuator, -data.actuator_force)  # gear -1 on joints 0, 1
+
+
+def test_signal_constant_and_frequency():
+    spec = sphere_spec([[0, 0, 0]], 0.1, joint="x")
+    plugin.add_instance(spec, plugin.SIGNAL, "servo", plugin.signal_config(
+        c0=3.0, omega=2.5, harmonics=[(1, 0.5, -1.5), (4, 0.25, 0.0)]))
+    plugin.add_actuator(spec, "servo", plugin.SIGNAL, "u", joint="s0x")
+    model = plugin.compile_spec(spec)
+    data = plugin.make_data(model)
+    for t in (0.0, 0.3, 7.1):
+        data.time = t
+        mujoco.mj_forward(model, data)
+        w = 2.5 * t
+        expected = 3.0 + 0.5 * math.sin(w) - 1.5 * math.cos(w) + 0.25 * math.sin(4 * w)
+        assert data.actuator_force[0] == pytest.approx(expected, rel=4 * EPS, abs=8 * EPS)
+
+
+def hill_swimmer(params, forcing, eps, s0, mobility="oseen"):
+    """The paper's two-muscle swimmer with mjswim.hill arms on fixed tendons x_{i+1} - x_i and
+    the hydro plugin (the full drag explicit: no joint damping)."""
+    lam = params.lambdas
+    spec = sphere_spec([[0, 0, 0], [lam[0], 0, 0], [1, 0, 0]], params.alpha, joint="x",
+                       timestep=1e-4)
+    for i in range(2):
+        tendon = spec.add_tendon(name=f"arm{i + 1}")
+        tendon.wrap_joint(f"s{i + 1}x", 1.0)
+        tendon.wrap_joint(f"s{i}x", -1.0)
+        K, Js, Jp = params.K[i], params.Js[i], params.Jp[i]
+        B = K / Js
+        plugin.add_instance(spec, plugin.HILL, f"hill{i + 1}", plugin.hill_config(
+            K=K, B=B, kp=Jp * B, s0=s0[i], c0=lam[i] - s0[i],
+            sigma_harmonics=[(j, eps * a, eps * b) for j, a, b in forcing.arms[i]]))
+        plugin.add_actuator(spec, f"hill{i + 1}", plugin.HILL, f"muscle{i + 1}", tendon=f"arm{i + 1}")
+    plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
+        ["s0", "s1", "s2"], params.alpha, mobility))
+    return plugin.compile_spec(spec)
+
+
+def test_hill_muscle_force_and_rate_are_the_formulas_and_the_papers_model():
+    params = Params(Js=(4.0, 3.0), Jp=(3.0, 2.5), K=(2.0, 1.5), alpha=0.1, lambda1=0.45)
+    forcing = Forcing(arm1=((1, 1.0, 0.2),), arm2=((1, 0.25, -0.1), (2, 0.1, 0.0)))
+    eps, s0 = 0.7, (0.2, 0.25)
+    model = hill_swimmer(params, forcing, eps, s0)
+    data = plugin.make_data(model)
+    reduced = ReducedModel(params, forcing, eps, "oseen")
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        t = float(rng.uniform(0, 20))
+        Lam = np.array(params.lambdas) + rng.uniform(-0.08, 0.08, 2)
+        tau = rng.uniform(-0.3, 0.3, 2)
+        # overdamped sphere velocities v = M E tau (mobility relations): then L' = G tau
+        v = hydro.mobility_matrix(*Lam, params.alpha, 1.0, "oseen") @ hydro.E @ tau
+        x = np.array([0.0, Lam[0], Lam[0] + Lam[1]])
+        c = Lam - np.array(s0) - tau / np.array(params.K)
+        mujoco.mj_resetData(model, data)
+        data.time, data.qpos[:], data.qvel[:], data.act[:] = t, x, v, c
+        mujoco.mj_forward(model, data)
+        assert plugin.first_error(model, data) is None
+        sigma = reduced.sigma(t)
+        L = data.actuator_length
+        for i in range(2):
+            K, B = params.K[i], params.K[i] / params.Js[i]
+            kp, c0 = params.Jp[i] * B, params.lambdas[i] - s0[i]
+            tension = K * (L[i] - c[i] - s0[i])
+            assert tension == pytest.approx(tau[i], rel=1e-12, abs=1e-15)
+            assert data.actuator_force[i] == pytest.approx(-tension, rel=4 * EPS, abs=4 * EPS)
+            assert data.act_dot[i] == pytest.approx((tension - sigma[i] - kp * (c[i] - c0)) / B,
+                                                    rel=1e-14, abs=1e-14)
+        # a positive tension pulls the spheres of its arm together
+        assert data.qfrc_actuator == pytest.approx([tau[0], tau[1] - tau[0], -tau[1]], abs=1e-14)
+        # the plugin's rates are the reduced model's (Lambda', tau'), eqs. ODEsystem1-5
+        dy = reduced.rhs(t, np.concatenate([Lam, tau]))
+        dtau = np.array(params.K) * (data.actuator_velocity - data.act_dot)
+        assert data.actuator_velocity == pytest.approx(dy[:2], rel=1e-11, abs=1e-13)
+        assert dtau == pytest.approx(dy[2:], rel=1e-11, abs=1e-12)
+    # mj_step advances the CE length by act_dot dt
+    act, act_dot = data.act.copy(), data.act_dot.copy()
+    mujoco.mj_step(model, data)
+    assert np.array_equal(data.act, act + act_dot * model.opt.timestep)
+
+
+def test_hill_muscle_checks_its_element_lengths():
+    params = Params()
+    model = hill_swimmer(params, Forcing(), 0.0, (0.2, 0.2))
+    data = plugin.make_data(model)
+    data.qpos[:] = [0.0, 0.5, 1.0]
+    mujoco.mj_forward(model, data)  # act starts at 0: the CE has no length
+    errs = plugin.errors(model, data)
+    assert [(e.plugin, e.code, e.i) for e in errs] == [(plugin.HILL, 4, 0), (plugin.HILL, 4, 1)]
+    assert "keyframe" in errs[0].message
+    mujoco.mj_resetData(model, data)
+    data.qpos[:] = [0.0, 0.5, 1.0]
+    data.act[:] = [0.3, 0.6]  # arm 2 is 0.5 long: series spring -0.1
+    mujoco.mj_forward(model, data)
+    assert [(e.code, e.i, round(e.value, 12)) for e in plugin.errors(model, data)] == [(5, 1, -0.1)]
+    assert data.actuator_force[1] == 0 and data.act_dot[1] == 0
+
+
+# -- per-mjData state: threads, rollout, other models --------------------------------------------
+
+def swimmer_3d():
+    return plugin.compile_spec(swimmer_3d_spec())
+
+
+def swimmer_3d_spec():
+    """Three spheres on free joints, two Hill arms on spatial tendons between their centres, a
+    signal on the second arm, RPY interaction with the isolated drag as implicit joint damping."""
+    a = 0.1
+    x = [[0, 0, 0], [0.5, 0.1, 0], [0.95, 0.3, 0.1]]
+    spec = sphere_spec(x, a, joint="free", mass=0.05)
+    spec.option.timestep = 1e-3
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    b0 = 6 * math.pi * a
+    for j in spec.joints:
+        j.damping = [b0, 0, 0]  # free joint: all six dofs, the spin is not driven
+    lengths = []
+    for i in range(2):
+        tendon = spec.add_tendon(name=f"arm{i + 1}")
+        tendon.wrap_site(f"c{i}")
+        tendon.wrap_site(f"c{i + 1}")
+        L = float(np.linalg.norm(np.subtract(x[i + 1], x[i])))
+        lengths.append(L)
+        plugin.add_instance(spec, plugin.HILL, f"hill{i + 1}", plugin.hill_config(
+            K=2.0, B=0.5, kp=1.5, s0=0.4 * L, c0=0.6 * L, sigma_harmonics=[(1, 0.7 - 0.5 * i, 0.1)]))
+        plugin.add_actuator(spec, f"hill{i + 1}", plugin.HILL, f"muscle{i + 1}", tendon=f"arm{i + 1}")
+    plugin.add_instance(spec, plugin.SIGNAL, "push", plugin.signal_config(
+        c0=0.01, harmonics=[(2, 0.02, 0.0)]))
+    plugin.add_actuator(spec, "push", plugin.SIGNAL, "push", tendon="arm2")
+    plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
+        ["s0", "s1", "s2"], a, "rpy", damping=b0))
+    key = spec.add_key(name="rest")
+    model = plugin.compile_spec(spec)
+    key.qpos = model.qpos0
+    key.act = [0.6 * L for L in lengths]
+    return spec
+
+
+def initial_states(model, count, rng):
+    data = plugin.make_data(model)
+    states = []
+    for k in range(count):
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        data.qvel.reshape(3, 6)[:, :3] = rng.normal(scale=0.05, size=(3, 3))
+        if k == count - 1:  # sphere 0 thrown at sphere 1: an overlap mid-run
+            e = data.qpos[7:10] - data.qpos[0:3]
+            data.qvel[:3] = 60 * e / np.linalg.norm(e)
+        state = np.empty(mujoco.mj_stateSize(model, FULL))
+        mujoco.mj_getState(model, data, state, FULL)
+        states.append(state)
+    return np.array(states)
+
+
+def serial(model, state, nstep):
+    data = plugin.make_data(model)
+    mujoco.mj_setState(model, data, state, FULL)
+    out = np.empty((nstep, len(state)))
+    for k in range(nstep):
+        mujoco.mj_step(model, data)
+        mujoco.mj_getState(model, data, out[k], FULL)
+    return out
+
+
+def test_two_threads_step_bit_identically_to_serial_and_leave_other_models_alone():
+    model = swimmer_3d()
+    states = initial_states(model, 2, np.random.default_rng(3))
+    reference = [serial(model, s, 1500)[-1] for s in states]
+    # a model without the plugins, stepped in this thread meanwhile
+    plain = sphere_spec([[0, 0, 0], [0.3, 0, 0]], 0.1, damping=1.0).compile()
+    plain_data = mujoco.MjData(plain)
+    plain_data.qvel[:] = 0.2
+    plain_ref = mujoco.MjData(plain)
+    plain_ref.qvel[:] = 0.2
+    mujoco.mj_step(plain, plain_ref, nstep=3000)
+
+    datas = [plugin.make_data(model) for _ in states]
+    for d, s in zip(datas, states):
+        mujoco.mj_setState(model, d, s, FULL)
+    threads = [threading.Thread(target=mujoco.mj_step, args=(model, d), kwargs={"nstep": 1500})
+               for d in datas]
+    for th in threads:
+        th.start()
+    mujoco.mj_step(plain, plain_data, nstep=3000)
+    for th in threads:
+        th.join()
+    for d, ref in zip(datas, reference):
+        got = np.empty_like(ref)
+        mujoco.mj_getState(model, d, got, FULL)
+        assert np.array_equal(got, ref)
+    assert np.array_equal(plain_data.qpos, plain_ref.qpos)
+    assert np.array_equal(plain_data.qfrc_passive, plain_data.qfrc_damper)  # no hydro force
+
+
+def test_rollout_with_two_threads_matches_serial_stepping_to_the_last_bit():
+    model = swimmer_3d()
+    states = initial_states(model, 5, np.random.default_rng(4))
+    nstep = 400
+    datas = [plugin.make_data(model) for _ in range(2)]
+    rolled, _ = mujoco.rollout.rollout(model, datas, states, nstep=nstep)
+    S = mujoco.mjtState
+    adr = mujoco.mj_stateSize(model, S.mjSTATE_TIME | S.mjSTATE_QPOS | S.mjSTATE_QVEL
+                              | S.mjSTATE_ACT | S.mjSTATE_HISTORY)  # the plugin state follows
+    hydro_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PLUGIN, "hydro")
+    code = rolled[:, :, adr + model.plugin_stateadr[hydro_id]]
+    assert np.all(code[:-1] == 0) and code[-1, -1] == 2  # the last run ends in an overlap
+    for k, s in enumerate(states):
+        assert np.array_equal(rolled[k], serial(model, s, nstep), equal_nan=True)
+
+
+# -- build and load ------------------------------------------------------------------------------
+
+def run_python(code, env=None, cwd=None):
+    full_env = dict(os.environ)
+    full_env.update(env or {})
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
+                          text=True, env=full_env, cwd=cwd, timeout=300)
+
+
+def test_a_fresh_process_loads_a_model_that_declares_the_plugins(tmp_path):
+    xml = tmp_path / "swimmer.xml"
+    spec = swimmer_3d_spec()
+    plugin.compile_spec(spec)
+    xml.write_text(spec.to_xml())
+    proc = run_python(f"""
+        import mujoco
+        try:
+            mujoco.MjModel.from_xml_path({str(xml)!r})
+        except ValueError as err:
+            print("before load:", err)
+        from mjswim import plugin
+        plugin.load(); plugin.load()
+        m = mujoco.MjModel.from_xml_path({str(xml)!r})
+        d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, d, 0)
+        mujoco.mj_step(m, d, nstep=100)
+        print("after load:", m.nplugin, d.time, plugin.first_error(m, d))
+        """, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "before load:" in proc.stdout and "mjswim" in proc.stdout.split("after load")[0]
+    assert "after load: 4 0.1" in proc.stdout and proc.stdout.strip().endswith("None")
+
+
+def test_failed_builds_say_why_in_one_line(tmp_path):
+    fake = tmp_path / "fakecc"
+    fake.write_text("#!/bin/sh\nif [ \"$1\" = --version ]; then echo fakecc 1.0; exit 0; fi\n"
+                    "echo 'mjswim_plugin.c:1:1: error: deliberate failure' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    proc = run_python(f"""
+        import os, shutil
+        from pathlib import Path
+        from mjswim import plugin
+        from mjswim.errors import PluginUnavailable
+        for cc in ("/nonexistent/cc", {str(fake)!r}):
+            os.environ["CC"] = cc
+            try:
+                plugin.load()
+            except PluginUnavailable as err:
+                print("unavailable:", err)
+            print("available:", plugin.available())
+        # headers of another MuJoCo version: the library refuses to register, load says why
+        del os.environ["CC"]
+        inc = Path({str(tmp_path)!r}) / "include"
+        shutil.copytree(plugin.include_dir(), inc)
+        h = inc / "mujoco" / "mujoco.h"
+        h.write_text(h.read_text().replace("#define mjVERSION_HEADER", "#define mjVERSION_HEADER 3999999 //"))
+        plugin.include_dir = lambda: inc
+        try:
+            plugin.load()
+        except PluginUnavailable as err:
+            print("unavailable:", err)
+        """, env={"MJSWIM_CACHE": str(tmp_path / "cache")}, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("unavailable:")]
+    assert len(lines) == 3, proc.stdout
+    assert "$CC='/nonexistent/cc' is not an executable C compiler" in lines[0]
+    assert "compiling mjswim_plugin.c" in lines[1] and "error: deliberate failure" in lines[1]
+    assert "MuJoCo headers 3999999" in lines[2] and str(mujoco.mj_version()) in lines[2]
+    assert proc.stdout.count("available: False") == 2
+
+
+def test_concurrent_builds_leave_one_complete_library(tmp_path, monkeypatch):
+    # A stand-in compiler that takes its time writing its output: two builds at once each
+    # write into their own directory and rename into place, so the cache never holds a
+    # partial library and no temporary files are left.
+    fake = tmp_path / "slowcc"
+    fake.write_text("#!/bin/sh\nif [ \"$1\" = --version ]; then echo slowcc 1.0; exit 0; fi\n"
+                    "while [ \"$1\" != -o ]; do shift; done\n"
+                    "printf part > \"$2\"; sleep 0.3; printf ial-library >> \"$2\"\n")
+    fake.chmod(0o755)
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("MJSWIM_CACHE", str(cache))
+    monkeypatch.setenv("CC", str(fake))
+    paths = []
+    threads = [threading.Thread(target=lambda: paths.append(plugin.build())) for _ in range(2)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert len(paths) == 2 and paths[0] == paths[1]
+    assert [p.name for p in cache.iterdir()] == [paths[0].name]
+    assert paths[0].read_text() == "partial-library"
+    assert plugin.build() == paths[0]  # cached: no rebuild
