@@ -184,6 +184,16 @@ class ProgressHook(Hook):
             self._last = step
 
 
+def forward(sw: Swimmer, data: mujoco.MjData) -> None:
+    """``mj_forward`` with the forces the force path applies at the current state: on the
+    Python path the drives (ctrl) and the interaction force (qfrc_applied) are set first, so that
+    a start state reads the same actuator forces and accelerations on both paths."""
+    if sw.force_path == "python":
+        data.ctrl[:] = sw.controls(data.time)
+        data.qfrc_applied[:] = multibody.interaction_force(sw, data.qpos, data.qvel)
+    mujoco.mj_forward(sw.model, data)
+
+
 def advance(sw: Swimmer, data: mujoco.MjData, steps: int) -> None:
     """``steps`` MuJoCo steps on the swimmer's force path."""
     if sw.force_path == "plugin":
@@ -238,5 +248,5 @@ def run(sw: Swimmer, data: mujoco.MjData, steps: Sequence[int], hooks: Sequence[
     return done
 
 
-__all__ = ["Hook", "Checks", "Recorder", "ProgressHook", "advance", "chunks", "samples", "run", "check_state",
+__all__ = ["Hook", "Checks", "Recorder", "ProgressHook", "forward", "advance", "chunks", "samples", "run", "check_state",
            "raise_for", "NodeCrossingError", "DivergenceError"]

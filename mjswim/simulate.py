@@ -60,7 +60,7 @@ def set_state(sw: Swimmer, data: mujoco.MjData, Lambda, tau, t: float = 0.0) -> 
             c = Lambda[i] - (sw.s0[i] + tau[i] / K)
             data.qpos[sw.ce_qpos[i]] = c
             data.qvel[sw.ce_dof[i]] = (tau[i] - sigma[i] - Jp * B * (c - sw.c0[i])) / B
-    mujoco.mj_forward(sw.model, data)
+    runner.forward(sw, data)
 
 
 def set_stroke_state(sw: Swimmer, data: mujoco.MjData, t: float = 0.0) -> None:
@@ -75,13 +75,13 @@ def set_stroke_state(sw: Swimmer, data: mujoco.MjData, t: float = 0.0) -> None:
     data.time = t
     data.qpos[list(sw.sphere_qpos)] = x
     data.qvel[list(sw.sphere_dof)] = u + vc
-    mujoco.mj_forward(sw.model, data)
+    runner.forward(sw, data)
 
 
 def set_rest_state(sw: Swimmer, data: mujoco.MjData) -> None:
     """All springs at rest, nothing moving (the --from-rest start)."""
     mujoco.mj_resetData(sw.model, data)
-    mujoco.mj_forward(sw.model, data)
+    runner.forward(sw, data)
 
 
 # -- one run -------------------------------------------------------------------------------------

@@ -78,15 +78,15 @@ def test_a_model_without_the_plugin_is_unaffected_by_a_swimmer_in_another_thread
 def test_rollout_on_two_threads_matches_serial_stepping_to_the_last_bit():
     p, f = table1(), table_forcing("two-muscle")
     orbit = periodic_orbit(p, f, 0.7)
-    sw = multibody.build(p, f, 0.7, stokes_number=1e-2, timestep=2 * math.pi / 500,
-                         force_path="plugin")
+    sw, _, _ = simulate.swimmer(p, f, 0.7, orbit=orbit, timestep=2 * math.pi / 500,
+                                force_path="plugin")
     m = sw.model
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     rng = np.random.default_rng(7)
     starts = []
     d = mujoco.MjData(m)
     for k in range(4):
-        simulate.set_state(sw, d, *orbit.state_at(k * 1.3))
+        simulate.set_state(sw, d, *orbit.state_at(k * 1.3), t=k * 1.3)
         d.qvel[:] += 1e-3 * rng.normal(size=m.nv)
         state = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d, state, spec)

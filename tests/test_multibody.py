@@ -57,13 +57,13 @@ def test_plugin_force_matches_python_force(mobility):
         expected = d0.qfrc_passive + multibody.interaction_force(without, q, v)
         np.testing.assert_allclose(d1.qfrc_passive, expected, rtol=1e-12, atol=1e-12)
         assert d1.plugin_state[with_plugin.hydro_state] == 0
-        # Total fluid force on the spheres: joint damping + interaction = -R v.
+        # Total fluid force on the spheres (joint damping + plugin) = -R v: what is left of the
+        # plugin model's passive force without the arms' springs.
         x = q[list(without.sphere_qpos)]
         R = hydro.resistance_matrix(x[1] - x[0], x[2] - x[1], p.alpha, 1.0, mobility)
         vs = v[list(without.sphere_dof)]
         springs = d0.qfrc_passive[list(without.sphere_dof)] + without.implicit_drag * without.drag * vs
-        total = -with_plugin.implicit_drag * with_plugin.drag * vs + \
-            d1.qfrc_passive[list(with_plugin.sphere_dof)] - springs
+        total = d1.qfrc_passive[list(with_plugin.sphere_dof)] - springs
         np.testing.assert_allclose(total, -R @ vs, rtol=1e-12, atol=1e-12)
 
 

@@ -29,9 +29,9 @@ def test_table1_json_fields_and_acceptance():
     assert d["params"]["Js"] == [4.0, 4.0] and d["forcing"]["arm2"] == [[1, 0.25, 0.0]]
     assert abs(d["delta_x"] / d["reference_delta_x"] - 1) < 1e-3
     assert d["loop_error"] < 1e-3 and d["tension_error"] < 1e-3
-    from mjswim.simulate import DEFAULT_STOKES_NUMBER, DEFAULT_TIMESTEP
-    assert d["stokes_number"] == DEFAULT_STOKES_NUMBER == 1e-2   # the values --help names
-    assert d["timestep"] == pytest.approx(DEFAULT_TIMESTEP) == 2 * math.pi / 1000
+    from mjswim.settings import RunSettings
+    assert d["stokes_number"] == RunSettings().stokes_number == 1e-2   # the values --help names
+    assert d["timestep"] == pytest.approx(RunSettings().timestep) == 2 * math.pi / 1000
     assert "work" in d and d["steps"] <= 200_000
     assert d["steps"] == sum(lv["steps"] for lv in d["levels"])
 
@@ -77,7 +77,7 @@ def test_without_a_c_compiler_falls_back_to_python_with_a_warning(tmp_path):
     args = ["--eps", "0.7", "--periods", "1", "--dt", "0.05", "--levels", "2", "--json"]
     r = subprocess.run([SCRIPT, "simulate", *args], capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr
-    assert "native hydrodynamic callback unavailable" in r.stderr
+    assert r.stderr.count("engine plugin unavailable") == 1
     slow = json.loads(r.stdout)
     assert slow["native"] is False
     fast = json.loads(run(*args).stdout)
