@@ -58,7 +58,7 @@ def add_mujoco_arguments(parser, *, extrapolated: bool) -> None:
     parser.add_argument("--from-rest", action="store_true",
                         help="start from rest instead of the reduced model's periodic orbit")
     parser.add_argument("--python", action="store_true",
-                        help="use the pure-Python hydrodynamic force instead of the native callback (slow)")
+                        help="use the pure-Python hydrodynamic force instead of the engine plugin (slow)")
     parser.add_argument("--ce-fraction", type=float, default=None, dest="ce_fraction",
                         help="contractile element's share of each muscle's rest length (default: "
                              "the middle of the range that keeps every element positive on the "

@@ -16,7 +16,7 @@ def add_parser(subparsers, common_parents=()):
         help="MuJoCo multibody swimmer with Oseen hydrodynamics, extrapolated to St -> 0",
         description="The swimmer as a MuJoCo multibody model (spheres on slide joints, Hill-type "
                     "arms from tendons, joint damping and motors, the hydrodynamic interaction as "
-                    "a native passive force), run from the reduced model's periodic orbit and "
+                    "engine plugins declared in the model), run from the reduced model's periodic orbit and "
                     "extrapolated to Stokes number St -> 0 (Richardson, St and dt halved "
                     "together by default). Reports St, dt and steps with every result and the "
                     "differences from the reduced model. --variant prescribed is the "

@@ -33,6 +33,15 @@ class SimulationError(MjswimError, RuntimeError):
     """The MuJoCo run stopped on a state where its numbers would be meaningless."""
 
 
+class NodeCrossingError(SimulationError):
+    """A muscle's internal node reached one of its spheres (CE or series spring length <= 0)."""
+
+
+class DivergenceError(SimulationError):
+    """The state became non-finite, a sphere jumped by more than its radius in one step, or
+    MuJoCo reported a bad acceleration."""
+
+
 class PluginUnavailable(MjswimError, RuntimeError):
     """The native engine plugin cannot be built or loaded here."""
 
@@ -42,4 +51,4 @@ class RenderUnavailable(MjswimError, RuntimeError):
 
 
 __all__ = ["MjswimError", "ParameterError", "HydroError", "OrbitError", "SimulationError",
-           "PluginUnavailable", "RenderUnavailable"]
+           "NodeCrossingError", "DivergenceError", "PluginUnavailable", "RenderUnavailable"]

@@ -50,10 +50,11 @@ from importlib import resources
 import mujoco
 import numpy as np
 
-from . import hydro
+from . import hydro, plugin
+from .errors import DivergenceError, HydroError, NodeCrossingError, SimulationError
 from .forcing import Forcing, fourier
 from .params import ParameterError, Params
-from .settings import check_choice
+from .settings import PERIOD, check_choice
 
 VARIANTS = ("two-muscle", "muscle-spring", "prescribed")
 MJCF_FILES = {"two-muscle": "two_muscle.xml", "muscle-spring": "muscle_spring.xml",
@@ -144,9 +145,8 @@ class Signal:
         return fourier(t, self.harmonics, self.c0, self.omega)
 
     def config(self) -> dict:
-        """The plugin instance's config attributes (strings, as MJCF holds them)."""
-        flat = " ".join(f"{j:d} {a!r} {b!r}" for j, a, b in self.harmonics)
-        return {"c0": repr(float(self.c0)), "omega": repr(float(self.omega)), "harmonics": flat}
+        """The plugin instance's config attributes."""
+        return plugin.signal_config(c0=self.c0, omega=self.omega, harmonics=self.harmonics)
 
 
 @dataclass(frozen=True)
@@ -232,6 +232,78 @@ class Swimmer:
             u[sig.actuator] = sig.value(t)
         return u
 
+    # -- the runner's protocol (mjswim.runner) -------------------------------------------------
+    @property
+    def error_states(self) -> tuple[int, ...]:
+        """Addresses in ``plugin_state`` of the error records of this model's plugin instances."""
+        return () if self.hydro_state is None else (self.hydro_state,)
+
+    def apply_python_forces(self, data: mujoco.MjData) -> None:
+        """The Python force path's share of a step: the drives into ``ctrl``, the interaction
+        force into ``qfrc_applied``."""
+        data.ctrl[:] = self.controls(data.time)
+        data.qfrc_applied[:] = interaction_force(self, data.qpos, data.qvel)
+
+    def check_state(self, data: mujoco.MjData) -> None:
+        """The plugin's per-step checks in Python: raise if the state is not admissible."""
+        q, v = data.qpos, data.qvel
+        t = float(data.time)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            self.raise_for(plugin.code("NONFINITE"), t, -1, -1, math.nan)
+        vs = v[list(self.sphere_dof)]
+        for i in range(3):
+            if abs(vs[i]) * self.timestep > self.alpha:
+                self.raise_for(plugin.code("UNSTABLE"), t, i, -1, vs[i])
+        L = self.arm_lengths(q)
+        for i in range(2):
+            if L[i] <= 2.0 * self.alpha:
+                self.raise_for(plugin.code("OVERLAP"), t, i, i + 1, L[i])
+        node = 0
+        for i in range(2):
+            if self.ce_qpos[i] is not None:
+                c = q[self.ce_qpos[i]]
+                if not c > 0:
+                    self.raise_for(plugin.code("CE_LENGTH"), t, node, -1, c)
+                if not L[i] - c > 0:
+                    self.raise_for(plugin.code("SERIES_LENGTH"), t, node, -1, L[i] - c)
+                node += 1
+
+    def raise_for(self, code: int, t: float, i: int, j: int, value: float):
+        """Raise the exception for an error record ``(code, t, i, j, value)`` (layout and codes:
+        :data:`mjswim.plugin.ERRORS`), in this swimmer's words (arms, rest-length split)."""
+        where = f"at t* = {t:.6g} (period {t / PERIOD:.3f})"
+        name = plugin.ERRORS[code].name if code in plugin.ERRORS else "UNKNOWN"
+        if name == "NONFINITE":
+            raise DivergenceError(
+                f"the state became non-finite {where}: the integration diverged; use a smaller --dt "
+                "or a larger --stokes-number")
+        if name == "UNSTABLE":
+            raise DivergenceError(
+                f"sphere {i + 1} moved more than its radius in one step {where} (speed {value:.3g}, "
+                f"dt = {self.timestep:.3g}): the integration is unstable; use a smaller --dt or a "
+                "larger --stokes-number")
+        if name == "OVERLAP":
+            arm = f"arm {min(i, j) + 1}" if abs(i - j) == 1 else f"spheres {i + 1} and {j + 1}"
+            raise HydroError(
+                f"spheres overlap {where}: {arm} has length {value:.6g} < 2a = {2 * self.alpha:.6g}. "
+                "The mobility relations hold only for separated spheres; reduce the forcing "
+                "amplitude eps or the radius alpha")
+        if name == "INDEFINITE":
+            raise HydroError(
+                f"the {self.mobility} mobility matrix is not positive definite {where} (pivot "
+                f"{value:.3g}): the spheres are too close for this mobility model; use a smaller "
+                "eps or alpha, or --mobility rpy")
+        if name in ("CE_LENGTH", "SERIES_LENGTH"):
+            arms = [k for k in range(2) if self.ce_qpos[k] is not None]
+            arm = arms[i] if 0 <= i < len(arms) else max(i, 0)
+            part = "contractile element" if name == "CE_LENGTH" else "series spring"
+            raise NodeCrossingError(
+                f"the {part} of arm {arm + 1} reached length {value:.6g} <= 0 {where}: the internal "
+                f"node left the segment between its spheres. Reduce eps, or move the rest-length "
+                f"split (ce_fraction = {self.ce_fraction:g}, CE rest length {self.c0[arm]:.4g}, "
+                f"series spring {self.s0[arm]:.4g}) towards the element that runs out of length")
+        raise SimulationError(f"unknown error code {code} {where}")
+
 
 def load_spec(variant: str, *, plugins: bool = True) -> mujoco.MjSpec:
     """The one loader: the variant's MJCF from the installed package ``mjswim.mjcf``.
@@ -244,7 +316,6 @@ def load_spec(variant: str, *, plugins: bool = True) -> mujoco.MjSpec:
         raise ParameterError(f"variant={variant!r}: choose one of {', '.join(VARIANTS)}")
     text = resources.files("mjswim.mjcf").joinpath(MJCF_FILES[variant]).read_text()
     if plugins:
-        from . import plugin
         plugin.load()
         return mujoco.MjSpec.from_string(text)
     return mujoco.MjSpec.from_string(strip_plugins(text))
@@ -318,7 +389,6 @@ def resolve_force_path(force_path: str) -> str:
     check_choice("force_path", force_path, ("auto", "plugin", "python"))
     if force_path != "auto":
         return force_path
-    from . import plugin
     try:
         plugin.load()
     except plugin.PluginUnavailable as err:
@@ -429,10 +499,8 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
             spring.springlength = [lambdas[0], lambdas[0]]
 
     if force_path == "plugin":
-        _instance(spec, HYDRO_INSTANCE).config = {
-            "bodies": "sphere1 sphere2 sphere3", "radius": repr(float(alpha)), "viscosity": "1",
-            "mobility": mobility, "damping": repr(float(b_joint)),
-            "nodes": " ".join(" ".join(n) for n in nodes)}
+        _instance(spec, HYDRO_INSTANCE).config = plugin.hydro_config(
+            ["sphere1", "sphere2", "sphere3"], alpha, mobility, damping=b_joint, nodes=nodes)
         for _, inst, c, harm in drives:
             _instance(spec, inst).config = Signal(0, inst, c, 1.0, harm).config()
     model = spec.compile()

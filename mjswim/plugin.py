@@ -124,6 +124,15 @@ ERRORS: dict[int, ErrorCode] = {e.code: e for e in (
 )}
 
 
+def code(name: str) -> int:
+    """The error code called ``name`` in :data:`ERRORS` (e.g. ``code("OVERLAP")``)."""
+    for c, entry in ERRORS.items():
+        if entry.name == name:
+            return c
+    raise KeyError(f"no error code named {name!r}: the names are "
+                   f"{', '.join(e.name for e in ERRORS.values())}")
+
+
 def _macro(name: str) -> str:
     return name.upper().replace(".", "_")
 

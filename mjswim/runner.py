@@ -11,10 +11,16 @@ sample), :class:`ProgressHook` (a progress bar), and the video's frame hook
 A chunk is stepped on the swimmer's force path (:func:`advance`):
 
 * ``"plugin"``: ``mujoco.mj_step(m, d, nstep=k)``; the engine plugins apply the hydrodynamic
-  force and the drives and check every step, writing the first violation into the hydro
-  instance's plugin state, which :class:`Checks` reads after the chunk;
-* ``"python"``: before every ``mj_step`` the same checks in Python (:func:`check_state`), the
-  drives into ``ctrl`` and the interaction force into ``qfrc_applied``.
+  force and the drives and check every step, writing the first violation into their plugin
+  state, which :class:`Checks` reads after the chunk;
+* ``"python"``: before every ``mj_step`` the same checks in Python, the drives into ``ctrl`` and
+  the interaction force into ``qfrc_applied``.
+
+A swimmer is anything with ``model``, ``force_path``, ``error_states`` (addresses of its
+plugin instances' error records in ``plugin_state``), ``check_state(data)``,
+``apply_python_forces(data)`` and ``raise_for(code, t, i, j, value)`` (the error in its own
+words): the paper's swimmers (:class:`mjswim.multibody.Swimmer`) and the bead swimmers of swimmer
+files (:class:`mjswim.bead_multibody.BeadSwimmer`).
 
 Either way a run that meets a state where its numbers would be meaningless (spheres that
 overlap, a muscle node that leaves its segment, loss of definiteness, divergence) stops with an
@@ -30,90 +36,20 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
-from . import hydro, multibody, plugin
-from .errors import HydroError, ParameterError, SimulationError
-from .multibody import Swimmer
-from .settings import PERIOD
+from . import plugin
+from .errors import ParameterError
 
 
-class NodeCrossingError(SimulationError):
-    """A muscle's internal node reached one of its spheres (CE or series spring length <= 0)."""
-
-
-class DivergenceError(SimulationError):
-    """The state became non-finite, a sphere jumped by more than its radius in one step, or
-    MuJoCo reported a bad acceleration."""
-
-
-# -- the checks ----------------------------------------------------------------------------------
-
-_CODE = {e.name: c for c, e in plugin.ERRORS.items()}
-
-def raise_for(sw: Swimmer, code: int, t: float, i: int, j: int, value: float):
-    """Raise the exception for an error record ``(code, t, i, j, value)`` (layout and codes:
-    :data:`mjswim.plugin.ERRORS`), in the words of this swimmer (arms, rest-length split)."""
-    where = f"at t* = {t:.6g} (period {t / PERIOD:.3f})"
-    name = plugin.ERRORS[code].name if code in plugin.ERRORS else "UNKNOWN"
-    if name == "NONFINITE":
-        raise DivergenceError(
-            f"the state became non-finite {where}: the integration diverged; use a smaller --dt "
-            "or a larger --stokes-number")
-    if name == "UNSTABLE":
-        raise DivergenceError(
-            f"sphere {i + 1} moved more than its radius in one step {where} (speed {value:.3g}, "
-            f"dt = {sw.timestep:.3g}): the integration is unstable; use a smaller --dt or a larger "
-            "--stokes-number")
-    if name == "OVERLAP":
-        arm = f"arm {min(i, j) + 1}" if abs(i - j) == 1 else f"spheres {i + 1} and {j + 1}"
-        raise HydroError(
-            f"spheres overlap {where}: {arm} has length {value:.6g} < 2a = {2 * sw.alpha:.6g}. "
-            "The mobility relations hold only for separated spheres; reduce the forcing amplitude "
-            "eps or the radius alpha")
-    if name == "INDEFINITE":
-        raise HydroError(
-            f"the {sw.mobility} mobility matrix is not positive definite {where} (pivot {value:.3g}): "
-            "the spheres are too close for this mobility model; use a smaller eps or alpha, or "
-            "--mobility rpy")
-    if name in ("CE_LENGTH", "SERIES_LENGTH"):
-        arm = _node_arm(sw, i)
-        part = "contractile element" if name == "CE_LENGTH" else "series spring"
-        raise NodeCrossingError(
-            f"the {part} of arm {arm + 1} reached length {value:.6g} <= 0 {where}: the internal "
-            f"node left the segment between its spheres. Reduce eps, or move the rest-length "
-            f"split (ce_fraction = {sw.ce_fraction:g}, CE rest length {sw.c0[arm]:.4g}, series "
-            f"spring {sw.s0[arm]:.4g}) towards the element that runs out of length")
-    raise SimulationError(f"unknown error code {code} {where}")
-
-
-def _node_arm(sw: Swimmer, node: int) -> int:
-    """The arm of the ``node``-th muscle node (the hydro plugin's ``nodes`` order)."""
-    arms = [i for i in range(2) if sw.ce_qpos[i] is not None]
-    return arms[node] if 0 <= node < len(arms) else max(node, 0)
-
-
-def check_state(sw: Swimmer, data: mujoco.MjData) -> None:
-    """The plugin's per-step checks in Python: raise if the state is not admissible."""
-    q, v = data.qpos, data.qvel
-    t = float(data.time)
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-        raise_for(sw, _CODE["NONFINITE"], t, -1, -1, math.nan)
-    vs = v[list(sw.sphere_dof)]
-    for i in range(3):
-        if abs(vs[i]) * sw.timestep > sw.alpha:
-            raise_for(sw, _CODE["UNSTABLE"], t, i, -1, vs[i])
-    L = sw.arm_lengths(q)
-    for i in range(2):
-        if L[i] <= 2.0 * sw.alpha:
-            raise_for(sw, _CODE["OVERLAP"], t, i, i + 1, L[i])
-    node = 0
-    for i in range(2):
-        if sw.ce_qpos[i] is not None:
-            c = q[sw.ce_qpos[i]]
-            if not c > 0:
-                raise_for(sw, _CODE["CE_LENGTH"], t, node, -1, c)
-            if not L[i] - c > 0:
-                raise_for(sw, _CODE["SERIES_LENGTH"], t, node, -1, L[i] - c)
-            node += 1
+def error_records(sw, data: mujoco.MjData) -> list[tuple]:
+    """The error records ``(code, t, i, j, value)`` the swimmer's plugin instances hold in
+    ``data`` (layout: :data:`mjswim.plugin.STATE_FIELDS`), earliest first."""
+    n = len(plugin.STATE_FIELDS)
+    out = []
+    for adr in sw.error_states:
+        rec = data.plugin_state[adr:adr + n]
+        if rec[0]:
+            out.append((int(rec[0]), float(rec[1]), int(rec[2]), int(rec[3]), float(rec[4])))
+    return sorted(out, key=lambda r: r[1])
 
 
 _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
@@ -125,32 +61,32 @@ class Hook:
     chunk (and once at step 0), ``finish`` after the last chunk.  Subclasses override what they
     need; raising stops the run."""
 
-    def start(self, sw: Swimmer, data: mujoco.MjData, nsamples: int) -> None:
+    def start(self, sw, data: mujoco.MjData, nsamples: int) -> None:
         pass
 
-    def sample(self, sw: Swimmer, data: mujoco.MjData, step: int) -> None:
+    def sample(self, sw, data: mujoco.MjData, step: int) -> None:
         pass
 
-    def finish(self, sw: Swimmer, data: mujoco.MjData) -> None:
+    def finish(self, sw, data: mujoco.MjData) -> None:
         pass
 
 
 class Checks(Hook):
-    """The safety record after each chunk: the plugin's first error (or, on the Python path,
-    what :func:`check_state` raised inside the chunk), MuJoCo's bad-state warnings, finiteness."""
+    """The safety record after each chunk: the plugins' first error (or, on the Python path,
+    what the swimmer's ``check_state`` raised inside the chunk), MuJoCo's bad-state warnings,
+    finiteness."""
 
     def start(self, sw, data, nsamples):
         self._warnings = [data.warning[w] for w in _BAD_WARNINGS]
-        check_state(sw, data)
+        sw.check_state(data)
 
     def sample(self, sw, data, step):
-        if sw.hydro_state is not None:
-            rec = data.plugin_state[sw.hydro_state:sw.hydro_state + len(plugin.STATE_FIELDS)]
-            if rec[0]:
-                raise_for(sw, int(rec[0]), float(rec[1]), int(rec[2]), int(rec[3]), float(rec[4]))
+        records = error_records(sw, data)
+        if records:
+            sw.raise_for(*records[0])
         if any(w.number > 0 for w in self._warnings) or not (
                 np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
-            raise_for(sw, _CODE["NONFINITE"], float(data.time), -1, -1, math.nan)
+            sw.raise_for(plugin.code("NONFINITE"), float(data.time), -1, -1, math.nan)
 
 
 class Recorder(Hook):
@@ -184,25 +120,23 @@ class ProgressHook(Hook):
             self._last = step
 
 
-def forward(sw: Swimmer, data: mujoco.MjData) -> None:
+def forward(sw, data: mujoco.MjData) -> None:
     """``mj_forward`` with the forces the force path applies at the current state: on the
-    Python path the drives (ctrl) and the interaction force (qfrc_applied) are set first, so that
-    a start state reads the same actuator forces and accelerations on both paths."""
+    Python path the swimmer's controls and interaction force are set first, so that a start
+    state reads the same actuator forces and accelerations on both paths."""
     if sw.force_path == "python":
-        data.ctrl[:] = sw.controls(data.time)
-        data.qfrc_applied[:] = multibody.interaction_force(sw, data.qpos, data.qvel)
+        sw.apply_python_forces(data)
     mujoco.mj_forward(sw.model, data)
 
 
-def advance(sw: Swimmer, data: mujoco.MjData, steps: int) -> None:
+def advance(sw, data: mujoco.MjData, steps: int) -> None:
     """``steps`` MuJoCo steps on the swimmer's force path."""
     if sw.force_path == "plugin":
         mujoco.mj_step(sw.model, data, nstep=int(steps))
         return
     for _ in range(int(steps)):
-        check_state(sw, data)
-        data.ctrl[:] = sw.controls(data.time)
-        data.qfrc_applied[:] = multibody.interaction_force(sw, data.qpos, data.qvel)
+        sw.check_state(data)
+        sw.apply_python_forces(data)
         mujoco.mj_step(sw.model, data)
 
 
@@ -215,7 +149,7 @@ def chunks(steps_per_period: int, samples_per_period: int, periods: int) -> list
     return [int(c) for c in np.diff(edges)] * int(periods)
 
 
-def samples(sw: Swimmer, data: mujoco.MjData, steps: Sequence[int], hooks: Sequence[Hook] = ()):
+def samples(sw, data: mujoco.MjData, steps: Sequence[int], hooks: Sequence[Hook] = ()):
     """The loop: step ``data`` through the chunks ``steps``; after every chunk (and once at the
     start) call the hooks, then yield the number of steps taken so far.
 
@@ -240,7 +174,7 @@ def samples(sw: Swimmer, data: mujoco.MjData, steps: Sequence[int], hooks: Seque
         h.finish(sw, data)
 
 
-def run(sw: Swimmer, data: mujoco.MjData, steps: Sequence[int], hooks: Sequence[Hook] = ()) -> int:
+def run(sw, data: mujoco.MjData, steps: Sequence[int], hooks: Sequence[Hook] = ()) -> int:
     """:func:`samples` to the end; return the steps taken."""
     done = 0
     for done in samples(sw, data, steps, hooks):
@@ -248,5 +182,5 @@ def run(sw: Swimmer, data: mujoco.MjData, steps: Sequence[int], hooks: Sequence[
     return done
 
 
-__all__ = ["Hook", "Checks", "Recorder", "ProgressHook", "forward", "advance", "chunks", "samples", "run", "check_state",
-           "raise_for", "NodeCrossingError", "DivergenceError"]
+__all__ = ["Hook", "Checks", "Recorder", "ProgressHook", "forward", "advance", "chunks", "samples",
+           "run", "error_records"]

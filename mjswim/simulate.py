@@ -23,12 +23,11 @@ import mujoco
 import numpy as np
 
 from . import hydro, metrics, multibody, runner
-from .errors import SimulationError  # noqa: F401  (re-exported with the runner's errors)
+from .errors import DivergenceError, NodeCrossingError, SimulationError  # noqa: F401  (re-exported)
 from .forcing import Forcing
 from .multibody import Stroke, Swimmer
 from .params import ParameterError, Params
 from .reduced import rest_length_split
-from .runner import DivergenceError, NodeCrossingError, check_state  # noqa: F401
 from .settings import PERIOD, RunSettings
 
 DEFAULTS = RunSettings()
@@ -131,7 +130,7 @@ def start_state(sw: Swimmer, data: mujoco.MjData, start: str, orbit=None) -> Non
         set_rest_state(sw, data)
     else:
         raise ParameterError(f"start={start!r}: choose orbit, rest or stroke")
-    check_state(sw, data)
+    sw.check_state(data)
 
 
 def model_choices(params: Params | Stroke, mobility: str, orbit=None, ce_fraction: float | None = None,

@@ -254,7 +254,7 @@ def test_non_finite_state_is_divergence(orbits):
     simulate.set_state(sw, d, *orbit.state_at(0.0))
     d.qvel[0] = math.nan
     with pytest.raises(simulate.DivergenceError, match="diverged"):
-        simulate.check_state(sw, d)
+        sw.check_state(d)
 
 
 @pytest.mark.parametrize("force_path", FORCE_PATHS)
