@@ -307,6 +307,18 @@ class BeadModel:
         rows = [self.constraint_rows(y), self.rigid_tangents(y).T]
         return null_space(np.vstack(rows), rcond=1e-10)
 
+    def period_motion(self, first, last) -> tuple[np.ndarray, np.ndarray]:
+        """``(displacement, rotation)`` from the configuration ``first`` to ``last`` ((N, 3) lab
+        positions), in the swimmer's frame at ``first`` (the module docstring): the centroid's
+        displacement and the rotation vector of the best rigid fit of ``first`` onto ``last``."""
+        xf = (np.asarray(first, float) - self.origin) @ self.basis
+        xl = (np.asarray(last, float) - self.origin) @ self.basis
+        R0, b0 = kabsch(self.x_file, xf)
+        f, g = (xf - b0) @ R0, (xl - b0) @ R0
+        R, _ = kabsch(f, g)
+        return (self.embed(g.mean(axis=0) - f.mean(axis=0)),
+                Rotation.from_matrix(self.rotation_3d(R)).as_rotvec())
+
     def align(self, y_end, y_start):
         """(R, b, aligned y_end): y_end's configuration moved by the best rigid fit onto y_start's."""
         R, b = kabsch(self.positions(y_end), self.positions(y_start))
@@ -512,12 +524,8 @@ def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | 
         tensions.append(T)
     for yk in ys:
         hydro.mobility_cholesky(model.lab(model.positions(yk)), model.radii, 1.0, model.mobility)
-    # Rigid motion from the first configuration to the last (d-dimensional frame coordinates).
-    first = (model.positions(ys[0]) - b0) @ R0
-    last = (model.positions(ys[-1]) - b0) @ R0
-    R, _ = kabsch(first, last)
-    rotation = Rotation.from_matrix(model.rotation_3d(R)).as_rotvec()
-    displacement = model.embed(last.mean(axis=0) - first.mean(axis=0))
+    displacement, rotation = model.period_motion(model.lab(model.positions(ys[0])),
+                                                 model.lab(model.positions(ys[-1])))
     collinear_x = model.d == 1 and abs(abs(model.basis[0, 0]) - 1.0) < 1e-12
     distance = float(np.linalg.norm(displacement))
     eta = math.nan if work == 0.0 else 3.0 * float(np.sum(model.radii)) * distance**2 / work

@@ -384,14 +384,18 @@ def _set_inertia(body, mass: float) -> None:
 
 
 def resolve_force_path(force_path: str) -> str:
-    """``"plugin"`` or ``"python"``: ``"auto"`` is the plugin where it can be built here, else
-    the Python force with one warning per process (:func:`mjswim.plugin.warn_fallback`)."""
+    """``"plugin"`` or ``"python"``: ``"plugin"`` registers the engine plugins (or raises
+    :class:`~mjswim.errors.PluginUnavailable` saying why not); ``"auto"`` is the plugin where it can
+    be built here, else the Python force with one warning per process
+    (:func:`mjswim.plugin.warn_fallback`)."""
     check_choice("force_path", force_path, ("auto", "plugin", "python"))
-    if force_path != "auto":
+    if force_path == "python":
         return force_path
     try:
         plugin.load()
     except plugin.PluginUnavailable as err:
+        if force_path == "plugin":
+            raise
         plugin.warn_fallback(str(err))
         return "python"
     return "plugin"
