@@ -7,6 +7,7 @@ force against :func:`mjswim.hydro.drag_forces` (numpy's Cholesky), the signal ag
 the last bit, and the build/load paths in fresh processes.
 """
 
+import json
 import math
 import os
 import subprocess
@@ -35,9 +36,10 @@ FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 # -- models built in the tests -------------------------------------------------------------------
 
-def sphere_spec(x, radii, *, joint="slide", timestep=1e-3, mass=1.0, damping=0.0):
-    """Bodies s0.. at ``x`` (N, 3) with three slide joints (or a free joint) each and a site at
-    the centre; joint damping ``damping`` on the translational dofs."""
+def sphere_spec(x, radii, *, joint="slide", axis=0, timestep=1e-3, mass=1.0, damping=0.0):
+    """Bodies s0.. at ``x`` (N, 3) with three slide joints each ("slide"), a free joint
+    ("free") or one slide joint along coordinate axis ``axis`` ("line", joints s0x, ...) and a
+    site at the centre; joint damping ``damping`` on the translational dofs."""
     spec = mujoco.MjSpec()
     spec.option.timestep = timestep
     spec.option.gravity = [0, 0, 0]
@@ -50,33 +52,39 @@ def sphere_spec(x, radii, *, joint="slide", timestep=1e-3, mass=1.0, damping=0.0
                                damping=[damping, 0, 0])
         elif joint == "free":
             body.add_freejoint(name=f"s{i}")
-        else:  # one slide joint along x
-            body.add_joint(name=f"s{i}x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
-                           damping=[damping, 0, 0])
+        else:
+            body.add_joint(name=f"s{i}{'xyz'[axis]}", type=mujoco.mjtJoint.mjJNT_SLIDE,
+                           axis=list(AXES[axis]), damping=[damping, 0, 0])
         body.add_geom(size=[float(a), 0, 0], mass=mass)
         body.add_site(name=f"c{i}")
     return spec
 
 
-def hydro_model(x, radii, mobility, *, b0=0.0, mu=1.0, joint="slide", timestep=1e-9):
-    spec = sphere_spec(x, radii, joint=joint, timestep=timestep)
+def hydro_model(x, radii, mobility, *, b0=0.0, mu=1.0, joint="slide", axis=0, timestep=1e-9):
+    spec = sphere_spec(x, radii, joint=joint, axis=axis, timestep=timestep)
     plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
         [f"s{i}" for i in range(len(x))], radii, mobility, viscosity=mu, damping=b0))
     return plugin.compile_spec(spec)
 
 
-def set_velocities(model, data, v, joint, rng):
+def set_velocities(model, data, v, joint, rng, axis=0):
     n = len(v)
     if joint == "slide":
         data.qvel[:] = v.ravel()
+    elif joint == "line":
+        data.qvel[:] = v[:, axis]
     else:  # free joints: world-frame linear velocity, and a spin that must not matter
         q = data.qvel.reshape(n, 6)
         q[:, :3] = v
         q[:, 3:] = rng.normal(size=(n, 3))
 
 
-def translational(model, data, vec, joint):
+def translational(model, data, vec, joint, axis=0):
     n = model.nbody - 1
+    if joint == "line":
+        out = np.zeros((n, 3))
+        out[:, axis] = vec
+        return out
     return vec.reshape(n, 3) if joint == "slide" else vec.reshape(n, 6)[:, :3]
 
 
@@ -138,14 +146,15 @@ def test_the_library_reports_the_layout_table_it_was_built_from():
 def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
     # Random N, radii, positions down to 1e-6 of the radii from contact, velocities, b0, mu, all
     # three mobilities, slide and free joints; a quarter of the cases collinear along an axis
-    # (the plugin's along-the-line solve), two fifths dense chains of 8 to 12 spheres (where
-    # Oseen loses definiteness: both sides must refuse).  Both sides solve M y = v by a backward-stable
+    # (the plugin's along-the-line solve), with three slides, a free joint or one slide along
+    # the axis per sphere (its one-dimensional step); two fifths dense chains of 8 to 12
+    # spheres (where Oseen loses definiteness: both sides must refuse).  Both sides solve M y = v by a backward-stable
     # Cholesky, so each has a relative error of at most about 3N eps cond(M) in y, and they
     # differ by at most twice that (measured: below 0.3 of one bound); the b0 v term adds
     # eps |b0 v|.  Near a loss of definiteness the two factorisations may decide differently
     # only if the smallest eigenvalue of M is within rounding (3N eps |M|) of zero.
     rng = np.random.default_rng(20240611)
-    counts = {"compared": 0, "refused": 0, "collinear": 0, "near_contact": 0}
+    counts = {"compared": 0, "refused": 0, "collinear": 0, "line": 0, "near_contact": 0}
     for case in range(300):
         chain = case % 5 < 2
         n = int(rng.integers(8 if chain else 1, 13))
@@ -154,15 +163,18 @@ def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
         x = random_spheres(rng, n, a, axis, chain)
         mobility = hydro.MOBILITIES[case % 3]
         joint = "free" if case % 2 else "slide"
+        if axis is not None:
+            joint = ("slide", "free", "line")[case // 4 % 3]
         b0 = rng.uniform(0, 2, n) if rng.random() < 0.7 else float(rng.uniform(0, 2))
         mu = float(rng.uniform(0.5, 2.0))
         v = rng.normal(size=(n, 3))
         if axis is not None:
             v = v * AXES[axis]
             counts["collinear"] += 1
-        model = hydro_model(x, a, mobility, b0=b0, mu=mu, joint=joint)
+            counts["line"] += joint == "line"
+        model = hydro_model(x, a, mobility, b0=b0, mu=mu, joint=joint, axis=axis or 0)
         data = plugin.make_data(model)
-        set_velocities(model, data, v, joint, rng)
+        set_velocities(model, data, v, joint, rng, axis or 0)
         mujoco.mj_forward(model, data)
         xs = data.xpos[1:]
         gaps = [np.linalg.norm(xs[i] - xs[j]) / (a[i] + a[j]) - 1 for i in range(n) for j in range(i)]
@@ -180,7 +192,7 @@ def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
             assert abs(lam[0]) <= 3 * n * EPS * lam[-1], case
             continue
         assert code == 0, (case, plugin.first_error(model, data).message)
-        got = translational(model, data, data.qfrc_passive, joint)
+        got = translational(model, data, data.qfrc_passive, joint, axis or 0)
         drag = np.abs(expected - np.reshape(b0, (-1, 1)) * v).max()
         scale = drag + np.abs(np.reshape(b0, (-1, 1)) * v).max()
         tol = 2 * 3 * n * EPS * (lam[-1] / lam[0]) * drag + 4 * EPS * scale
@@ -189,7 +201,7 @@ def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
             assert np.all(data.qfrc_passive.reshape(n, 6)[:, 3:] == 0)
         counts["compared"] += 1
     assert counts["compared"] > 200 and counts["refused"] >= 5, counts
-    assert counts["collinear"] >= 70 and counts["near_contact"] > 20, counts
+    assert counts["collinear"] >= 70 and counts["line"] >= 20 and counts["near_contact"] > 20, counts
 
 
 def test_hydro_force_enters_through_the_jacobian_of_any_joint_layout():
@@ -274,20 +286,38 @@ def test_each_error_code_is_recorded_once_and_stops_the_force():
     assert isinstance(plugin.first_error(model, data).exception(), HydroError)
 
 
-@pytest.mark.parametrize("direction", ["x axis", "diagonal"])
-def test_oseen_loses_definiteness_for_eight_spheres_close_in_a_line(direction):
-    # tests/test_hydro.py: eight equal spheres in a line 1e-3 a from contact; on the x axis the
-    # plugin takes its along-the-line solve, on the diagonal the full 3N factorisation.  Both
-    # must report the row where the textbook Cholesky of mobility_3n fails, and rpy must pass.
+def test_error_codes_of_the_one_dimensional_step():
+    # three spheres sliding along z on the z axis: the line step's own checks (6) and (2)
+    x = np.array([[0.1, 0.2, 0.0], [0.1, 0.2, 0.5], [0.1, 0.2, 1.0]])
+    model = hydro_model(x, 0.1, "oseen", joint="line", axis=2, timestep=1e-3)
+    data = plugin.make_data(model)
+    data.qvel[:] = [0.0, -150.0, 0.0]
+    mujoco.mj_forward(model, data)
+    code, t, i, j, value = plugin.state(model, data, 0)
+    assert (code, i, j) == (6, 1, -1) and value == pytest.approx(0.15, rel=1e-15)
+    mujoco.mj_resetData(model, data)
+    data.qpos[:] = [0.0, 0.0, -0.35]  # sphere 2 at z = 0.65: 0.15 from sphere 1
+    mujoco.mj_forward(model, data)
+    code, t, i, j, value = plugin.state(model, data, 0)
+    assert (code, i, j) == (2, 1, 2) and value == pytest.approx(0.15, rel=1e-12)
+
+
+@pytest.mark.parametrize("direction, joint", [("y axis", "line"), ("y axis", "slide"),
+                                              ("diagonal", "slide")])
+def test_oseen_loses_definiteness_for_eight_spheres_close_in_a_line(direction, joint):
+    # tests/test_hydro.py: eight equal spheres in a line 1e-3 a from contact.  On the y axis the
+    # plugin takes its along-the-line solve (its one-dimensional step with one slide joint per
+    # sphere), on the diagonal the full 3N factorisation.  Each must report the row where the
+    # textbook Cholesky of mobility_3n fails, and rpy must pass.
     a = 0.1
-    e = np.array([1.0, 0, 0]) if direction == "x axis" else np.ones(3) / math.sqrt(3)
+    e = AXES[1] if direction == "y axis" else np.ones(3) / math.sqrt(3)
     x = np.array([2 * a * (1 + 1e-3) * k * e for k in range(8)])
     row = first_failing_pivot(hydro.mobility_3n(x, a, 1.0, "oseen"))
     assert row is not None
     for mobility in ("oseen", "rpy"):
-        model = hydro_model(x, a, mobility)
+        model = hydro_model(x, a, mobility, joint=joint, axis=1)
         data = plugin.make_data(model)
-        data.qvel[:] = np.tile(e, 8) * 0.1
+        data.qvel[:] = 0.1 if joint == "line" else np.tile(e, 8) * 0.1
         mujoco.mj_forward(model, data)
         code, t, i, j, value = plugin.state(model, data, 0)
         if mobility == "rpy":
@@ -297,19 +327,20 @@ def test_oseen_loses_definiteness_for_eight_spheres_close_in_a_line(direction):
             assert "not positive definite" in plugin.first_error(model, data).message
 
 
-def two_sphere_muscle(nodes=True):
+def two_sphere_muscle(joint):
     """Spheres s0, s1 on x, a muscle node body on a slide joint 'ce' (its CE length) inside s0."""
-    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint=joint)
     node = spec.body("s0").add_body(name="node", pos=[0, 0, 0])
     node.add_joint(name="ce", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
     node.add_geom(size=[0.01, 0, 0], mass=0.1)
     plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
-        ["s0", "s1"], 0.1, "rpy", nodes=[("ce", "s0", "s1")] if nodes else ()))
+        ["s0", "s1"], 0.1, "rpy", nodes=[("ce", "s0", "s1")]))
     return plugin.compile_spec(spec)
 
 
-def test_muscle_node_lengths_are_checked():
-    model = two_sphere_muscle()
+@pytest.mark.parametrize("joint", ["line", "slide"])
+def test_muscle_node_lengths_are_checked(joint):
+    model = two_sphere_muscle(joint)
     data = plugin.make_data(model)
     ce, x1 = model.joint("ce").qposadr[0], model.joint("s1x").qposadr[0]
     data.qpos[ce] = 0.3  # CE 0.3, series spring 0.5 - 0.3
@@ -340,7 +371,7 @@ def test_muscle_node_lengths_are_checked():
 def test_malformed_hydro_config_fails_init_naming_the_attribute(change, attribute, monkeypatch,
                                                                  tmp_path):
     monkeypatch.chdir(tmp_path)  # MuJoCo's default warning handler writes MUJOCO_LOG.TXT here
-    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="line")
     cfg = plugin.hydro_config(["s0", "s1"], 0.1, "oseen")
     cfg.update(change)
     plugin.add_instance(spec, plugin.HYDRO, "hydro", cfg)
@@ -357,13 +388,13 @@ def test_malformed_actuator_config_fails_init(monkeypatch, tmp_path):
         (plugin.SIGNAL, {"harmonics": "0.5 1 0"}, "harmonic index"),
     ]
     for name, cfg, message in cases:
-        spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+        spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="line")
         plugin.add_instance(spec, name, "p", cfg)
         plugin.add_actuator(spec, "p", name, "u", joint="s1x")
         with pytest.raises(ParameterError, match=message):
             plugin.compile_spec(spec)
     # a hill actuator without its activation
-    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="line")
     plugin.add_instance(spec, plugin.HILL, "p", plugin.hill_config(K=2, B=0.5, s0=0.2, c0=0.3))
     plugin.add_actuator(spec, "p", plugin.HILL, "u", joint="s1x").actdim = 0
     with pytest.raises(ParameterError, match='actdim="1"'):
@@ -380,7 +411,7 @@ def test_signal_is_eps_sigma_tilde_at_any_time():
     forcing = Forcing(arm1=((1, 0.8, -0.3), (2, 0.25, 0.1), (5, -0.05, 0.02)),
                       arm2=((1, 0.3, 0.6), (3, 0.1, -0.2)))
     eps = 0.7
-    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="x")
+    spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1, joint="line")
     for arm, terms in enumerate(forcing.arms):
         plugin.add_instance(spec, plugin.SIGNAL, f"sigma{arm + 1}", plugin.signal_config(
             harmonics=[(j, eps * a, eps * b) for j, a, b in terms]))
@@ -399,7 +430,7 @@ def test_signal_is_eps_sigma_tilde_at_any_time():
 
 
 def test_signal_constant_and_frequency():
-    spec = sphere_spec([[0, 0, 0]], 0.1, joint="x")
+    spec = sphere_spec([[0, 0, 0]], 0.1, joint="line")
     plugin.add_instance(spec, plugin.SIGNAL, "servo", plugin.signal_config(
         c0=3.0, omega=2.5, harmonics=[(1, 0.5, -1.5), (4, 0.25, 0.0)]))
     plugin.add_actuator(spec, "servo", plugin.SIGNAL, "u", joint="s0x")
@@ -417,7 +448,7 @@ def hill_swimmer(params, forcing, eps, s0, mobility="oseen"):
     """The paper's two-muscle swimmer with mjswim.hill arms on fixed tendons x_{i+1} - x_i and
     the hydro plugin (the full drag explicit: no joint damping)."""
     lam = params.lambdas
-    spec = sphere_spec([[0, 0, 0], [lam[0], 0, 0], [1, 0, 0]], params.alpha, joint="x",
+    spec = sphere_spec([[0, 0, 0], [lam[0], 0, 0], [1, 0, 0]], params.alpha, joint="line",
                        timestep=1e-4)
     for i in range(2):
         tendon = spec.add_tendon(name=f"arm{i + 1}")
@@ -697,3 +728,15 @@ def test_concurrent_builds_leave_one_complete_library(tmp_path, monkeypatch):
     assert [p.name for p in cache.iterdir()] == [paths[0].name]
     assert paths[0].read_text() == "partial-library"
     assert plugin.build() == paths[0]  # cached: no rebuild
+
+
+def test_benchmark_script_reports_its_ratios_as_json():
+    # a smoke test: the ratios are measured, not asserted (compare/bench_plugin.py has the goals)
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    proc = subprocess.run([sys.executable, os.path.join(root, "compare", "bench_plugin.py"),
+                           "--quick", "--json"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert set(result["ratios"]) == {"3", "10", "30"}
+    assert all(0 < r < 2 for r in result["ratios"].values())
+    assert result["goals"] == {"3": 0.95, "10": 0.5}

@@ -37,9 +37,11 @@
 #if defined(__GNUC__) || defined(__clang__)
 #define MJSWIM_EXPORT __attribute__((visibility("default")))
 #define MJSWIM_THREAD __thread
+#define MJSWIM_INLINE __attribute__((always_inline)) inline
 #else
 #define MJSWIM_EXPORT
 #define MJSWIM_THREAD
+#define MJSWIM_INLINE inline
 #endif
 
 /*---------------------------------- init errors ----------------------------------------------*/
@@ -312,6 +314,9 @@ typedef struct {
   mjtNum c;           /* 1 / (8 pi mu) */
   int* chainadr;      /* (n+1) sphere i's dofs are chain[chainadr[i] .. chainadr[i+1]-1] */
   int* chain;         /* the dofs that move each sphere centre (its Jacobian's nonzero columns) */
+  int* slide;         /* (n) the joint of sphere i's one slide dof, if that is all that moves it,
+                       * else -1: its Jacobian is that joint's axis */
+  int all_slide;      /* every sphere is moved by one slide joint alone */
   int nnode;
   int* node_qpos;     /* (nnode) qpos address of the CE slide joint */
   int* node_a;        /* (nnode) body ids of the two ends */
@@ -322,15 +327,18 @@ typedef struct {
   mjtNum* y;          /* (3n) M^-1 v */
   mjtNum* jac;        /* (3 x nchain) translational Jacobian columns, chain order */
   mjtNum* M;          /* (3n x 3n) mobility, then its Cholesky factor (lower triangle) */
-  mjtNum* vline;      /* (n) collinear case: velocities along the line */
+  mjtNum* xl;         /* (n) on a line: positions along it */
+  mjtNum* vl;         /* (n) on a line: velocities along it, then M^-1 v along it */
+  mjtNum* jl;         /* (n) on a line: the Jacobian entry of sphere i's slide dof */
   mjtNum* invd;       /* (3n) reciprocals of the Cholesky pivots */
   mjtNum* w;          /* (3n) Cholesky work row */
 } Hydro;
 
 static void hydro_free(Hydro* h) {
   if (!h) return;
-  void* buffers[] = {h->body, h->a, h->b0, h->self, h->chainadr, h->chain, h->node_qpos, h->node_a,
-                     h->node_b, h->x, h->v, h->y, h->jac, h->M, h->vline, h->invd, h->w};
+  void* buffers[] = {h->body, h->a, h->b0, h->self, h->chainadr, h->chain, h->slide,
+                     h->node_qpos, h->node_a, h->node_b, h->x, h->v, h->y, h->jac, h->M, h->xl,
+                     h->vl, h->jl, h->invd, h->w};
   for (size_t k = 0; k < sizeof(buffers) / sizeof(buffers[0]); k++) free(buffers[k]);
   free(h);
 }
@@ -365,20 +373,20 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
     return fail(P, m, instance, "attribute 'bodies' must name at least one sphere body");
   }
   const int n = h->n, n3 = 3 * n;
-  h->body = (int*)malloc(sizeof(int) * n);
-  h->a = (mjtNum*)malloc(sizeof(mjtNum) * n);
-  h->b0 = (mjtNum*)malloc(sizeof(mjtNum) * n);
-  h->self = (mjtNum*)malloc(sizeof(mjtNum) * n);
-  h->chainadr = (int*)malloc(sizeof(int) * (n + 1));
-  h->x = (mjtNum*)malloc(sizeof(mjtNum) * n3);
-  h->v = (mjtNum*)malloc(sizeof(mjtNum) * n3);
-  h->y = (mjtNum*)malloc(sizeof(mjtNum) * n3);
+  mjtNum** nums[] = {&h->a, &h->b0, &h->self, &h->xl, &h->vl, &h->jl};
+  for (size_t k = 0; k < sizeof(nums) / sizeof(nums[0]); k++) {
+    *nums[k] = (mjtNum*)malloc(sizeof(mjtNum) * n);
+  }
+  mjtNum** nums3[] = {&h->x, &h->v, &h->y, &h->invd, &h->w};
+  for (size_t k = 0; k < sizeof(nums3) / sizeof(nums3[0]); k++) {
+    *nums3[k] = (mjtNum*)malloc(sizeof(mjtNum) * n3);
+  }
   h->M = (mjtNum*)malloc(sizeof(mjtNum) * n3 * n3);
-  h->vline = (mjtNum*)malloc(sizeof(mjtNum) * n);
-  h->invd = (mjtNum*)malloc(sizeof(mjtNum) * n3);
-  h->w = (mjtNum*)malloc(sizeof(mjtNum) * n3);
-  if (!h->body || !h->a || !h->b0 || !h->self || !h->chainadr || !h->x || !h->v || !h->y ||
-      !h->M || !h->vline || !h->invd || !h->w) {
+  h->body = (int*)malloc(sizeof(int) * n);
+  h->slide = (int*)malloc(sizeof(int) * n);
+  h->chainadr = (int*)malloc(sizeof(int) * (n + 1));
+  if (!h->a || !h->b0 || !h->self || !h->xl || !h->vl || !h->jl || !h->x || !h->v || !h->y ||
+      !h->invd || !h->w || !h->M || !h->body || !h->slide || !h->chainadr) {
     return fail(P, m, instance, "out of memory for %d spheres", n);
   }
   const char* s = bodies;
@@ -398,7 +406,14 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
   h->chain = (int*)malloc(sizeof(int) * (nchain ? nchain : 1));
   h->jac = (mjtNum*)malloc(sizeof(mjtNum) * 3 * (nchain ? nchain : 1));
   if (!h->chain || !h->jac) return fail(P, m, instance, "out of memory for %d spheres", n);
-  for (int i = 0; i < n; i++) body_chain(m, h->body[i], h->chain + h->chainadr[i]);
+  h->all_slide = 1;
+  for (int i = 0; i < n; i++) {
+    body_chain(m, h->body[i], h->chain + h->chainadr[i]);
+    const int dof = h->chain[h->chainadr[i]];
+    const int one = h->chainadr[i + 1] - h->chainadr[i] == 1;
+    h->slide[i] = one && m->jnt_type[m->dof_jntid[dof]] == mjJNT_SLIDE ? m->dof_jntid[dof] : -1;
+    h->all_slide &= h->slide[i] >= 0;
+  }
 
   /* radius, viscosity, damping */
   if (read_per_sphere(P, m, instance, attrs[MJSWIM_HYDRO_RADIUS], n, NAN, 0.0, 1, h->a)) return -1;
@@ -475,24 +490,21 @@ static void hydro_destroy(mjData* d, int instance) {
   d->plugin_data[instance] = 0;
 }
 
-static mjtNum dot3(const mjtNum* a, const mjtNum* b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
 static mjtNum dist2(const mjtNum* a, const mjtNum* b) {
-  const mjtNum d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-  return dot3(d, d);
+  const mjtNum d0 = b[0] - a[0], d1 = b[1] - a[1], d2 = b[2] - a[2];
+  return d0 * d0 + d1 * d1 + d2 * d2;
 }
 
-/* Pair coefficients (A, B) of the block A I + B r r^T / r^2, as hydro.pair_coefficients. */
-static void pair(const Hydro* h, int i, int j, mjtNum r, mjtNum* A, mjtNum* B) {
-  const mjtNum c = h->c;
+/* Pair coefficients (A, B) of the block A I + B r r^T / r^2, as hydro.pair_coefficients, from
+ * inv_r = 1 / r. */
+static void pair(const Hydro* h, int i, int j, mjtNum inv_r, mjtNum* A, mjtNum* B) {
+  const mjtNum cr = h->c * inv_r;
   if (h->mobility == MJSWIM_MOBILITY_OSEEN) {
-    *A = *B = c / r;
+    *A = *B = cr;
   } else if (h->mobility == MJSWIM_MOBILITY_RPY) {
-    const mjtNum s = h->a[i] * h->a[i] + h->a[j] * h->a[j], r3 = r * r * r;
-    *A = c * (1.0 / r + s / (3.0 * r3));
-    *B = c * (1.0 / r - s / r3);
+    const mjtNum s = (h->a[i] * h->a[i] + h->a[j] * h->a[j]) * inv_r * inv_r;
+    *A = cr * (1.0 + s / 3.0);
+    *B = cr * (1.0 - s);
   } else {
     *A = *B = 0.0;
   }
@@ -510,10 +522,10 @@ static void hydro_mobility(const Hydro* h, mjtNum* M) {
       const mjtNum* xi = h->x + 3 * i;
       const mjtNum* xj = h->x + 3 * j;
       const mjtNum dx[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
-      const mjtNum r2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
+      const mjtNum inv_r = 1.0 / sqrt(dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2]);
       mjtNum A, B;
-      pair(h, i, j, sqrt(r2), &A, &B);
-      const mjtNum Br2 = B / r2;
+      pair(h, i, j, inv_r, &A, &B);
+      const mjtNum Br2 = B * inv_r * inv_r;
       for (int p = 0; p < 3; p++) {
         for (int q = 0; q < 3; q++) {
           M[(3 * i + p) * n3 + 3 * j + q] = (p == q ? A : 0.0) + Br2 * dx[p] * dx[q];
@@ -521,6 +533,24 @@ static void hydro_mobility(const Hydro* h, mjtNum* M) {
       }
     }
   }
+}
+
+/* sum_k a[k] b[k], k < n; long sums in four interleaved partial sums (independent chains) */
+static MJSWIM_INLINE mjtNum dot(const mjtNum* restrict a, const mjtNum* restrict b, int n) {
+  mjtNum s0 = 0;
+  int k = 0;
+  if (n >= 8) {
+    mjtNum s1 = 0, s2 = 0, s3 = 0;
+    for (; k + 4 <= n; k += 4) {
+      s0 += a[k] * b[k];
+      s1 += a[k + 1] * b[k + 1];
+      s2 += a[k + 2] * b[k + 2];
+      s3 += a[k + 3] * b[k + 3];
+    }
+    s0 = (s0 + s1) + (s2 + s3);
+  }
+  for (; k < n; k++) s0 += a[k] * b[k];
+  return s0;
 }
 
 /* In-place Cholesky factorisation of the n x n matrix M in its square-root-free form
@@ -531,12 +561,7 @@ static void hydro_mobility(const Hydro* h, mjtNum* M) {
 static int cholesky(mjtNum* M, int n, mjtNum* invd, mjtNum* w, mjtNum* pivot) {
   for (int r = 0; r < n; r++) {
     mjtNum* Mr = M + r * n;
-    for (int c = 0; c < r; c++) {  /* w[c] = (L D)_rc */
-      const mjtNum* Lc = M + c * n;
-      mjtNum s = Mr[c];
-      for (int k = 0; k < c; k++) s -= w[k] * Lc[k];
-      w[c] = s;
-    }
+    for (int c = 0; c < r; c++) w[c] = Mr[c] - dot(w, M + c * n, c);  /* w[c] = (L D)_rc */
     mjtNum dr = Mr[r];
     for (int k = 0; k < r; k++) {
       Mr[k] = w[k] * invd[k];
@@ -554,11 +579,7 @@ static int cholesky(mjtNum* M, int n, mjtNum* invd, mjtNum* w, mjtNum* pivot) {
 /* y = M^-1 v from the factorisation above (y may be v) */
 static void cholesky_solve(const mjtNum* L, const mjtNum* invd, int n, const mjtNum* v,
                            mjtNum* y) {
-  for (int r = 0; r < n; r++) {
-    mjtNum s = v[r];
-    for (int k = 0; k < r; k++) s -= L[r * n + k] * y[k];
-    y[r] = s;
-  }
+  for (int r = 0; r < n; r++) y[r] = v[r] - dot(L + r * n, y, r);
   for (int r = n - 1; r >= 0; r--) {
     mjtNum s = y[r] * invd[r];
     for (int k = r + 1; k < n; k++) s -= L[k * n + r] * y[k];
@@ -566,35 +587,100 @@ static void cholesky_solve(const mjtNum* L, const mjtNum* invd, int n, const mjt
   }
 }
 
-/* y = M^-1 v for spheres on a coordinate axis moving along it.  In the dof order that groups
- * the components, M is block diagonal: the along-line block Ml (self terms D, pair terms
- * A + B) and two equal across-line blocks Mp (D, A); v and y lie in the along-line block.
- * Only Ml is factorised: Mp is positive definite whenever Ml is, so M is definite iff Ml is.
- * For stokes Mp = D; for oseen Mp = (D + Ml) / 2, a mean of two definite matrices, whose
- * smallest eigenvalue is at least half of D's (so no rounding can make it fail where Ml
- * passes); rpy is positive definite for every configuration without overlap (Zuk et al. 2014),
- * which is checked before.  Returns the row of M (interleaved order) whose pivot fails, or -1. */
-static int solve_collinear(Hydro* h, int axis, mjtNum* pivot) {
+/* Spheres on one line moving along it, at positions h->xl along the line with velocities h->vl:
+ * in the dof order that groups the components, M is block diagonal, the along-line block Ml
+ * (self terms D, pair terms A + B) and two equal across-line blocks Mp (D, A), and v and
+ * M^-1 v lie in the along-line block.  Only Ml is factorised: Mp is positive definite whenever
+ * Ml is, so M is definite iff Ml is.  For stokes Mp = D; for oseen Mp = (D + Ml) / 2, a mean of
+ * two definite matrices, whose smallest eigenvalue is at least half of D's (so no rounding
+ * makes it fail where Ml passes); rpy is positive definite for every configuration without
+ * overlap (Zuk et al. 2014), which is checked before.  Returns the sphere whose along-line
+ * pivot fails (its row of M is 3 i + axis), or -1 with M^-1 v along the line in h->vl. */
+static int solve_line(Hydro* h, mjtNum* pivot) {
   const int n = h->n;
   mjtNum* Ml = h->M;
   for (int i = 0; i < n; i++) {
     Ml[i * n + i] = h->self[i];
     for (int j = 0; j < i; j++) {
       mjtNum A, B;
-      pair(h, i, j, fabs(h->x[3 * j + axis] - h->x[3 * i + axis]), &A, &B);
+      pair(h, i, j, 1.0 / fabs(h->xl[j] - h->xl[i]), &A, &B);
       Ml[i * n + j] = A + B;
     }
   }
   const int r = cholesky(Ml, n, h->invd, h->w, pivot);
-  if (r >= 0) return 3 * r + axis;
-  for (int i = 0; i < n; i++) h->vline[i] = h->v[3 * i + axis];
-  cholesky_solve(Ml, h->invd, n, h->vline, h->vline);
-  for (int i = 0; i < n; i++) {
-    mjtNum* y = h->y + 3 * i;
-    y[0] = y[1] = y[2] = 0.0;
-    y[axis] = h->vline[i];
+  if (r < 0) cholesky_solve(Ml, h->invd, n, h->vl, h->vl);
+  return r;
+}
+
+/* (4), (5): the two elements of each muscle node have positive length; else record, return 0 */
+static int nodes_ok(const Hydro* h, mjData* d, mjtNum* st) {
+  for (int k = 0; k < h->nnode; k++) {
+    const mjtNum ce = d->qpos[h->node_qpos[k]];
+    if (!(ce > 0)) {
+      record(st, d, MJSWIM_ERR_CE_LENGTH, k, -1, ce);
+      return 0;
+    }
+    const mjtNum L2 = dist2(d->xpos + 3 * h->node_a[k], d->xpos + 3 * h->node_b[k]);
+    if (!(L2 > ce * ce)) {
+      record(st, d, MJSWIM_ERR_SERIES_LENGTH, k, -1, sqrt(L2) - ce);
+      return 0;
+    }
   }
-  return -1;
+  return 1;
+}
+
+/* The step of spheres that each slide along one coordinate axis, the same for all, and lie on
+ * one line along it (the paper's swimmer): the general step below reduced to that line, with
+ * the Jacobian of sphere i the axis of its slide joint.  Returns 0, doing nothing, if the
+ * spheres are not so placed. */
+static int hydro_line(const mjModel* m, mjData* d, Hydro* h, mjtNum* st) {
+  const int n = h->n;
+  const mjtNum* restrict xaxis = d->xaxis;
+  const mjtNum* restrict xpos = d->xpos;
+  const mjtNum* ax = xaxis + 3 * h->slide[0];
+  const int k = ax[1] == 0 && ax[2] == 0 ? 0 : ax[0] == 0 && ax[2] == 0 ? 1
+              : ax[0] == 0 && ax[1] == 0 ? 2 : -1;
+  if (k < 0) return 0;
+  const int p = k == 0 ? 1 : 0, q = k == 2 ? 1 : 2;  /* the other two axes */
+  const mjtNum* x0 = xpos + 3 * h->body[0];
+  for (int i = 0; i < n; i++) {
+    const mjtNum* axi = xaxis + 3 * h->slide[i];
+    const mjtNum* xi = xpos + 3 * h->body[i];
+    if (axi[p] != 0 || axi[q] != 0 || xi[p] != x0[p] || xi[q] != x0[q]) return 0;
+    h->xl[i] = xi[k];
+    h->jl[i] = axi[k];
+    h->vl[i] = axi[k] * d->qvel[h->chain[h->chainadr[i]]];
+  }
+  const mjtNum dt = m->opt.timestep;
+  for (int i = 0; i < n; i++) {  /* (6) */
+    const mjtNum step = fabs(h->vl[i]) * dt;
+    if (step > h->a[i]) {
+      record(st, d, MJSWIM_ERR_UNSTABLE, i, -1, step);
+      return 1;
+    }
+  }
+  for (int i = 0; i < n; i++) {  /* (2) */
+    for (int j = i + 1; j < n; j++) {
+      const mjtNum r = fabs(h->xl[j] - h->xl[i]);
+      if (!(r > h->a[i] + h->a[j])) {
+        record(st, d, MJSWIM_ERR_OVERLAP, i, j, r);
+        return 1;
+      }
+    }
+  }
+  if (!nodes_ok(h, d, st)) return 1;
+  mjtNum pivot = 0;
+  const int r = solve_line(h, &pivot);  /* (3) */
+  if (r >= 0) {
+    record(st, d, MJSWIM_ERR_INDEFINITE, r, 3 * r + k, pivot);
+    return 1;
+  }
+  /* f_i = -(M^-1 v)_i + b0_i v_i along the line, into qfrc_passive by J_i^T f_i */
+  for (int i = 0; i < n; i++) {
+    const mjtNum v = h->jl[i] * d->qvel[h->chain[h->chainadr[i]]];
+    d->qfrc_passive[h->chain[h->chainadr[i]]] += h->jl[i] * (h->b0[i] * v - h->vl[i]);
+  }
+  return 1;
 }
 
 static void hydro_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
@@ -623,6 +709,8 @@ static void hydro_compute(const mjModel* m, mjData* d, int instance, int capabil
       if (!isfinite(qvel[k])) { record(st, d, MJSWIM_ERR_NONFINITE, k, 1, qvel[k]); return; }
     }
   }
+
+  if (h->all_slide && hydro_line(m, d, h, st)) return;
 
   /* positions of the sphere centres, the nonzero columns of their translational Jacobians
    * (as mj_jacBody: cdof's linear part plus its angular part cross the offset from the
@@ -662,8 +750,8 @@ static void hydro_compute(const mjModel* m, mjData* d, int instance, int capabil
       record(st, d, MJSWIM_ERR_UNSTABLE, i, -1, sqrt(step2));
       return;
     }
-    const int same0 = xi[0] == x[0] && v0 == 0, same1 = xi[1] == x[1] && v1 == 0;
-    const int same2 = xi[2] == x[2] && v2 == 0;
+    const int same0 = (xi[0] == x[0]) & (v0 == 0), same1 = (xi[1] == x[1]) & (v1 == 0);
+    const int same2 = (xi[2] == x[2]) & (v2 == 0);
     on_axis[0] &= same1 & same2;
     on_axis[1] &= same0 & same2;
     on_axis[2] &= same0 & same1;
@@ -677,33 +765,35 @@ static void hydro_compute(const mjModel* m, mjData* d, int instance, int capabil
     }
   }
 
-  /* (4), (5) the two elements of each muscle node */
-  for (int k = 0; k < h->nnode; k++) {
-    const mjtNum ce = qpos[h->node_qpos[k]];
-    if (!(ce > 0)) { record(st, d, MJSWIM_ERR_CE_LENGTH, k, -1, ce); return; }
-    const mjtNum L2 = dist2(xpos + 3 * h->node_a[k], xpos + 3 * h->node_b[k]);
-    if (!(L2 > ce * ce)) {
-      record(st, d, MJSWIM_ERR_SERIES_LENGTH, k, -1, sqrt(L2) - ce);
-      return;
-    }
-  }
+  /* (4), (5) */
+  if (!nodes_ok(h, d, st)) return;
 
   /* (3) definiteness, by the Cholesky factorisation that gives the force */
+  mjtNum* restrict qfrc = d->qfrc_passive;
   mjtNum pivot = 0;
-  int row;
   const int axis = on_axis[0] ? 0 : on_axis[1] ? 1 : on_axis[2] ? 2 : -1;
-  if (axis >= 0) {
-    row = solve_collinear(h, axis, &pivot);
-  } else {
-    hydro_mobility(h, h->M);
-    row = cholesky(h->M, n3, h->invd, h->w, &pivot);
-    if (row < 0) cholesky_solve(h->M, h->invd, n3, v, h->y);
+  if (axis >= 0) {  /* on a coordinate axis, moving along it: f is along the line */
+    for (int i = 0; i < n; i++) {
+      h->xl[i] = x[3 * i + axis];
+      h->vl[i] = v[3 * i + axis];
+    }
+    const int r = solve_line(h, &pivot);
+    if (r >= 0) { record(st, d, MJSWIM_ERR_INDEFINITE, r, 3 * r + axis, pivot); return; }
+    for (int i = 0; i < n; i++) {
+      const mjtNum f = h->b0[i] * v[3 * i + axis] - h->vl[i];
+      for (int c = h->chainadr[i]; c < h->chainadr[i + 1]; c++) {
+        qfrc[h->chain[c]] += jac[3 * c + axis] * f;
+      }
+    }
+    return;
   }
+  hydro_mobility(h, h->M);
+  const int row = cholesky(h->M, n3, h->invd, h->w, &pivot);
   if (row >= 0) { record(st, d, MJSWIM_ERR_INDEFINITE, row / 3, row, pivot); return; }
+  cholesky_solve(h->M, h->invd, n3, v, h->y);
 
   /* f_i = -(M^-1 v)_i + b0_i v_i, into qfrc_passive by J_i^T f_i */
   const mjtNum* restrict y = h->y;
-  mjtNum* restrict qfrc = d->qfrc_passive;
   for (int i = 0; i < n; i++) {
     const mjtNum b0 = h->b0[i];
     const mjtNum f0 = b0 * v[3 * i] - y[3 * i];
