@@ -97,7 +97,8 @@ ERRORS: dict[int, ErrorCode] = {e.code: e for e in (
     ErrorCode(1, "NONFINITE", "qpos[i] (j = 0) or qvel[i] (j = 1) is not finite; value: it",
               "t={time:.6g}: {vector}[{i}] = {value} is not finite: the integration diverged; "
               "reduce the timestep", SimulationError),
-    ErrorCode(2, "OVERLAP", "spheres i and j overlap, |x_j - x_i| <= a_i + a_j; value: the distance",
+    ErrorCode(2, "OVERLAP", "spheres i and j overlap, |x_j - x_i| <= a_i + a_j; value: their "
+              "distance",
               "t={time:.6g}: spheres {i} and {j} overlap (centres {value:.6g} apart, less than the "
               "sum of their radii). The mobility relations hold only for separated spheres; "
               "reduce the stroke or forcing amplitude, or the radii", HydroError),
@@ -145,7 +146,8 @@ def layout_header() -> str:
     lines.append("")
     lines += [f"#define MJSWIM_ERR_{e.name} {e.code}  /* {e.meaning} */" for e in ERRORS.values()]
     lines.append("")
-    lines += [f"#define MJSWIM_MOBILITY_{_macro(name)} {code}" for name, code in MOBILITY_CODES.items()]
+    lines += [f"#define MJSWIM_MOBILITY_{_macro(name)} {code}"
+              for name, code in MOBILITY_CODES.items()]
     lines.append(f"#define MJSWIM_NMOBILITY {len(MOBILITY_CODES)}")
     lines.append("#define MJSWIM_MOBILITY_NAMES " + ", ".join(f'"{n}"' for n in MOBILITY_CODES))
     lines.append("")
@@ -212,7 +214,8 @@ def errors(model: mujoco.MjModel, data: mujoco.MjData) -> list[PluginError]:
             continue
         s = state(model, data, k)
         if s[0] != 0:
-            out.append(PluginError(k, name, int(s[0]), float(s[1]), int(s[2]), int(s[3]), float(s[4])))
+            out.append(PluginError(k, name, int(s[0]), float(s[1]), int(s[2]), int(s[3]),
+                                   float(s[4])))
     return sorted(out, key=lambda e: e.time)
 
 
@@ -274,13 +277,15 @@ def hill_config(*, K: float, B: float, s0: float, c0: float, kp: float = 0.0, om
 
 
 def add_instance(spec: mujoco.MjSpec, plugin: str, name: str, config: dict[str, str]):
-    """Declare an instance of ``plugin`` named ``name`` in ``spec`` (its ``<extension>``)."""
+    """Declare an instance of ``plugin`` named ``name`` in ``spec`` (its ``<extension>``); the
+    plugins are loaded first (:func:`load`)."""
     if plugin not in PLUGINS:
         raise ParameterError(f"plugin={plugin!r}: choose one of {', '.join(PLUGINS)}")
     unknown = set(config) - set(ATTRIBUTES[plugin])
     if unknown:
         raise ParameterError(f"{plugin} has no attribute {sorted(unknown)[0]!r}: its attributes "
                              f"are {', '.join(ATTRIBUTES[plugin])}")
+    load()
     spec.activate_plugin(plugin)
     instance = spec.add_plugin(name=name, plugin_name=plugin, active=True)
     instance.config = dict(config)
@@ -366,7 +371,8 @@ def _compiler_identity(cc: str) -> str:
 
 def _key(cc: str, include: Path, header: str) -> str:
     h = hashlib.sha256()
-    for part in (source_text(), header, mujoco.__version__, _compiler_identity(cc), " ".join(CFLAGS)):
+    parts = (source_text(), header, mujoco.__version__, _compiler_identity(cc), " ".join(CFLAGS))
+    for part in parts:
         h.update(part.encode())
         h.update(b"\0")
     for path in sorted((include / "mujoco").glob("*.h")):
@@ -381,6 +387,12 @@ def _first_error_line(stderr: str) -> str:
             return line.strip()
     lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
     return lines[0] if lines else "no output"
+
+
+def library_path() -> Path:
+    """Where the cache keeps (or will keep) the library for this source, table, MuJoCo and
+    compiler."""
+    return cache_dir() / f"mjswim_plugin-{_key(compiler(), include_dir(), layout_header())}.so"
 
 
 def build() -> Path:
@@ -426,7 +438,8 @@ _slot_cache: dict[str, int] = {}
 
 
 def _environment() -> tuple:
-    return tuple(os.environ.get(k) for k in ("CC", "PATH", "MJSWIM_CACHE", "XDG_CACHE_HOME", "HOME"))
+    names = ("CC", "PATH", "MJSWIM_CACHE", "XDG_CACHE_HOME", "HOME")
+    return tuple(os.environ.get(k) for k in names)
 
 
 def _probe_xml() -> str:
@@ -451,8 +464,14 @@ def _probe_xml() -> str:
 </mujoco>"""
 
 
-def _load() -> tuple[Path, ctypes.CDLL]:
-    path = build()
+def _load(allow_build: bool) -> tuple[Path, ctypes.CDLL]:
+    if allow_build:
+        path = build()
+    else:
+        path = library_path()
+        if not path.exists():
+            raise PluginUnavailable(f"the plugin library is not built yet ({path}): "
+                                    "mjswim.plugin.load() builds it")
     mujoco.mj_loadPluginLibrary(str(path))
     # dlopen of the same file returns the handle mj_loadPluginLibrary opened: no second
     # registration, just access to the library's own report.
@@ -481,24 +500,38 @@ def _load() -> tuple[Path, ctypes.CDLL]:
     return path, lib
 
 
-def load() -> Path:
+def load(build: bool = True) -> Path:
     """Build if needed and register the plugins in this process (once); return the library path.
 
     Thread-safe and idempotent.  Raises :class:`PluginUnavailable` with a one-line reason.
+    ``build=False``: only register a library the cache already holds.
     """
     global _loaded
     with _lock:
         if _loaded is not None:
             return _loaded[0]
-        env = _environment()
-        if env in _failed:
-            raise _failed[env]
+        key = (_environment(), build)
+        if key in _failed:
+            raise _failed[key]
         try:
-            _loaded = _load()
+            _loaded = _load(build)
         except PluginUnavailable as err:
-            _failed[env] = err
+            _failed[key] = err
             raise
         return _loaded[0]
+
+
+def load_if_built() -> Path | None:
+    """Register the plugins if the cache already holds the library; never compiles or raises.
+
+    Meant for a ``mujoco.plugins`` entry point (``mjswim = "mjswim.plugin:load_if_built"``),
+    which ``import mujoco`` calls: MJCF files that declare the plugins then load anywhere,
+    e.g. in ``python -m mujoco.viewer``, once mjswim has built the library.
+    """
+    try:
+        return load(build=False)
+    except PluginUnavailable:
+        return None
 
 
 def available() -> bool:
@@ -565,6 +598,7 @@ def make_data(model: mujoco.MjModel) -> mujoco.MjData:
 __all__ = ["HYDRO", "SIGNAL", "HILL", "PLUGINS", "ATTRIBUTES", "STATE_FIELDS", "NSTATE",
            "MOBILITY_CODES", "ERRORS", "ErrorCode", "PluginError", "layout_header",
            "layout_digest", "state", "errors", "first_error", "instance_plugin", "hydro_config",
-           "signal_config", "hill_config", "add_instance", "add_actuator", "build", "load", "available",
-           "unavailable_reason", "init_error", "init_errors", "compile_spec", "make_data", "compiler", "cache_dir",
-           "include_dir", "mujoco_library", "source_text"]
+           "signal_config", "hill_config", "add_instance", "add_actuator", "build", "load",
+           "load_if_built", "available", "unavailable_reason", "library_path", "init_error",
+           "init_errors", "compile_spec", "make_data", "compiler", "cache_dir", "include_dir",
+           "mujoco_library", "source_text"]

@@ -148,11 +148,12 @@ def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
     # three mobilities, slide and free joints; a quarter of the cases collinear along an axis
     # (the plugin's along-the-line solve), with three slides, a free joint or one slide along
     # the axis per sphere (its one-dimensional step); two fifths dense chains of 8 to 12
-    # spheres (where Oseen loses definiteness: both sides must refuse).  Both sides solve M y = v by a backward-stable
-    # Cholesky, so each has a relative error of at most about 3N eps cond(M) in y, and they
-    # differ by at most twice that (measured: below 0.3 of one bound); the b0 v term adds
-    # eps |b0 v|.  Near a loss of definiteness the two factorisations may decide differently
-    # only if the smallest eigenvalue of M is within rounding (3N eps |M|) of zero.
+    # spheres (where Oseen loses definiteness: both sides must refuse).
+    # Tolerance: both sides solve M y = v by a backward-stable Cholesky, so each has a relative
+    # error of at most about 3N eps cond(M) in y, and they differ by at most twice that
+    # (measured: below 0.3 of one bound); the b0 v term adds eps |b0 v|.  Near a loss of
+    # definiteness the two factorisations may decide differently only if the smallest
+    # eigenvalue of M is within rounding (3N eps |M|) of zero.
     rng = np.random.default_rng(20240611)
     counts = {"compared": 0, "refused": 0, "collinear": 0, "line": 0, "near_contact": 0}
     for case in range(300):
@@ -177,7 +178,8 @@ def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
         set_velocities(model, data, v, joint, rng, axis or 0)
         mujoco.mj_forward(model, data)
         xs = data.xpos[1:]
-        gaps = [np.linalg.norm(xs[i] - xs[j]) / (a[i] + a[j]) - 1 for i in range(n) for j in range(i)]
+        gaps = [np.linalg.norm(xs[i] - xs[j]) / (a[i] + a[j]) - 1
+                for i in range(n) for j in range(i)]
         counts["near_contact"] += bool(gaps) and min(gaps) < 1e-4
         code = plugin.state(model, data, 0)[0]
         M = hydro.mobility_3n(xs, a, mu, mobility)
@@ -201,7 +203,8 @@ def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
             assert np.all(data.qfrc_passive.reshape(n, 6)[:, 3:] == 0)
         counts["compared"] += 1
     assert counts["compared"] > 200 and counts["refused"] >= 5, counts
-    assert counts["collinear"] >= 70 and counts["line"] >= 20 and counts["near_contact"] > 20, counts
+    assert counts["collinear"] >= 70 and counts["line"] >= 20, counts
+    assert counts["near_contact"] > 20, counts
 
 
 def test_hydro_force_enters_through_the_jacobian_of_any_joint_layout():
@@ -375,7 +378,8 @@ def test_malformed_hydro_config_fails_init_naming_the_attribute(change, attribut
     cfg = plugin.hydro_config(["s0", "s1"], 0.1, "oseen")
     cfg.update(change)
     plugin.add_instance(spec, plugin.HYDRO, "hydro", cfg)
-    with pytest.raises(ParameterError, match=f"mjswim.hydro instance hydro: attribute '{attribute}'"):
+    with pytest.raises(ParameterError,
+                       match=f"mjswim.hydro instance hydro: attribute '{attribute}'"):
         plugin.compile_spec(spec)
 
 
@@ -459,7 +463,8 @@ def hill_swimmer(params, forcing, eps, s0, mobility="oseen"):
         plugin.add_instance(spec, plugin.HILL, f"hill{i + 1}", plugin.hill_config(
             K=K, B=B, kp=Jp * B, s0=s0[i], c0=lam[i] - s0[i],
             sigma_harmonics=[(j, eps * a, eps * b) for j, a, b in forcing.arms[i]]))
-        plugin.add_actuator(spec, f"hill{i + 1}", plugin.HILL, f"muscle{i + 1}", tendon=f"arm{i + 1}")
+        plugin.add_actuator(spec, f"hill{i + 1}", plugin.HILL, f"muscle{i + 1}",
+                            tendon=f"arm{i + 1}")
     plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
         ["s0", "s1", "s2"], params.alpha, mobility))
     return plugin.compile_spec(spec)
@@ -550,8 +555,10 @@ def swimmer_3d_spec():
         L = float(np.linalg.norm(np.subtract(x[i + 1], x[i])))
         lengths.append(L)
         plugin.add_instance(spec, plugin.HILL, f"hill{i + 1}", plugin.hill_config(
-            K=2.0, B=0.5, kp=1.5, s0=0.4 * L, c0=0.6 * L, sigma_harmonics=[(1, 0.7 - 0.5 * i, 0.1)]))
-        plugin.add_actuator(spec, f"hill{i + 1}", plugin.HILL, f"muscle{i + 1}", tendon=f"arm{i + 1}")
+            K=2.0, B=0.5, kp=1.5, s0=0.4 * L, c0=0.6 * L,
+            sigma_harmonics=[(1, 0.7 - 0.5 * i, 0.1)]))
+        plugin.add_actuator(spec, f"hill{i + 1}", plugin.HILL, f"muscle{i + 1}",
+                            tendon=f"arm{i + 1}")
     plugin.add_instance(spec, plugin.SIGNAL, "push", plugin.signal_config(
         c0=0.01, harmonics=[(2, 0.02, 0.0)]))
     plugin.add_actuator(spec, "push", plugin.SIGNAL, "push", tendon="arm2")
@@ -645,27 +652,40 @@ def run_python(code, env=None, cwd=None):
 
 
 def test_a_fresh_process_loads_a_model_that_declares_the_plugins(tmp_path):
+    # MuJoCo alone does not know the plugins; load_if_built (what a mujoco.plugins entry point
+    # would run at `import mujoco`) registers a library only if the cache holds it, never
+    # compiling; after registration the MJCF loads and steps.
     xml = tmp_path / "swimmer.xml"
     spec = swimmer_3d_spec()
     plugin.compile_spec(spec)
     xml.write_text(spec.to_xml())
+    empty, built = tmp_path / "empty", tmp_path / "built"
+    empty.mkdir()
+    built.mkdir()
+    library = built / plugin.library_path().name  # this process's build, as a cache holds it
+    library.write_bytes(plugin.library_path().read_bytes())
     proc = run_python(f"""
+        import os
         import mujoco
         try:
             mujoco.MjModel.from_xml_path({str(xml)!r})
         except ValueError as err:
             print("before load:", err)
         from mjswim import plugin
-        plugin.load(); plugin.load()
+        print("empty cache:", plugin.load_if_built(), os.listdir({str(empty)!r}))
+        os.environ["MJSWIM_CACHE"] = {str(built)!r}
+        print("built cache:", plugin.load_if_built(), plugin.load() == plugin.load_if_built())
         m = mujoco.MjModel.from_xml_path({str(xml)!r})
         d = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, d, 0)
         mujoco.mj_step(m, d, nstep=100)
         print("after load:", m.nplugin, d.time, plugin.first_error(m, d))
-        """, cwd=tmp_path)
+        """, env={"MJSWIM_CACHE": str(empty)}, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert "before load:" in proc.stdout and "mjswim" in proc.stdout.split("after load")[0]
-    assert "after load: 4 0.1" in proc.stdout and proc.stdout.strip().endswith("None")
+    out = proc.stdout
+    assert "before load:" in out and "mjswim" in out.split("empty cache")[0]
+    assert "empty cache: None []" in out and f"built cache: {library} True" in out
+    assert "after load: 4 0.1" in out and out.strip().endswith("None")
 
 
 def test_failed_builds_say_why_in_one_line(tmp_path):
@@ -690,7 +710,8 @@ def test_failed_builds_say_why_in_one_line(tmp_path):
         inc = Path({str(tmp_path)!r}) / "include"
         shutil.copytree(plugin.include_dir(), inc)
         h = inc / "mujoco" / "mujoco.h"
-        h.write_text(h.read_text().replace("#define mjVERSION_HEADER", "#define mjVERSION_HEADER 3999999 //"))
+        h.write_text(h.read_text().replace("#define mjVERSION_HEADER",
+                                           "#define mjVERSION_HEADER 3999999 //"))
         plugin.include_dir = lambda: inc
         try:
             plugin.load()

@@ -60,15 +60,20 @@ MJSWIM_EXPORT int mjswim_plugin_slot(const char* name) {
   return mjp_getPlugin(name, &slot) ? slot : -1;
 }
 
+static const char* instance_name(const mjModel* m, int instance) {
+  const char* name = mj_id2name(m, mjOBJ_PLUGIN, instance);
+  return name && name[0] ? name : "(unnamed)";
+}
+
+/* Record why init failed (also as a MuJoCo warning); -1 for init to return. */
 static int fail(const char* plugin, const mjModel* m, int instance, const char* fmt, ...) {
   char detail[768];
   va_list args;
   va_start(args, fmt);
   vsnprintf(detail, sizeof(detail), fmt, args);
   va_end(args);
-  const char* name = m ? mj_id2name(m, mjOBJ_PLUGIN, instance) : NULL;
   snprintf(init_error, sizeof(init_error), "%s instance %s: %s", plugin,
-           name && name[0] ? name : "(unnamed)", detail);
+           instance_name(m, instance), detail);
   mju_warning("%s", init_error);
   return -1;
 }
@@ -77,9 +82,9 @@ static int fail(const char* plugin, const mjModel* m, int instance, const char* 
  * change layout between versions. */
 static int abi_mismatch(void) { return mj_version() != mjVERSION_HEADER; }
 
-static int check_abi(const char* plugin) {
+static int check_abi(const char* plugin, const mjModel* m, int instance) {
   if (abi_mismatch()) {
-    return fail(plugin, NULL, -1, "compiled against MuJoCo headers %d but running with MuJoCo "
+    return fail(plugin, m, instance, "compiled against MuJoCo headers %d but running with MuJoCo "
                 "library %d (%s); rebuild the plugin (mjswim.plugin.build) for this MuJoCo",
                 mjVERSION_HEADER, mj_version(), mj_versionString());
   }
@@ -100,35 +105,35 @@ static int count_tokens(const char* s) {
   return n;
 }
 
-/* Copy the next token of *s into buf (size bufsize) and advance *s; 0 if none or too long. */
+/* Copy the next token of *s into buf (size bufsize, truncated if longer) and advance *s past
+ * it: 1, or 0 if there is none, or -1 if it was too long. */
 static int next_token(const char** s, char* buf, int bufsize) {
   const char* p = *s;
   while (*p && isspace((unsigned char)*p)) p++;
+  buf[0] = '\0';
   if (!*p) return 0;
   int len = 0;
   while (p[len] && !isspace((unsigned char)p[len])) len++;
   *s = p + len;
-  if (len >= bufsize) return 0;
-  memcpy(buf, p, len);
-  buf[len] = '\0';
-  return 1;
+  const int copy = len < bufsize ? len : bufsize - 1;
+  memcpy(buf, p, copy);
+  buf[copy] = '\0';
+  return len < bufsize ? 1 : -1;
 }
 
 /* Parse every token of s as a finite number into out (room for max); the count, or -1 on a
  * token that is not a finite number, or -2 if there are more than max. */
 static int parse_numbers(const char* s, mjtNum* out, int max) {
-  int n = 0;
+  int n = 0, status;
   char token[128];
-  while (next_token(&s, token, sizeof(token))) {
+  while ((status = next_token(&s, token, sizeof(token))) != 0) {
     char* end = NULL;
     double v = strtod(token, &end);
-    if (end == token || *end != '\0' || !isfinite(v)) return -1;
+    if (status < 0 || end == token || *end != '\0' || !isfinite(v)) return -1;
     if (n >= max) return -2;
     out[n++] = v;
   }
-  /* next_token also stops on a token too long to be a number */
-  while (*s && isspace((unsigned char)*s)) s++;
-  return *s ? -1 : n;
+  return n;
 }
 
 static const char* config(const mjModel* m, int instance, const char* attribute) {
@@ -285,7 +290,7 @@ static int check_actuators(const char* plugin, const mjModel* m, int instance, c
                            int n, int actnum) {
   if (n == 0) {
     return fail(plugin, m, instance, "no actuator uses this instance: add <plugin instance=\"%s\" "
-                "joint=... or tendon=.../> to <actuator>", mj_id2name(m, mjOBJ_PLUGIN, instance));
+                "joint=... or tendon=.../> to <actuator>", instance_name(m, instance));
   }
   for (int k = 0; k < n; k++) {
     const int u = ids[k];
@@ -392,7 +397,7 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
   const char* s = bodies;
   h->chainadr[0] = 0;
   for (int i = 0; i < n; i++) {
-    if (!next_token(&s, name, sizeof(name)) || (h->body[i] = body_id(m, name)) < 0) {
+    if (next_token(&s, name, sizeof(name)) <= 0 || (h->body[i] = body_id(m, name)) < 0) {
       return fail(P, m, instance, "attribute 'bodies': no movable body named '%s'", name);
     }
     for (int k = 0; k < i; k++) {
@@ -454,8 +459,8 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
   if (!h->node_qpos || !h->node_a || !h->node_b) return fail(P, m, instance, "out of memory");
   s = nodes;
   for (int k = 0; k < h->nnode; k++) {
-    next_token(&s, name, sizeof(name));
-    int jnt = mj_name2id(m, mjOBJ_JOINT, name);
+    const int found = next_token(&s, name, sizeof(name)) > 0;
+    const int jnt = found ? mj_name2id(m, mjOBJ_JOINT, name) : -1;
     if (jnt < 0 || m->jnt_type[jnt] != mjJNT_SLIDE) {
       return fail(P, m, instance, "attribute 'nodes': '%s' is not a slide joint (triple %d)",
                   name, k);
@@ -463,7 +468,7 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
     h->node_qpos[k] = m->jnt_qposadr[jnt];
     int* ends[2] = {h->node_a + k, h->node_b + k};
     for (int e = 0; e < 2; e++) {
-      if (!next_token(&s, name, sizeof(name)) || (*ends[e] = body_id(m, name)) < 0) {
+      if (next_token(&s, name, sizeof(name)) <= 0 || (*ends[e] = body_id(m, name)) < 0) {
         return fail(P, m, instance, "attribute 'nodes': no movable body named '%s' (triple %d)",
                     name, k);
       }
@@ -474,7 +479,7 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
 
 static int hydro_init(const mjModel* m, mjData* d, int instance) {
   mjswim_clear_init_error();
-  if (check_abi(MJSWIM_HYDRO_NAME)) return -1;
+  if (check_abi(MJSWIM_HYDRO_NAME, m, instance)) return -1;
   Hydro* h = (Hydro*)calloc(1, sizeof(Hydro));
   if (!h) return fail(MJSWIM_HYDRO_NAME, m, instance, "out of memory");
   if (hydro_read(m, instance, h)) {
@@ -831,7 +836,7 @@ static int signal_init(const mjModel* m, mjData* d, int instance) {
   const char* P = MJSWIM_SIGNAL_NAME;
   const char* attrs[] = {MJSWIM_SIGNAL_ATTRIBUTES};
   mjswim_clear_init_error();
-  if (check_abi(P)) return -1;
+  if (check_abi(P, m, instance)) return -1;
   Signal* s = (Signal*)calloc(1, sizeof(Signal));
   if (!s) return fail(P, m, instance, "out of memory");
   if (read_fourier(P, m, instance, attrs[MJSWIM_SIGNAL_C0], attrs[MJSWIM_SIGNAL_OMEGA],
@@ -911,7 +916,7 @@ static int hill_read(const mjModel* m, int instance, Hill* h) {
 
 static int hill_init(const mjModel* m, mjData* d, int instance) {
   mjswim_clear_init_error();
-  if (check_abi(MJSWIM_HILL_NAME)) return -1;
+  if (check_abi(MJSWIM_HILL_NAME, m, instance)) return -1;
   Hill* h = (Hill*)calloc(1, sizeof(Hill));
   if (!h) return fail(MJSWIM_HILL_NAME, m, instance, "out of memory");
   if (hill_read(m, instance, h)) {
