@@ -405,6 +405,12 @@ def test_malformed_actuator_config_fails_init(monkeypatch, tmp_path):
         plugin.compile_spec(spec)
     with pytest.raises(ParameterError, match="no attribute 'stiffness'"):
         plugin.add_instance(mujoco.MjSpec(), plugin.HILL, "p", {"stiffness": "1"})
+    # in MJCF, MuJoCo's compiler refuses a key the plugin does not declare
+    xml = (f'<mujoco><extension><plugin plugin="{plugin.HYDRO}"><instance name="h">'
+           '<config key="radius" value="0.1"/><config key="radious" value="0.1"/>'
+           '</instance></plugin></extension></mujoco>')
+    with pytest.raises(ValueError, match="unrecognized attribute 'plugin:radious'"):
+        mujoco.MjModel.from_xml_string(xml)
 
 
 # -- mjswim.signal and mjswim.hill ---------------------------------------------------------------
@@ -761,3 +767,49 @@ def test_benchmark_script_reports_its_ratios_as_json():
     assert set(result["ratios"]) == {"3", "10", "30"}
     assert all(0 < r < 2 for r in result["ratios"].values())
     assert result["goals"] == {"3": 0.95, "10": 0.5}
+
+
+def test_the_papers_swimmer_on_the_plugins_steps_as_on_the_process_wide_callbacks(monkeypatch):
+    # The same compiled swimmer (Table 1, eps = 0.7, Oseen) stepped two ways: with the native
+    # mjcb_passive / mjcb_control of mjswim.native, and with mjswim.hydro (spheres, muscle
+    # nodes, the joint damping b0) plus one mjswim.signal per muscle in place of its motor.  The
+    # two forces agree to rounding (a different Cholesky), which the dissipative dynamics keeps
+    # from growing: over 1000 steps the states agree to 1e-10 (measured: 2e-16).
+    from mjswim import multibody, native, simulate
+    from mjswim.forcing import table_forcing
+    from mjswim.params import table1
+
+    if not native.available():
+        pytest.skip("mjswim.native callbacks unavailable")
+    specs = []  # the spec build() fills in, to add the plugins to
+    load_spec = multibody.load_spec
+    monkeypatch.setattr(multibody, "load_spec",
+                        lambda variant: specs.append(load_spec(variant)) or specs[-1])
+    params, forcing, eps = table1(), table_forcing("two-muscle"), 0.7
+    sw = multibody.build(params, forcing, eps, mobility="oseen", stokes_number=1e-2,
+                         timestep=2 * math.pi / 1000)
+    spec = specs[0]
+    b0 = float(sw.model.dof_damping[sw.sphere_dof[0]])
+    plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
+        ["sphere1", "sphere2", "sphere3"], params.alpha, "oseen", damping=b0,
+        nodes=[("ce1", "sphere1", "sphere2"), ("ce2", "sphere2", "sphere3")]))
+    for i, terms in enumerate(forcing.arms):
+        spec.delete(spec.actuator(f"muscle{i + 1}"))
+        plugin.add_instance(spec, plugin.SIGNAL, f"sigma{i + 1}", plugin.signal_config(
+            harmonics=[(j, eps * a, eps * b) for j, a, b in terms]))
+        plugin.add_actuator(spec, f"sigma{i + 1}", plugin.SIGNAL, f"muscle{i + 1}",
+                            joint=f"ce{i + 1}", gear=-1)
+    model = plugin.compile_spec(spec)
+
+    old = mujoco.MjData(sw.model)
+    simulate.set_state(sw, old, params.lambdas, [0.05, -0.02])
+    new = plugin.make_data(model)
+    new.qpos[:], new.qvel[:] = old.qpos, old.qvel
+    with native.callbacks():
+        mujoco.mj_step(sw.model, old, nstep=1000)
+    mujoco.mj_step(model, new, nstep=1000)
+    assert old.userdata[0] == 0 and plugin.first_error(model, new) is None
+    assert new.time == old.time
+    assert np.allclose(new.qpos, old.qpos, rtol=0, atol=1e-10)
+    assert np.allclose(new.qvel, old.qvel, rtol=0, atol=1e-10)
+    assert np.abs(old.qpos - sw.model.qpos0).max() > 1e-3  # it did move
