@@ -502,7 +502,8 @@ static mjtNum dist2(const mjtNum* a, const mjtNum* b) {
 
 /* Pair coefficients (A, B) of the block A I + B r r^T / r^2, as hydro.pair_coefficients, from
  * inv_r = 1 / r. */
-static void pair(const Hydro* h, int i, int j, mjtNum inv_r, mjtNum* A, mjtNum* B) {
+static MJSWIM_INLINE void pair(const Hydro* h, int i, int j, mjtNum inv_r, mjtNum* A,
+                                mjtNum* B) {
   const mjtNum cr = h->c * inv_r;
   if (h->mobility == MJSWIM_MOBILITY_OSEEN) {
     *A = *B = cr;
@@ -563,7 +564,7 @@ static MJSWIM_INLINE mjtNum dot(const mjtNum* restrict a, const mjtNum* restrict
  * room for n).  D's entries are the pivots of the Cholesky factorisation L' L'^T
  * (L' = L D^1/2), so M is positive definite iff every one is > 0.  Returns the first row whose
  * pivot is not > 0 (the pivot in *pivot), or -1.  Reads only M's lower triangle. */
-static int cholesky(mjtNum* M, int n, mjtNum* invd, mjtNum* w, mjtNum* pivot) {
+static MJSWIM_INLINE int cholesky(mjtNum* M, int n, mjtNum* invd, mjtNum* w, mjtNum* pivot) {
   for (int r = 0; r < n; r++) {
     mjtNum* Mr = M + r * n;
     for (int c = 0; c < r; c++) w[c] = Mr[c] - dot(w, M + c * n, c);  /* w[c] = (L D)_rc */
@@ -582,8 +583,8 @@ static int cholesky(mjtNum* M, int n, mjtNum* invd, mjtNum* w, mjtNum* pivot) {
 }
 
 /* y = M^-1 v from the factorisation above (y may be v) */
-static void cholesky_solve(const mjtNum* L, const mjtNum* invd, int n, const mjtNum* v,
-                           mjtNum* y) {
+static MJSWIM_INLINE void cholesky_solve(const mjtNum* L, const mjtNum* invd, int n,
+                                         const mjtNum* v, mjtNum* y) {
   for (int r = 0; r < n; r++) y[r] = v[r] - dot(L + r * n, y, r);
   for (int r = n - 1; r >= 0; r--) {
     mjtNum s = y[r] * invd[r];
@@ -618,7 +619,7 @@ static int solve_line(Hydro* h, mjtNum* pivot) {
 }
 
 /* (4), (5): the two elements of each muscle node have positive length; else record, return 0 */
-static int nodes_ok(const Hydro* h, mjData* d, mjtNum* st) {
+static MJSWIM_INLINE int nodes_ok(const Hydro* h, mjData* d, mjtNum* st) {
   for (int k = 0; k < h->nnode; k++) {
     const mjtNum ce = d->qpos[h->node_qpos[k]];
     if (!(ce > 0)) {
