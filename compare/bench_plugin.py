@@ -6,8 +6,9 @@ Python per step), the two interleaved in one run; the ratio is of the median rat
 steps per second of this thread's CPU time, so that time the machine gives to other processes
 does not count (on a shared machine wall time swings by a factor of two between runs).
 
-* N = 3: the paper's collinear two-muscle swimmer (``mjcf/two_muscle.xml``: slide joints, muscle
-  nodes, tendons, implicitfast), Oseen, the node lengths checked (goal >= 0.95);
+* N = 3: the paper's collinear two-muscle swimmer as shipped (``mjcf/two_muscle.xml``: slide
+  joints, muscle nodes, tendons, implicitfast), Oseen, the node lengths checked, with its plugins
+  (hydro and the two muscles' signals) over the same file stripped of them (goal >= 0.95);
 * N = 10, 30: spheres on free joints in a 3D cloud, RPY, the isolated drag as implicit joint
   damping (goal >= 0.5 at N = 10; none at N = 30, where the dense (3N)^3 / 6 Cholesky rules).
 
@@ -34,14 +35,11 @@ GOALS = {3: 0.95, 10: 0.5}
 
 
 def collinear_swimmer(with_plugin: bool) -> mujoco.MjModel:
-    """The paper's two-muscle swimmer as shipped (Table 1 at rest), with or without the force."""
-    spec = load_spec("two-muscle")
-    if with_plugin:
-        alpha = spec.geom("sphere1").size[0]
-        plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
-            ["sphere1", "sphere2", "sphere3"], alpha, "oseen", damping=6 * math.pi * alpha,
-            nodes=[("ce1", "sphere1", "sphere2"), ("ce2", "sphere2", "sphere3")]))
-    return plugin.compile_spec(spec)
+    """The paper's two-muscle swimmer as shipped (``mjcf/two_muscle.xml``, Table 1 at eps = 0.7),
+    with its engine plugins (hydro and the muscles' signals), or stripped of them (the muscles'
+    actuators then plain motors with no control)."""
+    spec = load_spec("two-muscle", plugins=with_plugin)
+    return plugin.compile_spec(spec) if with_plugin else spec.compile()
 
 
 def cloud(n: int, with_plugin: bool, seed: int = 1) -> mujoco.MjModel:
