@@ -25,7 +25,7 @@ EXTRAPOLATIONS = ("joint", "st", "none")
 INTEGRATORS = ("implicitfast", "implicit", "discrete", "euler")
 FORCE_PATHS = ("auto", "plugin", "python")
 STARTS = ("orbit", "rest", "stroke")
-ORBIT_SOLVERS = ("shooting",)
+ORBIT_SOLVERS = ("collocation", "shooting")
 
 
 def check_choice(name: str, value, choices) -> str:
@@ -128,23 +128,40 @@ class RunSettings(_Settings):
 class OrbitSettings(_Settings):
     """The periodic-orbit solver of the reduced models.
 
-    ``solver``: ``"shooting"`` (Newton on the period map, monodromy from the variational
-    equations); converged when the period map moves the start by less than ``tol`` (max norm),
-    within ``max_iter`` Newton iterations; ``samples``: points of the stored orbit over one period.
+    ``solver``: ``"collocation"`` (Fourier collocation with Newton, :mod:`mjswim.collocation`;
+    cost independent of the stiffness) or ``"shooting"`` (Newton on the period map, monodromy
+    from the variational equations; the independent check).  Both stop when a Newton correction
+    (collocation) or the period map's move of the start (shooting) is below ``tol`` (max norm),
+    within ``max_iter`` iterations.  ``samples``: points of the stored orbit over one period.
+
+    Collocation only: ``modes`` harmonics to start with (2 modes + 1 nodes); while the top
+    quarter of the harmonics holds more than ``tail_tol`` of a component's amplitude the solve
+    is repeated with more, up to ``max_modes``.  ``floquet_steps``: steps of the three-stage
+    Radau IIA integration of the variational equation along the orbit that gives the monodromy
+    matrix (error ~ steps^-5; 64 give the multipliers of Tables 1 and 2 to ~1e-11).
     """
 
-    solver: str = "shooting"
+    solver: str = "collocation"
     tol: float = 1e-10
     max_iter: int = 30
     samples: int = 401
+    modes: int = 16
+    max_modes: int = 256
+    tail_tol: float = 1e-10
+    floquet_steps: int = 64
 
     def __post_init__(self) -> None:
         check_choice("solver", self.solver, ORBIT_SOLVERS)
         _positive("tol", self.tol)
-        if int(self.max_iter) != self.max_iter or self.max_iter < 1:
-            raise ParameterError(f"max_iter={self.max_iter!r} must be a positive integer")
-        if int(self.samples) != self.samples or self.samples < 2:
-            raise ParameterError(f"samples={self.samples!r} must be an integer >= 2")
+        _positive("tail_tol", self.tail_tol)
+        for name, low in (("max_iter", 1), ("samples", 2), ("modes", 1), ("max_modes", 1),
+                          ("floquet_steps", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or int(value) != value or value < low:
+                raise ParameterError(f"{name}={value!r} must be an integer >= {low}")
+            object.__setattr__(self, name, int(value))
+        if self.max_modes < self.modes:
+            raise ParameterError(f"max_modes={self.max_modes} must be at least modes={self.modes}")
 
 
 __all__ = ["RunSettings", "OrbitSettings", "check_choice", "PERIOD", "MOBILITIES",

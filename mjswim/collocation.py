@@ -1,0 +1,477 @@
+"""Periodic orbits of a 2 pi-periodic vector field by Fourier collocation; Floquet multipliers.
+
+The problem: the 2 pi-periodic solution ``u(t)`` of ``u' = f(t, u)``, with quadratures along it
+(a displacement, a work) and the Floquet multipliers of the orbit.  Any model can use this
+module: it only needs to be a :class:`PeriodicField`.
+
+Method
+------
+``u`` is represented by its values at ``N = 2 K + 1`` equispaced nodes ``t_k = 2 pi k / N`` (the
+trigonometric interpolant with ``K`` harmonics), and the equations ``D u = f(t_k, u_k)`` at the
+nodes (``D`` the Fourier differentiation matrix) are solved by Newton's method with the
+analytic Jacobian ``D (x) I - diag(J(t_k, u_k))``.  Why this and not shooting:
+
+* no time stepping, so the cost does not depend on the stiffness: at low omega the relaxation
+  rates of the reduced model grow as 1/omega and a period map needs ever more steps, while
+  the collocation equations only get a larger (better-conditioned) diagonal;
+* the orbit is analytic and the forcing has a few harmonics, so the error falls geometrically
+  with ``K`` (spectral accuracy) and 16-32 harmonics reach round-off for the paper's tables;
+* periodicity is exact: the drift per period of a quadrature is the integral of a
+  trigonometric interpolant, with no residual of a period map leaking into it (at omega = 1e4
+  the drift is 1e-12 while the arms move by 1e-4).
+
+The harmonics are chosen adaptively: after convergence, if the top quarter of the harmonics
+of some component holds more than ``tail_tol`` of its amplitude, the solve is repeated with
+more harmonics (estimated from the geometric decay), from the interpolated solution.
+
+Floquet multipliers are the eigenvalues of the monodromy matrix, from the variational equation
+``Phi' = J(t, u(t)) Phi`` integrated along the converged orbit by a fixed-step three-stage
+Radau IIA method (order 5, L-stable, stiffly accurate).  Each step's propagator is one small
+linear solve and all steps are solved at once; stiff modes are damped, not resolved (their
+multipliers are below 1e-8 anyway: a mode with rate r has multiplier exp(-2 pi r) while the
+method's factor over a step is O(1/(h r))), so the cost is the fixed number of steps.  This
+is cheaper and less fragile than Hill's method (the eigenvalues of the collocation Jacobian,
+(n N)^3 work and a selection of the n relevant ones among n N).
+
+Continuation (:func:`continuation`) solves a family of fields along a parameter, each from its
+neighbour's orbit (and a secant predictor through the last two).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Callable, Iterable, Iterator, Protocol
+
+import numpy as np
+
+from .errors import MjswimError, OrbitError
+from .settings import PERIOD, OrbitSettings
+
+
+class PeriodicField(Protocol):
+    """What the solver needs from a model: a 2 pi-periodic vector field, vectorised over time.
+
+    The state is ``y = reference + u``; the solver's unknown is the deviation ``u``, so write
+    the field in terms of ``u`` wherever a difference from the reference would cancel digits
+    (an arm length minus its rest length).  Times ``t`` come as arrays of shape ``(m,)``,
+    states ``u`` as ``(n, m)``.
+
+    * ``n``: the state dimension; ``reference``: ``(n,)``, the state at ``u = 0`` (rest);
+    * ``rhs(t, u)``: ``u'``, shape ``(n, m)``;
+    * ``linearise(t, u)``: ``(u', J)`` with ``J[k] = df/du`` at ``(t_k, u_k)``, shape ``(m, n, n)``;
+    * ``quadratures(t, u, du)``: ``(rates, potentials)``, each ``(q, m)``: quadrature ``j`` is
+      ``Q_j(t) = int_0^t rates_j + potentials_j(t) - potentials_j(0)``.  Put the part of a rate
+      that is an exact derivative (``c(rest) . u'``: it integrates to zero over a period) in the
+      potential, so that round-off in it does not swamp a small drift;
+    * ``quadrature_names``: ``q`` names;
+    * ``check(u)``: raise a :class:`~mjswim.errors.MjswimError` (e.g. ``HydroError``) if a
+      column of ``u`` is outside the model's domain (spheres that overlap);
+    * ``max_step``: ``(n,)`` largest Newton correction per component (``inf``: no limit).
+    """
+
+    n: int
+    reference: np.ndarray
+    quadrature_names: tuple[str, ...]
+    max_step: np.ndarray
+
+    def rhs(self, t: np.ndarray, u: np.ndarray) -> np.ndarray: ...
+
+    def linearise(self, t: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def quadratures(self, t: np.ndarray, u: np.ndarray, du: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def check(self, u: np.ndarray) -> None: ...
+
+
+# -- Fourier pieces -------------------------------------------------------------------------------
+
+def nodes(modes: int) -> np.ndarray:
+    """The ``2 modes + 1`` collocation times in [0, 2 pi)."""
+    N = 2 * modes + 1
+    return PERIOD * np.arange(N) / N
+
+
+@lru_cache(maxsize=32)
+def differentiation_matrix(modes: int) -> np.ndarray:
+    """Fourier differentiation matrix on ``2 modes + 1`` nodes (Trefethen, Spectral Methods in
+    MATLAB, ch. 3): ``(D v)_j = v'(t_j)`` for the trigonometric interpolant of ``v``."""
+    N = 2 * modes + 1
+    k = np.arange(N)
+    d = k[:, None] - k[None, :]
+    off = d != 0
+    D = np.zeros((N, N))
+    D[off] = 0.5 * (-1.0) ** d[off] / np.sin(d[off] * math.pi / N)
+    D.setflags(write=False)
+    return D
+
+
+def coefficients(u: np.ndarray) -> np.ndarray:
+    """Complex Fourier coefficients ``c_k``, k = 0..K, of node values ``u`` (..., 2K+1), with
+    ``u(t) = Re(c_0 + 2 sum_k c_k e^{ikt})``."""
+    return np.fft.rfft(u, axis=-1) / u.shape[-1]
+
+
+def evaluate(c: np.ndarray, t, derivative: int = 0) -> np.ndarray:
+    """The interpolant with coefficients ``c`` (..., K+1) (or its derivative) at times ``t``."""
+    t = np.asarray(t, float)
+    k = np.arange(c.shape[-1])
+    kt = np.multiply.outer(k, t)
+    # u(t) = Re c_0 + 2 sum_k (Re c_k cos kt - Im c_k sin kt); d/dt multiplies c_k by i k
+    ck = c * (1j * k) ** derivative
+    ck[..., 1:] *= 2.0
+    return (np.tensordot(ck.real, np.cos(kt), axes=([-1], [0]))
+            - np.tensordot(ck.imag, np.sin(kt), axes=([-1], [0])))
+
+
+def resample(u: np.ndarray, modes: int) -> np.ndarray:
+    """Node values of the interpolant of ``u`` (n, N) on ``2 modes + 1`` nodes (the extra
+    harmonics are zero, surplus ones dropped)."""
+    if u.shape[-1] == 2 * modes + 1:
+        return u.copy()
+    c = coefficients(u)
+    K = min(c.shape[-1] - 1, modes)
+    return evaluate(c[..., :K + 1], nodes(modes))
+
+
+def _antiderivative(rates: np.ndarray):
+    """(mean rate, coefficients of the zero-mean antiderivative) of node values (q, N)."""
+    c = coefficients(rates)
+    k = np.arange(c.shape[-1])
+    anti = np.zeros_like(c)
+    anti[..., 1:] = c[..., 1:] / (1j * k[1:])
+    return c[..., 0].real, anti
+
+
+# -- the solution ---------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PeriodicSolution:
+    """A periodic orbit of a :class:`PeriodicField` and what it cost.
+
+    ``u`` holds the deviation from the field's reference at the ``2 modes + 1`` nodes ``t``;
+    ``drift[j]`` is quadrature ``j`` over one period; ``residual`` the last Newton correction
+    (max norm); ``tail`` the largest share of a component's amplitude in its top quarter of
+    harmonics (the truncation indicator).  Evaluation counts are per time point.
+    """
+
+    t: np.ndarray
+    u: np.ndarray
+    reference: np.ndarray
+    modes: int
+    drift: np.ndarray
+    quadrature_names: tuple[str, ...]
+    floquet_multipliers: np.ndarray
+    newton_iterations: int
+    residual: float
+    tail: float
+    rhs_evaluations: int
+    jacobian_evaluations: int
+    field: PeriodicField = field(repr=False, compare=False)
+
+    def deviation(self, t, derivative: int = 0) -> np.ndarray:
+        """``u`` (or its derivative) at times ``t``: shape (n,) for a scalar t, else (n, len(t))."""
+        return evaluate(coefficients(self.u), t, derivative)
+
+    def state(self, t) -> np.ndarray:
+        """The state ``reference + u`` at times ``t``."""
+        u = self.deviation(t)
+        return (self.reference if u.ndim == 1 else self.reference[:, None]) + u
+
+    def sample(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """``(u, Q)`` at the times ``t`` (an array): the deviation (n, m) and each quadrature
+        from 0 to t, ``Q_j(t) = int_0^t rates_j + potentials_j(t) - potentials_j(0)`` (q, m), the
+        rates' periodic part integrated term by term."""
+        t = np.asarray(t, float)
+        tt = np.concatenate([[0.0], t])
+        c = coefficients(self.u)
+        u, du = evaluate(c, tt), evaluate(c, tt, 1)
+        f = self.field
+        rates, _ = f.quadratures(self.t, self.u, self.u @ differentiation_matrix(self.modes).T)
+        mean, anti = _antiderivative(rates)
+        _, pot = f.quadratures(tt, u, du)
+        periodic = evaluate(anti, tt)
+        Q = mean[:, None] * tt + periodic + pot
+        return u[:, 1:], Q[:, 1:] - Q[:, :1]
+
+
+# -- Newton on the collocation equations ----------------------------------------------------------
+
+def _tail(u: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
+    """(largest share of a component's harmonic amplitude in its top quarter of harmonics,
+    the slowest geometric decay rate per harmonic among the components that set it)."""
+    a = np.abs(coefficients(u))[:, 1:]
+    K = a.shape[1]
+    scale = a.max(axis=1)
+    # A component that does not oscillate (harmonics at round-off) has no tail to speak of.
+    live = scale > 1e-13 * (1.0 + np.abs(reference))
+    if not np.any(live) or K < 4:
+        return 0.0, math.inf
+    a, scale = a[live], scale[live]
+    top = a[:, K - max(1, K // 4):].max(axis=1) / scale
+    worst = int(np.argmax(top))
+    half = np.arange(K // 2, K)
+    logs = np.log(np.maximum(a[worst, half], 1e-300))
+    rate = -float(np.polyfit(half, logs, 1)[0]) if len(half) > 1 else 0.0
+    return float(top[worst]), rate
+
+
+def _newton(f: PeriodicField, modes: int, u: np.ndarray, settings: OrbitSettings, counts: dict):
+    """Newton on D u - f(t, u) = 0 at 2 modes + 1 nodes from ``u``: (u, iterations, last step)."""
+    t = nodes(modes)
+    N, n = len(t), f.n
+    D = differentiation_matrix(modes)
+    base = np.kron(np.eye(n), D)
+    diag = np.arange(N)
+    limit = np.asarray(f.max_step, float)
+    step = math.inf
+    for iteration in range(1, settings.max_iter + 1):
+        F, J = f.linearise(t, u)
+        counts["rhs"] += N
+        counts["jacobian"] += N
+        A = base.copy()
+        A.reshape(n, N, n, N)[:, diag, :, diag] -= J
+        residual = (u @ D.T - F).ravel()
+        try:
+            du = np.linalg.solve(A, -residual).reshape(n, N)
+        except np.linalg.LinAlgError:
+            raise OrbitError("the collocation equations are singular at this iterate: the orbit "
+                             "may not be isolated here; start from a nearby orbit") from None
+        if not np.all(np.isfinite(du)):
+            raise OrbitError("the Newton correction of the collocation equations is not finite")
+        step = float(np.max(np.abs(du)))
+        # Damped Newton: no component moves further than the model allows in one step, and an
+        # iterate outside the model's domain (overlapping spheres) is pulled back.
+        peak = np.max(np.abs(du), axis=1)
+        scale = min(1.0, float(np.min(np.where(peak > 0, limit / np.maximum(peak, 1e-300), math.inf))))
+        for attempt in range(12):
+            trial = u + scale * du
+            try:
+                f.check(trial)
+                break
+            except MjswimError:
+                if attempt == 11:
+                    raise
+                scale *= 0.5
+        u = trial
+        if step < settings.tol and scale == 1.0:
+            return u, iteration, step
+    raise OrbitError(f"Newton on the collocation equations ({modes} harmonics) did not converge in "
+                     f"{settings.max_iter} iterations (last correction {step:.3g}); the orbit may not "
+                     "exist, or the start is too far from it: continue from a nearby orbit "
+                     "(mjswim.collocation.continuation) or try a smaller eps")
+
+
+def _guess_values(f: PeriodicField, guess, modes: int) -> np.ndarray:
+    """Node values of the deviation from a guess: None (rest), a PeriodicSolution (resampled,
+    re-referenced), a state (n,) held constant, or states at 2K + 1 nodes (n, 2K + 1)."""
+    N = 2 * modes + 1
+    if guess is None:
+        return np.zeros((f.n, N))
+    if isinstance(guess, PeriodicSolution):
+        u = resample(guess.u, modes)
+        return u + (guess.reference - f.reference)[:, None]
+    g = np.asarray(guess, float)
+    if g.shape == (f.n,):
+        return np.repeat((g - f.reference)[:, None], N, axis=1)
+    if g.ndim == 2 and g.shape[0] == f.n and g.shape[1] % 2 == 1:
+        return resample(g - f.reference[:, None], modes)
+    raise OrbitError(f"a guess must be a PeriodicSolution, a state of shape ({f.n},) or states at "
+                     f"an odd number of nodes, shape ({f.n}, 2K + 1); got shape {g.shape}")
+
+
+_BLAS = []
+
+
+def _one_blas_thread():
+    """A context in which BLAS/LAPACK run on one thread.
+
+    The dense LUs here have a few hundred unknowns (0.2 ms each); OpenBLAS splits those over
+    threads, which on a machine whose cores are busy (other processes, a sweep's own workers)
+    wait on each other: a 0.2 ms solve then takes up to 60 ms.  Uses threadpoolctl (one
+    controller for the process, made on first use); without it, a no-op.
+    """
+    if not _BLAS:
+        try:
+            from threadpoolctl import ThreadpoolController
+            _BLAS.append(ThreadpoolController())
+        except ImportError:
+            _BLAS.append(None)
+    if _BLAS[0] is None:
+        return contextlib.nullcontext()
+    return _BLAS[0].limit(limits=1, user_api="blas")
+
+
+def solve(f: PeriodicField, settings: OrbitSettings | None = None, *, guess=None) -> PeriodicSolution:
+    """The periodic orbit of ``f``, its quadratures over one period and Floquet multipliers.
+
+    ``guess``: see :func:`_guess_values` (default: the reference state).  Raises
+    :class:`~mjswim.errors.OrbitError` if Newton does not converge or ``settings.max_modes``
+    harmonics do not resolve the orbit, and whatever ``f.check`` raises for an orbit that leaves
+    the model's domain.
+    """
+    with _one_blas_thread():
+        return _solve(f, OrbitSettings() if settings is None else settings, guess)
+
+
+def _solve(f: PeriodicField, settings: OrbitSettings, guess) -> PeriodicSolution:
+    modes = settings.modes
+    if isinstance(guess, PeriodicSolution):
+        modes = max(modes, guess.modes)
+    elif guess is not None and np.ndim(guess) == 2 and np.shape(guess)[1] % 2 == 1:
+        modes = max(modes, (np.shape(guess)[1] - 1) // 2)
+    modes = min(modes, settings.max_modes)
+    u = _guess_values(f, guess, modes)
+    counts = {"rhs": 0, "jacobian": 0}
+    iterations = 0
+    while True:
+        u, it, step = _newton(f, modes, u, settings, counts)
+        iterations += it
+        tail, rate = _tail(u, np.asarray(f.reference, float))
+        if tail <= settings.tail_tol:
+            break
+        if modes >= settings.max_modes:
+            raise OrbitError(f"the orbit is not resolved by {modes} harmonics (the top quarter holds "
+                             f"{tail:.2g} of the amplitude, above tail_tol={settings.tail_tol:g}): "
+                             "raise OrbitSettings.max_modes, or reduce eps (the orbit may be close "
+                             "to a collision)")
+        more = math.ceil(math.log(tail / settings.tail_tol) / rate) + 2 if rate > 0.05 else modes
+        modes = min(settings.max_modes, max(modes + more, math.ceil(1.25 * modes)))
+        u = resample(u, modes)
+    t = nodes(modes)
+    du = u @ differentiation_matrix(modes).T
+    rates, _ = f.quadratures(t, u, du)
+    counts["rhs"] += len(t)
+    drift = PERIOD * rates.mean(axis=1)
+    multipliers = floquet_multipliers(f, u, settings.floquet_steps)
+    counts["jacobian"] += 3 * settings.floquet_steps
+    return PeriodicSolution(t=t, u=u, reference=np.asarray(f.reference, float).copy(), modes=modes,
+                            drift=drift, quadrature_names=tuple(f.quadrature_names),
+                            floquet_multipliers=multipliers, newton_iterations=iterations,
+                            residual=step, tail=tail, rhs_evaluations=counts["rhs"],
+                            jacobian_evaluations=counts["jacobian"], field=f)
+
+
+# -- Floquet multipliers --------------------------------------------------------------------------
+
+_S6 = math.sqrt(6.0)
+#: Radau IIA, three stages (Hairer & Wanner, Solving ODEs II, table 5.6): order 5, stage order 3.
+RADAU_A = np.array([[(88 - 7 * _S6) / 360, (296 - 169 * _S6) / 1800, (-2 + 3 * _S6) / 225],
+                    [(296 + 169 * _S6) / 1800, (88 + 7 * _S6) / 360, (-2 - 3 * _S6) / 225],
+                    [(16 - _S6) / 36, (16 + _S6) / 36, 1 / 9]])
+RADAU_C = np.array([(4 - _S6) / 10, (4 + _S6) / 10, 1.0])
+
+
+def monodromy(f: PeriodicField, u: np.ndarray, steps: int) -> np.ndarray:
+    """Monodromy matrix over one period along the orbit with node values ``u``: ``steps`` steps of
+    three-stage Radau IIA on ``Phi' = J(t, u(t)) Phi``.
+
+    Step m's stages solve ``(I - h A (x) J) X = 1 (x) I`` with J at the stage times; Radau IIA is
+    stiffly accurate, so the last stage is the step's propagator.
+    """
+    n = f.n
+    h = PERIOD / steps
+    ts = ((np.arange(steps)[:, None] + RADAU_C[None, :]) * h).ravel()
+    _, J = f.linearise(ts, evaluate(coefficients(u), ts))
+    J = J.reshape(steps, 3, n, n)
+    S = np.broadcast_to(np.eye(3 * n), (steps, 3 * n, 3 * n)).copy()
+    Sv = S.reshape(steps, 3, n, 3, n)
+    for i in range(3):
+        for j in range(3):
+            Sv[:, i, :, j, :] -= h * RADAU_A[i, j] * J[:, j]
+    X = np.linalg.solve(S, np.broadcast_to(np.tile(np.eye(n), (3, 1)), (steps, 3 * n, n)))
+    P = X[:, 2 * n:]
+    # Ordered product P[-1] ... P[0], pairwise so that it costs log2(steps) batched products.
+    while len(P) > 1:
+        odd = P[-1:] if len(P) % 2 else P[:0]
+        P = np.concatenate([P[1::2][: len(P) // 2] @ P[0::2][: len(P) // 2], odd])
+    return P[0]
+
+
+def floquet_multipliers(f: PeriodicField, u: np.ndarray, steps: int) -> np.ndarray:
+    """Eigenvalues of :func:`monodromy`, largest modulus first."""
+    mult = np.linalg.eigvals(monodromy(f, u, steps))
+    return mult[np.argsort(-np.abs(mult), kind="stable")]
+
+
+# -- continuation ---------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Step:
+    """One value of a continuation: the field made for it and its solution, or the error."""
+
+    value: float
+    field: PeriodicField | None
+    solution: object | None          # a PeriodicSolution, or what the continuation's solve_one returns
+    error: MjswimError | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.solution is not None
+
+
+def predict(prev: list[tuple[float, PeriodicSolution]], value: float):
+    """Start for ``value``: the last solution, moved along the secant through the last two."""
+    if not prev:
+        return None
+    v1, s1 = prev[-1]
+    if len(prev) < 2:
+        return s1
+    v0, s0 = prev[-2]
+    if v1 == v0:
+        return s1
+    modes = max(s0.modes, s1.modes)
+    y1 = resample(s1.u, modes) + s1.reference[:, None]
+    y0 = resample(s0.u, modes) + s0.reference[:, None]
+    return y1 + (value - v1) / (v1 - v0) * (y1 - y0)
+
+
+def continuation(make_field: Callable[[float], PeriodicField], values: Iterable[float], *,
+                 settings: OrbitSettings | None = None, guess=None,
+                 solve_one: Callable | None = None, start_of: Callable | None = None,
+                 secant: bool = True) -> Iterator[Step]:
+    """Solve ``make_field(v)`` for each ``v`` in ``values``, each from its neighbour's orbit.
+
+    The start for a value is the secant through the last two orbits found (the last one alone
+    after a single success, ``guess`` before any); if Newton fails from the secant it is retried
+    from the last orbit itself.  A value whose orbit cannot be found yields a :class:`Step` with
+    the error (any :class:`~mjswim.errors.MjswimError`, including one raised by
+    ``make_field``); the continuation goes on from the last success, and the caller decides when
+    to stop (it is a generator).
+
+    ``solve_one(field, settings, guess)`` replaces :func:`solve` and may return a richer result
+    (the reduced model's Orbit); ``start_of(result)`` then gives its :class:`PeriodicSolution`
+    for the predictor (with ``secant=False`` the last result itself is the next start, and
+    ``start_of`` may return anything ``solve_one`` takes).  ``Step.solution`` is what
+    ``solve_one`` returned.
+    """
+    solve_one = solve_one or (lambda fld, s, g: solve(fld, s, guess=g))
+    start_of = start_of or (lambda result: result)
+    found: list[tuple[float, PeriodicSolution]] = []
+    for value in values:
+        value = float(value)
+        fld = None
+        try:
+            fld = make_field(value)
+            starts = [(predict(found, value) if secant else found[-1][1])] if found else [guess]
+            if secant and len(found) > 1:
+                starts.append(found[-1][1])
+            for k, start in enumerate(starts):
+                try:
+                    result = solve_one(fld, settings, start)
+                    break
+                except MjswimError:
+                    if k == len(starts) - 1:
+                        raise
+        except MjswimError as err:
+            yield Step(value, fld, None, err)
+            continue
+        found = (found + [(value, start_of(result))])[-2:]
+        yield Step(value, fld, result)
+
+
+__all__ = ["PeriodicField", "PeriodicSolution", "Step", "solve", "continuation", "predict",
+           "monodromy", "floquet_multipliers", "nodes", "differentiation_matrix", "coefficients",
+           "evaluate", "resample", "RADAU_A", "RADAU_C"]
