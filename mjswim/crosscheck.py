@@ -214,31 +214,41 @@ def time_series_data(params: Params, forcing: Forcing, eps: float, settings: Set
 
 def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Settings,
                    progress=lambda s: None) -> dict:
-    """delta_x, W, zeta, eta against omega, optimal frequencies (figs. optimality1-3)."""
+    """delta_x, W, zeta, eta against omega, optimal frequencies (figs. optimality1-3).
+
+    The ODE curve is one continuation in log omega (:func:`mjswim.reduced.continuation`); the
+    optimum refinement starts from the curve's nearest orbit and the MuJoCo points start on the
+    curve's orbits.
+    """
     from .optimize import optimal_frequencies, orbit_metrics, theory_metrics
-    from .reduced import periodic_orbit
+    from .reduced import ReducedModel, continuation
 
     v = params.variant
     # the curves pass through the MuJoCo frequencies so the points can be read against them
     omegas = np.unique(np.concatenate([settings.omega_curve, settings.omega_mujoco]))
     progress(f"{v}: delta_x, zeta, eta against omega ({len(omegas)} orbits)")
-    lo_at, ode_at = theory_metrics(params, forcing, eps), orbit_metrics(params, forcing, eps)
+    lo_at = theory_metrics(params, forcing, eps)
     curve_lo = [lo_at(w) for w in omegas]
-    curve_ode, curve_ode_oseen, realisable = [], [], []
-    for w in omegas:
-        o = periodic_orbit(params.at_frequency(w), forcing, eps)
-        curve_ode.append(_row(o.delta_x, o.work, params.alpha))
-        curve_ode_oseen.append(_row(o.delta_x_oseen, o.work, params.alpha))
-        realisable.append(o.realisable)
+    orbits = {}
+    steps = continuation(lambda log_w: ReducedModel(params.at_frequency(math.exp(log_w)), forcing, eps),
+                         np.log(omegas))
+    for w, step in zip(omegas, steps):
+        if step.error is not None:
+            raise step.error
+        orbits[float(w)] = step.solution
+    curve_ode = [_row(orbits[w].delta_x, orbits[w].work, params.alpha) for w in orbits]
+    curve_ode_oseen = [_row(orbits[w].delta_x_oseen, orbits[w].work, params.alpha) for w in orbits]
+    realisable = [orbits[w].realisable for w in orbits]
     best_lo = optimal_frequencies(lo_at, known=dict(zip(omegas, curve_lo)))
     # the curve's orbits are the grid; only Brent's refinement solves new ones
+    ode_at = orbit_metrics(params, forcing, eps, orbits=orbits)
     best_ode = optimal_frequencies(
         ode_at, known={w: {**row, "realisable": ok} for w, row, ok in zip(omegas, curve_ode, realisable)},
         xtol=1e-2 if settings.quick else 1e-3)
     points, skipped = [], []
     for w in settings.omega_mujoco:
         p_w = params.at_frequency(w)
-        o_w = periodic_orbit(p_w, forcing, eps)
+        o_w = orbits[float(w)]
         if not o_w.realisable:
             progress(f"{v}: no MuJoCo point at omega = {w}: no positive element lengths at eps = {eps}")
             skipped.append(w)

@@ -52,13 +52,32 @@ def theory_metrics(params: Params, forcing: Forcing, eps: float, convention: str
 
 
 def orbit_metrics(params: Params, forcing: Forcing, eps: float, convention: str = "fixed-eps",
-                  mobility: str = "oseen", velocity: str = "paper") -> Callable[[float], dict]:
-    """omega -> {delta_x, work, zeta, eta} from the numerical periodic orbit."""
+                  mobility: str = "oseen", velocity: str = "paper", *, settings=None,
+                  orbits: dict | None = None) -> Callable[[float], dict]:
+    """omega -> {delta_x, work, zeta, eta, realisable} from the numerical periodic orbit.
+
+    Each orbit starts from the one already computed nearest in log omega (``orbits``:
+    ``{omega: Orbit}`` known beforehand, e.g. a frequency curve's; every orbit solved here is
+    added), so that a grid in increasing omega is a continuation and Brent's refinement steps
+    start next to their answer; from rest if Newton fails from there.  ``settings``: the
+    :class:`~mjswim.settings.OrbitSettings` of every orbit.
+    """
+    from .errors import HydroError, OrbitError
     from .reduced import periodic_orbit
 
+    known = dict(orbits or {})
+
     def at(omega: float) -> dict:
-        orb = periodic_orbit(params.at_frequency(omega), forcing, eps_at(omega, eps, convention),
-                             mobility)
+        p, e = params.at_frequency(omega), eps_at(omega, eps, convention)
+        near = min(known, key=lambda w: abs(math.log(w / omega)), default=None)
+        try:
+            orb = periodic_orbit(p, forcing, e, mobility, settings=settings,
+                                 guess=None if near is None else known[near])
+        except (HydroError, OrbitError):
+            if near is None:
+                raise
+            orb = periodic_orbit(p, forcing, e, mobility, settings=settings)
+        known[omega] = orb
         dx = orb.delta_x if velocity == "paper" else orb.delta_x_oseen
         return {**_measures(params.alpha, dx, orb.work), "realisable": orb.realisable}
     return at

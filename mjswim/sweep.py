@@ -264,7 +264,10 @@ def advance_arm2(forcing: Forcing, phase: float) -> Forcing:
 
 # -- one point -----------------------------------------------------------------------------------
 
-def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict:
+def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float,
+             warm: dict | None = None) -> dict:
+    """The route's outputs at one point.  ``warm`` (ode route): ``{"orbit": ...}``, the previous
+    point's orbit in the same task, used as the start when it is a grid neighbour."""
     from .metrics import efficiency, work_per_distance
 
     if sweep.route == "theory":
@@ -276,7 +279,10 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict
         out["max_re_eigenvalue"] = float(np.max(th.eigenvalues.real))
         return out
     if sweep.route == "ode":
-        orb, continued = _orbit(params, forcing, eps, sweep.mobility, sweep.options)
+        guess = None if warm is None else warm.get("orbit")
+        orb, continued = _orbit(params, forcing, eps, sweep.mobility, sweep.options, guess=guess)
+        if warm is not None:
+            warm["orbit"] = orb
         return {"delta_x": orb.delta_x, "work": orb.work, "zeta": orb.zeta, "eta": orb.eta,
                 "delta_x_oseen": orb.delta_x_oseen, "eta_oseen": orb.eta_oseen,
                 "max_floquet": float(np.max(np.abs(orb.floquet_multipliers))),
@@ -293,25 +299,28 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict
             "loop_error": res.loop_error, "steps": res.steps}
 
 
-def _orbit(params, forcing, eps, mobility, options, steps: int = 7):
-    """The orbit from rest; if Newton fails from there (near a collision an iterate can stray
-    into one although the orbit exists), continue in eps through eps (1 - 2^-k), k < steps,
-    steps that shrink as the orbit nears the collision, then eps."""
+def _orbit(params, forcing, eps, mobility, options, steps: int = 7, guess=None):
+    """(orbit, continued): the orbit from ``guess`` (a neighbouring point's orbit) if given,
+    else from rest; if Newton fails from there (near a collision an iterate can stray into one
+    although the orbit exists), from rest, and then by continuation in eps
+    (:func:`mjswim.reduced.continuation`) through eps (1 - 2^-k), k < steps, steps that shrink
+    as the orbit nears the collision, then eps.  ``options``: :class:`OrbitSettings` fields."""
     from .hydro import HydroError
-    from .reduced import OrbitError, periodic_orbit
+    from .reduced import OrbitError, ReducedModel, continuation, periodic_orbit
+    from .settings import OrbitSettings
 
-    try:
-        return periodic_orbit(params, forcing, eps, mobility, **options), False
-    except (HydroError, OrbitError) as err:
-        first = err
-    y0 = None
-    try:
-        for e in [eps * (1 - 0.5**k) for k in range(1, steps)] + [eps]:
-            orb = periodic_orbit(params, forcing, float(e), mobility, y0=y0, **options)
-            y0 = orb.y0
-    except (HydroError, OrbitError):
-        raise first from None
-    return orb, True
+    settings = OrbitSettings(**options)
+    first = None
+    for start in ([guess] if guess is not None else []) + [None]:
+        try:
+            return periodic_orbit(params, forcing, eps, mobility, settings=settings, guess=start), False
+        except (HydroError, OrbitError) as err:
+            first = first or err
+    values = [eps * (1 - 0.5**k) for k in range(1, steps)] + [eps]
+    for step in continuation(lambda e: ReducedModel(params, forcing, e, mobility), values, settings):
+        if step.error is not None:
+            raise first from None
+    return step.solution, True
 
 
 def _clean_message(err: BaseException) -> str:
@@ -320,12 +329,13 @@ def _clean_message(err: BaseException) -> str:
     return " ".join(text.replace("#", "no.").split())
 
 
-def evaluate_point(sweep: Sweep, point: dict) -> dict:
-    """One CSV row (as a dict) for ``point``; a failure gives NaN metrics and ``error``."""
+def evaluate_point(sweep: Sweep, point: dict, warm: dict | None = None) -> dict:
+    """One CSV row (as a dict) for ``point``; a failure gives NaN metrics and ``error``.
+    ``warm``: state carried from the previous point of a batch (see :func:`evaluate_batch`)."""
     row = dict(point)
     try:
         params, forcing, eps = sweep.build(point)
-        values = _metrics(sweep, params, forcing, eps)
+        values = _metrics(sweep, params, forcing, eps, warm)
         error = ""
     except Exception as err:  # a failing point must not stop the sweep: record why
         values, error = {}, _clean_message(err)
@@ -337,8 +347,20 @@ def evaluate_point(sweep: Sweep, point: dict) -> dict:
 
 
 def evaluate_batch(sweep: Sweep, points: list[dict]) -> list[dict]:
-    """:func:`evaluate_point` over a list (one task for a worker)."""
-    return [evaluate_point(sweep, p) for p in points]
+    """:func:`evaluate_point` over a list (one task for a worker), in order.
+
+    The points come in grid order (the last axis fastest), so consecutive points are mostly
+    neighbours along the last axis: on the ode route each such point's orbit starts from the
+    previous one's (a point after a change of row starts from rest).  The metrics do not depend
+    on the start (Newton converges to round-off); ``newton_iterations`` does.
+    """
+    rows, warm, prev = [], {}, None
+    for p in points:
+        if prev is None or sum(prev[k] != p[k] for k in p) != 1:
+            warm = {}
+        rows.append(evaluate_point(sweep, p, warm))
+        prev = p
+    return rows
 
 
 # -- the file ------------------------------------------------------------------------------------
@@ -433,11 +455,15 @@ def _batches(points: list[dict], size: int) -> list[list[dict]]:
 
 
 def _batch_size(route: str, n: int, workers: int) -> int:
-    # A theory point takes ~0.2 ms, far below a task's overhead: group them.  Orbits and MuJoCo
-    # runs take a second each, so one per task keeps the load balanced and the file current.
-    if route != "theory":
+    """Points per task.  A theory point takes ~0.2 ms and an orbit a few ms (collocation), far
+    below a task's overhead (pickling, a process round trip): group them, in chunks of
+    consecutive grid points so that orbits continue from their neighbours, at least 4 tasks per
+    worker for the balance and at most ~0.5 s of work each so the file stays current.  A MuJoCo
+    run takes seconds: one per task."""
+    if route == "mujoco":
         return 1
-    return max(1, min(256, n // (8 * max(workers, 1))))
+    most = 2048 if route == "theory" else 64
+    return max(1, min(most, n // (4 * max(workers, 1))))
 
 
 def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int | None = None,

@@ -9,38 +9,45 @@ from mjswim import stability
 from mjswim.forcing import table_forcing
 from mjswim.params import ParameterError, table1, table2
 from mjswim.reduced import periodic_orbit
+from mjswim.settings import OrbitSettings
 from mjswim.stability import Point, bisect_threshold, continuation, orbit_point, stability_map
 
+SHOOTING = OrbitSettings(solver="shooting")
 
-def test_continuation_agrees_with_direct_orbits():
+
+@pytest.mark.parametrize("settings", [None, SHOOTING], ids=["collocation", "shooting"])
+def test_continuation_agrees_with_direct_orbits(settings):
     p, f = table1(), table_forcing("two-muscle")
-    pts = continuation(p, f, [0.3, 0.6, 0.9])
+    pts = continuation(p, f, [0.3, 0.6, 0.9], settings=settings)
     assert [q.status for q in pts] == ["stable"] * 3
     for q in pts:
-        orb = periodic_orbit(p, f, q.eps)          # from rest
-        assert np.allclose(q.y0, orb.y0, atol=1e-8)
+        orb = periodic_orbit(p, f, q.eps, settings=settings)          # from rest
+        # both converge to round-off (collocation) or to the tolerance 1e-10 (shooting)
+        assert np.allclose(q.y0, orb.y0, atol=1e-9)
         assert q.max_multiplier == pytest.approx(np.max(np.abs(orb.floquet_multipliers)), rel=1e-6)
         assert q.min_arm == pytest.approx(orb.Lambda.min(), abs=1e-8)
         assert q.margin == pytest.approx(orb.Lambda.min() - 2 * p.alpha, abs=1e-8)
 
 
-def test_small_eps_multipliers_match_the_linearisation():
+@pytest.mark.parametrize("settings", [None, SHOOTING], ids=["collocation", "shooting"])
+def test_small_eps_multipliers_match_the_linearisation(settings):
     # At small eps the monodromy matrix is exp(2 pi A) of the leading-order system.
     from scipy.linalg import expm
 
     from mjswim.theory import leading_order
 
     p, f = table2(), table_forcing("muscle-spring")
-    q = orbit_point(p, f, 0.01)
+    q = orbit_point(p, f, 0.01, settings=settings)
     expected = np.abs(np.linalg.eigvals(expm(2 * math.pi * leading_order(p, f).A)))
     assert np.sort(np.abs(q.multipliers)) == pytest.approx(np.sort(expected), rel=1e-3, abs=1e-12)
 
 
 def test_collision_threshold_is_bracketed():
     p, f = table2(), table_forcing("muscle-spring")
-    # Newton strays into a collision at eps = 1.2 from rest, or from the orbit at 0.6; the
-    # continuation in small steps reaches it.
-    assert orbit_point(p, f, 1.2).status == "collision"
+    # Newton on the period map strays into a collision at eps = 1.2 from rest, although the
+    # orbit exists (collocation's Newton reaches it); the continuation in small steps does too.
+    assert orbit_point(p, f, 1.2, settings=SHOOTING).status == "collision"
+    assert orbit_point(p, f, 1.2).status == "stable"
     *_, low, high = continuation(p, f, [0.6, 0.9, 1.1, 1.2, 1.3])
     assert low.ok and high.status == "collision"
     thr = bisect_threshold(p, f, low, high, tol=2e-3)
@@ -54,21 +61,24 @@ def test_collision_threshold_is_bracketed():
 
 
 def _fake(threshold, kind, spurious=()):
-    """orbit_point stand-in: stable below ``threshold``; points in ``spurious`` fail when
-    started from a guess further than 0.05 away (as a Newton iterate that strays would)."""
-    def point(params, forcing, eps, mobility="oseen", *, y0=None):
-        guess = 0.0 if y0 is None else float(y0[0])
-        far = abs(eps - guess) > 0.05
-        if eps >= threshold or (far and any(abs(eps - s) < 1e-12 for s in spurious)):
-            return Point(eps, kind, None, math.nan, math.nan, math.nan, None, 0, "lost")
-        rho = 0.5 + eps / (2 * threshold)
-        return Point(eps, "stable", np.array([rho]), rho, 1 - eps, 1 - eps - 0.2 * 0,
-                     np.array([eps]), 3)
-    return point
+    """Stand-in for the continuation behind orbit_point and continuation: stable below
+    ``threshold``; points in ``spurious`` fail when started from a guess further than 0.05 away
+    (as a Newton iterate that strays would).  Each point starts from the last stable one."""
+    def points(params, forcing, eps_values, mobility, start, settings):
+        for eps in eps_values:
+            guess = 0.0 if start is None else float(start[0])
+            far = abs(eps - guess) > 0.05
+            if eps >= threshold or (far and any(abs(eps - s) < 1e-12 for s in spurious)):
+                yield Point(eps, kind, None, math.nan, math.nan, math.nan, None, 0, "lost")
+                continue
+            rho = 0.5 + eps / (2 * threshold)
+            start = np.array([eps])
+            yield Point(eps, "stable", np.array([rho]), rho, 1 - eps, 1 - eps, start, 3)
+    return points
 
 
 def test_bisection_logic_on_a_known_instability(monkeypatch):
-    monkeypatch.setattr(stability, "orbit_point", _fake(0.437, "unstable"))
+    monkeypatch.setattr(stability, "_points", _fake(0.437, "unstable"))
     m = stability_map(None, None, eps_max=1.0, step=0.1, tol=1e-6)
     assert m.threshold.kind == "unstable"
     assert m.threshold.low.eps < 0.437 <= m.threshold.high.eps
@@ -78,7 +88,7 @@ def test_bisection_logic_on_a_known_instability(monkeypatch):
 
 def test_a_failure_from_a_distant_guess_is_retried(monkeypatch):
     # eps = 0.5 fails from the guess at 0.4 (Newton strayed) but the branch goes on to 0.73.
-    monkeypatch.setattr(stability, "orbit_point", _fake(0.73, "collision", spurious=(0.5,)))
+    monkeypatch.setattr(stability, "_points", _fake(0.73, "collision", spurious=(0.5,)))
     m = stability_map(None, None, eps_max=1.0, step=0.1, tol=1e-6)
     assert m.points[-1].eps == pytest.approx(0.5)
     assert m.threshold.kind == "collision"
