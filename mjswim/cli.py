@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import sys
 
 from .cli_common import (add_mobility_argument, add_params_arguments, echo, emit, forcing_from_args,
@@ -48,19 +49,80 @@ def cmd_theory(args) -> int:
     return 0
 
 
+class _SlowProgress:
+    """Progress lines on stderr (:class:`~mjswim.progress.Progress`) that appear only once the job
+    has run ``after`` seconds, so a short job prints nothing; never under ``--json``.
+    :meth:`line` starts a new line (closing the previous one)."""
+
+    def __init__(self, args, after: float = 1.0):
+        import time
+
+        self._quiet, self._after, self._t0 = args.json, after, time.monotonic()
+        self.bar = None
+
+    def line(self, total: int, label: str):
+        from .progress import Progress
+
+        self.close()
+        self.bar = Progress(total, label, enabled=self.shown())
+        return self.bar
+
+    def shown(self) -> bool:
+        import time
+
+        return not self._quiet and time.monotonic() - self._t0 > self._after
+
+    def update(self, n: int = 1, note: str = "") -> None:
+        if not self.bar.enabled and self.shown():
+            self.bar.enabled = True
+        self.bar.update(n, note)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(None, None, None)
+            self.bar = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def cmd_ode(args) -> int:
     from .reduced import periodic_orbit
+    from .settings import OrbitSettings
 
     params, forcing = params_from_args(args), forcing_from_args(args)
-    orb = periodic_orbit(params, forcing, args.eps, args.mobility)
+    settings = OrbitSettings(solver=args.solver)
+    # The shooting solver integrates one period per Newton iteration (a minute or more at low
+    # omega): a line per period map, redrawn as the integration advances, once the job has
+    # taken a second.  Collocation takes milliseconds and shows nothing.
+    lines = _SlowProgress(args)
+    current = {"map": 0}
+
+    def progress(iteration: int, t: float, residual: float) -> None:
+        if iteration != current["map"]:
+            current["map"] = iteration
+            lines.line(1000, f"ode (shooting): period map {iteration}")
+        advance = int(1000 * t / (2 * math.pi)) - lines.bar.done
+        if advance > 0:
+            lines.update(advance, f"residual {residual:.2g}" if math.isfinite(residual) else "")
+
+    with lines:
+        orb = periodic_orbit(params, forcing, args.eps, args.mobility, settings=settings,
+                             progress=progress if settings.solver == "shooting" else None)
     out = echo(args, params, forcing, eps=args.eps, mobility=args.mobility,
                delta_x=orb.delta_x, delta_x_oseen=orb.delta_x_oseen, work=orb.work, zeta=orb.zeta,
                eta=orb.eta, floquet_multipliers=[[float(m.real), float(m.imag)] for m in orb.floquet_multipliers],
-               stable=orb.stable, realisable=orb.realisable,
+               stable=orb.stable, realisable=orb.realisable, solver=orb.solver, modes=orb.modes,
                newton_iterations=orb.newton_iterations, residual=orb.residual,
-               rhs_evaluations=orb.rhs_evaluations,
+               rhs_evaluations=orb.rhs_evaluations, jacobian_evaluations=orb.jacobian_evaluations,
                Lambda_min=orb.Lambda.min(axis=1).tolist(), Lambda_max=orb.Lambda.max(axis=1).tolist(),
                tau_max=abs(orb.tau).max(axis=1).tolist())
+    how = (f"Fourier collocation, {orb.modes} harmonics: {orb.newton_iterations} Newton iterations, "
+           f"last correction {orb.residual:.2g}" if orb.solver == "collocation" else
+           f"shooting: {orb.newton_iterations} Newton iterations, residual {orb.residual:.2g}")
     lines = [f"steady periodic orbit of the reduced model ({params.variant}, eps={args.eps}, "
              f"omega={args.omega}, mobility={args.mobility})",
              f"  delta_x        {orb.delta_x: .8e}   body lengths per period (paper's velocity formula)",
@@ -69,8 +131,8 @@ def cmd_ode(args) -> int:
              f"  zeta           {orb.zeta: .8e}",
              f"  eta            {orb.eta: .8e}",
              "  |Floquet mult.| " + ", ".join(f"{abs(m):.4g}" for m in orb.floquet_multipliers),
-             f"  Newton: {orb.newton_iterations} iterations, residual {orb.residual:.2g}, "
-             f"{orb.rhs_evaluations} right-hand-side evaluations"]
+             f"  {how}, {orb.rhs_evaluations} right-hand-side and {orb.jacobian_evaluations} "
+             "Jacobian evaluations"]
     if not orb.realisable:
         lines.append("  note: no split of a muscle's rest length keeps its series spring and "
                      "contractile element at positive length on this orbit (realisable: false)")
@@ -93,8 +155,23 @@ def cmd_optimize(args) -> int:
     eps = 1.0 if args.eps is None else args.eps
     make = orbit_metrics if args.numerical else theory_metrics
     metrics = make(params, forcing, eps, args.convention, args.mobility, args.velocity)
-    progress = None if args.json else (lambda s: print("  ...", s, file=sys.stderr, flush=True))
-    best = optimal_frequencies(metrics, (args.omega_min, args.omega_max), args.grid, progress=progress)
+    # One line for the grid, then Brent's refinement counted in the note; nothing for a job
+    # under a second (the leading order, or collocation orbits).
+    lines = _SlowProgress(args)
+    lines.line(args.grid, "optimize: grid")
+    count = {"n": 0}
+
+    def progress(msg: str) -> None:
+        count["n"] += 1
+        if count["n"] <= args.grid:
+            lines.update(1, msg)
+        else:
+            lines.bar.label = "optimize: refining"
+            lines.update(0, f"{msg}, {count['n'] - args.grid} beyond the grid")
+
+    with lines:
+        best = optimal_frequencies(metrics, (args.omega_min, args.omega_max), args.grid,
+                                   progress=progress)
     route = f"numerical orbit at eps={eps}" if args.numerical else "leading order"
     out = echo(args, params, forcing, route="ode" if args.numerical else "theory",
                eps=args.eps, convention=args.convention, velocity=args.velocity,
@@ -115,6 +192,15 @@ def cmd_optimize(args) -> int:
     return 0
 
 
+def add_solver_argument(parser) -> None:
+    from .settings import ORBIT_SOLVERS, OrbitSettings
+
+    parser.add_argument("--solver", choices=ORBIT_SOLVERS, default=OrbitSettings().solver,
+                        help="periodic-orbit solver: Fourier collocation (cost independent of "
+                             "omega) or shooting (Newton on the period map, the independent "
+                             "check); default %(default)s")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mjswim", description=DESCRIPTION,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -130,12 +216,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("ode", help="reduced ODE model: steady periodic orbit and its metrics",
                        description="The paper's reduced model (eqs. ODEsystem1-5): the steady "
-                                   "periodic orbit by Newton on the period map, its Floquet "
+                                   "periodic orbit (Fourier collocation, or shooting), its Floquet "
                                    "multipliers, delta_x (paper's velocity formula and exact mean), "
                                    "W, zeta, eta.")
     add_params_arguments(p)
     p.add_argument("--eps", type=float, required=True, help="amplitude of the active tension sigma")
     add_mobility_argument(p)
+    add_solver_argument(p)
     p.set_defaults(func=cmd_ode)
 
     p = sub.add_parser("optimize", help="optimal actuation frequencies for delta_x, zeta, eta",

@@ -58,6 +58,10 @@ def add_parser(subparsers, parents=()):
     r.add_argument("--retry-errors", action="store_true",
                    help="recompute the points whose row in --out has an error")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    o = p.add_argument_group("ODE ROUTE")
+    from .settings import ORBIT_SOLVERS, OrbitSettings
+    o.add_argument("--solver", choices=ORBIT_SOLVERS, default=None,
+                   help=f"periodic-orbit solver (default {OrbitSettings().solver})")
     m = p.add_argument_group("MUJOCO ROUTE")
     m.add_argument("--periods", type=int, default=None, help="periods per run (simulate's default)")
     m.add_argument("--stokes-number", type=float, default=None, dest="stokes_number",
@@ -109,6 +113,10 @@ def run(args) -> int:
                                      ("extrapolation", args.extrapolation)) if v is not None}
     elif any(v is not None for v in (args.periods, args.stokes_number, args.extrapolation)):
         raise ParameterError("--periods, --stokes-number and --extrapolation apply to --route mujoco only")
+    if args.solver is not None:
+        if args.route != "ode":
+            raise ParameterError("--solver applies to --route ode only")
+        options = {"solver": args.solver}
     sweep = Sweep(route=args.route, variant=args.variant,
                   eps=TABLE_EPS if args.eps is None else args.eps, base=base, forcing=forcing,
                   mobility=args.mobility, options=options)
