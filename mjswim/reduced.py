@@ -193,6 +193,21 @@ def arm_mobility_many(L1: np.ndarray, L2: np.ndarray, a: float, mobility: str):
     return G, ME.sum(axis=1) / 3.0, dG
 
 
+_GAUSS = np.polynomial.legendre.leggauss(12)
+
+
+def _pair_difference(d: np.ndarray, r0: float, a: float, mobility: str) -> np.ndarray:
+    """``m(r0 + d) - m(r0)`` of the axial pair mobility (:func:`mjswim.hydro.pair_mobility`)
+    without cancelling digits: ``d int_0^1 m'(r0 + s d) ds`` by 12-point Gauss-Legendre, from
+    the deviation ``d`` itself (``(r0 + d) - r0`` in floating point would lose them already).
+    m' is analytic away from r = 0, so the rule is exact to round-off (relative to the
+    difference) for every separated pair, |d| < 0.6 r0 (error ~ 4.4^-24 at the worst)."""
+    x, w = _GAUSS
+    s = 0.5 * (x + 1.0)
+    _, slope = hydro.pair_mobility(r0 + np.multiply.outer(d, s), a, 1.0, mobility)
+    return d * (np.broadcast_to(slope, np.shape(d) + s.shape) @ (0.5 * w))
+
+
 class CollocationField:
     """The reduced model as a :class:`mjswim.collocation.PeriodicField`.
 
@@ -205,7 +220,8 @@ class CollocationField:
       ``(c(Lambda) - c(rest)) . u'`` (differences of reciprocals taken exactly) plus the
       potential ``c(rest) . u``, whose integral over a period vanishes;
     * ``xi_oseen``: the exact mean velocity ``w . tau = c_e(Lambda) . Lambda'`` with
-      ``c_e = G^-T w``, split the same way;
+      ``c_e = G^-T w``, split the same way, with ``c_e - c_e(rest) = G^-T (dw - dG^T c_e(rest))``
+      and ``dG``, ``dw`` from the pair mobilities' differences (:func:`_pair_difference`);
     * ``work``: eq. power, ``sum_i sigma_i (tau_i'/K_i - Lambda_i')``.
     """
 
@@ -278,14 +294,24 @@ class CollocationField:
         d1 = -u[0] / (L[0] * lam[0])
         d2 = -u[1] / (L[1] * lam[1])
         dc = (a / 6.0) * np.array([-ds + 2.0 * d2 - d1, ds - 2.0 * d1 + d2])
-        G, w, _ = arm_mobility_many(L[0], L[1], a, self.model.mobility)
-        ce = np.linalg.solve(np.transpose(G, (0, 2, 1)), w[..., None])[..., 0].T
+        mobility = self.model.mobility
+        G, _, _ = arm_mobility_many(L[0], L[1], a, mobility)
+        dM = np.zeros((u.shape[1], 3, 3))    # M(Lambda) - M(rest): the self terms cancel
+        dM[:, 0, 1] = dM[:, 1, 0] = _pair_difference(u[0], lam[0], a, mobility)
+        dM[:, 1, 2] = dM[:, 2, 1] = _pair_difference(u[1], lam[1], a, mobility)
+        dM[:, 0, 2] = dM[:, 2, 0] = _pair_difference(u[0] + u[1], 1.0, a, mobility)
+        dME = dM @ hydro.E
+        dG = -np.einsum("ji,mjk->mik", hydro.E, dME)
+        dw = dME.sum(axis=1) / 3.0
+        # G^T c_e = w and G0^T c_e0 = w0 give G^T (c_e - c_e0) = dw - dG^T c_e0
+        dce = np.linalg.solve(np.transpose(G, (0, 2, 1)),
+                              (dw - np.einsum("mji,j->mi", dG, self._ce0))[..., None])[..., 0].T
         sig = self.sigma(t)
         power = np.zeros(u.shape[1])
         for k, i in enumerate(self.muscles):
             power += sig[i] * (du[2 + k] / p.K[i] - du[i])
         rates = np.array([np.sum(dc * du[:2], axis=0),
-                          np.sum((ce - self._ce0[:, None]) * du[:2], axis=0), power])
+                          np.sum(dce * du[:2], axis=0), power])
         potentials = np.array([self._c0 @ u[:2], self._ce0 @ u[:2], np.zeros(u.shape[1])])
         return rates, potentials
 

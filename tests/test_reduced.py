@@ -11,9 +11,11 @@ from mjswim.reduced import OrbitError, integrate, periodic_orbit
 from mjswim.theory import leading_order
 
 
-def test_orbit_is_the_limit_of_long_integration(table):
+@pytest.mark.parametrize("solver", ["collocation", "shooting"])
+def test_orbit_is_the_limit_of_long_integration(table, solver):
     p, f = table
-    orb = periodic_orbit(p, f, 0.5)
+    orb = periodic_orbit(p, f, 0.5, solver=solver)
+    assert orb.solver == solver
     traj = integrate(p, f, 0.5, periods=30, samples_per_period=100)
     last = slice(-101, None)
     # the slowest Floquet multiplier is ~0.11 per period: after 29 periods the transient is gone
@@ -50,9 +52,10 @@ def test_delta_x_error_against_leading_order_is_fourth_order(table):
     assert fitted_order(eps, loop_err) == pytest.approx(2.0, abs=0.1)
 
 
-def test_floquet_multipliers_tend_to_exp_of_the_eigenvalues(table):
+@pytest.mark.parametrize("solver", ["collocation", "shooting"])
+def test_floquet_multipliers_tend_to_exp_of_the_eigenvalues(table, solver):
     p, f = table
-    orb = periodic_orbit(p, f, 1e-3)
+    orb = periodic_orbit(p, f, 1e-3, solver=solver)
     expected = np.exp(2 * math.pi * leading_order(p, f).eigenvalues)
     assert np.allclose(np.sort(np.abs(orb.floquet_multipliers)), np.sort(np.abs(expected)),
                        rtol=1e-4, atol=1e-12)
@@ -74,9 +77,20 @@ def test_metrics_are_consistent(table):
     assert orb.work > 0
 
 
-def test_collision_is_an_error_not_a_number():
+@pytest.mark.parametrize("solver", ["collocation", "shooting"])
+def test_collision_is_an_error_not_a_number(solver):
     with pytest.raises((HydroError, OrbitError), match="overlap|converge"):
-        periodic_orbit(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0), 3.0)
+        periodic_orbit(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0), 3.0, solver=solver)
+
+
+def test_keyword_arguments_override_the_settings():
+    from mjswim.settings import OrbitSettings
+
+    base = OrbitSettings(solver="shooting", samples=101)
+    orb = periodic_orbit(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0), 0.3, settings=base,
+                         solver="collocation", modes=12)
+    assert orb.solver == "collocation" and orb.t.shape == (101,) and orb.modes >= 12
+    assert orb.settings["samples"] == 101 and orb.settings["solver"] == "collocation"
 
 
 def test_bad_eps():
