@@ -1,13 +1,13 @@
 """Floquet multipliers of the steady orbit against eps, for Table 1 and Table 2.
 
-The orbit of the reduced model is continued in eps (each orbit's y0 the next guess) until it is
-lost, by loss of stability (max |Floquet multiplier| >= 1) or by collision (an arm shorter than
+The orbit of the reduced model is continued in eps (each orbit started from its neighbours',
+mjswim.reduced.continuation) until it is lost, by loss of stability (max |Floquet multiplier| >= 1) or by collision (an arm shorter than
 2 alpha: the spheres touch); the threshold is bisected to --tol.  Prints which happens first and
 where, and writes a CSV (one row per eps: |multipliers|, min arm length, margin to 2 alpha) and a
 PNG (max |multiplier| and min arm - 2 alpha against eps, thresholds marked).
 
     python compare/stability.py [--eps-max 3] [--step 0.05] [--tol 1e-4] [--alpha A]
-                                [--out-dir compare/out]
+                                [--solver collocation|shooting] [--out-dir compare/out]
 """
 
 import argparse
@@ -17,6 +17,7 @@ from pathlib import Path
 
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
+from mjswim.settings import ORBIT_SOLVERS, OrbitSettings
 from mjswim.stability import stability_map
 
 
@@ -27,8 +28,11 @@ def main():
     ap.add_argument("--tol", type=float, default=1e-4)
     ap.add_argument("--alpha", type=float, default=None, help="sphere radius (default: the tables' 0.1)")
     ap.add_argument("--mobility", default="oseen", choices=("oseen", "rpy"))
+    ap.add_argument("--solver", default=OrbitSettings().solver, choices=ORBIT_SOLVERS,
+                    help="periodic-orbit solver (default %(default)s)")
     ap.add_argument("--out-dir", default="compare/out")
     args = ap.parse_args()
+    orbit_settings = OrbitSettings(solver=args.solver)
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     suffix = "" if args.alpha is None else f"_alpha{args.alpha:g}"
@@ -37,10 +41,10 @@ def main():
         if args.alpha is not None:
             params = dataclasses.replace(params, alpha=args.alpha)
         m = stability_map(params, table_forcing(params.variant), eps_max=args.eps_max, step=args.step,
-                          mobility=args.mobility, tol=args.tol)
+                          mobility=args.mobility, tol=args.tol, settings=orbit_settings)
         maps[params.variant] = m
         t = m.threshold
-        print(f"{params.variant} (alpha = {params.alpha:g}, {args.mobility}): ", end="")
+        print(f"{params.variant} (alpha = {params.alpha:g}, {args.mobility}, {args.solver}): ", end="")
         if t.kind == "none":
             print(f"stable orbit up to eps = {t.low.eps:g} (max |mult| {t.low.max_multiplier:.4f})")
             continue
