@@ -10,7 +10,8 @@ Js, Jp, K, H ~ 1/omega):
   high omega: the rest is the eps^4 term, ~1e-8 of it at omega = 1e4).  Shooting is not run
   at omega = 1e-4 (stiff: minutes of LSODA per period map) and its delta_x at omega = 1e4 is
   not accurate (the drift, 1e-12, is below what the period map's residual 1e-10 leaves), nor
-  to 1e-8 at omega = 1e-2 (the drift is 1e-4 of the velocity it integrates);
+  delta_x and W to 1e-8 at omega = 1e-2 (stiff; the drift is 1e-4 of the velocity it
+  integrates): see SHOOTING_INACCURATE;
 * cost: right-hand-side and Jacobian evaluations (per time point) and in-process time per
   orbit, the median of --repeats solves interleaved over the omegas (shooting: at omega = 1
   only, the other omegas once); ``speedup_at_omega_1`` (shooting over collocation, the smaller
@@ -53,11 +54,19 @@ from mjswim.theory import leading_order
 OMEGAS = (1e-4, 1e-2, 1.0, 1e2, 1e4)
 EPS = 0.7
 SHOOTING_OMEGAS = (1e-2, 1.0, 1e2, 1e4)
-SHOOTING_DRIFT_INACCURATE = {
-    1e-2: "the drift (~2e-8) is 1e-4 of the velocity it integrates, so it carries 1e-4 of the "
-          "integrator's error: it moves by +-4e-8 (relative) between rtol 1e-11, 1e-12 and 1e-13",
-    1e4: "the drift per period (~1e-12) is below what the period map's residual (tol 1e-10, "
-         "times the velocity coefficient ~0.03) leaves"}
+_STIFF_DRIFT = ("the drift (~2e-8) is 1e-4 of the velocity it integrates, so it carries 1e-4 of "
+                "the integrator's error: it moves by up to 4e-8 (relative) between rtol 1e-11, "
+                "1e-12 and 1e-13")
+_RESIDUAL = ("the drift per period (~1e-12) is below what the period map's residual (tol 1e-10, "
+             "times the velocity coefficient ~0.03) leaves")
+#: Quantities the shooting solver does not give to 1e-8, and why (measured by rerunning it with
+#: rtol 1e-11, 1e-12, 1e-13 and Newton tolerances 1e-10, 1e-13).
+SHOOTING_INACCURATE = {
+    1e-2: {"delta_x": _STIFF_DRIFT, "delta_x_oseen": _STIFF_DRIFT,
+           "work": "stiff (rates ~40-700): LSODA's W scatters by ~1e-8 (relative) over rtol "
+                   "1e-11 ... 1e-13"},
+    1e4: {"delta_x": _RESIDUAL, "delta_x_oseen": _RESIDUAL},
+}
 NOT_RUN = {1e-4: "stiff (rates ~1e4): LSODA needs minutes per period map"}
 VALUES = ("delta_x", "delta_x_oseen", "work")
 
@@ -118,10 +127,8 @@ def table_study(variant: str, repeats: int) -> dict:
                 sh, seconds = _timed(lambda: periodic_orbit(params[w], forcing, EPS, solver="shooting"))
             diff = {k: _rel(getattr(a, k), getattr(sh, k)) for k in VALUES}
             diff["floquet_abs"] = _multiplier_diff(a.floquet_multipliers, sh.floquet_multipliers)
-            inaccurate = SHOOTING_DRIFT_INACCURATE.get(w)
             row["shooting"] = {**_orbit_row(sh, seconds), "differences": diff,
-                               "inaccurate": {"delta_x": inaccurate, "delta_x_oseen": inaccurate}
-                               if inaccurate else {}}
+                               "inaccurate": SHOOTING_INACCURATE.get(w, {})}
             if w == 1.0:
                 row["shooting"]["seconds_all"] = sh_times
         else:
