@@ -34,7 +34,6 @@ import argparse
 import contextlib
 import functools
 import json
-import math
 import statistics
 import sys
 import tempfile

@@ -35,6 +35,11 @@ is cheaper and less fragile than Hill's method (the eigenvalues of the collocati
 
 Continuation (:func:`continuation`) solves a family of fields along a parameter, each from its
 neighbour's orbit (and a secant predictor through the last two).
+
+The field must be forced (non-autonomous, period exactly 2 pi) and its state periodic: an
+autonomous limit cycle would need a phase condition, and a state that comes back only up to a
+rigid motion (sphere positions of a swimmer that moves) must be written in shape coordinates,
+with the displacement as a quadrature.  :class:`Pointwise` adapts functions of one time point.
 """
 
 from __future__ import annotations
@@ -84,6 +89,52 @@ class PeriodicField(Protocol):
     def quadratures(self, t: np.ndarray, u: np.ndarray, du: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
     def check(self, u: np.ndarray) -> None: ...
+
+
+class Pointwise:
+    """A :class:`PeriodicField` from functions of one time point, for a model that is not
+    vectorised (each evaluation a Python call: slower, but the same solver).
+
+    ``rhs(t, y) -> (n,)`` and ``jacobian(t, y) -> (n, n)`` in the model's own state ``y``;
+    ``quadratures(t, y, dy) -> (rates (q,), potentials (q,))`` (default: none); ``check(y)``
+    raises for a state outside the model's domain (default: every state is fine).  The
+    deviation is ``u = y - reference``: the functions see ``y`` itself, so nothing is gained
+    against cancellation (write a :class:`PeriodicField` directly for that).
+    """
+
+    def __init__(self, rhs, jacobian, reference, *, quadratures=None, quadrature_names=(),
+                 check=None, max_step=None):
+        self._rhs, self._jac, self._quad, self._check = rhs, jacobian, quadratures, check
+        self.reference = np.asarray(reference, float).copy()
+        self.n = len(self.reference)
+        self.quadrature_names = tuple(quadrature_names)
+        self.max_step = np.full(self.n, math.inf) if max_step is None else np.asarray(max_step, float)
+
+    def _states(self, u):
+        return self.reference[:, None] + u
+
+    def rhs(self, t, u):
+        y = self._states(u)
+        return np.array([self._rhs(float(tk), y[:, k]) for k, tk in enumerate(t)]).T.reshape(u.shape)
+
+    def linearise(self, t, u):
+        y = self._states(u)
+        J = np.array([self._jac(float(tk), y[:, k]) for k, tk in enumerate(t)]).reshape(len(t), self.n, self.n)
+        return self.rhs(t, u), J
+
+    def quadratures(self, t, u, du):
+        q = len(self.quadrature_names)
+        if self._quad is None or q == 0:
+            return np.zeros((q, len(t))), np.zeros((q, len(t)))
+        y = self._states(u)
+        out = [self._quad(float(tk), y[:, k], du[:, k]) for k, tk in enumerate(t)]
+        return (np.array([r for r, _ in out]).T.reshape(q, len(t)),
+                np.array([p for _, p in out]).T.reshape(q, len(t)))
+
+    def check(self, u):
+        if self._check is not None:
+            for k in range(u.shape[1]):
+                self._check(self.reference + u[:, k])
 
 
 # -- Fourier pieces -------------------------------------------------------------------------------
@@ -472,6 +523,6 @@ def continuation(make_field: Callable[[float], PeriodicField], values: Iterable[
         yield Step(value, fld, result)
 
 
-__all__ = ["PeriodicField", "PeriodicSolution", "Step", "solve", "continuation", "predict",
+__all__ = ["PeriodicField", "Pointwise", "PeriodicSolution", "Step", "solve", "continuation", "predict",
            "monodromy", "floquet_multipliers", "nodes", "differentiation_matrix", "coefficients",
            "evaluate", "resample", "RADAU_A", "RADAU_C"]

@@ -38,7 +38,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import collocation, hydro
-from .errors import MjswimError, OrbitError
+from .errors import OrbitError
 from .forcing import Forcing
 from .params import Params, ParameterError
 from .settings import PERIOD, OrbitSettings

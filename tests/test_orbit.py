@@ -305,6 +305,24 @@ def test_a_field_with_a_closed_form_orbit(a):
     assert sol.newton_iterations == 2 and sol.modes == 4
 
 
+def test_pointwise_functions_give_the_vectorised_field(table):
+    """A model written point by point (as the bead model is) solved through Pointwise."""
+    p, f = table
+    model = ReducedModel(p, f, EPS)
+    fast = collocation.solve(CollocationField(model))
+
+    def quadratures(t, y, dy):
+        _, q = model.quadrature_rates(t, y)
+        return np.array([q[2]]), np.zeros(1)      # the work; the drifts need care, not tested here
+    slow = collocation.solve(collocation.Pointwise(model.rhs, model.jacobian, model.rest,
+                                                   quadratures=quadratures, quadrature_names=("work",),
+                                                   max_step=CollocationField(model).max_step))
+    assert slow.modes == fast.modes
+    assert np.max(np.abs(slow.u - fast.u)) < 1e-12
+    assert slow.drift[0] == pytest.approx(fast.drift[2], rel=1e-10)
+    assert np.max(np.abs(slow.floquet_multipliers - fast.floquet_multipliers)) < 1e-12
+
+
 def test_guesses_of_every_kind(table):
     p, f = table
     model = ReducedModel(p, f, EPS)
