@@ -53,7 +53,10 @@ def test_the_surface_span_is_stricter_and_excludes_the_papers_tables(params):
     s0_centres = [(1 - rest_length_split(params, small, m)) * params.lambda2 for m in (1.0, 0.0)]
     s0_surfaces = [(1 - rest_length_split(params, small, m, span="surfaces")) * (params.lambda2 - 2 * params.alpha)
                    for m in (1.0, 0.0)]
-    assert s0_centres[0] <= s0_surfaces[0] < s0_surfaces[1] < s0_centres[1]
+    # the shortest series rest length keeps the series spring positive, whatever the CE spans:
+    # the same bound for both spans (to rounding); the longest is shorter for the surfaces
+    assert s0_surfaces[0] == pytest.approx(s0_centres[0], rel=1e-12)
+    assert s0_surfaces[0] < s0_surfaces[1] < s0_centres[1]
 
 
 def test_span_is_checked():
