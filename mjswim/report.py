@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import plots
+from . import files, plots
 from .crosscheck import SwimmerComparison, versions
 
 FIGURES = ("loops", "time_series", "frequency")
@@ -38,7 +38,7 @@ def _jsonable(x):
 
 
 def _write_csv(path: Path, header, rows):
-    with path.open("w", newline="") as fh:
+    with files.atomic_write(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(rows)
@@ -134,7 +134,8 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
         pngs = {}
         for fig in FIGURES:
             pngs[fig] = out / f"{fig}_{v}.png"
-            getattr(plots, fig)(comp, pngs[fig])
+            with files.atomic_path(pngs[fig]) as tmp:
+                getattr(plots, fig)(comp, tmp)
         ag = comp.agreement
         md += [f"## {plots.TITLES[v]}, eps = {comp.eps:g}", "",
                f"Parameters: {comp.params.as_dict()}; forcing {comp.forcing.as_dict()}.", "",
@@ -171,6 +172,6 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
             "figures": {k: p.name for k, p in pngs.items()}, "data": {k: p.name for k, p in csvs.items()}}))
     md += ["## Errata: claims of the paper that the routes contradict", "", *errata_table(errata)]
     md += ["", "See ERRATA.md in the repository for the full list with the tests that show each."]
-    (out / "report.md").write_text("\n".join(md) + "\n")
-    (out / "results.json").write_text(json.dumps(_jsonable(results), indent=2))
+    files.write_text(out / "report.md", "\n".join(md) + "\n")
+    files.write_text(out / "results.json", json.dumps(_jsonable(results), indent=2))
     return out / "report.md"

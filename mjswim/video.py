@@ -30,6 +30,7 @@ Units are the paper's dimensionless ones: lengths in body lengths, t* = omega t 
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
@@ -702,35 +703,50 @@ def render(sw, periods: float, **kwargs) -> np.ndarray:
 # -- files -----------------------------------------------------------------------------------------
 
 def write(frames_iter: Iterable[np.ndarray], path, fps: int) -> int:
-    """Write frames to ``path`` (.mp4: H.264 by imageio-ffmpeg; .gif: Pillow); return the count."""
+    """Write frames to ``path`` (.mp4: H.264 by imageio-ffmpeg; .gif: Pillow); return the count.
+
+    Atomic (:func:`mjswim.files.atomic_path`): the video appears under ``path`` only once it is
+    complete; an error or an interrupt while the frames are made leaves the previous file or none.
+    """
     import imageio.v2 as imageio
+
+    from .files import atomic_path
 
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".mp4":
-        writer = imageio.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libx264",
-                                    pixelformat="yuv420p", macro_block_size=1, quality=8,
-                                    ffmpeg_log_level="error")
+        options = dict(format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
+                       macro_block_size=1, quality=8, ffmpeg_log_level="error")
     elif suffix == ".gif":
-        writer = imageio.get_writer(path, format="GIF", mode="I", duration=1000.0 / fps, loop=0)
+        options = dict(format="GIF", mode="I", duration=1000.0 / fps, loop=0)
     else:
         raise ParameterError(f"{path.name}: write .mp4 or .gif (or .png for a single frame)")
-    path.parent.mkdir(parents=True, exist_ok=True)
     count = 0
-    with writer:
-        for img in frames_iter:
-            writer.append_data(img)
-            count += 1
+    with atomic_path(path) as tmp:
+        writer = imageio.get_writer(tmp, **options)
+        try:
+            for img in frames_iter:
+                writer.append_data(img)
+                count += 1
+        except BaseException:
+            # imageio leaves its writer open when the block fails: stop ffmpeg now, or it writes
+            # the file after the temporary name is gone.
+            with contextlib.suppress(Exception):
+                writer.close()
+            raise
+        writer.close()
     return count
 
 
 def write_png(img: np.ndarray, path) -> Path:
-    """One frame as a PNG (Pillow, optimised)."""
+    """One frame as a PNG (Pillow, optimised), written atomically."""
     from PIL import Image
 
+    from .files import atomic_write
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(img).save(path, optimize=True)
+    with atomic_write(path, "wb") as fh:
+        Image.fromarray(img).save(fh, format="PNG", optimize=True)
     return path
 
 
