@@ -7,7 +7,6 @@ mean and period 2 pi in the rescaled time t* = omega t.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,23 +18,43 @@ from .params import ParameterError, TABLE_EPS
 Harmonic = tuple[int, float, float]  # (j, a_j multiplying sin(j t*), b_j multiplying cos(j t*))
 
 
+def _number(value, what: str) -> float:
+    """A finite real coefficient (an int or float, not a bool or a string)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(f"{what} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(f"{what} must be finite, got {value!r}")
+    return v
+
+
+def _index(value, what: str) -> int:
+    """A harmonic index j >= 1 (an integer, or a float with an integral value)."""
+    if isinstance(value, (float, np.floating)) and float(value).is_integer():
+        value = int(value)
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ParameterError(f"{what}: harmonic index j={value!r} must be an integer >= 1 "
+                             "(sigma~ has zero mean; j = 0 is not allowed)")
+    return int(value)
+
+
 def _clean(terms, arm: str) -> tuple[Harmonic, ...]:
+    if terms is None or isinstance(terms, (str, bytes, dict)) or not hasattr(terms, "__iter__"):
+        raise ParameterError(f"{arm} must be a list of harmonics [j, a_j, b_j], got {terms!r} "
+                             f"(e.g. {arm}: [[1, 1.0, 0.0]])")
     out: dict[int, list[float]] = {}
-    for term in terms:
-        try:
-            j, a, b = term
-        except (TypeError, ValueError):
-            raise ParameterError(f"{arm}: each harmonic is [j, a_j, b_j], got {term!r}")
-        if isinstance(j, float) and j.is_integer():
-            j = int(j)
-        if not isinstance(j, int) or isinstance(j, bool) or j < 1:
-            raise ParameterError(f"{arm}: harmonic index j={j!r} must be an integer >= 1 "
-                                 "(sigma~ has zero mean; j = 0 is not allowed)")
-        a, b = float(a), float(b)
-        if not (math.isfinite(a) and math.isfinite(b)):
-            raise ParameterError(f"{arm}: coefficients of harmonic {j} must be finite, got {a!r}, {b!r}")
+    for k, term in enumerate(terms):
+        where = f"{arm}[{k}]"
+        if isinstance(term, (str, bytes, dict)) or not hasattr(term, "__len__") or len(term) != 3:
+            hint = (f" (a list of harmonics: wrap it, {arm}: [[j, a_j, b_j]])"
+                    if isinstance(term, (int, float)) else "")
+            raise ParameterError(f"{where}: each harmonic is [j, a_j, b_j] (three numbers), "
+                                 f"got {term!r}{hint}")
+        j = _index(term[0], where)
+        a = _number(term[1], f"{where}: a_{j} (the sin({j} t*) coefficient)")
+        b = _number(term[2], f"{where}: b_{j} (the cos({j} t*) coefficient)")
         if j in out:
-            raise ParameterError(f"{arm}: harmonic j={j} is given twice")
+            raise ParameterError(f"{where}: harmonic j={j} is given twice on {arm}: merge them")
         out[j] = [a, b]
     return tuple((j, a, b) for j, (a, b) in sorted(out.items()) if a != 0.0 or b != 0.0)
 
@@ -62,17 +81,26 @@ class Forcing:
 
     @classmethod
     def from_json(cls, path: str | Path) -> "Forcing":
-        """Read ``{"arm1": [[j, a_j, b_j], ...], "arm2": [...]}``."""
+        """Read ``{"arm1": [[j, a_j, b_j], ...], "arm2": [...]}`` (either key may be left out).
+
+        Every field is checked; a mistake is a :class:`ParameterError` naming the file and the
+        field (``forcing file f.json: arm1[0]: a_1 ... must be a number, got '0.5'``).
+        """
+        from .files import read_json
+
+        data = read_json(path, "forcing file")
+        if not isinstance(data, dict):
+            raise ParameterError(f"forcing file {path}: the top level must be an object "
+                                 '{"arm1": [[j, a_j, b_j], ...], "arm2": [...]}, got '
+                                 f"{type(data).__name__ if data is not None else 'null'}")
+        unknown = sorted(set(data) - {"arm1", "arm2"})
+        if unknown:
+            raise ParameterError(f"forcing file {path}: unknown key {unknown[0]!r}: the keys are "
+                                 "'arm1' and 'arm2', each a list of [j, a_j, b_j]")
         try:
-            data = json.loads(Path(path).read_text())
-        except OSError as err:
-            raise ParameterError(f"cannot read forcing file {path}: {err.strerror}")
-        except json.JSONDecodeError as err:
-            raise ParameterError(f"forcing file {path} is not valid JSON: {err}")
-        if not isinstance(data, dict) or not set(data) <= {"arm1", "arm2"}:
-            raise ParameterError(f"forcing file {path}: expected an object with keys 'arm1' "
-                                 "and/or 'arm2', each a list of [j, a_j, b_j]")
-        return cls(arm1=tuple(data.get("arm1", ())), arm2=tuple(data.get("arm2", ())))
+            return cls(arm1=data.get("arm1", ()), arm2=data.get("arm2", ()))
+        except ParameterError as err:
+            raise ParameterError(f"forcing file {path}: {err}") from None
 
     @property
     def arms(self) -> tuple[tuple[Harmonic, ...], tuple[Harmonic, ...]]:
