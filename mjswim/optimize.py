@@ -23,8 +23,8 @@ from scipy.optimize import minimize_scalar
 
 from .forcing import Forcing
 from .params import Params, ParameterError
+from .settings import CONVENTIONS, MOBILITIES, VELOCITIES, check_choice
 
-CONVENTIONS = ("fixed-eps", "fixed-force")
 MEASURES = ("delta_x", "zeta", "eta")
 
 
@@ -37,10 +37,19 @@ def eps_at(omega: float, eps: float, convention: str) -> float:
     raise ParameterError(f"convention={convention!r}: choose one of {', '.join(CONVENTIONS)}")
 
 
+def _check_choices(convention: str, mobility: str, velocity: str) -> None:
+    """Raise now, where the metrics are made, for a misspelt choice (not at the first call)."""
+    check_choice("convention", convention, CONVENTIONS)
+    check_choice("mobility", mobility, MOBILITIES)
+    check_choice("velocity", velocity, VELOCITIES)
+
+
 def theory_metrics(params: Params, forcing: Forcing, eps: float, convention: str = "fixed-eps",
                    mobility: str = "oseen", velocity: str = "paper") -> Callable[[float], dict]:
     """omega -> {delta_x, work, zeta, eta} from the leading order."""
     from .theory import leading_order
+
+    _check_choices(convention, mobility, velocity)
 
     def at(omega: float) -> dict:
         th = leading_order(params.at_frequency(omega), forcing, mobility)
@@ -55,6 +64,8 @@ def orbit_metrics(params: Params, forcing: Forcing, eps: float, convention: str 
                   mobility: str = "oseen", velocity: str = "paper") -> Callable[[float], dict]:
     """omega -> {delta_x, work, zeta, eta} from the numerical periodic orbit."""
     from .reduced import periodic_orbit
+
+    _check_choices(convention, mobility, velocity)
 
     def at(omega: float) -> dict:
         orb = periodic_orbit(params.at_frequency(omega), forcing, eps_at(omega, eps, convention),

@@ -26,6 +26,9 @@ INTEGRATORS = ("implicitfast", "implicit", "discrete", "euler")
 FORCE_PATHS = ("auto", "plugin", "python")
 STARTS = ("orbit", "rest", "stroke")
 ORBIT_SOLVERS = ("shooting",)
+ROUTES = ("theory", "ode", "mujoco")            # leading order, reduced ODE orbit, MuJoCo
+VELOCITIES = ("paper", "oseen")                 # delta_x: eq. ODEsystem3, or the exact mean
+CONVENTIONS = ("fixed-eps", "fixed-force")      # forcing amplitude across frequencies
 
 
 def check_choice(name: str, value, choices) -> str:
@@ -148,4 +151,5 @@ class OrbitSettings(_Settings):
 
 
 __all__ = ["RunSettings", "OrbitSettings", "check_choice", "PERIOD", "MOBILITIES",
-           "EXTRAPOLATIONS", "INTEGRATORS", "FORCE_PATHS", "STARTS", "ORBIT_SOLVERS"]
+           "EXTRAPOLATIONS", "INTEGRATORS", "FORCE_PATHS", "STARTS", "ORBIT_SOLVERS", "ROUTES",
+           "VELOCITIES", "CONVENTIONS"]
