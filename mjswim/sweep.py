@@ -8,13 +8,28 @@ Dask cluster — and gives one CSV row:
 
     swept inputs..., delta_x, work, zeta, eta, route extras..., error
 
-The CSV starts with ``#`` comment lines holding the metadata as JSON (``# meta: {...}``); the
-first non-comment line is the header (``pandas.read_csv(path, comment="#")`` reads it).  Rows
-are appended and flushed as points finish, so an interrupted sweep loses nothing, and a rerun
-with the same settings skips the points already in the file (:func:`run_sweep`).
+Output columns are named as ``mjswim ode --json`` names them: ``delta_x`` is the paper's
+velocity formula (eq. ODEsystem3; ``zeta`` and ``eta`` are computed from it), ``delta_x_oseen``
+the exact mean of the sphere velocities (``eta_oseen`` from it).  The MuJoCo route measures the
+centroid, i.e. the exact mean: it fills ``delta_x_oseen`` and ``eta_oseen`` and leaves
+``delta_x``, ``zeta`` and ``eta`` empty (:data:`ABSENT`), so that two routes side by side
+compare the same quantity.  An empty cell: the route does not compute that column; ``nan``: the
+point failed or the value is undefined.
 
-A point that fails (spheres collide, no periodic orbit, invalid parameters) gives a row with
-NaN metrics and the reason in ``error``; the sweep goes on.
+The CSV starts with ``#`` comment lines holding the metadata as JSON (``# meta: {...}``); the
+first non-comment line is the header (``pandas.read_csv(path, comment="#")`` reads it).  The
+file is rewritten atomically (a temporary file, then a rename) as points finish: a reader, or
+an interrupted or killed sweep, finds the previous complete file or the new one, never a torn
+row.  Rewrites are spaced so that they take at most a tenth of the run (for orbits and MuJoCo
+runs, that is after every point); on Ctrl-C or SIGTERM the rows computed so far are written
+before the sweep stops, so an interrupted sweep loses nothing (only SIGKILL or a power cut can
+lose the rows since the last rewrite).  A rerun skips the points already in the file
+(:func:`run_sweep`): with the same settings and another grid it adds the new points and
+records that grid in the meta line (``extended``); any other difference is refused, named.
+
+A point that fails with one of the package's own errors (spheres collide, no periodic orbit,
+invalid parameters: :class:`~mjswim.errors.MjswimError`) gives a row with NaN metrics and the
+reason in ``error``; the sweep goes on.  Any other exception is a bug and stops the sweep.
 
 Swept names (all dimensionless, as in the paper):
 
@@ -28,26 +43,24 @@ Swept names (all dimensionless, as in the paper):
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import itertools
 import json
 import math
 import os
-import signal
-import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Callable, Iterable
 
 import numpy as np
 
+from .errors import MjswimError
+from .files import atomic_write, terminate_as_interrupt
 from .forcing import Forcing
-from .params import ParameterError, Params, preset
-
-ROUTES = ("theory", "ode", "mujoco")
+from .params import VARIANTS, ParameterError, Params, preset
+from .settings import MOBILITIES, ROUTES, OrbitSettings, RunSettings, check_choice
 PARAM_NAMES = ("omega", "Js", "Jp", "K", "H", "alpha", "lambda1")
 FORCING_NAMES = ("a1", "b1", "a2", "b2", "phase")
 SWEEPABLE = PARAM_NAMES + ("eps",) + FORCING_NAMES
@@ -60,19 +73,39 @@ EXTRAS = {
     # continued = 1: Newton from rest failed and the orbit was reached by continuation in eps.
     "ode": ("delta_x_oseen", "eta_oseen", "max_floquet", "min_arm", "newton_iterations",
             "continued"),
-    # mujoco: delta_x is the centroid displacement extrapolated to St -> 0 (compare with the
-    # ode route's delta_x_oseen); work from the extrapolated tensions and arm lengths.
-    "mujoco": ("delta_x_error", "delta_x_raw", "reference_delta_x", "relative_error",
-               "loop_error", "steps"),
+    # mujoco: delta_x_oseen is the centroid displacement extrapolated to St -> 0 (the exact
+    # mean, as the ode route's delta_x_oseen); work from the extrapolated tensions and arm
+    # lengths; delta_x_raw (one run at St, dt) and reference_delta_x (the reduced model's
+    # delta_x_oseen) are exact means too.
+    "mujoco": ("delta_x_oseen", "eta_oseen", "delta_x_error", "delta_x_raw", "reference_delta_x",
+               "relative_error", "loop_error", "steps"),
+}
+#: Columns a route does not compute: left empty.  MuJoCo has no counterpart of the paper's
+#: velocity formula (delta_x), nor of zeta and eta, which are defined from it.
+ABSENT = {"theory": (), "ode": (), "mujoco": ("delta_x", "zeta", "eta")}
+#: Options each route takes, checked when a Sweep is made: ode, keyword arguments of
+#: reduced.periodic_orbit (the OrbitSettings fields); mujoco, those of simulate.simulate that
+#: RunSettings holds (mobility is the Sweep's own).
+ROUTE_OPTIONS = {
+    "theory": (),
+    "ode": tuple(f.name for f in fields(OrbitSettings)),
+    "mujoco": ("periods", "stokes_number", "timestep", "extrapolation", "levels", "start",
+               "ce_fraction", "integrator", "samples_per_period", "implicit_drag"),
 }
 FORMAT = "mjswim-sweep"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: Versions this module reads (version 1: the mujoco route's centroid was in delta_x).
+READABLE_VERSIONS = (1, 2)
 #: Significant digits used to recognise a point already in the file.
 KEY_DIGITS = 12
 
 
 class SweepError(ParameterError):
     """A sweep that cannot run as specified (bad --param, unknown name, mismatched file)."""
+
+
+class SchedulerError(MjswimError, RuntimeError):
+    """The Dask scheduler cannot be used (not installed, not reachable)."""
 
 
 # -- the grid ------------------------------------------------------------------------------------
@@ -198,6 +231,21 @@ class Sweep:
         if self.variant == "two-muscle" and "H" in base:
             raise SweepError("H is the passive spring of the muscle-spring variant; the two-muscle "
                              "swimmer has none (drop it or use --variant muscle-spring)")
+        self._check_options()
+
+    def _check_options(self) -> None:
+        """A misspelt or invalid route option is an error now, not a column of failed rows."""
+        check_choice("mobility", self.mobility, MOBILITIES)
+        allowed = ROUTE_OPTIONS[self.route]
+        unknown = sorted(set(self.options) - set(allowed))
+        if unknown:
+            choices = ", ".join(allowed) if allowed else "none"
+            raise SweepError(f"option {unknown[0]!r} does not apply to the {self.route} route "
+                             f"(its options: {choices})")
+        if self.route == "ode":
+            OrbitSettings(**self.options)
+        elif self.route == "mujoco":
+            RunSettings(**self.options)
 
     def outputs(self) -> tuple[str, ...]:
         return METRICS + EXTRAS[self.route] + ("error",)
@@ -218,6 +266,15 @@ class Sweep:
             if bad:
                 raise SweepError(f"cannot sweep {', '.join(bad)} for the muscle-spring swimmer: arm 1 "
                                  "is the passive spring; its muscle is arm 2 (a2, b2)")
+        # eps = 0 is refused as by every command: no active tension, the swimmer stays at rest
+        # and zeta, eta are undefined.
+        for axis in axes:
+            if axis.name == "eps" and not all(v > 0 for v in axis.grid()):
+                raise SweepError(f"--param eps: every value must be > 0 (eps = 0 is no active "
+                                 f"tension: the swimmer stays at rest), got {axis.grid().min():g}")
+        if "eps" not in names and not (math.isfinite(self.eps) and self.eps > 0):
+            raise SweepError(f"eps={self.eps!r} must be > 0 (eps = 0 is no active tension: the "
+                             "swimmer stays at rest)")
 
     def build(self, point: dict) -> tuple[Params, Forcing, float]:
         """(params at the point's omega, forcing, eps) for one grid point."""
@@ -265,7 +322,7 @@ def advance_arm2(forcing: Forcing, phase: float) -> Forcing:
 # -- one point -----------------------------------------------------------------------------------
 
 def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict:
-    from .metrics import efficiency, work_per_distance
+    from .metrics import efficiency
 
     if sweep.route == "theory":
         from .theory import leading_order
@@ -286,8 +343,9 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float) -> dict
 
     res = simulate(params, forcing, eps, mobility=sweep.mobility, **sweep.options)
     W = res.work
-    return {"delta_x": res.delta_x, "work": W, "zeta": work_per_distance(W, res.delta_x),
-            "eta": efficiency(params.alpha, res.delta_x, W),
+    # The centroid's displacement is the exact mean (delta_x_oseen); delta_x, zeta, eta: ABSENT.
+    return {"delta_x_oseen": res.delta_x, "work": W,
+            "eta_oseen": efficiency(params.alpha, res.delta_x, W),
             "delta_x_error": res.delta_x_error, "delta_x_raw": res.delta_x_raw,
             "reference_delta_x": res.reference_delta_x, "relative_error": res.relative_error,
             "loop_error": res.loop_error, "steps": res.steps}
@@ -321,17 +379,27 @@ def _clean_message(err: BaseException) -> str:
 
 
 def evaluate_point(sweep: Sweep, point: dict) -> dict:
-    """One CSV row (as a dict) for ``point``; a failure gives NaN metrics and ``error``."""
+    """One CSV row (as a dict) for ``point``.
+
+    A failure with one of the package's own errors (:class:`~mjswim.errors.MjswimError`) gives
+    NaN metrics and the reason in ``error``; any other exception propagates (a bug: it stops the
+    sweep with its traceback).  Columns the route does not compute (:data:`ABSENT`) are None
+    (an empty cell).
+    """
     row = dict(point)
     try:
         params, forcing, eps = sweep.build(point)
         values = _metrics(sweep, params, forcing, eps)
         error = ""
-    except Exception as err:  # a failing point must not stop the sweep: record why
+    except MjswimError as err:  # a failing point must not stop the sweep: record why
         values, error = {}, _clean_message(err)
+    absent = ABSENT[sweep.route]
     for name in sweep.outputs()[:-1]:
-        v = values.get(name, math.nan)
-        row[name] = float(v) if v is not None else math.nan
+        if name in absent:
+            row[name] = None
+        else:
+            v = values.get(name, math.nan)
+            row[name] = float(v) if v is not None else math.nan
     row["error"] = error
     return row
 
@@ -349,6 +417,8 @@ def point_key(point: dict, names: Iterable[str]) -> tuple:
 
 
 def _format(value) -> str:
+    if value is None:
+        return ""          # a column the route does not compute
     if isinstance(value, str):
         return value
     if isinstance(value, float) and value.is_integer() and abs(value) < 2**53 and not math.isinf(value):
@@ -356,9 +426,14 @@ def _format(value) -> str:
     return repr(float(value))
 
 
+def cell_value(text: str) -> float:
+    """A numeric cell as a float: NaN for an empty cell (a column the route does not compute)."""
+    return float(text) if text != "" else math.nan
+
+
 @dataclass
 class SweepFile:
-    """A sweep's CSV: metadata comment lines, header, rows."""
+    """A sweep's CSV: metadata comment lines, header, rows (dicts of the cells' text)."""
 
     path: Path
     meta: dict
@@ -369,38 +444,152 @@ class SweepFile:
     def inputs(self) -> list[str]:
         return list(self.meta["inputs"])
 
+    @property
+    def absent(self) -> tuple[str, ...]:
+        """Output columns the file's route leaves empty (:data:`ABSENT`)."""
+        return ABSENT[self.meta["route"]] if self.meta.get("version", 1) >= 2 else ()
+
     def column(self, name: str) -> np.ndarray:
         if name not in self.columns:
             raise SweepError(f"{self.path}: no column {name!r}; columns are {', '.join(self.columns)}")
         if name == "error":
             return np.array([r["error"] for r in self.rows], dtype=object)
-        return np.array([float(r[name]) for r in self.rows], float)
+        return np.array([cell_value(r[name]) for r in self.rows], float)
+
+
+def _bad_meta(path, field: str, problem: str) -> SweepError:
+    return SweepError(f"{path}: the '# meta:' line's field {field!r} {problem} (the file is "
+                      "damaged or was not written by mjswim sweep)")
+
+
+def _axis_from_meta(d, path, where: str) -> Axis:
+    if not isinstance(d, dict) or not isinstance(d.get("name"), str):
+        raise _bad_meta(path, where, "must be an object with a 'name'")
+    try:
+        if "values" in d:
+            values = tuple(float(v) for v in d["values"])
+            return Axis(d["name"], values[0], values[-1], len(values), bool(d.get("log")), values)
+        return Axis(d["name"], float(d["start"]), float(d["stop"]), d["count"], bool(d.get("log")))
+    except (KeyError, TypeError, ValueError, IndexError) as err:
+        raise _bad_meta(path, where, f"is not a grid axis ({type(err).__name__}: {err})") from None
+    except SweepError as err:
+        raise _bad_meta(path, where, f"is not a valid axis ({err})") from None
+
+
+def _check_meta(meta, path) -> None:
+    """Every field of the meta line that the readers use, with a message naming the field."""
+    if not isinstance(meta, dict):
+        raise SweepError(f"{path}: the '# meta:' line must hold a JSON object")
+    if meta.get("format") != FORMAT:
+        raise SweepError(f"{path} is not an mjswim sweep file (its '# meta:' line has format "
+                         f"{meta.get('format')!r}, not {FORMAT!r})")
+    if meta.get("version") not in READABLE_VERSIONS:
+        raise _bad_meta(path, "version", f"is {meta.get('version')!r}; this mjswim reads versions "
+                        f"{', '.join(map(str, READABLE_VERSIONS))}")
+    for name, choices in (("route", ROUTES), ("variant", VARIANTS), ("mobility", MOBILITIES)):
+        if meta.get(name) not in choices:
+            raise _bad_meta(path, name, f"is {meta.get(name)!r}, not one of {', '.join(choices)}")
+    eps = meta.get("eps")
+    if isinstance(eps, bool) or not isinstance(eps, (int, float)) or not math.isfinite(eps):
+        raise _bad_meta(path, "eps", f"is {eps!r}, not a finite number")
+    inputs = meta.get("inputs")
+    if (not isinstance(inputs, list) or not inputs or len(set(map(str, inputs))) != len(inputs)
+            or any(n not in SWEEPABLE for n in inputs)):
+        raise _bad_meta(path, "inputs", f"is {inputs!r}, not a list of distinct swept names "
+                        f"({', '.join(SWEEPABLE)})")
+    outputs = meta.get("outputs")
+    if not isinstance(outputs, list) or not all(isinstance(o, str) for o in outputs) \
+            or not outputs or outputs[-1] != "error":
+        raise _bad_meta(path, "outputs", f"is {outputs!r}, not a list of column names ending "
+                        "in 'error'")
+    base = meta.get("base")
+    if not isinstance(base, dict) or any(k not in PARAM_NAMES or isinstance(v, bool)
+                                         or not isinstance(v, (int, float)) for k, v in base.items()):
+        raise _bad_meta(path, "base", f"is {base!r}, not an object of numbers named "
+                        f"{', '.join(PARAM_NAMES)}")
+    forcing = meta.get("forcing")
+    if not isinstance(forcing, dict) or not set(forcing) <= {"arm1", "arm2"}:
+        raise _bad_meta(path, "forcing", f"is {forcing!r}, not {{'arm1': [...], 'arm2': [...]}}")
+    try:
+        Forcing(arm1=forcing.get("arm1", ()), arm2=forcing.get("arm2", ()))
+    except ParameterError as err:
+        raise _bad_meta(path, "forcing", f"is not a valid forcing ({err})") from None
+    if not isinstance(meta.get("options"), dict):
+        raise _bad_meta(path, "options", f"is {meta.get('options')!r}, not an object")
+    grids = [("grid", meta.get("grid"))]
+    extended = meta.get("extended", [])
+    if not isinstance(extended, list):
+        raise _bad_meta(path, "extended", "must be a list of grids")
+    grids += [(f"extended[{k}]", g) for k, g in enumerate(extended)]
+    for label, grid in grids:
+        if not isinstance(grid, list) or len(grid) != len(inputs):
+            raise _bad_meta(path, label, f"must be a list of {len(inputs)} axes, one per input")
+        names = [_axis_from_meta(d, path, f"{label}[{k}]").name for k, d in enumerate(grid)]
+        if names != inputs:
+            raise _bad_meta(path, label, f"names the axes {names}, not the inputs {inputs}")
+    log = meta.get("log")
+    if not isinstance(log, list) or any(n not in inputs for n in log):
+        raise _bad_meta(path, "log", f"is {log!r}, not a list of swept inputs")
 
 
 def read_sweep(path: str | Path) -> SweepFile:
-    """Read a sweep CSV written by :func:`run_sweep` (a trailing partial line is ignored)."""
+    """Read a sweep CSV written by :func:`run_sweep`, checking the meta line, the header and
+    every row (a :class:`SweepError` naming the file, the line and the field).  A last line
+    without its newline, which an older mjswim could leave when killed while appending, is
+    dropped."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_bytes().decode("utf-8")
     except OSError as err:
-        raise SweepError(f"cannot read {path}: {err.strerror}")
-    if text and not text.endswith("\n"):
-        text = text[: text.rfind("\n") + 1]   # an interrupted write: drop the partial row
+        raise SweepError(f"cannot read {path}: {err.strerror or err}") from None
+    except UnicodeDecodeError:
+        raise SweepError(f"{path} is not an mjswim sweep file (not UTF-8 text)") from None
+    if not text.strip():
+        raise SweepError(f"{path} is empty, not an mjswim sweep file")
+    if not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]   # a torn last line
     meta = None
     body = []
-    for line in text.splitlines():
+    for number, line in enumerate(text.splitlines(), start=1):
         if line.startswith("#"):
             if line.startswith("# meta: "):
-                meta = json.loads(line[len("# meta: "):])
+                try:
+                    meta = json.loads(line[len("# meta: "):])
+                except json.JSONDecodeError as err:
+                    raise SweepError(f"{path} line {number}: the '# meta:' line is not valid JSON "
+                                     f"({err.msg} at column {err.colno + len('# meta: ')}): the "
+                                     "file is damaged; restore it or use another file") from None
         elif line.strip():
-            body.append(line)
-    if meta is None or meta.get("format") != FORMAT:
-        raise SweepError(f"{path} is not an mjswim sweep file (no '# meta:' line); give another --out")
+            body.append((number, line))
+    if meta is None:
+        raise SweepError(f"{path} is not an mjswim sweep file (no '# meta:' line)")
+    _check_meta(meta, path)
     if not body:
-        raise SweepError(f"{path}: no header line")
-    reader = csv.reader(io.StringIO("\n".join(body) + "\n"))
-    columns = next(reader)
-    rows = [dict(zip(columns, r)) for r in reader if len(r) == len(columns)]
+        raise SweepError(f"{path}: no header line under the '# meta:' line")
+    header_number, header = body[0]
+    columns = next(csv.reader([header]))
+    expected = list(meta["inputs"]) + list(meta["outputs"])
+    if columns != expected:
+        raise SweepError(f"{path} line {header_number}: the header {','.join(columns)} does not "
+                         f"match the meta line's inputs and outputs {','.join(expected)}")
+    rows = []
+    numeric = columns[:-1]
+    for number, line in body[1:]:
+        cells = next(csv.reader([line]))
+        if len(cells) != len(columns):
+            raise SweepError(f"{path} line {number}: {len(cells)} fields, the header has "
+                             f"{len(columns)} (the row is damaged: delete that line)")
+        row = dict(zip(columns, cells))
+        for name in numeric:
+            try:
+                value = cell_value(row[name])
+            except ValueError:
+                raise SweepError(f"{path} line {number}: column {name} is {row[name]!r}, not a "
+                                 "number (the row is damaged: delete that line)") from None
+            if name in meta["inputs"] and not math.isfinite(value):
+                raise SweepError(f"{path} line {number}: the swept input {name} is "
+                                 f"{row[name]!r}, not a finite number")
+        rows.append(row)
     return SweepFile(path=path, meta=meta, columns=columns, rows=rows)
 
 
@@ -426,6 +615,12 @@ class SweepResult:
     errors: tuple[tuple[dict, str], ...]   # (point, message) of the failures computed now
     wall_s: float
     backend: str
+    failed_in_grid: int = 0   # points of the grid whose row in the file has an error (after the call)
+
+    @property
+    def all_failed(self) -> bool:
+        """Every point of the grid has an error row: nothing came out of the sweep."""
+        return self.total > 0 and self.failed_in_grid == self.total
 
 
 def _batches(points: list[dict], size: int) -> list[list[dict]]:
@@ -440,99 +635,155 @@ def _batch_size(route: str, n: int, workers: int) -> int:
     return max(1, min(256, n // (8 * max(workers, 1))))
 
 
+class _Table:
+    """The rows of a sweep file, kept in memory and rewritten atomically.
+
+    ``rows`` maps a point's key to (CSV line, error).  :meth:`save` rewrites the whole file
+    through a temporary file and a rename (:func:`mjswim.files.atomic_write`), so the file on
+    disk is always complete; :meth:`maybe_save` rewrites only once the time since the last
+    rewrite is ten times what that rewrite took, so that rewriting costs at most ~10 % of the
+    run however large the file (for points that take a second, every point is saved at once).
+    """
+
+    def __init__(self, path: Path, header: str, rows: dict):
+        self.path, self.header, self.rows = path, header, rows
+        self.dirty = False
+        self._last, self._cost = 0.0, 0.0
+
+    def put(self, key, line: str, error: str) -> None:
+        self.rows[key] = (line, error)    # a retried point replaces its error row, in place
+        self.dirty = True
+
+    def save(self) -> None:
+        t0 = time.perf_counter()
+        with atomic_write(self.path, newline="") as fh:
+            fh.write(self.header)
+            fh.writelines(line for line, _ in self.rows.values())
+        self._last = time.perf_counter()
+        self._cost = self._last - t0
+        self.dirty = False
+
+    def maybe_save(self) -> None:
+        if self.dirty and time.perf_counter() - self._last >= 10 * self._cost:
+            self.save()
+
+
+def _csv_line(cells) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(cells)
+    return buf.getvalue()
+
+
+def _short(value) -> str:
+    text = json.dumps(value, sort_keys=True)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _resume(out: Path, meta: dict, axes: list[Axis], keys) -> tuple[dict, SweepFile]:
+    """The file's meta for this run (``extended`` by this grid if new) and the file, or a
+    :class:`SweepError` naming every setting among ``keys`` (and the log axes) that differs."""
+    try:
+        existing = read_sweep(out)
+    except SweepError as err:
+        raise SweepError(f"{err}; give another --out, or delete the file to start again") from None
+    old = existing.meta
+    diffs = []
+    for key in keys:
+        if old.get(key) != meta[key]:
+            diffs.append(f"{key} (file: {_short(old.get(key))}, now: {_short(meta[key])})")
+    if sorted(old.get("log", [])) != sorted(meta["log"]):
+        diffs.append(f"log axes (file: {_short(sorted(old.get('log', [])))}, now: "
+                     f"{_short(sorted(meta['log']))})")
+    if diffs:
+        raise SweepError(f"{out} holds a different sweep: differs in: {'; '.join(diffs)}; give the "
+                         "same settings to resume it, another --out, or delete the file to start "
+                         "again")
+    merged = dict(old, version=FORMAT_VERSION)
+    grid = [a.as_dict() for a in axes]
+    extended = list(old.get("extended", []))
+    if grid != old["grid"] and grid not in extended:
+        extended.append(grid)      # honest meta: every grid that ran into this file
+    if extended:
+        merged["extended"] = extended
+    return merged, existing
+
+
 def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, progress: Callable | bool = False,
               retry_errors: bool = False) -> SweepResult:
-    """Evaluate every grid point not yet in ``out`` and append its row.
+    """Evaluate every grid point not yet in ``out`` and add its row (see the module docstring
+    for the file and the resume rules).
 
     ``workers``: processes on this machine (default: all cores; 1 runs in this process).
     ``scheduler``: address of a running Dask scheduler (then ``workers`` is ignored).
-    ``progress``: True for a progress bar on stderr.  ``retry_errors``: recompute points whose
-    row in the file has an error.
+    ``progress``: True for a progress bar on stderr.  ``retry_errors``: recompute the points
+    whose row in the file has an error; the new row replaces it.
     """
     sweep.check_axes(axes)
     out = Path(out)
-    names = [a.name for a in axes]
-    columns = names + list(sweep.outputs())
-    meta = {"format": FORMAT, "version": FORMAT_VERSION, **sweep.signature(),
-            "inputs": names, "outputs": list(sweep.outputs()),
-            "grid": [a.as_dict() for a in axes],
-            "log": [a.name for a in axes if a.log],
-            "reference_params": preset(sweep.variant).as_dict(),
-            "phase_convention": "arm 2 advanced: sigma~_2(t*) -> sigma~_2(t* + phase)"}
-    done: set = set()
-    if out.exists() and out.stat().st_size > 0:
-        existing = read_sweep(out)
-        if existing.meta.get("inputs") != names or {k: existing.meta.get(k) for k in sweep.signature()} != sweep.signature():
-            diff = [k for k in ["inputs", *sweep.signature()]
-                    if existing.meta.get(k) != (names if k == "inputs" else sweep.signature()[k])]
-            raise SweepError(f"{out} holds a different sweep (differs in: {', '.join(diff)}); "
-                             "give another --out, or delete the file to start again")
-        text = out.read_text()
-        if not text.endswith("\n"):
-            # Interrupted in the middle of a row: cut it so the next row starts on its own line.
-            with open(out, "r+") as fh:
-                fh.truncate(len(text[: text.rfind("\n") + 1].encode()))
-        done = {point_key(r, names) for r in existing.rows if not (retry_errors and r["error"])}
-    else:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(_header_text(meta, columns))
-
-    points = grid_points(axes)
-    todo = [p for p in points if point_key(p, names) not in done]
-    # A retried point appears twice in the file; readers keep the last row of a key.
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     if workers < 1:
         raise SweepError(f"--workers {workers}: need at least 1")
+    names = [a.name for a in axes]
+    columns = names + list(sweep.outputs())
+    # Through JSON, so that the comparison with a file's meta sees lists, not tuples.
+    meta = json.loads(json.dumps({
+        "format": FORMAT, "version": FORMAT_VERSION, **sweep.signature(),
+        "inputs": names, "outputs": list(sweep.outputs()),
+        "grid": [a.as_dict() for a in axes],
+        "log": [a.name for a in axes if a.log],
+        "reference_params": preset(sweep.variant).as_dict(),
+        "phase_convention": "arm 2 advanced: sigma~_2(t*) -> sigma~_2(t* + phase)"}))
+    rows: dict = {}
+    fresh = not (out.exists() and out.stat().st_size > 0)
+    if not fresh:
+        meta, existing = _resume(out, meta, axes, [*sweep.signature(), "inputs", "outputs"])
+        for r in existing.rows:    # the last row of a key wins (files of version 1)
+            rows[point_key(r, names)] = (_csv_line([r[c] for c in columns]), r["error"])
+    table = _Table(out, _header_text(meta, columns), rows)
+    table.dirty = True             # header, meta (extended grids, version), rows normalised
+    table.save()
+
+    points = grid_points(axes)
+    todo = [p for p in points
+            if not (point_key(p, names) in rows and not (retry_errors and rows[point_key(p, names)][1]))]
     from .progress import Progress
 
     bar = Progress(len(todo), f"sweep ({sweep.route})", enabled=bool(progress))
     errors = []
     start = time.perf_counter()
-    with open(out, "a", newline="") as fh, bar, _terminate_as_interrupt():
-        writer = csv.writer(fh, lineterminator="\n")
 
-        def write(rows):
-            for row in rows:
-                writer.writerow([_format(row[c]) for c in columns])
-                if row["error"]:
-                    errors.append(({n: row[n] for n in names}, row["error"]))
-            fh.flush()
-            bar.update(len(rows), f"{len(errors)} failed" if errors else "")
+    def write(batch):
+        for row in batch:
+            table.put(point_key(row, names), _csv_line([_format(row[c]) for c in columns]),
+                      row["error"])
+            if row["error"]:
+                errors.append(({n: row[n] for n in names}, row["error"]))
+        table.maybe_save()
+        bar.update(len(batch), f"{len(errors)} failed" if errors else "")
 
-        if not todo:
-            backend = "none"
-        elif scheduler is not None:
-            backend = f"dask {scheduler}"
-            _run_dask(sweep, todo, scheduler, write)
-        elif workers == 1:
-            backend = "serial"
-            for p in todo:
-                write([evaluate_point(sweep, p)])
-        else:
-            backend = f"processes x{workers}"
-            _run_processes(sweep, todo, workers, write)
+    with bar, terminate_as_interrupt():
+        try:
+            if not todo:
+                backend = "none"
+            elif scheduler is not None:
+                backend = f"dask {scheduler}"
+                _run_dask(sweep, todo, scheduler, write)
+            elif workers == 1:
+                backend = "serial"
+                for p in todo:
+                    write([evaluate_point(sweep, p)])
+            else:
+                backend = f"processes x{workers}"
+                _run_processes(sweep, todo, workers, write)
+        finally:
+            # Also on Ctrl-C or SIGTERM: the rows computed so far reach the file.
+            if table.dirty:
+                table.save()
+    failed_in_grid = sum(1 for p in points if table.rows.get(point_key(p, names), ('', ''))[1])
     return SweepResult(path=out, total=len(points), computed=len(todo), skipped=len(points) - len(todo),
                        failed=len(errors), errors=tuple(errors), wall_s=time.perf_counter() - start,
-                       backend=backend)
-
-
-@contextlib.contextmanager
-def _terminate_as_interrupt():
-    """Turn SIGTERM into KeyboardInterrupt while a sweep runs, so that a killed sweep stops its
-    worker processes instead of leaving them behind (the rows written so far are kept)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
-
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+                       backend=backend, failed_in_grid=failed_in_grid)
 
 
 def _run_processes(sweep: Sweep, todo: list[dict], workers: int, write) -> None:
@@ -555,12 +806,12 @@ def _run_dask(sweep: Sweep, todo: list[dict], scheduler: str, write) -> None:
     try:
         from distributed import Client, as_completed
     except ImportError:
-        raise RuntimeError("--scheduler needs Dask's distributed scheduler: "
+        raise SchedulerError("--scheduler needs Dask's distributed scheduler: "
                            "pip install 'mjswim[cluster]'") from None
     try:
         client = Client(scheduler, timeout="10s", set_as_default=False)
     except (OSError, TimeoutError) as err:
-        raise RuntimeError(f"cannot connect to the Dask scheduler at {scheduler}: {err}") from None
+        raise SchedulerError(f"cannot connect to the Dask scheduler at {scheduler}: {err}") from None
     try:
         nworkers = max(1, len(client.scheduler_info().get("workers", {})))
         batches = _batches(todo, _batch_size(sweep.route, len(todo), nworkers))
@@ -580,6 +831,6 @@ def latest_rows(sf: SweepFile) -> list[dict]:
     return list(keep.values())
 
 
-__all__ = ["Axis", "Sweep", "SweepError", "SweepFile", "SweepResult", "SWEEPABLE", "ROUTES",
+__all__ = ["Axis", "Sweep", "SweepError", "SchedulerError", "ABSENT", "cell_value", "SweepFile", "SweepResult", "SWEEPABLE", "ROUTES",
            "parse_axis", "grid_points", "evaluate_point", "run_sweep", "read_sweep", "advance_arm2",
            "latest_rows"]

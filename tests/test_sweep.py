@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from mjswim.forcing import Forcing, table_forcing
-from mjswim.params import table2
+from mjswim.params import ParameterError, table2
 from mjswim.sweep import (Sweep, SweepError, advance_arm2, evaluate_point, grid_points,
                           parse_axis, read_sweep, run_sweep)
 from mjswim.theory import leading_order
@@ -163,7 +163,7 @@ def test_resume_refuses_a_different_sweep(tmp_path):
     with pytest.raises(SweepError, match="differs in: eps"):
         run_sweep(Sweep("theory", "two-muscle", eps=0.5), [parse_axis("phase=0:1:2")], out, workers=1)
     with pytest.raises(SweepError, match="inputs"):
-        run_sweep(Sweep("theory", "two-muscle", eps=0.7), [parse_axis("eps=0:1:2")], out, workers=1)
+        run_sweep(Sweep("theory", "two-muscle", eps=0.7), [parse_axis("eps=0.1:1:2")], out, workers=1)
 
 
 def test_failures_are_rows_and_counted(tmp_path):
@@ -172,6 +172,112 @@ def test_failures_are_rows_and_counted(tmp_path):
     assert res.failed == 1 and "alpha" in res.errors[0][0]
     rows = {float(r["alpha"]): r for r in read_sweep(out).rows}
     assert rows[0.1]["error"] == "" and "overlap" in rows[0.3]["error"]
+
+
+def test_resume_with_another_grid_records_it_in_the_meta(tmp_path):
+    out = tmp_path / "s.csv"
+    sweep = Sweep("theory", "two-muscle")
+    run_sweep(sweep, [parse_axis("omega=0.5:2:4")], out, workers=1)
+    res = run_sweep(sweep, [parse_axis("omega=0.5:2:7")], out, workers=1)
+    assert (res.computed, res.skipped) == (3, 4)          # 0.5, 1, 1.5, 2 are on both grids
+    meta = read_sweep(out).meta
+    assert meta["grid"][0]["count"] == 4 and [g[0]["count"] for g in meta["extended"]] == [7]
+    run_sweep(sweep, [parse_axis("omega=0.5:2:7")], out, workers=1)   # the same grid again
+    assert [g[0]["count"] for g in read_sweep(out).meta["extended"]] == [7]
+    assert len(read_sweep(out).rows) == 7
+
+
+def test_resume_refuses_other_log_axes_and_names_every_difference(tmp_path):
+    out = tmp_path / "s.csv"
+    run_sweep(Sweep("theory", "two-muscle"), [parse_axis("omega=0.5:2:4")], out, workers=1)
+    before = out.read_bytes()
+    with pytest.raises(SweepError, match=r"differs in: log axes \(file: \[\], now: \[\"omega\"\]\)"):
+        run_sweep(Sweep("theory", "two-muscle"), [parse_axis("omega=0.5:2:4", ["omega"])], out, workers=1)
+    with pytest.raises(SweepError, match=r"differs in: variant .*; mobility"):
+        run_sweep(Sweep("theory", "muscle-spring", mobility="rpy"), [parse_axis("omega=0.5:2:4")],
+                  out, workers=1)
+    assert out.read_bytes() == before
+
+
+def _mark_failed(path, value):
+    """Rewrite the row whose first input is ``value`` as a failure (a transient error)."""
+    lines = Path(path).read_text().splitlines(keepends=True)
+    header = next(l for l in lines if not l.startswith("#")).strip().split(",")
+    for k, line in enumerate(lines):
+        if not line.startswith("#") and line.split(",")[0] == value:
+            cells = ["nan"] * len(header)
+            cells[0] = value
+            cells[-1] = "OrbitError: transient"
+            lines[k] = ",".join(cells) + "\n"
+    Path(path).write_text("".join(lines))
+
+
+def test_retry_errors_replaces_the_error_row(tmp_path):
+    out = tmp_path / "s.csv"
+    sweep = Sweep("theory", "two-muscle")
+    run_sweep(sweep, [parse_axis("eps=0.1:0.7:4")], out, workers=1)
+    good = {r["eps"]: r for r in read_sweep(out).rows}
+    _mark_failed(out, "0.3")
+    assert run_sweep(sweep, [parse_axis("eps=0.1:0.7:4")], out, workers=1).computed == 0
+    res = run_sweep(sweep, [parse_axis("eps=0.1:0.7:4")], out, workers=1, retry_errors=True)
+    assert (res.computed, res.failed, res.failed_in_grid) == (1, 0, 0)
+    rows = read_sweep(out).rows
+    assert [r["eps"] for r in rows] == ["0.1", "0.3", "0.5", "0.7"]     # one row each, in place
+    assert {r["eps"]: r for r in rows} == good
+    # A point that fails again keeps one row, not one per pass.
+    for _ in range(2):
+        run_sweep(sweep, [parse_axis("alpha=0.3")], tmp_path / "f.csv", workers=1, retry_errors=True)
+    assert len(read_sweep(tmp_path / "f.csv").rows) == 1
+
+
+def test_an_interrupted_sweep_keeps_whole_rows_and_no_temporary_file(tmp_path, monkeypatch):
+    import mjswim.sweep as sweep_module
+
+    real = sweep_module.evaluate_point
+    calls = []
+
+    def interrupted(sweep, point):
+        calls.append(point)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(sweep, point)
+
+    monkeypatch.setattr(sweep_module, "evaluate_point", interrupted)
+    out = tmp_path / "s.csv"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(Sweep("theory", "two-muscle"), [parse_axis("eps=0.1:0.7:4")], out, workers=1)
+    assert [p.name for p in tmp_path.iterdir()] == ["s.csv"]
+    assert [r["eps"] for r in read_sweep(out).rows] == ["0.1", "0.3"]
+    assert out.read_text().endswith("\n")
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace('"format": "mjswim-sweep", ', '"format": "mjswim-sweep" '),
+     r"line 2: the '# meta:' line is not valid JSON \(Expecting ',' delimiter"),
+    (lambda t: t.replace('"version": 2', '"version": 99'), "field 'version' is 99"),
+    (lambda t: t.replace('"route": "theory"', '"route": "odd"'), "field 'route' is 'odd'"),
+    (lambda t: t.replace('"mobility": "oseen"', '"mobility": 3'), "field 'mobility' is 3"),
+    (lambda t: t.replace('"log": []', '"log": ["K"]'), "field 'log'"),
+    (lambda t: t.replace('"count": 2', '"count": -2'), r"field 'grid\[0\]'"),
+    (lambda t: t.replace("eps,delta_x", "eps,dx"), "line 3: the header"),
+    (lambda t: t.rstrip("\n").rsplit("\n", 1)[0] + "\n0.7,1,2\n" + t.rstrip("\n").rsplit("\n", 1)[1] + "\n",
+     "line 5: 3 fields"),
+    (lambda t: t.replace("\n0.7,", "\nseven,"), "line 5: column eps is 'seven'"),
+    (lambda t: "", "is empty, not an mjswim sweep file"),
+    (lambda t: "eps,delta_x\n0.1,2\n", r"not an mjswim sweep file \(no '# meta:' line\)"),
+])
+def test_a_damaged_file_names_itself_the_line_and_the_field(tmp_path, edit, message):
+    out = tmp_path / "s.csv"
+    run_sweep(Sweep("theory", "two-muscle"), [parse_axis("eps=0.1:0.7:2")], out, workers=1)
+    out.write_text(edit(out.read_text()))
+    with pytest.raises(SweepError, match=message) as info:
+        read_sweep(out)
+    assert str(out) in str(info.value) and "--out" not in str(info.value)
+    if not out.read_text():
+        return                 # an empty file is a new sweep's to write
+    # Resuming onto it says what to do with --out.
+    with pytest.raises(SweepError, match="give another --out, or delete the file"):
+        run_sweep(Sweep("theory", "two-muscle"), [parse_axis("eps=0.1:0.7:2")], out, workers=1)
 
 
 # -- where it runs ---------------------------------------------------------------------------
@@ -222,19 +328,85 @@ def test_missing_dask_names_the_extra(tmp_path, monkeypatch):
 
 
 def test_mujoco_route_one_short_point(tmp_path):
+    from mjswim.metrics import efficiency
+    from mjswim.params import table1
+    from mjswim.reduced import periodic_orbit
+
     out = tmp_path / "mj.csv"
     sweep = Sweep("mujoco", "two-muscle", options={"periods": 4, "extrapolation": "none"})
     res = run_sweep(sweep, [parse_axis("eps=0.3")], out, workers=1)
     assert res.failed == 0, res.errors
     r = read_sweep(out).rows[0]
-    # Centroid displacement: close to the reduced model's exact mean at St = 5e-3.
-    assert float(r["delta_x"]) == pytest.approx(float(r["reference_delta_x"]), rel=0.05)
-    from mjswim.forcing import table_forcing
-    from mjswim.params import table1
+    # The centroid is the exact mean: it is delta_x_oseen, and the columns defined from the
+    # paper's velocity formula (delta_x, zeta, eta) are left empty, not filled with it.
+    assert r["delta_x"] == r["zeta"] == r["eta"] == ""
+    orb = periodic_orbit(table1(), table_forcing("two-muscle"), 0.3)
+    assert float(r["reference_delta_x"]) == pytest.approx(orb.delta_x_oseen, rel=1e-12)
+    # One run at St = 1e-2: within a few percent of the reduced model (first order in St, dt).
+    assert float(r["delta_x_oseen"]) == pytest.approx(orb.delta_x_oseen, rel=0.05)
+    assert float(r["work"]) == pytest.approx(orb.work, rel=0.05)
+    assert float(r["eta_oseen"]) == pytest.approx(
+        efficiency(0.1, float(r["delta_x_oseen"]), float(r["work"])), rel=1e-12)
+
+
+def test_every_route_names_its_outputs_as_ode_json_does(tmp_path):
+    """delta_x is the paper's velocity formula, delta_x_oseen the exact mean, on every route."""
     from mjswim.reduced import periodic_orbit
-    # W from the run's tensions and arm lengths, one run at St = 5e-3: within a few percent
-    assert float(r["work"]) == pytest.approx(periodic_orbit(table1(), table_forcing("two-muscle"), 0.3).work,
-                                             rel=0.05)
+
+    th = leading_order(table2(), table_forcing("muscle-spring"))
+    orb = periodic_orbit(table2(), table_forcing("muscle-spring"), 0.4)
+    rows = {route: evaluate_point(Sweep(route, "muscle-spring"), {"eps": 0.4})
+            for route in ("theory", "ode")}
+    assert rows["theory"]["delta_x"] == pytest.approx(th.delta_x_per_eps2 * 0.16, rel=1e-14)
+    assert rows["theory"]["delta_x_oseen"] == pytest.approx(th.delta_x_oseen_per_eps2 * 0.16, rel=1e-14)
+    assert rows["ode"]["delta_x"] == pytest.approx(orb.delta_x, rel=1e-12)
+    assert rows["ode"]["delta_x_oseen"] == pytest.approx(orb.delta_x_oseen, rel=1e-12)
+    # The two velocities differ by ~20 % here: a mix-up would not hide in the tolerance.
+    assert abs(orb.delta_x / orb.delta_x_oseen - 1) > 0.1
+    for route in ("theory", "ode", "mujoco"):
+        outputs = Sweep(route, "two-muscle").outputs()
+        assert outputs[:4] == ("delta_x", "work", "zeta", "eta") and "delta_x_oseen" in outputs
+
+
+def test_only_the_packages_own_errors_become_rows(tmp_path, monkeypatch):
+    import mjswim.sweep as sweep_module
+    from mjswim.errors import OrbitError
+
+    def broken(sweep, params, forcing, eps):
+        if eps > 0.2:
+            raise ZeroDivisionError("a bug")
+        raise OrbitError("no orbit here")
+
+    monkeypatch.setattr(sweep_module, "_metrics", broken)
+    row = evaluate_point(Sweep("ode", "two-muscle"), {"eps": 0.1})
+    assert row["error"].startswith("OrbitError: no orbit here")
+    with pytest.raises(ZeroDivisionError):
+        evaluate_point(Sweep("ode", "two-muscle"), {"eps": 0.3})
+    with pytest.raises(ZeroDivisionError):
+        run_sweep(Sweep("ode", "two-muscle"), [parse_axis("eps=0.1,0.3")], tmp_path / "s.csv",
+                  workers=1)
+    # The row computed before the bug is in the file, whole.
+    assert [r["eps"] for r in read_sweep(tmp_path / "s.csv").rows] == ["0.1"]
+
+
+@pytest.mark.parametrize("route, options, message", [
+    ("mujoco", {"perods": 4}, "'perods' does not apply to the mujoco route"),
+    ("theory", {"periods": 4}, "'periods' does not apply to the theory route"),
+    ("ode", {"tol": -1.0}, "tol=-1.0 must be a positive"),
+    ("mujoco", {"extrapolation": "joined"}, "extrapolation='joined': choose one of"),
+])
+def test_route_options_are_checked_when_the_sweep_is_made(route, options, message):
+    with pytest.raises(SweepError if "apply" in message else ParameterError, match=message):
+        Sweep(route, "two-muscle", options=options)
+
+
+def test_eps_zero_is_refused_before_anything_runs(tmp_path):
+    with pytest.raises(SweepError, match="every value must be > 0"):
+        run_sweep(Sweep("theory", "two-muscle"), [parse_axis("eps=0:0.7:3")], tmp_path / "s.csv")
+    with pytest.raises(SweepError, match="eps=0.0 must be > 0"):
+        run_sweep(Sweep("theory", "two-muscle", eps=0.0), [parse_axis("phase=0:1:2")],
+                  tmp_path / "s.csv")
+    assert list(tmp_path.iterdir()) == []
 
 
 # -- the command line ------------------------------------------------------------------------
@@ -265,6 +437,33 @@ def test_cli_failures_are_reported_at_the_end(tmp_path):
             "--out", str(tmp_path / "s.csv"))
     assert r.returncode == 0, r.stderr
     assert "1 point(s) failed" in r.stdout and "alpha=0.3" in r.stdout
+
+
+def test_cli_a_sweep_whose_points_all_failed_exits_1(tmp_path):
+    out = tmp_path / "s.csv"
+    args = ["sweep", "--route", "theory", "--param", "alpha=0.3,0.4", "--workers", "1", "--out", str(out)]
+    r = cli(*args)
+    assert r.returncode == 1, r.stderr
+    assert "every point of the grid failed" in r.stderr and "need alpha < 0.25" in r.stderr
+    assert len(read_sweep(out).rows) == 2
+    r = cli(*args, "--retry-errors", "--json")          # still all failed: one row each, exit 1
+    assert r.returncode == 1 and json.loads(r.stdout)["failed_in_grid"] == 2
+    assert len(read_sweep(out).rows) == 2
+
+
+def test_cli_plot_of_the_mujoco_route_uses_the_exact_mean(tmp_path):
+    out = tmp_path / "mj.csv"
+    r = cli("sweep", "--route", "mujoco", "--param", "eps=0.2,0.3", "--periods", "2",
+            "--extrapolation", "none", "--workers", "1", "--quiet", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    fig = tmp_path / "f.png"
+    r = cli("sweep-plot", str(out), "--x", "eps", "--out", str(fig), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["z"] == "delta_x_oseen" and d["points"] == 2 and d["without_value"] == 0
+    r = cli("sweep-plot", str(out), "--x", "eps", "--z", "delta_x", "--out", str(fig))
+    assert r.returncode == 2 and "the mujoco route leaves it empty" in r.stderr
+    assert "delta_x_oseen" in r.stderr
 
 
 @pytest.mark.parametrize("extra, message", [
