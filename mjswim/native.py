@@ -137,7 +137,16 @@ def callbacks():
         mujoco.set_mjcb_control(previous[1])
 
 
+_warned = False
+
+
 def warn_fallback(reason: str) -> None:
-    """Say on stderr that the slow pure-Python force is used instead of the native one."""
+    """Say on stderr, once per process, that the slow pure-Python force is used instead of the
+    native one.  The figure is compare/bench_mujoco.py's: the Python loop ran at 0.058 of bare
+    mj_step's steps per second, the runner with the native force at 0.93 (Table 1, 40 000 steps)."""
+    global _warned
+    if _warned:
+        return
+    _warned = True
     print(f"mjswim: native hydrodynamic callback unavailable ({reason}); using the pure-Python "
-          "force (same results, about 5x slower)", file=sys.stderr)
+          "force (same results, about 16x slower: compare/bench_mujoco.py)", file=sys.stderr)
