@@ -1,13 +1,26 @@
-"""``mjswim``: the command line.  Thin: parse, call the library, print a table or JSON."""
+"""``mjswim``: the command line.  Thin: parse, call the library, print a table or JSON.
+
+Adding a command: a module ``cli_NAME.py`` listed in :data:`PLUGGED`, with ``COMMANDS`` (its
+command names and one-line helps), ``add_parser(subparsers, parents)`` (each subparser built
+from the shared parents of :func:`mjswim.cli_common.parents`, with ``help=COMMANDS[name]``;
+``func`` set, else ``run`` is used) and ``run(args)``.  Adding an option several commands
+share: put it in one parent parser in :mod:`mjswim.cli_common`.  Only the command being run has
+its parser built in full (:func:`build_parser`), so a command's settings are read only when it
+runs and ``mjswim --help`` imports nothing heavy.  :func:`main` turns the package's own errors
+(:class:`mjswim.errors.MjswimError`) into one line on stderr and exit status 2; anything else
+is a bug and keeps its traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
-from .cli_common import (add_mobility_argument, add_params_arguments, echo, emit, forcing_from_args,
-                         params_from_args)
+from .cli_common import (Parser, add_eps_argument, echo, emit, forcing_from_args, int_at_least,
+                         params_from_args, parents)
+from .settings import CONVENTIONS, VELOCITIES, OrbitSettings
 
 DESCRIPTION = """\
 Three-sphere low-Reynolds-number swimmer with Hill-type muscle arms (Montino & DeSimone),
@@ -17,7 +30,7 @@ MuJoCo multibody model. Defaults are the paper's Table 1 (two-muscle) and Table 
 time t* = omega t (period 2 pi), tensions in mu omega l^2, work in mu omega l^3.
 """
 
-# Subcommands provided by other modules: name -> module with add_parser(sub, parents), run(args).
+#: Modules that provide further commands (COMMANDS, add_parser(subparsers, parents), run(args)).
 PLUGGED = ("cli_simulate", "cli_crosscheck", "cli_render", "cli_sweep")
 
 
@@ -26,9 +39,9 @@ def _fmt(x) -> str:
 
 
 def cmd_theory(args) -> int:
-    from .theory import leading_order
-
     params, forcing = params_from_args(args), forcing_from_args(args)
+    from .theory import leading_order  # scipy: after the input is checked
+
     th = leading_order(params, forcing, args.mobility)
     out = echo(args, params, forcing, mobility=args.mobility,
                delta_x_per_eps2=th.delta_x_per_eps2, delta_x_oseen_per_eps2=th.delta_x_oseen_per_eps2,
@@ -49,11 +62,14 @@ def cmd_theory(args) -> int:
 
 
 def cmd_ode(args) -> int:
-    from .reduced import periodic_orbit
-
     params, forcing = params_from_args(args), forcing_from_args(args)
-    orb = periodic_orbit(params, forcing, args.eps, args.mobility)
+    from .reduced import periodic_orbit  # scipy: after the input is checked
+
+    solver = OrbitSettings()
+    orb = periodic_orbit(params, forcing, args.eps, args.mobility, tol=solver.tol,
+                         max_iter=solver.max_iter, samples=solver.samples)
     out = echo(args, params, forcing, eps=args.eps, mobility=args.mobility,
+               orbit_settings=solver.as_dict(),
                delta_x=orb.delta_x, delta_x_oseen=orb.delta_x_oseen, work=orb.work, zeta=orb.zeta,
                eta=orb.eta, floquet_multipliers=[[float(m.real), float(m.imag)] for m in orb.floquet_multipliers],
                stable=orb.stable, realisable=orb.realisable,
@@ -79,18 +95,18 @@ def cmd_ode(args) -> int:
 
 
 def cmd_optimize(args) -> int:
-    from .optimize import optimal_frequencies, orbit_metrics, theory_metrics
-
     # PARAMS hold at omega = 1: the optimisation varies omega itself.
     if args.omega != 1.0:
-        from .params import ParameterError
+        from .errors import ParameterError
         raise ParameterError("optimize varies omega: give PARAMS at the reference omega = 1 "
                              "and drop --omega")
     params, forcing = params_from_args(args), forcing_from_args(args)
     if args.numerical and args.eps is None:
-        from .params import ParameterError
+        from .errors import ParameterError
         raise ParameterError("--numerical needs --eps (the forcing amplitude of the orbits)")
     eps = 1.0 if args.eps is None else args.eps
+    from .optimize import optimal_frequencies, orbit_metrics, theory_metrics  # scipy: now
+
     make = orbit_metrics if args.numerical else theory_metrics
     metrics = make(params, forcing, eps, args.convention, args.mobility, args.velocity)
     progress = None if args.json else (lambda s: print("  ...", s, file=sys.stderr, flush=True))
@@ -115,74 +131,131 @@ def cmd_optimize(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="mjswim", description=DESCRIPTION,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+#: The commands defined here, with the one-line help ``mjswim --help`` lists.
+COMMANDS = {"theory": "leading-order theory: delta_x, W, zeta, eta per eps^2; stability",
+            "ode": "reduced ODE model: steady periodic orbit and its metrics",
+            "optimize": "optimal actuation frequencies for delta_x, zeta, eta"}
 
-    p = sub.add_parser("theory", help="leading-order theory: delta_x, W, zeta, eta per eps^2; stability",
+
+def add_parser(sub, parents) -> None:
+    """The parsers of theory, ode and optimize."""
+    P = parents
+    muscle = [P.variant, P.params, P.forcing]
+
+    p = sub.add_parser("theory", parents=muscle + [P.mobility, P.json],
+                       help=COMMANDS["theory"],
                        description="Leading-order (small eps) theory: the linearised system solved "
                                    "harmonic by harmonic, delta_x and W at order eps^2, eigenvalues "
                                    "and the Routh-Hurwitz test.")
-    add_params_arguments(p)
-    add_mobility_argument(p)
     p.set_defaults(func=cmd_theory)
 
-    p = sub.add_parser("ode", help="reduced ODE model: steady periodic orbit and its metrics",
+    p = sub.add_parser("ode", parents=muscle + [P.mobility, P.json],
+                       help=COMMANDS["ode"],
                        description="The paper's reduced model (eqs. ODEsystem1-5): the steady "
                                    "periodic orbit by Newton on the period map, its Floquet "
                                    "multipliers, delta_x (paper's velocity formula and exact mean), "
                                    "W, zeta, eta.")
-    add_params_arguments(p)
-    p.add_argument("--eps", type=float, required=True, help="amplitude of the active tension sigma")
-    add_mobility_argument(p)
+    add_eps_argument(p, required=True, help="amplitude of the active tension sigma (> 0)")
     p.set_defaults(func=cmd_ode)
 
-    p = sub.add_parser("optimize", help="optimal actuation frequencies for delta_x, zeta, eta",
+    p = sub.add_parser("optimize", parents=muscle + [P.mobility, P.json],
+                       help=COMMANDS["optimize"],
                        description="Optimal frequencies omega for |delta_x| (max), zeta (min) and "
                                    "eta (max), with the physical constants fixed so that omega = 1 "
                                    "gives PARAMS.")
-    add_params_arguments(p)
     p.add_argument("--numerical", action="store_true",
                    help="use the numerical periodic orbit (needs --eps) instead of the leading order")
-    p.add_argument("--eps", type=float, help="forcing amplitude (numerical route; leading-order "
-                                             "optima do not depend on it)")
-    p.add_argument("--convention", choices=("fixed-eps", "fixed-force"), default="fixed-eps",
+    add_eps_argument(p, help="forcing amplitude (numerical route; leading-order optima do not "
+                             "depend on it)")
+    p.add_argument("--convention", choices=CONVENTIONS, default="fixed-eps",
                    help="fixed-eps (the paper's: eps the same at every omega) or fixed-force "
                         "(physical amplitude of S fixed, eps ~ 1/omega); default %(default)s")
-    p.add_argument("--velocity", choices=("paper", "oseen"), default="paper",
+    p.add_argument("--velocity", choices=VELOCITIES, default="paper",
                    help="delta_x from the paper's velocity formula or the exact mean velocity")
     p.add_argument("--omega-min", type=float, default=0.05, help="search range (default %(default)s)")
     p.add_argument("--omega-max", type=float, default=50.0, help="search range (default %(default)s)")
-    p.add_argument("--grid", type=int, default=25, help="log-spaced grid points before refining")
-    add_mobility_argument(p)
+    p.add_argument("--grid", type=int_at_least(3), default=25,
+                   help="log-spaced grid points before refining (at least 3; default %(default)s)")
     p.set_defaults(func=cmd_optimize)
 
+
+def _command_modules():
+    """This module (theory, ode, optimize), then the PLUGGED ones that are installed."""
+    yield sys.modules[__name__]
     for name in PLUGGED:
         try:
-            module = importlib.import_module(f".{name}", __package__)
+            yield importlib.import_module(f".{name}", __package__)
         except ModuleNotFoundError as err:
             if err.name != f"{__package__}.{name}":
                 raise
-            continue
-        sp = module.add_parser(sub, [])
-        if sp is not None and sp.get_default("func") is None:
-            sp.set_defaults(func=module.run)
+
+
+def build_parser(command: str | None = None) -> Parser:
+    """The ``mjswim`` parser.  ``command``: build only that command's parser in full (the
+    others get their name and one-line help, all ``mjswim --help`` needs, so that starting a
+    command reads no other command's settings); None: every parser in full."""
+    parser = Parser(prog="mjswim", description=DESCRIPTION,
+                    formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    P = None
+    for module in _command_modules():
+        if command is None or command in module.COMMANDS:
+            P = P or parents()
+            module.add_parser(sub, P)
+            for name in module.COMMANDS:
+                if sub.choices[name].get_default("func") is None:
+                    sub.choices[name].set_defaults(func=module.run)
+        else:
+            for name, text in module.COMMANDS.items():
+                sub.add_parser(name, help=text, add_help=False)
+    parser.commands = sub.choices
     return parser
 
 
+def _one_line(err: BaseException) -> str:
+    return "; ".join(line.strip() for line in str(err).splitlines() if line.strip())
+
+
+def _stdout_closed() -> bool:
+    """True if stdout is a pipe whose reader has gone (``mjswim ... | head``)."""
+    import select
+
+    try:
+        poll = select.poll()
+        poll.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(ev & (select.POLLERR | select.POLLHUP) for _, ev in poll.poll(0))
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(next((a for a in argv if not a.startswith("-")), ""))
+    args, extra = parser.parse_known_args(argv)
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
-    from .params import ParameterError
+    if extra:
+        parser.commands[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+    from .errors import MjswimError
+    from .files import terminate_as_interrupt
+
     try:
-        return int(args.func(args) or 0)
-    except (ParameterError, ValueError, RuntimeError) as err:
-        print(f"mjswim {args.command}: error: {err}", file=sys.stderr)
+        with terminate_as_interrupt():
+            return int(args.func(args) or 0)
+    except MjswimError as err:
+        print(f"mjswim {args.command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"\nmjswim {args.command}: interrupted (no file was left half-written)",
+              file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        if not _stdout_closed():
+            raise
+        # The reader of stdout went away: stop quietly (Python's recipe, docs of SIGPIPE).
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

@@ -4,36 +4,49 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
+
+from .cli_common import add_eps_argument, emit, output_folder
+
+
+#: The command defined here, with the one-line help ``mjswim --help`` lists.
+COMMANDS = {"crosscheck": "the main job: theory, reduced ODE and MuJoCo on Tables 1 and 2"}
 
 
 def add_parser(subparsers, parents):
+    from .crosscheck import RUN_TIME   # numpy only
+
     p = subparsers.add_parser(
-        "crosscheck", help="the main job: theory, reduced ODE and MuJoCo on Tables 1 and 2",
+        "crosscheck", parents=[parents.json],
+        help=COMMANDS["crosscheck"],
         description="Run the leading-order theory, the reduced ODE model and the MuJoCo model on "
                     "the paper's Table 1 and Table 2 at eps = 0.7; print a table per swimmer; write "
                     "DIR/report.md with the tables, the error budget, the errata, the figures (PNG) "
-                    "and the data behind every figure (CSV, results.json). Exits non-zero if a route "
-                    "fails or MuJoCo misses the agreement thresholds (1e-3).")
-    p.add_argument("--quick", action="store_true", help="a run of about a minute (fewer points)")
-    p.add_argument("--out", default="crosscheck-out", metavar="DIR",
-                   help="output folder (default: %(default)s)")
+                    "and the data behind every figure (CSV, results.json). Exits 3 if a route "
+                    "fails, 1 if MuJoCo misses the agreement thresholds (1e-3). Takes "
+                    f"{RUN_TIME['full']} on two cores ({RUN_TIME['quick']} with --quick).")
+    p.add_argument("--quick", action="store_true",
+                   help=f"a shorter run, {RUN_TIME['quick']} on two cores (fewer periods, levels "
+                        "and frequencies)")
+    p.add_argument("--out", default="crosscheck-out", metavar="DIR", type=output_folder,
+                   help="output folder, made if missing (default: %(default)s)")
     p.add_argument("--variant", choices=("two-muscle", "muscle-spring", "both"), default="both",
                    help="which swimmer(s) (default: both)")
-    p.add_argument("--eps", type=float, help="forcing amplitude (default: the paper's 0.7)")
+    add_eps_argument(p, help="forcing amplitude, > 0 (default: the paper's 0.7)")
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> int:
     from .crosscheck import Settings, compare_swimmer, errata_checks, table_swimmers
+    from .errors import MjswimError
     from .report import routes_table, write
 
     settings = Settings.make(args.quick)
     start = time.monotonic()
 
     def progress(msg):
-        print(f"[{time.monotonic() - start:6.1f}s] {msg}", file=sys.stderr, flush=True)
+        if not args.json:
+            print(f"[{time.monotonic() - start:6.1f}s] {msg}", file=sys.stderr, flush=True)
 
     comparisons = []
     for params, forcing, eps in table_swimmers():
@@ -42,23 +55,27 @@ def run(args) -> int:
         eps = args.eps if args.eps is not None else eps
         try:
             comparisons.append(compare_swimmer(params, forcing, eps, settings, progress))
-        except (ValueError, RuntimeError) as err:
+        except MjswimError as err:
             print(f"mjswim crosscheck: {params.variant}: a route failed: {err}", file=sys.stderr)
             return 3
     progress("writing the report")
-    report = write(comparisons, errata_checks(comparisons), settings, Path(args.out))
-    failed = []
+    report = write(comparisons, errata_checks(comparisons), settings, args.out)
+    failed = [comp.variant for comp in comparisons if not comp.agreement["passed"]]
+    lines = []
     for comp in comparisons:
-        print(f"\n{comp.variant}, eps = {comp.eps:g}")
-        for line in routes_table(comp):
-            print("  " + line)
+        lines += ["", f"{comp.variant}, eps = {comp.eps:g}"]
+        lines += ["  " + line for line in routes_table(comp)]
         ag = comp.agreement
-        print(f"  MuJoCo - reduced ODE: delta_x {ag['delta_x_relative']:+.2e} (relative), loop "
-              f"{ag['loop_error']:.2e}, tensions {ag['tension_error']:.2e}: "
-              f"{'within' if ag['passed'] else 'OUTSIDE'} the 1e-3 thresholds")
-        if not ag["passed"]:
-            failed.append(comp.variant)
-    print(f"\nreport: {report}")
+        lines.append(f"  MuJoCo - reduced ODE: delta_x {ag['delta_x_relative']:+.2e} (relative), loop "
+                     f"{ag['loop_error']:.2e}, tensions {ag['tension_error']:.2e}: "
+                     f"{'within' if ag['passed'] else 'OUTSIDE'} the 1e-3 thresholds")
+    lines += ["", f"report: {report}"]
+    out = {"report": str(report), "passed": not failed, "wall_s": time.monotonic() - start,
+           "settings": settings.__dict__,
+           "swimmers": [{"variant": c.variant, "eps": c.eps, "params": c.params.as_dict(),
+                         "forcing": c.forcing.as_dict(), "routes": c.routes,
+                         "agreement": c.agreement} for c in comparisons]}
+    emit(out, args.json, lines)
     if failed:
         print(f"mjswim crosscheck: MuJoCo disagrees with the reduced model beyond 1e-3 for "
               f"{', '.join(failed)}; see {report}", file=sys.stderr)

@@ -6,14 +6,20 @@ Thin: parse, call :func:`mjswim.simulate.simulate`, print a table or ``--json``,
 
 from __future__ import annotations
 
-from .cli_common import (MUJOCO_VARIANTS, add_mujoco_arguments, add_params_arguments,
-                         add_stroke_arguments, echo, emit)
+from .cli_common import RUN, add_eps_argument, echo, emit, int_at_least, output_file
 
 
-def add_parser(subparsers, common_parents=()):
+#: The command defined here, with the one-line help ``mjswim --help`` lists.
+COMMANDS = {"simulate": "MuJoCo multibody swimmer with Oseen hydrodynamics, extrapolated to St -> 0"}
+
+
+def add_parser(subparsers, parents):
+    P = parents
     p = subparsers.add_parser(
-        "simulate", parents=list(common_parents),
-        help="MuJoCo multibody swimmer with Oseen hydrodynamics, extrapolated to St -> 0",
+        "simulate",
+        parents=[P.variant_mujoco, P.params, P.forcing, P.stroke, P.mobility, P.mujoco_run,
+                 P.extrapolation, P.json],
+        help=COMMANDS["simulate"],
         description="The swimmer as a MuJoCo multibody model (spheres on slide joints, Hill-type "
                     "arms from tendons, joint damping and motors, the hydrodynamic interaction as "
                     "a native passive force), run from the reduced model's periodic orbit and "
@@ -22,35 +28,29 @@ def add_parser(subparsers, common_parents=()):
                     "differences from the reduced model. --variant prescribed is the "
                     "Najafi-Golestanian swimmer with L_i = lambda_i + d_i cos(t* + phi_i), "
                     "compared with the Golestanian-Ajdari V0.")
-    add_params_arguments(p, variants=MUJOCO_VARIANTS)
-    add_stroke_arguments(p)
-    p.add_argument("--eps", type=float, help="amplitude of the active tension sigma (muscle variants: required)")
-    p.add_argument("--periods", type=int, default=20, help="periods to run (default %(default)s)")
-    add_mujoco_arguments(p, extrapolated=True)
-    p.add_argument("--extrapolation", choices=("joint", "st", "none"), default="joint",
-                   help="joint: St and dt halved together (default); st: St halved at fixed dt; "
-                        "none: one run")
-    p.add_argument("--levels", type=int, choices=(2, 3), default=3,
-                   help="runs in the extrapolation (default %(default)s)")
-    p.add_argument("--integrator", choices=("implicitfast", "implicit", "discrete", "euler"),
-                   help="MuJoCo integrator (default: implicitfast; discrete for prescribed)")
-    p.add_argument("--out", metavar="FILE", help="write the trajectory (.npz)")
+    add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants: required)")
+    p.add_argument("--periods", type=int_at_least(1), default=RUN.periods,
+                   help="periods to run (default %(default)s)")
+    p.add_argument("--out", metavar="FILE.npz", type=output_file(".npz"),
+                   help="write the trajectory (.npz; checked before the run, written atomically)")
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> int:
-    from .cli_common import swimmer_from_args
-    from .simulate import simulate
+    from .cli_common import run_settings, swimmer_from_args
 
     prescribed = args.variant == "prescribed"
     params, forcing, eps = swimmer_from_args(args)
-    res = simulate(params, forcing, eps, periods=args.periods, mobility=args.mobility,
-                   stokes_number=args.stokes_number, timestep=args.dt,
-                   extrapolation=args.extrapolation, levels=args.levels,
-                   start="rest" if args.from_rest else "orbit",
-                   ce_fraction=args.ce_fraction,
-                   integrator=args.integrator, use_native=False if args.python else None)
+    settings = run_settings(args, periods=args.periods)     # checked before mujoco is imported
+    from .simulate import simulate
+
+    res = simulate(params, forcing, eps, periods=settings.periods, mobility=settings.mobility,
+                   stokes_number=settings.stokes_number, timestep=settings.timestep,
+                   extrapolation=settings.extrapolation, levels=settings.levels,
+                   start=settings.start, ce_fraction=settings.ce_fraction,
+                   integrator=settings.integrator,
+                   use_native=False if settings.force_path == "python" else None)
     extra = dict(
         eps=res.eps, periods=res.periods, mobility=res.mobility, delta_x=res.delta_x,
         delta_x_raw=res.delta_x_raw, delta_x_error=res.delta_x_error, work=res.work,
@@ -63,20 +63,23 @@ def run(args) -> int:
         tension_error=res.tension_error, tension_error_raw=res.tension_error_raw,
         steps_per_second=res.steps_per_second, bare_steps_per_second=res.bare_steps_per_second,
         native=res.native, integrator=res.integrator, implicit_drag=res.implicit_drag,
-        start=res.start)
+        start=res.start, run_settings=settings.as_dict())
     if prescribed:
+        # V0 = 0 for a stroke with d_i = 0 or phi1 = phi2: the ratio is undefined (null in JSON).
+        ratio = res.delta_x / res.V0_delta_x if res.V0_delta_x != 0 else float("nan")
         out = {"variant": "prescribed", "omega": args.omega, "stroke": params.as_dict(), **extra,
-               "V0_delta_x": res.V0_delta_x, "V_over_V0": res.delta_x / res.V0_delta_x}
+               "V0_delta_x": res.V0_delta_x, "V_over_V0": ratio}
         ref_name = "exact mean velocity along the stroke"
     else:
         out = echo(args, params, forcing, **extra)
         ref_name = "reduced model, exact mean velocity"
     if args.out:
-        import json
-
         import numpy as np
-        np.savez(args.out, t=res.t, Lambda=res.Lambda, tau=res.tau, xi=res.xi,
-                 summary=json.dumps(out, default=float))
+
+        from .files import atomic_write, json_text
+        with atomic_write(args.out, "wb") as fh:
+            np.savez(fh, t=res.t, Lambda=res.Lambda, tau=res.tau, xi=res.xi,
+                     summary=json_text(out))
     lines = [f"MuJoCo swimmer ({res.variant}, eps={res.eps}, mobility={res.mobility}, "
              f"{res.periods} periods, integrator {res.integrator}, "
              f"{'native' if res.native else 'Python'} force)",
@@ -92,9 +95,11 @@ def run(args) -> int:
     if res.tension_error is not None:
         lines.append(f"  tension error  {res.tension_error:.3g} of max|tau| (raw {res.tension_error_raw:.3g})")
     if prescribed:
-        lines.append(f"  V / V0         {res.delta_x / res.V0_delta_x:.6g}  (Golestanian-Ajdari V0 * 2 pi = "
+        lines.append(f"  V / V0         {ratio:.6g}  (Golestanian-Ajdari V0 * 2 pi = "
                      f"{res.V0_delta_x:.6e})")
     lines.append(f"  steps          {res.steps} in all; {res.steps_per_second:.3g} steps/s, "
                  f"{res.steps_per_second / res.bare_steps_per_second:.2f} of bare mj_step")
+    if args.out:
+        lines.append(f"  wrote          {args.out} (t, Lambda, tau, xi, summary)")
     emit(out, args.json, lines)
     return 0

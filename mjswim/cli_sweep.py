@@ -6,18 +6,29 @@ Thin: parse, call :mod:`mjswim.sweep`, print a summary.  matplotlib is imported 
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 
-from .cli_common import add_mobility_argument, add_params_arguments, forcing_from_args, params_from_args
+from .cli_common import (RUN, add_eps_argument, emit, forcing_from_args, int_at_least,
+                         output_file, params_from_args)
+from .settings import EXTRAPOLATIONS, ROUTES
 
 SWEEP_DESCRIPTION = """\
 Evaluate a grid of parameters and forcing coefficients through one route (theory: leading
 order in eps; ode: the reduced model's steady orbit; mujoco: the multibody model), in parallel,
-appending one CSV row per point to --out as it finishes. Rerunning the same command skips the
-points already in the file, so an interrupted sweep resumes where it stopped. A point that
-fails (e.g. the spheres collide) gets NaN metrics and the reason in the 'error' column.
+writing one CSV row per point to --out as points finish (the file is replaced atomically, so
+it is always complete). Rerunning the same command skips the points already in the file, so
+an interrupted sweep resumes where it stopped; a rerun with another grid adds its points (the
+meta line records each grid); any other difference from the file's settings is refused.
+
+Outputs are named as 'mjswim ode --json' names them: delta_x is the paper's velocity formula
+(zeta, eta from it), delta_x_oseen the exact mean velocity (eta_oseen from it). The mujoco
+route measures the centroid, the exact mean: it fills delta_x_oseen and leaves delta_x, zeta
+and eta empty.
+
+A point that fails (e.g. the spheres collide) gets NaN metrics and the reason in the 'error'
+column; --retry-errors recomputes those points and replaces their rows. Exit status 1 if
+every point of the grid failed, 2 for bad input.
 
 Swept names: omega Js Jp K H alpha lambda1 eps a1 b1 a2 b2 phase (radians; arm 2's forcing
 advanced by phase). Example:
@@ -29,18 +40,27 @@ Plot an output column of a sweep CSV over one swept input (a curve; one curve pe
 other swept input) or two (a heat map; other swept inputs must be fixed with --where).
 """
 
+#: Figure formats of sweep-plot (matplotlib's Agg, by the file name's suffix).
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff", ".webp")
 
-def add_parser(subparsers, parents=()):
-    p = subparsers.add_parser("sweep", parents=list(parents),
-                              help="grid of parameters/forcing through theory, ode or mujoco -> CSV",
+
+#: The commands defined here, with the one-line helps ``mjswim --help`` lists.
+COMMANDS = {"sweep": "grid of parameters/forcing through theory, ode or mujoco -> CSV",
+            "sweep-plot": "curve or heat map of a sweep CSV"}
+
+
+def add_parser(subparsers, parents):
+    import argparse
+
+    P = parents
+    p = subparsers.add_parser("sweep", parents=[P.variant, P.params, P.forcing, P.mobility, P.json],
+                              help=COMMANDS["sweep"],
                               description=SWEEP_DESCRIPTION,
-                              formatter_class=_raw_formatter())
-    p.add_argument("--route", choices=("theory", "ode", "mujoco"), default="ode",
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--route", choices=ROUTES, default="ode",
                    help="leading order, reduced ODE orbit, or MuJoCo (default %(default)s)")
-    add_params_arguments(p)
-    p.add_argument("--eps", type=float, default=None,
-                   help="amplitude of the active tension when not swept (default: the paper's 0.7)")
-    add_mobility_argument(p)
+    add_eps_argument(p, help="amplitude of the active tension when not swept, > 0 (default: the "
+                             "paper's 0.7)")
     g = p.add_argument_group("GRID")
     g.add_argument("--param", action="append", default=[], metavar="NAME=START:STOP:COUNT",
                    help="a swept input (repeat for a grid; the last varies fastest); "
@@ -49,44 +69,44 @@ def add_parser(subparsers, parents=()):
                    help="space this swept input logarithmically")
     r = p.add_argument_group("WHERE TO RUN")
     ex = r.add_mutually_exclusive_group()
-    ex.add_argument("--workers", type=int, default=None,
+    ex.add_argument("--workers", type=int_at_least(1), default=None,
                     help="processes on this machine (default: all cores; 1: in this process)")
     ex.add_argument("--scheduler", metavar="ADDRESS",
                     help="address of a running Dask scheduler, e.g. tcp://host:8786 "
                          "(needs pip install 'mjswim[cluster]')")
-    r.add_argument("--out", required=True, metavar="FILE.csv", help="results (appended; resumed)")
+    r.add_argument("--out", required=True, metavar="FILE.csv", type=output_file(),
+                   help="results (resumed if it exists; checked before the sweep runs)")
     r.add_argument("--retry-errors", action="store_true",
-                   help="recompute the points whose row in --out has an error")
+                   help="recompute the points whose row in --out has an error (the new row replaces it)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     m = p.add_argument_group("MUJOCO ROUTE")
-    m.add_argument("--periods", type=int, default=None, help="periods per run (simulate's default)")
+    m.add_argument("--periods", type=int_at_least(1), default=None,
+                   help=f"periods per run (default {RUN.periods})")
     m.add_argument("--stokes-number", type=float, default=None, dest="stokes_number",
-                   help="Stokes number of the first run (simulate's default)")
-    m.add_argument("--extrapolation", choices=("joint", "st", "none"), default=None,
-                   help="Richardson extrapolation to St -> 0 (simulate's default)")
+                   help=f"Stokes number of the first run (default {RUN.stokes_number:g})")
+    m.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default=None,
+                   help=f"Richardson extrapolation to St -> 0 (default {RUN.extrapolation})")
     p.set_defaults(func=run)
 
-    q = subparsers.add_parser("sweep-plot", parents=list(parents),
-                              help="curve or heat map of a sweep CSV", description=PLOT_DESCRIPTION)
-    q.add_argument("file", metavar="FILE.csv")
+    q = subparsers.add_parser("sweep-plot", parents=[P.json],
+                              help=COMMANDS["sweep-plot"], description=PLOT_DESCRIPTION)
+    q.add_argument("file", metavar="FILE.csv", help="a sweep file written by mjswim sweep")
     q.add_argument("--x", required=True, metavar="NAME", help="swept input on the horizontal axis")
     q.add_argument("--y", metavar="NAME", help="second swept input: draw a heat map")
-    q.add_argument("--z", default="delta_x", metavar="OUTPUT",
-                   help="output column to plot (default %(default)s)")
+    q.add_argument("--z", default=None, metavar="OUTPUT",
+                   help="output column to plot (default delta_x; delta_x_oseen for the mujoco "
+                        "route, which leaves delta_x empty)")
     q.add_argument("--where", action="append", default=[], metavar="NAME=VALUE",
                    help="keep only rows with this swept input at VALUE (nearest grid value)")
-    q.add_argument("--out", required=True, metavar="FIG.png", help="figure file")
+    q.add_argument("--out", required=True, metavar="FIG.png", type=output_file(*FIGURE_SUFFIXES),
+                   help="figure file (" + ", ".join(FIGURE_SUFFIXES) + ")")
     q.set_defaults(func=run_plot)
     return None
 
 
-def _raw_formatter():
-    import argparse
-    return argparse.RawDescriptionHelpFormatter
-
-
 def run(args) -> int:
-    from .params import TABLE_EPS, ParameterError
+    from .errors import ParameterError
+    from .params import TABLE_EPS
     from .sweep import PARAM_NAMES, Sweep, parse_axis, run_sweep
 
     axes = [parse_axis(text, args.log) for text in args.param]
@@ -117,28 +137,30 @@ def run(args) -> int:
         res = run_sweep(sweep, axes, args.out, workers=args.workers, scheduler=args.scheduler,
                         progress=show, retry_errors=args.retry_errors)
     except KeyboardInterrupt:
-        print(f"\nmjswim sweep: interrupted; the rows already in {args.out} are kept: rerun the "
-              "same command to compute the rest", file=sys.stderr)
+        print(f"\nmjswim sweep: interrupted; the rows already computed are in {args.out}: rerun "
+              "the same command to compute the rest", file=sys.stderr)
         return 130
-    if args.json:
-        json.dump({"out": str(res.path), "total": res.total, "computed": res.computed,
-                   "skipped": res.skipped, "failed": res.failed, "backend": res.backend,
-                   "wall_s": res.wall_s,
-                   "errors": [{"point": p, "error": e} for p, e in res.errors]}, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    else:
-        print(f"{res.path}: {res.total} points, {res.computed} computed ({res.backend}, "
-              f"{res.wall_s:.1f} s), {res.skipped} already in the file")
-        if res.failed:
-            print(f"  {res.failed} point(s) failed (NaN metrics, reason in the 'error' column), e.g.:")
-            for point, err in res.errors[:3]:
-                where = ", ".join(f"{k}={v:.6g}" for k, v in point.items())
-                print(f"    {where}: {err[:160]}")
+    lines = [f"{res.path}: {res.total} points, {res.computed} computed ({res.backend}, "
+             f"{res.wall_s:.1f} s), {res.skipped} already in the file"]
+    if res.failed:
+        lines.append(f"  {res.failed} point(s) failed (NaN metrics, reason in the 'error' column), e.g.:")
+        for point, err in res.errors[:3]:
+            where = ", ".join(f"{k}={v:.6g}" for k, v in point.items())
+            lines.append(f"    {where}: {err[:160]}")
+    emit({"out": str(res.path), "total": res.total, "computed": res.computed,
+          "skipped": res.skipped, "failed": res.failed, "failed_in_grid": res.failed_in_grid,
+          "backend": res.backend, "wall_s": res.wall_s,
+          "errors": [{"point": p, "error": e} for p, e in res.errors]}, args.json, lines)
+    if res.all_failed:
+        example = f" (e.g. {res.errors[0][1][:160]})" if res.errors else ""
+        print(f"mjswim sweep: every point of the grid failed{example}: see the 'error' column "
+              f"of {res.path} and change the inputs", file=sys.stderr)
+        return 1
     return 0
 
 
 def _parse_where(items, inputs):
-    from .params import ParameterError
+    from .errors import ParameterError
 
     out = {}
     for text in items:
@@ -156,8 +178,8 @@ def _parse_where(items, inputs):
 def run_plot(args) -> int:
     import numpy as np
 
-    from .params import ParameterError
-    from .sweep import latest_rows, read_sweep
+    from .errors import ParameterError
+    from .sweep import cell_value, latest_rows, read_sweep
 
     sf = read_sweep(args.file)
     inputs = sf.inputs
@@ -165,12 +187,18 @@ def run_plot(args) -> int:
         if name is not None and name not in inputs:
             raise ParameterError(f"{label} {name}: not a swept input of {args.file} "
                                  f"(swept: {', '.join(inputs)})")
-    if args.z not in sf.columns or args.z == "error" or args.z in inputs:
-        outputs = [c for c in sf.columns if c not in inputs and c != "error"]
-        raise ParameterError(f"--z {args.z}: choose an output of {args.file}: {', '.join(outputs)}")
+    z = args.z or ("delta_x_oseen" if "delta_x" in sf.absent else "delta_x")
+    outputs = [c for c in sf.columns if c not in inputs and c != "error" and c not in sf.absent]
+    if z in sf.absent:
+        raise ParameterError(f"--z {z}: the {sf.meta['route']} route leaves it empty in "
+                             f"{args.file}; choose one of {', '.join(outputs)}")
+    if z not in sf.columns or z == "error" or z in inputs:
+        raise ParameterError(f"--z {z}: choose an output of {args.file}: {', '.join(outputs)}")
     if args.y == args.x:
         raise ParameterError("--x and --y must be different swept inputs")
     rows = latest_rows(sf)
+    if not rows:
+        raise ParameterError(f"{args.file} has no rows yet: run (or resume) the sweep first")
     where = _parse_where(args.where, inputs)
     for name, value in where.items():
         vals = np.array(sorted({float(r[name]) for r in rows}))
@@ -200,12 +228,12 @@ def run_plot(args) -> int:
         for key, grp in sorted(groups.items()):
             grp.sort(key=lambda r: float(r[args.x]))
             x = np.array([float(r[args.x]) for r in grp])
-            z = np.array([float(r[args.z]) for r in grp])
+            zs = np.array([cell_value(r[z]) for r in grp])
             label = ", ".join(f"{n}={v:.4g}" for n, v in key) or None
-            ax.plot(x, z, marker="o", ms=3, label=label)
+            ax.plot(x, zs, marker="o", ms=3, label=label)
         if others:
             ax.legend(fontsize=7)
-        ax.set_ylabel(args.z)
+        ax.set_ylabel(z)
         if args.x in logs:
             ax.set_xscale("log")
     else:
@@ -213,7 +241,7 @@ def run_plot(args) -> int:
         ys = np.array(sorted({float(r[args.y]) for r in rows}))
         Z = np.full((len(ys), len(xs)), np.nan)
         for r in rows:
-            Z[np.searchsorted(ys, float(r[args.y])), np.searchsorted(xs, float(r[args.x]))] = float(r[args.z])
+            Z[np.searchsorted(ys, float(r[args.y])), np.searchsorted(xs, float(r[args.x]))] = cell_value(r[z])
         style = {}
         finite = Z[np.isfinite(Z)]
         if finite.size and finite.min() < 0 < finite.max():
@@ -222,7 +250,7 @@ def run_plot(args) -> int:
             style = {"cmap": "RdBu_r", "vmin": -lim, "vmax": lim}
         mesh = ax.pcolormesh(_edges(xs, args.x in logs), _edges(ys, args.y in logs),
                              np.ma.masked_invalid(Z), shading="flat", **style)
-        fig.colorbar(mesh, ax=ax, label=args.z)
+        fig.colorbar(mesh, ax=ax, label=z)
         ax.set_ylabel(args.y)
         if args.x in logs:
             ax.set_xscale("log")
@@ -235,10 +263,14 @@ def run_plot(args) -> int:
     ax.set_title(f"{meta['route']} route, {meta['variant']}{base_eps}"
                  + (f", {fixed}" if fixed else ""), fontsize=9)
     fig.tight_layout()
-    fig.savefig(args.out, dpi=120)
+    from .files import atomic_write
+    with atomic_write(args.out, "wb") as fh:
+        fig.savefig(fh, format=args.out.suffix[1:].lower(), dpi=120)
     plt.close(fig)
-    bad = sum(1 for r in rows if not math.isfinite(float(r[args.z])))
-    print(f"wrote {args.out} ({len(rows)} points" + (f", {bad} without a value" if bad else "") + ")")
+    bad = sum(1 for r in rows if not math.isfinite(cell_value(r[z])))
+    emit({"out": str(args.out), "file": str(args.file), "z": z, "points": len(rows),
+          "without_value": bad, "where": where},
+         args.json, [f"wrote {args.out} ({len(rows)} points" + (f", {bad} without a value" if bad else "") + ")"])
     return 0
 
 

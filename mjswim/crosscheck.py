@@ -27,20 +27,30 @@ import numpy as np
 from .forcing import Forcing, table_forcing
 from .metrics import efficiency, work_per_distance
 from .params import Params, TABLE_EPS, table1, table2
+from .settings import RunSettings
 
 LO_PAPER = "leading order (paper's velocity)"
 LOOP_EPS = {"two-muscle": (0.1, 0.3, 0.5, 0.7), "muscle-spring": (0.3, 0.5, 0.7, 0.9)}
 
 
+#: Wall-clock time of ``mjswim crosscheck`` (full and ``--quick``) on two cores, measured with
+#: ``time mjswim crosscheck [--quick]``; the README and ``--help`` quote these.
+RUN_TIME = {"full": "about 80 s", "quick": "about 20 s"}
+
+_RUN = RunSettings()
+
+
 @dataclass(frozen=True)
 class Settings:
-    """How much to compute.  ``quick`` is about a minute on two cores."""
+    """How much to compute: a full run takes ``RUN_TIME["full"]``, ``quick`` (fewer periods,
+    levels and frequencies) ``RUN_TIME["quick"]`` on two cores.  The MuJoCo defaults are
+    :class:`mjswim.settings.RunSettings`'."""
 
     quick: bool = False
-    periods: int = 20
-    stokes_number: float = 1e-2          # the defaults of mjswim simulate
-    timestep: float = 2 * math.pi / 1000
-    levels: int = 3
+    periods: int = _RUN.periods
+    stokes_number: float = _RUN.stokes_number
+    timestep: float = _RUN.timestep
+    levels: int = _RUN.levels
     omega_curve: tuple = tuple(np.geomspace(0.1, 10.0, 25))
     omega_mujoco: tuple = (0.3, 0.6, 1.0, 3.0)
     loop_mujoco: bool = True

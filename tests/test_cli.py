@@ -15,11 +15,30 @@ def run(*args):
     return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=300)
 
 
-def test_help_is_instant_and_lists_commands():
-    r = run("--help")
-    assert r.returncode == 0
-    for cmd in ("theory", "ode", "optimize"):
-        assert cmd in r.stdout
+def _imported(*args):
+    """Top-level packages the installed script imports for ``mjswim ARGS`` (-X importtime)."""
+    r = subprocess.run([sys.executable, "-X", "importtime", SCRIPT, *args], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    names = {line.split("|")[-1].strip().split(".")[0] for line in r.stderr.splitlines()
+             if line.startswith("import time:")}
+    return r.stdout, names
+
+
+def test_help_imports_no_heavy_module_and_lists_commands():
+    out, names = _imported("--help")
+    for cmd in ("theory", "ode", "optimize", "simulate", "render", "sweep", "sweep-plot", "crosscheck"):
+        assert cmd in out
+    assert "argparse" in names                     # the measurement sees imports at all
+    assert not names & {"numpy", "scipy", "mujoco", "matplotlib"}, names
+
+
+@pytest.mark.parametrize("command", ["theory", "ode", "optimize", "simulate", "render", "sweep",
+                                     "sweep-plot", "crosscheck"])
+def test_command_help_imports_neither_mujoco_nor_scipy(command):
+    out, names = _imported(command, "--help")
+    assert f"mjswim {command}" in out
+    assert not names & {"scipy", "mujoco", "matplotlib"}, names
 
 
 def test_theory_json_fields_and_echo():
@@ -89,3 +108,82 @@ def test_ode_says_when_the_muscle_is_not_realisable():
     bad = run("ode", "--variant", "muscle-spring", "--eps", "0.9")
     assert ok["realisable"] is True
     assert bad.returncode == 0 and "realisable: false" in bad.stdout
+
+
+def _strict_json(text):
+    """json.loads that refuses NaN and Infinity (which Python's json writes by default)."""
+    def refuse(name):
+        raise ValueError(f"{name} is not JSON")
+    return json.loads(text, parse_constant=refuse)
+
+
+def _sweep_file(tmp_path):
+    out = tmp_path / "s.csv"
+    r = run("sweep", "--route", "theory", "--param", "eps=0.1:0.7:3", "--workers", "1", "--json",
+            "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    return out, r.stdout
+
+
+JSON_COMMANDS = [
+    ("theory", ["theory", "--variant", "muscle-spring", "--json"]),
+    ("ode", ["ode", "--eps", "0.3", "--mobility", "stokes", "--json"]),
+    ("optimize", ["optimize", "--grid", "5", "--json"]),
+    # The Stokes mobility does not swim: the relative error to a zero reference is undefined,
+    # which Python's json would print as NaN.
+    ("simulate", ["simulate", "--eps", "0.7", "--periods", "1", "--dt", "0.05", "--levels", "2",
+                  "--mobility", "stokes", "--json"]),
+    ("sweep", None),
+    ("sweep-plot", None),
+    pytest.param("render", ["render", "--variant", "prescribed", "--periods", "0.5",
+                            "--frames-per-period", "2", "--width", "32", "--height", "32",
+                            "--out", "OUT/frame.png", "--json"], marks=pytest.mark.render),
+    pytest.param("crosscheck", ["crosscheck", "--quick", "--variant", "muscle-spring",
+                                "--out", "OUT/cc", "--json"], marks=pytest.mark.slow),
+]
+
+
+@pytest.mark.parametrize("command, args", JSON_COMMANDS)
+def test_every_command_prints_strict_json(tmp_path, command, args):
+    if command == "sweep":
+        out = _sweep_file(tmp_path)[1]
+    elif command == "sweep-plot":
+        path = _sweep_file(tmp_path)[0]
+        r = run("sweep-plot", str(path), "--x", "eps", "--out", str(tmp_path / "f.png"), "--json")
+        assert r.returncode == 0, r.stderr
+        out = r.stdout
+    else:
+        r = run(*[a.replace("OUT", str(tmp_path)) for a in args])
+        assert r.returncode == 0, r.stderr
+        out = r.stdout
+    d = _strict_json(out)
+    assert isinstance(d, dict) and d
+    if command == "simulate":
+        assert d["reference_delta_x"] == 0.0 and d["relative_error"] is None
+        assert d["run_settings"]["mobility"] == "stokes" and d["run_settings"]["levels"] == 2
+    if command == "ode":
+        assert d["orbit_settings"]["tol"] == 1e-10
+
+
+def test_eps_zero_is_refused_by_every_command_that_takes_eps(tmp_path):
+    """One decision for all: eps = 0 is no active tension (no motion, zeta and eta undefined)."""
+    for args in (["ode"], ["optimize", "--numerical"], ["simulate"], ["sweep", "--route", "theory",
+                 "--param", "phase=0:1:2", "--out", str(tmp_path / "s.csv")],
+                 ["render", "--out", str(tmp_path / "x.png")], ["crosscheck", "--quick"]):
+        r = run(*args, "--eps", "0")
+        assert r.returncode == 2 and "eps=0 is no active tension" in r.stderr, (args, r.stderr)
+    r = run("sweep", "--route", "theory", "--param", "eps=0:0.7:3", "--out", str(tmp_path / "s.csv"))
+    assert r.returncode == 2 and "every value must be > 0" in r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_crosscheck_run_time_is_said_once():
+    """The README and --help quote crosscheck.RUN_TIME (the one place the measured times live)."""
+    from mjswim.crosscheck import RUN_TIME
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    help_text = " ".join(run("crosscheck", "--help").stdout.split())
+    for text in (f"about {RUN_TIME['full'].removeprefix('about ')} on two cores",
+                 f"`--quick`: {RUN_TIME['quick']}"):
+        assert text in readme, text
+    assert f"{RUN_TIME['full']} on two cores ({RUN_TIME['quick']} with --quick)" in help_text

@@ -37,7 +37,7 @@ def test_table1_json_fields_and_acceptance():
 
 
 def test_muscle_spring_with_options_and_out_file(tmp_path):
-    out = tmp_path / "traj.npz"
+    out = tmp_path / "new-folder" / "traj.npz"      # made when the file is written, as by every command
     r = run("--variant", "muscle-spring", "--eps", "0.3", "--periods", "4", "--omega", "2",
             "--stokes-number", "0.01", "--dt", "0.01", "--levels", "2", "--out", str(out), "--json")
     assert r.returncode == 0, r.stderr
@@ -46,7 +46,9 @@ def test_muscle_spring_with_options_and_out_file(tmp_path):
     assert d["timestep"] <= 0.01 and (2 * math.pi / d["timestep"]) == pytest.approx(round(2 * math.pi / d["timestep"]))
     assert len(d["levels"]) == 2 and d["delta_x"] < 0
     with np.load(out) as z:
-        assert z["Lambda"].shape[0] == 2 and json.loads(str(z["summary"]))["delta_x"] == d["delta_x"]
+        summary = json.loads(str(z["summary"]), parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
+        assert z["Lambda"].shape[0] == 2 and summary["delta_x"] == d["delta_x"]
+    assert [p.name for p in out.parent.iterdir()] == ["traj.npz"]     # no temporary file left
 
 
 def test_stokes_mobility_does_not_swim():
@@ -77,7 +79,9 @@ def test_without_a_c_compiler_falls_back_to_python_with_a_warning(tmp_path):
     args = ["--eps", "0.7", "--periods", "1", "--dt", "0.05", "--levels", "2", "--json"]
     r = subprocess.run([SCRIPT, "simulate", *args], capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr
-    assert "native hydrodynamic callback unavailable" in r.stderr
+    # Once per process (the run has two levels, each a MuJoCo run), with the measured figure.
+    assert r.stderr.count("native hydrodynamic callback unavailable") == 1, r.stderr
+    assert "about 16x slower: compare/bench_mujoco.py" in r.stderr
     slow = json.loads(r.stdout)
     assert slow["native"] is False
     fast = json.loads(run(*args).stdout)

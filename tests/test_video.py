@@ -6,6 +6,7 @@ an off-screen OpenGL).
 """
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -111,15 +112,48 @@ def test_cli_errors_name_the_fix(tmp_path):
     assert r.returncode == 2 and "even number of pixels" in r.stderr
 
 
-def test_unusable_backend_says_what_to_install(tmp_path):
-    """A MUJOCO_GL the machine cannot serve fails with the package to install, not a traceback."""
-    code = ("import os; os.environ['MUJOCO_GL'] = 'osmesa'\n"
-            "from mjswim import video\n"
-            "try:\n    print(video.gl_backend())\n"
-            "except video.RenderUnavailable as e:\n    print('ERR', e)\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert r.stdout.startswith("osmesa") or "libosmesa6" in r.stdout
+@pytest.mark.parametrize("user, probes, message", [
+    # MUJOCO_GL names a backend whose library is missing: name the package for that backend.
+    ("osmesa", {"osmesa": "OSError: libOSMesa.so: cannot open shared object file"},
+     r"MUJOCO_GL=osmesa cannot make an OpenGL context here \(OSError: libOSMesa.so: cannot open "
+     r"shared object file\): install OSMesa \(Debian/Ubuntu: apt-get install libosmesa6\), or "
+     r"unset MUJOCO_GL"),
+    ("egl", {"egl": "RuntimeError: no EGL display"}, r"apt-get install libegl1 libgl1-mesa-dri"),
+    # Nothing set and neither backend works: both reasons, and what to install.
+    ("", {"egl": "no EGL display", "osmesa": "no libOSMesa"},
+     r"no off-screen OpenGL context could be made \(egl: no EGL display; osmesa: no libOSMesa\): "
+     r"install an off-screen OpenGL"),
+])
+def test_unusable_backend_says_what_to_install(monkeypatch, user, probes, message):
+    """Whatever this machine has: the probes are made to fail, so the error path always runs."""
+    monkeypatch.setattr(video, "_probe", lambda backend: probes.get(backend, "unexpected probe"))
+    monkeypatch.setenv("MUJOCO_GL", user)
+    video.gl_backend.cache_clear()
+    try:
+        with pytest.raises(video.RenderUnavailable, match=message):
+            video.gl_backend()
+    finally:
+        video.gl_backend.cache_clear()
+
+
+def test_a_working_backend_is_kept_and_exported(monkeypatch):
+    monkeypatch.setattr(video, "_probe", lambda backend: None if backend == "osmesa" else "no EGL")
+    monkeypatch.setenv("MUJOCO_GL", "")      # unset for gl_backend; restored afterwards
+    video.gl_backend.cache_clear()
+    try:
+        assert video.gl_backend() == "osmesa"
+        assert os.environ["MUJOCO_GL"] == "osmesa"      # so that `import mujoco` agrees
+    finally:
+        video.gl_backend.cache_clear()
+
+
+def test_render_with_an_unusable_backend_is_one_line(tmp_path):
+    r = subprocess.run([SCRIPT, "render", "--eps", "0.7", "--out", str(tmp_path / "x.mp4")],
+                       capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, MUJOCO_GL="nosuch"))
+    assert r.returncode == 2 and len(r.stderr.splitlines()) == 1
+    assert "MUJOCO_GL=nosuch cannot make an OpenGL context here" in r.stderr
+    assert "unset MUJOCO_GL" in r.stderr and list(tmp_path.iterdir()) == []
 
 
 def test_settings_validation_and_duration():
