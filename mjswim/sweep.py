@@ -20,7 +20,7 @@ The CSV starts with ``#`` comment lines holding the metadata as JSON (``# meta: 
 first non-comment line is the header (``pandas.read_csv(path, comment="#")`` reads it).  The
 file is rewritten atomically (a temporary file, then a rename) as points finish: a reader, or
 an interrupted or killed sweep, finds the previous complete file or the new one, never a torn
-row.  Rewrites are spaced so that they take at most a tenth of the run (for orbits and MuJoCo
+row.  Rewrites are spaced so that they take at most ~5 % of the run (for orbits and MuJoCo
 runs, that is after every point); on Ctrl-C or SIGTERM the rows computed so far are written
 before the sweep stops, so an interrupted sweep loses nothing (only SIGKILL or a power cut can
 lose the rows since the last rewrite).  A rerun skips the points already in the file
@@ -635,14 +635,19 @@ def _batch_size(route: str, n: int, workers: int) -> int:
     return max(1, min(256, n // (8 * max(workers, 1))))
 
 
+#: Rewrites of a sweep file are spaced by this many times their own cost (see _Table).
+SPACING = 20
+
+
 class _Table:
     """The rows of a sweep file, kept in memory and rewritten atomically.
 
     ``rows`` maps a point's key to (CSV line, error).  :meth:`save` rewrites the whole file
     through a temporary file and a rename (:func:`mjswim.files.atomic_write`), so the file on
     disk is always complete; :meth:`maybe_save` rewrites only once the time since the last
-    rewrite is ten times what that rewrite took, so that rewriting costs at most ~10 % of the
-    run however large the file (for points that take a second, every point is saved at once).
+    rewrite is :data:`SPACING` times what that rewrite took, so that rewriting costs at most
+    ~1/SPACING of the run however large the file (for points that take a second, every point is
+    saved at once).
     """
 
     def __init__(self, path: Path, header: str, rows: dict):
@@ -664,14 +669,23 @@ class _Table:
         self.dirty = False
 
     def maybe_save(self) -> None:
-        if self.dirty and time.perf_counter() - self._last >= 10 * self._cost:
+        if self.dirty and time.perf_counter() - self._last >= SPACING * self._cost:
             self.save()
 
 
-def _csv_line(cells) -> str:
-    buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerow(cells)
-    return buf.getvalue()
+class _RowFormatter:
+    """One CSV row as text; one csv.writer reused (cheaper than a writer per row)."""
+
+    def __init__(self):
+        self._writer = csv.writer(self, lineterminator="\n")
+        self._text = ""
+
+    def write(self, text: str) -> None:
+        self._text = text
+
+    def __call__(self, cells) -> str:
+        self._writer.writerow(cells)
+        return self._text
 
 
 def _short(value) -> str:
@@ -734,12 +748,13 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
         "log": [a.name for a in axes if a.log],
         "reference_params": preset(sweep.variant).as_dict(),
         "phase_convention": "arm 2 advanced: sigma~_2(t*) -> sigma~_2(t* + phase)"}))
+    line = _RowFormatter()
     rows: dict = {}
     fresh = not (out.exists() and out.stat().st_size > 0)
     if not fresh:
         meta, existing = _resume(out, meta, axes, [*sweep.signature(), "inputs", "outputs"])
         for r in existing.rows:    # the last row of a key wins (files of version 1)
-            rows[point_key(r, names)] = (_csv_line([r[c] for c in columns]), r["error"])
+            rows[point_key(r, names)] = (line([r[c] for c in columns]), r["error"])
     table = _Table(out, _header_text(meta, columns), rows)
     table.dirty = True             # header, meta (extended grids, version), rows normalised
     table.save()
@@ -755,7 +770,7 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
 
     def write(batch):
         for row in batch:
-            table.put(point_key(row, names), _csv_line([_format(row[c]) for c in columns]),
+            table.put(point_key(row, names), line([_format(row[c]) for c in columns]),
                       row["error"])
             if row["error"]:
                 errors.append(({n: row[n] for n in names}, row["error"]))
