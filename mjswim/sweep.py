@@ -764,7 +764,7 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
             if not (point_key(p, names) in rows and not (retry_errors and rows[point_key(p, names)][1]))]
     from .progress import Progress
 
-    bar = Progress(len(todo), f"sweep ({sweep.route})", enabled=bool(progress))
+    bar = Progress(len(todo), f"sweep ({sweep.route})", enabled=bool(progress) and bool(todo))
     errors = []
     start = time.perf_counter()
 
