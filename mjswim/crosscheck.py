@@ -34,8 +34,9 @@ LOOP_EPS = {"two-muscle": (0.1, 0.3, 0.5, 0.7), "muscle-spring": (0.3, 0.5, 0.7,
 
 
 #: Wall-clock time of ``mjswim crosscheck`` (full and ``--quick``) on two cores, measured with
-#: ``time mjswim crosscheck [--quick]``; the README and ``--help`` quote these.
-RUN_TIME = {"full": "about 80 s", "quick": "about 20 s"}
+#: ``time mjswim crosscheck [--quick]`` (41 s and 16 s of CPU; the wall time grows with other
+#: load on the machine); the README and ``--help`` quote these.
+RUN_TIME = {"full": "about 45 s", "quick": "about 20 s"}
 
 _RUN = RunSettings()
 
