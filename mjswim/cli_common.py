@@ -10,7 +10,7 @@ lists it.  Defaults and their help texts are read from the settings objects
 (:class:`mjswim.settings.RunSettings`, the paper's tables), never written here as literals.
 
 Output paths (``--out``) are checked while the command line is parsed, before any work
-(:func:`output_file`, :func:`output_folder`, through :func:`mjswim.files.check_output`).
+(:func:`output_file`, through :func:`mjswim.files.check_output`).
 
 Kept free of heavy imports (no mujoco, scipy or matplotlib) so that ``mjswim --help`` stays
 instant.
@@ -76,25 +76,17 @@ def int_at_least(low: int):
     return parse
 
 
-def output_file(*suffixes: str):
-    """An option's type: an output file that can be written (suffix one of ``suffixes``)."""
+def output_file(*suffixes: str, folder: bool = False):
+    """An option's type: an output file (suffix one of ``suffixes``), or with ``folder`` an
+    output folder, that can be written (:func:`mjswim.files.check_output`; nothing is made)."""
     def parse(text: str):
         from .files import OutputError, check_output
         try:
-            return check_output(text, suffixes=suffixes or None, option="")
+            return check_output(text, folder=folder, suffixes=suffixes or None, option="")
         except OutputError as err:
-            raise argparse.ArgumentTypeError(str(err).strip()) from None
-    parse.__name__ = "output file"
+            raise argparse.ArgumentTypeError(str(err)) from None
+    parse.__name__ = "output folder" if folder else "output file"
     return parse
-
-
-def output_folder(text: str):
-    """An option's type: an output folder that can be written (made if missing)."""
-    from .files import OutputError, check_output
-    try:
-        return check_output(text, folder=True, option="")
-    except OutputError as err:
-        raise argparse.ArgumentTypeError(str(err).strip()) from None
 
 
 # -- parent parsers -------------------------------------------------------------------------------

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from .cli_common import add_eps_argument, emit, output_folder
+from .cli_common import add_eps_argument, emit, output_file
 
 
 #: The command defined here, with the one-line help ``mjswim --help`` lists.
@@ -27,7 +27,7 @@ def add_parser(subparsers, parents):
     p.add_argument("--quick", action="store_true",
                    help=f"a shorter run, {RUN_TIME['quick']} on two cores (fewer periods, levels "
                         "and frequencies)")
-    p.add_argument("--out", default="crosscheck-out", metavar="DIR", type=output_folder,
+    p.add_argument("--out", default="crosscheck-out", metavar="DIR", type=output_file(folder=True),
                    help="output folder, made if missing (default: %(default)s)")
     p.add_argument("--variant", choices=("two-muscle", "muscle-spring", "both"), default="both",
                    help="which swimmer(s) (default: both)")

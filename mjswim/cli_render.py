@@ -7,6 +7,7 @@ chosen before mujoco is imported (``MUJOCO_GL=egl`` unless the user set it, else
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from .cli_common import add_eps_argument, echo, emit, output_file
 
@@ -74,7 +75,7 @@ def run(args) -> int:
 
     prescribed = args.variant == "prescribed"
     params, forcing, eps = swimmer_from_args(args)
-    if not (args.periods > 0 and args.periods < float("inf")):
+    if not (math.isfinite(args.periods) and args.periods > 0):
         raise ParameterError(f"--periods {args.periods}: need a positive number of periods")
     fpp = args.frames_per_period
     if args.duration is not None:

@@ -341,3 +341,21 @@ def test_every_option_keeps_its_name():
     assert flags["sweep-plot"] >= {"--x", "--y", "--z", "--where", "--out"}
     assert flags["crosscheck"] >= {"--quick", "--out", "--variant", "--eps"}
     json.dumps(sorted(flags))    # (the names themselves are plain strings)
+
+
+@pytest.mark.parametrize("arm1, message", [
+    (5, r"arm1 must be a list of harmonics \[j, a_j, b_j\], got 5"),
+    ("1, 1, 0", "arm1 must be a list of harmonics"),
+    ([(1, "0.5", 0.0)], r"arm1\[0\]: a_1 \(the sin\(1 t\*\) coefficient\) must be a number, got '0.5'"),
+    ([(1, True, 0.0)], "must be a number, got True"),
+    ([(2.0, 1.0, 0.0), (2, 0.0, 1.0)], r"arm1\[1\]: harmonic j=2 is given twice"),
+])
+def test_forcing_checks_every_field_in_python_too(arm1, message):
+    from mjswim.errors import ParameterError
+    from mjswim.forcing import Forcing
+
+    with pytest.raises(ParameterError, match=message):
+        Forcing(arm1=arm1)
+    # numpy numbers are numbers: a sweep builds its forcing from them
+    import numpy as np
+    assert Forcing(arm1=[(np.int64(1), np.float64(0.5), 0)]).arm1 == ((1, 0.5, 0.0),)
