@@ -609,6 +609,11 @@ def make_data(model: mujoco.MjModel) -> mujoco.MjData:
 
 _warned = threading.Event()
 
+#: Steps per second of the engine plugins over the pure-Python force path on the paper's
+#: swimmer, as ``python compare/bench_mujoco.py`` measures it (plugin_over_bare over
+#: python_over_bare); the fallback's warning quotes it.
+PYTHON_SLOWDOWN = 16
+
 
 def warn_fallback(reason: str) -> None:
     """Say once per process, on stderr, that the pure-Python force replaces the plugins."""
@@ -616,7 +621,8 @@ def warn_fallback(reason: str) -> None:
         return
     _warned.set()
     print(f"mjswim: engine plugin unavailable ({reason}); using the pure-Python force through "
-          "qfrc_applied instead: same results, slower", file=sys.stderr)
+          f"qfrc_applied instead: same results, about {PYTHON_SLOWDOWN:g}x slower: "
+          "compare/bench_mujoco.py", file=sys.stderr)
 
 
 __all__ = ["HYDRO", "SIGNAL", "HILL", "PLUGINS", "ATTRIBUTES", "STATE_FIELDS", "NSTATE",

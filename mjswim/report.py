@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import plots
+from . import files, plots
 from .crosscheck import SwimmerComparison, versions
 
 FIGURES = ("loops", "relaxation", "time_series", "frequency")
@@ -38,7 +38,7 @@ def _jsonable(x):
 
 
 def _write_csv(path: Path, header, rows):
-    with path.open("w", newline="") as fh:
+    with files.atomic_write(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(rows)
@@ -212,7 +212,8 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
         pngs, layout = {}, {}
         for fig in figures:
             pngs[fig] = out / f"{fig}_{v}.png"
-            layout[fig] = getattr(plots, fig)(comp, pngs[fig])
+            with files.atomic_path(pngs[fig]) as tmp:
+                layout[fig] = getattr(plots, fig)(comp, tmp)
         ag = comp.agreement
         md += [f"## {plots.TITLES[v]}, eps = {comp.eps:g}", "",
                f"Parameters: {comp.params.as_dict()}; forcing {comp.forcing.as_dict()}.", "",
@@ -251,6 +252,6 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
             "layout_problems": layout}))
     md += ["## Errata: claims of the paper that the routes contradict", "", *errata_table(errata)]
     md += ["", "See ERRATA.md in the repository for the full list with the tests that show each."]
-    (out / "report.md").write_text("\n".join(md) + "\n")
-    (out / "results.json").write_text(json.dumps(_jsonable(results), indent=2))
+    files.write_text(out / "report.md", "\n".join(md) + "\n")
+    files.write_text(out / "results.json", json.dumps(_jsonable(results), indent=2))
     return out / "report.md"

@@ -28,6 +28,9 @@ STARTS = ("orbit", "rest", "stroke")
 ORBIT_SOLVERS = ("collocation", "shooting")
 SPANS = ("centres", "surfaces")
 """What a muscle arm spans: the distance between sphere centres, or the gap between surfaces."""
+ROUTES = ("theory", "ode", "mujoco")            # leading order, reduced ODE orbit, MuJoCo
+VELOCITIES = ("paper", "oseen")                 # delta_x: eq. ODEsystem3, or the exact mean
+CONVENTIONS = ("fixed-eps", "fixed-force")      # forcing amplitude across frequencies
 
 
 def check_choice(name: str, value, choices) -> str:
@@ -167,4 +170,5 @@ class OrbitSettings(_Settings):
 
 
 __all__ = ["RunSettings", "OrbitSettings", "check_choice", "PERIOD", "MOBILITIES",
-           "EXTRAPOLATIONS", "INTEGRATORS", "FORCE_PATHS", "STARTS", "ORBIT_SOLVERS"]
+           "EXTRAPOLATIONS", "INTEGRATORS", "FORCE_PATHS", "STARTS", "ORBIT_SOLVERS", "ROUTES",
+           "VELOCITIES", "CONVENTIONS"]
