@@ -9,20 +9,20 @@ its plugin library with MuJoCo whenever mujoco is imported where mjswim is insta
 
 from __future__ import annotations
 
-from .cli_common import (MUJOCO_VARIANTS, add_mujoco_arguments, add_params_arguments,
-                         add_stroke_arguments, emit)
+from .cli_common import add_eps_argument, emit, output_file
+
+#: The command defined here, with the one-line help ``mjswim --help`` lists.
+COMMANDS = {"view": "open the MuJoCo swimmer in MuJoCo's viewer (needs a display), or --save-xml it"}
 
 
-def add_parser(subparsers, common_parents=()):
+def add_parser(subparsers, parents):
+    P = parents
     p = subparsers.add_parser(
-        "view", parents=list(common_parents),
-        help="open the MuJoCo swimmer in MuJoCo's viewer (needs a display), or --save-xml it",
-        description=__doc__.split("\n\n", 1)[1].replace("``", ""))
-    add_params_arguments(p, variants=MUJOCO_VARIANTS)
-    add_stroke_arguments(p)
-    p.add_argument("--eps", type=float, help="amplitude of the active tension sigma (muscle variants: required)")
-    add_mujoco_arguments(p, extrapolated=False)
-    p.add_argument("--save-xml", metavar="FILE.xml", dest="save_xml",
+        "view", parents=[P.variant_mujoco, P.params, P.forcing, P.stroke, P.mobility, P.mujoco_run,
+                         P.json],
+        help=COMMANDS["view"], description=__doc__.split("\n\n", 1)[1].replace("``", ""))
+    add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants: required)")
+    p.add_argument("--save-xml", metavar="FILE.xml", dest="save_xml", type=output_file(".xml"),
                    help="write the swimmer as an MJCF file instead of opening the viewer")
     p.set_defaults(func=run)
     return p
@@ -32,8 +32,8 @@ def run(args) -> int:
     import os
 
     from . import simulate
-    from .cli_common import swimmer_from_args
-    from .params import ParameterError
+    from .cli_common import run_settings, swimmer_from_args
+    from .errors import ParameterError
 
     if args.python:
         raise ParameterError("--python does not apply to view: the viewer runs the model's engine "
@@ -42,14 +42,15 @@ def run(args) -> int:
         raise ParameterError("mjswim view needs a display (DISPLAY is not set); use --save-xml FILE "
                              "and open it where there is one with: python -m mujoco.viewer --mjcf FILE")
     params, forcing, eps = swimmer_from_args(args)
-    sw, orbit, settings = simulate.swimmer(
-        params, forcing, eps, mobility=args.mobility, stokes_number=args.stokes_number,
-        timestep=args.dt, ce_fraction=args.ce_fraction, force_path="plugin")
+    sw, orbit, settings = simulate.swimmer(params, forcing, eps,
+                                           settings=run_settings(args, force_path="plugin"))
     if args.save_xml:
         from pathlib import Path
 
+        from .files import write_text
+
         path = Path(args.save_xml)
-        path.write_text(sw.spec.to_xml())
+        write_text(path, sw.spec.to_xml())
         emit({"out": str(path), "variant": sw.variant, "settings": settings.as_dict()}, args.json,
              [f"wrote {path}: open it with  python -m mujoco.viewer --mjcf {path}"])
         return 0
@@ -57,6 +58,6 @@ def run(args) -> int:
     import mujoco.viewer
 
     data = mujoco.MjData(sw.model)
-    simulate.start_state(sw, data, "rest" if args.from_rest else settings.start, orbit)
+    simulate.start_state(sw, data, settings.start, orbit)
     mujoco.viewer.launch(sw.model, data)
     return 0

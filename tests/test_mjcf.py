@@ -122,3 +122,27 @@ def test_two_runs_are_identical(variant):
     assert np.array_equal(a.x, b.x) and np.array_equal(a.tau, b.tau) and a.delta_x == b.delta_x
 
 
+
+
+@pytest.mark.skipif(not plugin.available(), reason="no C compiler")
+def test_a_fresh_process_opens_every_shipped_model_with_its_plugins(tmp_path):
+    # The README's steps for MuJoCo's own tools: once mjswim has built its plugin library (any
+    # MuJoCo command does; plugin.load() here), `import mujoco` registers it through the
+    # mujoco.plugins entry point, so a plain MuJoCo script (or python -m mujoco.viewer) opens
+    # the files as shipped and steps them with their hydrodynamics.
+    import subprocess
+    import sys
+
+    plugin.load()
+    paths = [str(resources.files("mjswim.mjcf").joinpath(name)) for name in FILES]
+    code = ("import sys, mujoco\n"
+            "for path in sys.argv[1:]:\n"
+            "    m = mujoco.MjModel.from_xml_path(path)\n"
+            "    d = mujoco.MjData(m)\n"
+            "    mujoco.mj_step(m, d, nstep=200)\n"
+            "    assert m.nplugin >= 2 and not d.plugin_state.any(), path\n"
+            "    print(m.nplugin)\n")
+    r = subprocess.run([sys.executable, "-c", code, *paths], capture_output=True, text=True,
+                       timeout=120, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["3", "2", "3"]
