@@ -35,6 +35,47 @@ time t* = omega t (period 2 pi), tensions in mu omega l^2, work in mu omega l^3.
 PLUGGED = ("cli_simulate", "cli_crosscheck", "cli_render", "cli_sweep", "cli_view")
 
 
+class _SlowProgress:
+    """Progress lines on stderr (:class:`~mjswim.progress.Progress`) that appear only once the job
+    has run ``after`` seconds, so a short job prints nothing; never under ``--json``.
+    :meth:`line` starts a new line (closing the previous one)."""
+
+    def __init__(self, args, after: float = 1.0):
+        import time
+
+        self._quiet, self._after, self._t0 = args.json, after, time.monotonic()
+        self.bar = None
+
+    def line(self, total: int, label: str):
+        from .progress import Progress
+
+        self.close()
+        self.bar = Progress(total, label, enabled=self.shown())
+        return self.bar
+
+    def shown(self) -> bool:
+        import time
+
+        return not self._quiet and time.monotonic() - self._t0 > self._after
+
+    def update(self, n: int = 1, note: str = "") -> None:
+        if not self.bar.enabled and self.shown():
+            self.bar.enabled = True
+        self.bar.update(n, note)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(None, None, None)
+            self.bar = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+
 def cmd_theory(args) -> int:
     params, forcing = params_from_args(args), forcing_from_args(args)
     from .theory import leading_order  # scipy: after the input is checked

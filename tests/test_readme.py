@@ -88,10 +88,16 @@ def test_video_length_is_the_recorded_one():
 
 
 def test_run_times_are_the_recorded_ones():
+    # The README quotes crosscheck.RUN_TIME (tests/test_cli.py), which must be the measured
+    # run times as the scripts recorded them, rounded the README's way.
+    from mjswim.crosscheck import RUN_TIME
+
     python, main_job, cores = quoted(r"main job \(Python >= ([\d.]+); (about \d+ (?:s|min)) on (\w+ cores?)\)")
     full = NUMBERS["full_crosscheck"]
-    assert main_job == DOCS.about(full["wall_s"]) and cores == DOCS.cores(full["cpus"])
-    assert quoted(r"\(`--quick`: (about \d+ (?:s|min))\)") == DOCS.about(NUMBERS["crosscheck_quick"]["wall_s"])
+    assert main_job == DOCS.about(full["wall_s"]) == RUN_TIME["full"]
+    assert cores == DOCS.cores(full["cpus"])
+    quick = quoted(r"\(`--quick`: (about \d+ (?:s|min))\)")
+    assert quick == DOCS.about(NUMBERS["crosscheck_quick"]["wall_s"]) == RUN_TIME["quick"]
     pyproject = (ROOT / "pyproject.toml").read_text()
     assert f'requires-python = ">={python}"' in pyproject
 

@@ -372,7 +372,7 @@ def test_only_the_packages_own_errors_become_rows(tmp_path, monkeypatch):
     import mjswim.sweep as sweep_module
     from mjswim.errors import OrbitError
 
-    def broken(sweep, params, forcing, eps):
+    def broken(sweep, params, forcing, eps, warm=None):
         if eps > 0.2:
             raise ZeroDivisionError("a bug")
         raise OrbitError("no orbit here")
