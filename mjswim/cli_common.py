@@ -259,25 +259,10 @@ def swimmer_from_args(args):
 
 def params_from_args(args, variant: str | None = None):
     """The dimensionless parameters at ``args.omega`` (the table, overridden by options)."""
-    from .params import Params, preset
+    from .params import OVERRIDABLE, preset_with
 
-    variant = variant or args.variant
-    base = preset(variant)
-    fields = base.as_dict()
-    for name in ("Js", "Jp", "K"):
-        value = getattr(args, name, None)
-        if value is not None:
-            fields[name] = (value, value)
-    for name in ("H", "alpha", "lambda1"):
-        value = getattr(args, name, None)
-        if value is not None:
-            fields[name] = value
-    if variant == "two-muscle" and getattr(args, "H", None) is not None:
-        from .params import ParameterError
-        raise ParameterError("--H is the passive spring of the muscle-spring variant; the "
-                             "two-muscle swimmer has none (drop --H or use --variant muscle-spring)")
-    fields["variant"] = variant
-    return Params(**fields).at_frequency(args.omega)
+    return preset_with(variant or args.variant, omega=args.omega,
+                       **{name: getattr(args, name, None) for name in OVERRIDABLE})
 
 
 def forcing_from_args(args, variant: str | None = None):

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from .forcing import Forcing
+from .metrics import measures
 from .params import Params, ParameterError
 from .settings import CONVENTIONS, MOBILITIES, VELOCITIES, check_choice
 
@@ -56,7 +57,7 @@ def theory_metrics(params: Params, forcing: Forcing, eps: float, convention: str
         e = eps_at(omega, eps, convention)
         dx = (th.delta_x_per_eps2 if velocity == "paper" else th.delta_x_oseen_per_eps2) * e**2
         W = th.work_per_eps2 * e**2
-        return _measures(params.alpha, dx, W)
+        return measures(params.alpha, dx, W)
     return at
 
 
@@ -89,13 +90,8 @@ def orbit_metrics(params: Params, forcing: Forcing, eps: float, convention: str 
             orb = periodic_orbit(p, forcing, e, mobility, settings=settings)
         known[omega] = orb
         dx = orb.delta_x if velocity == "paper" else orb.delta_x_oseen
-        return {**_measures(params.alpha, dx, orb.work), "realisable": orb.realisable}
+        return {**measures(params.alpha, dx, orb.work), "realisable": orb.realisable}
     return at
-
-
-def _measures(alpha: float, dx: float, W: float) -> dict:
-    from .metrics import efficiency, work_per_distance
-    return {"delta_x": dx, "work": W, "zeta": work_per_distance(W, dx), "eta": efficiency(alpha, dx, W)}
 
 
 def _score(measure: str, m: dict) -> float:

@@ -233,8 +233,8 @@ def preset_with(variant: str, *, omega: float = 1.0, **overrides) -> Params:
                              f"{', '.join(OVERRIDABLE)}")
     values = {k: v for k, v in overrides.items() if v is not None}
     if variant == "two-muscle" and "H" in values:
-        raise ParameterError("H is the passive spring of the muscle-spring variant; the two-muscle "
-                             "swimmer has none (drop it or use --variant muscle-spring)")
+        raise ParameterError("--H is the passive spring of the muscle-spring variant; the two-muscle "
+                             "swimmer has none (drop --H or use --variant muscle-spring)")
     fields = preset(variant).as_dict()
     for name, value in values.items():
         fields[name] = (value, value) if name in ("Js", "Jp", "K") else value

@@ -59,7 +59,7 @@ import numpy as np
 from .errors import MjswimError
 from .files import atomic_write, terminate_as_interrupt
 from .forcing import Forcing
-from .params import VARIANTS, ParameterError, Params, preset
+from .params import VARIANTS, ParameterError, Params, preset, preset_with
 from .settings import MOBILITIES, ROUTES, OrbitSettings, RunSettings, check_choice
 PARAM_NAMES = ("omega", "Js", "Jp", "K", "H", "alpha", "lambda1")
 FORCING_NAMES = ("a1", "b1", "a2", "b2", "phase")
@@ -280,14 +280,8 @@ class Sweep:
         """(params at the point's omega, forcing, eps) for one grid point."""
         values = dict(self.base)
         values.update({k: v for k, v in point.items() if k in PARAM_NAMES})
-        fields = preset(self.variant).as_dict()
-        for name in ("Js", "Jp", "K"):
-            if name in values:
-                fields[name] = (values[name], values[name])
-        for name in ("H", "alpha", "lambda1"):
-            if name in values:
-                fields[name] = values[name]
-        params = Params(**fields).at_frequency(values["omega"])
+        omega = values.pop("omega")
+        params = preset_with(self.variant, omega=omega, **values)
         forcing = self.forcing
         coeffs = {k: point[k] for k in ("a1", "b1", "a2", "b2") if k in point}
         if coeffs:
