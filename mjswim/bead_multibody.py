@@ -81,8 +81,7 @@ class BeadSwimmer:
     """A compiled bead swimmer and what the runner needs to read it (see the module docstring).
 
     ``sphere_qpos``/``sphere_dof`` (N, 3): addresses of each sphere's x, y, z; ``hills``: the
-    muscle arms' Hill elements; ``signals``: the servo feed-forwards; ``servos[k]``: actuator ids
-    along prescribed arm k (their forces, negated, are its tension).
+    muscle arms' Hill elements; ``signals``: the servo feed-forwards.
     """
 
     model: mujoco.MjModel = field(repr=False, compare=False)
@@ -101,7 +100,6 @@ class BeadSwimmer:
     sphere_dof: np.ndarray = field(repr=False)
     hills: tuple[HillArm, ...]
     signals: tuple[Signal, ...]
-    servos: dict = field(repr=False)
     error_states: tuple[int, ...]
 
     @property
@@ -116,17 +114,31 @@ class BeadSwimmer:
         pairs = np.array([arm.spheres for arm in self.swimmer.arms])
         return np.linalg.norm(x[..., pairs[:, 1], :] - x[..., pairs[:, 0], :], axis=-1)
 
-    def tensions_of(self, qpos, act, actuator_force) -> np.ndarray:
-        """Arm tensions (positive: the arm pulls its spheres together) of one sample."""
-        L = self.arm_lengths(self.positions(qpos))
-        T = np.zeros(len(self.swimmer.arms))
-        for k, arm in enumerate(self.swimmer.arms):
+    def tensions_of(self, t: float, qpos, qvel, act) -> np.ndarray:
+        """Arm tensions (positive: the arm pulls its spheres together) of the state at ``t``:
+        a spring's ``stiffness (L - rest) + damping L'``, a muscle's ``K (L - c - s0)``, and the
+        prescribed arms' from the force balance of the spheres, the arms' forces against the
+        fluid's ``-R v`` (least squares; the spheres' inertia, O(St), is left to the
+        extrapolation).  Not from the servo law: its velocity gain multiplies the O(dt) error of
+        the tracking velocity by 1e4 times the drag."""
+        x, v = self.positions(qpos), np.asarray(qvel)[self.sphere_dof]
+        L = self.arm_lengths(x)
+        arms = self.swimmer.arms
+        T = np.zeros(len(arms))
+        B = np.zeros((x.size, len(arms)))            # force on the spheres per unit tension
+        for k, arm in enumerate(arms):
+            i, j = arm.spheres
+            e = (x[j] - x[i]) / L[k]
+            B[3 * i:3 * i + 3, k], B[3 * j:3 * j + 3, k] = e, -e
             if arm.kind == "spring":
-                T[k] = arm.stiffness * (L[k] - arm.rest)      # the damper's share is not sampled
-            elif arm.kind == "prescribed":
-                T[k] = -float(np.sum(actuator_force[list(self.servos[k])]))
+                T[k] = arm.stiffness * (L[k] - arm.rest) + arm.damping * float(e @ (v[j] - v[i]))
         for h in self.hills:
             T[h.arm] = h.tension(L[h.arm], act[h.act])
+        prescribed = [k for k, arm in enumerate(arms) if arm.kind == "prescribed"]
+        if prescribed:
+            fluid = hydro.drag_forces(x, self.radii, v, 1.0, self.mobility).ravel()
+            rest = -fluid - B @ T
+            T[prescribed] = np.linalg.lstsq(B[:, prescribed], rest, rcond=None)[0]
         return T
 
     # -- the runner's protocol -----------------------------------------------------------------
@@ -338,7 +350,6 @@ def build(swimmer: SwimmerSpec, eps: float | None = None, *, mobility: str | Non
     hills = tuple(HillArm(k, act(name), int(model.actuator_actadr[act(name)]), c["K"], c["kp"],
                           c["B"], c["s0"], c["c0"], harm) for k, name, c, harm in hill_specs)
     signals = tuple(Signal(act(name), name, c0, 1.0, harm) for k, name, c0, harm in drives)
-    servos = {k: (act(f"servo{k}"), act(f"drive{k}")) for k, *_ in drives}
     states = ()
     if use_plugins:
         states = tuple(int(model.plugin_stateadr[p]) for p in range(model.nplugin)
@@ -348,7 +359,7 @@ def build(swimmer: SwimmerSpec, eps: float | None = None, *, mobility: str | Non
                        integrator=integrator, implicit_drag=float(implicit_drag),
                        ce_fraction=ce_fraction, force_path=force_path, radii=radii,
                        sphere_qpos=sphere_qpos, sphere_dof=sphere_dof, hills=hills,
-                       signals=signals, servos=servos, error_states=states)
+                       signals=signals, error_states=states)
 
 
 def start_state(sw: BeadSwimmer, data: mujoco.MjData, orbit: BeadOrbit) -> None:
@@ -364,13 +375,32 @@ def start_state(sw: BeadSwimmer, data: mujoco.MjData, orbit: BeadOrbit) -> None:
 
 # -- runs and extrapolation ------------------------------------------------------------------------
 
+def work(swimmer: SwimmerSpec, eps: float, t: np.ndarray, lengths: np.ndarray,
+         tensions: np.ndarray) -> float:
+    """W of the active elements over one period from samples ``t`` (S,) spanning it, endpoints
+    included, arm ``lengths`` and ``tensions`` (S, arms): a muscle delivers
+    ``int sigma (tau'/K - L') dt = -int sigma' (tau/K - L) dt`` (by parts; the boundary term
+    vanishes on a periodic orbit), a prescribed arm ``-int T L' dt`` with its exact rate L'; the
+    trapezoidal rule on these periodic integrands is spectrally accurate."""
+    total = 0.0
+    for k, arm in enumerate(swimmer.arms):
+        if arm.kind == "muscle":
+            dsigma = eps * fourier(t, arm.forcing, derivative=1)
+            total -= float(np.trapezoid(dsigma * (tensions[:, k] / arm.K - lengths[:, k]), t))
+        elif arm.kind == "prescribed":
+            total -= float(np.trapezoid(tensions[:, k] * arm.rate(t), t))
+    return total
+
+
 @dataclass(frozen=True)
 class BeadRun:
-    """One run at fixed St and dt: samples ``t``, ``positions`` (S, N, 3), ``tensions`` (S, arms);
-    ``displacement``, ``rotation`` over the last period (swimmer's frame at its start)."""
+    """One run at fixed St and dt: samples ``t``, ``positions`` (S, N, 3), arm ``lengths`` and
+    ``tensions`` (S, arms); ``displacement``, ``rotation`` over the last period (swimmer's
+    frame at its start)."""
 
     t: np.ndarray = field(repr=False)
     positions: np.ndarray = field(repr=False)
+    lengths: np.ndarray = field(repr=False)
     tensions: np.ndarray = field(repr=False)
     displacement: np.ndarray
     rotation: np.ndarray
@@ -393,21 +423,15 @@ def run(sw: BeadSwimmer, periods: int, orbit: BeadOrbit, *, samples_per_period: 
     data = mujoco.MjData(sw.model)
     start_state(sw, data, orbit)
     rec = runner.Recorder()
-    acts = []
-
-    class Activations(runner.Hook):
-        def sample(self, s, d, step):
-            acts.append(d.act.copy())
-
     wall0 = time.perf_counter()
-    steps = runner.run(sw, data, runner.chunks(n, samples_per_period, int(periods)),
-                       [rec, Activations(), *hooks])
+    steps = runner.run(sw, data, runner.chunks(n, samples_per_period, int(periods)), [rec, *hooks])
     wall = time.perf_counter() - wall0
     X = sw.positions(rec.qpos)
-    T = np.array([sw.tensions_of(q, a, f) for q, a, f in zip(rec.qpos, acts, rec.actuator_force)])
+    T = np.array([sw.tensions_of(*s) for s in zip(rec.t, rec.qpos, rec.qvel, rec.act)])
     model = BeadModel(sw.swimmer, sw.eps if sw.swimmer.muscles else None)
     disp, rot = model.period_motion(X[-samples_per_period - 1], X[-1])
-    return BeadRun(t=rec.steps * sw.timestep, positions=X, tensions=T, displacement=disp,
+    return BeadRun(t=rec.steps * sw.timestep, positions=X, lengths=sw.arm_lengths(X), tensions=T,
+                   displacement=disp,
                    rotation=rot, stokes_number=sw.stokes_number, timestep=sw.timestep, steps=steps,
                    samples_per_period=samples_per_period, wall_s=wall)
 
@@ -416,11 +440,13 @@ def run(sw: BeadSwimmer, periods: int, orbit: BeadOrbit, *, samples_per_period: 
 class BeadResult:
     """The MuJoCo route on a swimmer file: ``displacement`` and ``rotation`` (3,) over the last
     period extrapolated to St, dt -> 0 (``*_raw``: the coarsest run; ``*_error``: the
-    extrapolation's estimate, max over the components), the ``orbit`` of the overdamped route it
-    started from, the settings as used and each run."""
+    extrapolation's estimate, max over the components), ``work`` W of the active elements over
+    the last period from the extrapolated lengths and tensions (:func:`work`), the ``orbit`` of
+    the overdamped route it started from, the settings as used and each run."""
 
     displacement: np.ndarray
     rotation: np.ndarray
+    work: float
     displacement_raw: np.ndarray
     rotation_raw: np.ndarray
     displacement_error: float
@@ -441,12 +467,13 @@ class BeadResult:
         return float(np.linalg.norm(self.rotation))
 
     def as_dict(self) -> dict:
-        """The JSON output (``agreement`` against the orbit: :func:`agreement`)."""
+        """The JSON output (its agreement with the orbit: :func:`mjswim.crosscheck.swimmer_agreement`)."""
         return {"displacement": self.displacement.tolist(), "rotation": self.rotation.tolist(),
                 "distance": self.distance, "angle": self.angle,
                 "displacement_raw": self.displacement_raw.tolist(),
                 "rotation_raw": self.rotation_raw.tolist(),
                 "displacement_error": self.displacement_error, "rotation_error": self.rotation_error,
+                "work": self.work,
                 "steps": self.steps, "force_path": self.force_path, "integrator": self.integrator,
                 "settings": self.settings.as_dict(),
                 "levels": [{"stokes_number": r.stokes_number, "timestep": r.timestep,
@@ -497,12 +524,16 @@ def simulate_swimmer(swimmer: SwimmerSpec, eps: float | None = None, *,
             for sw in sws]
     disp, derr, _ = richardson([r.displacement for r in runs])
     rot, rerr, _ = richardson([r.rotation for r in runs])
-    return BeadResult(displacement=np.asarray(disp), rotation=np.asarray(rot),
+    lengths, _, _ = richardson([r.lengths for r in runs])
+    tensions, _, _ = richardson([r.tensions for r in runs])
+    last = slice(len(runs[0].t) - runs[0].samples_per_period - 1, len(runs[0].t))
+    W = work(first.swimmer, first.eps, runs[0].t[last], lengths[last], tensions[last])
+    return BeadResult(displacement=np.asarray(disp), rotation=np.asarray(rot), work=W,
                       displacement_raw=runs[0].displacement, rotation_raw=runs[0].rotation,
                       displacement_error=float(np.nanmax(derr)), rotation_error=float(np.nanmax(rerr)),
                       steps=sum(r.steps for r in runs), force_path=first.force_path,
                       integrator=first.integrator, settings=settings, orbit=orbit, runs=tuple(runs))
 
 
-__all__ = ["BeadSwimmer", "BeadRun", "BeadResult", "HillArm", "build", "run", "simulate_swimmer",
+__all__ = ["BeadSwimmer", "BeadRun", "BeadResult", "HillArm", "build", "run", "simulate_swimmer", "work",
            "swimmer_model", "start_state", "implicit_drag_factor", "rest_length_split", "load_frame"]

@@ -140,6 +140,28 @@ def agreement(result) -> Agreement:
         V0_delta_x=result.stroke.golestanian_ajdari() if result.stroke is not None else None)
 
 
+def swimmer_agreement(result) -> dict:
+    """How a swimmer file's MuJoCo result (:class:`mjswim.bead_multibody.BeadResult`) agrees
+    with the general overdamped route's orbit it started from: the relative errors of the
+    displacement's and the rotation's norms per period and of W (None where the orbit's value is
+    0: then the MuJoCo value itself, which should vanish, under ``*_absolute``), and the largest
+    difference of the displacement and rotation vectors."""
+    orbit = result.orbit
+
+    def rel(mj: float, ref: float):
+        return (mj - ref) / abs(ref) if ref != 0 else None
+
+    d0, a0 = float(np.linalg.norm(orbit.displacement)), float(np.linalg.norm(orbit.rotation))
+    return {"reference_distance": d0, "reference_angle": a0, "reference_work": orbit.work,
+            "distance_relative_error": rel(result.distance, d0) if d0 > 1e-14 else None,
+            "angle_relative_error": rel(result.angle, a0) if a0 > 1e-14 else None,
+            "work_relative_error": rel(result.work, orbit.work),
+            "distance_absolute": result.distance if d0 <= 1e-14 else None,
+            "angle_absolute": result.angle if a0 <= 1e-14 else None,
+            "displacement_difference": float(np.max(np.abs(result.displacement - orbit.displacement))),
+            "rotation_difference": float(np.max(np.abs(result.rotation - orbit.rotation)))}
+
+
 @dataclass
 class SwimmerComparison:
     variant: str

@@ -90,20 +90,24 @@ class Checks(Hook):
 
 
 class Recorder(Hook):
-    """Time, qpos and actuator forces at every sample (arrays ``t`` (n,), ``qpos`` (n, nq),
-    ``actuator_force`` (n, nu)), filled in place."""
+    """Time, state and actuator forces at every sample (arrays ``t`` (n,), ``qpos`` (n, nq),
+    ``qvel`` (n, nv), ``act`` (n, na), ``actuator_force`` (n, nu)), filled in place.
+    ``actuator_force`` is MuJoCo's from the start of the step that ended at the sample."""
 
     def start(self, sw, data, nsamples):
+        m = sw.model
         self.t = np.empty(nsamples)
-        self.qpos = np.empty((nsamples, sw.model.nq))
-        self.actuator_force = np.empty((nsamples, sw.model.nu))
+        self.qpos = np.empty((nsamples, m.nq))
+        self.qvel = np.empty((nsamples, m.nv))
+        self.act = np.empty((nsamples, m.na))
+        self.actuator_force = np.empty((nsamples, m.nu))
         self.steps = np.empty(nsamples, dtype=np.int64)
         self._k = 0
 
     def sample(self, sw, data, step):
         k = self._k
-        self.t[k], self.qpos[k], self.actuator_force[k], self.steps[k] = (
-            data.time, data.qpos, data.actuator_force, step)
+        self.t[k], self.qpos[k], self.qvel[k], self.act[k] = data.time, data.qpos, data.qvel, data.act
+        self.actuator_force[k], self.steps[k] = data.actuator_force, step
         self._k = k + 1
 
 
