@@ -1,76 +1,214 @@
-"""Benchmark of the MuJoCo swimmer: cost of the hydrodynamic force, steps for 1e-4 accuracy.
+"""Benchmark of the MuJoCo route: the engine plugins' cost, threads, and steps for 1e-4 accuracy.
 
-1. Steps per second with the hydrodynamic force over bare ``mj_step`` on the same compiled
-   model, measured in one run, interleaved, best of a few repeats: the native mjcb_passive
-   (+ mjcb_control) inside one ``mj_step(nstep=N)``, the runner as used (chunks with checks and
-   recording), and the pure-Python per-step loop.
-2. Total MuJoCo steps needed for 1e-4 relative agreement of delta_x with the reduced model's
-   exact mean over 20 periods (Table 1, eps = 0.7, oseen), for one run, two-run and three-run
-   Richardson (St and dt halved together, St / dt fixed).
+Every figure is a ratio of rates measured in this run, the variants interleaved and repeated
+(medians); stepping rates are in steps per second of the stepping thread's CPU time (time the
+machine gives to other processes does not count), parallel runs in wall time.
 
-Prints ratios and step counts, never bare absolute times.  Run: ``python compare/bench_mujoco.py``
-(``--quick`` for a shorter check).
+1. ``plugin_over_bare``: ``mj_step(nstep)`` on the paper's two-muscle swimmer (Table 1, eps =
+   0.7, as ``mjswim simulate`` builds it: the hydro plugin and the two muscles' signal plugins)
+   over the same model without the hydro plugin (goal >= 0.95); ``plugins_over_stripped``: all
+   its plugins over the same file stripped of them (the muscles' actuators plain motors with no
+   control); ``runner_over_bare``: the one runner loop as ``simulate`` uses it (chunks, checks,
+   recording) over bare ``mj_step``; ``python_over_bare``: the pure-Python force path;
+   ``python_slowdown``: the runner on the plugins over the runner on the Python path (the figure
+   the fallback's warning quotes).
+2. ``threads2_over_threads1``: ``mjswim sweep --route mujoco`` (4 points at its default run,
+   threads) on 2 workers over 1 (goal >= 1.8); ``rollout_threads2_over_threads1``: ``mujoco.rollout`` of 8 states on
+   2 threads over 1.
+3. ``force_cost_vs_n``: the hydro plugin's step rate over bare for N = 3, 10 and 30 spheres
+   (``compare/bench_plugin.py``; goal >= 0.5 at N = 10).
+   With valgrind installed, the same ratios for item 1 are also given in instructions executed
+   inside ``mj_step`` (callgrind), which do not depend on the machine's load.
+4. Steps needed for 1e-4 relative agreement of delta_x with the reduced model over 20 periods
+   for one, two and three levels (St and dt halved together; ``--no-accuracy`` skips it).
+
+Prints a table for people; ``--json``: the last line is one JSON object.
+Run: ``python compare/bench_mujoco.py [--quick] [--json] [--no-accuracy]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import statistics
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import mujoco
+import numpy as np
 
-from mjswim import multibody, native, simulate
-from mjswim.forcing import table_forcing
-from mjswim.params import table1
-from mjswim.reduced import periodic_orbit
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import bench_plugin  # noqa: E402  (the N-sphere models)
+
+from mjswim import multibody, plugin, runner, simulate  # noqa: E402
+from mjswim.forcing import table_forcing  # noqa: E402
+from mjswim.params import table1  # noqa: E402
+from mjswim.reduced import periodic_orbit  # noqa: E402
+from mjswim.sweep import Sweep, parse_axis, run_sweep  # noqa: E402
+
+GOALS = {"plugin_over_bare": 0.95, "threads2_over_threads1": 1.8, "force_cost_at_10": 0.5}
 
 
-def _rate(fn, steps):
-    t0 = time.perf_counter()
-    fn()
-    return steps / (time.perf_counter() - t0)
+def _cpu_rate(model, data, start, nstep: int) -> float:
+    start(model, data)
+    t0 = time.thread_time()
+    mujoco.mj_step(model, data, nstep=nstep)
+    return nstep / (time.thread_time() - t0)
 
 
-def throughput(sw, orbit, steps: int, repeats: int) -> dict:
-    m = sw.model
-    d = mujoco.MjData(m)
+def stepping(nstep: int, repeats: int) -> dict:
+    """Rates of the Table 1 swimmer with its plugins, without hydro, stripped; runner; Python."""
+    p, f = table1(), table_forcing("two-muscle")
+    orbit = periodic_orbit(p, f, 0.7)
+    sw, _, settings = simulate.swimmer(p, f, 0.7, orbit=orbit, force_path="plugin")
+    py, _, _ = simulate.swimmer(p, f, 0.7, orbit=orbit, force_path="python")
+    # (Through its XML: MjSpec.copy() of mujoco 4.0.1 drops the passive plugin instance.)
+    no_hydro = mujoco.MjSpec.from_string(sw.spec.to_xml())
+    no_hydro.delete(next(q for q in no_hydro.plugins if q.name == multibody.HYDRO_INSTANCE))
+    models = {"plugins": sw.model, "no_hydro": plugin.compile_spec(no_hydro),
+              "stripped": py.model}
 
-    def reset():
-        simulate.set_state(sw, d, *orbit.state_at(0.0))
+    def start(model, data):
+        # The same state for every model: the orbit's start of the plugin swimmer.
+        simulate.set_state(sw, scratch, *orbit.state_at(0.0))
+        mujoco.mj_resetData(model, data)
+        data.qpos[:], data.qvel[:], data.time = scratch.qpos, scratch.qvel, 0.0
 
-    def bare():
-        mujoco.mj_step(m, d, nstep=steps)
-
-    def with_native():
-        with native.callbacks():
-            mujoco.mj_step(m, d, nstep=steps)
-
-    best = {"bare": 0.0, "native": 0.0, "runner": 0.0, "python": 0.0}
-    periods = max(1, steps // sw.steps_per_period)
+    scratch = mujoco.MjData(sw.model)
+    datas = {k: plugin.make_data(m) for k, m in models.items()}
+    rates = {k: [] for k in (*models, "runner", "python")}
+    periods = max(1, nstep // sw.steps_per_period)
     for _ in range(repeats):
-        reset()
-        best["bare"] = max(best["bare"], _rate(bare, steps))
-        reset()
-        best["native"] = max(best["native"], _rate(with_native, steps))
-        r = simulate.run(sw, periods, orbit=orbit, use_native=True)
-        best["runner"] = max(best["runner"], r.steps_per_second)
-    r = simulate.run(sw, 1, orbit=orbit, use_native=False)
-    best["python"] = r.steps_per_second
-    return best
+        for k, m in models.items():
+            rates[k].append(_cpu_rate(m, datas[k], start, nstep))
+        t0 = time.thread_time()
+        r = simulate.run(sw, periods, orbit=orbit)
+        rates["runner"].append(r.steps / (time.thread_time() - t0))
+    t0 = time.thread_time()
+    r = simulate.run(py, 1, orbit=orbit)
+    rates["python"].append(r.steps / (time.thread_time() - t0))
+    med = {k: statistics.median(v) for k, v in rates.items()}
+    return {"plugin_over_bare": med["plugins"] / med["no_hydro"],
+            "plugins_over_stripped": med["plugins"] / med["stripped"],
+            "runner_over_bare": med["runner"] / med["plugins"],
+            "python_over_bare": med["python"] / med["plugins"],
+            "python_slowdown": med["runner"] / med["python"],
+            "nv": int(sw.model.nv), "nstep": nstep, "repeats": repeats}
 
 
-def steps_for_accuracy(p, f, orbit, target: float, St_per_dt: float, ns) -> list[tuple]:
-    rows = []
+_COUNT = """
+import sys, mujoco
+from mjswim import simulate, plugin, multibody
+from mjswim.params import table1
+from mjswim.forcing import table_forcing
+from mjswim.reduced import periodic_orbit
+p, f = table1(), table_forcing("two-muscle")
+orb = periodic_orbit(p, f, 0.7)
+sw, _, _ = simulate.swimmer(p, f, 0.7, orbit=orb, force_path="plugin")
+if sys.argv[1] == "plugins":
+    m = sw.model
+elif sys.argv[1] == "stripped":
+    m = simulate.swimmer(p, f, 0.7, orbit=orb, force_path="python")[0].model
+else:
+    spec = mujoco.MjSpec.from_string(sw.spec.to_xml())
+    spec.delete(next(q for q in spec.plugins if q.name == multibody.HYDRO_INSTANCE))
+    m = plugin.compile_spec(spec)
+start = mujoco.MjData(sw.model)
+simulate.set_state(sw, start, *orb.state_at(0.0))
+d = mujoco.MjData(m)
+d.qpos[:], d.qvel[:] = start.qpos, start.qvel
+mujoco.mj_step(m, d, nstep=int(sys.argv[2]))
+"""
+
+
+def instructions(nstep: int) -> dict | None:
+    """Instructions executed inside ``mj_step`` (valgrind's callgrind, which counts instructions,
+    not seconds: the same for the same binary and input whatever else the machine does) for the
+    three models of :func:`stepping`; None without valgrind."""
+    import re
+    import shutil
+    import subprocess
+
+    if shutil.which("valgrind") is None:
+        return None
+    counts = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for which in ("plugins", "no_hydro", "stripped"):
+            proc = subprocess.run(
+                ["valgrind", "--tool=callgrind", "--toggle-collect=mj_step",
+                 f"--callgrind-out-file={tmp}/cg.out", sys.executable, "-c", _COUNT, which,
+                 str(nstep)], capture_output=True, text=True, timeout=1200)
+            found = re.search(r"Collected : (\d+)", proc.stderr)
+            if proc.returncode != 0 or not found:
+                return None
+            counts[which] = int(found.group(1)) / nstep
+    return {"instructions_per_step": counts,
+            "plugin_over_bare": counts["no_hydro"] / counts["plugins"],
+            "plugins_over_stripped": counts["stripped"] / counts["plugins"]}
+
+
+def threads(repeats: int, quick: bool) -> dict:
+    """Wall-time ratios of 2 threads over 1: the sweep's mujoco route (its default run: 20
+    periods, three levels; ``quick``: 2 periods, two levels), and mujoco.rollout."""
+    sweep = Sweep("mujoco", "two-muscle", options={"periods": 2, "levels": 2} if quick else {})
+    axes = [parse_axis("omega=0.5:1.0:4")]
+    sweep_ratio = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(repeats):
+            wall = {}
+            for workers in (1, 2):
+                t0 = time.perf_counter()
+                res = run_sweep(sweep, axes, Path(tmp) / f"s{k}_{workers}.csv", workers=workers)
+                wall[workers] = time.perf_counter() - t0
+                if res.failed:
+                    raise SystemExit(f"the benchmark sweep failed: {res.errors[0]}")
+            sweep_ratio.append(wall[1] / wall[2])
+    from mujoco import rollout
+
+    p, f = table1(), table_forcing("two-muscle")
+    orbit = periodic_orbit(p, f, 0.7)
+    sw, _, _ = simulate.swimmer(p, f, 0.7, orbit=orbit, force_path="plugin")
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    d = mujoco.MjData(sw.model)
+    starts = []
+    for k in range(8):
+        simulate.set_state(sw, d, *orbit.state_at(0.7 * k), t=0.7 * k)
+        s = np.empty(mujoco.mj_stateSize(sw.model, spec))
+        mujoco.mj_getState(sw.model, d, s, spec)
+        starts.append(s)
+    starts = np.array(starts)
+    nstep = 20 * sw.steps_per_period
+    roll_ratio = []
+    for _ in range(repeats):
+        wall = {}
+        for n in (1, 2):
+            datas = [mujoco.MjData(sw.model) for _ in range(n)]
+            t0 = time.perf_counter()
+            rollout.rollout(sw.model, datas, starts, nstep=nstep)
+            wall[n] = time.perf_counter() - t0
+        roll_ratio.append(wall[1] / wall[2])
+    return {"threads2_over_threads1": statistics.median(sweep_ratio),
+            "rollout_threads2_over_threads1": statistics.median(roll_ratio)}
+
+
+def steps_for_accuracy(target: float, ns) -> list[dict]:
+    p, f = table1(), table_forcing("two-muscle")
+    orbit = periodic_orbit(p, f, 0.7)
     ref = orbit.delta_x_oseen
+    St_per_dt = 1e-2 / (2 * math.pi / 1000)     # the defaults' ratio
+    rows = []
     for levels in (1, 2, 3):
         for n in ns:
             dt = 2 * math.pi / n
-            res = simulate.simulate(p, f, 0.7, periods=20, stokes_number=St_per_dt * dt, timestep=dt,
-                                    extrapolation="none" if levels == 1 else "joint",
+            res = simulate.simulate(p, f, 0.7, periods=20, stokes_number=St_per_dt * dt,
+                                    timestep=dt, extrapolation="none" if levels == 1 else "joint",
                                     levels=levels, orbit=orbit, samples_per_period=20)
             err = abs(res.delta_x - ref) / abs(ref)
-            rows.append((levels, n, res.stokes_number, res.steps, err, res.delta_x_error / abs(ref)))
+            rows.append({"levels": levels, "steps_per_period": n, "steps": res.steps,
+                         "relative_error": err})
             if err < target:
                 break
     return rows
@@ -78,32 +216,53 @@ def steps_for_accuracy(p, f, orbit, target: float, St_per_dt: float, ns) -> list
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--quick", action="store_true", help="fewer steps and repeats (a smoke test)")
+    ap.add_argument("--json", action="store_true", help="last line: one JSON object")
+    ap.add_argument("--no-accuracy", action="store_true", help="skip the steps-for-accuracy table")
     args = ap.parse_args(argv)
-    p, f = table1(), table_forcing("two-muscle")
-    orbit = periodic_orbit(p, f, 0.7)
-    native.load()
-    sw = multibody.build(p, f, 0.7, stokes_number=5e-3, timestep=2 * math.pi / 2000)
-    steps = 40_000 if args.quick else 200_000
-    best = throughput(sw, orbit, steps, 2 if args.quick else 5)
-    print(f"Table 1, eps=0.7, oseen, St=5e-3, dt=2pi/2000, {steps} steps, {sw.model.nv} dofs")
-    print("steps/s relative to bare mj_step on the same model (best of repeats, one process):")
-    for key, label in (("native", "native mjcb_passive + mjcb_control, one mj_step(nstep=N)"),
-                       ("runner", "runner (chunks of 20 steps, checks, recording)"),
-                       ("python", "pure-Python force, one mj_step per Python iteration")):
-        print(f"  {label:62s} {best[key] / best['bare']:.3f}")
-    target = 1e-4
-    ns = (125, 250, 500, 1000) if args.quick else (125, 250, 500, 1000, 2000, 4000, 8000, 16000)
-    rows = steps_for_accuracy(p, f, orbit, target, 5e-3 / (2 * math.pi / 2000), ns)
-    print(f"\nsteps for {target:g} relative agreement of delta_x over 20 periods "
-          f"(reference {orbit.delta_x_oseen:.10e}; St/dt fixed at {5e-3 / (2 * math.pi / 2000):.3f}):")
-    print("  runs  steps/period(coarsest)  St(coarsest)  total steps  relative error  estimate")
-    for levels, n, St, total, err, est in rows:
-        mark = "  <- meets target" if err < target else ""
-        est_s = "-" if math.isnan(est) else f"{est:.2e}"
-        print(f"  {levels:4d}  {n:22d}  {St:12.3g}  {total:11d}  {err:14.2e}  {est_s:>8s}{mark}")
+    plugin.load()
+    repeats = 3 if args.quick else 15
+    step = stepping(4_000 if args.quick else 40_000, repeats)
+    par = threads(1 if args.quick else 3, args.quick)
+    forces = [bench_plugin.ratio(n, (200 if args.quick else 4000) // (1 if n < 30 else 10), repeats)
+              for n in (3, 10, 30)]
+    counted = instructions(200 if args.quick else 2000)
+    out = {**step, **par, "force_cost_vs_n": {str(r["n"]): r["ratio"] for r in forces},
+           "instructions": counted, "goals": GOALS, "mujoco": mujoco.__version__,
+           "quick": args.quick}
+    print(f"MuJoCo route, Table 1 at eps = 0.7 ({step['nv']} dofs), medians of {repeats} "
+          "interleaved runs, ratios of rates measured in this run:")
+    for key, text in (("plugin_over_bare", "hydro plugin over the model without it"),
+                      ("plugins_over_stripped", "all plugins over the file stripped of them"),
+                      ("runner_over_bare", "runner (chunks, checks, recording) over bare mj_step"),
+                      ("python_over_bare", "pure-Python force path over bare mj_step"),
+                      ("python_slowdown", "runner on the plugins over runner on the Python path"),
+                      ("threads2_over_threads1", "sweep --route mujoco, 2 threads over 1"),
+                      ("rollout_threads2_over_threads1", "mujoco.rollout, 2 threads over 1")):
+        goal = GOALS.get(key)
+        mark = "" if goal is None else f"   goal >= {goal}: {'met' if out[key] >= goal else 'MISSED'}"
+        print(f"  {text:58s} {out[key]:.3f}{mark}")
+    if counted is not None:
+        print(f"  by instructions inside mj_step (callgrind): hydro plugin over the model without "
+              f"it {counted['plugin_over_bare']:.3f}, all plugins over stripped "
+              f"{counted['plugins_over_stripped']:.3f}")
+    print("  hydro plugin over bare, N spheres: " + ", ".join(
+        f"N = {r['n']}: {r['ratio']:.3f}" for r in forces) + f"   goal >= 0.5 at N = 10: "
+          f"{'met' if forces[1]['ratio'] >= 0.5 else 'MISSED'}")
+    if not args.no_accuracy:
+        ns = (125, 250, 500, 1000) if args.quick else (125, 250, 500, 1000, 2000, 4000, 8000)
+        rows = steps_for_accuracy(1e-4, ns)
+        out["steps_for_1e-4"] = rows
+        print("\nsteps for 1e-4 relative agreement of delta_x over 20 periods (St/dt fixed at the "
+              "defaults' ratio):")
+        for r in rows:
+            mark = "  <- meets it" if r["relative_error"] < 1e-4 else ""
+            print(f"  {r['levels']} run(s), {r['steps_per_period']:5d} steps/period (coarsest): "
+                  f"{r['steps']:8d} steps, relative error {r['relative_error']:.2e}{mark}")
+    if args.json:
+        print(json.dumps(out))
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(main())

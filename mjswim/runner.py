@@ -72,20 +72,26 @@ class Hook:
 
 
 class Checks(Hook):
-    """The safety record after each chunk: the plugins' first error (or, on the Python path,
-    what the swimmer's ``check_state`` raised inside the chunk), MuJoCo's bad-state warnings,
-    finiteness."""
+    """The safety record after each chunk: the plugins' first error (they check every step,
+    finiteness included; on the Python path the swimmer's ``check_state`` raises inside the
+    chunk) and MuJoCo's bad-state warnings."""
 
     def start(self, sw, data, nsamples):
         self._warnings = [data.warning[w] for w in _BAD_WARNINGS]
+        self._codes = list(sw.error_states)   # where each record's error code (0: none) sits
         sw.check_state(data)
 
     def sample(self, sw, data, step):
-        records = error_records(sw, data)
-        if records:
-            sw.raise_for(*records[0])
-        if any(w.number > 0 for w in self._warnings) or not (
-                np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+        # Cheap when all is well (this runs after every chunk, a few MuJoCo steps): the
+        # plugins check every step, finiteness included, and leave a code; MuJoCo counts its
+        # bad-state warnings; the Python path raises inside the chunk.
+        if self._codes:
+            codes = data.plugin_state
+            for a in self._codes:
+                if codes[a]:
+                    sw.raise_for(*error_records(sw, data)[0])
+        w = self._warnings
+        if w[0].number or w[1].number or w[2].number or not math.isfinite(data.time):
             sw.raise_for(plugin.code("NONFINITE"), float(data.time), -1, -1, math.nan)
 
 
@@ -94,20 +100,28 @@ class Recorder(Hook):
     ``qvel`` (n, nv), ``act`` (n, na), ``actuator_force`` (n, nu)), filled in place.
     ``actuator_force`` is MuJoCo's from the start of the step that ended at the sample."""
 
+    _SPEC = (mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS
+             | mujoco.mjtState.mjSTATE_QVEL | mujoco.mjtState.mjSTATE_ACT)
+
     def start(self, sw, data, nsamples):
         m = sw.model
-        self.t = np.empty(nsamples)
-        self.qpos = np.empty((nsamples, m.nq))
-        self.qvel = np.empty((nsamples, m.nv))
-        self.act = np.empty((nsamples, m.na))
+        self._m = m
+        # One C call per sample (mj_getState into a row) keeps the loop's Python work small.
+        self._state = np.empty((nsamples, mujoco.mj_stateSize(m, self._SPEC)))
         self.actuator_force = np.empty((nsamples, m.nu))
         self.steps = np.empty(nsamples, dtype=np.int64)
         self._k = 0
+        nq, nv = m.nq, m.nv
+        self.t = self._state[:, 0]
+        self.qpos = self._state[:, 1:1 + nq]
+        self.qvel = self._state[:, 1 + nq:1 + nq + nv]
+        self.act = self._state[:, 1 + nq + nv:]
 
     def sample(self, sw, data, step):
         k = self._k
-        self.t[k], self.qpos[k], self.qvel[k], self.act[k] = data.time, data.qpos, data.qvel, data.act
-        self.actuator_force[k], self.steps[k] = data.actuator_force, step
+        mujoco.mj_getState(self._m, data, self._state[k], self._SPEC)
+        self.actuator_force[k] = data.actuator_force
+        self.steps[k] = step
         self._k = k + 1
 
 
