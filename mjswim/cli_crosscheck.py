@@ -37,8 +37,7 @@ def add_parser(subparsers, parents):
 
 
 def run(args) -> int:
-    from .crosscheck import Settings, compare_swimmer, errata_checks, table_swimmers
-    from .errors import MjswimError
+    from .crosscheck import Settings, SwimmerFailed, compare_swimmers, errata_checks, table_swimmers
     from .report import routes_table, write
 
     settings = Settings.make(args.quick)
@@ -48,16 +47,13 @@ def run(args) -> int:
         if not args.json:
             print(f"[{time.monotonic() - start:6.1f}s] {msg}", file=sys.stderr, flush=True)
 
-    comparisons = []
-    for params, forcing, eps in table_swimmers():
-        if args.variant not in ("both", params.variant):
-            continue
-        eps = args.eps if args.eps is not None else eps
-        try:
-            comparisons.append(compare_swimmer(params, forcing, eps, settings, progress))
-        except MjswimError as err:
-            print(f"mjswim crosscheck: {params.variant}: a route failed: {err}", file=sys.stderr)
-            return 3
+    cases = [(params, forcing, args.eps if args.eps is not None else eps)
+             for params, forcing, eps in table_swimmers() if args.variant in ("both", params.variant)]
+    try:
+        comparisons = compare_swimmers(cases, settings, progress)   # the two swimmers at once
+    except SwimmerFailed as err:
+        print(f"mjswim crosscheck: {err}", file=sys.stderr)
+        return 3
     progress("writing the report")
     report = write(comparisons, errata_checks(comparisons), settings, args.out)
     failed = [comp.variant for comp in comparisons if not comp.agreement["passed"]]

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import MjswimError
 from .forcing import Forcing, table_forcing
 from .metrics import measures
 from .params import Params, TABLE_EPS, table1, table2
@@ -422,6 +423,37 @@ def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Sett
                                       time_series=comp.time_series, orbit=orb)
     comp.frequency = frequency_data(params, forcing, eps, settings, progress)
     return comp
+
+
+class SwimmerFailed(MjswimError):
+    """A route failed on one of the swimmers of :func:`compare_swimmers` (``variant``)."""
+
+    def __init__(self, variant: str, error: MjswimError):
+        super().__init__(f"{variant}: a route failed: {error}")
+        self.variant, self.error = variant, error
+
+
+def compare_swimmers(cases, settings: Settings, progress=lambda s: None,
+                     threads: int = 2) -> list[SwimmerComparison]:
+    """:func:`compare_swimmer` on each ``(params, forcing, eps)`` of ``cases``, the swimmers in
+    ``threads`` threads at once (MuJoCo and numpy's linear algebra step outside the GIL, and the
+    engine plugins are per model, so concurrent runs give the numbers serial runs give).
+    Results in the order of ``cases``; the first failure raises :class:`SwimmerFailed`."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    cases = list(cases)
+
+    def one(case):
+        params, forcing, eps = case
+        try:
+            return compare_swimmer(params, forcing, eps, settings, progress)
+        except MjswimError as err:
+            raise SwimmerFailed(params.variant, err) from err
+
+    if threads <= 1 or len(cases) <= 1:
+        return [one(c) for c in cases]
+    with ThreadPoolExecutor(max_workers=min(threads, len(cases))) as pool:
+        return list(pool.map(one, cases))
 
 
 def table_swimmers():

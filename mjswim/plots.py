@@ -144,8 +144,13 @@ def legend(ax, corners=CORNERS, outside: str = "right", ncol_outside: int = 1, *
 
 
 def _save(fig, path) -> list[str]:
+    """Check the layout (:func:`crowded`, which draws the figure at DPI) and write the PNG from
+    that drawing: a figure is rendered once more only if it was made at another resolution."""
+    from PIL import Image
+
+    fig.set_dpi(DPI)
     problems = crowded(fig)
-    fig.savefig(path, dpi=DPI)
+    Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]).save(path, format="png")
     plt.close(fig)
     return problems
 
