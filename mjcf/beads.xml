@@ -10,8 +10,9 @@
   Dimensionless units (mu = omega = 1, lengths in the swimmer file's reference length).
 -->
 <mujoco model="mjswim_beads">
-  <!-- masses come from the Stokes number (mjswim.bead_multibody), never from the geoms -->
-  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
+  <!-- masses come from the Stokes number (mjswim.bead_multibody), never from the geoms; saved
+       with the model (view --save-xml), since MjSpec bodies carry no inertial clause -->
+  <compiler angle="radian" autolimits="true" inertiafromgeom="false" saveinertial="true"/>
   <option timestep="0.002" integrator="discrete" gravity="0 0 0" density="0" viscosity="0">
     <flag contact="disable" autoreset="disable"/>
   </option>

@@ -36,7 +36,6 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from . import hydro
 from .errors import OrbitError, ParameterError
@@ -302,6 +301,8 @@ def periodic_orbit(params: PassiveArmParams, mobility: str = "oseen", *,
                    settings: OrbitSettings | None = None) -> PassiveArmOrbit:
     """The steady orbit of the passive arm by Newton's method on the period map (one state;
     the multiplier from the variational equation)."""
+    from scipy.integrate import solve_ivp   # here: the command line reads the defaults above
+
     settings = OrbitSettings() if settings is None else settings
     model = PassiveArmModel(params, mobility)
     y, nfev, residual = params.lambda1, 0, math.inf
