@@ -1,5 +1,16 @@
 """Off-screen videos of the MuJoCo swimmer: frames, overlays, writer.
 
+Two kinds of swimmer are drawn, each by its own view object (:class:`_PaperView`,
+:class:`_BeadView`: start state, centroid, arm lengths, camera, decorations, text) around the one
+frame loop of :func:`frames`: the paper's three-sphere swimmer (:mod:`mjswim.multibody`,
+described below) and the bead swimmers of swimmer files (:mod:`mjswim.bead_multibody`; the
+passive-arm swimmer is one): spheres, every arm between its sphere centres as a bar
+(prescribed), a zigzag (spring) or a contractile-element bar and a series-spring zigzag
+(muscle), coloured by tension; the camera follows the centroid and looks along the normal of the
+best-fit plane of the file's positions (for a collinear swimmer: from the side, the centroid's
+trace running down in time as for the paper's swimmer; otherwise the trace is the centroid's
+path and dark dots mark where the sphere centres started, so that a turn shows).
+
 The swimmer of :mod:`mjswim.multibody` is stepped by the one runner loop
 (:func:`mjswim.runner.samples`, as :func:`mjswim.simulate.run` steps it: engine plugins or the
 pure-Python force, the same checks) and a frame is rendered with ``mujoco.Renderer`` every
@@ -187,7 +198,11 @@ class VideoSettings:
 
 @dataclass(frozen=True)
 class VideoInfo:
-    """A written video: where, how many frames of which size, and what the swimmer did."""
+    """A written video: where, how many frames of which size, and what the swimmer did:
+    ``displacement_total`` of the centroid from the first frame to the last (lab frame, body
+    lengths), ``delta_x_total`` its x component, ``angle_total`` the angle (radians) of the best
+    rigid motion from the first configuration to the last (bead swimmers; None for the paper's,
+    which stays on its axis)."""
 
     path: Path
     frames: int
@@ -201,6 +216,8 @@ class VideoInfo:
     backend: str
     force_path: str
     wall_s: float
+    displacement_total: tuple[float, float, float] = (math.nan,) * 3
+    angle_total: float | None = None
 
 
 # -- drawing helpers -------------------------------------------------------------------------------
@@ -212,14 +229,16 @@ def tension_colour(tau: float, scale: float) -> np.ndarray:
     return (1.0 - abs(s)) * _SLACK + abs(s) * end
 
 
-def _zigzag(p: np.ndarray, q: np.ndarray, amplitude: float, coils: int) -> np.ndarray:
-    """Points of a zigzag spring from p to q (along x) in the x-z plane, (2 coils + 2, 3)."""
+def _zigzag(p: np.ndarray, q: np.ndarray, amplitude: float, coils: int,
+            across=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """Points of a zigzag spring from p to q, its teeth along the unit vector ``across``
+    (default z: the x-z plane of the paper's swimmer), (2 coils + 1, 3)."""
     n = 2 * coils
     s = np.linspace(0.0, 1.0, n + 1)
     pts = p[None, :] + s[:, None] * (q - p)[None, :]
     off = np.zeros(n + 1)
     off[1:-1:2], off[2:-1:2] = amplitude, -amplitude
-    pts[:, 2] += off
+    pts += off[:, None] * np.asarray(across, float)[None, :]
     return pts
 
 
@@ -253,7 +272,8 @@ class _ShapePanel:
 
     TRACED = (20, 140, 60)
 
-    def __init__(self, size: int, loop: np.ndarray, label: str):
+    def __init__(self, size: int, loop: np.ndarray, label: str,
+                 axes: tuple[str, str] = (r"$\Lambda_1$", r"$\Lambda_2$")):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
@@ -274,8 +294,8 @@ class _ShapePanel:
             ax.set_yticks([])
         else:
             fs = max(6.0, size / 48)
-            ax.set_xlabel(r"$\Lambda_1$", fontsize=fs)
-            ax.set_ylabel(r"$\Lambda_2$", fontsize=fs)
+            ax.set_xlabel(axes[0], fontsize=fs)
+            ax.set_ylabel(axes[1], fontsize=fs)
             ax.tick_params(labelsize=0.8 * fs)
             ax.set_title("shape loop", fontsize=fs)
             ax.legend(loc="upper right", fontsize=0.7 * fs, frameon=False)
@@ -353,26 +373,17 @@ def renderer(model, width: int, height: int, maxgeom: int):
     return r
 
 
-class _Scene:
-    """Adds the arms, the start marker, the ruler and the centroid trace to an MjvScene."""
+class _Decor:
+    """What both scenes draw with: decoration geoms added to an MjvScene, sized by ``size`` (a
+    sphere radius), and the centroid's space-time trace of a swimmer on a line."""
 
-    def __init__(self, sw, x_start: float, z_span: tuple[float, float], total_time: float,
-                 tension_scale: float):
-        import mujoco
-
-        self.sw = sw
-        m = sw.model
-
-        def body(name):
-            return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
-
-        self.spheres = [body(f"sphere{i + 1}") for i in range(3)]
-        self.nodes = [body(f"node{i + 1}") for i in range(2)]
-        self.x_start = x_start
-        self.z_top, self.z_bottom = z_span
+    def __init__(self, size: float, total_time: float, tension_scale: float):
+        a = size
+        self.size = a
+        self.z_top = -(1.6 * a + 0.06)              # the space-time trace: from z_top ...
+        self.z_bottom = self.z_top - 0.32            # ... down to z_bottom at the last frame
         self.total_time = total_time
         self.tension_scale = tension_scale
-        a = sw.alpha
         self.bar = 0.28 * a          # half-width of a contractile element / prescribed arm
         self.wire = 0.07 * a         # half-width of a spring's wire
         self.coil = 0.45 * a         # amplitude of a spring's zigzag
@@ -412,14 +423,94 @@ class _Scene:
             mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, self.line_px if width_px is None
                                  else width_px, p, q)
 
-    def _spring(self, scene, p, q, rgba):
-        pts = _zigzag(p, q, self.coil, 5)
+    def _spring(self, scene, p, q, rgba, across=(0.0, 0.0, 1.0)):
+        pts = _zigzag(p, q, self.coil, 5, across)
         for a, b in zip(pts[:-1], pts[1:]):
             self._line(scene, a, b, rgba, 2.0 * self.line_px)
 
-    def add(self, scene, data, trace: "TraceHook") -> None:
+    def _dot(self, scene, pos, radius, rgba, label: str = ""):
         import mujoco
 
+        g = self._geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, rgba)
+        if g is not None:
+            g.size[:] = radius
+            g.pos[:] = pos
+            if label:
+                g.label = label
+
+    def _muscle(self, scene, p, node, q, rgba, across=(0.0, 0.0, 1.0)):
+        """A muscle arm: its contractile element as a bar from p to its node, the series spring
+        as a zigzag from the node to q, the node as a dark dot."""
+        self._capsule(scene, p, node, self.bar, rgba)
+        self._spring(scene, node, q, rgba, across)
+        self._dot(scene, node, 1.4 * self.bar, _MARK)
+
+    def space_time(self, scene, frame, s_start: float, s_now: float, trace) -> None:
+        """The start post, the ruler and the centroid's space-time trace of a swimmer along the
+        line of unit vector ``e`` through ``o``: ``frame = (o, e, f, u)``, with ``f`` the camera's
+        forward and ``u`` its up direction.  A point ``(s, d, h)`` is ``o + s e + d f + h u``:
+        ``s`` the position along the line, ``d`` towards (negative) or away from the camera,
+        ``h`` up; time runs down from ``z_top`` to ``z_bottom``.  ``trace``: the sampled times
+        ``t`` and line positions ``s`` of the centroid so far."""
+        o, e, f, u = frame
+        a = self.size
+
+        def at(s, d, h):
+            return o + s * e + d * f + h * u
+
+        d = -1.5 * a  # in front of the spheres, towards the camera
+        # Start marker: a post at the centroid's start, from the axis down to the trace's end.
+        self._capsule(scene, at(s_start, d, 0.6 * self.z_top), at(s_start, d, self.z_bottom),
+                      0.06 * a, _MARK)
+        self._dot(scene, at(s_start, d, 0.6 * self.z_top), 0.25 * a, _MARK, self.start_label)
+        # Ruler every 0.05 body lengths (longer ticks every 0.25), fixed in the world.
+        h_r = 0.6 * self.z_top
+        for k in range(int(math.floor((s_now - 1.0) / 0.05)), int(math.ceil((s_now + 1.0) / 0.05)) + 1):
+            s = k * 0.05
+            big = k % 5 == 0
+            self._line(scene, at(s, d, h_r), at(s, d, h_r - (0.5 if big else 0.25) * a), _MARK)
+        self._line(scene, at(s_now - 1.0, d, h_r), at(s_now + 1.0, d, h_r), _MARK)
+        # Centroid trace: along the line, time running down from the marker.
+        t = np.asarray(trace[0])
+        if len(t) >= 2:
+            h = self.z_top + (self.z_bottom - self.z_top) * t / self.total_time
+            # A few segments a pixel of the trace's height is all the eye can see; more only
+            # costs Python time per frame.
+            budget = max(2, min(scene.maxgeom - scene.ngeom - 8, self.trace_segments))
+            keep = np.arange(len(t))
+            if len(t) > budget:
+                keep = np.unique(np.linspace(0, len(t) - 1, budget).astype(int))
+            s_k, h_k = np.asarray(trace[1])[keep], h[keep]
+            pts = [at(s, d - 0.5 * a, hh) for s, hh in zip(s_k, h_k)]   # in front of the marker
+            for p, q in zip(pts[:-1], pts[1:]):
+                self._line(scene, p, q, _TRACE, 2.0 * self.line_px)
+        # Current centroid: on the axis and at the tip of the trace.
+        for hh in (0.0, h[-1] if len(t) >= 2 else self.z_top):
+            self._dot(scene, at(s_now, d if hh else -1.2 * a, hh), 0.2 * a, _TRACE)
+
+
+class _Scene(_Decor):
+    """The paper's swimmer: its arms (a muscle's node from the model's node body), the start
+    marker, the ruler and the centroid trace."""
+
+    FRAME = (np.zeros(3), np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]),
+             np.array([0.0, 0.0, 1.0]))   # the x axis, seen from -y with z up
+
+    def __init__(self, sw, x_start: float, total_time: float, tension_scale: float):
+        import mujoco
+
+        super().__init__(sw.alpha, total_time, tension_scale)
+        self.sw = sw
+        m = sw.model
+
+        def body(name):
+            return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+
+        self.spheres = [body(f"sphere{i + 1}") for i in range(3)]
+        self.nodes = [body(f"node{i + 1}") for i in range(2)]
+        self.x_start = x_start
+
+    def add(self, scene, data, trace: "TraceHook") -> None:
         sw = self.sw
         xs = [data.xpos[b].copy() for b in self.spheres]
         tau = sw.tensions(data)
@@ -427,56 +518,66 @@ class _Scene:
             p, q = xs[i], xs[i + 1]
             c = tension_colour(tau[i], self.tension_scale)
             if sw.ce_qpos[i] is not None:           # muscle: CE bar, then the series spring
-                node = data.xpos[self.nodes[i]].copy()
-                self._capsule(scene, p, node, self.bar, c)
-                self._spring(scene, node, q, c)
-                g = self._geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, _MARK)
-                if g is not None:
-                    g.size[:] = 1.4 * self.bar
-                    g.pos[:] = node
+                self._muscle(scene, p, data.xpos[self.nodes[i]].copy(), q, c)
             elif sw.variant == "muscle-spring":     # passive spring arm
                 self._spring(scene, p, q, c)
             else:                                    # prescribed arm
                 self._capsule(scene, p, q, self.bar, c)
-
-        a = sw.alpha
-        y = -1.5 * a  # in front of the spheres' plane, towards the camera
-        # Start marker: a post at the centroid's start, from the axis down to the trace's end.
-        self._capsule(scene, np.array([self.x_start, y, 0.6 * self.z_top]),
-                      np.array([self.x_start, y, self.z_bottom]), 0.06 * a, _MARK)
-        g = self._geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, _MARK)
-        if g is not None:
-            g.size[:] = 0.25 * a
-            g.pos[:] = [self.x_start, y, 0.6 * self.z_top]
-            g.label = self.start_label
-        # Ruler every 0.05 body lengths (longer ticks every 0.25), fixed in the world.
         xc = float(np.mean([p[0] for p in xs]))
-        z_r = 0.6 * self.z_top
-        for k in range(int(math.floor((xc - 1.0) / 0.05)), int(math.ceil((xc + 1.0) / 0.05)) + 1):
-            x = k * 0.05
-            big = k % 5 == 0
-            self._line(scene, np.array([x, y, z_r]), np.array([x, y, z_r - (0.5 if big else 0.25) * a]),
-                       _MARK)
-        self._line(scene, np.array([xc - 1.0, y, z_r]), np.array([xc + 1.0, y, z_r]), _MARK)
-        # Centroid trace: x = centroid, z = time running down from the marker.
-        t = np.asarray(trace.t)
-        if len(t) >= 2:
-            z = self.z_top + (self.z_bottom - self.z_top) * t / self.total_time
-            pts = np.stack([np.asarray(trace.xi), np.full(len(t), y), z], axis=1)
-            # A few segments a pixel of the trace's height is all the eye can see; more only
-            # costs Python time per frame.
+        self.space_time(scene, self.FRAME, self.x_start, xc, (trace.t, trace.xi))
+
+
+class _BeadScene(_Decor):
+    """A swimmer file's bead swimmer: every arm between its sphere centres (prescribed: a bar;
+    spring: a zigzag; muscle: the contractile element as a bar from the arm's first sphere to
+    its node, at the CE length, then the series spring), coloured by tension; on a line, the
+    space-time trace of :class:`_Decor`; otherwise the centroid's path, a marker where it
+    started and dark dots where the sphere centres started, all drawn just in front of the
+    spheres."""
+
+    def __init__(self, view: "_BeadView", total_time: float):
+        super().__init__(view.size, total_time, view.tension_scale)
+        self.view = view
+
+    def add(self, scene, data, trace: "TraceHook") -> None:
+        view, sw = self.view, self.view.sw
+        x = sw.positions(data.qpos)
+        tau = view.tensions(data)
+        f = view.forward
+        hills = {h.arm: h for h in sw.hills}
+        for k, arm in enumerate(sw.swimmer.arms):
+            i, j = arm.spheres
+            p, q = x[i], x[j]
+            c = tension_colour(tau[k], self.tension_scale)
+            e = (q - p) / max(float(np.linalg.norm(q - p)), 1e-300)
+            across = np.cross(f, e)
+            n = float(np.linalg.norm(across))
+            across = across / n if n > 1e-9 else view.up    # an arm along the line of sight
+            if arm.kind == "prescribed":
+                self._capsule(scene, p, q, self.bar, c)
+            elif arm.kind == "spring":
+                self._spring(scene, p, q, c, across)
+            else:
+                self._muscle(scene, p, p + float(data.act[hills[k].act]) * e, q, c, across)
+        centre = x.mean(axis=0)
+        a = self.size
+        if view.line is not None:
+            o, e = view.line
+            self.space_time(scene, (o, e, f, view.up), float(view.start_centroid @ e),
+                            float(centre @ e), (trace.t, [float(c @ e) for c in trace.c]))
+            return
+        front = -1.5 * a * f       # towards the camera
+        for p in view.start_positions:
+            self._dot(scene, p + front, 0.3 * a, _MARK)
+        self._dot(scene, view.start_centroid + front, 0.25 * a, _MARK, self.start_label)
+        path = np.asarray(trace.c)
+        if len(path) >= 2:
             budget = max(2, min(scene.maxgeom - scene.ngeom - 8, self.trace_segments))
-            if len(pts) > budget:
-                pts = pts[np.unique(np.linspace(0, len(pts) - 1, budget).astype(int))]
-            pts[:, 1] = y - 0.5 * a  # in front of the start marker
-            for p, q in zip(pts[:-1], pts[1:]):
-                self._line(scene, p, q, _TRACE, 2.0 * self.line_px)
-        # Current centroid: on the axis and at the tip of the trace.
-        for zz in (0.0, z[-1] if len(t) >= 2 else self.z_top):
-            g = self._geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, _TRACE)
-            if g is not None:
-                g.size[:] = 0.2 * a
-                g.pos[:] = [xc, y if zz else -1.2 * a, zz]
+            if len(path) > budget:
+                path = path[np.unique(np.linspace(0, len(path) - 1, budget).astype(int))]
+            for p, q in zip(path[:-1], path[1:]):
+                self._line(scene, p + front, q + front, _TRACE, 2.0 * self.line_px)
+        self._dot(scene, centre + front, 0.2 * a, _TRACE)
 
 
 # -- frames ----------------------------------------------------------------------------------------
@@ -555,19 +656,221 @@ def _tension_scale(sw, orbit) -> float:
     return 0.1
 
 
-class TraceHook:
-    """Records the centroid and the arm lengths at every sample of a run (a runner hook)."""
+def _camera_angles(forward: np.ndarray, right: np.ndarray | None = None) -> tuple[float, float]:
+    """(azimuth, elevation) in degrees of MuJoCo's free camera looking along ``forward``.
 
-    def __init__(self):
-        self.t, self.xi, self.Lambda = [], [], []
+    MuJoCo's free camera has forward ``(cos el cos az, cos el sin az, sin el)`` and up
+    ``(-sin el cos az, -sin el sin az, cos el)`` (``mjv_updateCamera``).  Looking straight up or
+    down the azimuth only turns the picture: it is chosen so that ``right`` (if given) points
+    right in the frame."""
+    f = np.asarray(forward, float)
+    el = math.asin(float(np.clip(f[2], -1.0, 1.0)))
+    if math.cos(el) > 1e-9:
+        return math.degrees(math.atan2(f[1], f[0])), math.degrees(el)
+    # Vertical: right = forward x up = (sin az, -cos az, 0) * sign(sin el)... solved for az.
+    r = np.array([1.0, 0.0, 0.0]) if right is None else np.asarray(right, float)
+    sgn = 1.0 if f[2] < 0 else -1.0
+    return math.degrees(math.atan2(sgn * r[0], -sgn * r[1])), math.degrees(el)
+
+
+def camera_frame(azimuth: float, elevation: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(forward, up, right) unit vectors of MuJoCo's free camera at these angles (degrees)."""
+    az, el = math.radians(azimuth), math.radians(elevation)
+    f = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    u = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
+    return f, u, np.cross(f, u)
+
+
+def view_direction(positions) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(forward, right, line) for a bead swimmer's camera from the file's positions (N, 3).
+
+    The normal of the best-fit plane of the centred positions (the least-variance direction,
+    by SVD) is the camera's forward, oriented to look down (or, for a vertical plane, along +y,
+    then +x, as the paper's side view); ``right``, the principal axis, is to point right in the
+    frame.  For positions on a line (``line``: its unit direction, else None) the forward is the
+    perpendicular to the line nearest +y (the paper's side view for a swimmer along x)."""
+    x = np.asarray(positions, float)
+    X = x - x.mean(axis=0)
+    _, s, Vt = np.linalg.svd(X)
+    scale = max(float(s[0]), 1e-300)
+    rank = int(np.sum(s > 1e-9 * scale))
+    e = Vt[0]
+    if rank <= 1:
+        for guess in (np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])):
+            f = guess - (guess @ e) * e
+            if np.linalg.norm(f) > 1e-6:
+                break
+        return f / np.linalg.norm(f), e, e
+    f = Vt[2].copy()
+    for k in (2, 1, 0):       # look down; a vertical plane: along +y, then +x
+        if abs(f[k]) > 1e-9:
+            if (k == 2 and f[k] > 0) or (k != 2 and f[k] < 0):
+                f = -f
+            break
+    return f, e, None
+
+
+class _PaperView:
+    """The paper's three-sphere swimmer (:class:`mjswim.multibody.Swimmer`) in a video: seen from
+    the side, the centroid's x and the two arm lengths recorded, its text as before."""
+
+    def __init__(self, sw, orbit, start: str):
+        self.sw, self.orbit, self.start = sw, orbit, start
+        self.size = sw.alpha
+        self.tension_scale = _tension_scale(sw, orbit)
+
+    def start_state(self, data) -> None:
+        from . import simulate
+
+        simulate.start_state(self.sw, data, self.start, self.orbit)
+
+    def centroid(self, data) -> np.ndarray:
+        return np.array([self.sw.centroid(data.qpos), 0.0, 0.0])
+
+    def lengths(self, data) -> np.ndarray:
+        return self.sw.arm_lengths(data.qpos)
+
+    def positions(self, data) -> np.ndarray:
+        return np.array([[v, 0.0, 0.0] for v in data.qpos[list(self.sw.sphere_qpos)]])
+
+    def scene(self, start_centroid: np.ndarray, total_time: float) -> _Scene:
+        return _Scene(self.sw, float(start_centroid[0]), total_time, self.tension_scale)
+
+    def aim(self, cam, centre: np.ndarray, z_look: float) -> None:
+        cam.azimuth, cam.elevation = 90.0, 0.0
+        cam.lookat[:] = [centre[0], 0.0, z_look]
+
+    def texts(self, data, trace, settings) -> dict:
+        return _texts(self.sw, data.time, trace.xi[-1] - trace.xi[0], settings, trace.Lambda[-1])
+
+    def loop(self):
+        loop, label = _reference_loop(self.sw, self.orbit)
+        return loop, label, (r"$\Lambda_1$", r"$\Lambda_2$")
+
+    def turned(self, first, last) -> float | None:
+        return None
+
+
+class _BeadView:
+    """A swimmer file's bead swimmer (:class:`mjswim.bead_multibody.BeadSwimmer`) in a video:
+    started on the overdamped orbit (:func:`mjswim.bead_multibody.start_state`), seen along the
+    normal of the best-fit plane of the file's positions (:func:`view_direction`), the tension
+    scale the largest |tension| of the orbit."""
+
+    def __init__(self, sw, orbit, start: str):
+        from .beads import BeadModel
+
+        if orbit is None:
+            raise ParameterError("a bead swimmer's video starts on its overdamped orbit: give "
+                                 "orbit (video.bead_swimmer returns it)")
+        if start != "orbit":
+            raise ParameterError(f"start={start!r}: a bead swimmer starts on its overdamped "
+                                 "orbit (start='orbit')")
+        self.sw, self.orbit = sw, orbit
+        spec = sw.swimmer
+        self.model = BeadModel(spec, sw.eps if spec.muscles else None)
+        self.size = float(np.max(spec.radii))
+        T = np.abs(np.asarray(orbit.tensions))
+        self.tension_scale = float(T.max()) if T.size and T.max() > 0 else 0.1
+        forward, right, line = view_direction(spec.positions)
+        self.azimuth, self.elevation = _camera_angles(forward, right)
+        self.forward, self.up, self.right = camera_frame(self.azimuth, self.elevation)
+        # A collinear swimmer's line: (its point nearest the origin, its direction).
+        c0 = spec.positions.mean(axis=0)
+        self.line = None if line is None else (c0 - (c0 @ line) * line, line)
+        self.start_positions = np.asarray(orbit.positions[0])
+        self.start_centroid = self.start_positions.mean(axis=0)
+
+    def start_state(self, data) -> None:
+        from .bead_multibody import start_state
+
+        start_state(self.sw, data, self.orbit)
+        self.start_positions = self.sw.positions(data.qpos).copy()
+        self.start_centroid = self.start_positions.mean(axis=0)
+
+    def centroid(self, data) -> np.ndarray:
+        return self.sw.positions(data.qpos).mean(axis=0)
+
+    def positions(self, data) -> np.ndarray:
+        return self.sw.positions(data.qpos).copy()
+
+    def lengths(self, data) -> np.ndarray:
+        return self.sw.arm_lengths(self.sw.positions(data.qpos))
+
+    def tensions(self, data) -> np.ndarray:
+        return self.sw.tensions_of(data.qpos, data.act, data.actuator_force)
+
+    def scene(self, start_centroid: np.ndarray, total_time: float) -> _BeadScene:
+        return _BeadScene(self, total_time)
+
+    def aim(self, cam, centre: np.ndarray, z_look: float) -> None:
+        cam.azimuth, cam.elevation = self.azimuth, self.elevation
+        # On a line the space-time trace hangs below the swimmer: look between the two.
+        cam.lookat[:] = centre + (z_look * self.up if self.line is not None else 0.0)
+
+    def turned(self, first, last) -> float:
+        """The angle (radians) of the best rigid motion from ``first`` to ``last`` (N, 3)."""
+        return float(np.linalg.norm(self.model.period_motion(first, last)[1]))
+
+    def texts(self, data, trace, settings) -> dict:
+        if settings.height < 180:  # even the smallest text would cover the swimmer
+            return {}
+        t = float(data.time)
+        spec = self.sw.swimmer
+        name = spec.name or "bead swimmer"
+        eps = f", eps = {self.sw.eps:g}" if spec.muscles else ""
+        net = np.asarray(trace.c[-1]) - np.asarray(trace.c[0])
+        if self.line is not None:
+            motion = f"net x = {float(net @ self.line[1]):+.4f} body lengths"
+        else:
+            angle = math.degrees(self.turned(trace.first, trace.last))
+            motion = f"net |d| = {float(np.linalg.norm(net)):.4f} body lengths\nturned {angle:.2f} deg"
+        out = {"top-left": f"t* = {t:.2f}\nperiod {t / PERIOD:.2f}",
+               "top-right": f"{name}{eps}\n{motion}"}
+        if settings.height >= 360:
+            trace_note = ("green: centroid trace (time runs down)" if self.line is not None else
+                          "green: centroid path; dots: start positions")
+            out["bottom-left"] = f"arms: red pulls, blue pushes\n{trace_note}"
+        return out
+
+    def loop(self):
+        lengths = np.asarray(self.orbit.lengths)
+        if lengths.shape[1] < 2:
+            raise ParameterError("panel=True draws the loop of two arm lengths: this swimmer has "
+                                 "one arm")
+        return lengths[:, :2].T, "bead model, orbit", ("arm 0 length", "arm 1 length")
+
+
+def _view(sw, orbit, start: str):
+    """The view object of ``sw``'s kind (:class:`_PaperView` or :class:`_BeadView`)."""
+    from .bead_multibody import BeadSwimmer
+
+    return (_BeadView if isinstance(sw, BeadSwimmer) else _PaperView)(sw, orbit, start)
+
+
+class TraceHook:
+    """Records the centroid and the arm lengths at every sample of a run (a runner hook):
+    ``t``, ``c`` (the centroid, 3 numbers), ``xi`` (its x), ``Lambda`` (the arm lengths), and the
+    sphere positions of the ``first`` and ``last`` sample.  ``view``: the swimmer's view object
+    (set by :func:`frames`)."""
+
+    def __init__(self, view=None):
+        self.view = view
+        self.t, self.c, self.xi, self.Lambda = [], [], [], []
+        self.first = self.last = None
 
     def start(self, sw, data, nsamples):
         pass
 
     def sample(self, sw, data, step):
+        c = self.view.centroid(data)
         self.t.append(float(data.time))
-        self.xi.append(sw.centroid(data.qpos))
-        self.Lambda.append(sw.arm_lengths(data.qpos))
+        self.c.append(c)
+        self.xi.append(float(c[0]))
+        self.Lambda.append(self.view.lengths(data))
+        self.last = self.view.positions(data)
+        if self.first is None:
+            self.first = self.last
 
     def finish(self, sw, data):
         pass
@@ -580,17 +883,20 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
     frames_per_period) + 1`` of them (``settings.frame_count``), the first at t* = 0 and one every
     2 pi / frames_per_period after it.  ``periods`` may be fractional (end mid-stroke).
 
-    The swimmer is stepped by the one runner loop (:func:`mjswim.runner.samples`: the same
-    force path and checks as :func:`mjswim.simulate.run`), and a frame rendered with
-    ``mujoco.Renderer`` when one is due.  ``orbit``: the reduced model's periodic orbit (start
-    and tension scale; muscle variants with ``start="orbit"``).  ``progress``: an object with
+    ``sw``: the paper's swimmer (:mod:`mjswim.multibody`) or a swimmer file's
+    (:mod:`mjswim.bead_multibody`); each kind has its view object (start, camera, decorations,
+    text).  The swimmer is stepped by the one runner loop (:func:`mjswim.runner.samples`: the
+    same force path and checks as :func:`mjswim.simulate.run`), and a frame rendered with
+    ``mujoco.Renderer`` when one is due.  ``orbit``: the periodic orbit the run starts on (the
+    reduced model's for the muscle variants with ``start="orbit"``; the bead model's, required,
+    for a swimmer file) and the tension scale.  ``progress``: an object with
     ``update()`` called once per frame.  A generator: frames are made as they are consumed, so a
     long video is never held in memory.  ``last_only``: step through but render (and yield) only
     the last frame.
     """
     import mujoco
 
-    from . import runner, simulate
+    from . import runner
 
     if not (math.isfinite(periods) and periods > 0):
         raise ParameterError(f"periods={periods!r} must be a positive number")
@@ -606,45 +912,41 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
     if nframes < 2:
         raise ParameterError(f"periods={periods!r} at {fpp} frames a period is not one frame "
                              "step: give more periods or more frames per period")
+    view = _view(sw, orbit, start)
+    panel = None
+    if settings.panel:
+        loop, label, axes = view.loop()
+        panel = _ShapePanel(settings.height, loop, label, axes)
     # Trace samples: at least ~64 a period so the centroid's wiggle is drawn smoothly.
     sub = max(1, min(int(math.ceil(64 / fpp)), n // fpp))
     steps = runner.chunks(n, fpp * sub, int(math.ceil(periods)))[:(nframes - 1) * sub]
     data = mujoco.MjData(sw.model)
-    simulate.start_state(sw, data, start, orbit)
+    view.start_state(data)
     trace = TraceHook() if trace is None else trace
-    a = sw.alpha
-    z_top = -(1.6 * a + 0.06)
-    decor = _Scene(sw, sw.centroid(data.qpos), (z_top, z_top - 0.32), (nframes - 1) * PERIOD / fpp,
-                   _tension_scale(sw, orbit))
+    trace.view = view
+    c_start = view.centroid(data)
+    decor = view.scene(c_start, (nframes - 1) * PERIOD / fpp)
     decor.line_px = max(1.0, settings.height / 320)
     decor.start_label = "start" if settings.text and settings.height >= 180 else ""
     decor.trace_segments = 2 * settings.height
-    panel = None
-    if settings.panel:
-        loop, label = _reference_loop(sw, orbit)
-        panel = _ShapePanel(settings.height, loop, label)
     maxgeom = min(1000 + 2 * nframes * sub, 20000)
     gl = renderer(sw.model, settings.width, settings.height, maxgeom)
     opt = mujoco.MjvOption()
     opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = False
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.azimuth, cam.elevation = 90.0, 0.0
     cam.distance = settings.distance
-    z_look = 0.5 * (z_top - 0.32) + 0.12
-    x_start = decor.x_start
+    z_look = 0.5 * (decor.z_bottom) + 0.12
 
     def render() -> np.ndarray:
-        xc = sw.centroid(data.qpos)
-        cam.lookat[:] = [xc if settings.follow else x_start, 0.0, z_look]
+        view.aim(cam, view.centroid(data) if settings.follow else c_start, z_look)
         gl.update_scene(data, camera=cam, scene_option=opt)
         decor.add(gl.scene, data, trace)
         img = gl.render()
         if settings.text:
-            img = _draw_texts(img, _texts(sw, data.time, xc - x_start, settings, trace.Lambda[-1]),
-                              settings.height)
+            img = _draw_texts(img, view.texts(data, trace, settings), settings.height)
         if panel is not None:
-            img = np.concatenate([img, panel.frame(np.array(trace.Lambda))], axis=1)
+            img = np.concatenate([img, panel.frame(np.array(trace.Lambda)[:, :2])], axis=1)
         if progress is not None:
             progress.update()
         return img
@@ -764,11 +1066,14 @@ def render_to_file(sw, periods: float, path, *, orbit=None, start: str = "orbit"
     else:
         count = write(gen, path, settings.fps)
     w, h = settings.frame_size
+    moved = np.asarray(trace.c[-1]) - np.asarray(trace.c[0])
     return VideoInfo(path=path, frames=count, width=w, height=h, fps=settings.fps,
                      seconds=count / settings.fps, periods=float(periods),
                      frames_per_period=settings.frames_per_period,
                      delta_x_total=trace.xi[-1] - trace.xi[0], backend=gl_backend(),
-                     force_path=sw.force_path, wall_s=time.perf_counter() - wall0)
+                     force_path=sw.force_path, wall_s=time.perf_counter() - wall0,
+                     displacement_total=tuple(float(v) for v in moved),
+                     angle_total=trace.view.turned(trace.first, trace.last))
 
 
 def swimmer(params, forcing=None, eps: float = 0.0, *, settings=None, **overrides):
@@ -784,6 +1089,18 @@ def swimmer(params, forcing=None, eps: float = 0.0, *, settings=None, **override
     return sw, orbit
 
 
+def bead_swimmer(spec, eps: float | None = None, *, settings=None, **overrides):
+    """(BeadSwimmer, orbit) of a swimmer file (:class:`mjswim.swimmers.SwimmerSpec`) ready for
+    :func:`frames`: the model of the first run of :func:`mjswim.bead_multibody.simulate_swimmer`
+    with the same settings (:func:`mjswim.bead_multibody.swimmer_model`) and the overdamped
+    orbit it starts on (:func:`mjswim.beads.periodic_orbit`)."""
+    gl_backend()  # before mujoco is imported, so that MUJOCO_GL takes effect
+    from . import bead_multibody
+
+    sw, orbit, _ = bead_multibody.swimmer_model(spec, eps, settings=settings, **overrides)
+    return sw, orbit
+
+
 __all__ = ["VideoSettings", "VideoInfo", "RenderUnavailable", "TraceHook", "gl_backend", "frames",
-           "render", "write", "write_png", "decode", "render_to_file", "swimmer", "tension_colour",
-           "draw_polyline", "renderer"]
+           "render", "write", "write_png", "decode", "render_to_file", "swimmer", "bead_swimmer",
+           "tension_colour", "draw_polyline", "renderer", "view_direction", "camera_frame"]
