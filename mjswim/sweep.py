@@ -39,16 +39,37 @@ Swept names (all dimensionless, as in the paper):
 * FORCING (first harmonic, eqs. sigmatilde1-sigmatilde2): ``a1``, ``b1``, ``a2``, ``b2``, and
   ``phase``: arm 2's forcing advanced by ``phase`` radians, sigma~_2(t*) -> sigma~_2(t* + phase)
   (harmonic j of arm 2 is rotated by j * phase).
+
+Two more kinds of swimmer (``variant``):
+
+* ``"passive-arm"``, the 2015 swimmer (:mod:`mjswim.passive_arm`), swept over
+  :data:`PASSIVE_NAMES` (H, damping, d2, phi2, alpha, lambda1) through the same three routes
+  (theory: leading order in d2; ode: its one-state orbit; mujoco: the swimmer-file route on
+  :func:`mjswim.passive_arm.swimmer_spec`) with the same output columns; the mujoco route
+  leaves empty what it does not measure (:func:`absent_columns`).
+* ``"swimmer"``, a swimmer file (:mod:`mjswim.swimmers`; ``Sweep.swimmer`` holds it as
+  :meth:`~mjswim.swimmers.SwimmerSpec.as_dict` gives it), through the ode route
+  (:func:`mjswim.beads.periodic_orbit`) or the mujoco route
+  (:func:`mjswim.bead_multibody.simulate_swimmer`), swept over ``eps`` (files with a muscle)
+  and any numeric field of the file named by its path (:func:`field_path`):
+  ``spheres[i].radius``, ``spheres[i].position[k]``, ``arms[k].rest`` / ``stiffness`` /
+  ``damping`` (spring), ``arms[k].rest`` / ``Js`` / ``Jp`` / ``K`` / ``forcing[h][1]`` /
+  ``forcing[h][2]`` (muscle: a_j, b_j of its harmonic h).  Outputs :data:`SWIMMER_METRICS`
+  (distance, angle, the displacement's and the rotation's components, work) and the route's
+  :data:`SWIMMER_EXTRAS`.  A value that makes the file invalid (spheres that overlap) gives an
+  error row naming the field, as any failing point does.
 """
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import itertools
 import json
 import math
 import os
+import re
 import time
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -64,6 +85,13 @@ from .settings import MOBILITIES, ROUTES, OrbitSettings, RunSettings, check_choi
 PARAM_NAMES = ("omega", "Js", "Jp", "K", "H", "alpha", "lambda1")
 FORCING_NAMES = ("a1", "b1", "a2", "b2", "phase")
 SWEEPABLE = PARAM_NAMES + ("eps",) + FORCING_NAMES
+#: The passive-arm swimmer's swept names (the fields of mjswim.passive_arm.PassiveArmParams).
+PASSIVE_ARM = "passive-arm"
+PASSIVE_NAMES = ("H", "damping", "d2", "phi2", "alpha", "lambda1")
+#: A swimmer file's sweep (Sweep.swimmer holds the file).
+SWIMMER = "swimmer"
+#: Every kind of swimmer a sweep takes.
+SWEEP_VARIANTS = VARIANTS + (PASSIVE_ARM, SWIMMER)
 METRICS = ("delta_x", "work", "zeta", "eta")
 EXTRAS = {
     # theory: metrics at order eps^2; max_re_eig < 0 is the linear stability of rest.
@@ -83,6 +111,31 @@ EXTRAS = {
 #: Columns a route does not compute: left empty.  MuJoCo has no counterpart of the paper's
 #: velocity formula (delta_x), nor of zeta and eta, which are defined from it.
 ABSENT = {"theory": (), "ode": (), "mujoco": ("delta_x", "zeta", "eta")}
+#: A swimmer file's outputs on both routes: displacement and rotation (a rotation vector,
+#: radians) per period in the swimmer's frame, their norms, and W of the active elements.
+SWIMMER_METRICS = ("distance", "angle", "displacement_x", "displacement_y", "displacement_z",
+                   "rotation_x", "rotation_y", "rotation_z", "work")
+SWIMMER_EXTRAS = {
+    # ode: zeta = W / distance, eta = 3 sum(a_i) distance^2 / W, max |shape Floquet multiplier|.
+    "ode": ("zeta", "eta", "max_floquet", "newton_iterations"),
+    # mujoco: extrapolation error estimates (max over the components), the overdamped orbit's
+    # distance and angle it started from, and the relative errors of the norms against them.
+    "mujoco": ("displacement_error", "rotation_error", "reference_distance", "reference_angle",
+               "distance_relative_error", "angle_relative_error", "steps"),
+}
+#: Columns left empty by the passive arm's and the swimmer files' routes.  Their MuJoCo route
+#: measures the centroid and the rotation (the exact mean: delta_x_oseen), not the work, and has
+#: no shape-loop comparison (loop_error).
+_ABSENT_MORE = {
+    PASSIVE_ARM: {"theory": (), "ode": (),
+                  "mujoco": ("delta_x", "zeta", "eta", "work", "eta_oseen", "loop_error")},
+    SWIMMER: {"ode": (), "mujoco": ("work",)},
+}
+
+
+def absent_columns(route: str, variant: str) -> tuple[str, ...]:
+    """The output columns ``route`` leaves empty for swimmers of ``variant``."""
+    return _ABSENT_MORE.get(variant, ABSENT)[route]
 #: Options each route takes, checked when a Sweep is made: ode, keyword arguments of
 #: reduced.periodic_orbit (the OrbitSettings fields); mujoco, those of simulate.simulate that
 #: RunSettings holds (mobility is the Sweep's own).
@@ -108,6 +161,74 @@ class SchedulerError(MjswimError, RuntimeError):
     """The Dask scheduler cannot be used (not installed, not reachable)."""
 
 
+# -- fields of a swimmer file ----------------------------------------------------------------------
+
+_FIELD = re.compile(r"^(spheres|arms)\[(\d+)\]\.([A-Za-z_]\w*)((?:\[\d+\])*)$")
+#: The numeric fields of each arm kind that a sweep may vary.
+ARM_FIELDS = {"spring": ("rest", "stiffness", "damping"), "muscle": ("rest", "Js", "Jp", "K"),
+              "prescribed": ()}
+FIELD_EXAMPLES = "e.g. arms[2].stiffness, spheres[0].radius, spheres[1].position[0]"
+
+
+def field_path(name: str) -> tuple:
+    """The keys of a swimmer file's field ``name`` (``arms[2].stiffness`` -> ``("arms", 2,
+    "stiffness")``), or a SweepError if ``name`` is not written as a field path."""
+    m = _FIELD.match(name)
+    if m is None:
+        raise SweepError(f"{name!r} is not a field of a swimmer file: write spheres[I].FIELD or "
+                         f"arms[K].FIELD ({FIELD_EXAMPLES})")
+    tail = tuple(int(k) for k in re.findall(r"\[(\d+)\]", m.group(4)))
+    return (m.group(1), int(m.group(2)), m.group(3)) + tail
+
+
+def field_problem(swimmer: dict, name: str) -> str | None:
+    """Why ``name`` is not a field of ``swimmer`` (a file as SwimmerSpec.as_dict gives it) that
+    a sweep can vary, or None if it is."""
+    try:
+        top, i, key, *tail = field_path(name)
+    except SweepError as err:
+        return str(err)
+    items = swimmer[top]
+    if i >= len(items):
+        return (f"{name}: the swimmer has {len(items)} {top} (indices 0 to {len(items) - 1})")
+    item, where = items[i], f"{top}[{i}]"
+    if top == "spheres":
+        if key == "radius" and not tail:
+            return None
+        if key == "position" and len(tail) == 1 and tail[0] < 3:
+            return None
+        return f"{name}: a sphere's numeric fields are radius and position[0], [1], [2]"
+    kind = item["kind"]
+    if kind == "prescribed" and key in ("rest", "amplitude", "phase") and not tail:
+        return (f"{name}: a prescribed arm's rest, amplitude and phase fix its length at t* = 0, "
+                "which the file's positions must match: write one file per stroke instead")
+    if kind == "muscle" and key == "forcing":
+        if len(tail) == 2 and tail[0] < len(item["forcing"]) and tail[1] in (1, 2):
+            return None
+        return (f"{name}: {where}.forcing[h][1] and [h][2] are a_j and b_j of its harmonic h "
+                f"(h from 0 to {len(item['forcing']) - 1}; [h][0] is the index j)")
+    if key in ARM_FIELDS[kind] and not tail:
+        return None
+    fields_ = list(ARM_FIELDS[kind]) + (["forcing[h][1]", "forcing[h][2]"] if kind == "muscle" else [])
+    return (f"{name}: not a numeric field of {where}, a {kind} arm (its fields to sweep: "
+            f"{', '.join(fields_) or 'none'})")
+
+
+def with_field(swimmer: dict, name: str, value: float) -> dict:
+    """A copy of the file ``swimmer`` with field ``name`` set to ``value``."""
+    out = copy.deepcopy(swimmer)
+    keys = field_path(name)
+    node = out
+    for k in keys[:-1]:
+        node = node[k]
+    node[keys[-1]] = float(value)
+    return out
+
+
+def _is_field_name(name: str) -> bool:
+    return _FIELD.match(name) is not None
+
+
 # -- the grid ------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -123,8 +244,10 @@ class Axis:
     values: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
-        if self.name not in SWEEPABLE:
-            raise SweepError(f"cannot sweep {self.name!r}: choose from {', '.join(SWEEPABLE)}")
+        if self.name not in SWEEPABLE + PASSIVE_NAMES and not _is_field_name(self.name):
+            raise SweepError(f"cannot sweep {self.name!r}: choose from {', '.join(SWEEPABLE)} (the "
+                             f"passive arm: {', '.join(PASSIVE_NAMES)}; a swimmer file: a field "
+                             f"path, {FIELD_EXAMPLES})")
         if self.values is None:
             if not isinstance(self.count, int) or self.count < 1:
                 raise SweepError(f"{self.name}: COUNT={self.count!r} must be an integer >= 1")
@@ -154,15 +277,23 @@ class Axis:
         return d
 
 
-def parse_axis(text: str, log_names: Iterable[str] = ()) -> Axis:
-    """``NAME=START:STOP:COUNT`` (or ``NAME=V1,V2,...``) -> :class:`Axis`."""
+def _paper_name_problem(name: str) -> str | None:
+    return None if name in SWEEPABLE else f"cannot sweep {name!r}; choose from {', '.join(SWEEPABLE)}"
+
+
+def parse_axis(text: str, log_names: Iterable[str] = (),
+               name_problem: Callable[[str], str | None] | None = None) -> Axis:
+    """``NAME=START:STOP:COUNT`` (or ``NAME=V1,V2,...``) -> :class:`Axis`.  ``name_problem``:
+    why NAME cannot be swept, or None (default: the paper's swimmers' names; a sweep's own:
+    :meth:`Sweep.name_problem`)."""
     name, sep, spec = text.partition("=")
     name = name.strip()
     if not sep or not name or not spec.strip():
         raise SweepError(f"--param {text!r}: expected NAME=START:STOP:COUNT, e.g. eps=0.1:0.7:7, "
                          "or NAME=V1,V2,... ")
-    if name not in SWEEPABLE:
-        raise SweepError(f"--param {text!r}: cannot sweep {name!r}; choose from {', '.join(SWEEPABLE)}")
+    problem = (name_problem or _paper_name_problem)(name)
+    if problem:
+        raise SweepError(f"--param {text!r}: {problem}")
     log = name in set(log_names)
     if ":" in spec:
         parts = spec.split(":")
@@ -201,24 +332,43 @@ def grid_points(axes: list[Axis]) -> list[dict]:
 class Sweep:
     """Everything a sweep keeps fixed.
 
-    ``base`` holds the PARAMS overrides of the variant's table at omega = 1 (``Js``, ``Jp``, ``K``,
-    ``H``, ``alpha``, ``lambda1``, each a number or absent) and ``omega``; ``forcing`` the base
-    forcing that the swept a1..b2, phase modify; ``options`` the route's settings (mujoco:
-    keyword arguments of :func:`mjswim.simulate.simulate`).
+    ``variant``: one of the paper's swimmers (``two-muscle``, ``muscle-spring``), the passive
+    arm (``passive-arm``) or a swimmer file (``swimmer``, the file in ``swimmer`` as
+    :meth:`mjswim.swimmers.SwimmerSpec.as_dict` gives it, ``name`` its name for the record).
+    ``base`` holds the fixed overrides of the defaults: for the paper's swimmers the PARAMS of
+    the variant's table at omega = 1 (``Js``, ``Jp``, ``K``, ``H``, ``alpha``, ``lambda1``) and
+    ``omega``; for the passive arm fields of :class:`~mjswim.passive_arm.PassiveArmParams`
+    (:data:`PASSIVE_NAMES`); nothing for a file.  ``forcing``: the paper's swimmers' base
+    forcing that the swept a1..b2, phase modify.  ``eps``: the amplitude of the active tension
+    (None: the paper's 0.7; the passive arm has none; a file needs one only with a muscle).
+    ``mobility`` None: ``oseen`` (a file: the file's).  ``options``: the route's settings
+    (:data:`ROUTE_OPTIONS`).
     """
 
     route: str
     variant: str
-    eps: float = 0.7
+    eps: float | None = None
     base: dict = field(default_factory=dict)
     forcing: Forcing | None = None
-    mobility: str = "oseen"
+    mobility: str | None = None
     options: dict = field(default_factory=dict)
+    swimmer: dict | None = None
+    name: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if self.route not in ROUTES:
             raise SweepError(f"route={self.route!r}: choose one of {', '.join(ROUTES)}")
-        preset(self.variant)  # validates the variant
+        if self.variant not in SWEEP_VARIANTS:
+            raise SweepError(f"variant={self.variant!r}: choose one of {', '.join(SWEEP_VARIANTS)}")
+        if self.variant == SWIMMER:
+            self._init_swimmer()
+        elif self.variant == PASSIVE_ARM:
+            self._init_passive_arm()
+        else:
+            self._init_paper()
+        self._check_options()
+
+    def _init_paper(self) -> None:
         unknown = set(self.base) - set(PARAM_NAMES)
         if unknown:
             raise SweepError(f"unknown base parameter(s) {sorted(unknown)}: choose from {', '.join(PARAM_NAMES)}")
@@ -228,10 +378,51 @@ class Sweep:
         base = {k: float(v) for k, v in self.base.items() if v is not None}
         base.setdefault("omega", 1.0)
         object.__setattr__(self, "base", base)
+        if self.eps is None:
+            from .params import TABLE_EPS
+            object.__setattr__(self, "eps", TABLE_EPS)
+        object.__setattr__(self, "mobility", self.mobility or "oseen")
         if self.variant == "two-muscle" and "H" in base:
             raise SweepError("H is the passive spring of the muscle-spring variant; the two-muscle "
                              "swimmer has none (drop it or use --variant muscle-spring)")
-        self._check_options()
+
+    def _init_passive_arm(self) -> None:
+        from .passive_arm import PassiveArmParams
+
+        unknown = set(self.base) - set(PASSIVE_NAMES)
+        if unknown:
+            raise SweepError(f"unknown base parameter(s) {sorted(unknown)} of the passive arm: "
+                             f"choose from {', '.join(PASSIVE_NAMES)}")
+        if self.eps is not None:
+            raise SweepError("the passive arm has no eps: its stroke amplitude is d2 (give it in "
+                             "base, or sweep it)")
+        if self.forcing is not None:
+            raise SweepError("the passive arm has no forcing: its arm 2 is prescribed (d2, phi2)")
+        base = {k: float(v) for k, v in self.base.items() if v is not None}
+        PassiveArmParams(**base)              # the fixed values are checked now
+        object.__setattr__(self, "base", base)
+        object.__setattr__(self, "mobility", self.mobility or "oseen")
+
+    def _init_swimmer(self) -> None:
+        from .swimmers import swimmer_from_dict
+
+        if not isinstance(self.swimmer, dict):
+            raise SweepError("variant 'swimmer' needs the swimmer file (swimmer=SwimmerSpec.as_dict())")
+        if self.route == "theory":
+            raise SweepError("the theory route is the leading order of the paper's swimmers and "
+                             "the passive arm; a swimmer file sweeps through --route ode or mujoco")
+        if self.base or self.forcing is not None:
+            raise SweepError("a swimmer file's sweep takes no base parameters or forcing: the file "
+                             "holds them (sweep its fields by path)")
+        spec = swimmer_from_dict(self.swimmer).with_mobility(self.mobility)
+        object.__setattr__(self, "mobility", spec.mobility)
+        object.__setattr__(self, "swimmer", json.loads(json.dumps(spec.as_dict())))
+        if self.eps is not None:
+            if not spec.muscles:
+                raise SweepError("eps scales the muscles' forcing: this swimmer file has no muscle "
+                                 "arm; drop it")
+            if not (math.isfinite(self.eps) and self.eps > 0):
+                raise SweepError(f"eps={self.eps!r} must be > 0 (eps = 0 is no active tension)")
 
     def _check_options(self) -> None:
         """A misspelt or invalid route option is an error now, not a column of failed rows."""
@@ -243,12 +434,39 @@ class Sweep:
             raise SweepError(f"option {unknown[0]!r} does not apply to the {self.route} route "
                              f"(its options: {choices})")
         if self.route == "ode":
-            OrbitSettings(**self.options)
+            settings = OrbitSettings(**self.options)
+            if self.variant in (PASSIVE_ARM, SWIMMER) and settings.solver != "shooting":
+                if "solver" in self.options:
+                    raise SweepError(f"solver={settings.solver!r}: the {self.variant} orbit is found "
+                                     "by Newton on the period map only (solver='shooting')")
         elif self.route == "mujoco":
             RunSettings(**self.options)
 
+    # -- what varies ---------------------------------------------------------------------------
+    def name_problem(self, name: str) -> str | None:
+        """Why ``name`` cannot be swept for this swimmer, or None."""
+        if self.variant == PASSIVE_ARM:
+            if name in PASSIVE_NAMES:
+                return None
+            hint = " (its stroke amplitude is d2)" if name == "eps" else ""
+            return (f"cannot sweep {name!r} for the passive-arm swimmer{hint}; choose from "
+                    f"{', '.join(PASSIVE_NAMES)}")
+        if self.variant == SWIMMER:
+            if name == "eps":
+                if self.swimmer_spec().muscles:
+                    return None
+                return "cannot sweep 'eps': this swimmer file has no muscle arm"
+            return field_problem(self.swimmer, name)
+        return _paper_name_problem(name)
+
     def outputs(self) -> tuple[str, ...]:
+        if self.variant == SWIMMER:
+            return SWIMMER_METRICS + SWIMMER_EXTRAS[self.route] + ("error",)
         return METRICS + EXTRAS[self.route] + ("error",)
+
+    def absent(self) -> tuple[str, ...]:
+        """The outputs this sweep's route leaves empty (:func:`absent_columns`)."""
+        return absent_columns(self.route, self.variant)
 
     def check_axes(self, axes: list[Axis]) -> None:
         """Raise for a grid this variant cannot take (before anything runs)."""
@@ -258,6 +476,19 @@ class Sweep:
         dup = {n for n in names if names.count(n) > 1}
         if dup:
             raise SweepError(f"--param given twice for {', '.join(sorted(dup))}")
+        for n in names:
+            problem = self.name_problem(n)
+            if problem:
+                raise SweepError(f"--param {n}: {problem}")
+        if self.variant == PASSIVE_ARM:
+            return
+        if self.variant == SWIMMER:
+            if "eps" in names:
+                self._check_eps_axis(axes)
+            elif self.swimmer_spec().muscles and self.eps is None:
+                raise SweepError("this swimmer file has muscle arms: give eps (--eps), or sweep it "
+                                 "(--param eps=...)")
+            return
         if self.variant == "two-muscle" and "H" in names:
             raise SweepError("cannot sweep H for the two-muscle swimmer (it has no passive spring): "
                              "use --variant muscle-spring")
@@ -266,18 +497,23 @@ class Sweep:
             if bad:
                 raise SweepError(f"cannot sweep {', '.join(bad)} for the muscle-spring swimmer: arm 1 "
                                  "is the passive spring; its muscle is arm 2 (a2, b2)")
+        self._check_eps_axis(axes)
+        if "eps" not in names and not (math.isfinite(self.eps) and self.eps > 0):
+            raise SweepError(f"eps={self.eps!r} must be > 0 (eps = 0 is no active tension: the "
+                             "swimmer stays at rest)")
+
+    @staticmethod
+    def _check_eps_axis(axes: list[Axis]) -> None:
         # eps = 0 is refused as by every command: no active tension, the swimmer stays at rest
         # and zeta, eta are undefined.
         for axis in axes:
             if axis.name == "eps" and not all(v > 0 for v in axis.grid()):
                 raise SweepError(f"--param eps: every value must be > 0 (eps = 0 is no active "
                                  f"tension: the swimmer stays at rest), got {axis.grid().min():g}")
-        if "eps" not in names and not (math.isfinite(self.eps) and self.eps > 0):
-            raise SweepError(f"eps={self.eps!r} must be > 0 (eps = 0 is no active tension: the "
-                             "swimmer stays at rest)")
 
+    # -- one point -----------------------------------------------------------------------------
     def build(self, point: dict) -> tuple[Params, Forcing, float]:
-        """(params at the point's omega, forcing, eps) for one grid point."""
+        """(params at the point's omega, forcing, eps) for one grid point (the paper's swimmers)."""
         values = dict(self.base)
         values.update({k: v for k, v in point.items() if k in PARAM_NAMES})
         omega = values.pop("omega")
@@ -296,11 +532,46 @@ class Sweep:
         eps = float(point.get("eps", self.eps))
         return params, forcing, eps
 
+    def passive_params(self, point: dict | None = None):
+        """The passive arm's :class:`~mjswim.passive_arm.PassiveArmParams` at a grid point."""
+        from .passive_arm import PassiveArmParams
+
+        return PassiveArmParams(**{**self.base, **(point or {})})
+
+    def swimmer_spec(self, point: dict | None = None):
+        """The swimmer file's :class:`~mjswim.swimmers.SwimmerSpec` at a grid point (its fields
+        set; checked: an invalid value is a ParameterError naming the field), under the sweep's
+        mobility."""
+        from .swimmers import swimmer_from_dict
+
+        data = self.swimmer
+        for name, value in (point or {}).items():
+            if name != "eps":
+                data = with_field(data, name, value)
+        try:
+            return swimmer_from_dict(data, self.name).with_mobility(self.mobility)
+        except ParameterError as err:
+            raise ParameterError(f"the swimmer file at this point: {err}") from None
+
     def signature(self) -> dict:
         """What must match for a file to be resumed."""
-        return {"route": self.route, "variant": self.variant, "eps": self.eps,
-                "base": dict(sorted(self.base.items())), "forcing": self.forcing.as_dict(),
-                "mobility": self.mobility, "options": dict(sorted(self.options.items()))}
+        out = {"route": self.route, "variant": self.variant, "eps": self.eps,
+               "base": dict(sorted(self.base.items())),
+               "forcing": None if self.forcing is None else self.forcing.as_dict(),
+               "mobility": self.mobility, "options": dict(sorted(self.options.items()))}
+        if self.variant == SWIMMER:
+            out["swimmer"] = {k: v for k, v in self.swimmer.items() if k != "description"}
+        return out
+
+    def reference(self) -> dict:
+        """What the file's meta line records of the defaults the sweep starts from."""
+        if self.variant == SWIMMER:
+            return {"name": self.name}
+        if self.variant == PASSIVE_ARM:
+            from .passive_arm import PassiveArmParams
+            return {"reference_params": PassiveArmParams().as_dict()}
+        return {"reference_params": preset(self.variant).as_dict(),
+                "phase_convention": "arm 2 advanced: sigma~_2(t*) -> sigma~_2(t* + phase)"}
 
 
 def advance_arm2(forcing: Forcing, phase: float) -> Forcing:
@@ -353,6 +624,74 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float,
             "loop_error": ag.loop_error, "steps": res.steps}
 
 
+def _passive_arm_metrics(sweep: Sweep, point: dict) -> dict:
+    """The passive arm's outputs at one point, under the paper's swimmers' column names."""
+    from .metrics import efficiency
+
+    p = sweep.passive_params(point)
+    if sweep.route == "theory":
+        from .passive_arm import leading_order
+
+        th = leading_order(p, sweep.mobility)
+        out = th.at_d2()
+        out["eta_oseen"] = efficiency(p.alpha, out["delta_x_oseen"], out["work"])
+        out["max_re_eigenvalue"] = -th.kappa     # the linearised arm: u1' = -kappa u1 + ...
+        return out
+    if sweep.route == "ode":
+        from .passive_arm import periodic_orbit
+
+        orb = periodic_orbit(p, sweep.mobility, settings=OrbitSettings(**sweep.options))
+        return {"delta_x": orb.delta_x, "work": orb.work, "zeta": orb.zeta, "eta": orb.eta,
+                "delta_x_oseen": orb.delta_x_oseen, "eta_oseen": orb.eta_oseen,
+                "max_floquet": abs(orb.floquet_multiplier), "min_arm": float(orb.Lambda.min()),
+                "newton_iterations": orb.newton_iterations, "continued": 0.0}
+    from .bead_multibody import simulate_swimmer
+    from .passive_arm import swimmer_spec
+
+    res = simulate_swimmer(swimmer_spec(p).with_mobility(sweep.mobility), None, **sweep.options)
+    dx, ref = float(res.displacement[0]), float(res.orbit.delta_x)
+    return {"delta_x_oseen": dx, "delta_x_error": res.displacement_error,
+            "delta_x_raw": float(res.displacement_raw[0]), "reference_delta_x": ref,
+            "relative_error": abs(dx - ref) / abs(ref) if ref != 0 else math.nan,
+            "steps": res.steps}
+
+
+def _swimmer_metrics(sweep: Sweep, point: dict) -> dict:
+    """A swimmer file's outputs at one point (:data:`SWIMMER_METRICS` and the route's extras)."""
+    spec = sweep.swimmer_spec(point)
+    eps = float(point["eps"]) if "eps" in point else sweep.eps
+    eps = eps if spec.muscles else None
+
+    def motion(displacement, rotation) -> dict:
+        d, r = np.asarray(displacement, float), np.asarray(rotation, float)
+        out = {"distance": float(np.linalg.norm(d)), "angle": float(np.linalg.norm(r))}
+        out.update({f"displacement_{c}": float(v) for c, v in zip("xyz", d)})
+        out.update({f"rotation_{c}": float(v) for c, v in zip("xyz", r)})
+        return out
+
+    if sweep.route == "ode":
+        from .beads import periodic_orbit
+
+        orb = periodic_orbit(spec, eps, settings=OrbitSettings(**sweep.options))
+        m = np.abs(orb.floquet_multipliers)
+        return {**motion(orb.displacement, orb.rotation), "work": orb.work, "zeta": orb.zeta,
+                "eta": orb.eta, "max_floquet": float(m.max()) if m.size else math.nan,
+                "newton_iterations": orb.newton_iterations}
+    from .bead_multibody import simulate_swimmer
+
+    res = simulate_swimmer(spec, eps, **sweep.options)
+    ref = motion(res.orbit.displacement, res.orbit.rotation)
+    out = motion(res.displacement, res.rotation)
+
+    def rel(name):
+        return abs(out[name] - ref[name]) / ref[name] if ref[name] != 0 else math.nan
+
+    return {**out, "displacement_error": res.displacement_error,
+            "rotation_error": res.rotation_error, "reference_distance": ref["distance"],
+            "reference_angle": ref["angle"], "distance_relative_error": rel("distance"),
+            "angle_relative_error": rel("angle"), "steps": res.steps}
+
+
 def _orbit(params, forcing, eps, mobility, options, steps: int = 7, guess=None):
     """(orbit, continued): the orbit from ``guess`` (a neighbouring point's orbit) if given,
     else from rest; if Newton fails from there (near a collision an iterate can stray into one
@@ -394,12 +733,17 @@ def evaluate_point(sweep: Sweep, point: dict, warm: dict | None = None) -> dict:
     """
     row = dict(point)
     try:
-        params, forcing, eps = sweep.build(point)
-        values = _metrics(sweep, params, forcing, eps, warm)
+        if sweep.variant == PASSIVE_ARM:
+            values = _passive_arm_metrics(sweep, point)
+        elif sweep.variant == SWIMMER:
+            values = _swimmer_metrics(sweep, point)
+        else:
+            params, forcing, eps = sweep.build(point)
+            values = _metrics(sweep, params, forcing, eps, warm)
         error = ""
     except MjswimError as err:  # a failing point must not stop the sweep: record why
         values, error = {}, _clean_message(err)
-    absent = ABSENT[sweep.route]
+    absent = sweep.absent()
     for name in sweep.outputs()[:-1]:
         if name in absent:
             row[name] = None
@@ -464,8 +808,10 @@ class SweepFile:
 
     @property
     def absent(self) -> tuple[str, ...]:
-        """Output columns the file's route leaves empty (:data:`ABSENT`)."""
-        return ABSENT[self.meta["route"]] if self.meta.get("version", 1) >= 2 else ()
+        """Output columns the file's route leaves empty (:func:`absent_columns`)."""
+        if self.meta.get("version", 1) < 2:
+            return ()
+        return absent_columns(self.meta["route"], self.meta["variant"])
 
     def column(self, name: str) -> np.ndarray:
         if name not in self.columns:
@@ -504,34 +850,49 @@ def _check_meta(meta, path) -> None:
     if meta.get("version") not in READABLE_VERSIONS:
         raise _bad_meta(path, "version", f"is {meta.get('version')!r}; this mjswim reads versions "
                         f"{', '.join(map(str, READABLE_VERSIONS))}")
-    for name, choices in (("route", ROUTES), ("variant", VARIANTS), ("mobility", MOBILITIES)):
+    for name, choices in (("route", ROUTES), ("variant", SWEEP_VARIANTS), ("mobility", MOBILITIES)):
         if meta.get(name) not in choices:
             raise _bad_meta(path, name, f"is {meta.get(name)!r}, not one of {', '.join(choices)}")
+    variant = meta["variant"]
+    paper = variant in VARIANTS
     eps = meta.get("eps")
-    if isinstance(eps, bool) or not isinstance(eps, (int, float)) or not math.isfinite(eps):
+    if not (eps is None and not paper) and (isinstance(eps, bool) or not isinstance(eps, (int, float))
+                                            or not math.isfinite(eps)):
         raise _bad_meta(path, "eps", f"is {eps!r}, not a finite number")
     inputs = meta.get("inputs")
+    names, what = {PASSIVE_ARM: (PASSIVE_NAMES, ", ".join(PASSIVE_NAMES)),
+                   SWIMMER: (None, f"eps or fields of the swimmer file, {FIELD_EXAMPLES}")}.get(
+        variant, (SWEEPABLE, ", ".join(SWEEPABLE)))
+
+    def known(n) -> bool:
+        return n in names if names is not None else isinstance(n, str) and (n == "eps" or _is_field_name(n))
+
     if (not isinstance(inputs, list) or not inputs or len(set(map(str, inputs))) != len(inputs)
-            or any(n not in SWEEPABLE for n in inputs)):
-        raise _bad_meta(path, "inputs", f"is {inputs!r}, not a list of distinct swept names "
-                        f"({', '.join(SWEEPABLE)})")
+            or not all(known(n) for n in inputs)):
+        raise _bad_meta(path, "inputs", f"is {inputs!r}, not a list of distinct swept names ({what})")
     outputs = meta.get("outputs")
     if not isinstance(outputs, list) or not all(isinstance(o, str) for o in outputs) \
             or not outputs or outputs[-1] != "error":
         raise _bad_meta(path, "outputs", f"is {outputs!r}, not a list of column names ending "
                         "in 'error'")
     base = meta.get("base")
-    if not isinstance(base, dict) or any(k not in PARAM_NAMES or isinstance(v, bool)
+    base_names = {PASSIVE_ARM: PASSIVE_NAMES, SWIMMER: ()}.get(variant, PARAM_NAMES)
+    if not isinstance(base, dict) or any(k not in base_names or isinstance(v, bool)
                                          or not isinstance(v, (int, float)) for k, v in base.items()):
         raise _bad_meta(path, "base", f"is {base!r}, not an object of numbers named "
-                        f"{', '.join(PARAM_NAMES)}")
+                        f"{', '.join(base_names) or '(none)'}")
     forcing = meta.get("forcing")
-    if not isinstance(forcing, dict) or not set(forcing) <= {"arm1", "arm2"}:
-        raise _bad_meta(path, "forcing", f"is {forcing!r}, not {{'arm1': [...], 'arm2': [...]}}")
-    try:
-        Forcing(arm1=forcing.get("arm1", ()), arm2=forcing.get("arm2", ()))
-    except ParameterError as err:
-        raise _bad_meta(path, "forcing", f"is not a valid forcing ({err})") from None
+    if paper:
+        if not isinstance(forcing, dict) or not set(forcing) <= {"arm1", "arm2"}:
+            raise _bad_meta(path, "forcing", f"is {forcing!r}, not {{'arm1': [...], 'arm2': [...]}}")
+        try:
+            Forcing(arm1=forcing.get("arm1", ()), arm2=forcing.get("arm2", ()))
+        except ParameterError as err:
+            raise _bad_meta(path, "forcing", f"is not a valid forcing ({err})") from None
+    elif forcing is not None:
+        raise _bad_meta(path, "forcing", f"is {forcing!r}: the {variant} sweep has none (null)")
+    if variant == SWIMMER and not isinstance(meta.get("swimmer"), dict):
+        raise _bad_meta(path, "swimmer", "must hold the swimmer file (an object)")
     if not isinstance(meta.get("options"), dict):
         raise _bad_meta(path, "options", f"is {meta.get('options')!r}, not an object")
     grids = [("grid", meta.get("grid"))]
@@ -645,13 +1006,14 @@ def _batches(points: list[dict], size: int) -> list[list[dict]]:
     return [points[i:i + size] for i in range(0, len(points), size)]
 
 
-def _batch_size(route: str, n: int, workers: int) -> int:
+def _batch_size(route: str, n: int, workers: int, variant: str = "two-muscle") -> int:
     """Points per task.  A theory point takes ~0.2 ms and an orbit a few ms (collocation), far
     below a task's overhead (pickling, a process round trip): group them, in chunks of
     consecutive grid points so that orbits continue from their neighbours, at least 4 tasks per
     worker for the balance and at most ~0.5 s of work each so the file stays current.  A MuJoCo
-    run takes seconds: one per task."""
-    if route == "mujoco":
+    run takes seconds, and so does an orbit of the passive arm or of a swimmer file (Newton on
+    the period map): one per task."""
+    if route == "mujoco" or (route == "ode" and variant in (PASSIVE_ARM, SWIMMER)):
         return 1
     most = 2048 if route == "theory" else 64
     return max(1, min(most, n // (4 * max(workers, 1))))
@@ -768,9 +1130,7 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
         "format": FORMAT, "version": FORMAT_VERSION, **sweep.signature(),
         "inputs": names, "outputs": list(sweep.outputs()),
         "grid": [a.as_dict() for a in axes],
-        "log": [a.name for a in axes if a.log],
-        "reference_params": preset(sweep.variant).as_dict(),
-        "phase_convention": "arm 2 advanced: sigma~_2(t*) -> sigma~_2(t* + phase)"}))
+        "log": [a.name for a in axes if a.log], **sweep.reference()}))
     line = _RowFormatter()
     rows: dict = {}
     fresh = not (out.exists() and out.stat().st_size > 0)
@@ -832,7 +1192,7 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
 def _run_processes(sweep: Sweep, todo: list[dict], workers: int, write) -> None:
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    batches = _batches(todo, _batch_size(sweep.route, len(todo), workers))
+    batches = _batches(todo, _batch_size(sweep.route, len(todo), workers, sweep.variant))
     pool = ProcessPoolExecutor(max_workers=min(workers, len(batches)))
     try:
         pending = {pool.submit(evaluate_batch, sweep, b) for b in batches}
@@ -871,7 +1231,7 @@ def _run_dask(sweep: Sweep, todo: list[dict], scheduler: str, write) -> None:
         raise SchedulerError(f"cannot connect to the Dask scheduler at {scheduler}: {err}") from None
     try:
         nworkers = max(1, len(client.scheduler_info().get("workers", {})))
-        batches = _batches(todo, _batch_size(sweep.route, len(todo), nworkers))
+        batches = _batches(todo, _batch_size(sweep.route, len(todo), nworkers, sweep.variant))
         futures = client.map(evaluate_batch, [sweep] * len(batches), batches, pure=False)
         for fut in as_completed(futures, loop=client.loop):
             write(fut.result())
@@ -888,6 +1248,8 @@ def latest_rows(sf: SweepFile) -> list[dict]:
     return list(keep.values())
 
 
-__all__ = ["Axis", "Sweep", "SweepError", "SchedulerError", "ABSENT", "cell_value", "SweepFile", "SweepResult", "SWEEPABLE", "ROUTES",
+__all__ = ["Axis", "Sweep", "SweepError", "SchedulerError", "ABSENT", "absent_columns",
+           "PASSIVE_NAMES", "SWIMMER_METRICS", "SWIMMER_EXTRAS", "field_path", "field_problem",
+           "with_field", "cell_value", "SweepFile", "SweepResult", "SWEEPABLE", "ROUTES",
            "parse_axis", "grid_points", "evaluate_point", "run_sweep", "read_sweep", "advance_arm2",
            "latest_rows"]

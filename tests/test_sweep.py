@@ -498,8 +498,10 @@ def test_cli_killed_sweep_keeps_its_rows_and_resumes(tmp_path):
     import time
 
     out = tmp_path / "s.csv"
+    # Shooting orbits (~0.1 s each): collocation's take milliseconds, and the sweep would be
+    # over (its process exiting, past the SIGTERM handler) before the signal arrives.
     args = ["sweep", "--route", "ode", "--variant", "muscle-spring", "--param", "eps=0.1:0.8:8",
-            "--workers", "2", "--quiet", "--out", str(out)]
+            "--solver", "shooting", "--workers", "2", "--quiet", "--out", str(out)]
     proc = subprocess.Popen([SCRIPT, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and (not out.exists() or len(data_lines(out)) < 3):
