@@ -19,8 +19,8 @@ import math
 import os
 import sys
 
-from .cli_common import (Parser, add_eps_argument, echo, emit, forcing_from_args, int_at_least,
-                         params_from_args, parents)
+from .cli_common import (Parser, add_eps_argument, echo, emit, forcing_from_args, given,
+                         int_at_least, kind_of, params_from_args, parents)
 from .settings import CONVENTIONS, VELOCITIES, OrbitSettings
 
 DESCRIPTION = """\
@@ -76,7 +76,36 @@ class _SlowProgress:
 
 
 
+def theory_passive_arm(args) -> int:
+    """``theory --variant passive-arm``: leading order in d2 (:func:`mjswim.passive_arm.leading_order`)."""
+    from .cli_common import passive_from_args
+
+    p = passive_from_args(args)
+    from .passive_arm import leading_order  # after the input is checked
+
+    th = leading_order(p, args.mobility)
+    out = {"variant": "passive-arm", **th.as_dict()}
+    lines = [f"leading order in d2 (passive-arm: H={p.H:g}, damping={p.damping:g}, alpha={p.alpha:g}, "
+             f"lambda1={p.lambda1:g}, d2={p.d2:g}, phi2={p.phi2:g}, mobility={args.mobility})",
+             f"  delta_x / d2^2        {th.delta_x_per_d2sq: .6e}   (paper's velocity formula)",
+             f"  delta_x_oseen / d2^2  {th.delta_x_oseen_per_d2sq: .6e}   (exact mean velocity)",
+             f"  W / d2^2              {th.work_per_d2sq: .6e}",
+             f"  zeta = W/|delta_x|    {th.zeta: .6e}",
+             f"  eta / d2^2            {th.eta_per_d2sq: .6e}",
+             f"  at d2 = {p.d2:g}: delta_x {out['delta_x']: .6e}, delta_x_oseen "
+             f"{out['delta_x_oseen']: .6e}, W {out['work']: .6e}",
+             f"  kappa                 {th.kappa:.6g}   (relaxation rate of the passive arm; "
+             f"lag {th.lag:.4g} rad)",
+             f"  H_opt                 {th.H_opt:.6g}   (kappa = 1: delta_x / d2^2 there "
+             f"{th.delta_x_opt_per_d2sq: .6e}, exact mean {th.delta_x_oseen_opt_per_d2sq: .6e})",
+             f"  leading arm           {out['leading_arm']}"]
+    emit(out, args.json, lines)
+    return 0
+
+
 def cmd_theory(args) -> int:
+    if kind_of(args) == "passive-arm":
+        return theory_passive_arm(args)
     params, forcing = params_from_args(args), forcing_from_args(args)
     from .theory import leading_order  # scipy: after the input is checked
 
@@ -99,11 +128,90 @@ def cmd_theory(args) -> int:
     return 0
 
 
+def _shooting_settings(args, what: str) -> OrbitSettings:
+    """The orbit settings of a route that has only Newton on the period map (shooting)."""
+    if args.solver == "collocation":
+        from .errors import ParameterError
+        raise ParameterError(f"--solver collocation: the orbit of {what} is found by Newton on the "
+                             "period map only; drop --solver (or give --solver shooting)")
+    return OrbitSettings(solver="shooting")
+
+
+def ode_passive_arm(args) -> int:
+    """``ode --variant passive-arm``: the one-state ODE's steady orbit and its Floquet multiplier."""
+    from .cli_common import passive_from_args
+
+    p = passive_from_args(args)
+    settings = _shooting_settings(args, "the passive arm")
+    from .passive_arm import periodic_orbit  # scipy: after the input is checked
+
+    orb = periodic_orbit(p, args.mobility, settings=settings)
+    out = {"variant": "passive-arm", **orb.as_dict(), "orbit_settings": settings.as_dict()}
+    lines = [f"steady periodic orbit of the passive arm (H={p.H:g}, damping={p.damping:g}, "
+             f"alpha={p.alpha:g}, lambda1={p.lambda1:g}, d2={p.d2:g}, phi2={p.phi2:g}, "
+             f"mobility={args.mobility})",
+             f"  delta_x        {orb.delta_x: .8e}   body lengths per period (paper's velocity formula)",
+             f"  delta_x_oseen  {orb.delta_x_oseen: .8e}   (exact mean of the sphere velocities)",
+             f"  W              {orb.work: .8e}",
+             f"  zeta           {orb.zeta: .8e}",
+             f"  eta            {orb.eta: .8e}",
+             f"  Floquet mult.  {orb.floquet_multiplier:.6g}   (one state: arm 1's length)",
+             f"  leading arm    {out['leading_arm']}",
+             f"  shooting: {orb.newton_iterations} Newton iterations, residual {orb.residual:.2g}, "
+             f"{orb.rhs_evaluations} right-hand-side evaluations"]
+    emit(out, args.json, lines)
+    return 0
+
+
+def bead_motion_lines(d: dict) -> list[str]:
+    """Table lines of a bead swimmer's displacement and rotation per period (an ``as_dict``)."""
+    vec = ", ".join(f"{v:+.6e}" for v in d["displacement"])
+    rot = ", ".join(f"{v:+.6e}" for v in d["rotation"])
+    lines = [f"  displacement   ({vec})   body lengths per period, |d| = {d['distance']:.8e}",
+             f"  rotation       ({rot})   radians per period, angle = {d['angle']:.8e}"]
+    if d.get("delta_x") is not None:
+        lines.append(f"  delta_x        {d['delta_x']: .8e}   (collinear along x)")
+    return lines
+
+
+def ode_swimmer_file(args) -> int:
+    """``ode --swimmer``: the general overdamped route (:func:`mjswim.beads.periodic_orbit`)."""
+    from .cli_common import swimmer_file_from_args
+
+    spec, eps = swimmer_file_from_args(args)
+    settings = _shooting_settings(args, "a swimmer file")
+    from .beads import periodic_orbit  # scipy: after the input is checked
+
+    orb = periodic_orbit(spec, eps, settings=settings)
+    out = {**orb.as_dict(), "orbit_settings": settings.as_dict()}
+    mult = ", ".join(f"{abs(m):.4g}" for m in orb.floquet_multipliers) or "none (every shape mode prescribed)"
+    what = (f"steady periodic orbit, {orb.newton_iterations} Newton iterations, residual "
+            f"{orb.residual:.2g}" if orb.periodic else "one period from the file's configuration")
+    lines = [f"bead swimmer {spec.name} ({len(spec.spheres)} spheres, {len(spec.arms)} arms, "
+             f"{orb.dimension}D, mobility {orb.mobility}" + (f", eps={eps:g}" if eps is not None else "") + ")",
+             *bead_motion_lines(out),
+             f"  W              {orb.work: .8e}   (active elements, mu omega l^3)",
+             f"  zeta           {orb.zeta: .8e}",
+             f"  eta            {orb.eta: .8e}",
+             f"  |Floquet mult.| {mult}",
+             f"  {what}, {orb.rhs_evaluations} right-hand-side evaluations"]
+    emit(out, args.json, lines)
+    return 0
+
+
 def cmd_ode(args) -> int:
+    kind = kind_of(args)
+    if kind == "file":
+        return ode_swimmer_file(args)
+    if kind == "passive-arm":
+        return ode_passive_arm(args)
+    if args.eps is None:
+        from .errors import ParameterError
+        raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")
     params, forcing = params_from_args(args), forcing_from_args(args)
     from .reduced import periodic_orbit  # scipy: after the input is checked
 
-    settings = OrbitSettings(solver=args.solver)
+    settings = OrbitSettings(solver=args.solver or OrbitSettings().solver)
     # The shooting solver integrates one period per Newton iteration (a minute or more at low
     # omega): a line per period map, redrawn as the integration advances, once the job has
     # taken a second.  Collocation takes milliseconds and shows nothing.
@@ -204,41 +312,52 @@ def cmd_optimize(args) -> int:
 def add_solver_argument(parser) -> None:
     from .settings import ORBIT_SOLVERS
 
-    parser.add_argument("--solver", choices=ORBIT_SOLVERS, default=OrbitSettings().solver,
+    parser.add_argument("--solver", choices=ORBIT_SOLVERS, default=None,
                         help="periodic-orbit solver: Fourier collocation (cost independent of "
                              "omega) or shooting (Newton on the period map, the independent "
-                             "check); default %(default)s")
+                             f"check); default {OrbitSettings().solver} (the passive arm and "
+                             "swimmer files: shooting only)")
 
 
 #: The commands defined here, with the one-line help ``mjswim --help`` lists.
-COMMANDS = {"theory": "leading-order theory: delta_x, W, zeta, eta per eps^2; stability",
-            "ode": "reduced ODE model: steady periodic orbit and its metrics",
+COMMANDS = {"theory": "leading-order theory: delta_x, W, zeta, eta per eps^2 (passive arm: "
+                      "per d2^2, optimal H); stability",
+            "ode": "reduced ODE model (or a swimmer file's bead model): steady periodic orbit "
+                   "and its metrics",
             "optimize": "optimal actuation frequencies for delta_x, zeta, eta"}
 
 
 def add_parser(sub, parents) -> None:
     """The parsers of theory, ode and optimize."""
     P = parents
-    muscle = [P.variant, P.params, P.forcing]
+    swimmers = [P.variant, P.params, P.forcing, P.passive]
 
-    p = sub.add_parser("theory", parents=muscle + [P.mobility, P.json],
+    p = sub.add_parser("theory", parents=swimmers + [P.mobility, P.json],
                        help=COMMANDS["theory"],
                        description="Leading-order (small eps) theory: the linearised system solved "
                                    "harmonic by harmonic, delta_x and W at order eps^2, eigenvalues "
-                                   "and the Routh-Hurwitz test.")
+                                   "and the Routh-Hurwitz test. --variant passive-arm: leading "
+                                   "order in the stroke amplitude d2 (delta_x, W per d2^2), the "
+                                   "passive arm's relaxation rate kappa and the stiffness H_opt "
+                                   "(kappa = 1) that maximises |delta_x|.")
     p.set_defaults(func=cmd_theory)
 
-    p = sub.add_parser("ode", parents=muscle + [P.mobility, P.json],
+    p = sub.add_parser("ode", parents=swimmers + [P.swimmer, P.mobility, P.json],
                        help=COMMANDS["ode"],
                        description="The paper's reduced model (eqs. ODEsystem1-5): the steady "
                                    "periodic orbit (Fourier collocation, or shooting), its Floquet "
                                    "multipliers, delta_x (paper's velocity formula and exact mean), "
-                                   "W, zeta, eta.")
-    add_eps_argument(p, required=True, help="amplitude of the active tension sigma (> 0)")
+                                   "W, zeta, eta. --variant passive-arm: the passive arm's one-state "
+                                   "ODE, its orbit and Floquet multiplier. --swimmer: the general "
+                                   "overdamped bead model of a swimmer file (mjswim.beads): "
+                                   "displacement and rotation per period (3 numbers each), their "
+                                   "norms distance and angle, W, the shape's Floquet multipliers.")
+    add_eps_argument(p, help="amplitude of the active tension sigma (> 0): required for the "
+                             "muscle variants and for a swimmer file with a muscle arm")
     add_solver_argument(p)
     p.set_defaults(func=cmd_ode)
 
-    p = sub.add_parser("optimize", parents=muscle + [P.mobility, P.json],
+    p = sub.add_parser("optimize", parents=[P.variant_muscle, P.params, P.forcing, P.mobility, P.json],
                        help=COMMANDS["optimize"],
                        description="Optimal frequencies omega for |delta_x| (max), zeta (min) and "
                                    "eta (max), with the physical constants fixed so that omega = 1 "

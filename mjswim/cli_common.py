@@ -2,12 +2,23 @@
 printing the result.
 
 Parent parsers (:func:`parents`), one per block of options that several commands take:
-``variant`` / ``variant_mujoco``, ``params`` (PARAMS), ``forcing`` (FORCING), ``mobility``,
-``mujoco_run`` (St, dt, start, force path, ce fraction), ``extrapolation`` (extrapolation,
-levels, integrator), ``stroke`` (the prescribed variant) and ``json``.  A command lists the
+``variant`` (the paper's swimmers and the passive arm: theory, ode, sweep), ``variant_muscle``
+(the paper's two: optimize), ``variant_mujoco`` (also the prescribed stroke), ``params``
+(PARAMS), ``forcing`` (FORCING), ``mobility``, ``mujoco_run`` (St, dt, start, force path, ce
+fraction), ``extrapolation`` (extrapolation, levels, integrator), ``stroke`` (the prescribed
+and passive-arm strokes, MuJoCo commands), ``passive`` (the passive arm's stroke and dashpot,
+theory/ode/sweep), ``swimmer`` (``--swimmer NAME|FILE``) and ``json``.  A command lists the
 parents it takes; a new shared option goes into one parent and reaches every command that
 lists it.  Defaults and their help texts are read from the settings objects
-(:class:`mjswim.settings.RunSettings`, the paper's tables), never written here as literals.
+(:class:`mjswim.settings.RunSettings`, the paper's tables,
+:class:`mjswim.passive_arm.PassiveArmParams`), never written here as literals.
+
+What a command describes (:func:`subject`): one of the paper's swimmers (``--variant
+two-muscle|muscle-spring``), the prescribed stroke, the passive-arm swimmer (``--variant
+passive-arm``) or a swimmer file (``--swimmer``).  Options that do not apply to it are refused
+with a message that names what to use instead; options whose default is a value (``--variant``,
+``--mobility``, ``--omega``) record that they were given (:func:`given`), so that ``--swimmer``
+can refuse ``--variant`` and take the file's mobility unless ``--mobility`` is given.
 
 Output paths (``--out``) are checked while the command line is parsed, before any work
 (:func:`output_file`, through :func:`mjswim.files.check_output`).
@@ -26,8 +37,14 @@ from types import SimpleNamespace
 from .params import VARIANTS, table1, table2
 from .settings import EXTRAPOLATIONS, INTEGRATORS, MOBILITIES, PERIOD, RunSettings
 
-#: Variants of the MuJoCo commands: the two muscle swimmers and the prescribed stroke.
-MUJOCO_VARIANTS = VARIANTS + ("prescribed",)
+#: The 2015 swimmer: arm 1 a passive spring, arm 2's length prescribed (mjswim.passive_arm).
+PASSIVE_ARM = "passive-arm"
+#: Variants of theory, ode and sweep: the paper's two muscle swimmers and the passive arm.
+ORBIT_VARIANTS = VARIANTS + (PASSIVE_ARM,)
+#: Variants of the MuJoCo commands: those and the prescribed stroke.
+MUJOCO_VARIANTS = VARIANTS + ("prescribed", PASSIVE_ARM)
+#: The prescribed (Najafi-Golestanian) stroke's defaults: alpha, lambda1, d1, d2, phi1, phi2.
+STROKE_DEFAULTS = dict(alpha=0.05, lambda1=0.5, d1=0.05, d2=0.05, phi1=math.pi / 2, phi2=0.0)
 
 RUN = RunSettings()   # the defaults the help texts quote
 
@@ -37,6 +54,28 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+class _Given(argparse.Action):
+    """Store the value and note in ``namespace.given`` that the option was on the command line
+    (for options whose default is a value, not None: see :func:`given`)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        namespace.given = set(getattr(namespace, "given", ())) | {self.dest}
+
+
+def given(args, name: str) -> bool:
+    """Whether option ``name`` (its dest) was given: by value for options whose default is None,
+    else as recorded by :class:`_Given`."""
+    if name in getattr(args, "given", ()):
+        return True
+    value = getattr(args, name, None)
+    return value is not None and value is not False and name not in _VALUE_DEFAULTS
+
+
+#: Options whose default is a value: only :class:`_Given` knows whether they were given.
+_VALUE_DEFAULTS = ("variant", "mobility", "omega")
 
 
 # -- values of options, checked while parsing -----------------------------------------------------
@@ -98,14 +137,19 @@ def _parent() -> argparse.ArgumentParser:
 def _variant_parent(variants) -> argparse.ArgumentParser:
     p = _parent()
     extra = "; prescribed: the Najafi-Golestanian stroke" if "prescribed" in variants else ""
-    p.add_argument("--variant", choices=variants, default="two-muscle",
+    if PASSIVE_ARM in variants:
+        extra += ("; passive-arm: the 2015 swimmer, arm 1 a passive spring (--H, --lambda1, "
+                  "--damping), arm 2's length prescribed (--d2, --phi2)")
+    p.add_argument("--variant", choices=variants, default="two-muscle", action=_Given,
                    help="swimmer: two muscle arms (Table 1) or muscle + passive spring on arm 1 "
                         f"(Table 2){extra}; default: %(default)s")
     return p
 
 
 def _params_parent() -> argparse.ArgumentParser:
-    t1, t2 = table1(), table2()
+    from .passive_arm import PassiveArmParams   # numpy only
+
+    t1, t2, pa = table1(), table2(), PassiveArmParams()
     p = _parent()
     g = p.add_argument_group("PARAMS (dimensionless, paper's notation; defaults: the variant's table)")
     g.add_argument("--Js", type=float,
@@ -115,14 +159,17 @@ def _params_parent() -> argparse.ArgumentParser:
     g.add_argument("--K", type=float,
                    help=f"series stiffness k_s/(mu omega l) of each muscle (table: {t1.K[1]:g})")
     g.add_argument("--H", type=float,
-                   help=f"passive spring h/(mu omega l), muscle-spring only (table: {t2.H:g})")
+                   help=f"passive spring h/(mu omega l), muscle-spring and passive-arm only "
+                        f"(table: {t2.H:g}; passive-arm: {pa.H:g})")
     g.add_argument("--alpha", type=float,
-                   help=f"sphere radius over body length a/l (table: {t1.alpha:g})")
+                   help=f"sphere radius over body length a/l (table: {t1.alpha:g}; passive-arm: "
+                        f"{pa.alpha:g}; prescribed: {STROKE_DEFAULTS['alpha']:g})")
     g.add_argument("--lambda1", type=float,
-                   help=f"rest length of arm 1 over body length (table: {t1.lambda1:g})")
-    g.add_argument("--omega", type=float, default=1.0,
+                   help=f"rest length of arm 1 over body length (table: {t1.lambda1:g}; "
+                        f"passive-arm: {pa.lambda1:g}; prescribed: {STROKE_DEFAULTS['lambda1']:g})")
+    g.add_argument("--omega", type=float, default=1.0, action=_Given,
                    help="actuation frequency relative to the reference at which Js, Jp, K, H are "
-                        "given: those scale as 1/omega (default: 1)")
+                        "given: those scale as 1/omega (default: 1; muscle variants only)")
     return p
 
 
@@ -146,8 +193,9 @@ def _forcing_parent() -> argparse.ArgumentParser:
 
 def _mobility_parent() -> argparse.ArgumentParser:
     p = _parent()
-    p.add_argument("--mobility", choices=MOBILITIES, default=RUN.mobility,
-                   help="pair mobility of the force law (default: the paper's %(default)s)")
+    p.add_argument("--mobility", choices=MOBILITIES, default=RUN.mobility, action=_Given,
+                   help="pair mobility of the force law (default: the paper's %(default)s; "
+                        "with --swimmer, the file's)")
     return p
 
 
@@ -185,14 +233,48 @@ def _extrapolation_parent() -> argparse.ArgumentParser:
     return p
 
 
-def _stroke_parent() -> argparse.ArgumentParser:
-    """The prescribed stroke L_i = lambda_i + d_i cos(t* + phi_i) (Najafi-Golestanian)."""
+def _stroke_parent(prescribed: bool = True) -> argparse.ArgumentParser:
+    """The prescribed stroke L_i = lambda_i + d_i cos(t* + phi_i) (Najafi-Golestanian) and the
+    passive arm's (arm 2 only, plus arm 1's dashpot); ``prescribed`` False: the passive arm's
+    options only (theory, ode, sweep).  Defaults None: each variant has its own."""
+    from .passive_arm import PassiveArmParams   # numpy only
+
+    pa, sd = PassiveArmParams(), STROKE_DEFAULTS
     p = _parent()
-    g = p.add_argument_group("STROKE (prescribed variant only; PARAMS used: --alpha (default 0.05), --lambda1)")
-    g.add_argument("--d1", type=float, default=0.05, help="amplitude of arm 1 (body lengths; default %(default)s)")
-    g.add_argument("--d2", type=float, default=0.05, help="amplitude of arm 2 (default %(default)s)")
-    g.add_argument("--phi1", type=float, default=math.pi / 2, help="phase of arm 1 (default pi/2: arm 1 leads)")
-    g.add_argument("--phi2", type=float, default=0.0, help="phase of arm 2 (default %(default)s)")
+    if prescribed:
+        g = p.add_argument_group(
+            "STROKE (prescribed: --d1 --d2 --phi1 --phi2, PARAMS used: --alpha, --lambda1; "
+            "passive-arm: --d2 --phi2 --damping, with --H --alpha --lambda1)")
+        g.add_argument("--d1", type=float, help=f"amplitude of arm 1 (body lengths; prescribed "
+                                                f"only; default {sd['d1']:g})")
+        both = f" (prescribed: default {{p:g}}; passive-arm: {{a:g}})"
+    else:
+        g = p.add_argument_group("PASSIVE ARM (--variant passive-arm: arm 2's stroke, "
+                                 "L2 = lambda2 + d2 cos(t* + phi2), and arm 1's dashpot)")
+        both = " (default {a:g})"
+    g.add_argument("--d2", type=float, help="amplitude of arm 2, body lengths"
+                                            + both.format(p=sd["d2"], a=pa.d2))
+    if prescribed:
+        g.add_argument("--phi1", type=float, help="phase of arm 1 (prescribed only; default pi/2: "
+                                                  "arm 1 leads)")
+    g.add_argument("--phi2", type=float, help="phase of arm 2, radians"
+                                              + both.format(p=sd["phi2"], a=pa.phi2))
+    g.add_argument("--damping", type=float,
+                   help=f"dashpot of the passive arm, b/(mu l): its tension is H (L1 - lambda1) + "
+                        f"damping L1' (passive-arm only; default {pa.damping:g})")
+    return p
+
+
+def _swimmer_parent() -> argparse.ArgumentParser:
+    from .swimmers import example_names   # numpy only
+
+    p = _parent()
+    p.add_argument("--swimmer", metavar="NAME|FILE",
+                   help="a bead swimmer file (JSON: spheres and prescribed, spring and muscle "
+                        "arms; see mjswim.swimmers) or a shipped example: "
+                        f"{', '.join(example_names())}; replaces --variant, PARAMS and FORCING "
+                        "(--eps scales every muscle's forcing, needed only when the file has a "
+                        "muscle; --mobility overrides the file's)")
     return p
 
 
@@ -205,11 +287,13 @@ def _json_parent() -> argparse.ArgumentParser:
 
 def parents() -> SimpleNamespace:
     """The shared parent parsers, by name (see the module docstring)."""
-    return SimpleNamespace(variant=_variant_parent(VARIANTS),
+    return SimpleNamespace(variant=_variant_parent(ORBIT_VARIANTS),
+                           variant_muscle=_variant_parent(VARIANTS),
                            variant_mujoco=_variant_parent(MUJOCO_VARIANTS),
                            params=_params_parent(), forcing=_forcing_parent(),
                            mobility=_mobility_parent(), mujoco_run=_mujoco_run_parent(),
                            extrapolation=_extrapolation_parent(), stroke=_stroke_parent(),
+                           passive=_stroke_parent(prescribed=False), swimmer=_swimmer_parent(),
                            json=_json_parent())
 
 
@@ -233,17 +317,123 @@ def run_settings(args, **fixed) -> RunSettings:
     return RUN.replace(**values)
 
 
-def stroke_from_args(args):
-    from .multibody import Stroke
-    from .params import ParameterError
+def _refuse(args, names, why: str) -> None:
+    """A one-line error for the first of ``names`` that was given: ``--NAME why``."""
+    from .errors import ParameterError
 
-    for name in ("Js", "Jp", "K", "H", "a1", "b1", "a2", "b2", "forcing", "eps"):
-        if getattr(args, name, None) is not None:
-            raise ParameterError(f"--{name} does not apply to the prescribed swimmer (its arm "
-                                 "lengths are prescribed: use --d1 --d2 --phi1 --phi2)")
-    return Stroke(alpha=0.05 if args.alpha is None else args.alpha,
-                  lambda1=0.5 if args.lambda1 is None else args.lambda1,
-                  d=(args.d1, args.d2), phi=(args.phi1, args.phi2))
+    for name in names:
+        if given(args, name):
+            raise ParameterError(f"--{name.replace('_', '-')} {why}")
+
+
+_MUSCLE = ("Js", "Jp", "K", "a1", "b1", "a2", "b2", "forcing")
+_PARAMS = ("Js", "Jp", "K", "H", "alpha", "lambda1", "omega")
+_FORCING = ("a1", "b1", "a2", "b2", "forcing")
+_STROKE = ("d1", "d2", "phi1", "phi2", "damping")
+
+
+def kind_of(args) -> str:
+    """What the command line describes: ``"file"`` (``--swimmer``), ``"passive-arm"``,
+    ``"prescribed"`` or ``"muscle"`` (the paper's two swimmers), with the options that do not
+    apply to it refused (one line naming what to use instead)."""
+    from .errors import ParameterError
+
+    if getattr(args, "swimmer", None) is not None:
+        if given(args, "variant"):
+            raise ParameterError("give either --swimmer or --variant, not both: a swimmer file "
+                                 "describes the whole swimmer")
+        _refuse(args, _PARAMS, "does not apply to --swimmer: the file gives every sphere and arm "
+                               "(edit it, or sweep one of its fields: mjswim sweep --swimmer FILE "
+                               "--param 'arms[0].stiffness=1:9:5')")
+        _refuse(args, _FORCING, "does not apply to --swimmer: each muscle's forcing is in the "
+                                "file (--eps scales them all)")
+        _refuse(args, _STROKE, "does not apply to --swimmer: each prescribed arm's amplitude and "
+                               "phase, and each spring's damping, are in the file")
+        return "file"
+    variant = args.variant
+    if variant == PASSIVE_ARM:
+        _refuse(args, _MUSCLE, "does not apply to --variant passive-arm (arm 1 is a passive "
+                               "spring, arm 2's length is prescribed: use --H, --lambda1, "
+                               "--alpha, --damping, --d2, --phi2)")
+        _refuse(args, ("eps",), "does not apply to --variant passive-arm: its stroke amplitude "
+                                "is --d2 (there is no eps)")
+        _refuse(args, ("d1", "phi1"), "does not apply to --variant passive-arm: arm 1 is the "
+                                      "passive spring (arm 2's stroke: --d2, --phi2)")
+        _refuse(args, ("omega",), "does not apply to --variant passive-arm: give --H and "
+                                  "--damping at the frequency you mean (H = h/(mu omega l), "
+                                  "damping = b/(mu l))")
+        return PASSIVE_ARM
+    if variant == "prescribed":
+        _refuse(args, _MUSCLE + ("H", "eps"), "does not apply to the prescribed swimmer (its arm "
+                                              "lengths are prescribed: use --d1 --d2 --phi1 --phi2)")
+        _refuse(args, ("damping",), "does not apply to the prescribed swimmer: it has no passive "
+                                    "arm (--variant passive-arm has one)")
+        return "prescribed"
+    _refuse(args, ("d1", "d2", "phi1", "phi2"), "applies to --variant prescribed or passive-arm "
+                                                "only (the muscle swimmers are driven by FORCING: "
+                                                "--a1 ... --b2, or --forcing FILE)")
+    _refuse(args, ("damping",), "applies to --variant passive-arm only (the muscle-spring "
+                                "swimmer's spring has no dashpot)")
+    return "muscle"
+
+
+def stroke_from_args(args):
+    """The prescribed stroke (``--variant prescribed``)."""
+    from .multibody import Stroke
+
+    sd = STROKE_DEFAULTS
+
+    def value(name):
+        v = getattr(args, name, None)
+        return sd[name] if v is None else v
+
+    return Stroke(alpha=value("alpha"), lambda1=value("lambda1"),
+                  d=(value("d1"), value("d2")), phi=(value("phi1"), value("phi2")))
+
+
+def passive_from_args(args):
+    """The passive-arm swimmer (:class:`mjswim.passive_arm.PassiveArmParams`): its defaults,
+    overridden by --alpha, --lambda1, --H, --damping, --d2, --phi2."""
+    from .passive_arm import PassiveArmParams
+
+    names = ("alpha", "lambda1", "H", "damping", "d2", "phi2")
+    return PassiveArmParams(**{n: getattr(args, n) for n in names
+                               if getattr(args, n, None) is not None})
+
+
+def swimmer_file_from_args(args):
+    """(SwimmerSpec, eps) of ``--swimmer``: the file under ``--mobility`` if given (else the
+    file's), and ``--eps``, required exactly when the file has a muscle arm."""
+    from .errors import ParameterError
+    from .swimmers import load_swimmer
+
+    spec = load_swimmer(args.swimmer)
+    if given(args, "mobility"):
+        spec = spec.with_mobility(args.mobility)
+    eps = getattr(args, "eps", None)
+    muscles = spec.muscles
+    if muscles and eps is None:
+        raise ParameterError(f"swimmer {spec.name!r} has muscle arms ({', '.join(f'arms[{k}]' for k in muscles)}): "
+                             "give --eps, the amplitude that scales every muscle's forcing")
+    if not muscles and eps is not None:
+        raise ParameterError(f"--eps does not apply to swimmer {spec.name!r}: it has no muscle arm "
+                             "(its prescribed arms' amplitudes are in the file); drop --eps")
+    return spec, eps
+
+
+def bead_from_args(args, kind: str):
+    """(SwimmerSpec, eps, echo) of a swimmer file or of the passive-arm swimmer as one
+    (:func:`mjswim.passive_arm.swimmer_spec`), for the swimmer-file routes; ``echo``: what the
+    JSON output repeats of the input."""
+    if kind == "file":
+        spec, eps = swimmer_file_from_args(args)
+        return spec, eps, {"swimmer": spec.as_dict(), "name": spec.name, "eps": eps,
+                           "mobility": spec.mobility}
+    from .passive_arm import swimmer_spec
+
+    p = passive_from_args(args)
+    spec = swimmer_spec(p).with_mobility(args.mobility)
+    return spec, None, {"variant": PASSIVE_ARM, "params": p.as_dict(), "mobility": spec.mobility}
 
 
 def swimmer_from_args(args):

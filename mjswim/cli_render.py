@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from .cli_common import add_eps_argument, echo, emit, output_file
+from .cli_common import add_eps_argument, echo, emit, kind_of, output_file
 
 #: What render writes: a video, or the last frame as a picture.
 SUFFIXES = (".mp4", ".gif", ".png")
@@ -26,7 +26,8 @@ def add_parser(subparsers, parents):
     V = VideoSettings()
     p = subparsers.add_parser(
         "render",
-        parents=[P.variant_mujoco, P.params, P.forcing, P.stroke, P.mobility, P.mujoco_run, P.json],
+        parents=[P.variant_mujoco, P.params, P.forcing, P.stroke, P.swimmer, P.mobility,
+                 P.mujoco_run, P.json],
         help=COMMANDS["render"],
         description="Render the MuJoCo multibody swimmer headless (EGL, else OSMesa; MUJOCO_GL "
                     "overrides) to an MP4 or GIF, or its last frame to a PNG. The camera follows "
@@ -34,8 +35,14 @@ def add_parser(subparsers, parents):
                     "marks the start, and the centroid's trace runs down from it in time, so its "
                     "slope is the net motion. A time-lapse of --frames-per-period frames a period "
                     "fits many periods in a few seconds. Starts on the reduced model's periodic "
-                    "orbit, as simulate does.")
-    add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants: required)")
+                    "orbit, as simulate does. --swimmer FILE (and --variant passive-arm): the "
+                    "bead swimmer, every arm between its sphere centres (bar: prescribed; "
+                    "zigzag: spring; bar then zigzag: muscle), seen along the normal of the "
+                    "best-fit plane of the file's positions (a collinear swimmer from the side, "
+                    "with the trace in time below it; otherwise the centroid's path and dots "
+                    "where the sphere centres started), started on the overdamped orbit.")
+    add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants and "
+                             "swimmer files with a muscle: required)")
     p.add_argument("--periods", type=float, default=6,
                    help="periods to show (default %(default)s; may be fractional, e.g. 20.25 to "
                         "end a quarter into a stroke)")
@@ -56,7 +63,8 @@ def add_parser(subparsers, parents):
     tl.add_argument("--duration", type=float, metavar="SECONDS",
                     help="make the whole video last about this long (sets --frames-per-period)")
     v.add_argument("--panel", action="store_true",
-                   help="show the shape loop (Lambda1, Lambda2) being traced beside the frame")
+                   help="show the shape loop (Lambda1, Lambda2; a swimmer file: the lengths of "
+                        "arms[0] and arms[1]) being traced beside the frame")
     v.add_argument("--distance", type=float, default=V.distance,
                    help="camera distance in body lengths (default %(default)s)")
     v.add_argument("--fixed-camera", action="store_true",
@@ -73,8 +81,16 @@ def run(args) -> int:
     from .errors import ParameterError
     from .progress import Progress
 
-    prescribed = args.variant == "prescribed"
-    params, forcing, eps = swimmer_from_args(args)
+    kind = kind_of(args)
+    bead = kind in ("file", "passive-arm")
+    prescribed = kind == "prescribed"
+    if bead:
+        from .cli_common import bead_from_args
+        from .cli_simulate import bead_settings
+
+        spec, eps, echoed = bead_from_args(args, kind)
+    else:
+        params, forcing, eps = swimmer_from_args(args)
     if not (math.isfinite(args.periods) and args.periods > 0):
         raise ParameterError(f"--periods {args.periods}: need a positive number of periods")
     fpp = args.frames_per_period
@@ -85,13 +101,24 @@ def run(args) -> int:
         frames_per_period=video.VideoSettings.frames_per_period if fpp is None else fpp,
         panel=args.panel, distance=args.distance, text=not args.no_text,
         follow=not args.fixed_camera)
-    sim = run_settings(args, extrapolation="none")   # one run at finite St, checked now
+    if bead:
+        sim = bead_settings(args, spec, extrapolation="none")   # one run at finite St, checked now
+        if settings.panel and len(spec.arms) < 2:
+            raise ParameterError("--panel draws the loop of the lengths of arms[0] and arms[1]: "
+                                 "this swimmer has one arm; drop --panel")
+    else:
+        sim = run_settings(args, extrapolation="none")
     backend = video.gl_backend()
-    sw, orbit = video.swimmer(params, forcing, eps, settings=sim)
+    if bead:
+        sw, orbit = video.bead_swimmer(spec, eps, settings=sim)
+    else:
+        sw, orbit = video.swimmer(params, forcing, eps, settings=sim)
     nframes = settings.frame_count(args.periods)
     with Progress(nframes, "render", enabled=not (args.json or args.no_progress)) as bar:
         info = video.render_to_file(sw, args.periods, args.out, orbit=orbit, start=sim.start,
                                     settings=settings, progress=bar)
+    if bead:
+        return _bead_report(args, info, sw, spec, eps, echoed, sim, settings, backend)
     extra = dict(out=str(info.path), frames=info.frames, width=info.width, height=info.height,
                  fps=info.fps, seconds=info.seconds, periods=info.periods,
                  frames_per_period=info.frames_per_period, delta_x_total=info.delta_x_total,
@@ -111,5 +138,34 @@ def run(args) -> int:
              f"{'engine plugin' if info.force_path == 'plugin' else 'Python'} force, {backend} rendering, {info.wall_s:.1f} s",
              f"  centroid moved {info.delta_x_total:+.5f} body lengths "
              f"({info.delta_x_total / info.periods:+.3e} a period, one run at finite St)"]
+    emit(out, args.json, lines)
+    return 0
+
+
+def _bead_report(args, info, sw, spec, eps, echoed, sim, settings, backend) -> int:
+    """What render prints for a bead swimmer: the file, the video and how far it moved."""
+    import numpy as np
+
+    moved = np.asarray(info.displacement_total)
+    distance = float(np.linalg.norm(moved))
+    out = {**echoed, "out": str(info.path), "frames": info.frames, "width": info.width,
+           "height": info.height, "fps": info.fps, "seconds": info.seconds,
+           "periods": info.periods, "frames_per_period": info.frames_per_period,
+           "displacement_total": list(info.displacement_total), "distance_total": distance,
+           "angle_total": info.angle_total, "delta_x_total": info.delta_x_total,
+           "distance_per_period": distance / info.periods,
+           "stokes_number": sw.stokes_number, "timestep": sw.timestep, "gl_backend": backend,
+           "force_path": info.force_path, "integrator": sw.integrator, "wall_s": info.wall_s,
+           "run_settings": sim.as_dict(), "video_settings": dataclasses.asdict(settings)}
+    what = "frame" if info.frames == 1 else f"{info.frames} frames, {info.seconds:.1f} s at {info.fps} fps"
+    name = spec.name or "passive-arm"
+    lines = [f"wrote {info.path} ({what}, {info.width}x{info.height})",
+             f"  {name}, {info.periods:g} periods at {info.frames_per_period} frames a period"
+             + (f", eps={eps:g}" if eps is not None else "") + f", St={sw.stokes_number:g}, "
+             f"dt={sw.timestep:.4g}, {'engine plugin' if info.force_path == 'plugin' else 'Python'} "
+             f"force, {backend} rendering, {info.wall_s:.1f} s",
+             f"  centroid moved ({', '.join(f'{v:+.5f}' for v in moved)}) body lengths, "
+             f"|d| = {distance:.5f}; turned {math.degrees(info.angle_total):.3f} degrees "
+             "(one run at finite St)"]
     emit(out, args.json, lines)
     return 0

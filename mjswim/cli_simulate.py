@@ -6,7 +6,9 @@ Thin: parse, call :func:`mjswim.simulate.simulate`, print a table or ``--json``,
 
 from __future__ import annotations
 
-from .cli_common import RUN, add_eps_argument, echo, emit, int_at_least, output_file
+import math
+
+from .cli_common import RUN, add_eps_argument, echo, emit, int_at_least, kind_of, output_file
 
 
 #: The command defined here, with the one-line help ``mjswim --help`` lists.
@@ -17,8 +19,8 @@ def add_parser(subparsers, parents):
     P = parents
     p = subparsers.add_parser(
         "simulate",
-        parents=[P.variant_mujoco, P.params, P.forcing, P.stroke, P.mobility, P.mujoco_run,
-                 P.extrapolation, P.json],
+        parents=[P.variant_mujoco, P.params, P.forcing, P.stroke, P.swimmer, P.mobility,
+                 P.mujoco_run, P.extrapolation, P.json],
         help=COMMANDS["simulate"],
         description="The swimmer as a MuJoCo multibody model (spheres on slide joints, Hill-type "
                     "arms from tendons, joint damping and motors, the hydrodynamic interaction as "
@@ -27,8 +29,13 @@ def add_parser(subparsers, parents):
                     "together by default). Reports St, dt and steps with every result and the "
                     "differences from the reduced model. --variant prescribed is the "
                     "Najafi-Golestanian swimmer with L_i = lambda_i + d_i cos(t* + phi_i), "
-                    "compared with the Golestanian-Ajdari V0.")
-    add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants: required)")
+                    "compared with the Golestanian-Ajdari V0. --swimmer FILE (and --variant "
+                    "passive-arm, as the same swimmer in a file): spheres free in 3D, arms as "
+                    "spatial tendons (mjswim.bead_multibody), started on the overdamped bead "
+                    "model's orbit; displacement and rotation per period extrapolated to "
+                    "St -> 0 and compared with that orbit.")
+    add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants and "
+                             "swimmer files with a muscle: required)")
     p.add_argument("--periods", type=int_at_least(1), default=RUN.periods,
                    help="periods to run (default %(default)s)")
     p.add_argument("--out", metavar="FILE.npz", type=output_file(".npz"),
@@ -37,10 +44,118 @@ def add_parser(subparsers, parents):
     return p
 
 
+def bead_settings(args, spec, **fixed):
+    """The RunSettings of a swimmer-file run (checked now): the MuJoCo options, with those that
+    the swimmer-file route does not take refused."""
+    from .cli_common import run_settings
+    from .errors import ParameterError
+
+    if args.from_rest:
+        raise ParameterError("--from-rest does not apply to a swimmer file or the passive arm: "
+                             "the run starts on the overdamped bead model's orbit; drop --from-rest")
+    if args.ce_fraction is not None and not spec.muscles:
+        raise ParameterError("--ce-fraction does not apply: this swimmer has no muscle arm; "
+                             "drop --ce-fraction")
+    return run_settings(args, **fixed)
+
+
+def _relative(value, reference):
+    """|value - reference| / |reference| (NaN where the reference is 0: undefined)."""
+    return abs(value - reference) / abs(reference) if reference != 0 else math.nan
+
+
+def _shown(relative: float) -> str:
+    return f"{relative:.3g}" if math.isfinite(relative) else "undefined (the reference is 0)"
+
+
+def bead_agreement(res) -> dict:
+    """The MuJoCo result of a swimmer file against the overdamped orbit it started from: the
+    relative errors of the norms of displacement and rotation, of the vectors themselves, and of
+    delta_x where the swimmer is collinear along x (null where the reference is zero)."""
+    import numpy as np
+
+    orb = res.orbit
+    d_ref, r_ref = np.asarray(orb.displacement), np.asarray(orb.rotation)
+    out = {"reference_displacement": d_ref.tolist(), "reference_rotation": r_ref.tolist(),
+           "reference_distance": float(np.linalg.norm(d_ref)),
+           "reference_angle": float(np.linalg.norm(r_ref))}
+    out["distance_relative_error"] = _relative(res.distance, out["reference_distance"])
+    out["angle_relative_error"] = _relative(res.angle, out["reference_angle"])
+    # |vector difference| / |reference|: both are in the swimmer's frame at the start of a period.
+    for name, diff, ref in (("displacement", res.displacement - d_ref, out["reference_distance"]),
+                            ("rotation", res.rotation - r_ref, out["reference_angle"])):
+        out[f"{name}_relative_difference"] = float(np.linalg.norm(diff)) / ref if ref else math.nan
+    if orb.delta_x is None:
+        out.update(delta_x=None, reference_delta_x=None, relative_error=None)
+    else:
+        dx = float(res.displacement[0])
+        out.update(delta_x=dx, reference_delta_x=float(orb.delta_x),
+                   relative_error=_relative(dx, float(orb.delta_x)))
+    return out
+
+
+def run_beads(args, kind: str) -> int:
+    """simulate a swimmer file (or the passive arm as one): :func:`mjswim.bead_multibody.simulate_swimmer`."""
+    from .cli_common import bead_from_args
+
+    spec, eps, echoed = bead_from_args(args, kind)
+    settings = bead_settings(args, spec, periods=args.periods)   # checked before mujoco is imported
+    from .bead_multibody import simulate_swimmer
+
+    res = simulate_swimmer(spec, eps, settings=settings)
+    ag = bead_agreement(res)
+    out = {**echoed, **res.as_dict(), **ag, "periods": res.settings.periods}
+    if args.out:
+        import numpy as np
+
+        from .files import atomic_write, json_text
+        from .simulate import richardson
+
+        runs = res.runs
+        same = all(r.positions.shape == runs[0].positions.shape and np.allclose(r.t, runs[0].t)
+                   for r in runs)
+        # The samples extrapolated to St -> 0 as the paper's swimmers' are, where the runs share
+        # their sample times (they do unless --dt does not divide the samples evenly).
+        X = richardson([r.positions for r in runs])[0] if same else runs[0].positions
+        T = richardson([r.tensions for r in runs])[0] if same else runs[0].tensions
+        out["samples"] = "extrapolated" if same and len(runs) > 1 else "first run"
+        with atomic_write(args.out, "wb") as fh:
+            np.savez(fh, t=runs[0].t, positions=X, tensions=T, centroid=X.mean(axis=1),
+                     summary=json_text(out))
+    from .cli import bead_motion_lines
+
+    s = res.settings
+    name = spec.name or "passive-arm"
+    lines = [f"MuJoCo bead swimmer ({name}, {len(spec.spheres)} spheres, {len(spec.arms)} arms"
+             + (f", eps={eps:g}" if eps is not None else "") + f", mobility={spec.mobility}, "
+             f"{s.periods} periods, integrator {res.integrator}, "
+             f"{'engine plugin' if res.force_path == 'plugin' else 'Python'} force)",
+             f"  extrapolated to St -> 0 ({s.extrapolation}, {s.levels} levels; error estimates "
+             f"{res.displacement_error:.2g} on the displacement, {res.rotation_error:.2g} on the rotation):",
+             *bead_motion_lines(out),
+             f"  reference      |d| = {ag['reference_distance']:.8e}, angle = "
+             f"{ag['reference_angle']:.8e}  (overdamped bead model's orbit)",
+             f"  relative error distance {_shown(ag['distance_relative_error'])}, angle "
+             f"{_shown(ag['angle_relative_error'])}" + ("" if ag["relative_error"] is None else
+                                                         f", delta_x {_shown(ag['relative_error'])}")]
+    for lv in res.runs:
+        lines.append(f"    run  St={lv.stokes_number:<10.4g} dt={lv.timestep:<10.4g} "
+                     f"steps={lv.steps:<9d} |d|={math.hypot(*lv.displacement):.10e} "
+                     f"angle={math.hypot(*lv.rotation):.10e}")
+    lines.append(f"  steps          {res.steps} in all")
+    if args.out:
+        lines.append(f"  wrote          {args.out} (t, positions, tensions, centroid, summary)")
+    emit(out, args.json, lines)
+    return 0
+
+
 def run(args) -> int:
     from .cli_common import run_settings, swimmer_from_args
 
-    prescribed = args.variant == "prescribed"
+    kind = kind_of(args)
+    if kind in ("file", "passive-arm"):
+        return run_beads(args, kind)
+    prescribed = kind == "prescribed"
     params, forcing, eps = swimmer_from_args(args)
     settings = run_settings(args, periods=args.periods)     # checked before mujoco is imported
     from .crosscheck import agreement

@@ -9,8 +9,8 @@ from __future__ import annotations
 import math
 import sys
 
-from .cli_common import (RUN, add_eps_argument, emit, forcing_from_args, int_at_least,
-                         output_file, params_from_args)
+from .cli_common import (RUN, add_eps_argument, emit, forcing_from_args, given, int_at_least,
+                         kind_of, output_file, params_from_args)
 from .settings import EXTRAPOLATIONS, ROUTES
 
 SWEEP_DESCRIPTION = """\
@@ -33,6 +33,19 @@ every point of the grid failed, 2 for bad input.
 Swept names: omega Js Jp K H alpha lambda1 eps a1 b1 a2 b2 phase (radians; arm 2's forcing
 advanced by phase). Example:
   mjswim sweep --route ode --param eps=0.1:0.9:9 --param phase=0:3.1416:13 --out s.csv
+
+--variant passive-arm (the 2015 swimmer): H damping d2 phi2 alpha lambda1, through theory
+(leading order in d2), ode (its one-state orbit) or mujoco, with the same output columns
+(the mujoco route also leaves work and eta_oseen empty). Example:
+  mjswim sweep --variant passive-arm --param H=0.1:100:31 --log H --out h.csv
+
+--swimmer NAME|FILE (a swimmer file, routes ode and mujoco): eps (files with a muscle) and any
+numeric field of the file by its path: spheres[I].radius, spheres[I].position[K],
+arms[K].rest|stiffness|damping (spring), arms[K].rest|Js|Jp|K|forcing[H][1]|forcing[H][2]
+(muscle; a_j and b_j of harmonic H). Outputs distance, angle, displacement_x/y/z,
+rotation_x/y/z (radians), work (empty on the mujoco route), and the route's extras. Quote a
+path in the shell. Example:
+  mjswim sweep --swimmer triangle --param 'arms[2].stiffness=0.25:4:5' --log 'arms[2].stiffness' --out t.csv
 """
 
 PLOT_DESCRIPTION = """\
@@ -53,7 +66,8 @@ def add_parser(subparsers, parents):
     import argparse
 
     P = parents
-    p = subparsers.add_parser("sweep", parents=[P.variant, P.params, P.forcing, P.mobility, P.json],
+    p = subparsers.add_parser("sweep", parents=[P.variant, P.params, P.forcing, P.passive, P.swimmer,
+                                                P.mobility, P.json],
                               help=COMMANDS["sweep"],
                               description=SWEEP_DESCRIPTION,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -98,7 +112,7 @@ def add_parser(subparsers, parents):
     q.add_argument("--x", required=True, metavar="NAME", help="swept input on the horizontal axis")
     q.add_argument("--y", metavar="NAME", help="second swept input: draw a heat map")
     q.add_argument("--z", default=None, metavar="OUTPUT",
-                   help="output column to plot (default delta_x; delta_x_oseen for the mujoco "
+                   help="output column to plot (default delta_x; distance for a swimmer file's sweep; delta_x_oseen for the mujoco "
                         "route, which leaves delta_x empty)")
     q.add_argument("--where", action="append", default=[], metavar="NAME=VALUE",
                    help="keep only rows with this swept input at VALUE (nearest grid value)")
@@ -108,25 +122,48 @@ def add_parser(subparsers, parents):
     return None
 
 
-def run(args) -> int:
+def _sweep_of(args, kind: str, options: dict):
+    """The :class:`mjswim.sweep.Sweep` the command line describes (its fixed values checked)."""
     from .errors import ParameterError
     from .params import TABLE_EPS
-    from .sweep import PARAM_NAMES, Sweep, parse_axis, run_sweep
+    from .sweep import PARAM_NAMES, PASSIVE_NAMES, Sweep
 
-    axes = [parse_axis(text, args.log) for text in args.param]
-    names = [a.name for a in axes]
-    stray = [n for n in args.log if n not in names]
-    if stray:
-        raise ParameterError(f"--log {' '.join(stray)}: not a swept input (give --param {stray[0]}=...)")
-    for n in names:
-        fixed = args.eps if n == "eps" else getattr(args, n, None)
-        if n != "omega" and fixed is not None:
-            raise ParameterError(f"{n} is both fixed (--{n}) and swept (--param {n}=...): drop one")
-    if "omega" in names and args.omega != 1.0:
-        raise ParameterError("omega is both fixed (--omega) and swept (--param omega=...): drop one")
+    if kind == "file":
+        if args.route == "theory":
+            raise ParameterError("--route theory is the leading order of the paper's swimmers and "
+                                 "the passive arm: sweep a swimmer file through --route ode or mujoco")
+        from .cli_common import swimmer_file_from_args
+        from .swimmers import load_swimmer
+
+        spec = load_swimmer(args.swimmer)
+        spec = spec.with_mobility(args.mobility) if given(args, "mobility") else spec
+        # eps: needed when the file has a muscle, unless it is swept (checked with the grid).
+        swept_eps = any(text.partition("=")[0].strip() == "eps" for text in args.param)
+        if not (swept_eps and spec.muscles):
+            swimmer_file_from_args(args)
+        return Sweep(route=args.route, variant="swimmer", eps=args.eps, swimmer=spec.as_dict(),
+                     name=spec.name, mobility=spec.mobility, options=options)
+    if kind == "passive-arm":
+        from .cli_common import passive_from_args
+
+        passive_from_args(args)                # validates the fixed values now, not per point
+        return Sweep(route=args.route, variant="passive-arm",
+                     base={n: getattr(args, n) for n in PASSIVE_NAMES
+                           if getattr(args, n, None) is not None},
+                     mobility=args.mobility, options=options)
     params_from_args(args)                    # validates the fixed PARAMS now, not per point
     forcing = forcing_from_args(args)
     base = {n: getattr(args, n) for n in PARAM_NAMES if getattr(args, n, None) is not None}
+    return Sweep(route=args.route, variant=args.variant,
+                 eps=TABLE_EPS if args.eps is None else args.eps, base=base, forcing=forcing,
+                 mobility=args.mobility, options=options)
+
+
+def run(args) -> int:
+    from .errors import ParameterError
+    from .sweep import parse_axis, run_sweep
+
+    kind = kind_of(args)
     options = {}
     if args.route == "mujoco":
         options = {k: v for k, v in (("periods", args.periods), ("stokes_number", args.stokes_number),
@@ -137,9 +174,18 @@ def run(args) -> int:
         if args.route != "ode":
             raise ParameterError("--solver applies to --route ode only")
         options = {"solver": args.solver}
-    sweep = Sweep(route=args.route, variant=args.variant,
-                  eps=TABLE_EPS if args.eps is None else args.eps, base=base, forcing=forcing,
-                  mobility=args.mobility, options=options)
+    sweep = _sweep_of(args, kind, options)
+    axes = [parse_axis(text, args.log, sweep.name_problem) for text in args.param]
+    names = [a.name for a in axes]
+    stray = [n for n in args.log if n not in names]
+    if stray:
+        raise ParameterError(f"--log {' '.join(stray)}: not a swept input (give --param {stray[0]}=...)")
+    for n in names:
+        fixed = args.eps if n == "eps" else getattr(args, n, None)
+        if n != "omega" and fixed is not None:
+            raise ParameterError(f"{n} is both fixed (--{n}) and swept (--param {n}=...): drop one")
+    if "omega" in names and given(args, "omega"):
+        raise ParameterError("omega is both fixed (--omega) and swept (--param omega=...): drop one")
     show = not (args.quiet or args.json)
     try:
         res = run_sweep(sweep, axes, args.out, workers=args.workers, scheduler=args.scheduler,
@@ -195,7 +241,12 @@ def run_plot(args) -> int:
         if name is not None and name not in inputs:
             raise ParameterError(f"{label} {name}: not a swept input of {args.file} "
                                  f"(swept: {', '.join(inputs)})")
-    z = args.z or ("delta_x_oseen" if "delta_x" in sf.absent else "delta_x")
+    if args.z:
+        z = args.z
+    elif "distance" in sf.columns:          # a swimmer file's sweep
+        z = "distance"
+    else:
+        z = "delta_x_oseen" if "delta_x" in sf.absent else "delta_x"
     outputs = [c for c in sf.columns if c not in inputs and c != "error" and c not in sf.absent]
     if z in sf.absent:
         raise ParameterError(f"--z {z}: the {sf.meta['route']} route leaves it empty in "
@@ -267,8 +318,9 @@ def run_plot(args) -> int:
     ax.set_xlabel(args.x)
     fixed = ", ".join(f"{n}={v:.4g}" for n, v in where.items())
     swept = {g["name"] for g in meta.get("grid", [])}
-    base_eps = "" if "eps" in swept else f", eps={meta['eps']:g}"
-    ax.set_title(f"{meta['route']} route, {meta['variant']}{base_eps}"
+    base_eps = "" if "eps" in swept or meta["eps"] is None else f", eps={meta['eps']:g}"
+    what = meta.get("name") or "swimmer file" if meta["variant"] == "swimmer" else meta["variant"]
+    ax.set_title(f"{meta['route']} route, {what}{base_eps}"
                  + (f", {fixed}" if fixed else ""), fontsize=9)
     fig.tight_layout()
     from .files import atomic_write

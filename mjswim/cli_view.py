@@ -5,11 +5,13 @@ split, implicit drag, engine plugins configured for it) and opened in ``mujoco.v
 reduced model's periodic orbit; ``--save-xml`` writes it as a self-contained MJCF file instead,
 which ``python -m mujoco.viewer --mjcf FILE`` opens with its hydrodynamics (mjswim registers
 its plugin library with MuJoCo whenever mujoco is imported where mjswim is installed).
+``--swimmer FILE`` (and ``--variant passive-arm``) builds the bead swimmer of a swimmer file as
+``mjswim simulate --swimmer`` builds its first run, on the overdamped orbit.
 """
 
 from __future__ import annotations
 
-from .cli_common import add_eps_argument, emit, output_file
+from .cli_common import add_eps_argument, emit, kind_of, output_file
 
 #: The command defined here, with the one-line help ``mjswim --help`` lists.
 COMMANDS = {"view": "open the MuJoCo swimmer in MuJoCo's viewer (needs a display), or --save-xml it"}
@@ -18,10 +20,11 @@ COMMANDS = {"view": "open the MuJoCo swimmer in MuJoCo's viewer (needs a display
 def add_parser(subparsers, parents):
     P = parents
     p = subparsers.add_parser(
-        "view", parents=[P.variant_mujoco, P.params, P.forcing, P.stroke, P.mobility, P.mujoco_run,
-                         P.json],
+        "view", parents=[P.variant_mujoco, P.params, P.forcing, P.stroke, P.swimmer, P.mobility,
+                         P.mujoco_run, P.json],
         help=COMMANDS["view"], description=__doc__.split("\n\n", 1)[1].replace("``", ""))
-    add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants: required)")
+    add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants and "
+                             "swimmer files with a muscle: required)")
     p.add_argument("--save-xml", metavar="FILE.xml", dest="save_xml", type=output_file(".xml"),
                    help="write the swimmer as an MJCF file instead of opening the viewer")
     p.set_defaults(func=run)
@@ -41,9 +44,23 @@ def run(args) -> int:
     if not args.save_xml and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ParameterError("mjswim view needs a display (DISPLAY is not set); use --save-xml FILE "
                              "and open it where there is one with: python -m mujoco.viewer --mjcf FILE")
-    params, forcing, eps = swimmer_from_args(args)
-    sw, orbit, settings = simulate.swimmer(params, forcing, eps,
-                                           settings=run_settings(args, force_path="plugin"))
+    kind = kind_of(args)
+    bead = kind in ("file", "passive-arm")
+    if bead:
+        from .cli_common import bead_from_args
+        from .cli_simulate import bead_settings
+
+        spec, eps, echoed = bead_from_args(args, kind)
+        from . import bead_multibody
+
+        sw, orbit, settings = bead_multibody.swimmer_model(
+            spec, eps, settings=bead_settings(args, spec, force_path="plugin"))
+        what = {**echoed, "variant": echoed.get("variant", "swimmer")}
+    else:
+        params, forcing, eps = swimmer_from_args(args)
+        sw, orbit, settings = simulate.swimmer(params, forcing, eps,
+                                               settings=run_settings(args, force_path="plugin"))
+        what = {"variant": sw.variant}
     if args.save_xml:
         from pathlib import Path
 
@@ -51,13 +68,16 @@ def run(args) -> int:
 
         path = Path(args.save_xml)
         write_text(path, sw.spec.to_xml())
-        emit({"out": str(path), "variant": sw.variant, "settings": settings.as_dict()}, args.json,
+        emit({"out": str(path), **what, "settings": settings.as_dict()}, args.json,
              [f"wrote {path}: open it with  python -m mujoco.viewer --mjcf {path}"])
         return 0
     import mujoco
     import mujoco.viewer
 
     data = mujoco.MjData(sw.model)
-    simulate.start_state(sw, data, settings.start, orbit)
+    if bead:
+        bead_multibody.start_state(sw, data, orbit)
+    else:
+        simulate.start_state(sw, data, settings.start, orbit)
     mujoco.viewer.launch(sw.model, data)
     return 0

@@ -67,7 +67,7 @@ CASES = [
     ("forcing-infinite", ["theory", "--forcing", "f.json"], {"f.json": '{"arm2": [[2, Infinity, 0]]}'},
      "arm2[0]: a_2 (the sin(2 t*) coefficient) must be finite", {}),
     # eps
-    ("ode-no-eps", ["ode"], {}, "the following arguments are required: --eps", {}),
+    ("ode-no-eps", ["ode"], {}, "--eps is required for the muscle swimmers", {}),
     ("ode-eps-zero", ["ode", "--eps", "0"], {}, "eps=0 is no active tension", {}),
     ("ode-eps-negative", ["ode", "--eps", "-1"], {}, "eps=-1 must be a finite amplitude > 0", {}),
     ("ode-eps-inf", ["ode", "--eps", "inf"], {}, "eps=inf must be a finite amplitude > 0", {}),
