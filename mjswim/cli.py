@@ -19,16 +19,19 @@ import math
 import os
 import sys
 
-from .cli_common import (Parser, add_eps_argument, echo, emit, forcing_from_args, given,
-                         int_at_least, kind_of, params_from_args, parents)
+from .cli_common import (Parser, add_eps_argument, echo, emit, forcing_from_args, int_at_least,
+                         kind_of, params_from_args, parents)
 from .settings import CONVENTIONS, VELOCITIES, OrbitSettings
 
 DESCRIPTION = """\
 Three-sphere low-Reynolds-number swimmer with Hill-type muscle arms (Montino & DeSimone),
 checked three ways: the leading-order theory in eps, the paper's reduced ODE model, and a
 MuJoCo multibody model. Defaults are the paper's Table 1 (two-muscle) and Table 2
-(muscle-spring). All quantities are dimensionless as in the paper: lengths in body lengths l,
-time t* = omega t (period 2 pi), tensions in mu omega l^2, work in mu omega l^3.
+(muscle-spring); --variant passive-arm is the 2015 swimmer (a passive spring arm and a
+prescribed one), and --swimmer NAME|FILE any bead swimmer described by a swimmer file (spheres
+free in 3D, prescribed, spring and muscle arms). All quantities are dimensionless as in the
+paper: lengths in body lengths l, time t* = omega t (period 2 pi), tensions in mu omega l^2,
+work in mu omega l^3.
 """
 
 #: Modules that provide further commands (COMMANDS, add_parser(subparsers, parents), run(args)).

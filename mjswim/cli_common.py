@@ -169,7 +169,7 @@ def _params_parent() -> argparse.ArgumentParser:
                         f"passive-arm: {pa.lambda1:g}; prescribed: {STROKE_DEFAULTS['lambda1']:g})")
     g.add_argument("--omega", type=float, default=1.0, action=_Given,
                    help="actuation frequency relative to the reference at which Js, Jp, K, H are "
-                        "given: those scale as 1/omega (default: 1; muscle variants only)")
+                        "given: those scale as 1/omega (default: 1; not for passive-arm or --swimmer)")
     return p
 
 
@@ -247,7 +247,7 @@ def _stroke_parent(prescribed: bool = True) -> argparse.ArgumentParser:
             "passive-arm: --d2 --phi2 --damping, with --H --alpha --lambda1)")
         g.add_argument("--d1", type=float, help=f"amplitude of arm 1 (body lengths; prescribed "
                                                 f"only; default {sd['d1']:g})")
-        both = f" (prescribed: default {{p:g}}; passive-arm: {{a:g}})"
+        both = " (prescribed: default {p:g}; passive-arm: {a:g})"
     else:
         g = p.add_argument_group("PASSIVE ARM (--variant passive-arm: arm 2's stroke, "
                                  "L2 = lambda2 + d2 cos(t* + phi2), and arm 1's dashpot)")
@@ -359,9 +359,9 @@ def kind_of(args) -> str:
                                 "is --d2 (there is no eps)")
         _refuse(args, ("d1", "phi1"), "does not apply to --variant passive-arm: arm 1 is the "
                                       "passive spring (arm 2's stroke: --d2, --phi2)")
-        _refuse(args, ("omega",), "does not apply to --variant passive-arm: give --H and "
-                                  "--damping at the frequency you mean (H = h/(mu omega l), "
-                                  "damping = b/(mu l))")
+        _refuse(args, ("omega",), "does not apply to --variant passive-arm: give --H at the "
+                                  "frequency you mean (H = h/(mu omega l); damping = b/(mu l) "
+                                  "does not depend on it)")
         return PASSIVE_ARM
     if variant == "prescribed":
         _refuse(args, _MUSCLE + ("H", "eps"), "does not apply to the prescribed swimmer (its arm "

@@ -16,7 +16,8 @@ SUFFIXES = (".mp4", ".gif", ".png")
 
 
 #: The command defined here, with the one-line help ``mjswim --help`` lists.
-COMMANDS = {"render": "off-screen video (.mp4, .gif) or one frame (.png) of the MuJoCo swimmer"}
+COMMANDS = {"render": "off-screen video (.mp4, .gif) or one frame (.png) of the MuJoCo swimmer "
+                      "(or a swimmer file's)"}
 
 
 def add_parser(subparsers, parents):

@@ -12,7 +12,8 @@ from .cli_common import RUN, add_eps_argument, echo, emit, int_at_least, kind_of
 
 
 #: The command defined here, with the one-line help ``mjswim --help`` lists.
-COMMANDS = {"simulate": "MuJoCo multibody swimmer with Oseen hydrodynamics, extrapolated to St -> 0"}
+COMMANDS = {"simulate": "MuJoCo multibody swimmer (or a swimmer file's) with Oseen hydrodynamics, "
+                        "extrapolated to St -> 0"}
 
 
 def add_parser(subparsers, parents):

@@ -281,17 +281,25 @@ def _paper_name_problem(name: str) -> str | None:
     return None if name in SWEEPABLE else f"cannot sweep {name!r}; choose from {', '.join(SWEEPABLE)}"
 
 
+def _known_name_problem(name: str) -> str | None:
+    """Any name some sweep takes (the sweep itself checks its own: Sweep.check_axes)."""
+    if name in SWEEPABLE + PASSIVE_NAMES or _is_field_name(name):
+        return None
+    return (f"cannot sweep {name!r}; choose from {', '.join(SWEEPABLE)} (the passive arm: "
+            f"{', '.join(PASSIVE_NAMES)}; a swimmer file: a field path, {FIELD_EXAMPLES})")
+
+
 def parse_axis(text: str, log_names: Iterable[str] = (),
                name_problem: Callable[[str], str | None] | None = None) -> Axis:
     """``NAME=START:STOP:COUNT`` (or ``NAME=V1,V2,...``) -> :class:`Axis`.  ``name_problem``:
-    why NAME cannot be swept, or None (default: the paper's swimmers' names; a sweep's own:
-    :meth:`Sweep.name_problem`)."""
+    why NAME cannot be swept, or None (default: any name some sweep takes, left to
+    :meth:`Sweep.check_axes`; a sweep's own check: :meth:`Sweep.name_problem`)."""
     name, sep, spec = text.partition("=")
     name = name.strip()
     if not sep or not name or not spec.strip():
         raise SweepError(f"--param {text!r}: expected NAME=START:STOP:COUNT, e.g. eps=0.1:0.7:7, "
                          "or NAME=V1,V2,... ")
-    problem = (name_problem or _paper_name_problem)(name)
+    problem = (name_problem or _known_name_problem)(name)
     if problem:
         raise SweepError(f"--param {text!r}: {problem}")
     log = name in set(log_names)

@@ -667,10 +667,9 @@ def _camera_angles(forward: np.ndarray, right: np.ndarray | None = None) -> tupl
     el = math.asin(float(np.clip(f[2], -1.0, 1.0)))
     if math.cos(el) > 1e-9:
         return math.degrees(math.atan2(f[1], f[0])), math.degrees(el)
-    # Vertical: right = forward x up = (sin az, -cos az, 0) * sign(sin el)... solved for az.
+    # Vertical (up or down alike): right = forward x up = (sin az, -cos az, 0), solved for az.
     r = np.array([1.0, 0.0, 0.0]) if right is None else np.asarray(right, float)
-    sgn = 1.0 if f[2] < 0 else -1.0
-    return math.degrees(math.atan2(sgn * r[0], -sgn * r[1])), math.degrees(el)
+    return math.degrees(math.atan2(r[0], -r[1])), math.degrees(el)
 
 
 def camera_frame(azimuth: float, elevation: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -696,7 +695,7 @@ def view_direction(positions) -> tuple[np.ndarray, np.ndarray, np.ndarray | None
     rank = int(np.sum(s > 1e-9 * scale))
     e = Vt[0]
     if rank <= 1:
-        for guess in (np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])):
+        for guess in (np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, -1.0])):
             f = guess - (guess @ e) * e
             if np.linalg.norm(f) > 1e-6:
                 break
