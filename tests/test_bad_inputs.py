@@ -20,6 +20,49 @@ SCRIPT = str(_LOCAL) if _LOCAL.exists() else shutil.which("mjswim")
 
 GOOD_FORCING = '{"arm1": [[1, 1.0, 0.0]], "arm2": [[1, 0.25, 0.0]]}'
 
+
+def _swimmer_file(edit=None, arms=None) -> str:
+    """The shipped triangle's file as JSON text, changed by ``edit(data)`` (or ``arms``)."""
+    data = {"spheres": [{"radius": 0.05, "position": [0.0, 0.0, 0.0]},
+                        {"radius": 0.05, "position": [0.6, 0.0, 0.0]},
+                        {"radius": 0.05, "position": [0.0, 0.4, 0.0]}],
+            "arms": arms or [
+                {"spheres": [0, 1], "kind": "prescribed", "rest": 0.55, "amplitude": 0.05, "phase": 0.0},
+                {"spheres": [0, 2], "kind": "prescribed", "rest": 0.4, "amplitude": 0.06,
+                 "phase": 1.5707963267948966},
+                {"spheres": [1, 2], "kind": "spring", "rest": 0.72, "stiffness": 0.5}]}
+    if edit is not None:
+        edit(data)
+    return json.dumps(data)
+
+
+def _set(path, value):
+    """An edit of the file's dict: set data[path[0]][path[1]]... to value."""
+    def edit(data):
+        node = data
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+    return edit
+
+
+def _drop(path):
+    def edit(data):
+        node = data
+        for key in path[:-1]:
+            node = node[key]
+        del node[path[-1]]
+    return edit
+
+
+#: A two-sphere swimmer with one prescribed arm (valid, but it has no shape loop to draw).
+ONE_ARM = json.dumps({"spheres": [{"radius": 0.05, "position": [0.0, 0.0, 0.0]},
+                                  {"radius": 0.05, "position": [0.55, 0.0, 0.0]}],
+                      "arms": [{"spheres": [0, 1], "kind": "prescribed", "rest": 0.5,
+                                "amplitude": 0.05, "phase": 0.0}]})
+SW = "--swimmer"
+STIFF = "arms[2].stiffness=0.5:2:2"
+
 # (name, argv, files to put in the folder first {name: text or None for a folder}, the text the
 # one line must contain, extra environment)
 CASES = [
@@ -154,6 +197,117 @@ CASES = [
      "give a name ending in .png or .pdf", {}),
     ("plot-where", ["sweep-plot", "s.csv", "--x", "phase", "--where", "eps=x", "--out", "f.png"],
      {"s.csv": "SWEEP"}, "--where 'eps=x': expected NAME=VALUE with NAME one of the swept inputs", {}),
+    # --variant passive-arm
+    ("passive-Js", ["theory", "--variant", "passive-arm", "--Js", "3"], {},
+     "--Js does not apply to --variant passive-arm (arm 1 is a passive spring", {}),
+    ("passive-eps", ["ode", "--variant", "passive-arm", "--eps", "0.5"], {},
+     "--eps does not apply to --variant passive-arm: its stroke amplitude is --d2", {}),
+    ("passive-omega", ["theory", "--variant", "passive-arm", "--omega", "2"], {},
+     "--omega does not apply to --variant passive-arm: give --H at the frequency", {}),
+    ("passive-d1", ["simulate", "--variant", "passive-arm", "--d1", "0.1"], {},
+     "--d1 does not apply to --variant passive-arm: arm 1 is the passive spring", {}),
+    ("passive-forcing", ["ode", "--variant", "passive-arm", "--forcing", "f.json"], {"f.json": GOOD_FORCING},
+     "--forcing does not apply to --variant passive-arm", {}),
+    ("passive-d2-big", ["theory", "--variant", "passive-arm", "--d2", "0.4"], {},
+     "d2=0.4: arm 2 would shrink to 0.1 <= 2 alpha = 0.2", {}),
+    ("passive-H-zero", ["ode", "--variant", "passive-arm", "--H", "0"], {}, "H=0.0 must be > 0", {}),
+    ("passive-damping", ["ode", "--variant", "passive-arm", "--damping", "-1"], {},
+     "damping=-1.0 must be >= 0", {}),
+    ("passive-solver", ["ode", "--variant", "passive-arm", "--solver", "collocation"], {},
+     "--solver collocation: the orbit of the passive arm is found by Newton on the period map only", {}),
+    ("passive-from-rest", ["simulate", "--variant", "passive-arm", "--from-rest"], {},
+     "--from-rest does not apply to a swimmer file or the passive arm", {}),
+    ("passive-render-K", ["render", "--variant", "passive-arm", "--K", "1", "--out", "x.png"], {},
+     "--K does not apply to --variant passive-arm", {}),
+    ("passive-optimize", ["optimize", "--variant", "passive-arm"], {}, "invalid choice: 'passive-arm'", {}),
+    ("damping-muscle", ["ode", "--eps", "0.3", "--damping", "1"], {},
+     "--damping applies to --variant passive-arm only", {}),
+    ("d2-muscle", ["theory", "--d2", "0.1"], {}, "--d2 applies to --variant prescribed or passive-arm only", {}),
+    ("prescribed-damping", ["simulate", "--variant", "prescribed", "--damping", "1"], {},
+     "--damping does not apply to the prescribed swimmer", {}),
+    # --swimmer: the file
+    ("swimmer-unknown", ["ode", SW, "nosuch"], {}, "swimmer 'nosuch': no such file and no such example "
+     "(examples: chain4, najafi-golestanian, passive-arm, table1, table2, tetrahedron, triangle)", {}),
+    ("swimmer-folder", ["ode", SW, "d"], {"d": None}, "swimmer 'd': no such file", {}),
+    ("swimmer-not-json", ["ode", SW, "s.json"], {"s.json": '{"spheres": ['},
+     "swimmer file s.json is not valid JSON", {}),
+    ("swimmer-unknown-key", ["ode", SW, "s.json"], {"s.json": _swimmer_file(_set(["colour"], "red"))},
+     "swimmer file s.json: colour: unknown key (allowed here: spheres, arms, description, mobility)", {}),
+    ("swimmer-missing-key", ["simulate", SW, "s.json"], {"s.json": _swimmer_file(_drop(["arms", 2, "rest"]))},
+     "swimmer file s.json: arms[2].rest: missing", {}),
+    ("swimmer-bad-number", ["ode", SW, "s.json"],
+     {"s.json": _swimmer_file(_set(["arms", 2, "stiffness"], "x"))},
+     'swimmer file s.json: arms[2].stiffness: must be a finite number >= 0, got "x"', {}),
+    ("swimmer-bad-kind", ["render", SW, "s.json", "--out", "x.png"],
+     {"s.json": _swimmer_file(_set(["arms", 2, "kind"], "sprung"))},
+     'arms[2].kind: choose one of prescribed, spring, muscle, got "sprung"', {}),
+    ("swimmer-bad-index", ["ode", SW, "s.json"], {"s.json": _swimmer_file(_set(["arms", 2, "spheres"], [1, 3]))},
+     "arms[2].spheres: sphere index 3 out of range (the swimmer has 3 spheres", {}),
+    ("swimmer-overlap", ["sweep", SW, "s.json", "--param", STIFF, "--out", "s.csv"],
+     {"s.json": _swimmer_file(_set(["spheres", 2, "position"], [0.05, 0.0, 0.0]))},
+     "spheres[2].position: overlaps spheres[0] at t* = 0", {}),
+    ("swimmer-stroke-off-positions", ["ode", SW, "s.json"],
+     {"s.json": _swimmer_file(_set(["arms", 0, "rest"], 0.5))},
+     "arms[0]: spheres 0 and 1 are 0.6 apart at t* = 0, but the arm's length there is", {}),
+    ("swimmer-mobility", ["ode", SW, "s.json"], {"s.json": _swimmer_file(_set(["mobility"], "osen"))},
+     'mobility: choose one of oseen, rpy, stokes, got "osen"', {}),
+    ("swimmer-no-eps", ["ode", SW, "table1"], {},
+     "swimmer 'table1' has muscle arms (arms[0], arms[1]): give --eps", {}),
+    ("swimmer-simulate-no-eps", ["simulate", SW, "table2"], {},
+     "swimmer 'table2' has muscle arms (arms[1]): give --eps", {}),
+    ("swimmer-eps-without-muscle", ["ode", SW, "triangle", "--eps", "0.5"], {},
+     "--eps does not apply to swimmer 'triangle': it has no muscle arm", {}),
+    ("swimmer-and-variant", ["simulate", SW, "triangle", "--variant", "two-muscle"], {},
+     "give either --swimmer or --variant, not both", {}),
+    ("swimmer-Js", ["ode", SW, "triangle", "--Js", "3"], {}, "--Js does not apply to --swimmer", {}),
+    ("swimmer-omega", ["ode", SW, "triangle", "--omega", "2"], {}, "--omega does not apply to --swimmer", {}),
+    ("swimmer-a1", ["render", SW, "triangle", "--a1", "1", "--out", "x.png"], {},
+     "--a1 does not apply to --swimmer: each muscle's forcing is in the file", {}),
+    ("swimmer-d2", ["simulate", SW, "triangle", "--d2", "0.1"], {},
+     "--d2 does not apply to --swimmer: each prescribed arm's amplitude and phase", {}),
+    ("swimmer-from-rest", ["simulate", SW, "triangle", "--from-rest"], {},
+     "--from-rest does not apply to a swimmer file or the passive arm", {}),
+    ("swimmer-ce-fraction", ["simulate", SW, "triangle", "--ce-fraction", "0.5"], {},
+     "--ce-fraction does not apply: this swimmer has no muscle arm", {}),
+    ("swimmer-solver", ["ode", SW, "triangle", "--solver", "collocation"], {},
+     "--solver collocation: the orbit of a swimmer file is found by Newton on the period map", {}),
+    ("swimmer-out-suffix", ["simulate", SW, "triangle", "--out", "t.txt"], {}, "give a name ending in .npz", {}),
+    ("swimmer-panel-one-arm", ["render", SW, "one.json", "--panel", "--out", "x.png"], {"one.json": ONE_ARM},
+     "--panel draws the loop of the lengths of arms[0] and arms[1]: this swimmer has one arm", {}),
+    ("swimmer-view-python", ["view", SW, "triangle", "--python", "--save-xml", "m.xml"], {},
+     "--python does not apply to view", {}),
+    # sweep --variant passive-arm, sweep --swimmer
+    ("sweep-passive-eps-param", ["sweep", "--variant", "passive-arm", "--param", "eps=0.1:0.2:2", "--out", "s.csv"],
+     {}, "cannot sweep 'eps' for the passive-arm swimmer (its stroke amplitude is d2)", {}),
+    ("sweep-passive-eps", ["sweep", "--variant", "passive-arm", "--eps", "0.5", "--param", "H=1:2:2",
+                           "--out", "s.csv"], {}, "--eps does not apply to --variant passive-arm", {}),
+    ("sweep-passive-both-fixed", ["sweep", "--variant", "passive-arm", "--H", "2", "--param", "H=1:2:2",
+                                  "--out", "s.csv"], {}, "H is both fixed (--H) and swept", {}),
+    ("sweep-passive-d2", ["sweep", "--variant", "passive-arm", "--d2", "0.5", "--param", "H=1:2:2",
+                          "--out", "s.csv"], {}, "d2=0.5: arm 2 would shrink", {}),
+    ("sweep-swimmer-theory", ["sweep", SW, "triangle", "--route", "theory", "--param", STIFF, "--out", "s.csv"],
+     {}, "--route theory is the leading order of the paper's swimmers and the passive arm", {}),
+    ("sweep-swimmer-field", ["sweep", SW, "triangle", "--param", "arms[2].stifness=1:2:2", "--out", "s.csv"],
+     {}, "arms[2].stifness: not a numeric field of arms[2], a spring arm (its fields to sweep: rest, "
+         "stiffness, damping)", {}),
+    ("sweep-swimmer-syntax", ["sweep", SW, "triangle", "--param", "arm[2].stiffness=1:2:2", "--out", "s.csv"],
+     {}, "'arm[2].stiffness' is not a field of a swimmer file: write spheres[I].FIELD or arms[K].FIELD", {}),
+    ("sweep-swimmer-stroke", ["sweep", SW, "triangle", "--param", "arms[0].amplitude=0.01:0.05:3",
+                              "--out", "s.csv"], {},
+     "arms[0].amplitude: a prescribed arm's rest, amplitude and phase fix its length at t* = 0", {}),
+    ("sweep-swimmer-index", ["sweep", SW, "triangle", "--param", "spheres[3].radius=0.01:0.05:3",
+                             "--out", "s.csv"], {}, "spheres[3].radius: the swimmer has 3 spheres (indices 0 to 2)", {}),
+    ("sweep-swimmer-harmonic-index", ["sweep", SW, "table1", "--eps", "0.5", "--param",
+                                      "arms[0].forcing[0][0]=1:2:2", "--out", "s.csv"], {},
+     "[h][0] is the index j", {}),
+    ("sweep-swimmer-eps", ["sweep", SW, "triangle", "--param", "eps=0.1:0.5:2", "--out", "s.csv"], {},
+     "cannot sweep 'eps': this swimmer file has no muscle arm", {}),
+    ("sweep-swimmer-no-eps", ["sweep", SW, "table1", "--param", "arms[0].K=1:3:2", "--out", "s.csv"], {},
+     "swimmer 'table1' has muscle arms (arms[0], arms[1]): give --eps", {}),
+    ("sweep-swimmer-and-variant", ["sweep", SW, "triangle", "--variant", "passive-arm", "--param", STIFF,
+                                   "--out", "s.csv"], {}, "give either --swimmer or --variant", {}),
+    ("sweep-swimmer-H", ["sweep", SW, "triangle", "--H", "2", "--param", STIFF, "--out", "s.csv"], {},
+     "--H does not apply to --swimmer", {}),
     # crosscheck
     ("crosscheck-eps-zero", ["crosscheck", "--quick", "--eps", "0"], {}, "eps=0 is no active tension", {}),
     ("crosscheck-out-file", ["crosscheck", "--quick", "--out", "f"], {"f": "x"},
@@ -340,6 +494,13 @@ def test_every_option_keeps_its_name():
                                       "--quiet", "--periods", "--stokes-number", "--extrapolation"}
     assert flags["sweep-plot"] >= {"--x", "--y", "--z", "--where", "--out"}
     assert flags["crosscheck"] >= {"--quick", "--out", "--variant", "--eps"}
+    # The passive arm and swimmer files (this round's options).
+    passive = {"--H", "--lambda1", "--alpha", "--d2", "--phi2", "--damping"}
+    for command in ("theory", "ode", "simulate", "render", "sweep", "view"):
+        assert flags[command] >= passive, command
+    for command in ("ode", "simulate", "render", "sweep", "view"):
+        assert "--swimmer" in flags[command], command
+    assert "--swimmer" not in flags["theory"] and "--damping" not in flags["optimize"]
     json.dumps(sorted(flags))    # (the names themselves are plain strings)
 
 

@@ -135,6 +135,11 @@ JSON_COMMANDS = [
                   "--mobility", "stokes", "--json"]),
     ("sweep", None),
     ("sweep-plot", None),
+    ("theory-passive-arm", ["theory", "--variant", "passive-arm", "--json"]),
+    ("ode-swimmer", ["ode", "--swimmer", "najafi-golestanian", "--json"]),
+    # A collinear swimmer: its rotation is zero, so the angle's relative error is undefined.
+    ("simulate-passive-arm", ["simulate", "--variant", "passive-arm", "--periods", "2", "--levels",
+                              "2", "--json"]),
     pytest.param("render", ["render", "--variant", "prescribed", "--periods", "0.5",
                             "--frames-per-period", "2", "--width", "32", "--height", "32",
                             "--out", "OUT/frame.png", "--json"], marks=pytest.mark.render),
@@ -163,6 +168,11 @@ def test_every_command_prints_strict_json(tmp_path, command, args):
         assert d["run_settings"]["mobility"] == "stokes" and d["run_settings"]["levels"] == 2
     if command == "ode":
         assert d["orbit_settings"]["tol"] == 1e-10
+    if command == "ode-swimmer":
+        # Nothing but prescribed arms: one period from the file, no shape multipliers.
+        assert d["periodic"] is False and d["floquet_multipliers"] == [] and d["zeta"] > 0
+    if command == "simulate-passive-arm":
+        assert d["angle_relative_error"] is None and d["relative_error"] < 1e-3
 
 
 def test_eps_zero_is_refused_by_every_command_that_takes_eps(tmp_path):

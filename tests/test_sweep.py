@@ -14,8 +14,8 @@ import pytest
 
 from mjswim.forcing import Forcing, table_forcing
 from mjswim.params import ParameterError, table2
-from mjswim.sweep import (Sweep, SweepError, advance_arm2, evaluate_point, grid_points,
-                          parse_axis, read_sweep, run_sweep)
+from mjswim.sweep import (Sweep, SweepError, advance_arm2, evaluate_point, field_path,
+                          field_problem, grid_points, parse_axis, read_sweep, run_sweep, with_field)
 from mjswim.theory import leading_order
 
 SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
@@ -106,6 +106,126 @@ def test_a_failing_point_gives_nan_and_the_reason():
     row = evaluate_point(Sweep("theory", "two-muscle"), {"alpha": 0.3})
     assert "ParameterError" in row["error"] and "need alpha < 0.25" in row["error"]
     assert all(math.isnan(row[k]) for k in ("delta_x", "work", "zeta", "eta"))
+
+
+# -- the passive arm and swimmer files ------------------------------------------------------------
+
+def test_passive_arm_rows_are_its_leading_order_and_its_orbit():
+    from mjswim.passive_arm import PassiveArmParams, leading_order, periodic_orbit
+
+    th = evaluate_point(Sweep("theory", "passive-arm", base={"d2": 0.05}), {"H": 2.0, "damping": 0.3})
+    lo = leading_order(PassiveArmParams(H=2.0, damping=0.3, d2=0.05))
+    assert th["error"] == "" and th["delta_x"] == pytest.approx(lo.delta_x_per_d2sq * 0.05**2, rel=1e-14)
+    assert th["max_re_eigenvalue"] == pytest.approx(-lo.kappa, rel=1e-14)
+    orb = periodic_orbit(PassiveArmParams(phi2=1.0))
+    row = evaluate_point(Sweep("ode", "passive-arm"), {"phi2": 1.0})
+    assert row["delta_x"] == orb.delta_x and row["delta_x_oseen"] == orb.delta_x_oseen
+    assert row["max_floquet"] == abs(orb.floquet_multiplier) and row["continued"] == 0.0
+    # The same names as the paper's swimmers; the mujoco route leaves what it cannot measure empty.
+    assert Sweep("ode", "passive-arm").outputs() == Sweep("ode", "two-muscle").outputs()
+    assert set(Sweep("mujoco", "passive-arm").absent()) >= {"delta_x", "work", "zeta", "eta"}
+    bad = evaluate_point(Sweep("theory", "passive-arm"), {"d2": 0.35})
+    assert "d2=0.35: arm 2 would shrink" in bad["error"] and math.isnan(bad["delta_x"])
+
+
+def test_passive_arm_sweeps_refuse_what_it_does_not_have():
+    with pytest.raises(SweepError, match="the passive arm has no eps"):
+        Sweep("ode", "passive-arm", eps=0.7)
+    with pytest.raises(SweepError, match="cannot sweep 'Js' for the passive-arm swimmer"):
+        Sweep("ode", "passive-arm").check_axes([parse_axis("Js=1:2:2")])
+    with pytest.raises(SweepError, match="unknown base parameter"):
+        Sweep("ode", "passive-arm", base={"K": 2.0})
+    with pytest.raises(ParameterError, match="H=-1.0 must be > 0"):
+        Sweep("ode", "passive-arm", base={"H": -1.0})
+    with pytest.raises(SweepError, match="Newton on the period map only"):
+        Sweep("ode", "passive-arm", options={"solver": "collocation"})
+
+
+def _file(name="triangle"):
+    from mjswim.swimmers import load_swimmer
+
+    return load_swimmer(name).as_dict()
+
+
+@pytest.mark.parametrize("name, problem", [
+    ("arms[2].stiffness", None), ("arms[2].damping", None), ("spheres[1].position[2]", None),
+    ("spheres[0].radius", None),
+    ("arms[2].stiffnes", "not a numeric field of arms[2], a spring arm (its fields to sweep: rest, "
+                         "stiffness, damping)"),
+    ("arms[0].phase", "a prescribed arm's rest, amplitude and phase fix its length"),
+    ("arms[3].rest", "the swimmer has 3 arms (indices 0 to 2)"),
+    ("spheres[0].position[3]", "a sphere's numeric fields are radius and position[0], [1], [2]"),
+    ("spheres[0].position", "a sphere's numeric fields"),
+    ("arms[2].spheres[0]", "not a numeric field of arms[2]"),
+    ("arms.2.rest", "is not a field of a swimmer file: write spheres[I].FIELD or arms[K].FIELD"),
+    ("K", "is not a field of a swimmer file"),
+])
+def test_swimmer_file_fields_are_named_by_path(name, problem):
+    got = field_problem(_file(), name)
+    assert got is None if problem is None else problem in got
+
+
+def test_muscle_fields_and_setting_a_field():
+    table1 = _file("table1")
+    assert field_problem(table1, "arms[1].Js") is None and field_problem(table1, "arms[0].forcing[0][2]") is None
+    assert "[h][0] is the index j" in field_problem(table1, "arms[0].forcing[0][0]")
+    assert "h from 0 to 0" in field_problem(table1, "arms[0].forcing[1][1]")
+    changed = with_field(table1, "arms[0].forcing[0][2]", 0.25)
+    assert changed["arms"][0]["forcing"][0] == [1, 1.0, 0.25] and table1["arms"][0]["forcing"][0][2] == 0.0
+    assert field_path("spheres[12].position[1]") == ("spheres", 12, "position", 1)
+
+
+def test_swimmer_sweep_point_is_the_bead_orbit_and_the_reduced_model():
+    """table2's file at eps = 0.5: the row is beads.periodic_orbit's, whose displacement is the
+    reduced model's exact mean (collinear file; tests/test_beads.py asserts 1e-8)."""
+    from mjswim.forcing import table_forcing
+    from mjswim.reduced import periodic_orbit
+
+    sweep = Sweep("ode", "swimmer", swimmer=_file("table2"))
+    sweep.check_axes([parse_axis("eps=0.5", (), sweep.name_problem)])
+    row = evaluate_point(sweep, {"eps": 0.5})
+    ref = periodic_orbit(table2(), table_forcing("muscle-spring"), 0.5)
+    assert row["error"] == "" and row["distance"] == pytest.approx(abs(ref.delta_x_oseen), rel=1e-8)
+    assert row["displacement_x"] == pytest.approx(ref.delta_x_oseen, rel=1e-8)
+    assert row["angle"] == 0.0 and row["work"] == pytest.approx(ref.work, rel=1e-8)
+
+
+def test_swimmer_sweeps_refuse_what_they_cannot_run(tmp_path):
+    with pytest.raises(SweepError, match="sweeps through --route ode or mujoco"):
+        Sweep("theory", "swimmer", swimmer=_file())
+    with pytest.raises(SweepError, match="no muscle arm; drop it"):
+        Sweep("ode", "swimmer", swimmer=_file(), eps=0.7)
+    with pytest.raises(SweepError, match="has muscle arms: give eps"):
+        Sweep("ode", "swimmer", swimmer=_file("table1")).check_axes([parse_axis("arms[0].K=1:2:2")])
+    with pytest.raises(SweepError, match="cannot sweep 'eps': this swimmer file has no muscle arm"):
+        parse_axis("eps=0.1:0.2:2", (), Sweep("ode", "swimmer", swimmer=_file()).name_problem)
+    with pytest.raises(ParameterError, match="spheres\\[0\\].radius"):
+        Sweep("ode", "swimmer", swimmer={**_file(), "spheres": [{"radius": -1, "position": [0, 0, 0]}]})
+
+
+def test_a_swimmer_sweep_resumes_only_onto_the_same_file(tmp_path, monkeypatch):
+    import mjswim.sweep as sweep_module
+
+    # The bead model is not what is tested here: a stand-in gives each point its value.
+    monkeypatch.setattr(sweep_module, "_swimmer_metrics", lambda sweep, point: {"distance": 1.0})
+    out = tmp_path / "s.csv"
+    axes = [parse_axis("arms[2].stiffness=1,2")]
+    res = run_sweep(Sweep("ode", "swimmer", swimmer=_file(), name="triangle"), axes, out, workers=1)
+    assert res.computed == 2
+    sf = read_sweep(out)
+    assert sf.inputs == ["arms[2].stiffness"] and sf.meta["name"] == "triangle"
+    assert sf.rows[0]["distance"] == "1.0" and sf.rows[0]["work"] == "nan"
+    other = _file()
+    other["arms"][2]["damping"] = 0.1
+    with pytest.raises(SweepError, match="differs in: swimmer"):
+        run_sweep(Sweep("ode", "swimmer", swimmer=other), axes, out, workers=1)
+    # Another description is the same swimmer: resumed, nothing recomputed.
+    again = run_sweep(Sweep("ode", "swimmer", swimmer={**_file(), "description": "x"}), axes, out, workers=1)
+    assert again.skipped == 2 and again.computed == 0
+    # The meta line of a swimmer sweep is checked like any other.
+    out.write_text(out.read_text().replace('"swimmer": {', '"swimer": {'))
+    with pytest.raises(SweepError, match="field 'swimmer' must hold the swimmer file"):
+        read_sweep(out)
 
 
 # -- the file --------------------------------------------------------------------------------

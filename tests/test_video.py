@@ -186,3 +186,99 @@ def test_draw_polyline_marks_the_segment_only():
     assert rows.min() >= 9 and rows.max() <= 11
     assert cols.min() == 1 and cols.max() == 28
     assert not img[..., 1:].any()
+
+
+# -- bead swimmers (swimmer files) ------------------------------------------------------------------
+
+def _camera_axes_of_mujoco(azimuth, elevation):
+    """(forward, up) of MuJoCo's own free camera at these angles (mjv_updateScene, no GL)."""
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size="0.1"/></worldbody></mujoco>')
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    scene, cam = mujoco.MjvScene(m, 10), mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.azimuth, cam.elevation, cam.distance = azimuth, elevation, 2.0
+    mujoco.mjv_updateScene(m, d, mujoco.MjvOption(), None, cam, mujoco.mjtCatBit.mjCAT_ALL, scene)
+    return np.array(scene.camera[0].forward), np.array(scene.camera[0].up)
+
+
+@pytest.mark.parametrize("azimuth, elevation", [(90, 0), (30, -20), (123, -90), (10, 90), (-45, 60)])
+def test_camera_frame_is_mujocos_free_camera(azimuth, elevation):
+    forward, up, right = video.camera_frame(azimuth, elevation)
+    f, u = _camera_axes_of_mujoco(azimuth, elevation)
+    assert np.allclose(forward, f, atol=1e-6) and np.allclose(up, u, atol=1e-6)   # float32 there
+    assert np.allclose(right, np.cross(forward, up))
+
+
+@pytest.mark.parametrize("name, forward, line", [
+    ("triangle", (0, 0, -1), None),            # the x-y plane, seen from above
+    ("passive-arm", (0, 1, 0), (1, 0, 0)),     # a line along x: the paper's side view
+])
+def test_a_bead_swimmer_is_seen_along_the_normal_of_its_plane(name, forward, line):
+    from mjswim.swimmers import load_swimmer
+    from mjswim.video import _camera_angles
+
+    spec = load_swimmer(name)
+    f, right, on_line = video.view_direction(spec.positions)
+    assert np.allclose(f, forward)
+    assert (on_line is None) == (line is None) and (line is None or np.allclose(np.abs(on_line), line))
+    # The camera made from it looks that way, with the principal axis to the right in the frame.
+    cf, _, cr = video.camera_frame(*_camera_angles(f, right))
+    assert np.allclose(cf, forward, atol=1e-12) and abs(cr @ right) == pytest.approx(1.0)
+
+
+def test_view_direction_of_a_vertical_plane_a_3d_swimmer_and_a_line_along_y():
+    from mjswim.swimmers import load_swimmer
+
+    f, _, line = video.view_direction([[0, 0, 0], [1, 0, 0], [0, 0, 1]])   # the x-z plane
+    assert np.allclose(f, [0, 1, 0]) and line is None
+    x = load_swimmer("tetrahedron").positions
+    f, _, line = video.view_direction(x)
+    normal = np.linalg.svd(x - x.mean(axis=0))[2][2]       # the least-variance direction
+    assert abs(f @ normal) == pytest.approx(1.0) and line is None and f[2] < 0   # from above
+    f, _, line = video.view_direction([[0, 0, 0], [0, 1, 0], [0, 2, 0]])
+    assert np.allclose(f, [0, 0, -1]) and np.allclose(np.abs(line), [0, 1, 0])
+
+
+@pytest.fixture(scope="module")
+def triangle():
+    from mjswim.swimmers import load_swimmer
+
+    return video.bead_swimmer(load_swimmer("triangle"))
+
+
+@pytest.mark.render
+def test_bead_clip_follows_the_centroid_and_panel_traces_the_arm_loop(triangle):
+    sw, orbit = triangle
+    settings = video.VideoSettings(width=192, height=144, frames_per_period=4, panel=True)
+    clip = video.render(sw, 1, orbit=orbit, settings=settings)
+    assert clip.shape == (5, 144, 192 + 144, 3)
+    # The following camera keeps the swimmer in place; its shape changes within the period.
+    masks = [_orange(f[:, :192]) for f in clip]
+    assert all(m.sum() > 30 for m in masks)
+    assert np.sum(masks[0] ^ masks[2]) > 10
+    green = (clip[:, :, 192:, 1] > 100) & (clip[:, :, 192:, 0] < 80)
+    assert green[-1].sum() > green[0].sum() + 30
+    with pytest.raises(ParameterError, match="start='rest'"):
+        next(video.frames(sw, 1, orbit=orbit, start="rest", settings=settings))
+
+
+def _orange(img):
+    r, g, b = (img[..., k].astype(float) for k in range(3))
+    return (r > 90) & (r > 1.25 * g) & (g > 1.3 * b)
+
+
+@pytest.mark.render
+def test_bead_python_force_renders_the_same_picture(triangle):
+    from mjswim.swimmers import load_swimmer
+
+    sw, orbit = triangle
+    python_sw, _ = video.bead_swimmer(load_swimmer("triangle"), force_path="python")
+    assert python_sw.force_path == "python"
+    settings = video.VideoSettings(width=96, height=72, frames_per_period=4, text=False)
+    fast = video.render(sw, 0.25, orbit=orbit, settings=settings)
+    slow = video.render(python_sw, 0.25, orbit=orbit, settings=settings)
+    assert fast.shape == slow.shape == (2, 72, 96, 3)
+    assert np.abs(fast.astype(int) - slow.astype(int)).max() <= 8
