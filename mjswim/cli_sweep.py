@@ -42,9 +42,10 @@ advanced by phase). Example:
 --swimmer NAME|FILE (a swimmer file, routes ode and mujoco): eps (files with a muscle) and any
 numeric field of the file by its path: spheres[I].radius, spheres[I].position[K],
 arms[K].rest|stiffness|damping (spring), arms[K].rest|Js|Jp|K|forcing[H][1]|forcing[H][2]
-(muscle; a_j and b_j of harmonic H). Outputs distance, angle, displacement_x/y/z,
-rotation_x/y/z (radians), work (empty on the mujoco route), and the route's extras. Quote a
-path in the shell. Example:
+(muscle; a_j and b_j of harmonic H); not a prescribed arm's rest, amplitude or phase, nor
+the position of a sphere it joins (they must agree at t* = 0). Outputs distance, angle,
+displacement_x/y/z, rotation_x/y/z (radians), work (empty on the mujoco route), and the
+route's extras. Quote a path in the shell. Example:
   mjswim sweep --swimmer triangle --param 'arms[2].stiffness=0.25:4:5' --log 'arms[2].stiffness' --out t.csv
 """
 

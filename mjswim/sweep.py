@@ -54,7 +54,9 @@ Two more kinds of swimmer (``variant``):
   and any numeric field of the file named by its path (:func:`field_path`):
   ``spheres[i].radius``, ``spheres[i].position[k]``, ``arms[k].rest`` / ``stiffness`` /
   ``damping`` (spring), ``arms[k].rest`` / ``Js`` / ``Jp`` / ``K`` / ``forcing[h][1]`` /
-  ``forcing[h][2]`` (muscle: a_j, b_j of its harmonic h).  Outputs :data:`SWIMMER_METRICS`
+  ``forcing[h][2]`` (muscle: a_j, b_j of its harmonic h); not a prescribed arm's rest,
+  amplitude or phase, nor the position of a sphere it joins, since the file's positions must
+  agree with the stroke at t* = 0 (:func:`field_problem`).  Outputs :data:`SWIMMER_METRICS`
   (distance, angle, the displacement's and the rotation's components, work) and the route's
   :data:`SWIMMER_EXTRAS`.  A value that makes the file invalid (spheres that overlap) gives an
   error row naming the field, as any failing point does.
@@ -196,6 +198,12 @@ def field_problem(swimmer: dict, name: str) -> str | None:
         if key == "radius" and not tail:
             return None
         if key == "position" and len(tail) == 1 and tail[0] < 3:
+            fixed = [k for k, arm in enumerate(swimmer["arms"])
+                     if arm["kind"] == "prescribed" and i in arm["spheres"]]
+            if fixed:
+                return (f"{name}: sphere {i} is joined by the prescribed arms[{fixed[0]}], whose "
+                        "length at t* = 0 fixes where it is: write one file per configuration "
+                        "instead")
             return None
         return f"{name}: a sphere's numeric fields are radius and position[0], [1], [2]"
     kind = item["kind"]

@@ -148,8 +148,8 @@ def _file(name="triangle"):
 
 
 @pytest.mark.parametrize("name, problem", [
-    ("arms[2].stiffness", None), ("arms[2].damping", None), ("spheres[1].position[2]", None),
-    ("spheres[0].radius", None),
+    ("arms[2].stiffness", None), ("arms[2].damping", None), ("spheres[0].radius", None),
+    ("spheres[1].position[2]", "sphere 1 is joined by the prescribed arms[0], whose length at t* = 0"),
     ("arms[2].stiffnes", "not a numeric field of arms[2], a spring arm (its fields to sweep: rest, "
                          "stiffness, damping)"),
     ("arms[0].phase", "a prescribed arm's rest, amplitude and phase fix its length"),
@@ -168,6 +168,7 @@ def test_swimmer_file_fields_are_named_by_path(name, problem):
 def test_muscle_fields_and_setting_a_field():
     table1 = _file("table1")
     assert field_problem(table1, "arms[1].Js") is None and field_problem(table1, "arms[0].forcing[0][2]") is None
+    assert field_problem(_file("passive-arm"), "spheres[0].position[1]") is None   # on the spring only
     assert "[h][0] is the index j" in field_problem(table1, "arms[0].forcing[0][0]")
     assert "h from 0 to 0" in field_problem(table1, "arms[0].forcing[1][1]")
     changed = with_field(table1, "arms[0].forcing[0][2]", 0.25)
