@@ -60,39 +60,8 @@ def bead_settings(args, spec, **fixed):
     return run_settings(args, **fixed)
 
 
-def _relative(value, reference):
-    """|value - reference| / |reference| (NaN where the reference is 0: undefined)."""
-    return abs(value - reference) / abs(reference) if reference != 0 else math.nan
-
-
 def _shown(relative: float) -> str:
     return f"{relative:.3g}" if math.isfinite(relative) else "undefined (the reference is 0)"
-
-
-def bead_agreement(res) -> dict:
-    """The MuJoCo result of a swimmer file against the overdamped orbit it started from: the
-    relative errors of the norms of displacement and rotation, of the vectors themselves, and of
-    delta_x where the swimmer is collinear along x (null where the reference is zero)."""
-    import numpy as np
-
-    orb = res.orbit
-    d_ref, r_ref = np.asarray(orb.displacement), np.asarray(orb.rotation)
-    out = {"reference_displacement": d_ref.tolist(), "reference_rotation": r_ref.tolist(),
-           "reference_distance": float(np.linalg.norm(d_ref)),
-           "reference_angle": float(np.linalg.norm(r_ref))}
-    out["distance_relative_error"] = _relative(res.distance, out["reference_distance"])
-    out["angle_relative_error"] = _relative(res.angle, out["reference_angle"])
-    # |vector difference| / |reference|: both are in the swimmer's frame at the start of a period.
-    for name, diff, ref in (("displacement", res.displacement - d_ref, out["reference_distance"]),
-                            ("rotation", res.rotation - r_ref, out["reference_angle"])):
-        out[f"{name}_relative_difference"] = float(np.linalg.norm(diff)) / ref if ref else math.nan
-    if orb.delta_x is None:
-        out.update(delta_x=None, reference_delta_x=None, relative_error=None)
-    else:
-        dx = float(res.displacement[0])
-        out.update(delta_x=dx, reference_delta_x=float(orb.delta_x),
-                   relative_error=_relative(dx, float(orb.delta_x)))
-    return out
 
 
 def run_beads(args, kind: str) -> int:
@@ -102,9 +71,10 @@ def run_beads(args, kind: str) -> int:
     spec, eps, echoed = bead_from_args(args, kind)
     settings = bead_settings(args, spec, periods=args.periods)   # checked before mujoco is imported
     from .bead_multibody import simulate_swimmer
+    from .crosscheck import swimmer_agreement
 
     res = simulate_swimmer(spec, eps, settings=settings)
-    ag = bead_agreement(res)
+    ag = swimmer_agreement(res)
     out = {**echoed, **res.as_dict(), **ag, "periods": res.settings.periods}
     if args.out:
         import numpy as np
@@ -137,8 +107,8 @@ def run_beads(args, kind: str) -> int:
              f"  reference      |d| = {ag['reference_distance']:.8e}, angle = "
              f"{ag['reference_angle']:.8e}  (overdamped bead model's orbit)",
              f"  relative error distance {_shown(ag['distance_relative_error'])}, angle "
-             f"{_shown(ag['angle_relative_error'])}" + ("" if ag["relative_error"] is None else
-                                                         f", delta_x {_shown(ag['relative_error'])}")]
+             f"{_shown(ag['angle_relative_error'])}, W {_shown(ag['work_relative_error'])}"
+             + ("" if ag["relative_error"] is None else f", delta_x {_shown(ag['relative_error'])}")]
     for lv in res.runs:
         lines.append(f"    run  St={lv.stokes_number:<10.4g} dt={lv.timestep:<10.4g} "
                      f"steps={lv.steps:<9d} |d|={math.hypot(*lv.displacement):.10e} "

@@ -143,24 +143,37 @@ def agreement(result) -> Agreement:
 
 def swimmer_agreement(result) -> dict:
     """How a swimmer file's MuJoCo result (:class:`mjswim.bead_multibody.BeadResult`) agrees
-    with the general overdamped route's orbit it started from: the relative errors of the
-    displacement's and the rotation's norms per period and of W (None where the orbit's value is
-    0: then the MuJoCo value itself, which should vanish, under ``*_absolute``), and the largest
-    difference of the displacement and rotation vectors."""
+    with the general overdamped route's orbit it started from: the orbit's displacement,
+    rotation, their norms and W (``reference_*``); the relative errors ``(mujoco - reference) /
+    |reference|`` of the norms and of W (NaN, null in JSON, where the reference is 0: then the
+    MuJoCo value itself should vanish); the relative differences of the vectors
+    ``|mujoco - reference| / |reference|`` (both in the swimmer's frame at the start of a
+    period); and where the swimmer is collinear along x, ``delta_x`` (the exact mean),
+    ``reference_delta_x`` and ``relative_error`` as :func:`agreement` gives them for the paper's
+    swimmers (None otherwise)."""
     orbit = result.orbit
 
-    def rel(mj: float, ref: float):
-        return (mj - ref) / abs(ref) if ref != 0 else None
+    def rel(value: float, ref: float) -> float:
+        return (value - ref) / abs(ref) if ref != 0 else math.nan
 
-    d0, a0 = float(np.linalg.norm(orbit.displacement)), float(np.linalg.norm(orbit.rotation))
-    return {"reference_distance": d0, "reference_angle": a0, "reference_work": orbit.work,
-            "distance_relative_error": rel(result.distance, d0) if d0 > 1e-14 else None,
-            "angle_relative_error": rel(result.angle, a0) if a0 > 1e-14 else None,
-            "work_relative_error": rel(result.work, orbit.work),
-            "distance_absolute": result.distance if d0 <= 1e-14 else None,
-            "angle_absolute": result.angle if a0 <= 1e-14 else None,
-            "displacement_difference": float(np.max(np.abs(result.displacement - orbit.displacement))),
-            "rotation_difference": float(np.max(np.abs(result.rotation - orbit.rotation)))}
+    d_ref, r_ref = np.asarray(orbit.displacement, float), np.asarray(orbit.rotation, float)
+    dist, angle = float(np.linalg.norm(d_ref)), float(np.linalg.norm(r_ref))
+    out = {"reference_displacement": d_ref.tolist(), "reference_rotation": r_ref.tolist(),
+           "reference_distance": dist, "reference_angle": angle, "reference_work": orbit.work,
+           "distance_relative_error": rel(result.distance, dist),
+           "angle_relative_error": rel(result.angle, angle),
+           "work_relative_error": rel(result.work, orbit.work),
+           "displacement_relative_difference":
+               float(np.linalg.norm(result.displacement - d_ref)) / dist if dist else math.nan,
+           "rotation_relative_difference":
+               float(np.linalg.norm(result.rotation - r_ref)) / angle if angle else math.nan}
+    if orbit.delta_x is None:
+        out.update(delta_x=None, reference_delta_x=None, relative_error=None)
+    else:
+        dx = float(result.displacement[0])
+        out.update(delta_x=dx, reference_delta_x=float(orbit.delta_x),
+                   relative_error=rel(dx, float(orbit.delta_x)))
+    return out
 
 
 @dataclass

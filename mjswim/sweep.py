@@ -126,12 +126,11 @@ SWIMMER_EXTRAS = {
                "distance_relative_error", "angle_relative_error", "steps"),
 }
 #: Columns left empty by the passive arm's and the swimmer files' routes.  Their MuJoCo route
-#: measures the centroid and the rotation (the exact mean: delta_x_oseen), not the work, and has
-#: no shape-loop comparison (loop_error).
+#: measures the centroid and the rotation (the exact mean: delta_x_oseen, and the measures built
+#: on it) and W, but not the paper's velocity formula, nor a shape-loop comparison (loop_error).
 _ABSENT_MORE = {
-    PASSIVE_ARM: {"theory": (), "ode": (),
-                  "mujoco": ("delta_x", "zeta", "eta", "work", "eta_oseen", "loop_error")},
-    SWIMMER: {"ode": (), "mujoco": ("work",)},
+    PASSIVE_ARM: {"theory": (), "ode": (), "mujoco": ("delta_x", "zeta", "eta", "loop_error")},
+    SWIMMER: {"ode": (), "mujoco": ()},
 }
 
 
@@ -664,12 +663,15 @@ def _passive_arm_metrics(sweep: Sweep, point: dict) -> dict:
     from .bead_multibody import simulate_swimmer
     from .passive_arm import swimmer_spec
 
+    from .crosscheck import swimmer_agreement
+
     res = simulate_swimmer(swimmer_spec(p).with_mobility(sweep.mobility), None, **sweep.options)
-    dx, ref = float(res.displacement[0]), float(res.orbit.delta_x)
-    return {"delta_x_oseen": dx, "delta_x_error": res.displacement_error,
-            "delta_x_raw": float(res.displacement_raw[0]), "reference_delta_x": ref,
-            "relative_error": abs(dx - ref) / abs(ref) if ref != 0 else math.nan,
-            "steps": res.steps}
+    ag = swimmer_agreement(res)
+    dx = ag["delta_x"]
+    return {"delta_x_oseen": dx, "work": res.work, "eta_oseen": efficiency(p.alpha, dx, res.work),
+            "delta_x_error": res.displacement_error,
+            "delta_x_raw": float(res.displacement_raw[0]), "reference_delta_x": ag["reference_delta_x"],
+            "relative_error": ag["relative_error"], "steps": res.steps}
 
 
 def _swimmer_metrics(sweep: Sweep, point: dict) -> dict:
@@ -694,18 +696,15 @@ def _swimmer_metrics(sweep: Sweep, point: dict) -> dict:
                 "eta": orb.eta, "max_floquet": float(m.max()) if m.size else math.nan,
                 "newton_iterations": orb.newton_iterations}
     from .bead_multibody import simulate_swimmer
+    from .crosscheck import swimmer_agreement
 
     res = simulate_swimmer(spec, eps, **sweep.options)
-    ref = motion(res.orbit.displacement, res.orbit.rotation)
-    out = motion(res.displacement, res.rotation)
-
-    def rel(name):
-        return abs(out[name] - ref[name]) / ref[name] if ref[name] != 0 else math.nan
-
-    return {**out, "displacement_error": res.displacement_error,
-            "rotation_error": res.rotation_error, "reference_distance": ref["distance"],
-            "reference_angle": ref["angle"], "distance_relative_error": rel("distance"),
-            "angle_relative_error": rel("angle"), "steps": res.steps}
+    ag = swimmer_agreement(res)
+    return {**motion(res.displacement, res.rotation), "work": res.work,
+            "displacement_error": res.displacement_error, "rotation_error": res.rotation_error,
+            **{k: ag[k] for k in ("reference_distance", "reference_angle",
+                                  "distance_relative_error", "angle_relative_error")},
+            "steps": res.steps}
 
 
 def _orbit(params, forcing, eps, mobility, options, steps: int = 7, guess=None):

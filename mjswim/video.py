@@ -797,7 +797,7 @@ class _BeadView:
         return self.sw.arm_lengths(self.sw.positions(data.qpos))
 
     def tensions(self, data) -> np.ndarray:
-        return self.sw.tensions_of(data.qpos, data.act, data.actuator_force)
+        return self.sw.tensions_of(data.time, data.qpos, data.qvel, data.act)
 
     def scene(self, start_centroid: np.ndarray, total_time: float) -> _BeadScene:
         return _BeadScene(self, total_time)

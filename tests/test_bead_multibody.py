@@ -54,8 +54,8 @@ def test_every_example_agrees_with_the_overdamped_route(name, mobility, orbits):
     assert res.settings.mobility == mobility
     size = float(np.ptp(spec.positions, axis=0).max())
     for key in ("distance", "angle"):
-        if ag[f"{key}_relative_error"] is None:
-            assert abs(ag[f"{key}_absolute"]) < ZERO * (size if key == "distance" else 1.0), (key, ag)
+        if ag[f"reference_{key}"] < 1e-14:     # vanishes (stokes): round-off, ~1e-16
+            assert getattr(res, key) < ZERO * (size if key == "distance" else 1.0), (key, ag)
         else:
             assert abs(ag[f"{key}_relative_error"]) < TOL, (key, ag)
     if orb.work != 0:

@@ -123,7 +123,7 @@ def test_passive_arm_rows_are_its_leading_order_and_its_orbit():
     assert row["max_floquet"] == abs(orb.floquet_multiplier) and row["continued"] == 0.0
     # The same names as the paper's swimmers; the mujoco route leaves what it cannot measure empty.
     assert Sweep("ode", "passive-arm").outputs() == Sweep("ode", "two-muscle").outputs()
-    assert set(Sweep("mujoco", "passive-arm").absent()) >= {"delta_x", "work", "zeta", "eta"}
+    assert set(Sweep("mujoco", "passive-arm").absent()) == {"delta_x", "zeta", "eta", "loop_error"}
     bad = evaluate_point(Sweep("theory", "passive-arm"), {"d2": 0.35})
     assert "d2=0.35: arm 2 would shrink" in bad["error"] and math.isnan(bad["delta_x"])
 

@@ -160,15 +160,17 @@ def test_sweep_passive_arm_theory_and_mujoco_routes(tmp_path):
     lo = leading_order(PassiveArmParams(d2=0.1))
     assert float(rows[1]["delta_x"]) == pytest.approx(lo.delta_x_per_d2sq * 0.01, rel=1e-14)
     assert float(rows[1]["max_re_eigenvalue"]) == pytest.approx(-lo.kappa, rel=1e-14)
-    # mujoco: one short point; the centroid is the exact mean (delta_x_oseen), no work measured.
+    # mujoco: one short point; the centroid is the exact mean (delta_x_oseen), and W from the
+    # extrapolated tensions and lengths; no paper's velocity formula, no loop comparison.
     # (The first period carries the start's transient, of order St: measure the second.)
     mj = cli_json("sweep", "--variant", "passive-arm", "--route", "mujoco", "--param", "H=5",
                   "--periods", "2", "--workers", "1", "--out", tmp_path / "m.csv")
     assert mj["failed"] == 0
     row, = read_sweep(tmp_path / "m.csv").rows
-    assert row["delta_x"] == row["work"] == row["eta_oseen"] == row["loop_error"] == ""
+    assert row["delta_x"] == row["zeta"] == row["eta"] == row["loop_error"] == ""
     # Three levels: the extrapolation reaches ~1e-6 here (the residual is third order in St).
-    assert float(row["relative_error"]) < 1e-4
+    assert abs(float(row["relative_error"])) < 1e-4
+    assert float(row["work"]) == pytest.approx(passive_orbit(PassiveArmParams()).work, rel=1e-4)
     assert float(row["reference_delta_x"]) == pytest.approx(passive_orbit(PassiveArmParams()).delta_x_oseen,
                                                            rel=1e-8)
 
@@ -255,9 +257,10 @@ def test_sweep_swimmer_mujoco_route_and_a_failing_field_value(tmp_path):
     from mjswim.sweep import read_sweep
 
     good, bad = read_sweep(out).rows
-    assert good["work"] == "" and good["error"] == ""
-    assert float(good["angle_relative_error"]) < 1e-4 and float(good["distance_relative_error"]) < 1e-4
-    assert math.isnan(float(bad["distance"])) and bad["work"] == ""
+    assert float(good["work"]) > 0 and good["error"] == ""
+    assert abs(float(good["angle_relative_error"])) < 1e-4
+    assert abs(float(good["distance_relative_error"])) < 1e-4
+    assert math.isnan(float(bad["distance"])) and math.isnan(float(bad["work"]))
 
 
 # -- render --swimmer ------------------------------------------------------------------------------------
