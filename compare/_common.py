@@ -5,7 +5,7 @@ import sys
 import time
 from pathlib import Path
 
-from mjswim.crosscheck import Settings, table_swimmers
+from mjswim.studies.crosscheck import Settings, table_swimmers
 
 
 def setup(doc: str):
@@ -28,9 +28,9 @@ def setup(doc: str):
 def figure_script(doc: str, figure: str, compute) -> None:
     """Run one figure for each swimmer: ``compute(params, forcing, eps, settings, progress)``
     gives the figure's data, which goes into a SwimmerComparison, a PNG and its CSV."""
-    from mjswim import plots
-    from mjswim.crosscheck import SwimmerComparison
-    from mjswim.report import figure_csv
+    from mjswim.outputs import plots
+    from mjswim.studies.crosscheck import SwimmerComparison
+    from mjswim.outputs.report import figure_csv
 
     settings, out, swimmers, progress = setup(doc)
     for params, forcing, eps in swimmers:

@@ -43,11 +43,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_plugin  # noqa: E402  (the N-sphere models)
 
-from mjswim import multibody, plugin, runner, simulate  # noqa: E402
+from mjswim import simulate  # noqa: E402
+from mjswim.engine import multibody, plugin  # noqa: E402
 from mjswim.forcing import table_forcing  # noqa: E402
 from mjswim.params import table1  # noqa: E402
-from mjswim.reduced import periodic_orbit  # noqa: E402
-from mjswim.sweep import Sweep, parse_axis, run_sweep  # noqa: E402
+from mjswim.models.reduced import periodic_orbit  # noqa: E402
+from mjswim.studies.sweep import Sweep, parse_axis, run_sweep  # noqa: E402
 
 GOALS = {"plugin_over_bare": 0.95, "threads2_over_threads1": 1.8, "force_cost_at_10": 0.5}
 
@@ -101,10 +102,11 @@ def stepping(nstep: int, repeats: int) -> dict:
 
 _COUNT = """
 import sys, mujoco
-from mjswim import simulate, plugin, multibody
-from mjswim.params import table1
+from mjswim import simulate
+from mjswim.engine import multibody, plugin
 from mjswim.forcing import table_forcing
-from mjswim.reduced import periodic_orbit
+from mjswim.models.reduced import periodic_orbit
+from mjswim.params import table1
 p, f = table1(), table_forcing("two-muscle")
 orb = periodic_orbit(p, f, 0.7)
 sw, _, _ = simulate.swimmer(p, f, 0.7, orbit=orb, force_path="plugin")

@@ -43,12 +43,12 @@ from unittest import mock
 
 import numpy as np
 
-from mjswim import reduced
+from mjswim.models import reduced
 from mjswim.forcing import table_forcing
 from mjswim.params import preset
-from mjswim.reduced import periodic_orbit
+from mjswim.models.reduced import periodic_orbit
 from mjswim.settings import OrbitSettings
-from mjswim.theory import leading_order
+from mjswim.models.theory import leading_order
 
 OMEGAS = (1e-4, 1e-2, 1.0, 1e2, 1e4)
 EPS = 0.7
@@ -175,7 +175,7 @@ def print_table(study: dict) -> None:
 
 
 def sweep_study(count: int, workers: int = 2) -> dict:
-    from mjswim.sweep import Sweep, parse_axis, run_sweep
+    from mjswim.studies.sweep import Sweep, parse_axis, run_sweep
 
     axes = [parse_axis(f"omega=0.1:10:{count}", ["omega"]), parse_axis(f"Js=2:8:{count}"),
             parse_axis(f"Jp=1.5:6:{count}"), parse_axis(f"K=1:4:{count}")]
@@ -193,8 +193,8 @@ def sweep_study(count: int, workers: int = 2) -> dict:
 
 
 def crosscheck_study(repeats: int) -> dict:
-    from mjswim.crosscheck import Settings, compare_swimmer, table_swimmers
-    from mjswim.report import budget_table, routes_table
+    from mjswim.studies.crosscheck import Settings, compare_swimmer, table_swimmers
+    from mjswim.outputs.report import budget_table, routes_table
 
     settings = Settings.make(False)
     # crosscheck has no solver switch: swap the default of every orbit it solves (periodic_orbit,

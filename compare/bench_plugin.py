@@ -28,8 +28,8 @@ import time
 import mujoco
 import numpy as np
 
-from mjswim import plugin
-from mjswim.multibody import load_spec
+from mjswim.engine import plugin
+from mjswim.engine.multibody import load_spec
 
 GOALS = {3: 0.95, 10: 0.5}
 

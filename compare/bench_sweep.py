@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from mjswim.sweep import Sweep, parse_axis, run_sweep
+from mjswim.studies.sweep import Sweep, parse_axis, run_sweep
 
 
 def _burn(n):

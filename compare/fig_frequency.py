@@ -8,6 +8,6 @@ Writes OUT/frequency_<variant>.png and .csv.
 
 from _common import figure_script
 
-from mjswim.crosscheck import frequency_data
+from mjswim.studies.crosscheck import frequency_data
 
 figure_script(__doc__, "frequency", frequency_data)

@@ -7,6 +7,6 @@ and loops_comparison_elastic).  Writes OUT/loops_<variant>.png and .csv.
 
 from _common import figure_script
 
-from mjswim.crosscheck import loop_data
+from mjswim.studies.crosscheck import loop_data
 
 figure_script(__doc__, "loops", lambda p, f, e, s, pr: loop_data(p, f, s, pr))

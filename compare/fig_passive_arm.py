@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from mjswim import beads
-from mjswim.passive_arm import PassiveArmParams, leading_order, periodic_orbit, swimmer_spec
+from mjswim.models import beads
+from mjswim.models.passive_arm import PassiveArmParams, leading_order, periodic_orbit, swimmer_spec
 
 
 def main():

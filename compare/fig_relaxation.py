@@ -9,6 +9,6 @@ Writes OUT/relaxation_<variant>.png and .csv.
 
 from _common import figure_script
 
-from mjswim.crosscheck import relaxation_data
+from mjswim.studies.crosscheck import relaxation_data
 
 figure_script(__doc__, "relaxation", relaxation_data)

@@ -7,6 +7,6 @@ elastic versions).  Writes OUT/time_series_<variant>.png and .csv.
 
 from _common import figure_script
 
-from mjswim.crosscheck import time_series_data
+from mjswim.studies.crosscheck import time_series_data
 
 figure_script(__doc__, "time_series", time_series_data)

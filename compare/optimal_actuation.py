@@ -1,7 +1,7 @@
 """Optimal first-harmonic actuation for both swimmers, checked with the reduced ODE and MuJoCo.
 
 At leading order delta_x = eps^2 x^T D x and W = eps^2 x^T W x in x = (a~1, b~1, a~2, b~2)
-(muscle-spring: (a~2, b~2)); see mjswim/actuation.py.  For each table this prints D, W, and
+(muscle-spring: (a~2, b~2)); see mjswim/studies/actuation.py.  For each table this prints D, W, and
 the optima: unit norm (max |delta_x|, max eta), min zeta (any norm), and under the paper's
 constraint |a~_j| + |b~_j| <= 1, next to the paper's forcing (raw, and scaled to unit norm).
 Then every forcing is run through the reduced ODE (steady orbit) at eps = 0.1 and 0.7, and
@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mjswim.actuation import (coefficients_of, constrained_optimum, evaluate, forcing_of, gains,
+from mjswim.studies.actuation import (coefficients_of, constrained_optimum, evaluate, forcing_of, gains,
                               max_displacement, max_efficiency, min_zeta, quadratic_forms)
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
-from mjswim.reduced import periodic_orbit
+from mjswim.models.reduced import periodic_orbit
 
 EPS = (0.1, 0.7)
 

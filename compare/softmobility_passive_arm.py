@@ -18,7 +18,7 @@ spring constant is H = h/(mu omega l), its arm lengths are lambda1, lambda2 and 
 displacement per period (in units of l) is mjswim's delta_x.  For a swimmer of given physical
 constants (a, l1, l2, d2, h, mu, omega) multiply lengths by l, times by 1/omega.
 
-mjswim's side is the passive arm's ODE (:func:`mjswim.passive_arm.periodic_orbit`) under
+mjswim's side is the passive arm's ODE (:func:`mjswim.models.passive_arm.periodic_orbit`) under
 ``rpy``: translational RPY pair mobility of Zuk et al., which is SoftMobility's far-field
 translation block.  With forces along the line of centres the translation-rotation coupling
 of the spheres vanishes, so the two models are the same; the difference measures the time
@@ -33,7 +33,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from mjswim.passive_arm import PassiveArmParams, periodic_orbit
+from mjswim.models.passive_arm import PassiveArmParams, periodic_orbit
 
 
 def softmobility_delta_x(p: PassiveArmParams, periods: int, steps: int) -> float:

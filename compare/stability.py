@@ -1,7 +1,7 @@
 """Floquet multipliers of the steady orbit against eps, for Table 1 and Table 2.
 
 The orbit of the reduced model is continued in eps (each orbit started from its neighbours',
-mjswim.reduced.continuation) until it is lost, by loss of stability (max |Floquet multiplier| >= 1) or by collision (an arm shorter than
+mjswim.models.reduced.continuation) until it is lost, by loss of stability (max |Floquet multiplier| >= 1) or by collision (an arm shorter than
 2 alpha: the spheres touch); the threshold is bisected to --tol.  Prints which happens first and
 where, and writes a CSV (one row per eps: |multipliers|, min arm length, margin to 2 alpha) and a
 PNG (max |multiplier| and min arm - 2 alpha against eps, thresholds marked).
@@ -18,7 +18,7 @@ from pathlib import Path
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
 from mjswim.settings import ORBIT_SOLVERS, OrbitSettings
-from mjswim.stability import stability_map
+from mjswim.studies.stability import stability_map
 
 
 def main():

@@ -8,8 +8,8 @@ table.  Writes OUT/tables.md.
 
 from _common import setup
 
-from mjswim.crosscheck import errata_checks, routes_and_budget
-from mjswim.report import budget_table, errata_table, routes_table
+from mjswim.studies.crosscheck import errata_checks, routes_and_budget
+from mjswim.outputs.report import budget_table, errata_table, routes_table
 
 settings, out, swimmers, progress = setup(__doc__)
 lines, comps = [], []

@@ -1,6 +1,6 @@
 <!--
   The frame of a bead swimmer read from a swimmer file (mjswim/swimmers.py): options, visuals,
-  defaults, a light and a camera.  mjswim.bead_multibody adds, through MjSpec, one body per
+  defaults, a light and a camera.  mjswim.engine.bead_multibody adds, through MjSpec, one body per
   sphere on three slide joints (x, y, z: free to move in 3D, the isolated Stokes drag as
   implicit joint damping), one spatial tendon per arm between the sphere centres, the arms'
   actuators and springs, and the engine plugins (mjswim.hydro for the hydrodynamic
@@ -10,7 +10,7 @@
   Dimensionless units (mu = omega = 1, lengths in the swimmer file's reference length).
 -->
 <mujoco model="mjswim_beads">
-  <!-- masses come from the Stokes number (mjswim.bead_multibody), never from the geoms; saved
+  <!-- masses come from the Stokes number (mjswim.engine.bead_multibody), never from the geoms; saved
        with the model (view --save-xml), since MjSpec bodies carry no inertial clause -->
   <compiler angle="radian" autolimits="true" inertiafromgeom="false" saveinertial="true"/>
   <option timestep="0.002" integrator="discrete" gravity="0 0 0" density="0" viscosity="0">

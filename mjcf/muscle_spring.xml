@@ -12,12 +12,12 @@
   The hydrodynamic interaction is the engine plugin mjswim.hydro declared in <extension>.
 
   Dimensionless units (mu = omega = l = 1).  The values below are the paper's Table 2 at rest;
-  mjswim.multibody overwrites every physical value from a Params object through MjSpec.
+  mjswim.engine.multibody overwrites every physical value from a Params object through MjSpec.
 -->
 <mujoco model="mjswim_muscle_spring">
   <compiler angle="radian" autolimits="true"/>
   <extension>
-    <!-- The engine plugins of mjswim (mjswim/plugin.py builds and registers them; see the
+    <!-- The engine plugins of mjswim (mjswim/engine/plugin.py builds and registers them; see the
          README for opening this file in MuJoCo's viewer).  Values: Table 2 at eps = 0.7. -->
     <plugin plugin="mjswim.hydro">
       <instance name="hydro">

@@ -10,12 +10,12 @@
   implicit step (implicitfast keeps the mass matrix's sparsity and would leave them explicit).
   The hydrodynamic interaction is the engine plugin mjswim.hydro declared in <extension>.
 
-  Dimensionless units (mu = omega = l = 1).  mjswim.multibody overwrites every value.
+  Dimensionless units (mu = omega = l = 1).  mjswim.engine.multibody overwrites every value.
 -->
 <mujoco model="mjswim_prescribed">
   <compiler angle="radian" autolimits="true"/>
   <extension>
-    <!-- The engine plugins of mjswim (mjswim/plugin.py builds and registers them; see the
+    <!-- The engine plugins of mjswim (mjswim/engine/plugin.py builds and registers them; see the
          README for opening this file in MuJoCo's viewer).  Values: alpha = 0.05, d = 0.05,
          arm 1 a quarter period ahead (phi1 = pi/2, phi2 = 0). -->
     <plugin plugin="mjswim.hydro">

@@ -4,7 +4,7 @@
   Units are the paper's dimensionless ones (mu = omega = l = 1): lengths in body lengths,
   time t* = omega t (period 2 pi), forces in mu omega l^2.  The numbers written here are the
   paper's Table 1 at rest (rest-length split 0.6 CE / 0.4 series spring) so that the file opens as a sensible model in MuJoCo's own viewer;
-  mjswim.multibody overwrites every physical value from a Params object through MjSpec.
+  mjswim.engine.multibody overwrites every physical value from a Params object through MjSpec.
 
   Topology (arm i joins sphere i and sphere i+1):
     sphere i   absolute slide joint x_i (qpos = x coordinate, via ref), damping 6 pi alpha
@@ -18,12 +18,12 @@
   passes through zero; the runner still stops if a node leaves the segment between its spheres.
   The spatial tendons draw_* have no stiffness: they only make the arms visible.
   The hydrodynamic interaction between the spheres is the engine plugin mjswim.hydro declared
-  in <extension> (a passive force, with per-step checks; see mjswim/plugin.py).
+  in <extension> (a passive force, with per-step checks; see mjswim/engine/plugin.py).
 -->
 <mujoco model="mjswim_two_muscle">
   <compiler angle="radian" autolimits="true"/>
   <extension>
-    <!-- The engine plugins of mjswim (mjswim/plugin.py builds and registers them; see the
+    <!-- The engine plugins of mjswim (mjswim/engine/plugin.py builds and registers them; see the
          README for opening this file in MuJoCo's viewer).  Values: Table 1 at eps = 0.7. -->
     <plugin plugin="mjswim.hydro">
       <instance name="hydro">

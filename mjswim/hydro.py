@@ -18,7 +18,7 @@ Along the line of centres the pair term is ``A + B``: ``1 / (4 pi mu r)`` for Os
 ``(1 / (4 pi mu r)) (1 - (a_i^2 + a_j^2) / (3 r^2))`` for RPY.  The collinear three-sphere
 functions below (:func:`mobility_matrix`, :func:`arm_mobility`, ...) are that axial projection
 of the same pair coefficients, so the paper's reduced model, the general bead model and the
-MuJoCo plugin (``mjswim/native``, tested against :func:`mobility_3n`) share one force law.
+MuJoCo plugin (``mjswim/engine/native``, tested against :func:`mobility_3n`) share one force law.
 
 Units are whatever the caller uses consistently; the dimensionless model uses ``mu = 1`` and
 lengths in body lengths, so ``a = alpha``.

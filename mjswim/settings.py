@@ -133,7 +133,7 @@ class RunSettings(_Settings):
 class OrbitSettings(_Settings):
     """The periodic-orbit solver of the reduced models.
 
-    ``solver``: ``"collocation"`` (Fourier collocation with Newton, :mod:`mjswim.collocation`;
+    ``solver``: ``"collocation"`` (Fourier collocation with Newton, :mod:`mjswim.models.collocation`;
     cost independent of the stiffness) or ``"shooting"`` (Newton on the period map, monodromy
     from the variational equations; the independent check).  Both stop when a Newton correction
     (collocation) or the period map's move of the start (shooting) is below ``tol`` (max norm),

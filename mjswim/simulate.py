@@ -1,13 +1,13 @@
 """Run the MuJoCo swimmer and extrapolate to the overdamped limit.
 
-* :func:`run` advances a :class:`~mjswim.multibody.Swimmer` for a number of periods through the
-  one stepping loop (:func:`mjswim.runner.run`), recording samples; the engine plugins (or, on
+* :func:`run` advances a :class:`~mjswim.engine.multibody.Swimmer` for a number of periods through the
+  one stepping loop (:func:`mjswim.engine.runner.run`), recording samples; the engine plugins (or, on
   the Python force path, the same force and checks in Python) stop it with an exception naming
   the cause if the state leaves where the numbers mean anything.
 * :func:`simulate` does two or three runs at Stokes numbers St, St/2, St/4 (and time steps
   halved with them) and extrapolates (Richardson, :func:`richardson`) to St, dt -> 0, with an
   error estimate.  It starts on the reduced model's periodic orbit; the comparison with that
-  orbit is the cross-check's (:func:`mjswim.crosscheck.agreement`).
+  orbit is the cross-check's (:func:`mjswim.studies.crosscheck.agreement`).
 
 Units are the paper's dimensionless ones; delta_x is the net displacement of the centroid of the
 three spheres over the last period, in body lengths.
@@ -22,12 +22,13 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from . import hydro, metrics, multibody, runner
+from . import hydro, metrics
+from .engine import multibody, runner
 from .errors import DivergenceError, NodeCrossingError, SimulationError  # noqa: F401  (re-exported)
 from .forcing import Forcing
-from .multibody import Stroke, Swimmer
+from .engine.multibody import Stroke, Swimmer
 from .params import ParameterError, Params
-from .reduced import rest_length_split
+from .models.reduced import rest_length_split
 from .settings import PERIOD, RunSettings
 
 DEFAULTS = RunSettings()
@@ -137,7 +138,7 @@ def model_choices(params: Params | Stroke, mobility: str, orbit=None, ce_fractio
                   implicit_drag: float | None = None) -> tuple[float, float]:
     """(ce_fraction, implicit_drag) as every MuJoCo run makes them unless given.
 
-    The rest-length split from the orbit (:func:`mjswim.reduced.rest_length_split`), the implicit share of the
+    The rest-length split from the orbit (:func:`mjswim.models.reduced.rest_length_split`), the implicit share of the
     drag sized over the arm lengths the run will see (:func:`multibody.implicit_drag_factor`).
     """
     if isinstance(params, Stroke):
@@ -161,7 +162,7 @@ def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_
 
     ``start``: ``"orbit"`` (the reduced model's periodic orbit at t = 0, given as ``orbit``, so
     that no relaxation transient is carried), ``"rest"``, or for the prescribed swimmer
-    ``"stroke"``.  ``hooks``: more :class:`mjswim.runner.Hook` objects (progress, frames).
+    ``"stroke"``.  ``hooks``: more :class:`mjswim.engine.runner.Hook` objects (progress, frames).
     """
     if isinstance(periods, bool) or int(periods) != periods or periods < 1:
         raise ParameterError(f"periods={periods!r} must be a positive integer")
@@ -353,7 +354,7 @@ def swimmer(params: Params | Stroke, forcing: Forcing | None = None, eps: float 
     if prescribed:
         orbit = None
     elif orbit is None:
-        from .reduced import periodic_orbit
+        from .models.reduced import periodic_orbit
         orbit = periodic_orbit(params, forcing, eps, settings.mobility)
     ce_fraction, implicit_drag = model_choices(params, settings.mobility, orbit,
                                                settings.ce_fraction, settings.implicit_drag)
@@ -382,7 +383,7 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
     ``"none"`` one run.  The reduced model's orbit (same mobility; computed unless ``orbit`` is
     given) gives the start (``start="orbit"``) and the arm lengths over which
     :func:`multibody.implicit_drag_factor` sizes the implicit part of the drag and
-    :func:`mjswim.reduced.rest_length_split` the rest-length split (unless set).
+    :func:`mjswim.models.reduced.rest_length_split` the rest-length split (unless set).
     """
     settings = (settings or DEFAULTS).replace(**overrides)
     prescribed = isinstance(params, Stroke)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from mjswim import video
+from mjswim.outputs import video
 from mjswim.errors import RenderUnavailable
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from mjswim.actuation import (coefficients_of, constrained_optimum, evaluate, forcing_of,
+from mjswim.studies.actuation import (coefficients_of, constrained_optimum, evaluate, forcing_of,
                               max_displacement, max_efficiency, min_zeta, quadratic_forms,
                               time_shift)
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
-from mjswim.theory import leading_order
+from mjswim.models.theory import leading_order
 
 
 @pytest.fixture(scope="module", params=["two-muscle", "muscle-spring"])
@@ -106,7 +106,7 @@ def test_constrained_optimum_beats_every_admissible_sample(forms):
 
 
 def test_reduced_ode_confirms_the_unit_norm_optimum():
-    from mjswim.reduced import periodic_orbit
+    from mjswim.models.reduced import periodic_orbit
 
     Q = quadratic_forms(table1())
     paper = coefficients_of(table_forcing("two-muscle"), "two-muscle")
@@ -125,8 +125,8 @@ def test_leading_order_gain_of_the_constrained_optimum_over_the_papers_forcing()
     efficiency.  Independent route: eq. deltax_final_formula (checked in test_paper_formulas) gives
     delta_x(1, 0, 0, 1) / delta_x(1, 0, 1/4, 0) = (m1^2 - m2^2 + m3^2 - m4^2) / ((1 - 1/16)(m1 m4 + m2 m3))
     up to sign."""
-    import mjswim.paper_formulas as pf
-    from mjswim.actuation import gains
+    import mjswim.models.paper_formulas as pf
+    from mjswim.studies.actuation import gains
 
     p = table1()
     Q = quadratic_forms(p)
@@ -148,7 +148,7 @@ def test_leading_order_gain_of_the_constrained_optimum_over_the_papers_forcing()
 def test_reduced_ode_gain_at_the_papers_eps_is_larger_than_the_leading_order_one():
     """At eps = 0.7 the reduced ODE gives 7.72 (|delta_x|) and 28.6 (eta), the figures quoted
     before as the gains; the leading order's 6.69 and 21.6 are their eps -> 0 limits."""
-    from mjswim.reduced import periodic_orbit
+    from mjswim.models.reduced import periodic_orbit
 
     p = table1()
     paper = periodic_orbit(p, table_forcing("two-muscle"), 0.7)

@@ -321,7 +321,7 @@ CASES = [
 @pytest.fixture(scope="module")
 def sweep_file(tmp_path_factory):
     """A small theory sweep over phase, to resume, damage and plot."""
-    from mjswim.sweep import Sweep, parse_axis, run_sweep
+    from mjswim.studies.sweep import Sweep, parse_axis, run_sweep
 
     path = tmp_path_factory.mktemp("sweep") / "s.csv"
     run_sweep(Sweep("theory", "two-muscle"), [parse_axis("phase=0:1:2")], path, workers=1)
@@ -339,7 +339,7 @@ def _listing(folder: Path) -> dict:
 # test_the_driver_matches_the_installed_script runs some cases through the script itself too.
 DRIVER = r"""
 import json, os, sys, traceback
-import mjswim.cli, mjswim.forcing, mjswim.sweep   # numpy and the parsers' imports, once
+import mjswim.cli, mjswim.forcing, mjswim.studies.sweep   # numpy and the parsers' imports, once
 
 cases, outdir = json.load(sys.stdin), sys.argv[1]
 running, done = {}, {}
@@ -445,13 +445,13 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(results, case):
 # -- the library refuses misspelt choices where they are made ------------------------------------
 
 @pytest.mark.parametrize("make, message", [
-    (lambda: __import__("mjswim.optimize").optimize.theory_metrics(*_table1(), 0.7, velocity="papr"),
+    (lambda: __import__("mjswim.studies.optimize").studies.optimize.theory_metrics(*_table1(), 0.7, velocity="papr"),
      "velocity='papr': choose one of paper, oseen"),
-    (lambda: __import__("mjswim.optimize").optimize.orbit_metrics(*_table1(), 0.7, convention="fixed"),
+    (lambda: __import__("mjswim.studies.optimize").studies.optimize.orbit_metrics(*_table1(), 0.7, convention="fixed"),
      "convention='fixed': choose one of fixed-eps, fixed-force"),
-    (lambda: __import__("mjswim.optimize").optimize.theory_metrics(*_table1(), 0.7, mobility="osen"),
+    (lambda: __import__("mjswim.studies.optimize").studies.optimize.theory_metrics(*_table1(), 0.7, mobility="osen"),
      "mobility='osen': choose one of oseen, rpy, stokes"),
-    (lambda: __import__("mjswim.sweep").sweep.Sweep("theory", "two-muscle", mobility="osen"),
+    (lambda: __import__("mjswim.studies.sweep").studies.sweep.Sweep("theory", "two-muscle", mobility="osen"),
      "mobility='osen'"),
     (lambda: __import__("mjswim.settings").settings.RunSettings(extrapolation="joined"),
      "extrapolation='joined'"),

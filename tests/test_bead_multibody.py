@@ -7,13 +7,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjswim import bead_multibody as bm
-from mjswim import beads, plugin, runner
-from mjswim.crosscheck import swimmer_agreement
+from mjswim.engine import bead_multibody as bm
+from mjswim.models import beads
+from mjswim.engine import plugin, runner
+from mjswim.studies.crosscheck import swimmer_agreement
 from mjswim.errors import NodeCrossingError
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
-from mjswim.reduced import periodic_orbit
+from mjswim.models.reduced import periodic_orbit
 from mjswim.swimmers import example_names, load_swimmer
 
 # Four periods started on the overdamped orbit, three levels of St and dt halved together from

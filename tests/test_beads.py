@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from mjswim import beads, reduced
+from mjswim.models import beads, reduced
 from mjswim.errors import ParameterError
 from mjswim.forcing import table_forcing
-from mjswim.multibody import Stroke
+from mjswim.engine.multibody import Stroke
 from mjswim.params import TABLE_EPS, table1, table2
-from mjswim.passive_arm import PassiveArmParams
-from mjswim.passive_arm import periodic_orbit as passive_orbit
-from mjswim.passive_arm import swimmer_spec
+from mjswim.models.passive_arm import PassiveArmParams
+from mjswim.models.passive_arm import periodic_orbit as passive_orbit
+from mjswim.models.passive_arm import swimmer_spec
 from mjswim.simulate import stroke_reference
 from mjswim.swimmers import (PrescribedArm, SphereSpec, SpringArm, SwimmerSpec, from_params,
                              load_swimmer, prescribed_three_sphere)
@@ -107,7 +107,7 @@ def test_a_different_stroke_and_phase_order_flips_the_direction():
 @pytest.mark.parametrize("damping", [0.0, 0.3])
 def test_spring_arm_reproduces_the_passive_arm_ode(damping):
     """A spring (with and without dashpot) and a prescribed arm: the passive arm's own 1D ODE
-    (mjswim.passive_arm, analytic Jacobian) is the independent route.  H = 0.5 makes the
+    (mjswim.models.passive_arm, analytic Jacobian) is the independent route.  H = 0.5 makes the
     multiplier (~0.14) large enough to compare."""
     p = PassiveArmParams(H=0.5, damping=damping)
     ref = passive_orbit(p)

@@ -54,7 +54,7 @@ def test_theory_json_fields_and_echo():
 def test_ode_json_agrees_with_library():
     from mjswim.forcing import Forcing
     from mjswim.params import table1
-    from mjswim.reduced import periodic_orbit
+    from mjswim.models.reduced import periodic_orbit
 
     r = run("ode", "--eps", "0.3", "--a2", "0.5", "--b2", "0.2", "--json")
     assert r.returncode == 0, r.stderr
@@ -189,7 +189,7 @@ def test_eps_zero_is_refused_by_every_command_that_takes_eps(tmp_path):
 
 def test_crosscheck_run_time_is_said_once():
     """The README and --help quote crosscheck.RUN_TIME (the one place the measured times live)."""
-    from mjswim.crosscheck import RUN_TIME
+    from mjswim.studies.crosscheck import RUN_TIME
 
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     help_text = " ".join(run("crosscheck", "--help").stdout.split())

@@ -18,7 +18,7 @@ def test_figure_script_writes_png_and_csv(script, tmp_path):
     figure = script[len("fig_"):-len(".py")]
     png, data = tmp_path / f"{figure}_muscle-spring.png", tmp_path / f"{figure}_muscle-spring.csv"
     assert png.read_bytes()[:4] == b"\x89PNG" and len(data.read_text().splitlines()) > 10
-    assert "layout:" not in r.stderr, r.stderr   # mjswim.plots found no label or legend on a curve
+    assert "layout:" not in r.stderr, r.stderr   # mjswim.outputs.plots found no label or legend on a curve
 
 
 def test_orbit_benchmark_meets_its_goal():

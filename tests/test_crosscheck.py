@@ -13,7 +13,7 @@ import pytest
 from mjswim.metrics import sigma_dot, work_from_samples
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
-from mjswim.reduced import periodic_orbit
+from mjswim.models.reduced import periodic_orbit
 
 SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
 
@@ -48,9 +48,9 @@ def test_budget_rows_are_the_differences_they_name(quick_run, variant):
     # Each row recomputed here from its own runs, as its label defines it: a row that took the
     # wrong velocity formula, orbit, run or sign would not match.  Same code on the same inputs
     # (MuJoCo is deterministic), so to round-off.
-    from mjswim.crosscheck import SAMPLES, Settings, table_swimmers
+    from mjswim.studies.crosscheck import SAMPLES, Settings, table_swimmers
     from mjswim.simulate import simulate
-    from mjswim.theory import leading_order
+    from mjswim.models.theory import leading_order
 
     _, out = quick_run
     sw = next(s for s in json.loads((out / "results.json").read_text())["swimmers"] if s["variant"] == variant)
@@ -99,7 +99,7 @@ def test_inertia_and_time_step_parts_add_up_to_their_joint_part(quick_run):
 
 
 def test_every_figure_is_laid_out_clear_of_its_curves(quick_run):
-    # the layout check of mjswim.plots on the real figures: no legend or eps label on a curve,
+    # the layout check of mjswim.outputs.plots on the real figures: no legend or eps label on a curve,
     # none over another or cut off
     _, out = quick_run
     for sw in json.loads((out / "results.json").read_text())["swimmers"]:
@@ -123,7 +123,7 @@ def test_report_says_where_an_optimum_is_not_realisable(quick_run):
 
 
 def test_realisable_at_reads_the_sampled_orbits():
-    from mjswim.report import realisable_at
+    from mjswim.outputs.report import realisable_at
 
     omega, ok = [0.5, 1.0, 2.0, 4.0], [True, True, False, False]
     assert realisable_at(omega, ok, 0.7) is True
@@ -157,7 +157,7 @@ def test_work_from_samples_matches_the_orbit_quadrature(p):
 
 
 def test_safe_split_keeps_every_element_positive_or_says_why():
-    from mjswim.reduced import UnrealisableMuscle, rest_length_split
+    from mjswim.models.reduced import UnrealisableMuscle, rest_length_split
 
     p = table1()
     orb = periodic_orbit(p, table_forcing("two-muscle"), 0.7)
@@ -188,7 +188,7 @@ def test_mujoco_work_agrees_with_the_reduced_model(p):
 def relaxation(request):
     import dataclasses
 
-    from mjswim.crosscheck import Settings, relaxation_data
+    from mjswim.studies.crosscheck import Settings, relaxation_data
 
     p = table1() if request.param == "two-muscle" else table2()
     f = table_forcing(p.variant)
@@ -214,7 +214,7 @@ def test_mujoco_from_rest_settles_where_mujoco_from_the_orbit_runs(relaxation):
     # rest it must reach the same offset as a run started on the orbit (its loop_error_raw,
     # same norm).  Transients left: 0.19 |mu1|^6 from rest, O(offset) |mu1|^5 from the orbit,
     # both below 1e-3 of the offset.
-    from mjswim.crosscheck import SAMPLES, agreement
+    from mjswim.studies.crosscheck import SAMPLES, agreement
     from mjswim.simulate import simulate
 
     p, f, orb, rx = relaxation
@@ -243,8 +243,8 @@ def test_loop_labels_and_legend_sit_off_the_loops(tmp_path, monkeypatch, wide, e
     # far point
     import matplotlib.pyplot as plt
 
-    from mjswim import plots
-    from mjswim.crosscheck import SwimmerComparison
+    from mjswim.outputs import plots
+    from mjswim.studies.crosscheck import SwimmerComparison
 
     comp = SwimmerComparison("two-muscle", table1(), table_forcing("two-muscle"), 0.7)
     comp.loops = _ellipses(eps_values, wide)
@@ -264,7 +264,7 @@ def test_loop_labels_and_legend_sit_off_the_loops(tmp_path, monkeypatch, wide, e
 def test_crowded_finds_a_legend_on_a_curve_and_legend_finds_a_free_corner():
     import matplotlib.pyplot as plt
 
-    from mjswim import plots
+    from mjswim.outputs import plots
 
     fig, ax = plt.subplots()
     x = np.linspace(0, 1, 50)

@@ -9,10 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjswim import multibody, plugin, runner, simulate
+from mjswim.engine import multibody, plugin, runner
+from mjswim import simulate
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
-from mjswim.reduced import periodic_orbit
+from mjswim.models.reduced import periodic_orbit
 
 pytestmark = pytest.mark.skipif(not plugin.available(), reason="no C compiler")
 
@@ -123,7 +124,7 @@ def test_runner_samples_are_the_runs_samples():
 
 
 def _rows(path):
-    from mjswim.sweep import read_sweep
+    from mjswim.studies.sweep import read_sweep
 
     return {r["omega"]: {k: v for k, v in r.items()} for r in read_sweep(path).rows}
 
@@ -132,7 +133,7 @@ def test_mujoco_sweep_on_threads_and_on_dask_with_two_threads_per_worker(tmp_pat
     """The sweep's mujoco route in threads (locally, and as tasks of a Dask worker running two
     threads) gives the serial rows exactly: the plugin state is per MjData."""
     distributed = pytest.importorskip("distributed")
-    from mjswim.sweep import Sweep, parse_axis, run_sweep
+    from mjswim.studies.sweep import Sweep, parse_axis, run_sweep
 
     sweep = Sweep("mujoco", "two-muscle", options={"periods": 2, "levels": 2,
                                                    "timestep": 2 * math.pi / 250})

@@ -146,7 +146,7 @@ def test_read_json_names_the_file_and_the_line(tmp_path):
 # -- the write sites -----------------------------------------------------------------------------
 
 def test_videos_and_frames_are_written_atomically(tmp_path):
-    from mjswim import video
+    from mjswim.outputs import video
     from mjswim.errors import SimulationError
 
     frames = [np.full((16, 16, 3), 40 * k, np.uint8) for k in range(3)]
@@ -171,7 +171,7 @@ def test_videos_and_frames_are_written_atomically(tmp_path):
 
 def test_the_report_is_written_through_atomic_files(tmp_path, monkeypatch):
     """Every file report.write makes goes through files (so none can be left half-written)."""
-    from mjswim import report
+    from mjswim.outputs import report
 
     written = []
     real_path = files.atomic_path

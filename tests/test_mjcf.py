@@ -9,7 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjswim import multibody, plugin, simulate
+from mjswim.engine import multibody, plugin
+from mjswim import simulate
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
 
@@ -112,7 +113,7 @@ def test_two_runs_are_identical(variant):
         sw = multibody.build(multibody.Stroke(), stokes_number=5e-3, timestep=2 * math.pi / 500)
         orbit = None
     else:
-        from mjswim.reduced import periodic_orbit
+        from mjswim.models.reduced import periodic_orbit
         p = table1() if variant == "two-muscle" else table2()
         f = table_forcing(variant)
         orbit = periodic_orbit(p, f, 0.7)

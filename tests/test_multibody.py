@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from conftest import fitted_order
-from mjswim import hydro, multibody, plugin, runner, simulate
-from mjswim.crosscheck import agreement
+from mjswim import hydro, simulate
+from mjswim.engine import multibody, plugin, runner
+from mjswim.studies.crosscheck import agreement
 from mjswim.forcing import table_forcing
 from mjswim.params import Params, table1, table2
-from mjswim.reduced import periodic_orbit
+from mjswim.models.reduced import periodic_orbit
 
 needs_plugin = pytest.mark.skipif(not plugin.available(), reason="no C compiler")
 FORCE_PATHS = ["plugin", "python"] if plugin.available() else ["python"]

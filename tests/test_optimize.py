@@ -1,7 +1,7 @@
 import pytest
 
 from conftest import fitted_order
-from mjswim.optimize import eps_at, optimal_frequencies, orbit_metrics, theory_metrics
+from mjswim.studies.optimize import eps_at, optimal_frequencies, orbit_metrics, theory_metrics
 from mjswim.params import ParameterError
 
 

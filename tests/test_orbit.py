@@ -7,14 +7,15 @@ import numpy as np
 import pytest
 
 from conftest import fitted_order
-from mjswim import collocation, hydro
+from mjswim.models import collocation
+from mjswim import hydro
 from mjswim.errors import ParameterError
 from mjswim.forcing import table_forcing
 from mjswim.params import preset, table1
-from mjswim.reduced import (CollocationField, ReducedModel, arm_mobility_many, continuation,
+from mjswim.models.reduced import (CollocationField, ReducedModel, arm_mobility_many, continuation,
                             periodic_orbit)
 from mjswim.settings import OrbitSettings
-from mjswim.theory import leading_order
+from mjswim.models.theory import leading_order
 
 EPS = 0.7
 SHOOTING = OrbitSettings(solver="shooting")

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from mjswim.sweep import Sweep, _batch_size, evaluate_batch, evaluate_point, grid_points, parse_axis
+from mjswim.studies.sweep import Sweep, _batch_size, evaluate_batch, evaluate_point, grid_points, parse_axis
 
 SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
 METRICS = ("delta_x", "work", "zeta", "eta", "delta_x_oseen", "eta_oseen", "max_floquet", "min_arm")
@@ -45,7 +45,7 @@ def test_batch_sizes():
 
 
 def test_shooting_through_the_sweep_agrees(tmp_path):
-    from mjswim.sweep import read_sweep, run_sweep
+    from mjswim.studies.sweep import read_sweep, run_sweep
 
     rows = {}
     for solver in ("collocation", "shooting"):

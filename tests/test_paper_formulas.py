@@ -1,4 +1,4 @@
-"""The paper's printed closed forms against the linear solves of mjswim.theory.
+"""The paper's printed closed forms against the linear solves of mjswim.models.theory.
 
 Where a printed formula is wrong the test asserts the discrepancy (and that the corrected form
 holds), so ERRATA.md stays true: if someone "fixes" a transcription, the test says so.
@@ -7,10 +7,10 @@ holds), so ERRATA.md stays true: if someone "fixes" a transcription, the test sa
 import numpy as np
 import pytest
 
-import mjswim.paper_formulas as pf
+import mjswim.models.paper_formulas as pf
 from mjswim.forcing import Forcing
 from mjswim.params import Params, table1, table2
-from mjswim.theory import characteristic_polynomial, leading_order, linear_system, routh_hurwitz
+from mjswim.models.theory import characteristic_polynomial, leading_order, linear_system, routh_hurwitz
 
 FORCINGS = [(1.0, 0.0, 0.25, 0.0), (0.3, 0.7, -0.2, 0.5), (0.0, 1.0, 0.0, 0.0)]
 TWO = [table1(), Params(Js=2.5, Jp=0.7, K=5.0, alpha=0.05)]
@@ -299,7 +299,7 @@ def test_erratum_two_muscle_sign_of_delta_x():
 
 def _comparisons(two, spring, dx_two, dx_spring):
     """Comparisons as crosscheck.routes_and_budget makes them, with given delta_x on every route."""
-    from mjswim.crosscheck import LO_PAPER, SwimmerComparison
+    from mjswim.studies.crosscheck import LO_PAPER, SwimmerComparison
     from mjswim.forcing import table_forcing
 
     names = (LO_PAPER, "reduced ODE (exact Oseen mean)", "MuJoCo (St, dt -> 0)")
@@ -309,7 +309,7 @@ def _comparisons(two, spring, dx_two, dx_spring):
 
 def test_errata_rows_compute_their_verdicts():
     """crosscheck.errata_checks: every verdict comes from its two sides, so it follows the inputs."""
-    from mjswim.crosscheck import errata_checks
+    from mjswim.studies.crosscheck import errata_checks
 
     dx1 = leading_order(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0)).delta_x_per_eps2 * 0.49
     dx2 = leading_order(table2(), Forcing(arm2=((1, 1.0, 0.0),))).delta_x_per_eps2 * 0.49

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from mjswim import beads
+from mjswim.models import beads
 from mjswim.errors import ParameterError
-from mjswim.passive_arm import (PassiveArmModel, PassiveArmParams, leading_order, periodic_orbit,
+from mjswim.models.passive_arm import (PassiveArmModel, PassiveArmParams, leading_order, periodic_orbit,
                                 swimmer_spec)
 from mjswim.swimmers import load_swimmer
 

@@ -1,9 +1,9 @@
-"""The MuJoCo engine plugins (mjswim/native/mjswim_plugin.c) against mjswim's Python routes.
+"""The MuJoCo engine plugins (mjswim/engine/native/mjswim_plugin.c) against mjswim's Python routes.
 
 Each plugin is checked against an independent Python evaluation of the same law: the hydro
 force against :func:`mjswim.hydro.drag_forces` (numpy's Cholesky), the signal against
 :meth:`Forcing.sigma_tilde`, the Hill muscle against the paper's reduced model
-(:class:`mjswim.reduced.ReducedModel`).  Then: every error code, thread safety and rollout to
+(:class:`mjswim.models.reduced.ReducedModel`).  Then: every error code, thread safety and rollout to
 the last bit, and the build/load paths in fresh processes.
 """
 
@@ -20,11 +20,12 @@ import mujoco.rollout
 import numpy as np
 import pytest
 
-from mjswim import hydro, plugin
+from mjswim import hydro
+from mjswim.engine import plugin
 from mjswim.errors import HydroError, ParameterError, PluginUnavailable, SimulationError
 from mjswim.forcing import Forcing
 from mjswim.params import Params
-from mjswim.reduced import ReducedModel
+from mjswim.models.reduced import ReducedModel
 
 REASON = plugin.unavailable_reason()
 pytestmark = pytest.mark.skipif(REASON is not None, reason=f"plugins unavailable: {REASON}")
@@ -677,7 +678,7 @@ def test_a_fresh_process_loads_a_model_that_declares_the_plugins(tmp_path):
             mujoco.MjModel.from_xml_path({str(xml)!r})
         except ValueError as err:
             print("before load:", err)
-        from mjswim import plugin
+        from mjswim.engine import plugin
         print("empty cache:", plugin.load_if_built(), os.listdir({str(empty)!r}))
         os.environ["MJSWIM_CACHE"] = {str(built)!r}
         print("built cache:", plugin.load_if_built(), plugin.load() == plugin.load_if_built())
@@ -702,7 +703,7 @@ def test_failed_builds_say_why_in_one_line(tmp_path):
     proc = run_python(f"""
         import os, shutil
         from pathlib import Path
-        from mjswim import plugin
+        from mjswim.engine import plugin
         from mjswim.errors import PluginUnavailable
         for cc in ("/nonexistent/cc", {str(fake)!r}):
             os.environ["CC"] = cc

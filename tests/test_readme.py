@@ -61,7 +61,7 @@ def test_frame_picture_is_the_recorded_render():
 
 def test_frame_net_displacement_is_what_the_code_computes():
     from mjswim.cli import build_parser
-    from mjswim.cli_common import swimmer_from_args
+    from mjswim.cli.common import swimmer_from_args
     from mjswim.simulate import simulate
 
     stated = quoted(r"net x = ([+-]\d+\.\d{4}) body lengths")
@@ -90,7 +90,7 @@ def test_video_length_is_the_recorded_one():
 def test_run_times_are_the_recorded_ones():
     # The README quotes crosscheck.RUN_TIME (tests/test_cli.py), which must be the measured
     # run times as the scripts recorded them, rounded the README's way.
-    from mjswim.crosscheck import RUN_TIME
+    from mjswim.studies.crosscheck import RUN_TIME
 
     python, main_job, cores = quoted(r"main job \(Python >= ([\d.]+); (about \d+ (?:s|min)) on (\w+ cores?)\)")
     full = NUMBERS["full_crosscheck"]

@@ -6,7 +6,7 @@ import pytest
 from mjswim.errors import ParameterError
 from mjswim.forcing import table_forcing
 from mjswim.params import TABLE_EPS, table1, table2
-from mjswim.reduced import UnrealisableMuscle, periodic_orbit, rest_length_split
+from mjswim.models.reduced import UnrealisableMuscle, periodic_orbit, rest_length_split
 
 # (variant, span) -> (eps threshold at omega = 1, omega threshold at eps = 0.7), from
 # `python compare/realisability.py` (bisected to 1e-4); realisable below each, not above.

@@ -7,8 +7,8 @@ from conftest import fitted_order
 from mjswim.forcing import Forcing
 from mjswim.hydro import HydroError
 from mjswim.params import ParameterError, table1
-from mjswim.reduced import OrbitError, integrate, periodic_orbit
-from mjswim.theory import leading_order
+from mjswim.models.reduced import OrbitError, integrate, periodic_orbit
+from mjswim.models.theory import leading_order
 
 
 @pytest.mark.parametrize("solver", ["collocation", "shooting"])

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mjswim import plugin
+from mjswim.engine import plugin
 
 _LOCAL = Path(sys.executable).with_name("mjswim")
 SCRIPT = str(_LOCAL) if _LOCAL.exists() else shutil.which("mjswim")

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from mjswim import stability
+from mjswim.studies import stability
 from mjswim.forcing import table_forcing
 from mjswim.params import ParameterError, table1, table2
-from mjswim.reduced import periodic_orbit
+from mjswim.models.reduced import periodic_orbit
 from mjswim.settings import OrbitSettings
-from mjswim.stability import Point, bisect_threshold, continuation, orbit_point, stability_map
+from mjswim.studies.stability import Point, bisect_threshold, continuation, orbit_point, stability_map
 
 SHOOTING = OrbitSettings(solver="shooting")
 
@@ -34,7 +34,7 @@ def test_small_eps_multipliers_match_the_linearisation(settings):
     # At small eps the monodromy matrix is exp(2 pi A) of the leading-order system.
     from scipy.linalg import expm
 
-    from mjswim.theory import leading_order
+    from mjswim.models.theory import leading_order
 
     p, f = table2(), table_forcing("muscle-spring")
     q = orbit_point(p, f, 0.01, settings=settings)

@@ -14,9 +14,9 @@ import pytest
 
 from mjswim.forcing import Forcing, table_forcing
 from mjswim.params import ParameterError, table2
-from mjswim.sweep import (Sweep, SweepError, advance_arm2, evaluate_point, field_path,
+from mjswim.studies.sweep import (Sweep, SweepError, advance_arm2, evaluate_point, field_path,
                           field_problem, grid_points, parse_axis, read_sweep, run_sweep, with_field)
-from mjswim.theory import leading_order
+from mjswim.models.theory import leading_order
 
 SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
 
@@ -111,7 +111,7 @@ def test_a_failing_point_gives_nan_and_the_reason():
 # -- the passive arm and swimmer files ------------------------------------------------------------
 
 def test_passive_arm_rows_are_its_leading_order_and_its_orbit():
-    from mjswim.passive_arm import PassiveArmParams, leading_order, periodic_orbit
+    from mjswim.models.passive_arm import PassiveArmParams, leading_order, periodic_orbit
 
     th = evaluate_point(Sweep("theory", "passive-arm", base={"d2": 0.05}), {"H": 2.0, "damping": 0.3})
     lo = leading_order(PassiveArmParams(H=2.0, damping=0.3, d2=0.05))
@@ -180,7 +180,7 @@ def test_swimmer_sweep_point_is_the_bead_orbit_and_the_reduced_model():
     """table2's file at eps = 0.5: the row is beads.periodic_orbit's, whose displacement is the
     reduced model's exact mean (collinear file; tests/test_beads.py asserts 1e-8)."""
     from mjswim.forcing import table_forcing
-    from mjswim.reduced import periodic_orbit
+    from mjswim.models.reduced import periodic_orbit
 
     sweep = Sweep("ode", "swimmer", swimmer=_file("table2"))
     sweep.check_axes([parse_axis("eps=0.5", (), sweep.name_problem)])
@@ -205,7 +205,7 @@ def test_swimmer_sweeps_refuse_what_they_cannot_run(tmp_path):
 
 
 def test_a_swimmer_sweep_resumes_only_onto_the_same_file(tmp_path, monkeypatch):
-    import mjswim.sweep as sweep_module
+    import mjswim.studies.sweep as sweep_module
 
     # The bead model is not what is tested here: a stand-in gives each point its value.
     monkeypatch.setattr(sweep_module, "_swimmer_metrics", lambda sweep, point: {"distance": 1.0})
@@ -352,7 +352,7 @@ def test_retry_errors_replaces_the_error_row(tmp_path):
 
 
 def test_an_interrupted_sweep_keeps_whole_rows_and_no_temporary_file(tmp_path, monkeypatch):
-    import mjswim.sweep as sweep_module
+    import mjswim.studies.sweep as sweep_module
 
     real = sweep_module.evaluate_point
     calls = []
@@ -418,7 +418,7 @@ def test_processes_give_the_serial_rows(tmp_path):
 
 
 def test_ode_route_through_processes(tmp_path):
-    from mjswim.reduced import periodic_orbit
+    from mjswim.models.reduced import periodic_orbit
 
     out = tmp_path / "ode.csv"
     res = run_sweep(Sweep("ode", "muscle-spring"), [parse_axis("eps=0.2,0.4")], out, workers=2)
@@ -451,7 +451,7 @@ def test_missing_dask_names_the_extra(tmp_path, monkeypatch):
 def test_mujoco_route_one_short_point(tmp_path):
     from mjswim.metrics import efficiency
     from mjswim.params import table1
-    from mjswim.reduced import periodic_orbit
+    from mjswim.models.reduced import periodic_orbit
 
     out = tmp_path / "mj.csv"
     sweep = Sweep("mujoco", "two-muscle", options={"periods": 4, "extrapolation": "none"})
@@ -472,7 +472,7 @@ def test_mujoco_route_one_short_point(tmp_path):
 
 def test_every_route_names_its_outputs_as_ode_json_does(tmp_path):
     """delta_x is the paper's velocity formula, delta_x_oseen the exact mean, on every route."""
-    from mjswim.reduced import periodic_orbit
+    from mjswim.models.reduced import periodic_orbit
 
     th = leading_order(table2(), table_forcing("muscle-spring"))
     orb = periodic_orbit(table2(), table_forcing("muscle-spring"), 0.4)
@@ -490,7 +490,7 @@ def test_every_route_names_its_outputs_as_ode_json_does(tmp_path):
 
 
 def test_only_the_packages_own_errors_become_rows(tmp_path, monkeypatch):
-    import mjswim.sweep as sweep_module
+    import mjswim.studies.sweep as sweep_module
     from mjswim.errors import OrbitError
 
     def broken(sweep, params, forcing, eps, warm=None):

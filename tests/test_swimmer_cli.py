@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mjswim import beads
-from mjswim.passive_arm import PassiveArmParams, leading_order
-from mjswim.passive_arm import periodic_orbit as passive_orbit
+from mjswim.models import beads
+from mjswim.models.passive_arm import PassiveArmParams, leading_order
+from mjswim.models.passive_arm import periodic_orbit as passive_orbit
 from mjswim.swimmers import load_swimmer
 
 SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
@@ -124,7 +124,7 @@ def test_ode_passive_arm_orbit_agrees_with_the_bead_file_and_the_leading_order()
     # The same swimmer as a bead file (passive_arm.swimmer_spec) through the general bead model:
     # two independent integrations, Newton to 1e-10; they agree to ~1e-10, asserted at 1e-8.
     spec = PassiveArmParams(d2=0.02)
-    bead = beads.periodic_orbit(__import__("mjswim.passive_arm").passive_arm.swimmer_spec(spec))
+    bead = beads.periodic_orbit(__import__("mjswim.models.passive_arm").models.passive_arm.swimmer_spec(spec))
     assert bead.delta_x == pytest.approx(d["delta_x_oseen"], rel=1e-8)
     assert d["leading_arm"] == "passive (arm 1)" and d["delta_x_oseen"] < 0
 
@@ -137,7 +137,7 @@ def test_sweep_passive_arm_over_H_finds_the_leading_order_optimum(tmp_path):
     d = cli_json("sweep", "--variant", "passive-arm", "--d2", "0.02", "--param",
                  "H=" + ",".join(repr(float(h)) for h in grid), "--workers", "1", "--out", out)
     assert d["computed"] == 5 and d["failed"] == 0
-    from mjswim.sweep import read_sweep
+    from mjswim.studies.sweep import read_sweep
 
     sf = read_sweep(out)
     assert sf.columns[:5] == ["H", "delta_x", "work", "zeta", "eta"]
@@ -154,7 +154,7 @@ def test_sweep_passive_arm_theory_and_mujoco_routes(tmp_path):
     th = cli_json("sweep", "--variant", "passive-arm", "--route", "theory", "--param", "d2=0.05,0.1",
                   "--workers", "1", "--out", tmp_path / "t.csv")
     assert th["failed"] == 0
-    from mjswim.sweep import read_sweep
+    from mjswim.studies.sweep import read_sweep
 
     rows = read_sweep(tmp_path / "t.csv").rows
     lo = leading_order(PassiveArmParams(d2=0.1))
@@ -224,7 +224,7 @@ def test_sweep_over_an_arm_field_of_a_file(tmp_path, triangle_ode):
     d = cli_json("sweep", "--swimmer", "triangle", "--param", "arms[2].stiffness=0.5,2", "--workers", "1",
                  "--out", out)
     assert d["computed"] == 2 and d["failed"] == 0
-    from mjswim.sweep import SWIMMER_METRICS, read_sweep
+    from mjswim.studies.sweep import SWIMMER_METRICS, read_sweep
 
     sf = read_sweep(out)
     assert sf.columns[:10] == ["arms[2].stiffness", *SWIMMER_METRICS]
@@ -254,7 +254,7 @@ def test_sweep_swimmer_mujoco_route_and_a_failing_field_value(tmp_path):
                  "spheres[0].radius=0.05,0.36", "--periods", "2", "--workers", "1", "--out", out)
     assert d["computed"] == 2 and d["failed"] == 1
     assert "spheres[2].position: overlaps spheres[0]" in d["errors"][0]["error"]
-    from mjswim.sweep import read_sweep
+    from mjswim.studies.sweep import read_sweep
 
     good, bad = read_sweep(out).rows
     assert float(good["work"]) > 0 and good["error"] == ""
@@ -281,7 +281,7 @@ def _orientation(mask) -> float:
 
 @pytest.mark.render
 def test_render_swimmer_triangle_png_and_gif(tmp_path, triangle_ode):
-    from mjswim import video
+    from mjswim.outputs import video
     from PIL import Image
 
     d = cli_json("render", "--swimmer", "triangle", "--periods", "1", "--frames-per-period", "2",

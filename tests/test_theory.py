@@ -5,8 +5,8 @@ import pytest
 
 from mjswim.forcing import Forcing
 from mjswim.params import Params, table1
-from mjswim.reduced import ReducedModel
-from mjswim.theory import leading_order, linear_system, routh_hurwitz
+from mjswim.models.reduced import ReducedModel
+from mjswim.models.theory import leading_order, linear_system, routh_hurwitz
 
 
 def numerical_jacobian(model, y, h=1e-7):
@@ -97,7 +97,7 @@ def test_golestanian_ajdari_first_order_coefficient_in_the_radius():
     over the body length (compare/derive_errata.py; ERRATA.md).  V/V0 is the ratio of the curls
     of the exact mean-velocity one-form and of eq. V_0 at rest, the small-stroke limit of the
     prescribed stroke."""
-    from mjswim.theory import exact_velocity_curl, paper_velocity_curl
+    from mjswim.models.theory import exact_velocity_curl, paper_velocity_curl
 
     c = 10 / 7
     alphas = np.array([0.002, 0.004, 0.008, 0.016, 0.032])

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mjswim import video
+from mjswim.outputs import video
 from mjswim.forcing import table_forcing
 from mjswim.params import ParameterError, table1
 
@@ -218,7 +218,7 @@ def test_camera_frame_is_mujocos_free_camera(azimuth, elevation):
 ])
 def test_a_bead_swimmer_is_seen_along_the_normal_of_its_plane(name, forward, line):
     from mjswim.swimmers import load_swimmer
-    from mjswim.video import _camera_angles
+    from mjswim.outputs.video import _camera_angles
 
     spec = load_swimmer(name)
     f, right, on_line = video.view_direction(spec.positions)

@@ -1,9 +1,9 @@
 """The paper's closed-form results and proof steps, implemented exactly as printed.
 
 No simulation or metric of mjswim is computed from these: they are the paper's side of each
-comparison, read by the tests and by :func:`mjswim.crosscheck.errata_checks`, which set every
+comparison, read by the tests and by :func:`mjswim.studies.crosscheck.errata_checks`, which set every
 printed formula against an independent route (the linear solves and the Faddeev-LeVerrier /
-Routh computations of :mod:`mjswim.theory`, the reduced model) and record where the paper is
+Routh computations of :mod:`mjswim.models.theory`, the reduced model) and record where the paper is
 wrong (see ERRATA.md).  Each function names the equation (or, where the paper gives none, the
 step) it transcribes.  Only the paper's special cases are covered: identical muscle arms with
 lambda1 = lambda2 = 1/2 (section 2), and the muscle-spring swimmer (section 3).
@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .params import Params
+from ..params import Params
 
 PI = math.pi
 

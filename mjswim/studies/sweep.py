@@ -42,15 +42,15 @@ Swept names (all dimensionless, as in the paper):
 
 Two more kinds of swimmer (``variant``):
 
-* ``"passive-arm"``, the 2015 swimmer (:mod:`mjswim.passive_arm`), swept over
+* ``"passive-arm"``, the 2015 swimmer (:mod:`mjswim.models.passive_arm`), swept over
   :data:`PASSIVE_NAMES` (H, damping, d2, phi2, alpha, lambda1) through the same three routes
   (theory: leading order in d2; ode: its one-state orbit; mujoco: the swimmer-file route on
-  :func:`mjswim.passive_arm.swimmer_spec`) with the same output columns; the mujoco route
+  :func:`mjswim.models.passive_arm.swimmer_spec`) with the same output columns; the mujoco route
   leaves empty what it does not measure (:func:`absent_columns`).
 * ``"swimmer"``, a swimmer file (:mod:`mjswim.swimmers`; ``Sweep.swimmer`` holds it as
   :meth:`~mjswim.swimmers.SwimmerSpec.as_dict` gives it), through the ode route
-  (:func:`mjswim.beads.periodic_orbit`) or the mujoco route
-  (:func:`mjswim.bead_multibody.simulate_swimmer`), swept over ``eps`` (files with a muscle)
+  (:func:`mjswim.models.beads.periodic_orbit`) or the mujoco route
+  (:func:`mjswim.engine.bead_multibody.simulate_swimmer`), swept over ``eps`` (files with a muscle)
   and any numeric field of the file named by its path (:func:`field_path`):
   ``spheres[i].radius``, ``spheres[i].position[k]``, ``arms[k].rest`` / ``stiffness`` /
   ``damping`` (spring), ``arms[k].rest`` / ``Js`` / ``Jp`` / ``K`` / ``forcing[h][1]`` /
@@ -79,15 +79,15 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from .errors import MjswimError
-from .files import atomic_write, terminate_as_interrupt
-from .forcing import Forcing
-from .params import VARIANTS, ParameterError, Params, preset, preset_with
-from .settings import MOBILITIES, ROUTES, OrbitSettings, RunSettings, check_choice
+from ..errors import MjswimError
+from ..files import atomic_write, terminate_as_interrupt
+from ..forcing import Forcing
+from ..params import VARIANTS, ParameterError, Params, preset, preset_with
+from ..settings import MOBILITIES, ROUTES, OrbitSettings, RunSettings, check_choice
 PARAM_NAMES = ("omega", "Js", "Jp", "K", "H", "alpha", "lambda1")
 FORCING_NAMES = ("a1", "b1", "a2", "b2", "phase")
 SWEEPABLE = PARAM_NAMES + ("eps",) + FORCING_NAMES
-#: The passive-arm swimmer's swept names (the fields of mjswim.passive_arm.PassiveArmParams).
+#: The passive-arm swimmer's swept names (the fields of mjswim.models.passive_arm.PassiveArmParams).
 PASSIVE_ARM = "passive-arm"
 PASSIVE_NAMES = ("H", "damping", "d2", "phi2", "alpha", "lambda1")
 #: A swimmer file's sweep (Sweep.swimmer holds the file).
@@ -352,7 +352,7 @@ class Sweep:
     :meth:`mjswim.swimmers.SwimmerSpec.as_dict` gives it, ``name`` its name for the record).
     ``base`` holds the fixed overrides of the defaults: for the paper's swimmers the PARAMS of
     the variant's table at omega = 1 (``Js``, ``Jp``, ``K``, ``H``, ``alpha``, ``lambda1``) and
-    ``omega``; for the passive arm fields of :class:`~mjswim.passive_arm.PassiveArmParams`
+    ``omega``; for the passive arm fields of :class:`~mjswim.models.passive_arm.PassiveArmParams`
     (:data:`PASSIVE_NAMES`); nothing for a file.  ``forcing``: the paper's swimmers' base
     forcing that the swept a1..b2, phase modify.  ``eps``: the amplitude of the active tension
     (None: the paper's 0.7; the passive arm has none; a file needs one only with a muscle).
@@ -388,13 +388,13 @@ class Sweep:
         if unknown:
             raise SweepError(f"unknown base parameter(s) {sorted(unknown)}: choose from {', '.join(PARAM_NAMES)}")
         if self.forcing is None:
-            from .forcing import table_forcing
+            from ..forcing import table_forcing
             object.__setattr__(self, "forcing", table_forcing(self.variant))
         base = {k: float(v) for k, v in self.base.items() if v is not None}
         base.setdefault("omega", 1.0)
         object.__setattr__(self, "base", base)
         if self.eps is None:
-            from .params import TABLE_EPS
+            from ..params import TABLE_EPS
             object.__setattr__(self, "eps", TABLE_EPS)
         object.__setattr__(self, "mobility", self.mobility or "oseen")
         if self.variant == "two-muscle" and "H" in base:
@@ -402,7 +402,7 @@ class Sweep:
                              "swimmer has none (drop it or use --variant muscle-spring)")
 
     def _init_passive_arm(self) -> None:
-        from .passive_arm import PassiveArmParams
+        from ..models.passive_arm import PassiveArmParams
 
         unknown = set(self.base) - set(PASSIVE_NAMES)
         if unknown:
@@ -419,7 +419,7 @@ class Sweep:
         object.__setattr__(self, "mobility", self.mobility or "oseen")
 
     def _init_swimmer(self) -> None:
-        from .swimmers import swimmer_from_dict
+        from ..swimmers import swimmer_from_dict
 
         if not isinstance(self.swimmer, dict):
             raise SweepError("variant 'swimmer' needs the swimmer file (swimmer=SwimmerSpec.as_dict())")
@@ -548,8 +548,8 @@ class Sweep:
         return params, forcing, eps
 
     def passive_params(self, point: dict | None = None):
-        """The passive arm's :class:`~mjswim.passive_arm.PassiveArmParams` at a grid point."""
-        from .passive_arm import PassiveArmParams
+        """The passive arm's :class:`~mjswim.models.passive_arm.PassiveArmParams` at a grid point."""
+        from ..models.passive_arm import PassiveArmParams
 
         return PassiveArmParams(**{**self.base, **(point or {})})
 
@@ -557,7 +557,7 @@ class Sweep:
         """The swimmer file's :class:`~mjswim.swimmers.SwimmerSpec` at a grid point (its fields
         set; checked: an invalid value is a ParameterError naming the field), under the sweep's
         mobility."""
-        from .swimmers import swimmer_from_dict
+        from ..swimmers import swimmer_from_dict
 
         data = self.swimmer
         for name, value in (point or {}).items():
@@ -583,7 +583,7 @@ class Sweep:
         if self.variant == SWIMMER:
             return {"name": self.name}
         if self.variant == PASSIVE_ARM:
-            from .passive_arm import PassiveArmParams
+            from ..models.passive_arm import PassiveArmParams
             return {"reference_params": PassiveArmParams().as_dict()}
         return {"reference_params": preset(self.variant).as_dict(),
                 "phase_convention": "arm 2 advanced: sigma~_2(t*) -> sigma~_2(t* + phase)"}
@@ -605,10 +605,10 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float,
              warm: dict | None = None) -> dict:
     """The route's outputs at one point.  ``warm`` (ode route): ``{"orbit": ...}``, the previous
     point's orbit in the same task, used as the start when it is a grid neighbour."""
-    from .metrics import efficiency
+    from ..metrics import efficiency
 
     if sweep.route == "theory":
-        from .theory import leading_order
+        from ..models.theory import leading_order
 
         th = leading_order(params, forcing, sweep.mobility)
         out = th.at_eps(eps)
@@ -626,7 +626,7 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float,
                 "min_arm": float(orb.Lambda.min()), "newton_iterations": orb.newton_iterations,
                 "continued": float(continued)}
     from .crosscheck import agreement
-    from .simulate import simulate
+    from ..simulate import simulate
 
     res = simulate(params, forcing, eps, mobility=sweep.mobility, **sweep.options)
     ag = agreement(res)
@@ -641,11 +641,11 @@ def _metrics(sweep: Sweep, params: Params, forcing: Forcing, eps: float,
 
 def _passive_arm_metrics(sweep: Sweep, point: dict) -> dict:
     """The passive arm's outputs at one point, under the paper's swimmers' column names."""
-    from .metrics import efficiency
+    from ..metrics import efficiency
 
     p = sweep.passive_params(point)
     if sweep.route == "theory":
-        from .passive_arm import leading_order
+        from ..models.passive_arm import leading_order
 
         th = leading_order(p, sweep.mobility)
         out = th.at_d2()
@@ -653,15 +653,15 @@ def _passive_arm_metrics(sweep: Sweep, point: dict) -> dict:
         out["max_re_eigenvalue"] = -th.kappa     # the linearised arm: u1' = -kappa u1 + ...
         return out
     if sweep.route == "ode":
-        from .passive_arm import periodic_orbit
+        from ..models.passive_arm import periodic_orbit
 
         orb = periodic_orbit(p, sweep.mobility, settings=OrbitSettings(**sweep.options))
         return {"delta_x": orb.delta_x, "work": orb.work, "zeta": orb.zeta, "eta": orb.eta,
                 "delta_x_oseen": orb.delta_x_oseen, "eta_oseen": orb.eta_oseen,
                 "max_floquet": abs(orb.floquet_multiplier), "min_arm": float(orb.Lambda.min()),
                 "newton_iterations": orb.newton_iterations, "continued": 0.0}
-    from .bead_multibody import simulate_swimmer
-    from .passive_arm import swimmer_spec
+    from ..engine.bead_multibody import simulate_swimmer
+    from ..models.passive_arm import swimmer_spec
 
     from .crosscheck import swimmer_agreement
 
@@ -688,14 +688,14 @@ def _swimmer_metrics(sweep: Sweep, point: dict) -> dict:
         return out
 
     if sweep.route == "ode":
-        from .beads import periodic_orbit
+        from ..models.beads import periodic_orbit
 
         orb = periodic_orbit(spec, eps, settings=OrbitSettings(**sweep.options))
         m = np.abs(orb.floquet_multipliers)
         return {**motion(orb.displacement, orb.rotation), "work": orb.work, "zeta": orb.zeta,
                 "eta": orb.eta, "max_floquet": float(m.max()) if m.size else math.nan,
                 "newton_iterations": orb.newton_iterations}
-    from .bead_multibody import simulate_swimmer
+    from ..engine.bead_multibody import simulate_swimmer
     from .crosscheck import swimmer_agreement
 
     res = simulate_swimmer(spec, eps, **sweep.options)
@@ -711,11 +711,11 @@ def _orbit(params, forcing, eps, mobility, options, steps: int = 7, guess=None):
     """(orbit, continued): the orbit from ``guess`` (a neighbouring point's orbit) if given,
     else from rest; if Newton fails from there (near a collision an iterate can stray into one
     although the orbit exists), from rest, and then by continuation in eps
-    (:func:`mjswim.reduced.continuation`) through eps (1 - 2^-k), k < steps, steps that shrink
+    (:func:`mjswim.models.reduced.continuation`) through eps (1 - 2^-k), k < steps, steps that shrink
     as the orbit nears the collision, then eps.  ``options``: :class:`OrbitSettings` fields."""
-    from .hydro import HydroError
-    from .reduced import OrbitError, ReducedModel, continuation, periodic_orbit
-    from .settings import OrbitSettings
+    from ..hydro import HydroError
+    from ..models.reduced import OrbitError, ReducedModel, continuation, periodic_orbit
+    from ..settings import OrbitSettings
 
     settings = OrbitSettings(**options)
     first = None
@@ -1160,7 +1160,7 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
     points = grid_points(axes)
     todo = [p for p in points
             if not (point_key(p, names) in rows and not (retry_errors and rows[point_key(p, names)][1]))]
-    from .progress import Progress
+    from ..progress import Progress
 
     bar = Progress(len(todo), f"sweep ({sweep.route})", enabled=bool(progress) and bool(todo))
     errors = []

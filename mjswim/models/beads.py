@@ -58,10 +58,10 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import null_space
 from scipy.spatial.transform import Rotation
 
-from . import hydro
-from .errors import OrbitError, ParameterError
-from .settings import PERIOD, OrbitSettings
-from .swimmers import SwimmerSpec
+from .. import hydro
+from ..errors import OrbitError, ParameterError
+from ..settings import PERIOD, OrbitSettings
+from ..swimmers import SwimmerSpec
 
 #: Rate at which a prescribed arm's length error decays (see the module docstring).
 KAPPA = 1.0

@@ -1,6 +1,6 @@
 """``mjswim sweep`` and ``mjswim sweep-plot``: grids of parameters through any route, and plots.
 
-Thin: parse, call :mod:`mjswim.sweep`, print a summary.  matplotlib is imported only by
+Thin: parse, call :mod:`mjswim.studies.sweep`, print a summary.  matplotlib is imported only by
 ``sweep-plot``, Dask only when ``--scheduler`` is given.
 """
 
@@ -9,9 +9,9 @@ from __future__ import annotations
 import math
 import sys
 
-from .cli_common import (RUN, add_eps_argument, emit, forcing_from_args, given, int_at_least,
+from .common import (RUN, add_eps_argument, emit, forcing_from_args, given, int_at_least,
                          kind_of, output_file, params_from_args)
-from .settings import EXTRAPOLATIONS, ROUTES
+from ..settings import EXTRAPOLATIONS, ROUTES
 
 SWEEP_DESCRIPTION = """\
 Evaluate a grid of parameters and forcing coefficients through one route (theory: leading
@@ -95,7 +95,7 @@ def add_parser(subparsers, parents):
                    help="recompute the points whose row in --out has an error (the new row replaces it)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     o = p.add_argument_group("ODE ROUTE")
-    from .settings import ORBIT_SOLVERS, OrbitSettings
+    from ..settings import ORBIT_SOLVERS, OrbitSettings
     o.add_argument("--solver", choices=ORBIT_SOLVERS, default=None,
                    help=f"periodic-orbit solver (default {OrbitSettings().solver})")
     m = p.add_argument_group("MUJOCO ROUTE")
@@ -124,17 +124,17 @@ def add_parser(subparsers, parents):
 
 
 def _sweep_of(args, kind: str, options: dict):
-    """The :class:`mjswim.sweep.Sweep` the command line describes (its fixed values checked)."""
-    from .errors import ParameterError
-    from .params import TABLE_EPS
-    from .sweep import PARAM_NAMES, PASSIVE_NAMES, Sweep
+    """The :class:`mjswim.studies.sweep.Sweep` the command line describes (its fixed values checked)."""
+    from ..errors import ParameterError
+    from ..params import TABLE_EPS
+    from ..studies.sweep import PARAM_NAMES, PASSIVE_NAMES, Sweep
 
     if kind == "file":
         if args.route == "theory":
             raise ParameterError("--route theory is the leading order of the paper's swimmers and "
                                  "the passive arm: sweep a swimmer file through --route ode or mujoco")
-        from .cli_common import swimmer_file_from_args
-        from .swimmers import load_swimmer
+        from .common import swimmer_file_from_args
+        from ..swimmers import load_swimmer
 
         spec = load_swimmer(args.swimmer)
         spec = spec.with_mobility(args.mobility) if given(args, "mobility") else spec
@@ -145,7 +145,7 @@ def _sweep_of(args, kind: str, options: dict):
         return Sweep(route=args.route, variant="swimmer", eps=args.eps, swimmer=spec.as_dict(),
                      name=spec.name, mobility=spec.mobility, options=options)
     if kind == "passive-arm":
-        from .cli_common import passive_from_args
+        from .common import passive_from_args
 
         passive_from_args(args)                # validates the fixed values now, not per point
         return Sweep(route=args.route, variant="passive-arm",
@@ -161,8 +161,8 @@ def _sweep_of(args, kind: str, options: dict):
 
 
 def run(args) -> int:
-    from .errors import ParameterError
-    from .sweep import parse_axis, run_sweep
+    from ..errors import ParameterError
+    from ..studies.sweep import parse_axis, run_sweep
 
     kind = kind_of(args)
     options = {}
@@ -215,7 +215,7 @@ def run(args) -> int:
 
 
 def _parse_where(items, inputs):
-    from .errors import ParameterError
+    from ..errors import ParameterError
 
     out = {}
     for text in items:
@@ -233,8 +233,8 @@ def _parse_where(items, inputs):
 def run_plot(args) -> int:
     import numpy as np
 
-    from .errors import ParameterError
-    from .sweep import cell_value, latest_rows, read_sweep
+    from ..errors import ParameterError
+    from ..studies.sweep import cell_value, latest_rows, read_sweep
 
     sf = read_sweep(args.file)
     inputs = sf.inputs
@@ -324,7 +324,7 @@ def run_plot(args) -> int:
     ax.set_title(f"{meta['route']} route, {what}{base_eps}"
                  + (f", {fixed}" if fixed else ""), fontsize=9)
     fig.tight_layout()
-    from .files import atomic_write
+    from ..files import atomic_write
     with atomic_write(args.out, "wb") as fh:
         fig.savefig(fh, format=args.out.suffix[1:].lower(), dpi=120)
     plt.close(fig)

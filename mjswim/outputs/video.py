@@ -2,8 +2,8 @@
 
 Two kinds of swimmer are drawn, each by its own view object (:class:`_PaperView`,
 :class:`_BeadView`: start state, centroid, arm lengths, camera, decorations, text) around the one
-frame loop of :func:`frames`: the paper's three-sphere swimmer (:mod:`mjswim.multibody`,
-described below) and the bead swimmers of swimmer files (:mod:`mjswim.bead_multibody`; the
+frame loop of :func:`frames`: the paper's three-sphere swimmer (:mod:`mjswim.engine.multibody`,
+described below) and the bead swimmers of swimmer files (:mod:`mjswim.engine.bead_multibody`; the
 passive-arm swimmer is one): spheres, every arm between its sphere centres as a bar
 (prescribed), a zigzag (spring) or a contractile-element bar and a series-spring zigzag
 (muscle), coloured by tension; the camera follows the centroid and looks along the normal of the
@@ -11,8 +11,8 @@ best-fit plane of the file's positions (for a collinear swimmer: from the side, 
 trace running down in time as for the paper's swimmer; otherwise the trace is the centroid's
 path and dark dots mark where the sphere centres started, so that a turn shows).
 
-The swimmer of :mod:`mjswim.multibody` is stepped by the one runner loop
-(:func:`mjswim.runner.samples`, as :func:`mjswim.simulate.run` steps it: engine plugins or the
+The swimmer of :mod:`mjswim.engine.multibody` is stepped by the one runner loop
+(:func:`mjswim.engine.runner.samples`, as :func:`mjswim.simulate.run` steps it: engine plugins or the
 pure-Python force, the same checks) and a frame is rendered with ``mujoco.Renderer`` every
 ``1 / frames_per_period`` of a period, so that a time-lapse of many
 periods fits in a few seconds of video.  Each frame shows
@@ -56,9 +56,9 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
-from .params import ParameterError
-from .settings import PERIOD
-from .errors import RenderUnavailable
+from ..params import ParameterError
+from ..settings import PERIOD
+from ..errors import RenderUnavailable
 
 GL_BACKENDS = ("egl", "osmesa")
 INSTALL_HINT = ("install an off-screen OpenGL: EGL (Debian/Ubuntu: apt-get install libegl1 "
@@ -710,7 +710,7 @@ def view_direction(positions) -> tuple[np.ndarray, np.ndarray, np.ndarray | None
 
 
 class _PaperView:
-    """The paper's three-sphere swimmer (:class:`mjswim.multibody.Swimmer`) in a video: seen from
+    """The paper's three-sphere swimmer (:class:`mjswim.engine.multibody.Swimmer`) in a video: seen from
     the side, the centroid's x and the two arm lengths recorded, its text as before."""
 
     def __init__(self, sw, orbit, start: str):
@@ -719,7 +719,7 @@ class _PaperView:
         self.tension_scale = _tension_scale(sw, orbit)
 
     def start_state(self, data) -> None:
-        from . import simulate
+        from .. import simulate
 
         simulate.start_state(self.sw, data, self.start, self.orbit)
 
@@ -751,13 +751,13 @@ class _PaperView:
 
 
 class _BeadView:
-    """A swimmer file's bead swimmer (:class:`mjswim.bead_multibody.BeadSwimmer`) in a video:
-    started on the overdamped orbit (:func:`mjswim.bead_multibody.start_state`), seen along the
+    """A swimmer file's bead swimmer (:class:`mjswim.engine.bead_multibody.BeadSwimmer`) in a video:
+    started on the overdamped orbit (:func:`mjswim.engine.bead_multibody.start_state`), seen along the
     normal of the best-fit plane of the file's positions (:func:`view_direction`), the tension
     scale the largest |tension| of the orbit."""
 
     def __init__(self, sw, orbit, start: str):
-        from .beads import BeadModel
+        from ..models.beads import BeadModel
 
         if orbit is None:
             raise ParameterError("a bead swimmer's video starts on its overdamped orbit: give "
@@ -781,7 +781,7 @@ class _BeadView:
         self.start_centroid = self.start_positions.mean(axis=0)
 
     def start_state(self, data) -> None:
-        from .bead_multibody import start_state
+        from ..engine.bead_multibody import start_state
 
         start_state(self.sw, data, self.orbit)
         self.start_positions = self.sw.positions(data.qpos).copy()
@@ -842,7 +842,7 @@ class _BeadView:
 
 def _view(sw, orbit, start: str):
     """The view object of ``sw``'s kind (:class:`_PaperView` or :class:`_BeadView`)."""
-    from .bead_multibody import BeadSwimmer
+    from ..engine.bead_multibody import BeadSwimmer
 
     return (_BeadView if isinstance(sw, BeadSwimmer) else _PaperView)(sw, orbit, start)
 
@@ -882,9 +882,9 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
     frames_per_period) + 1`` of them (``settings.frame_count``), the first at t* = 0 and one every
     2 pi / frames_per_period after it.  ``periods`` may be fractional (end mid-stroke).
 
-    ``sw``: the paper's swimmer (:mod:`mjswim.multibody`) or a swimmer file's
-    (:mod:`mjswim.bead_multibody`); each kind has its view object (start, camera, decorations,
-    text).  The swimmer is stepped by the one runner loop (:func:`mjswim.runner.samples`: the
+    ``sw``: the paper's swimmer (:mod:`mjswim.engine.multibody`) or a swimmer file's
+    (:mod:`mjswim.engine.bead_multibody`); each kind has its view object (start, camera, decorations,
+    text).  The swimmer is stepped by the one runner loop (:func:`mjswim.engine.runner.samples`: the
     same force path and checks as :func:`mjswim.simulate.run`), and a frame rendered with
     ``mujoco.Renderer`` when one is due.  ``orbit``: the periodic orbit the run starts on (the
     reduced model's for the muscle variants with ``start="orbit"``; the bead model's, required,
@@ -895,7 +895,7 @@ def frames(sw, periods: float, *, orbit=None, start: str = "orbit",
     """
     import mujoco
 
-    from . import runner
+    from ..engine import runner
 
     if not (math.isfinite(periods) and periods > 0):
         raise ParameterError(f"periods={periods!r} must be a positive number")
@@ -979,7 +979,7 @@ def write(frames_iter: Iterable[np.ndarray], path, fps: int) -> int:
     """
     import imageio.v2 as imageio
 
-    from .files import atomic_path
+    from ..files import atomic_path
 
     path = Path(path)
     suffix = path.suffix.lower()
@@ -1011,7 +1011,7 @@ def write_png(img: np.ndarray, path) -> Path:
     """One frame as a PNG (Pillow, optimised), written atomically."""
     from PIL import Image
 
-    from .files import atomic_write
+    from ..files import atomic_write
 
     path = Path(path)
     with atomic_write(path, "wb") as fh:
@@ -1082,7 +1082,7 @@ def swimmer(params, forcing=None, eps: float = 0.0, *, settings=None, **override
     variant, the reduced model's periodic orbit it starts on (None for the prescribed swimmer).
     ``overrides``: fields of :class:`mjswim.settings.RunSettings`."""
     gl_backend()  # before mujoco is imported, so that MUJOCO_GL takes effect
-    from . import simulate
+    from .. import simulate
 
     sw, orbit, _ = simulate.swimmer(params, forcing, eps, settings=settings, **overrides)
     return sw, orbit
@@ -1090,11 +1090,11 @@ def swimmer(params, forcing=None, eps: float = 0.0, *, settings=None, **override
 
 def bead_swimmer(spec, eps: float | None = None, *, settings=None, **overrides):
     """(BeadSwimmer, orbit) of a swimmer file (:class:`mjswim.swimmers.SwimmerSpec`) ready for
-    :func:`frames`: the model of the first run of :func:`mjswim.bead_multibody.simulate_swimmer`
-    with the same settings (:func:`mjswim.bead_multibody.swimmer_model`) and the overdamped
-    orbit it starts on (:func:`mjswim.beads.periodic_orbit`)."""
+    :func:`frames`: the model of the first run of :func:`mjswim.engine.bead_multibody.simulate_swimmer`
+    with the same settings (:func:`mjswim.engine.bead_multibody.swimmer_model`) and the overdamped
+    orbit it starts on (:func:`mjswim.models.beads.periodic_orbit`)."""
     gl_backend()  # before mujoco is imported, so that MUJOCO_GL takes effect
-    from . import bead_multibody
+    from ..engine import bead_multibody
 
     sw, orbit, _ = bead_multibody.swimmer_model(spec, eps, settings=settings, **overrides)
     return sw, orbit

@@ -21,10 +21,10 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from .forcing import Forcing
-from .metrics import measures
-from .params import Params, ParameterError
-from .settings import CONVENTIONS, MOBILITIES, VELOCITIES, check_choice
+from ..forcing import Forcing
+from ..metrics import measures
+from ..params import Params, ParameterError
+from ..settings import CONVENTIONS, MOBILITIES, VELOCITIES, check_choice
 
 MEASURES = ("delta_x", "zeta", "eta")
 
@@ -48,7 +48,7 @@ def _check_choices(convention: str, mobility: str, velocity: str) -> None:
 def theory_metrics(params: Params, forcing: Forcing, eps: float, convention: str = "fixed-eps",
                    mobility: str = "oseen", velocity: str = "paper") -> Callable[[float], dict]:
     """omega -> {delta_x, work, zeta, eta} from the leading order."""
-    from .theory import leading_order
+    from ..models.theory import leading_order
 
     _check_choices(convention, mobility, velocity)
 
@@ -72,8 +72,8 @@ def orbit_metrics(params: Params, forcing: Forcing, eps: float, convention: str 
     start next to their answer; from rest if Newton fails from there.  ``settings``: the
     :class:`~mjswim.settings.OrbitSettings` of every orbit.
     """
-    from .errors import HydroError, OrbitError
-    from .reduced import periodic_orbit
+    from ..errors import HydroError, OrbitError
+    from ..models.reduced import periodic_orbit
 
     _check_choices(convention, mobility, velocity)
     known = dict(orbits or {})

@@ -1,12 +1,12 @@
 """The one stepping loop of the MuJoCo swimmer, with per-sample hooks.
 
-:func:`samples` advances a :class:`~mjswim.multibody.Swimmer`'s ``MjData`` through a list of
+:func:`samples` advances a :class:`~mjswim.engine.multibody.Swimmer`'s ``MjData`` through a list of
 chunks of steps and calls every hook after each chunk (a *sample*); :func:`run` runs it to the
 end.  Everything that watches a run
 subscribes to it instead of copying the loop: :class:`Checks` (the per-step safety record and
 MuJoCo's own warnings; always first), :class:`Recorder` (time, qpos and actuator forces of every
 sample), :class:`ProgressHook` (a progress bar), and the video's frame hook
-(:mod:`mjswim.video`).
+(:mod:`mjswim.outputs.video`).
 
 A chunk is stepped on the swimmer's force path (:func:`advance`):
 
@@ -19,8 +19,8 @@ A chunk is stepped on the swimmer's force path (:func:`advance`):
 A swimmer is anything with ``model``, ``force_path``, ``error_states`` (addresses of its
 plugin instances' error records in ``plugin_state``), ``check_state(data)``,
 ``apply_python_forces(data)`` and ``raise_for(code, t, i, j, value)`` (the error in its own
-words): the paper's swimmers (:class:`mjswim.multibody.Swimmer`) and the bead swimmers of swimmer
-files (:class:`mjswim.bead_multibody.BeadSwimmer`).
+words): the paper's swimmers (:class:`mjswim.engine.multibody.Swimmer`) and the bead swimmers of swimmer
+files (:class:`mjswim.engine.bead_multibody.BeadSwimmer`).
 
 Either way a run that meets a state where its numbers would be meaningless (spheres that
 overlap, a muscle node that leaves its segment, loss of definiteness, divergence) stops with an
@@ -37,12 +37,12 @@ import mujoco
 import numpy as np
 
 from . import plugin
-from .errors import ParameterError
+from ..errors import ParameterError
 
 
 def error_records(sw, data: mujoco.MjData) -> list[tuple]:
     """The error records ``(code, t, i, j, value)`` the swimmer's plugin instances hold in
-    ``data`` (layout: :data:`mjswim.plugin.STATE_FIELDS`), earliest first."""
+    ``data`` (layout: :data:`mjswim.engine.plugin.STATE_FIELDS`), earliest first."""
     n = len(plugin.STATE_FIELDS)
     out = []
     for adr in sw.error_states:

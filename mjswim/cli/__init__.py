@@ -1,10 +1,10 @@
 """``mjswim``: the command line.  Thin: parse, call the library, print a table or JSON.
 
-Adding a command: a module ``cli_NAME.py`` listed in :data:`PLUGGED`, with ``COMMANDS`` (its
+Adding a command: a module ``mjswim/cli/NAME.py`` listed in :data:`PLUGGED`, with ``COMMANDS`` (its
 command names and one-line helps), ``add_parser(subparsers, parents)`` (each subparser built
-from the shared parents of :func:`mjswim.cli_common.parents`, with ``help=COMMANDS[name]``;
+from the shared parents of :func:`mjswim.cli.common.parents`, with ``help=COMMANDS[name]``;
 ``func`` set, else ``run`` is used) and ``run(args)``.  Adding an option several commands
-share: put it in one parent parser in :mod:`mjswim.cli_common`.  Only the command being run has
+share: put it in one parent parser in :mod:`mjswim.cli.common`.  Only the command being run has
 its parser built in full (:func:`build_parser`), so a command's settings are read only when it
 runs and ``mjswim --help`` imports nothing heavy.  :func:`main` turns the package's own errors
 (:class:`mjswim.errors.MjswimError`) into one line on stderr and exit status 2; anything else
@@ -19,9 +19,9 @@ import math
 import os
 import sys
 
-from .cli_common import (Parser, add_eps_argument, echo, emit, forcing_from_args, int_at_least,
+from .common import (Parser, add_eps_argument, echo, emit, forcing_from_args, int_at_least,
                          kind_of, params_from_args, parents)
-from .settings import CONVENTIONS, VELOCITIES, OrbitSettings
+from ..settings import CONVENTIONS, VELOCITIES, OrbitSettings
 
 DESCRIPTION = """\
 Three-sphere low-Reynolds-number swimmer with Hill-type muscle arms (Montino & DeSimone),
@@ -35,7 +35,7 @@ work in mu omega l^3.
 """
 
 #: Modules that provide further commands (COMMANDS, add_parser(subparsers, parents), run(args)).
-PLUGGED = ("cli_simulate", "cli_crosscheck", "cli_render", "cli_sweep", "cli_view")
+PLUGGED = ("simulate", "crosscheck", "render", "sweep", "view")
 
 
 class _SlowProgress:
@@ -50,7 +50,7 @@ class _SlowProgress:
         self.bar = None
 
     def line(self, total: int, label: str):
-        from .progress import Progress
+        from ..progress import Progress
 
         self.close()
         self.bar = Progress(total, label, enabled=self.shown())
@@ -80,11 +80,11 @@ class _SlowProgress:
 
 
 def theory_passive_arm(args) -> int:
-    """``theory --variant passive-arm``: leading order in d2 (:func:`mjswim.passive_arm.leading_order`)."""
-    from .cli_common import passive_from_args
+    """``theory --variant passive-arm``: leading order in d2 (:func:`mjswim.models.passive_arm.leading_order`)."""
+    from .common import passive_from_args
 
     p = passive_from_args(args)
-    from .passive_arm import leading_order  # after the input is checked
+    from ..models.passive_arm import leading_order  # after the input is checked
 
     th = leading_order(p, args.mobility)
     out = {"variant": "passive-arm", **th.as_dict()}
@@ -110,7 +110,7 @@ def cmd_theory(args) -> int:
     if kind_of(args) == "passive-arm":
         return theory_passive_arm(args)
     params, forcing = params_from_args(args), forcing_from_args(args)
-    from .theory import leading_order  # scipy: after the input is checked
+    from ..models.theory import leading_order  # scipy: after the input is checked
 
     th = leading_order(params, forcing, args.mobility)
     out = echo(args, params, forcing, mobility=args.mobility,
@@ -134,7 +134,7 @@ def cmd_theory(args) -> int:
 def _shooting_settings(args, what: str) -> OrbitSettings:
     """The orbit settings of a route that has only Newton on the period map (shooting)."""
     if args.solver == "collocation":
-        from .errors import ParameterError
+        from ..errors import ParameterError
         raise ParameterError(f"--solver collocation: the orbit of {what} is found by Newton on the "
                              "period map only; drop --solver (or give --solver shooting)")
     return OrbitSettings(solver="shooting")
@@ -142,11 +142,11 @@ def _shooting_settings(args, what: str) -> OrbitSettings:
 
 def ode_passive_arm(args) -> int:
     """``ode --variant passive-arm``: the one-state ODE's steady orbit and its Floquet multiplier."""
-    from .cli_common import passive_from_args
+    from .common import passive_from_args
 
     p = passive_from_args(args)
     settings = _shooting_settings(args, "the passive arm")
-    from .passive_arm import periodic_orbit  # scipy: after the input is checked
+    from ..models.passive_arm import periodic_orbit  # scipy: after the input is checked
 
     orb = periodic_orbit(p, args.mobility, settings=settings)
     out = {"variant": "passive-arm", **orb.as_dict(), "orbit_settings": settings.as_dict()}
@@ -178,12 +178,12 @@ def bead_motion_lines(d: dict) -> list[str]:
 
 
 def ode_swimmer_file(args) -> int:
-    """``ode --swimmer``: the general overdamped route (:func:`mjswim.beads.periodic_orbit`)."""
-    from .cli_common import swimmer_file_from_args
+    """``ode --swimmer``: the general overdamped route (:func:`mjswim.models.beads.periodic_orbit`)."""
+    from .common import swimmer_file_from_args
 
     spec, eps = swimmer_file_from_args(args)
     settings = _shooting_settings(args, "a swimmer file")
-    from .beads import periodic_orbit  # scipy: after the input is checked
+    from ..models.beads import periodic_orbit  # scipy: after the input is checked
 
     orb = periodic_orbit(spec, eps, settings=settings)
     out = {**orb.as_dict(), "orbit_settings": settings.as_dict()}
@@ -209,10 +209,10 @@ def cmd_ode(args) -> int:
     if kind == "passive-arm":
         return ode_passive_arm(args)
     if args.eps is None:
-        from .errors import ParameterError
+        from ..errors import ParameterError
         raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")
     params, forcing = params_from_args(args), forcing_from_args(args)
-    from .reduced import periodic_orbit  # scipy: after the input is checked
+    from ..models.reduced import periodic_orbit  # scipy: after the input is checked
 
     settings = OrbitSettings(solver=args.solver or OrbitSettings().solver)
     # The shooting solver integrates one period per Newton iteration (a minute or more at low
@@ -263,15 +263,15 @@ def cmd_ode(args) -> int:
 def cmd_optimize(args) -> int:
     # PARAMS hold at omega = 1: the optimisation varies omega itself.
     if args.omega != 1.0:
-        from .errors import ParameterError
+        from ..errors import ParameterError
         raise ParameterError("optimize varies omega: give PARAMS at the reference omega = 1 "
                              "and drop --omega")
     params, forcing = params_from_args(args), forcing_from_args(args)
     if args.numerical and args.eps is None:
-        from .errors import ParameterError
+        from ..errors import ParameterError
         raise ParameterError("--numerical needs --eps (the forcing amplitude of the orbits)")
     eps = 1.0 if args.eps is None else args.eps
-    from .optimize import optimal_frequencies, orbit_metrics, theory_metrics  # scipy: now
+    from ..studies.optimize import optimal_frequencies, orbit_metrics, theory_metrics  # scipy: now
 
     make = orbit_metrics if args.numerical else theory_metrics
     metrics = make(params, forcing, eps, args.convention, args.mobility, args.velocity)
@@ -313,7 +313,7 @@ def cmd_optimize(args) -> int:
 
 
 def add_solver_argument(parser) -> None:
-    from .settings import ORBIT_SOLVERS
+    from ..settings import ORBIT_SOLVERS
 
     parser.add_argument("--solver", choices=ORBIT_SOLVERS, default=None,
                         help="periodic-orbit solver: Fourier collocation (cost independent of "
@@ -352,7 +352,7 @@ def add_parser(sub, parents) -> None:
                                    "multipliers, delta_x (paper's velocity formula and exact mean), "
                                    "W, zeta, eta. --variant passive-arm: the passive arm's one-state "
                                    "ODE, its orbit and Floquet multiplier. --swimmer: the general "
-                                   "overdamped bead model of a swimmer file (mjswim.beads): "
+                                   "overdamped bead model of a swimmer file (mjswim.models.beads): "
                                    "displacement and rotation per period (3 numbers each), their "
                                    "norms distance and angle, W, the shape's Floquet multipliers.")
     add_eps_argument(p, help="amplitude of the active tension sigma (> 0): required for the "
@@ -439,8 +439,8 @@ def main(argv=None) -> int:
         return 2
     if extra:
         parser.commands[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
-    from .errors import MjswimError
-    from .files import terminate_as_interrupt
+    from ..errors import MjswimError
+    from ..files import terminate_as_interrupt
 
     try:
         with terminate_as_interrupt():

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from .cli_common import RUN, add_eps_argument, echo, emit, int_at_least, kind_of, output_file
+from .common import RUN, add_eps_argument, echo, emit, int_at_least, kind_of, output_file
 
 
 #: The command defined here, with the one-line help ``mjswim --help`` lists.
@@ -32,7 +32,7 @@ def add_parser(subparsers, parents):
                     "Najafi-Golestanian swimmer with L_i = lambda_i + d_i cos(t* + phi_i), "
                     "compared with the Golestanian-Ajdari V0. --swimmer FILE (and --variant "
                     "passive-arm, as the same swimmer in a file): spheres free in 3D, arms as "
-                    "spatial tendons (mjswim.bead_multibody), started on the overdamped bead "
+                    "spatial tendons (mjswim.engine.bead_multibody), started on the overdamped bead "
                     "model's orbit; displacement and rotation per period extrapolated to "
                     "St -> 0 and compared with that orbit.")
     add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants and "
@@ -48,8 +48,8 @@ def add_parser(subparsers, parents):
 def bead_settings(args, spec, **fixed):
     """The RunSettings of a swimmer-file run (checked now): the MuJoCo options, with those that
     the swimmer-file route does not take refused."""
-    from .cli_common import run_settings
-    from .errors import ParameterError
+    from .common import run_settings
+    from ..errors import ParameterError
 
     if args.from_rest:
         raise ParameterError("--from-rest does not apply to a swimmer file or the passive arm: "
@@ -65,13 +65,13 @@ def _shown(relative: float) -> str:
 
 
 def run_beads(args, kind: str) -> int:
-    """simulate a swimmer file (or the passive arm as one): :func:`mjswim.bead_multibody.simulate_swimmer`."""
-    from .cli_common import bead_from_args
+    """simulate a swimmer file (or the passive arm as one): :func:`mjswim.engine.bead_multibody.simulate_swimmer`."""
+    from .common import bead_from_args
 
     spec, eps, echoed = bead_from_args(args, kind)
     settings = bead_settings(args, spec, periods=args.periods)   # checked before mujoco is imported
-    from .bead_multibody import simulate_swimmer
-    from .crosscheck import swimmer_agreement
+    from ..engine.bead_multibody import simulate_swimmer
+    from ..studies.crosscheck import swimmer_agreement
 
     res = simulate_swimmer(spec, eps, settings=settings)
     ag = swimmer_agreement(res)
@@ -79,8 +79,8 @@ def run_beads(args, kind: str) -> int:
     if args.out:
         import numpy as np
 
-        from .files import atomic_write, json_text
-        from .simulate import richardson
+        from ..files import atomic_write, json_text
+        from ..simulate import richardson
 
         runs = res.runs
         same = all(r.positions.shape == runs[0].positions.shape and np.allclose(r.t, runs[0].t)
@@ -93,7 +93,7 @@ def run_beads(args, kind: str) -> int:
         with atomic_write(args.out, "wb") as fh:
             np.savez(fh, t=runs[0].t, positions=X, tensions=T, centroid=X.mean(axis=1),
                      summary=json_text(out))
-    from .cli import bead_motion_lines
+    from . import bead_motion_lines
 
     s = res.settings
     name = spec.name or "passive-arm"
@@ -121,7 +121,7 @@ def run_beads(args, kind: str) -> int:
 
 
 def run(args) -> int:
-    from .cli_common import run_settings, swimmer_from_args
+    from .common import run_settings, swimmer_from_args
 
     kind = kind_of(args)
     if kind in ("file", "passive-arm"):
@@ -129,8 +129,8 @@ def run(args) -> int:
     prescribed = kind == "prescribed"
     params, forcing, eps = swimmer_from_args(args)
     settings = run_settings(args, periods=args.periods)     # checked before mujoco is imported
-    from .crosscheck import agreement
-    from .simulate import simulate
+    from ..studies.crosscheck import agreement
+    from ..simulate import simulate
 
     res = simulate(params, forcing, eps, settings=settings)
     ag = agreement(res)
@@ -159,7 +159,7 @@ def run(args) -> int:
     if args.out:
         import numpy as np
 
-        from .files import atomic_write, json_text
+        from ..files import atomic_write, json_text
         with atomic_write(args.out, "wb") as fh:
             np.savez(fh, t=res.t, Lambda=res.Lambda, tau=res.tau, xi=res.xi,
                      summary=json_text(out))

@@ -13,7 +13,7 @@ The inertia and time-step parts of the last link are also measured apart (one ex
 at St/2 and at dt/2, first-order estimates), and the mobility model (RPY against Oseen) is
 reported beside the chain as the size of a modelling choice the paper does not make.
 
-Nothing here imports matplotlib; :mod:`mjswim.plots` draws the figures from the data.
+Nothing here imports matplotlib; :mod:`mjswim.outputs.plots` draws the figures from the data.
 """
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import MjswimError
-from .forcing import Forcing, table_forcing
-from .metrics import measures
-from .params import Params, TABLE_EPS, table1, table2
-from .settings import PERIOD, RunSettings
+from ..errors import MjswimError
+from ..forcing import Forcing, table_forcing
+from ..metrics import measures
+from ..params import Params, TABLE_EPS, table1, table2
+from ..settings import PERIOD, RunSettings
 
 LO_PAPER = "leading order (paper's velocity)"
 LOOP_EPS = {"two-muscle": (0.1, 0.3, 0.5, 0.7), "muscle-spring": (0.3, 0.5, 0.7, 0.9)}
@@ -70,7 +70,7 @@ def versions() -> dict:
     import mujoco
     import scipy
 
-    from . import __version__
+    from .. import __version__
     return {"mjswim": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
             "scipy": scipy.__version__, "python": platform.python_version()}
 
@@ -110,7 +110,7 @@ class Agreement:
 
 def agreement(result) -> Agreement:
     """How a :class:`mjswim.simulate.Result` agrees with its reference (see :class:`Agreement`)."""
-    from .simulate import stroke_reference
+    from ..simulate import stroke_reference
 
     r0 = result.runs[0]
     last = r0.last_period()
@@ -142,7 +142,7 @@ def agreement(result) -> Agreement:
 
 
 def swimmer_agreement(result) -> dict:
-    """How a swimmer file's MuJoCo result (:class:`mjswim.bead_multibody.BeadResult`) agrees
+    """How a swimmer file's MuJoCo result (:class:`mjswim.engine.bead_multibody.BeadResult`) agrees
     with the general overdamped route's orbit it started from: the orbit's displacement,
     rotation, their norms and W (``reference_*``); the relative errors ``(mujoco - reference) /
     |reference|`` of the norms and of W (NaN, null in JSON, where the reference is 0: then the
@@ -198,7 +198,7 @@ def _row(dx, W, alpha):
 
 def _simulate(params, forcing, eps, settings: Settings, **kw):
     """A MuJoCo result at the settings' St, dt, periods and levels (keywords override)."""
-    from .simulate import simulate
+    from ..simulate import simulate
 
     args = dict(periods=settings.periods, stokes_number=settings.stokes_number,
                 timestep=settings.timestep, levels=settings.levels, samples_per_period=SAMPLES)
@@ -213,8 +213,8 @@ def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Se
     Returns the comparison (figure data still empty), the reduced model's orbit and the MuJoCo
     result at ``eps`` so that the figures can reuse them.
     """
-    from .reduced import periodic_orbit
-    from .theory import leading_order
+    from ..models.reduced import periodic_orbit
+    from ..models.theory import leading_order
 
     v = params.variant
     progress(f"{v}: leading order and reduced model")
@@ -280,8 +280,8 @@ def loop_data(params: Params, forcing: Forcing, settings: Settings, progress=lam
     ``known``: ``{eps: (orbit, mujoco result)}`` already computed.  MuJoCo runs at every eps
     unless ``settings.loop_mujoco`` is off (then only where known).
     """
-    from .reduced import periodic_orbit
-    from .theory import leading_order
+    from ..models.reduced import periodic_orbit
+    from ..models.theory import leading_order
 
     th = leading_order(params, forcing)
     known = known or {}
@@ -305,8 +305,8 @@ def loop_data(params: Params, forcing: Forcing, settings: Settings, progress=lam
 def time_series_data(params: Params, forcing: Forcing, eps: float, settings: Settings,
                      progress=lambda s: None) -> dict:
     """xi(t) and tau(t) from rest: ODE, MuJoCo, leading-order tensions (figs. displacement, tensions)."""
-    from .reduced import integrate
-    from .theory import leading_order
+    from ..models.reduced import integrate
+    from ..models.theory import leading_order
 
     progress(f"{params.variant}: relaxation from rest, {settings.relax_periods} periods")
     traj = integrate(params, forcing, eps, settings.relax_periods, samples_per_period=SAMPLES)
@@ -354,7 +354,7 @@ def relaxation_data(params: Params, forcing: Forcing, eps: float, settings: Sett
     the reduced model's distance shrinks (geometric fit over the second half of the periods,
     above the integration floor): the two agree when the relaxation is the orbit's slowest mode.
     """
-    from .reduced import periodic_orbit
+    from ..models.reduced import periodic_orbit
 
     orbit = orbit or periodic_orbit(params, forcing, eps)
     ts = time_series or time_series_data(params, forcing, eps, settings, progress)
@@ -380,12 +380,12 @@ def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Setti
                    progress=lambda s: None) -> dict:
     """delta_x, W, zeta, eta against omega, optimal frequencies (figs. optimality1-3).
 
-    The ODE curve is one continuation in log omega (:func:`mjswim.reduced.continuation`); the
+    The ODE curve is one continuation in log omega (:func:`mjswim.models.reduced.continuation`); the
     optimum refinement starts from the curve's nearest orbit and the MuJoCo points start on the
     curve's orbits.
     """
     from .optimize import optimal_frequencies, orbit_metrics, theory_metrics
-    from .reduced import ReducedModel, continuation
+    from ..models.reduced import ReducedModel, continuation
 
     v = params.variant
     # the curves pass through the MuJoCo frequencies so the points can be read against them
@@ -479,12 +479,12 @@ def errata_checks(comparisons: list[SwimmerComparison]) -> list[dict]:
     """Claims of the paper set against the routes, with the numbers (see ERRATA.md).
 
     Each row's ``holds`` is computed from its two sides: the paper's printed formula or claim
-    (:mod:`mjswim.paper_formulas`) and an independent route (the Routh table of the matrix
+    (:mod:`mjswim.models.paper_formulas`) and an independent route (the Routh table of the matrix
     built from the force law, the linear solves, the reduced model, MuJoCo).
     """
-    from . import paper_formulas as pf
-    from .reduced import ReducedModel
-    from .theory import characteristic_polynomial, leading_order, linear_system, routh_hurwitz
+    from ..models import paper_formulas as pf
+    from ..models.reduced import ReducedModel
+    from ..models.theory import characteristic_polynomial, leading_order, linear_system, routh_hurwitz
 
     def close(printed, true, rel=1e-9):
         return bool(abs(printed - true) <= rel * abs(true))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from .cli_common import add_eps_argument, emit, output_file
+from .common import add_eps_argument, emit, output_file
 
 
 #: The command defined here, with the one-line help ``mjswim --help`` lists.
@@ -13,7 +13,7 @@ COMMANDS = {"crosscheck": "the main job: theory, reduced ODE and MuJoCo on Table
 
 
 def add_parser(subparsers, parents):
-    from .crosscheck import RUN_TIME   # numpy only
+    from ..studies.crosscheck import RUN_TIME   # numpy only
 
     p = subparsers.add_parser(
         "crosscheck", parents=[parents.json],
@@ -37,8 +37,8 @@ def add_parser(subparsers, parents):
 
 
 def run(args) -> int:
-    from .crosscheck import Settings, SwimmerFailed, compare_swimmers, errata_checks, table_swimmers
-    from .report import routes_table, write
+    from ..studies.crosscheck import Settings, SwimmerFailed, compare_swimmers, errata_checks, table_swimmers
+    from ..outputs.report import routes_table, write
 
     settings = Settings.make(args.quick)
     start = time.monotonic()

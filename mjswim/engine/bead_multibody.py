@@ -25,9 +25,9 @@ control, and each muscle a builtin ``general`` actuator with an integrator activ
 same force balance in Python each step.
 
 :func:`simulate_swimmer` starts on the general overdamped route's periodic orbit
-(:func:`mjswim.beads.periodic_orbit`), runs ``levels`` Stokes numbers and time steps halved
+(:func:`mjswim.models.beads.periodic_orbit`), runs ``levels`` Stokes numbers and time steps halved
 together, and extrapolates the displacement and rotation per period (Richardson) to St, dt -> 0.
-Both are measured as :meth:`mjswim.beads.BeadModel.period_motion` measures them, in the
+Both are measured as :meth:`mjswim.models.beads.BeadModel.period_motion` measures them, in the
 swimmer's frame at the start of the last period.
 """
 
@@ -41,14 +41,15 @@ from importlib import resources
 import mujoco
 import numpy as np
 
-from . import hydro, plugin, runner
-from .beads import BeadModel, BeadOrbit
-from .errors import DivergenceError, HydroError, NodeCrossingError, ParameterError, SimulationError
-from .forcing import fourier
+from .. import hydro
+from . import plugin, runner
+from ..models.beads import BeadModel, BeadOrbit
+from ..errors import DivergenceError, HydroError, NodeCrossingError, ParameterError, SimulationError
+from ..forcing import fourier
 from .multibody import INTEGRATORS, SERVO_KV, SERVO_RATE, Signal, resolve_force_path
-from .reduced import UnrealisableMuscle
-from .settings import PERIOD, RunSettings, check_choice
-from .swimmers import SwimmerSpec
+from ..models.reduced import UnrealisableMuscle
+from ..settings import PERIOD, RunSettings, check_choice
+from ..swimmers import SwimmerSpec
 
 DEFAULTS = RunSettings()
 
@@ -222,7 +223,7 @@ def default_integrator(swimmer: SwimmerSpec) -> str:
 def implicit_drag_factor(radii, mobility: str, positions, margin: float = 1.5) -> float:
     """kappa >= 1 with every eigenvalue of ``(kappa B)^-1/2 R (kappa B)^-1/2`` below ``margin``
     over the configurations ``positions`` (S, N, 3): the lagged explicit part of the drag stays
-    stable as m / dt -> 0 (see :func:`mjswim.multibody.implicit_drag_factor`)."""
+    stable as m / dt -> 0 (see :func:`mjswim.engine.multibody.implicit_drag_factor`)."""
     b = np.repeat(6.0 * math.pi * np.asarray(radii, float), 3)
     s = 1.0 / np.sqrt(b)
     worst = 0.0
@@ -467,7 +468,7 @@ class BeadResult:
         return float(np.linalg.norm(self.rotation))
 
     def as_dict(self) -> dict:
-        """The JSON output (its agreement with the orbit: :func:`mjswim.crosscheck.swimmer_agreement`)."""
+        """The JSON output (its agreement with the orbit: :func:`mjswim.studies.crosscheck.swimmer_agreement`)."""
         return {"displacement": self.displacement.tolist(), "rotation": self.rotation.tolist(),
                 "distance": self.distance, "angle": self.angle,
                 "displacement_raw": self.displacement_raw.tolist(),
@@ -487,7 +488,7 @@ def swimmer_model(swimmer: SwimmerSpec, eps: float | None = None, *,
     """The MuJoCo model of one run, as every run is made: ``(swimmer, orbit, settings)`` (the
     counterpart of :func:`mjswim.simulate.swimmer` for swimmer files).  The mobility is the
     file's unless the settings name one (``mobility=`` in ``overrides``)."""
-    from .beads import periodic_orbit
+    from ..models.beads import periodic_orbit
 
     settings = (settings or DEFAULTS).replace(**overrides)
     swimmer = swimmer.with_mobility(overrides.get("mobility") or swimmer.mobility)
@@ -501,7 +502,7 @@ def swimmer_model(swimmer: SwimmerSpec, eps: float | None = None, *,
                                      np.concatenate([orbit.positions, [swimmer.positions]]))
     settings = settings.replace(ce_fraction=ce, implicit_drag=kappa,
                                 force_path=resolve_force_path(settings.force_path))
-    from .simulate import timestep_for
+    from ..simulate import timestep_for
     dt = timestep_for(settings.timestep)
     sw = build(swimmer, eps, stokes_number=settings.stokes_number / 2**level,
                timestep=dt / 2**level if settings.extrapolation == "joint" else dt,
@@ -515,7 +516,7 @@ def simulate_swimmer(swimmer: SwimmerSpec, eps: float | None = None, *,
                      **overrides) -> BeadResult:
     """Run the swimmer file's MuJoCo model at ``settings.levels`` Stokes numbers (St and dt halved
     together for ``"joint"``) and extrapolate displacement and rotation per period to St -> 0."""
-    from .simulate import richardson
+    from ..simulate import richardson
 
     first, orbit, settings = swimmer_model(swimmer, eps, settings=settings, orbit=orbit, **overrides)
     sws = [first] + [swimmer_model(swimmer, eps, settings=settings, orbit=orbit, level=k)[0]

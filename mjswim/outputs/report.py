@@ -9,8 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import files, plots
-from .crosscheck import SwimmerComparison, versions
+from .. import files
+from . import plots
+from ..studies.crosscheck import SwimmerComparison, versions
 
 FIGURES = ("loops", "relaxation", "time_series", "frequency")
 

@@ -21,12 +21,12 @@ with G evaluated at (Lambda1, Lambda2(t*)).  Linearised about rest it is
     delta_x = curl * pi * beta * kappa / (1 + kappa^2) * d2^2,
 
 ``curl`` being that of the velocity one-form at rest (the paper's formula V_0 or the exact mean
-velocity of the mobility model, as in :mod:`mjswim.theory`).  The displacement is largest at
+velocity of the mobility model, as in :mod:`mjswim.models.theory`).  The displacement is largest at
 ``kappa = 1`` (the arm relaxes at the actuation frequency): ``H_opt = (1 - g0 damping) / (-g0)``.
 
 :func:`leading_order` gives those numbers, :func:`periodic_orbit` the steady orbit of the ODE
 (Newton on the period map, one Floquet multiplier), :func:`swimmer_spec` the same swimmer as a
-bead swimmer file for the general model (:mod:`mjswim.beads`).
+bead swimmer file for the general model (:mod:`mjswim.models.beads`).
 """
 
 from __future__ import annotations
@@ -37,10 +37,10 @@ from typing import Callable
 
 import numpy as np
 
-from . import hydro
-from .errors import OrbitError, ParameterError
-from .metrics import efficiency, work_per_distance
-from .settings import PERIOD, OrbitSettings
+from .. import hydro
+from ..errors import OrbitError, ParameterError
+from ..metrics import efficiency, work_per_distance
+from ..settings import PERIOD, OrbitSettings
 
 
 def _finite(name: str, value, *, minimum: float | None = None, strict: bool = True) -> float:
@@ -115,8 +115,8 @@ def _filter(params: PassiveArmParams, mobility: str) -> tuple[float, float]:
 
 
 def _curls(params: PassiveArmParams, mobility: str) -> tuple[float, float]:
-    """(paper's V_0, exact mean) curls of the velocity one-form at rest (:mod:`mjswim.theory`)."""
-    from .params import Params
+    """(paper's V_0, exact mean) curls of the velocity one-form at rest (:mod:`mjswim.models.theory`)."""
+    from ..params import Params
     from .theory import exact_velocity_curl, paper_velocity_curl
 
     # Only alpha and lambda1 enter the curls; the muscle constants are placeholders.
@@ -252,7 +252,7 @@ class PassiveArmModel:
 
 @dataclass(frozen=True)
 class PassiveArmOrbit:
-    """The steady periodic orbit of the passive arm over one period, as :class:`mjswim.reduced.Orbit`:
+    """The steady periodic orbit of the passive arm over one period, as :class:`mjswim.models.reduced.Orbit`:
     ``delta_x`` (paper's V_0), ``delta_x_oseen`` (exact mean), ``work`` (W of the prescribed arm,
     mu omega l^3), ``zeta``, ``eta``; its one ``floquet_multiplier``."""
 
@@ -341,7 +341,7 @@ def swimmer_spec(params: PassiveArmParams, description: str = ""):
     """The same swimmer as a bead swimmer (:class:`mjswim.swimmers.SwimmerSpec`): spheres 0, 1, 2
     on the x axis at t* = 0 with arm 1 at rest, arm 1 (spheres 0-1) the spring, arm 2 (1-2)
     prescribed."""
-    from .swimmers import PrescribedArm, SphereSpec, SpringArm, SwimmerSpec, collinear_positions
+    from ..swimmers import PrescribedArm, SphereSpec, SpringArm, SwimmerSpec, collinear_positions
 
     p = params
     arm2 = PrescribedArm((1, 2), p.lambda2, p.d2, p.phi2)

@@ -52,8 +52,8 @@ from typing import Callable, Iterable, Iterator, Protocol
 
 import numpy as np
 
-from .errors import MjswimError, OrbitError
-from .settings import PERIOD, OrbitSettings
+from ..errors import MjswimError, OrbitError
+from ..settings import PERIOD, OrbitSettings
 
 
 class PeriodicField(Protocol):
@@ -312,7 +312,7 @@ def _newton(f: PeriodicField, modes: int, u: np.ndarray, settings: OrbitSettings
     raise OrbitError(f"Newton on the collocation equations ({modes} harmonics) did not converge in "
                      f"{settings.max_iter} iterations (last correction {step:.3g}); the orbit may not "
                      "exist, or the start is too far from it: continue from a nearby orbit "
-                     "(mjswim.collocation.continuation) or try a smaller eps")
+                     "(mjswim.models.collocation.continuation) or try a smaller eps")
 
 
 def _guess_values(f: PeriodicField, guess, modes: int) -> np.ndarray:

@@ -15,7 +15,7 @@ each muscle arm)``; the position and the work are quadratures along the solution
 The steady periodic orbit (:func:`periodic_orbit`) comes from one of two solvers
 (``OrbitSettings.solver``):
 
-* ``"collocation"`` (default): Fourier collocation with Newton (:mod:`mjswim.collocation`) on
+* ``"collocation"`` (default): Fourier collocation with Newton (:mod:`mjswim.models.collocation`) on
   :class:`CollocationField`, the model vectorised over time in the deviation from rest; its
   cost does not depend on the stiffness (at low omega the relaxation rates grow as 1/omega)
   and the drift per period is exact for the periodic loop (at high omega it is 1e-12);
@@ -37,11 +37,12 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import collocation, hydro
-from .errors import OrbitError
-from .forcing import Forcing
-from .params import Params, ParameterError
-from .settings import PERIOD, SPANS, OrbitSettings, check_choice
+from . import collocation
+from .. import hydro
+from ..errors import OrbitError
+from ..forcing import Forcing
+from ..params import Params, ParameterError
+from ..settings import PERIOD, SPANS, OrbitSettings, check_choice
 
 
 
@@ -208,7 +209,7 @@ def _pair_difference(d: np.ndarray, r0: float, a: float, mobility: str) -> np.nd
 
 
 class CollocationField:
-    """The reduced model as a :class:`mjswim.collocation.PeriodicField`.
+    """The reduced model as a :class:`mjswim.models.collocation.PeriodicField`.
 
     The same equations as :class:`ReducedModel` (ODEsystem1-5, tau1_elastic), vectorised over
     time points and written in the deviation ``u = y - rest``: at very low or very high omega
@@ -349,7 +350,7 @@ class Orbit:
     (the last Newton correction, collocation; the period map's move of the start, shooting),
     ``rhs_evaluations`` and ``jacobian_evaluations`` (per time point), ``modes`` (harmonics of
     the collocation, 0 for shooting) and ``solution`` (the collocation's
-    :class:`~mjswim.collocation.PeriodicSolution`, a start for a neighbouring orbit).
+    :class:`~mjswim.models.collocation.PeriodicSolution`, a start for a neighbouring orbit).
     """
 
     t: np.ndarray
@@ -478,7 +479,7 @@ def _period_map(model: ReducedModel, y0: np.ndarray, t0: float = 0.0, report=Non
 
 
 def _metrics(params: Params, dx: float, dxo: float, work: float) -> dict:
-    from .metrics import efficiency, work_per_distance
+    from ..metrics import efficiency, work_per_distance
     return dict(delta_x=dx, delta_x_oseen=dxo, work=work, zeta=work_per_distance(work, dx),
                 eta=efficiency(params.alpha, dx, work), eta_oseen=efficiency(params.alpha, dxo, work))
 
@@ -531,7 +532,7 @@ def _shooting(model: ReducedModel, settings: OrbitSettings, y0, progress=None) -
 
 
 def _collocation(model: ReducedModel, settings: OrbitSettings, start) -> Orbit:
-    """Fourier collocation (:func:`mjswim.collocation.solve`) on :class:`CollocationField`."""
+    """Fourier collocation (:func:`mjswim.models.collocation.solve`) on :class:`CollocationField`."""
     field_ = CollocationField(model)
     sol = collocation.solve(field_, settings, guess=start)
     t = np.linspace(0.0, PERIOD, settings.samples)
@@ -565,7 +566,7 @@ def solve_orbit(model: ReducedModel, settings: OrbitSettings | None = None, star
     """The steady periodic orbit of ``model`` with ``settings`` from ``start``.
 
     ``start``: None (rest), a neighbouring :class:`Orbit`, a
-    :class:`~mjswim.collocation.PeriodicSolution`, a state ``y0`` (n,), or states at 2K + 1
+    :class:`~mjswim.models.collocation.PeriodicSolution`, a state ``y0`` (n,), or states at 2K + 1
     collocation nodes (n, 2K + 1).  ``progress(iteration, t, residual)``: called by the shooting
     solver as it integrates period map ``iteration`` (at time t; ``residual`` of the previous
     map, inf at first); the collocation solver takes milliseconds and does not call it.
@@ -601,9 +602,9 @@ def continuation(make_model: Callable[[float], ReducedModel], values, settings: 
                  *, guess=None):
     """The orbit of ``make_model(v)`` for each ``v`` in ``values``, each from its neighbour's.
 
-    A generator of :class:`mjswim.collocation.Step` (``value``, ``solution``: the
+    A generator of :class:`mjswim.models.collocation.Step` (``value``, ``solution``: the
     :class:`Orbit`, or ``error``: the :class:`~mjswim.errors.MjswimError` for that value) from
-    :func:`mjswim.collocation.continuation`: the collocation solver starts each orbit from the
+    :func:`mjswim.models.collocation.continuation`: the collocation solver starts each orbit from the
     secant through the last two, the shooting solver from the last orbit's y0.  ``guess``: the
     start of the first value (an Orbit, a state, ...).
     """

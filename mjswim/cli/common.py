@@ -11,7 +11,7 @@ theory/ode/sweep), ``swimmer`` (``--swimmer NAME|FILE``) and ``json``.  A comman
 parents it takes; a new shared option goes into one parent and reaches every command that
 lists it.  Defaults and their help texts are read from the settings objects
 (:class:`mjswim.settings.RunSettings`, the paper's tables,
-:class:`mjswim.passive_arm.PassiveArmParams`), never written here as literals.
+:class:`mjswim.models.passive_arm.PassiveArmParams`), never written here as literals.
 
 What a command describes (:func:`subject`): one of the paper's swimmers (``--variant
 two-muscle|muscle-spring``), the prescribed stroke, the passive-arm swimmer (``--variant
@@ -34,10 +34,10 @@ import math
 import sys
 from types import SimpleNamespace
 
-from .params import VARIANTS, table1, table2
-from .settings import EXTRAPOLATIONS, INTEGRATORS, MOBILITIES, PERIOD, RunSettings
+from ..params import VARIANTS, table1, table2
+from ..settings import EXTRAPOLATIONS, INTEGRATORS, MOBILITIES, PERIOD, RunSettings
 
-#: The 2015 swimmer: arm 1 a passive spring, arm 2's length prescribed (mjswim.passive_arm).
+#: The 2015 swimmer: arm 1 a passive spring, arm 2's length prescribed (mjswim.models.passive_arm).
 PASSIVE_ARM = "passive-arm"
 #: Variants of theory, ode and sweep: the paper's two muscle swimmers and the passive arm.
 ORBIT_VARIANTS = VARIANTS + (PASSIVE_ARM,)
@@ -119,7 +119,7 @@ def output_file(*suffixes: str, folder: bool = False):
     """An option's type: an output file (suffix one of ``suffixes``), or with ``folder`` an
     output folder, that can be written (:func:`mjswim.files.check_output`; nothing is made)."""
     def parse(text: str):
-        from .files import OutputError, check_output
+        from ..files import OutputError, check_output
         try:
             return check_output(text, folder=folder, suffixes=suffixes or None, option="")
         except OutputError as err:
@@ -147,7 +147,7 @@ def _variant_parent(variants) -> argparse.ArgumentParser:
 
 
 def _params_parent() -> argparse.ArgumentParser:
-    from .passive_arm import PassiveArmParams   # numpy only
+    from ..models.passive_arm import PassiveArmParams   # numpy only
 
     t1, t2, pa = table1(), table2(), PassiveArmParams()
     p = _parent()
@@ -174,7 +174,7 @@ def _params_parent() -> argparse.ArgumentParser:
 
 
 def _forcing_parent() -> argparse.ArgumentParser:
-    from .forcing import table_forcing   # light (numpy only)
+    from ..forcing import table_forcing   # light (numpy only)
 
     f1, f2 = table_forcing("two-muscle").coefficients(1), table_forcing("muscle-spring").coefficients(1)
     p = _parent()
@@ -237,7 +237,7 @@ def _stroke_parent(prescribed: bool = True) -> argparse.ArgumentParser:
     """The prescribed stroke L_i = lambda_i + d_i cos(t* + phi_i) (Najafi-Golestanian) and the
     passive arm's (arm 2 only, plus arm 1's dashpot); ``prescribed`` False: the passive arm's
     options only (theory, ode, sweep).  Defaults None: each variant has its own."""
-    from .passive_arm import PassiveArmParams   # numpy only
+    from ..models.passive_arm import PassiveArmParams   # numpy only
 
     pa, sd = PassiveArmParams(), STROKE_DEFAULTS
     p = _parent()
@@ -266,7 +266,7 @@ def _stroke_parent(prescribed: bool = True) -> argparse.ArgumentParser:
 
 
 def _swimmer_parent() -> argparse.ArgumentParser:
-    from .swimmers import example_names   # numpy only
+    from ..swimmers import example_names   # numpy only
 
     p = _parent()
     p.add_argument("--swimmer", metavar="NAME|FILE",
@@ -319,7 +319,7 @@ def run_settings(args, **fixed) -> RunSettings:
 
 def _refuse(args, names, why: str) -> None:
     """A one-line error for the first of ``names`` that was given: ``--NAME why``."""
-    from .errors import ParameterError
+    from ..errors import ParameterError
 
     for name in names:
         if given(args, name):
@@ -336,7 +336,7 @@ def kind_of(args) -> str:
     """What the command line describes: ``"file"`` (``--swimmer``), ``"passive-arm"``,
     ``"prescribed"`` or ``"muscle"`` (the paper's two swimmers), with the options that do not
     apply to it refused (one line naming what to use instead)."""
-    from .errors import ParameterError
+    from ..errors import ParameterError
 
     if getattr(args, "swimmer", None) is not None:
         if given(args, "variant"):
@@ -379,7 +379,7 @@ def kind_of(args) -> str:
 
 def stroke_from_args(args):
     """The prescribed stroke (``--variant prescribed``)."""
-    from .multibody import Stroke
+    from ..engine.multibody import Stroke
 
     sd = STROKE_DEFAULTS
 
@@ -392,9 +392,9 @@ def stroke_from_args(args):
 
 
 def passive_from_args(args):
-    """The passive-arm swimmer (:class:`mjswim.passive_arm.PassiveArmParams`): its defaults,
+    """The passive-arm swimmer (:class:`mjswim.models.passive_arm.PassiveArmParams`): its defaults,
     overridden by --alpha, --lambda1, --H, --damping, --d2, --phi2."""
-    from .passive_arm import PassiveArmParams
+    from ..models.passive_arm import PassiveArmParams
 
     names = ("alpha", "lambda1", "H", "damping", "d2", "phi2")
     return PassiveArmParams(**{n: getattr(args, n) for n in names
@@ -404,8 +404,8 @@ def passive_from_args(args):
 def swimmer_file_from_args(args):
     """(SwimmerSpec, eps) of ``--swimmer``: the file under ``--mobility`` if given (else the
     file's), and ``--eps``, required exactly when the file has a muscle arm."""
-    from .errors import ParameterError
-    from .swimmers import load_swimmer
+    from ..errors import ParameterError
+    from ..swimmers import load_swimmer
 
     spec = load_swimmer(args.swimmer)
     if given(args, "mobility"):
@@ -423,13 +423,13 @@ def swimmer_file_from_args(args):
 
 def bead_from_args(args, kind: str):
     """(SwimmerSpec, eps, echo) of a swimmer file or of the passive-arm swimmer as one
-    (:func:`mjswim.passive_arm.swimmer_spec`), for the swimmer-file routes; ``echo``: what the
+    (:func:`mjswim.models.passive_arm.swimmer_spec`), for the swimmer-file routes; ``echo``: what the
     JSON output repeats of the input."""
     if kind == "file":
         spec, eps = swimmer_file_from_args(args)
         return spec, eps, {"swimmer": spec.as_dict(), "name": spec.name, "eps": eps,
                            "mobility": spec.mobility}
-    from .passive_arm import swimmer_spec
+    from ..models.passive_arm import swimmer_spec
 
     p = passive_from_args(args)
     spec = swimmer_spec(p).with_mobility(args.mobility)
@@ -438,7 +438,7 @@ def bead_from_args(args, kind: str):
 
 def swimmer_from_args(args):
     """(params or Stroke, forcing, eps) of a MuJoCo command (``--variant prescribed``: the stroke)."""
-    from .params import ParameterError
+    from ..params import ParameterError
 
     if args.variant == "prescribed":
         return stroke_from_args(args), None, 0.0
@@ -449,7 +449,7 @@ def swimmer_from_args(args):
 
 def params_from_args(args, variant: str | None = None):
     """The dimensionless parameters at ``args.omega`` (the table, overridden by options)."""
-    from .params import OVERRIDABLE, preset_with
+    from ..params import OVERRIDABLE, preset_with
 
     return preset_with(variant or args.variant, omega=args.omega,
                        **{name: getattr(args, name, None) for name in OVERRIDABLE})
@@ -457,8 +457,8 @@ def params_from_args(args, variant: str | None = None):
 
 def forcing_from_args(args, variant: str | None = None):
     """The forcing: --forcing FILE, else the table's first harmonic overridden by --a1 ... --b2."""
-    from .forcing import Forcing, table_forcing
-    from .params import ParameterError
+    from ..forcing import Forcing, table_forcing
+    from ..params import ParameterError
 
     variant = variant or args.variant
     coeffs = {k: getattr(args, k, None) for k in ("a1", "b1", "a2", "b2")}
@@ -495,7 +495,7 @@ def echo(args, params, forcing, **extra) -> dict:
 def emit(data: dict, as_json: bool, table_lines) -> None:
     """Print strict JSON (``--json``: NaN and infinities as null) or a human-readable table."""
     if as_json:
-        from .files import json_text
+        from ..files import json_text
         sys.stdout.write(json_text(data) + "\n")
     else:
         for line in table_lines:

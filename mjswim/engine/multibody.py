@@ -16,8 +16,8 @@ isolated Stokes drag ``6 pi alpha`` (times a factor kappa >= 1, :func:`implicit_
 joint damping, so that MuJoCo's implicitfast integrator treats the stiff part of the drag
 implicitly.
 
-Everything else is declared in the MJCF as MuJoCo engine plugins (:mod:`mjswim.plugin`, C
-source in ``mjswim/native/``), so a model is self-contained: ``mj_step``, ``mujoco.rollout``
+Everything else is declared in the MJCF as MuJoCo engine plugins (:mod:`mjswim.engine.plugin`, C
+source in ``mjswim/engine/native/``), so a model is self-contained: ``mj_step``, ``mujoco.rollout``
 and the viewer run it with its hydrodynamics, per model and thread-safe:
 
 * ``mjswim.hydro`` (a passive force): the rest of the fluid force, ``-(R(q) - kappa 6 pi alpha
@@ -50,11 +50,12 @@ from importlib import resources
 import mujoco
 import numpy as np
 
-from . import hydro, plugin
-from .errors import DivergenceError, HydroError, NodeCrossingError, SimulationError
-from .forcing import Forcing, fourier
-from .params import ParameterError, Params
-from .settings import PERIOD, check_choice
+from .. import hydro
+from . import plugin
+from ..errors import DivergenceError, HydroError, NodeCrossingError, SimulationError
+from ..forcing import Forcing, fourier
+from ..params import ParameterError, Params
+from ..settings import PERIOD, check_choice
 
 VARIANTS = ("two-muscle", "muscle-spring", "prescribed")
 MJCF_FILES = {"two-muscle": "two_muscle.xml", "muscle-spring": "muscle_spring.xml",
@@ -232,7 +233,7 @@ class Swimmer:
             u[sig.actuator] = sig.value(t)
         return u
 
-    # -- the runner's protocol (mjswim.runner) -------------------------------------------------
+    # -- the runner's protocol (mjswim.engine.runner) -------------------------------------------------
     @property
     def error_states(self) -> tuple[int, ...]:
         """Addresses in ``plugin_state`` of the error records of this model's plugin instances."""
@@ -270,7 +271,7 @@ class Swimmer:
 
     def raise_for(self, code: int, t: float, i: int, j: int, value: float):
         """Raise the exception for an error record ``(code, t, i, j, value)`` (layout and codes:
-        :data:`mjswim.plugin.ERRORS`), in this swimmer's words (arms, rest-length split)."""
+        :data:`mjswim.engine.plugin.ERRORS`), in this swimmer's words (arms, rest-length split)."""
         where = f"at t* = {t:.6g} (period {t / PERIOD:.3f})"
         name = plugin.ERRORS[code].name if code in plugin.ERRORS else "UNKNOWN"
         if name == "NONFINITE":
@@ -309,7 +310,7 @@ def load_spec(variant: str, *, plugins: bool = True) -> mujoco.MjSpec:
     """The one loader: the variant's MJCF from the installed package ``mjswim.mjcf``.
 
     ``plugins``: keep the engine plugins the file declares (the library is built and
-    registered first, :func:`mjswim.plugin.load`), or strip them (:func:`strip_plugins`) for the
+    registered first, :func:`mjswim.engine.plugin.load`), or strip them (:func:`strip_plugins`) for the
     pure-Python force path.
     """
     if variant not in MJCF_FILES:
@@ -387,7 +388,7 @@ def resolve_force_path(force_path: str) -> str:
     """``"plugin"`` or ``"python"``: ``"plugin"`` registers the engine plugins (or raises
     :class:`~mjswim.errors.PluginUnavailable` saying why not); ``"auto"`` is the plugin where it can
     be built here, else the Python force with one warning per process
-    (:func:`mjswim.plugin.warn_fallback`)."""
+    (:func:`mjswim.engine.plugin.warn_fallback`)."""
     check_choice("force_path", force_path, ("auto", "plugin", "python"))
     if force_path == "python":
         return force_path

@@ -1,6 +1,6 @@
 """``mjswim render``: an off-screen video (or one frame) of the MuJoCo swimmer.
 
-Thin: parse, call :mod:`mjswim.video`, print a summary or ``--json``.  The OpenGL backend is
+Thin: parse, call :mod:`mjswim.outputs.video`, print a summary or ``--json``.  The OpenGL backend is
 chosen before mujoco is imported (``MUJOCO_GL=egl`` unless the user set it, else OSMesa).
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from .cli_common import add_eps_argument, echo, emit, kind_of, output_file
+from .common import add_eps_argument, echo, emit, kind_of, output_file
 
 #: What render writes: a video, or the last frame as a picture.
 SUFFIXES = (".mp4", ".gif", ".png")
@@ -21,7 +21,7 @@ COMMANDS = {"render": "off-screen video (.mp4, .gif) or one frame (.png) of the 
 
 
 def add_parser(subparsers, parents):
-    from .video import VideoSettings   # numpy only: mujoco is imported once the backend is chosen
+    from ..outputs.video import VideoSettings   # numpy only: mujoco is imported once the backend is chosen
 
     P = parents
     V = VideoSettings()
@@ -77,17 +77,17 @@ def add_parser(subparsers, parents):
 
 
 def run(args) -> int:
-    from . import video  # light: mujoco is imported after the GL backend is chosen
-    from .cli_common import run_settings, swimmer_from_args
-    from .errors import ParameterError
-    from .progress import Progress
+    from ..outputs import video  # light: mujoco is imported after the GL backend is chosen
+    from .common import run_settings, swimmer_from_args
+    from ..errors import ParameterError
+    from ..progress import Progress
 
     kind = kind_of(args)
     bead = kind in ("file", "passive-arm")
     prescribed = kind == "prescribed"
     if bead:
-        from .cli_common import bead_from_args
-        from .cli_simulate import bead_settings
+        from .common import bead_from_args
+        from .simulate import bead_settings
 
         spec, eps, echoed = bead_from_args(args, kind)
     else:

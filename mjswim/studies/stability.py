@@ -1,7 +1,7 @@
 """Stability of the steady periodic orbit at finite eps, by continuation in eps.
 
 The paper proves a unique, stable periodic orbit for small eps only.  Here the orbit of the
-reduced model is followed in eps (:func:`mjswim.reduced.continuation`: each orbit started from
+reduced model is followed in eps (:func:`mjswim.models.reduced.continuation`: each orbit started from
 its neighbour's, by default the secant through the last two collocation orbits), and at each
 eps we record the Floquet multipliers (eigenvalues of
 the monodromy matrix; the orbit is asymptotically stable while max |multiplier| < 1) and the
@@ -22,10 +22,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import HydroError, MjswimError
-from .forcing import Forcing
-from .params import ParameterError, Params
-from .settings import OrbitSettings
+from ..errors import HydroError, MjswimError
+from ..forcing import Forcing
+from ..params import ParameterError, Params
+from ..settings import OrbitSettings
 
 STATUSES = ("stable", "unstable", "collision", "no-orbit")
 
@@ -36,7 +36,7 @@ class Point:
 
     ``max_multiplier`` = max |Floquet multiplier|; ``min_arm`` the shortest arm length over the
     period (body lengths) and ``margin = min_arm - 2 alpha`` (0: the spheres touch); ``orbit``
-    the :class:`~mjswim.reduced.Orbit` (the start for a neighbouring eps).
+    the :class:`~mjswim.models.reduced.Orbit` (the start for a neighbouring eps).
     """
 
     eps: float
@@ -73,8 +73,8 @@ def _point(params: Params, eps: float, orb=None, err: MjswimError | None = None)
 
 
 def _points(params: Params, forcing: Forcing, eps_values, mobility: str, start, settings):
-    """Points along ``eps_values`` by :func:`mjswim.reduced.continuation` from ``start``."""
-    from .reduced import ReducedModel, continuation as follow
+    """Points along ``eps_values`` by :func:`mjswim.models.reduced.continuation` from ``start``."""
+    from ..models.reduced import ReducedModel, continuation as follow
 
     def model(eps):
         return ReducedModel(params, forcing, eps, mobility)

@@ -25,10 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import hydro
-from .forcing import Forcing
-from .metrics import efficiency, work_per_distance
-from .params import Params
+from .. import hydro
+from ..forcing import Forcing
+from ..metrics import efficiency, work_per_distance
+from ..params import Params
 
 
 def linear_system(params: Params, mobility: str = "oseen") -> tuple[np.ndarray, np.ndarray]:

@@ -11,7 +11,7 @@ its plugin library with MuJoCo whenever mujoco is imported where mjswim is insta
 
 from __future__ import annotations
 
-from .cli_common import add_eps_argument, emit, kind_of, output_file
+from .common import add_eps_argument, emit, kind_of, output_file
 
 #: The command defined here, with the one-line help ``mjswim --help`` lists.
 COMMANDS = {"view": "open the MuJoCo swimmer in MuJoCo's viewer (needs a display), or --save-xml it"}
@@ -34,9 +34,9 @@ def add_parser(subparsers, parents):
 def run(args) -> int:
     import os
 
-    from . import simulate
-    from .cli_common import run_settings, swimmer_from_args
-    from .errors import ParameterError
+    from .. import simulate
+    from .common import run_settings, swimmer_from_args
+    from ..errors import ParameterError
 
     if args.python:
         raise ParameterError("--python does not apply to view: the viewer runs the model's engine "
@@ -47,11 +47,11 @@ def run(args) -> int:
     kind = kind_of(args)
     bead = kind in ("file", "passive-arm")
     if bead:
-        from .cli_common import bead_from_args
-        from .cli_simulate import bead_settings
+        from .common import bead_from_args
+        from .simulate import bead_settings
 
         spec, eps, echoed = bead_from_args(args, kind)
-        from . import bead_multibody
+        from ..engine import bead_multibody
 
         sw, orbit, settings = bead_multibody.swimmer_model(
             spec, eps, settings=bead_settings(args, spec, force_path="plugin"))
@@ -64,7 +64,7 @@ def run(args) -> int:
     if args.save_xml:
         from pathlib import Path
 
-        from .files import write_text
+        from ..files import write_text
 
         path = Path(args.save_xml)
         write_text(path, sw.spec.to_xml())

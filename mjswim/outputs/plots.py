@@ -18,7 +18,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.text import Text  # noqa: E402
 from matplotlib.ticker import MaxNLocator, NullFormatter  # noqa: E402
 
-from .settings import PERIOD  # noqa: E402
+from ..settings import PERIOD  # noqa: E402
 
 TITLES = {"two-muscle": "two muscle-like arms (Table 1)",
           "muscle-spring": "one muscle, one passive spring (Table 2)"}

@@ -7,7 +7,7 @@ linear in the coefficients ``x`` and the per-period metrics are quadratic forms 
     eta / eps^2 = 9 alpha (x^T D x)^2 / (x^T W x)        (eta = 9 alpha delta_x^2 / W),
 
 with ``x = (a~1, b~1, a~2, b~2)`` for two muscles and ``x = (a~2, b~2)`` for the muscle-spring
-swimmer (arm 2 is the muscle).  D and W are built from :func:`mjswim.theory.leading_order` by
+swimmer (arm 2 is the muscle).  D and W are built from :func:`mjswim.models.theory.leading_order` by
 polarisation, ``M_ij = (q(e_i + e_j) - q(e_i - e_j)) / 4``, exact for a quadratic form.
 
 Optima (all at leading order, so independent of eps apart from the eps^2 factor):
@@ -28,9 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, optimize
 
-from .forcing import Forcing
-from .params import Params
-from .theory import leading_order
+from ..forcing import Forcing
+from ..params import Params
+from ..models.theory import leading_order
 
 COORDINATES = {"two-muscle": ("a1", "b1", "a2", "b2"), "muscle-spring": ("a2", "b2")}
 
@@ -80,7 +80,7 @@ class QuadraticForms:
 
 
 def quadratic_forms(params: Params, mobility: str = "oseen") -> QuadraticForms:
-    """D, D_oseen and W by polarisation of :func:`mjswim.theory.leading_order`."""
+    """D, D_oseen and W by polarisation of :func:`mjswim.models.theory.leading_order`."""
     names = COORDINATES[params.variant]
     n = len(names)
     basis = np.eye(n)
