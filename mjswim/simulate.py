@@ -15,6 +15,7 @@ three spheres over the last period, in body lengths.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -269,7 +270,6 @@ class Result:
     delta_x_error: float
     observed_order: float | None
     steps_per_second: float
-    bare_steps_per_second: float
     force_path: str
     levels: tuple[Level, ...]
     params: Params | None = field(repr=False)
@@ -282,6 +282,7 @@ class Result:
     tau: np.ndarray = field(repr=False)
     xi: np.ndarray = field(repr=False)
     samples_per_period: int = 100
+    finest: Swimmer | None = field(default=None, repr=False, compare=False)
 
     # The settings' fields a report quotes, under the names results have always had.
     @property
@@ -311,6 +312,12 @@ class Result:
     def last_period(self) -> slice:
         """The samples of the last period (endpoints included)."""
         return slice(len(self.t) - self.samples_per_period - 1, len(self.t))
+
+    @functools.cached_property
+    def bare_steps_per_second(self) -> float:
+        """Rate of plain ``mj_step`` (20 000 steps, no hooks) on the finest run's model, measured
+        when first asked (a report quotes it once; a study of many results need not pay it)."""
+        return bare_steps_per_second(self.finest, 20_000)
 
     @property
     def work(self) -> float | None:
@@ -401,15 +408,14 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
     xi, _, _ = richardson([r.xi for r in runs])
     steps = sum(r.steps for r in runs)
     wall = sum(r.wall_s for r in runs)
-    bare = bare_steps_per_second(sws[-1], min(runs[-1].steps, 20_000))
     r0 = runs[0]
     return Result(
         variant=sws[0].variant, eps=float(eps), settings=settings, integrator=sws[0].integrator,
         timestep=sws[0].timestep, steps=steps, delta_x=float(dx), delta_x_raw=r0.delta_x,
         delta_x_error=float(dx_err), observed_order=order,
-        steps_per_second=steps / wall if wall > 0 else math.inf, bare_steps_per_second=bare,
+        steps_per_second=steps / wall if wall > 0 else math.inf,
         force_path=sws[0].force_path,
         levels=tuple(Level(r.stokes_number, r.timestep, r.steps, r.delta_x) for r in runs),
         params=None if prescribed else params, forcing=forcing, stroke=params if prescribed else None,
         orbit=orbit, runs=tuple(runs), t=r0.t, Lambda=Lam, tau=tau, xi=xi,
-        samples_per_period=r0.samples_per_period)
+        samples_per_period=r0.samples_per_period, finest=sws[-1])

@@ -377,12 +377,13 @@ def relaxation_data(params: Params, forcing: Forcing, eps: float, settings: Sett
 
 
 def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Settings,
-                   progress=lambda s: None) -> dict:
+                   progress=lambda s: None, mujoco=None) -> dict:
     """delta_x, W, zeta, eta against omega, optimal frequencies (figs. optimality1-3).
 
     The ODE curve is one continuation in log omega (:func:`mjswim.models.reduced.continuation`); the
     optimum refinement starts from the curve's nearest orbit and the MuJoCo points start on the
-    curve's orbits.
+    curve's orbits.  ``mujoco``: the MuJoCo result already run on ``params`` themselves (same
+    eps and settings); the point at their own frequency reuses it instead of running it again.
     """
     from .optimize import optimal_frequencies, orbit_metrics, theory_metrics
     from ..models.reduced import ReducedModel, continuation
@@ -417,8 +418,11 @@ def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Setti
             progress(f"{v}: no MuJoCo point at omega = {w}: no positive element lengths at eps = {eps}")
             skipped.append(w)
             continue
-        progress(f"{v}: MuJoCo at omega = {w}")
-        m = mujoco_metrics(_simulate(p_w, forcing, eps, settings, orbit=o_w), p_w)
+        if mujoco is not None and p_w == params:
+            m = mujoco_metrics(mujoco, p_w)
+        else:
+            progress(f"{v}: MuJoCo at omega = {w}")
+            m = mujoco_metrics(_simulate(p_w, forcing, eps, settings, orbit=o_w), p_w)
         points.append({"omega": w, **m, "delta_x_ode_oseen": o_w.delta_x_oseen})
     return {"omega": omegas, "leading_order": curve_lo, "ode": curve_ode, "ode_oseen": curve_ode_oseen,
             "realisable": realisable, "mujoco": points, "mujoco_skipped": skipped,
@@ -434,7 +438,7 @@ def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Sett
     comp.time_series = time_series_data(params, forcing, eps, settings, progress)
     comp.relaxation = relaxation_data(params, forcing, eps, settings, progress,
                                       time_series=comp.time_series, orbit=orb)
-    comp.frequency = frequency_data(params, forcing, eps, settings, progress)
+    comp.frequency = frequency_data(params, forcing, eps, settings, progress, mujoco=mj)
     return comp
 
 
