@@ -13,8 +13,9 @@ machine gives to other processes does not count), parallel runs in wall time.
    ``python_slowdown``: the runner on the plugins over the runner on the Python path (the figure
    the fallback's warning quotes).
 2. ``threads2_over_threads1``: ``mjswim sweep --route mujoco`` (4 points at its default run,
-   threads) on 2 workers over 1 (goal >= 1.8); ``rollout_threads2_over_threads1``: ``mujoco.rollout`` of 8 states on
-   2 threads over 1.
+   threads) on 2 workers over 1 (goal >= 1.8); ``rollout_threads2_over_threads1``: ``mujoco.rollout`` of 8 states, 100
+   periods each (20 in ``--quick``), on 2 threads over 1 (runs much shorter than a second
+   measure the thread pool's start rather than the stepping).
 3. ``force_cost_vs_n``: the hydro plugin's step rate over bare for N = 3, 10 and 30 spheres
    (``compare/bench_plugin.py``; goal >= 0.5 at N = 10).
    With valgrind installed, the same ratios for item 1 are also given in instructions executed
@@ -182,7 +183,7 @@ def threads(repeats: int, quick: bool) -> dict:
         mujoco.mj_getState(sw.model, d, s, spec)
         starts.append(s)
     starts = np.array(starts)
-    nstep = 20 * sw.steps_per_period
+    nstep = (20 if quick else 100) * sw.steps_per_period
     roll_ratio = []
     for _ in range(repeats):
         wall = {}

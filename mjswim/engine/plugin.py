@@ -609,10 +609,11 @@ def make_data(model: mujoco.MjModel) -> mujoco.MjData:
 
 _warned = threading.Event()
 
-#: Steps per second of the engine plugins over the pure-Python force path on the paper's
-#: swimmer, as ``python compare/bench_mujoco.py`` measures it (plugin_over_bare over
-#: python_over_bare); the fallback's warning quotes it.
-PYTHON_SLOWDOWN = 16
+#: Steps per second of ``simulate``'s runner on the engine plugins over the same runner on the
+#: pure-Python force path, Table 1 swimmer: ``python_slowdown`` of ``python
+#: compare/bench_mujoco.py`` (14.6 and 15.4 in two runs on two cores); the fallback's warning
+#: quotes it.
+PYTHON_SLOWDOWN = 15
 
 
 def warn_fallback(reason: str) -> None:
