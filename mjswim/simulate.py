@@ -193,14 +193,20 @@ def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_
                wall_s=wall, steps_per_second=steps / wall if wall > 0 else math.inf)
 
 
-def bare_steps_per_second(sw: Swimmer, steps: int) -> float:
-    """Rate of plain ``mj_step`` on the same compiled model: the plugins run, no hooks."""
+def bare_steps_per_second(sw: Swimmer, steps: int, repeats: int = 3) -> float:
+    """Rate of plain ``mj_step`` on the same compiled model: the plugins run, no hooks.
+
+    The best of ``repeats`` runs of ``steps`` steps (a run of a few hundredths of a second
+    is easily slowed by anything else on the machine)."""
     d = mujoco.MjData(sw.model)
-    mujoco.mj_forward(sw.model, d)
-    t0 = time.perf_counter()
-    mujoco.mj_step(sw.model, d, nstep=int(steps))
-    wall = time.perf_counter() - t0
-    return steps / wall if wall > 0 else math.inf
+    best = math.inf
+    for _ in range(repeats):
+        mujoco.mj_resetData(sw.model, d)
+        mujoco.mj_forward(sw.model, d)
+        t0 = time.perf_counter()
+        mujoco.mj_step(sw.model, d, nstep=int(steps))
+        best = min(best, time.perf_counter() - t0)
+    return steps / best if best > 0 else math.inf
 
 
 def timestep_for(dt: float) -> float:
@@ -315,8 +321,9 @@ class Result:
 
     @functools.cached_property
     def bare_steps_per_second(self) -> float:
-        """Rate of plain ``mj_step`` (20 000 steps, no hooks) on the finest run's model, measured
-        when first asked (a report quotes it once; a study of many results need not pay it)."""
+        """Rate of plain ``mj_step`` (best of 3 x 20 000 steps, no hooks) on the finest run's
+        model, measured when first asked (a report quotes it once; a study of many results need
+        not pay it)."""
         return bare_steps_per_second(self.finest, 20_000)
 
     @property

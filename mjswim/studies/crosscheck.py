@@ -34,10 +34,10 @@ LO_PAPER = "leading order (paper's velocity)"
 LOOP_EPS = {"two-muscle": (0.1, 0.3, 0.5, 0.7), "muscle-spring": (0.3, 0.5, 0.7, 0.9)}
 
 
-#: Wall-clock time of ``mjswim crosscheck`` (full and ``--quick``) on two cores, measured with
-#: ``time mjswim crosscheck [--quick]`` (41 s and 16 s of CPU; the wall time grows with other
-#: load on the machine); the README and ``--help`` quote these.
-RUN_TIME = {"full": "about 45 s", "quick": "about 20 s"}
+#: Wall-clock time of ``mjswim crosscheck`` (full and ``--quick``) on two cores, as
+#: ``compare/make_report.py`` and ``compare/make_docs.py`` record it (8.5 s and 5.2 s on a quiet
+#: machine; it grows with other load); the README and ``--help`` quote these.
+RUN_TIME = {"full": "about 10 s", "quick": "about 10 s"}
 
 _RUN = RunSettings()
 
