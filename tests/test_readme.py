@@ -117,3 +117,15 @@ def test_about_rounds_run_times_as_the_readme_states_them():
     assert DOCS.about(17.8) == "about 20 s" and DOCS.about(4) == "about 10 s"
     assert DOCS.about(89) == "about 90 s" and DOCS.about(200) == "about 3 min"
     assert DOCS.cores(2) == "two cores" and DOCS.cores(1) == "one core"
+
+
+def test_the_python_example_runs_and_says_what_it_claims():
+    # The README's Python block, run as written; its comment claims MuJoCo's centroid
+    # displacement is the orbit's exact mean to about 1e-7 (the report's +2.7e-07).
+    blocks = re.findall(r"```python\n(.*?)```", README, re.S)
+    assert len(blocks) == 1
+    scope: dict = {}
+    exec(compile(blocks[0], "README.md", "exec"), scope)
+    orbit, r = scope["orbit"], scope["r"]
+    assert r.force_path in ("plugin", "python")
+    assert abs(r.delta_x / orbit.delta_x_oseen - 1) < 1e-6
