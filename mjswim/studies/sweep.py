@@ -1205,32 +1205,33 @@ def run_sweep(sweep: Sweep, axes: list[Axis], out: str | Path, *, workers: int |
 
 
 def _run_processes(sweep: Sweep, todo: list[dict], workers: int, write) -> None:
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import ProcessPoolExecutor
 
     batches = _batches(todo, _batch_size(sweep.route, len(todo), workers, sweep.variant))
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(batches)))
+    _drain(ProcessPoolExecutor(max_workers=min(workers, len(batches))),
+           [(evaluate_batch, sweep, b) for b in batches], write)
+
+
+def _run_threads(sweep: Sweep, todo: list[dict], workers: int, write) -> None:
+    from concurrent.futures import ThreadPoolExecutor
+
+    _drain(ThreadPoolExecutor(max_workers=min(workers, len(todo))),
+           [(evaluate_batch, sweep, [p]) for p in todo], write)
+
+
+def _drain(pool, tasks: list[tuple], write) -> None:
+    """Submit every ``(function, *args)`` of ``tasks`` (each returns a list of rows) to ``pool``
+    and ``write`` each task's rows as it finishes."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+
     try:
-        pending = {pool.submit(evaluate_batch, sweep, b) for b in batches}
+        pending = {pool.submit(*task) for task in tasks}
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
                 write(fut.result())
     finally:
         # On an interrupt, drop the queued points at once (the rows written so far are kept).
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _run_threads(sweep: Sweep, todo: list[dict], workers: int, write) -> None:
-    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-
-    pool = ThreadPoolExecutor(max_workers=min(workers, len(todo)))
-    try:
-        pending = {pool.submit(evaluate_point, sweep, p) for p in todo}
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                write([fut.result()])
-    finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
