@@ -15,6 +15,7 @@ from mjswim.errors import ParameterError
 from mjswim.forcing import table_forcing
 from mjswim.engine.multibody import Stroke
 from mjswim.params import TABLE_EPS, table1, table2
+from mjswim.settings import OrbitSettings
 from mjswim.models.passive_arm import PassiveArmParams
 from mjswim.models.passive_arm import periodic_orbit as passive_orbit
 from mjswim.models.passive_arm import swimmer_spec
@@ -22,10 +23,11 @@ from mjswim.simulate import stroke_reference
 from mjswim.swimmers import (PrescribedArm, SphereSpec, SpringArm, SwimmerSpec, from_params,
                              load_swimmer, prescribed_three_sphere)
 
-# Both routes integrate at rtol 1e-11..1e-12 and converge Newton to 1e-10 in the state, so their
-# per-period numbers agree to ~1e-10 relative; 1e-8 (the acceptance tolerance) leaves a margin
-# of a hundred.
+# The reduced model and the bead model's collocation both converge Newton to 1e-10 in the state
+# (and the shooting solver integrates at rtol 1e-11..1e-12), so their per-period numbers agree to
+# ~1e-10 relative; 1e-8 (the acceptance tolerance) leaves a margin of a hundred.
 REL = 1e-8
+SHOOTING = OrbitSettings(solver="shooting")
 
 
 @pytest.mark.parametrize("name, params", [("table1", table1()), ("table2", table2())])
@@ -259,3 +261,52 @@ def test_overlapping_spheres_during_the_motion_are_reported():
         beads.periodic_orbit(dataclasses.replace(spec, arms=(SpringArm((0, 1), 0.21, 0.05),
                                                              spec.arms[1])))
     assert "overlap" in str(err.value) or "not positive definite" in str(err.value)
+
+
+# -- the two solvers -----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name, mobility", [("triangle", "oseen"), ("triangle", "stokes"),
+                                            ("tetrahedron", "rpy"), ("chain4", "oseen"),
+                                            ("table2", "oseen"), ("najafi-golestanian", "rpy")])
+def test_collocation_and_shooting_find_the_same_relative_orbit(name, mobility):
+    spec = load_swimmer(name)
+    eps = TABLE_EPS if spec.muscles else None
+    a = beads.periodic_orbit(spec, eps, mobility)
+    b = beads.periodic_orbit(spec, eps, mobility, settings=SHOOTING)
+    # 1e-15: round-off of positions of order one (under Stokes nothing translates at all).
+    assert np.linalg.norm(a.displacement - b.displacement) < REL * np.linalg.norm(b.displacement) + 1e-15
+    assert np.linalg.norm(a.rotation - b.rotation) < REL * np.linalg.norm(b.rotation) + 1e-15
+    assert a.work == pytest.approx(b.work, rel=REL)
+    assert np.allclose(a.positions, b.positions, atol=1e-9)
+    # The shape multipliers: the shooting monodromy is integrated at rtol 1e-8.
+    assert np.allclose(np.sort(np.abs(a.floquet_multipliers)), np.sort(np.abs(b.floquet_multipliers)),
+                       atol=1e-7)
+
+
+def _stiffer(spec, factor):
+    """The same swimmer with every stiffness (Js, Jp, K, a spring's) times ``factor``: in the
+    package's units, the swimmer actuated ``factor`` times slower."""
+    from mjswim.swimmers import swimmer_from_dict
+
+    data = spec.as_dict()
+    for arm in data["arms"]:
+        for key in ("Js", "Jp", "K", "stiffness"):
+            if key in arm:
+                arm[key] = arm[key] * factor
+    return swimmer_from_dict(data)
+
+
+def test_the_cost_does_not_grow_with_stiffness_and_stays_the_reduced_models():
+    """Table 1 slowed to omega = 1e-2 (Js, Jp, K times 100: relaxation 100 times faster than the
+    period; shooting takes minutes there): the same evaluations within 3x of omega = 1, and the
+    reduced model's drift and work (it computes the drift as a quadrature; here it is a
+    difference of positions, so its relative accuracy is round-off over the drift)."""
+    costs = []
+    for omega in (1.0, 1e-2):
+        spec = _stiffer(load_swimmer("table1"), 1.0 / omega)
+        orb = beads.periodic_orbit(spec, TABLE_EPS)
+        ref = reduced.periodic_orbit(table1().at_frequency(omega), table_forcing("two-muscle"), TABLE_EPS)
+        assert orb.delta_x == pytest.approx(ref.delta_x_oseen, rel=1e-8, abs=1e-16)
+        assert orb.work == pytest.approx(ref.work, rel=1e-8)
+        costs.append(orb.rhs_evaluations)
+    assert max(costs) / min(costs) < 3.0

@@ -348,3 +348,50 @@ def test_costs_do_not_grow_with_stiffness():
              for w in (1e-4, 1e-2, 1.0, 1e2, 1e4)]
     assert max(costs) / min(costs) < 3.0
     assert preset("two-muscle") == table1()
+
+
+# -- relative periodic orbits (a state that comes back up to a symmetry) --------------------------
+
+def _spinning_point(a: float, b: float, v: float, k: float):
+    """A point in the plane turned about the origin at the rate a + b cos t while its log radius
+    rho relaxes at rate k under a push v sin t: y' = (a + b cos t) J y + (v sin t - k rho) y.
+    Rotations about the origin are its symmetry; rho = v (k sin t - cos t) / (1 + k^2) on the
+    orbit and the angle grows by a t + b sin t, so xi = a."""
+    J = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+    def rhs(t, y):
+        rho = math.log(math.hypot(*y))
+        return (a + b * math.cos(t)) * (J @ y) + (v * math.sin(t) - k * rho) * y
+
+    def jacobian(t, y):
+        rho = math.log(math.hypot(*y))
+        return ((a + b * math.cos(t)) * J + (v * math.sin(t) - k * rho) * np.eye(2)
+                - k * np.outer(y, y) / (y @ y))
+
+    return collocation.Pointwise(rhs, jacobian, [1.0, 0.0], symmetry=([J], [[0.0, 0.0]]))
+
+
+def test_a_relative_periodic_orbit_in_closed_form():
+    a, b, v, k = 0.3, 0.5, 0.2, 0.7
+    sol = collocation.solve(_spinning_point(a, b, v, k), OrbitSettings(modes=16))
+    assert sol.group_velocity == pytest.approx([a], rel=1e-12)
+    t = np.linspace(0.0, 2 * math.pi, 7)
+    y = np.array([sol.lab_state(tk) for tk in t])
+    rho = np.log(np.hypot(y[:, 0], y[:, 1]))
+    assert np.allclose(rho, v * (k * np.sin(t) - np.cos(t)) / (1 + k * k), atol=1e-12)
+    angle = np.unwrap(np.arctan2(y[:, 1], y[:, 0]))
+    assert np.allclose(angle - angle[0], a * t + b * np.sin(t), atol=1e-12)
+    # Over a period the lab state turns by 2 pi a: exp(2 pi xi) is that rotation.
+    M = collocation.group_matrix(sol.field, sol.group_velocity, 2 * math.pi)
+    c, s = math.cos(2 * math.pi * a), math.sin(2 * math.pi * a)
+    assert np.allclose(M[:2, :2], [[c, -s], [s, c]], atol=1e-12)
+    # The co-moving monodromy: 1 along the symmetry, exp(-2 pi k) for the radius.
+    assert np.abs(sol.floquet_multipliers) == pytest.approx([1.0, math.exp(-2 * math.pi * k)],
+                                                            rel=1e-8)
+
+
+def test_a_symmetry_of_the_wrong_shape_is_refused():
+    J = np.array([[0.0, -1.0], [1.0, 0.0]])
+    with pytest.raises(collocation.OrbitError, match=r"\(p, 2, 2\) and \(p, 2\)"):
+        collocation.Pointwise(lambda t, y: J @ y, lambda t, y: J, [1.0, 0.0],
+                              symmetry=([J], [[0.0, 0.0, 0.0]]))

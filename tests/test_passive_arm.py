@@ -1,6 +1,7 @@
 """The passive-arm swimmer (Montino & DeSimone 2015): leading order in d2 against the one-state
 ODE (fitted order), the optimal stiffness, the sign (which arm leads), the multiplier."""
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -14,6 +15,7 @@ from mjswim.models import beads
 from mjswim.errors import ParameterError
 from mjswim.models.passive_arm import (PassiveArmModel, PassiveArmParams, leading_order, periodic_orbit,
                                 swimmer_spec)
+from mjswim.settings import OrbitSettings
 from mjswim.swimmers import load_swimmer
 
 from conftest import fitted_order
@@ -171,3 +173,28 @@ def test_softmobility_agrees_with_the_passive_arm_ode():
     assert len(rows) == 2
     for row in rows:
         assert abs(float(row[3])) < 1e-6, row
+
+
+# -- the two solvers -----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("H", [0.05, 1.592, 200.0])
+def test_collocation_agrees_with_shooting_and_converges(H):
+    p = dataclasses.replace(PassiveArmParams(), H=H)
+    a = periodic_orbit(p)
+    b = periodic_orbit(p, settings=OrbitSettings(solver="shooting"))
+    fine = periodic_orbit(p, settings=OrbitSettings(modes=64, floquet_steps=256, tail_tol=1e-13))
+    assert a.solver == "collocation" and b.solver == "shooting"
+    for name in ("delta_x", "delta_x_oseen", "work"):
+        # the convergence study (default against four times the harmonics) ...
+        assert getattr(a, name) == pytest.approx(getattr(fine, name), rel=1e-10)
+        # ... and shooting, whose LSODA at rtol 1e-11 is the looser of the two (3.6e-9 at H = 200)
+        assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-8)
+    assert a.floquet_multiplier == pytest.approx(b.floquet_multiplier, rel=1e-6, abs=1e-12)
+    assert np.allclose(a.Lambda, b.Lambda, atol=1e-9) and np.allclose(a.xi, b.xi, atol=1e-11)
+
+
+def test_the_cost_does_not_grow_with_the_stiffness():
+    """Evaluation counts from H = 0.05 to 2e6 (relaxation 1e6 times faster than the period)."""
+    costs = [periodic_orbit(dataclasses.replace(PassiveArmParams(), H=H)).rhs_evaluations
+             for H in (0.05, 1.592, 200.0, 2e6)]
+    assert max(costs) / min(costs) < 3.0

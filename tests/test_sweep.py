@@ -137,8 +137,8 @@ def test_passive_arm_sweeps_refuse_what_it_does_not_have():
         Sweep("ode", "passive-arm", base={"K": 2.0})
     with pytest.raises(ParameterError, match="H=-1.0 must be > 0"):
         Sweep("ode", "passive-arm", base={"H": -1.0})
-    with pytest.raises(SweepError, match="Newton on the period map only"):
-        Sweep("ode", "passive-arm", options={"solver": "collocation"})
+    with pytest.raises(ParameterError, match="solver='colocation'"):
+        Sweep("ode", "passive-arm", options={"solver": "colocation"})
 
 
 def _file(name="triangle"):

@@ -68,7 +68,7 @@ def test_ode_swimmer_triangle_turns_in_its_plane_and_is_the_library_orbit(triang
     assert d["angle"] == pytest.approx(abs(d["rotation"][2]), rel=1e-14)
     assert d["delta_x"] is None and d["name"] == "triangle" and d["dimension"] == 2
     assert d["swimmer"] == load_swimmer("triangle").as_dict()
-    assert d["orbit_settings"]["solver"] == "shooting" and d["orbit_settings"]["tol"] == 1e-10
+    assert d["orbit_settings"]["solver"] == "collocation" and d["orbit_settings"]["tol"] == 1e-10
     assert d["periodic"] is True and len(d["floquet_multipliers"]) == d["internal_dof"] == 1
 
 

@@ -131,13 +131,9 @@ def cmd_theory(args) -> int:
     return 0
 
 
-def _shooting_settings(args, what: str) -> OrbitSettings:
-    """The orbit settings of a route that has only Newton on the period map (shooting)."""
-    if args.solver == "collocation":
-        from ..errors import ParameterError
-        raise ParameterError(f"--solver collocation: the orbit of {what} is found by Newton on the "
-                             "period map only; drop --solver (or give --solver shooting)")
-    return OrbitSettings(solver="shooting")
+def _orbit_settings(args) -> OrbitSettings:
+    """The orbit settings of ``--solver`` (default: the settings' own)."""
+    return OrbitSettings(solver=args.solver or OrbitSettings().solver)
 
 
 def ode_passive_arm(args) -> int:
@@ -145,7 +141,7 @@ def ode_passive_arm(args) -> int:
     from .common import passive_from_args
 
     p = passive_from_args(args)
-    settings = _shooting_settings(args, "the passive arm")
+    settings = _orbit_settings(args)
     from ..models.passive_arm import periodic_orbit  # scipy: after the input is checked
 
     orb = periodic_orbit(p, args.mobility, settings=settings)
@@ -160,8 +156,8 @@ def ode_passive_arm(args) -> int:
              f"  eta            {orb.eta: .8e}",
              f"  Floquet mult.  {orb.floquet_multiplier:.6g}   (one state: arm 1's length)",
              f"  leading arm    {out['leading_arm']}",
-             f"  shooting: {orb.newton_iterations} Newton iterations, residual {orb.residual:.2g}, "
-             f"{orb.rhs_evaluations} right-hand-side evaluations"]
+             f"  {orb.solver}: {orb.newton_iterations} Newton iterations, last correction "
+             f"{orb.residual:.2g}, {orb.rhs_evaluations} right-hand-side evaluations"]
     emit(out, args.json, lines)
     return 0
 
@@ -182,14 +178,15 @@ def ode_swimmer_file(args) -> int:
     from .common import swimmer_file_from_args
 
     spec, eps = swimmer_file_from_args(args)
-    settings = _shooting_settings(args, "a swimmer file")
+    settings = _orbit_settings(args)
     from ..models.beads import periodic_orbit  # scipy: after the input is checked
 
     orb = periodic_orbit(spec, eps, settings=settings)
     out = {**orb.as_dict(), "orbit_settings": settings.as_dict()}
     mult = ", ".join(f"{abs(m):.4g}" for m in orb.floquet_multipliers) or "none (every shape mode prescribed)"
-    what = (f"steady periodic orbit, {orb.newton_iterations} Newton iterations, residual "
-            f"{orb.residual:.2g}" if orb.periodic else "one period from the file's configuration")
+    what = (f"steady periodic orbit ({settings.solver}), {orb.newton_iterations} Newton iterations, "
+            f"last correction {orb.residual:.2g}" if orb.periodic
+            else f"one period from the file's configuration ({settings.solver})")
     lines = [f"bead swimmer {spec.name} ({len(spec.spheres)} spheres, {len(spec.arms)} arms, "
              f"{orb.dimension}D, mobility {orb.mobility}" + (f", eps={eps:g}" if eps is not None else "") + ")",
              *bead_motion_lines(out),
@@ -317,9 +314,8 @@ def add_solver_argument(parser) -> None:
 
     parser.add_argument("--solver", choices=ORBIT_SOLVERS, default=None,
                         help="periodic-orbit solver: Fourier collocation (cost independent of "
-                             "omega) or shooting (Newton on the period map, the independent "
-                             f"check); default {OrbitSettings().solver} (the passive arm and "
-                             "swimmer files: shooting only)")
+                             "omega and of the stiffnesses) or shooting (Newton on the period "
+                             f"map, the independent check); default {OrbitSettings().solver}")
 
 
 #: The commands defined here, with the one-line help ``mjswim --help`` lists.

@@ -25,15 +25,27 @@ The vector field (:meth:`BeadModel.rhs`) and its Jacobian (:meth:`BeadModel.jaco
 finite differences of the vector field) are separate methods, so that any periodic-orbit solver
 of the form "f(t, y), Jacobian, quadratures, period 2 pi" can use them.
 
-Where the swimmer has internal states (muscles, springs, or shape modes no prescribed arm fixes),
-:func:`periodic_orbit` finds the steady periodic orbit of the shape: Newton's method on the period
-map with the variational equations, the rigid-motion gauge handled explicitly (the unknowns are
-the start ``y`` and the rigid motion ``g`` that maps the end of the period back onto the start;
-``g . Phi(y) = y`` is bordered by the condition that the correction is orthogonal to the rigid
-motions of the start).  Its Floquet multipliers are those of the shape dynamics: the monodromy
-restricted to the directions that keep the prescribed lengths and are orthogonal to rigid
-motions (so without the trivial multipliers 1 of rigid motions, nor the ``exp(-2 pi kappa)`` of
-the off-stroke directions).  Otherwise it integrates one period from the file's configuration.
+The field is equivariant under the rigid motions of the subspace (the mobility and the arm forces
+turn and move with the spheres; tensions and lengths do not change), so the steady motion is a
+*relative* periodic orbit: the shape comes back after a period, the positions up to a rigid
+motion.  :func:`periodic_orbit` finds it with one of two solvers (``OrbitSettings.solver``):
+
+* ``"collocation"`` (default): Fourier collocation of the co-moving state ``w(t)`` and a
+  constant rigid velocity ``xi`` (translations, and rotations about the subspace's origin),
+  ``y(t) = exp(t xi) . w(t)`` (:mod:`mjswim.models.collocation` with this model's
+  :func:`rigid_generators` as the field's symmetry): no time stepping, so its cost does not grow
+  with the stiffness of springs or muscles;
+* ``"shooting"``: Newton's method on the period map with the variational equations (LSODA),
+  the rigid-motion gauge handled explicitly (the unknowns are the start ``y`` and the rigid
+  motion ``g`` that maps the end of the period back onto the start; ``g . Phi(y) = y`` is
+  bordered by the condition that the correction is orthogonal to the rigid motions of the
+  start): the independent check.
+
+The Floquet multipliers are those of the shape dynamics: the (co-moving) monodromy restricted to
+the directions that keep the prescribed lengths and are orthogonal to rigid motions (so without
+the trivial multipliers 1 of rigid motions, nor the ``exp(-2 pi kappa)`` of the off-stroke
+directions).  Where nothing but prescribed arms moves the shape there are none, and the period
+is that from the file's configuration (every period is the same up to a rigid motion).
 
 Outputs (:class:`BeadOrbit`) are in the swimmer's frame at the start of the period: the frame in
 which the period's first configuration, moved by the rigid motion that best fits it (least
@@ -405,6 +417,53 @@ class BeadOrbit:
                 "tensions": self.tensions.tolist()}
 
 
+def rigid_generators(model: BeadModel) -> tuple[np.ndarray, np.ndarray]:
+    """The infinitesimal rigid motions of the subspace acting on the state, ``(L, c)``: motion
+    ``j`` moves a state ``y`` by ``L_j y + c_j`` (translations along each subspace axis, then
+    rotations about the origin: one in a plane, three in space; muscle tensions do not move)."""
+    d, n, nx = model.d, model.n, model.nx
+    Ls, cs = [], []
+    for a in range(d):
+        c = np.zeros(n)
+        c[:nx] = np.tile(np.eye(d)[a], model.N)
+        Ls.append(np.zeros((n, n)))
+        cs.append(c)
+    if d == 2:
+        spins = [np.array([[0.0, -1.0], [1.0, 0.0]])]
+    elif d == 3:
+        e = np.eye(3)
+        spins = [np.column_stack([np.cross(e[a], e[k]) for k in range(3)]) for a in range(3)]
+    else:
+        spins = []
+    for S in spins:
+        L = np.zeros((n, n))
+        L[:nx, :nx] = np.kron(np.eye(model.N), S)
+        Ls.append(L)
+        cs.append(np.zeros(n))
+    return np.array(Ls), np.array(cs)
+
+
+def collocation_field(model: BeadModel):
+    """The model as a :class:`mjswim.models.collocation.PeriodicField` with its rigid motions as
+    the symmetry and W as the one quadrature (the power is invariant under rigid motions)."""
+    from .collocation import Pointwise
+
+    shortest = min(float(min(arm.rest for arm in model.spec.arms)), 1.0)
+    limit = np.full(model.n, math.inf)
+    limit[:model.nx] = 0.25 * shortest      # as the shooting solver: a quarter of the shortest arm
+
+    def check(y):
+        L, _ = model.arm_geometry(model.positions(y))
+        if np.any(~np.isfinite(L)) or np.any(L <= 0):
+            raise hydro.HydroError("an arm length is not positive")
+        model.mobility_matrix(model.positions(y))      # raises for spheres that overlap
+
+    return Pointwise(model.rhs, model.jacobian, model.start(),
+                     quadratures=lambda t, y, dy: (np.array([model.power(t, y)]), np.zeros(1)),
+                     quadrature_names=("work",), check=check, max_step=limit,
+                     symmetry=rigid_generators(model))
+
+
 def _period_map(model: BeadModel, y0: np.ndarray, monodromy: bool):
     """(y(2 pi), monodromy or None, rhs evaluations) from y(0) = y0."""
     n = model.n
@@ -479,12 +538,41 @@ def _newton(model: BeadModel, y: np.ndarray, settings: OrbitSettings):
                      "amplitude or add arms")
 
 
+def _by_collocation(model: BeadModel, y: np.ndarray, settings: OrbitSettings):
+    """The relative periodic orbit by Fourier collocation from the constant start ``y``:
+    (y(0), y(t) as a function, W, co-moving monodromy, its R (identity), Newton iterations,
+    last correction, right-hand-side evaluations, those of the finite-difference Jacobians
+    included)."""
+    from .collocation import solve
+
+    sol = solve(collocation_field(model), settings, guess=y)
+    nfev = sol.rhs_evaluations + 2 * model.n * sol.jacobian_evaluations
+    return (sol.lab_state(0.0), sol.lab_state, float(sol.drift[0]), sol.monodromy_matrix,
+            np.eye(model.d), sol.newton_iterations, sol.residual, nfev)
+
+
+def _by_shooting(model: BeadModel, y: np.ndarray, settings: OrbitSettings, internal: int):
+    """The same by Newton on the period map (where there are internal states; else the period
+    from ``y``), then one period integrated at a tight tolerance for the samples."""
+    Phi, R, iterations, residual, nfev = None, None, 0, 0.0, 0
+    if internal:
+        y, Phi, R, iterations, residual, nfev = _newton(model, y, settings)
+    sol = solve_ivp(model.with_work, (0.0, PERIOD), np.concatenate([y, [0.0]]), method=_METHOD,
+                    dense_output=True, **_TOL_FINAL)
+    if not sol.success:
+        raise OrbitError(f"integration over one period failed: {sol.message}")
+    nfev += sol.nfev
+    return (y, lambda tq: sol.sol(tq)[:model.n], float(sol.y[model.n, -1]), Phi, R, iterations,
+            residual, nfev)
+
+
 def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | None = None, *,
                    settings: OrbitSettings | None = None, y0: np.ndarray | None = None) -> BeadOrbit:
     """The steady periodic orbit (or the one period) of a bead swimmer; see :class:`BeadOrbit`.
 
-    ``mobility`` None: the file's.  ``settings``: tolerance (max norm of the aligned period-map
-    residual), Newton iterations and number of samples (:class:`~mjswim.settings.OrbitSettings`).
+    ``mobility`` None: the file's.  ``settings``: the solver (module docstring), its tolerance
+    (collocation: the last Newton correction; shooting: the aligned period-map residual, both in
+    max norm), Newton iterations and number of samples (:class:`~mjswim.settings.OrbitSettings`).
     ``y0``: a start in the model's subspace coordinates (default: the file's configuration,
     muscles at zero tension).
     """
@@ -492,22 +580,17 @@ def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | 
     model = BeadModel(spec, eps, mobility)
     y = model.start() if y0 is None else np.asarray(y0, float).copy()
     internal = model.shape_directions(model.start()).shape[1]
-    if internal:
-        y, Phi, R, iterations, residual, nfev = _newton(model, y, settings)
-        W = model.shape_directions(y)
-        X = W.T @ _rotate_states(model, R) @ Phi @ W
-        multipliers = np.linalg.eigvals(X)
-    else:
-        iterations, residual, nfev = 0, 0.0, 0
-        multipliers = np.zeros(0, complex)
-    sol = solve_ivp(model.with_work, (0.0, PERIOD), np.concatenate([y, [0.0]]), method=_METHOD,
-                    dense_output=True, **_TOL_FINAL)
-    if not sol.success:
-        raise OrbitError(f"integration over one period failed: {sol.message}")
-    nfev += sol.nfev
-    work = float(sol.y[model.n, -1])
     t = np.linspace(0.0, PERIOD, settings.samples)
-    ys = sol.sol(t)[:model.n].T
+    if settings.solver == "collocation":
+        y, lab_state, work, Phi, R, iterations, residual, nfev = _by_collocation(model, y, settings)
+    else:
+        y, lab_state, work, Phi, R, iterations, residual, nfev = _by_shooting(model, y, settings, internal)
+    if internal:
+        W = model.shape_directions(y)
+        multipliers = np.linalg.eigvals(W.T @ _rotate_states(model, R) @ Phi @ W)
+    else:
+        multipliers = np.zeros(0, complex)
+    ys = np.array([lab_state(tk) for tk in t])
     # The swimmer's frame: fit the file's configuration onto the first one.
     R0, b0 = kabsch(model.x_file, model.positions(ys[0]))
 
@@ -531,7 +614,7 @@ def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | 
     eta = math.nan if work == 0.0 else 3.0 * float(np.sum(model.radii)) * distance**2 / work
 
     def state(tq):
-        return to_frame(model.positions(sol.sol(tq)[:model.n]))
+        return to_frame(model.positions(lab_state(tq)))
 
     return BeadOrbit(
         t=t, positions=positions, velocities=np.array(velocities), lengths=np.array(lengths),
@@ -573,4 +656,5 @@ def integrate(spec: SwimmerSpec, eps: float | None = None, mobility: str | None 
                           displacements=np.diff(c, axis=0), rhs_evaluations=sol.nfev)
 
 
-__all__ = ["BeadModel", "BeadOrbit", "BeadTrajectory", "periodic_orbit", "integrate", "kabsch", "KAPPA"]
+__all__ = ["BeadModel", "BeadOrbit", "BeadTrajectory", "periodic_orbit", "integrate", "kabsch", "KAPPA",
+           "rigid_generators", "collocation_field"]

@@ -36,10 +36,15 @@ is cheaper and less fragile than Hill's method (the eigenvalues of the collocati
 Continuation (:func:`continuation`) solves a family of fields along a parameter, each from its
 neighbour's orbit (and a secant predictor through the last two).
 
-The field must be forced (non-autonomous, period exactly 2 pi) and its state periodic: an
-autonomous limit cycle would need a phase condition, and a state that comes back only up to a
-rigid motion (sphere positions of a swimmer that moves) must be written in shape coordinates,
-with the displacement as a quadrature.  :class:`Pointwise` adapts functions of one time point.
+The field must be forced (non-autonomous, period exactly 2 pi); an autonomous limit cycle would
+need a phase condition on time.  A state that comes back only up to a symmetry (the sphere
+positions of a swimmer that moves and turns come back up to a rigid motion) is a *relative*
+periodic orbit: give the field its ``symmetry`` (the generators of the group, acting affinely,
+under which the field is equivariant) and the solver finds ``y(t) = exp(t xi) . w(t)`` with
+``w`` 2 pi-periodic and the group velocity ``xi`` constant, from ``w' = f(t, w) - xi . w`` at
+the nodes and one phase condition per generator (the Newton correction orthogonal to the
+group orbit); the motion over a period is ``exp(2 pi xi)``.  :class:`Pointwise` adapts
+functions of one time point.
 """
 
 from __future__ import annotations
@@ -74,7 +79,13 @@ class PeriodicField(Protocol):
     * ``quadrature_names``: ``q`` names;
     * ``check(u)``: raise a :class:`~mjswim.errors.MjswimError` (e.g. ``HydroError``) if a
       column of ``u`` is outside the model's domain (spheres that overlap);
-    * ``max_step``: ``(n,)`` largest Newton correction per component (``inf``: no limit).
+    * ``max_step``: ``(n,)`` largest Newton correction per component (``inf``: no limit);
+    * ``symmetry`` (optional attribute; absent or None: none): ``(L, c)`` of shapes
+      ``(p, n, n)`` and ``(p, n)``, generator ``j`` moving a state ``y`` by ``L_j y + c_j``
+      (``y = reference + u``), with ``f(t, g . y) = g . f(t, y)`` for every ``g`` the
+      generators make.  The solution is then relative periodic (module docstring) and
+      ``rhs``, ``linearise``, ``quadratures`` and ``check`` see the co-moving state ``w``
+      (quadratures must be invariant under the group).
     """
 
     n: int
@@ -103,12 +114,13 @@ class Pointwise:
     """
 
     def __init__(self, rhs, jacobian, reference, *, quadratures=None, quadrature_names=(),
-                 check=None, max_step=None):
+                 check=None, max_step=None, symmetry=None):
         self._rhs, self._jac, self._quad, self._check = rhs, jacobian, quadratures, check
         self.reference = np.asarray(reference, float).copy()
         self.n = len(self.reference)
         self.quadrature_names = tuple(quadrature_names)
         self.max_step = np.full(self.n, math.inf) if max_step is None else np.asarray(max_step, float)
+        self.symmetry = None if symmetry is None else _checked_symmetry(symmetry, self.n)
 
     def _states(self, u):
         return self.reference[:, None] + u
@@ -135,6 +147,49 @@ class Pointwise:
         if self._check is not None:
             for k in range(u.shape[1]):
                 self._check(self.reference + u[:, k])
+
+
+def _checked_symmetry(symmetry, n: int):
+    """``(L (p, n, n), c (p, n))`` as float arrays, or an error naming the shape."""
+    L, c = (np.asarray(a, float) for a in symmetry)
+    if L.ndim != 3 or L.shape[1:] != (n, n) or c.shape != (len(L), n):
+        raise OrbitError(f"a symmetry is (L, c) of shapes (p, {n}, {n}) and (p, {n}); got "
+                         f"{L.shape} and {c.shape}")
+    return L, c
+
+
+def _symmetry(f: PeriodicField):
+    """The field's symmetry generators ``(L, c)``, or None."""
+    sym = getattr(f, "symmetry", None)
+    return None if sym is None or len(sym[1]) == 0 else sym
+
+
+def group_matrix(f: PeriodicField, xi: np.ndarray, t: float) -> np.ndarray:
+    """``exp(t xi)`` as an ``(n + 1, n + 1)`` affine matrix: ``y = M[:n, :n] w + M[:n, n]``."""
+    from scipy.linalg import expm
+
+    L, c = _symmetry(f)
+    n = f.n
+    X = np.zeros((n + 1, n + 1))
+    X[:n, :n] = np.tensordot(xi, L, axes=1)
+    X[:n, n] = np.asarray(xi) @ c
+    return expm(t * X)
+
+
+class _CoMoving:
+    """The field of the co-moving state ``w' = f(t, w) - xi . w`` at a fixed group velocity
+    (what the monodromy of a relative periodic orbit is taken of)."""
+
+    def __init__(self, f: PeriodicField, xi: np.ndarray):
+        self.f, self.n, self.reference = f, f.n, f.reference
+        L, c = _symmetry(f)
+        self._L = np.tensordot(xi, L, axes=1)
+        self._c = np.asarray(xi) @ c
+
+    def linearise(self, t, u):
+        F, J = self.f.linearise(t, u)
+        w = np.asarray(self.reference, float)[:, None] + u
+        return F - (self._L @ w + self._c[:, None]), J - self._L
 
 
 # -- Fourier pieces -------------------------------------------------------------------------------
@@ -206,6 +261,9 @@ class PeriodicSolution:
     ``drift[j]`` is quadrature ``j`` over one period; ``residual`` the last Newton correction
     (max norm); ``tail`` the largest share of a component's amplitude in its top quarter of
     harmonics (the truncation indicator).  Evaluation counts are per time point.
+    ``group_velocity``: ``xi`` (p,) of a field with a symmetry (empty otherwise), ``u`` then
+    being the co-moving state (:meth:`lab_state` gives ``exp(t xi) . w(t)``);
+    ``monodromy_matrix``: the co-moving monodromy, whose eigenvalues are the multipliers.
     """
 
     t: np.ndarray
@@ -220,6 +278,8 @@ class PeriodicSolution:
     tail: float
     rhs_evaluations: int
     jacobian_evaluations: int
+    group_velocity: np.ndarray
+    monodromy_matrix: np.ndarray = field(repr=False)
     field: PeriodicField = field(repr=False, compare=False)
 
     def deviation(self, t, derivative: int = 0) -> np.ndarray:
@@ -227,9 +287,17 @@ class PeriodicSolution:
         return evaluate(coefficients(self.u), t, derivative)
 
     def state(self, t) -> np.ndarray:
-        """The state ``reference + u`` at times ``t``."""
+        """The state ``reference + u`` at times ``t`` (co-moving, where there is a symmetry)."""
         u = self.deviation(t)
         return (self.reference if u.ndim == 1 else self.reference[:, None]) + u
+
+    def lab_state(self, t: float) -> np.ndarray:
+        """The state at time ``t`` itself: ``exp(t xi) . w(t)`` (``state(t)`` without symmetry)."""
+        w = self.state(float(t))
+        if len(self.group_velocity) == 0:
+            return w
+        M = group_matrix(self.field, self.group_velocity, float(t))
+        return M[:-1, :-1] @ w + M[:-1, -1]
 
     def sample(self, t) -> tuple[np.ndarray, np.ndarray]:
         """``(u, Q)`` at the times ``t`` (an array): the deviation (n, m) and each quadrature
@@ -261,7 +329,10 @@ def _tail(u: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
     if not np.any(live) or K < 4:
         return 0.0, math.inf
     a, scale = a[live], scale[live]
-    top = a[:, K - max(1, K // 4):].max(axis=1) / scale
+    # Harmonics at round-off of the state's size are no tail: a component that barely moves
+    # (a very stiff spring's length) would otherwise ask for harmonics without end.
+    floor = 1e-15 * (1.0 + np.abs(reference))[live]
+    top = np.maximum(a[:, K - max(1, K // 4):].max(axis=1) - floor, 0.0) / scale
     worst = int(np.argmax(top))
     half = np.arange(K // 2, K)
     logs = np.log(np.maximum(a[worst, half], 1e-300))
@@ -269,14 +340,19 @@ def _tail(u: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
     return float(top[worst]), rate
 
 
-def _newton(f: PeriodicField, modes: int, u: np.ndarray, settings: OrbitSettings, counts: dict):
-    """Newton on D u - f(t, u) = 0 at 2 modes + 1 nodes from ``u``: (u, iterations, last step)."""
+def _newton(f: PeriodicField, modes: int, u: np.ndarray, xi: np.ndarray, settings: OrbitSettings,
+            counts: dict):
+    """Newton on D u - f(t, u) (+ xi . w) = 0 at 2 modes + 1 nodes from ``(u, xi)``:
+    (u, xi, iterations, last step)."""
     t = nodes(modes)
     N, n = len(t), f.n
     D = differentiation_matrix(modes)
     base = np.kron(np.eye(n), D)
     diag = np.arange(N)
     limit = np.asarray(f.max_step, float)
+    sym = _symmetry(f)
+    p = 0 if sym is None else len(sym[1])
+    ref = np.asarray(f.reference, float)[:, None]
     step = math.inf
     for iteration in range(1, settings.max_iter + 1):
         F, J = f.linearise(t, u)
@@ -284,15 +360,28 @@ def _newton(f: PeriodicField, modes: int, u: np.ndarray, settings: OrbitSettings
         counts["jacobian"] += N
         A = base.copy()
         A.reshape(n, N, n, N)[:, diag, :, diag] -= J
-        residual = (u @ D.T - F).ravel()
+        residual = u @ D.T - F
+        if p:
+            # w' = f - xi . w: the generators' action at each node, and one phase condition per
+            # generator (the correction orthogonal to the group orbit, summed over the nodes).
+            L, c = sym
+            G = np.einsum("jab,bk->jak", L, ref + u) + c[:, :, None]       # (p, n, N)
+            residual = residual + np.tensordot(xi, G, axes=1)
+            A.reshape(n, N, n, N)[:, diag, :, diag] += np.tensordot(xi, L, axes=1)
+            Gm = G.reshape(p, n * N)
+            A = np.block([[A, Gm.T], [Gm / N, np.zeros((p, p))]])
+            rhs = -np.concatenate([residual.ravel(), np.zeros(p)])
+        else:
+            rhs = -residual.ravel()
         try:
-            du = np.linalg.solve(A, -residual).reshape(n, N)
+            delta = np.linalg.solve(A, rhs)
         except np.linalg.LinAlgError:
             raise OrbitError("the collocation equations are singular at this iterate: the orbit "
                              "may not be isolated here; start from a nearby orbit") from None
-        if not np.all(np.isfinite(du)):
+        if not np.all(np.isfinite(delta)):
             raise OrbitError("the Newton correction of the collocation equations is not finite")
-        step = float(np.max(np.abs(du)))
+        du, dxi = delta[:n * N].reshape(n, N), delta[n * N:]
+        step = float(np.max(np.abs(delta)))
         # Damped Newton: no component moves further than the model allows in one step, and an
         # iterate outside the model's domain (overlapping spheres) is pulled back.
         peak = np.max(np.abs(du), axis=1)
@@ -306,9 +395,9 @@ def _newton(f: PeriodicField, modes: int, u: np.ndarray, settings: OrbitSettings
                 if attempt == 11:
                     raise
                 scale *= 0.5
-        u = trial
+        u, xi = trial, xi + scale * dxi
         if step < settings.tol and scale == 1.0:
-            return u, iteration, step
+            return u, xi, iteration, step
     raise OrbitError(f"Newton on the collocation equations ({modes} harmonics) did not converge in "
                      f"{settings.max_iter} iterations (last correction {step:.3g}); the orbit may not "
                      "exist, or the start is too far from it: continue from a nearby orbit "
@@ -375,10 +464,14 @@ def _solve(f: PeriodicField, settings: OrbitSettings, guess) -> PeriodicSolution
         modes = max(modes, (np.shape(guess)[1] - 1) // 2)
     modes = min(modes, settings.max_modes)
     u = _guess_values(f, guess, modes)
+    sym = _symmetry(f)
+    xi = np.zeros(0 if sym is None else len(sym[1]))
+    if isinstance(guess, PeriodicSolution) and guess.group_velocity.shape == xi.shape:
+        xi = guess.group_velocity.copy()
     counts = {"rhs": 0, "jacobian": 0}
     iterations = 0
     while True:
-        u, it, step = _newton(f, modes, u, settings, counts)
+        u, xi, it, step = _newton(f, modes, u, xi, settings, counts)
         iterations += it
         tail, rate = _tail(u, np.asarray(f.reference, float))
         if tail <= settings.tail_tol:
@@ -396,13 +489,16 @@ def _solve(f: PeriodicField, settings: OrbitSettings, guess) -> PeriodicSolution
     rates, _ = f.quadratures(t, u, du)
     counts["rhs"] += len(t)
     drift = PERIOD * rates.mean(axis=1)
-    multipliers = floquet_multipliers(f, u, settings.floquet_steps)
+    Phi = monodromy(_CoMoving(f, xi) if len(xi) else f, u, settings.floquet_steps)
+    multipliers = np.linalg.eigvals(Phi)
+    multipliers = multipliers[np.argsort(-np.abs(multipliers), kind="stable")]
     counts["jacobian"] += 3 * settings.floquet_steps
     return PeriodicSolution(t=t, u=u, reference=np.asarray(f.reference, float).copy(), modes=modes,
                             drift=drift, quadrature_names=tuple(f.quadrature_names),
                             floquet_multipliers=multipliers, newton_iterations=iterations,
                             residual=step, tail=tail, rhs_evaluations=counts["rhs"],
-                            jacobian_evaluations=counts["jacobian"], field=f)
+                            jacobian_evaluations=counts["jacobian"], group_velocity=xi,
+                            monodromy_matrix=Phi, field=f)
 
 
 # -- Floquet multipliers --------------------------------------------------------------------------

@@ -25,15 +25,15 @@ velocity of the mobility model, as in :mod:`mjswim.models.theory`).  The displac
 ``kappa = 1`` (the arm relaxes at the actuation frequency): ``H_opt = (1 - g0 damping) / (-g0)``.
 
 :func:`leading_order` gives those numbers, :func:`periodic_orbit` the steady orbit of the ODE
-(Newton on the period map, one Floquet multiplier), :func:`swimmer_spec` the same swimmer as a
-bead swimmer file for the general model (:mod:`mjswim.models.beads`).
+and its one Floquet multiplier (Fourier collocation by default, Newton on the period map with
+``OrbitSettings(solver="shooting")``), :func:`swimmer_spec` the same swimmer as a bead swimmer
+file for the general model (:mod:`mjswim.models.beads`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -254,7 +254,7 @@ class PassiveArmModel:
 class PassiveArmOrbit:
     """The steady periodic orbit of the passive arm over one period, as :class:`mjswim.models.reduced.Orbit`:
     ``delta_x`` (paper's V_0), ``delta_x_oseen`` (exact mean), ``work`` (W of the prescribed arm,
-    mu omega l^3), ``zeta``, ``eta``; its one ``floquet_multiplier``."""
+    mu omega l^3), ``zeta``, ``eta``; its one ``floquet_multiplier``; the ``solver`` that found it."""
 
     t: np.ndarray = field(repr=False)
     Lambda: np.ndarray = field(repr=False)
@@ -274,7 +274,7 @@ class PassiveArmOrbit:
     rhs_evaluations: int
     params: PassiveArmParams
     mobility: str
-    _dense: Callable = field(repr=False, compare=False)
+    solver: str = "collocation"
 
     @property
     def stable(self) -> bool:
@@ -286,6 +286,7 @@ class PassiveArmOrbit:
                 "zeta": self.zeta, "eta": self.eta, "eta_oseen": self.eta_oseen,
                 "floquet_multipliers": [[self.floquet_multiplier, 0.0]], "stable": self.stable,
                 "leading_arm": "passive (arm 1)" if self.delta_x_oseen < 0 else "prescribed (arm 2)",
+                "solver": self.solver,
                 "newton_iterations": self.newton_iterations, "residual": self.residual,
                 "rhs_evaluations": self.rhs_evaluations, "Lambda1_start": self.y0,
                 "Lambda_min": self.Lambda.min(axis=1).tolist(),
@@ -297,14 +298,81 @@ _TOL = dict(rtol=1e-11, atol=1e-13)
 _TOL_FINAL = dict(rtol=1e-12, atol=1e-14)
 
 
+def collocation_field(model: PassiveArmModel):
+    """The ODE as a :class:`mjswim.models.collocation.PeriodicField` (state Lambda1), with the
+    quadratures xi (V_0), xi_oseen and W; the part of each velocity that is an exact derivative
+    at rest (``c(rest) . L'``) is a potential, so that it does not swamp the drift."""
+    from .collocation import Pointwise
+
+    p = model.params
+    rest = np.array([p.lambda1, p.lambda2])
+    c0 = hydro.paper_velocity_coefficients(p.lambda1, p.lambda2, p.alpha)
+    ce0 = _exact_coefficients(p.lambda1, p.lambda2, p.alpha, model.mobility)
+
+    def quadratures(t, y, dy):
+        L1 = float(y[0])
+        tau, G, _, L2, dL2 = model.tensions(t, L1)
+        dL = np.array([float(G[0] @ tau), dL2])
+        c = hydro.paper_velocity_coefficients(L1, L2, p.alpha)
+        ce = _exact_coefficients(L1, L2, p.alpha, model.mobility)
+        u = np.array([L1, L2]) - rest
+        return (np.array([(c - c0) @ dL, (ce - ce0) @ dL, -tau[1] * dL2]),
+                np.array([c0 @ u, ce0 @ u, 0.0]))
+
+    def check(y):
+        L1 = float(y[0])
+        if not (math.isfinite(L1) and L1 >= 2.0 * p.alpha):
+            hydro.check_geometry(L1, p.lambda2, p.alpha)
+
+    return Pointwise(model.rhs, model.jacobian, [p.lambda1], quadratures=quadratures,
+                     quadrature_names=("xi", "xi_oseen", "work"), check=check,
+                     max_step=[0.25 * p.lambda1])
+
+
+def _exact_coefficients(L1: float, L2: float, alpha: float, mobility: str) -> np.ndarray:
+    """``c_e`` with ``xi'`` (exact mean) ``= c_e . L'``: ``G^T c_e = w`` (the mean velocity per
+    unit tension)."""
+    G, w = hydro.arm_mobility(L1, L2, alpha, 1.0, mobility)
+    return np.linalg.solve(G.T, w)
+
+
 def periodic_orbit(params: PassiveArmParams, mobility: str = "oseen", *,
                    settings: OrbitSettings | None = None) -> PassiveArmOrbit:
-    """The steady orbit of the passive arm by Newton's method on the period map (one state;
-    the multiplier from the variational equation)."""
-    from scipy.integrate import solve_ivp   # here: the command line reads the defaults above
-
+    """The steady orbit of the passive arm and its Floquet multiplier: by Fourier collocation
+    (``settings.solver == "collocation"``, the default: cost independent of the stiffness H) or
+    by Newton's method on the period map with the variational equation (``"shooting"``)."""
     settings = OrbitSettings() if settings is None else settings
     model = PassiveArmModel(params, mobility)
+    t = np.linspace(0.0, PERIOD, settings.samples)
+    if settings.solver == "collocation":
+        from .collocation import solve
+
+        sol = solve(collocation_field(model), settings)
+        u, Q = sol.sample(t)
+        L1, xi, xi_oseen = sol.reference[0] + u[0], Q[0], Q[1]
+        dx, dxo, work = (float(v) for v in sol.drift)
+        y, phi = float(sol.state(0.0)[0]), float(sol.floquet_multipliers[0].real)
+        iteration, residual = sol.newton_iterations, sol.residual
+        nfev = sol.rhs_evaluations + sol.jacobian_evaluations
+    else:
+        L1, xi, xi_oseen, dx, dxo, work, y, phi, iteration, residual, nfev = _by_shooting(model, settings, t)
+    L2 = params.Lambda2(t)
+    tau = np.array([model.tensions(tk, Lk)[0] for tk, Lk in zip(t, L1)]).T
+    return PassiveArmOrbit(
+        t=t, Lambda=np.array([L1, L2]), tau=tau, xi=xi, xi_oseen=xi_oseen, y0=float(y), delta_x=dx,
+        delta_x_oseen=dxo, work=work, zeta=work_per_distance(work, dx),
+        eta=efficiency(params.alpha, dx, work), eta_oseen=efficiency(params.alpha, dxo, work),
+        floquet_multiplier=float(phi), newton_iterations=iteration, residual=float(residual),
+        rhs_evaluations=nfev, params=params, mobility=mobility, solver=settings.solver)
+
+
+def _by_shooting(model: PassiveArmModel, settings: OrbitSettings, t: np.ndarray):
+    """Newton on the period map (LSODA with the variational equation), then one period at a
+    tight tolerance: (Lambda1, xi, xi_oseen at t; delta_x, delta_x_oseen, W; start, multiplier,
+    iterations, residual, evaluations)."""
+    from scipy.integrate import solve_ivp   # here: the command line reads the defaults above
+
+    params = model.params
     y, nfev, residual = params.lambda1, 0, math.inf
     for iteration in range(1, settings.max_iter + 1):
         sol = solve_ivp(model.augmented, (0.0, PERIOD), [y, 0.0, 0.0, 0.0, 1.0], method="LSODA", **_TOL)
@@ -323,18 +391,9 @@ def periodic_orbit(params: PassiveArmParams, mobility: str = "oseen", *,
     sol = solve_ivp(model.with_quadratures, (0.0, PERIOD), [y, 0.0, 0.0, 0.0], method="LSODA",
                     dense_output=True, **_TOL_FINAL)
     nfev += sol.nfev
-    t = np.linspace(0.0, PERIOD, settings.samples)
     z = sol.sol(t)
-    L1 = z[0]
-    L2 = params.Lambda2(t)
-    tau = np.array([model.tensions(tk, Lk)[0] for tk, Lk in zip(t, L1)]).T
     dx, dxo, work = (float(v) for v in sol.y[1:, -1])
-    return PassiveArmOrbit(
-        t=t, Lambda=np.array([L1, L2]), tau=tau, xi=z[1], xi_oseen=z[2], y0=float(y), delta_x=dx,
-        delta_x_oseen=dxo, work=work, zeta=work_per_distance(work, dx),
-        eta=efficiency(params.alpha, dx, work), eta_oseen=efficiency(params.alpha, dxo, work),
-        floquet_multiplier=float(phi), newton_iterations=iteration, residual=float(residual),
-        rhs_evaluations=nfev, params=params, mobility=mobility, _dense=sol.sol)
+    return z[0], z[1], z[2], dx, dxo, work, y, phi, iteration, residual, nfev
 
 
 def swimmer_spec(params: PassiveArmParams, description: str = ""):

@@ -449,11 +449,7 @@ class Sweep:
             raise SweepError(f"option {unknown[0]!r} does not apply to the {self.route} route "
                              f"(its options: {choices})")
         if self.route == "ode":
-            settings = OrbitSettings(**self.options)
-            if self.variant in (PASSIVE_ARM, SWIMMER) and settings.solver != "shooting":
-                if "solver" in self.options:
-                    raise SweepError(f"solver={settings.solver!r}: the {self.variant} orbit is found "
-                                     "by Newton on the period map only (solver='shooting')")
+            OrbitSettings(**self.options)
         elif self.route == "mujoco":
             RunSettings(**self.options)
 
