@@ -22,7 +22,7 @@ import pytest
 
 from mjswim import hydro
 from mjswim.engine import plugin
-from mjswim.errors import HydroError, ParameterError, PluginUnavailable, SimulationError
+from mjswim.errors import HydroError, ParameterError, SimulationError
 from mjswim.forcing import Forcing
 from mjswim.params import Params
 from mjswim.models.reduced import ReducedModel
