@@ -395,3 +395,27 @@ def test_a_symmetry_of_the_wrong_shape_is_refused():
     with pytest.raises(collocation.OrbitError, match=r"\(p, 2, 2\) and \(p, 2\)"):
         collocation.Pointwise(lambda t, y: J @ y, lambda t, y: J, [1.0, 0.0],
                               symmetry=([J], [[0.0, 0.0, 0.0]]))
+
+
+def test_orbits_solved_in_threads_are_the_serial_ones_to_the_last_bit():
+    """BLAS runs on one thread during every solve, whichever thread solves (OpenBLAS's split of
+    an LU over its threads changes the rounding, and depends on whether its pool is busy)."""
+    import threading
+
+    p0, f = table1(), table_forcing("two-muscle")
+    omegas = (0.5, 2 / 3, 5 / 6, 1.0)
+    serial = {w: periodic_orbit(p0.at_frequency(w), f, EPS).delta_x_oseen for w in omegas}
+    for _ in range(3):
+        found: dict = {}
+
+        def solve(ws):
+            for w in ws:
+                found[w] = periodic_orbit(p0.at_frequency(w), f, EPS).delta_x_oseen
+
+        threads = [threading.Thread(target=solve, args=(omegas[k::2],)) for k in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        assert found == serial
+    assert collocation._BLAS["inside"] == 0      # the limit is lifted again

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import threading
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Callable, Iterable, Iterator, Protocol
@@ -422,26 +423,67 @@ def _guess_values(f: PeriodicField, guess, modes: int) -> np.ndarray:
                      f"an odd number of nodes, shape ({f.n}, 2K + 1); got shape {g.shape}")
 
 
-_BLAS = []
+_BLAS: dict = {"lock": threading.Lock(), "inside": 0, "saved": None, "libraries": None}
+
+#: Names OpenBLAS builds give their thread-count functions (plain, and the prefixed / suffixed
+#: symbols of the builds numpy and scipy wheels ship).
+_OPENBLAS_SYMBOLS = [(f"{prefix}openblas_get_num_threads{suffix}", f"{prefix}openblas_set_num_threads{suffix}")
+                     for prefix in ("", "scipy_") for suffix in ("", "64_", "_64")]
 
 
+def _blas_libraries() -> list:
+    """``(get, set)`` ctypes functions of every OpenBLAS loaded in the process (found once)."""
+    if _BLAS["libraries"] is None:
+        found = []
+        try:
+            import ctypes
+
+            from threadpoolctl import ThreadpoolController
+
+            for lib in ThreadpoolController().select(internal_api="openblas").lib_controllers:
+                dll = ctypes.CDLL(lib.filepath)
+                for get, set_ in _OPENBLAS_SYMBOLS:
+                    if hasattr(dll, get) and hasattr(dll, set_):
+                        getter, setter = getattr(dll, get), getattr(dll, set_)
+                        getter.restype, setter.argtypes = ctypes.c_int, [ctypes.c_int]
+                        found.append((getter, setter))
+                        break
+        except (ImportError, OSError):
+            pass
+        _BLAS["libraries"] = found
+    return _BLAS["libraries"]
+
+
+@contextlib.contextmanager
 def _one_blas_thread():
     """A context in which BLAS/LAPACK run on one thread.
 
     The dense LUs here have a few hundred unknowns (0.2 ms each); OpenBLAS splits those over
     threads, which on a machine whose cores are busy (other processes, a sweep's own workers)
-    wait on each other: a 0.2 ms solve then takes up to 60 ms.  Uses threadpoolctl (one
-    controller for the process, made on first use); without it, a no-op.
+    wait on each other: a 0.2 ms solve then takes up to 60 ms.  On one thread the results are
+    also the same to the last bit whichever thread solves (OpenBLAS's split depends on its
+    thread count and on whether its pool is busy).  OpenBLAS has one thread count for the whole
+    process, so the limit is counted: set when the first solve of any thread begins, lifted
+    when the last one ends.  It is set through OpenBLAS's own functions (found with
+    threadpoolctl): threadpoolctl's limits only act from the first thread that used them, and a
+    solve may run in any thread (a sweep's, a Dask worker's).  Without OpenBLAS, a no-op.
     """
-    if not _BLAS:
-        try:
-            from threadpoolctl import ThreadpoolController
-            _BLAS.append(ThreadpoolController())
-        except ImportError:
-            _BLAS.append(None)
-    if _BLAS[0] is None:
-        return contextlib.nullcontext()
-    return _BLAS[0].limit(limits=1, user_api="blas")
+    state = _BLAS
+    with state["lock"]:
+        if state["inside"] == 0:
+            libraries = _blas_libraries()
+            state["saved"] = [get() for get, _ in libraries]
+            for _, set_ in libraries:
+                set_(1)
+        state["inside"] += 1
+    try:
+        yield
+    finally:
+        with state["lock"]:
+            state["inside"] -= 1
+            if state["inside"] == 0:
+                for (_, set_), n in zip(_blas_libraries(), state["saved"]):
+                    set_(n)
 
 
 def solve(f: PeriodicField, settings: OrbitSettings | None = None, *, guess=None) -> PeriodicSolution:
