@@ -158,12 +158,14 @@ def model_choices(params: Params | Stroke, mobility: str, orbit=None, ce_fractio
 
 
 def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_per_period: int = 100,
-        hooks=()) -> Run:
+        hooks=(), coarse: int | None = None) -> Run:
     """Advance ``sw`` for ``periods`` periods; record ``samples_per_period`` samples per period.
 
     ``start``: ``"orbit"`` (the reduced model's periodic orbit at t = 0, given as ``orbit``, so
     that no relaxation transient is carried), ``"rest"``, or for the prescribed swimmer
     ``"stroke"``.  ``hooks``: more :class:`mjswim.engine.runner.Hook` objects (progress, frames).
+    ``coarse``: steps per period of the coarsest level, whose sample times every level takes
+    (:func:`mjswim.engine.runner.chunks`).
     """
     if isinstance(periods, bool) or int(periods) != periods or periods < 1:
         raise ParameterError(f"periods={periods!r} must be a positive integer")
@@ -172,12 +174,12 @@ def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_
     if abs(n * sw.timestep - PERIOD) > 1e-9 * PERIOD:
         raise ParameterError(f"timestep={sw.timestep!r} does not divide the period 2 pi; use "
                              "timestep_for() to pick one that does")
-    samples_per_period = max(1, min(int(samples_per_period), n))
+    samples_per_period = max(1, min(int(samples_per_period), coarse or n))
     d = mujoco.MjData(sw.model)
     start_state(sw, d, start, orbit)
     rec = runner.Recorder()
     wall0 = time.perf_counter()
-    steps = runner.run(sw, d, runner.chunks(n, samples_per_period, periods), [rec, *hooks])
+    steps = runner.run(sw, d, runner.chunks(n, samples_per_period, periods, coarse), [rec, *hooks])
     wall = time.perf_counter() - wall0
     t = rec.steps * sw.timestep
     X = rec.qpos[:, list(sw.sphere_qpos)].T
@@ -408,7 +410,8 @@ def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float
     sws = [first] + [swimmer(params, forcing, eps, settings=settings, orbit=orbit, level=k)[0]
                      for k in range(1, settings.levels)]
     runs = [run(sw, settings.periods, start=settings.start, orbit=orbit,
-                samples_per_period=settings.samples_per_period) for sw in sws]
+                samples_per_period=settings.samples_per_period, coarse=first.steps_per_period)
+            for sw in sws]
     dx, dx_err, order = richardson([r.delta_x for r in runs])
     Lam, _, _ = richardson([r.Lambda for r in runs])
     tau, _, _ = richardson([r.tau for r in runs])

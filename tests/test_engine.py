@@ -146,3 +146,24 @@ def test_mujoco_sweep_on_threads_and_on_dask_with_two_threads_per_worker(tmp_pat
         dask = run_sweep(sweep, axes, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
     assert dask.backend.startswith("dask") and dask.failed == 0
     assert _rows(tmp_path / "serial.csv") == _rows(tmp_path / "threads.csv") == _rows(tmp_path / "dask.csv")
+
+
+def test_levels_share_their_sample_times_whatever_the_samples_per_period():
+    """Richardson combines the levels sample by sample, so they must be sampled at the same
+    times: also where the samples do not divide the steps (1000 steps, 300 samples), and where
+    more samples are asked than the coarsest level has steps (60 steps, 100 samples)."""
+    from mjswim.engine.bead_multibody import simulate_swimmer
+    from mjswim.swimmers import load_swimmer
+
+    p, f = table1(), table_forcing("two-muscle")
+    for dt, spp in ((2 * math.pi / 1000, 300), (2 * math.pi / 60, 100)):
+        r = simulate.simulate(p, f, 0.7, periods=1, timestep=dt, samples_per_period=spp, levels=3)
+        assert all(np.array_equal(run.t, r.runs[0].t) for run in r.runs)
+        assert r.samples_per_period == min(spp, r.runs[0].steps)
+        b = simulate_swimmer(load_swimmer("triangle"), periods=1, timestep=dt,
+                             samples_per_period=spp, levels=2)
+        assert all(np.array_equal(run.t, b.t) for run in b.runs)
+        assert b.positions.shape == (len(b.t), 3, 3)
+    assert runner.chunks(2000, 300, 1, coarse=1000) == [2 * c for c in runner.chunks(1000, 300, 1)]
+    with pytest.raises(simulate.ParameterError, match="not a multiple of the coarsest"):
+        runner.chunks(1500, 10, 1, coarse=1000)

@@ -80,19 +80,12 @@ def run_beads(args, kind: str) -> int:
         import numpy as np
 
         from ..files import atomic_write, json_text
-        from ..simulate import richardson
 
-        runs = res.runs
-        same = all(r.positions.shape == runs[0].positions.shape and np.allclose(r.t, runs[0].t)
-                   for r in runs)
-        # The samples extrapolated to St -> 0 as the paper's swimmers' are, where the runs share
-        # their sample times (they do unless --dt does not divide the samples evenly).
-        X = richardson([r.positions for r in runs])[0] if same else runs[0].positions
-        T = richardson([r.tensions for r in runs])[0] if same else runs[0].tensions
-        out["samples"] = "extrapolated" if same and len(runs) > 1 else "first run"
+        # The samples extrapolated to St -> 0, as the paper's swimmers' are.
+        out["samples"] = "extrapolated" if len(res.runs) > 1 else "one run"
         with atomic_write(args.out, "wb") as fh:
-            np.savez(fh, t=runs[0].t, positions=X, tensions=T, centroid=X.mean(axis=1),
-                     summary=json_text(out))
+            np.savez(fh, t=res.t, positions=res.positions, tensions=res.tensions,
+                     centroid=res.positions.mean(axis=1), summary=json_text(out))
     from . import bead_motion_lines
 
     s = res.settings

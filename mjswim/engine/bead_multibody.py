@@ -413,19 +413,21 @@ class BeadRun:
 
 
 def run(sw: BeadSwimmer, periods: int, orbit: BeadOrbit, *, samples_per_period: int = 100,
-        hooks=()) -> BeadRun:
-    """Advance ``sw`` from ``orbit``'s start for ``periods`` periods through the one runner loop."""
+        hooks=(), coarse: int | None = None) -> BeadRun:
+    """Advance ``sw`` from ``orbit``'s start for ``periods`` periods through the one runner loop
+    (``coarse``: as :func:`mjswim.simulate.run`)."""
     if isinstance(periods, bool) or int(periods) != periods or periods < 1:
         raise ParameterError(f"periods={periods!r} must be a positive integer")
     n = sw.steps_per_period
     if abs(n * sw.timestep - PERIOD) > 1e-9 * PERIOD:
         raise ParameterError(f"timestep={sw.timestep!r} does not divide the period 2 pi")
-    samples_per_period = max(1, min(int(samples_per_period), n))
+    samples_per_period = max(1, min(int(samples_per_period), coarse or n))
     data = mujoco.MjData(sw.model)
     start_state(sw, data, orbit)
     rec = runner.Recorder()
     wall0 = time.perf_counter()
-    steps = runner.run(sw, data, runner.chunks(n, samples_per_period, int(periods)), [rec, *hooks])
+    steps = runner.run(sw, data, runner.chunks(n, samples_per_period, int(periods), coarse),
+                       [rec, *hooks])
     wall = time.perf_counter() - wall0
     X = sw.positions(rec.qpos)
     T = np.array([sw.tensions_of(*s) for s in zip(rec.t, rec.qpos, rec.qvel, rec.act)])
@@ -443,8 +445,14 @@ class BeadResult:
     period extrapolated to St, dt -> 0 (``*_raw``: the coarsest run; ``*_error``: the
     extrapolation's estimate, max over the components), ``work`` W of the active elements over
     the last period from the extrapolated lengths and tensions (:func:`work`), the ``orbit`` of
-    the overdamped route it started from, the settings as used and each run."""
+    the overdamped route it started from, the settings as used and each run.  ``t``,
+    ``positions`` (S, N, 3), ``lengths`` and ``tensions`` (S, arms): the samples, every level's
+    at the same times, extrapolated as the displacement is."""
 
+    t: np.ndarray = field(repr=False)
+    positions: np.ndarray = field(repr=False)
+    lengths: np.ndarray = field(repr=False)
+    tensions: np.ndarray = field(repr=False)
     displacement: np.ndarray
     rotation: np.ndarray
     work: float
@@ -521,15 +529,17 @@ def simulate_swimmer(swimmer: SwimmerSpec, eps: float | None = None, *,
     first, orbit, settings = swimmer_model(swimmer, eps, settings=settings, orbit=orbit, **overrides)
     sws = [first] + [swimmer_model(swimmer, eps, settings=settings, orbit=orbit, level=k)[0]
                      for k in range(1, settings.levels)]
-    runs = [run(sw, settings.periods, orbit, samples_per_period=settings.samples_per_period)
-            for sw in sws]
+    runs = [run(sw, settings.periods, orbit, samples_per_period=settings.samples_per_period,
+                coarse=first.steps_per_period) for sw in sws]
     disp, derr, _ = richardson([r.displacement for r in runs])
     rot, rerr, _ = richardson([r.rotation for r in runs])
+    positions, _, _ = richardson([r.positions for r in runs])
     lengths, _, _ = richardson([r.lengths for r in runs])
     tensions, _, _ = richardson([r.tensions for r in runs])
     last = slice(len(runs[0].t) - runs[0].samples_per_period - 1, len(runs[0].t))
     W = work(first.swimmer, first.eps, runs[0].t[last], lengths[last], tensions[last])
-    return BeadResult(displacement=np.asarray(disp), rotation=np.asarray(rot), work=W,
+    return BeadResult(t=runs[0].t, positions=positions, lengths=lengths, tensions=tensions,
+                      displacement=np.asarray(disp), rotation=np.asarray(rot), work=W,
                       displacement_raw=runs[0].displacement, rotation_raw=runs[0].rotation,
                       displacement_error=float(np.nanmax(derr)), rotation_error=float(np.nanmax(rerr)),
                       steps=sum(r.steps for r in runs), force_path=first.force_path,

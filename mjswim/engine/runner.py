@@ -158,13 +158,24 @@ def advance(sw, data: mujoco.MjData, steps: int) -> None:
         mujoco.mj_step(sw.model, data)
 
 
-def chunks(steps_per_period: int, samples_per_period: int, periods: int) -> list[int]:
-    """Steps between samples: ``samples_per_period`` chunks a period, as even as integers allow."""
-    if steps_per_period < 1 or samples_per_period < 1 or periods < 1:
+def chunks(steps_per_period: int, samples_per_period: int, periods: int,
+           coarse: int | None = None) -> list[int]:
+    """Steps between samples: ``samples_per_period`` chunks a period, as even as integers allow.
+
+    ``coarse``: the steps per period of the coarsest run of an extrapolation (a divisor of
+    ``steps_per_period``).  The samples are then that run's, each of its chunks times
+    ``steps_per_period // coarse``, so that every level samples the same times (an even split
+    of each level on its own would round differently) and at most ``coarse`` samples a period.
+    """
+    coarse = steps_per_period if coarse is None else int(coarse)
+    if steps_per_period < 1 or samples_per_period < 1 or periods < 1 or coarse < 1:
         raise ParameterError("steps, samples per period and periods must be positive")
-    samples_per_period = min(samples_per_period, steps_per_period)
-    edges = np.round(np.linspace(0, steps_per_period, samples_per_period + 1)).astype(int)
-    return [int(c) for c in np.diff(edges)] * int(periods)
+    if steps_per_period % coarse:
+        raise ParameterError(f"{steps_per_period} steps per period is not a multiple of the coarsest "
+                             f"run's {coarse}: the levels cannot share their sample times")
+    samples_per_period = min(samples_per_period, coarse)
+    edges = np.round(np.linspace(0, coarse, samples_per_period + 1)).astype(int)
+    return [int(c) * (steps_per_period // coarse) for c in np.diff(edges)] * int(periods)
 
 
 def samples(sw, data: mujoco.MjData, steps: Sequence[int], hooks: Sequence[Hook] = ()):
