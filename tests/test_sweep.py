@@ -135,8 +135,11 @@ def test_passive_arm_sweeps_refuse_what_it_does_not_have():
         Sweep("ode", "passive-arm").check_axes([parse_axis("Js=1:2:2")])
     with pytest.raises(SweepError, match="unknown base parameter"):
         Sweep("ode", "passive-arm", base={"K": 2.0})
+    # Fixed values no grid point can use are refused with the grid, before anything runs ...
     with pytest.raises(ParameterError, match="H=-1.0 must be > 0"):
-        Sweep("ode", "passive-arm", base={"H": -1.0})
+        Sweep("ode", "passive-arm", base={"H": -1.0}).check_axes([parse_axis("d2=0.05:0.1:2")])
+    # ... but not where they clash only with the defaults of what is swept.
+    Sweep("theory", "passive-arm", base={"lambda1": 0.15}).check_axes([parse_axis("alpha=0.02:0.05:2")])
     with pytest.raises(ParameterError, match="solver='colocation'"):
         Sweep("ode", "passive-arm", options={"solver": "colocation"})
 
@@ -651,3 +654,15 @@ def test_cli_scheduler_address(tmp_path):
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["backend"].startswith("dask tcp://") and d["computed"] == 4 and d["failed"] == 0
+
+
+def test_fixed_values_are_checked_with_the_grid_not_with_the_defaults(tmp_path):
+    # lambda1 = 0.1 clashes with the default alpha = 0.1 (overlap at rest), not with any swept
+    # alpha: the sweep runs.  alpha = 0.4 fixed clashes with every point: refused up front.
+    res = run_sweep(Sweep("theory", "two-muscle", base={"lambda1": 0.1}),
+                    [parse_axis("alpha=0.01:0.04:3")], tmp_path / "ok.csv", workers=1)
+    assert (res.computed, res.failed) == (3, 0)
+    with pytest.raises(ParameterError, match="alpha=0.4 makes the spheres overlap"):
+        run_sweep(Sweep("theory", "two-muscle", base={"alpha": 0.4}), [parse_axis("eps=0.1:0.2:2")],
+                  tmp_path / "bad.csv", workers=1)
+    assert not (tmp_path / "bad.csv").exists()

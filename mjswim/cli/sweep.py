@@ -10,7 +10,7 @@ import math
 import sys
 
 from .common import (RUN, add_eps_argument, emit, forcing_from_args, given, int_at_least,
-                         kind_of, output_file, params_from_args)
+                         kind_of, output_file)
 from ..settings import EXTRAPOLATIONS, ROUTES
 
 SWEEP_DESCRIPTION = """\
@@ -145,14 +145,12 @@ def _sweep_of(args, kind: str, options: dict):
         return Sweep(route=args.route, variant="swimmer", eps=args.eps, swimmer=spec.as_dict(),
                      name=spec.name, mobility=spec.mobility, options=options)
     if kind == "passive-arm":
-        from .common import passive_from_args
-
-        passive_from_args(args)                # validates the fixed values now, not per point
+        # The fixed values are checked with the grid (Sweep.check_axes): with the defaults of the
+        # swept names they may clash where no grid point does.
         return Sweep(route=args.route, variant="passive-arm",
                      base={n: getattr(args, n) for n in PASSIVE_NAMES
                            if getattr(args, n, None) is not None},
                      mobility=args.mobility, options=options)
-    params_from_args(args)                    # validates the fixed PARAMS now, not per point
     forcing = forcing_from_args(args)
     base = {n: getattr(args, n) for n in PARAM_NAMES if getattr(args, n, None) is not None}
     return Sweep(route=args.route, variant=args.variant,

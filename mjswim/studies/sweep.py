@@ -402,8 +402,6 @@ class Sweep:
                              "swimmer has none (drop it or use --variant muscle-spring)")
 
     def _init_passive_arm(self) -> None:
-        from ..models.passive_arm import PassiveArmParams
-
         unknown = set(self.base) - set(PASSIVE_NAMES)
         if unknown:
             raise SweepError(f"unknown base parameter(s) {sorted(unknown)} of the passive arm: "
@@ -414,8 +412,7 @@ class Sweep:
         if self.forcing is not None:
             raise SweepError("the passive arm has no forcing: its arm 2 is prescribed (d2, phi2)")
         base = {k: float(v) for k, v in self.base.items() if v is not None}
-        PassiveArmParams(**base)              # the fixed values are checked now
-        object.__setattr__(self, "base", base)
+        object.__setattr__(self, "base", base)     # checked with the grid: check_axes
         object.__setattr__(self, "mobility", self.mobility or "oseen")
 
     def _init_swimmer(self) -> None:
@@ -492,6 +489,7 @@ class Sweep:
             if problem:
                 raise SweepError(f"--param {n}: {problem}")
         if self.variant == PASSIVE_ARM:
+            self._check_fixed_values(axes)
             return
         if self.variant == SWIMMER:
             if "eps" in names:
@@ -512,6 +510,27 @@ class Sweep:
         if "eps" not in names and not (math.isfinite(self.eps) and self.eps > 0):
             raise SweepError(f"eps={self.eps!r} must be > 0 (eps = 0 is no active tension: the "
                              "swimmer stays at rest)")
+        self._check_fixed_values(axes)
+
+    def _check_fixed_values(self, axes: list[Axis]) -> None:
+        """Refuse fixed values no grid point can use.  They are fine if they make a valid swimmer
+        with the defaults; if not, they may still be with the swept values (a small lambda1 with
+        a swept alpha: the default alpha is what clashes), so they are refused only if no grid
+        point makes a valid swimmer either.  A grid point that is invalid while the fixed values
+        are fine becomes an error row, as a point that fails to compute does."""
+        make = self.passive_params if self.variant == PASSIVE_ARM else self.build
+        try:
+            make({})
+            return
+        except ParameterError as err:
+            first = err
+        for point in grid_points(axes):
+            try:
+                make(point)
+                return
+            except ParameterError:
+                pass
+        raise first
 
     @staticmethod
     def _check_eps_axis(axes: list[Axis]) -> None:
