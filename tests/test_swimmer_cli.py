@@ -287,6 +287,10 @@ def test_render_swimmer_triangle_png_and_gif(tmp_path, triangle_ode):
     d = cli_json("render", "--swimmer", "triangle", "--periods", "1", "--frames-per-period", "2",
                  "--width", "96", "--height", "72", "--out", tmp_path / "f.png")
     assert d["frames"] == 1 and (d["width"], d["height"]) == (96, 72) and d["name"] == "triangle"
+    # The settings reported are those the run used (resolved), not the command line's.
+    used = d["run_settings"]
+    assert used["mobility"] == "oseen" and used["force_path"] in ("plugin", "python")
+    assert used["implicit_drag"] is not None and used["ce_fraction"] is None   # no muscle arm
     with Image.open(tmp_path / "f.png") as im:
         assert im.size == (96, 72)
         assert _sphere_mask(np.asarray(im.convert("RGB"))).sum() > 20
@@ -309,10 +313,11 @@ def test_render_swimmer_triangle_png_and_gif(tmp_path, triangle_ode):
 @pytest.mark.render
 def test_render_passive_arm_moves_along_x(tmp_path, passive_ode):
     d = cli_json("render", "--variant", "passive-arm", "--periods", "2", "--frames-per-period", "2",
-                 "--width", "64", "--height", "48", "--out", tmp_path / "p.gif")
-    assert d["frames"] == 5 and d["variant"] == "passive-arm"
+                 "--mobility", "rpy", "--width", "64", "--height", "48", "--out", tmp_path / "p.gif")
+    assert d["frames"] == 5 and d["variant"] == "passive-arm" and d["run_settings"]["mobility"] == "rpy"
     # It swims with the passive arm ahead (-x), about 1e-3 a period.
-    assert d["delta_x_total"] == pytest.approx(2 * passive_ode["delta_x_oseen"], rel=2e-2)
+    rpy = cli_json("ode", "--variant", "passive-arm", "--mobility", "rpy")
+    assert d["delta_x_total"] == pytest.approx(2 * rpy["delta_x_oseen"], rel=2e-2)
     assert d["displacement_total"][1:] == [0.0, 0.0] and d["angle_total"] == 0.0
 
 

@@ -39,7 +39,7 @@ def _orange_column(img):
 @pytest.mark.render
 @pytest.mark.parametrize("suffix", [".mp4", ".gif"])
 def test_short_clip_decodes_with_count_size_content_and_motion(two_muscle, tmp_path, suffix):
-    sw, orbit = two_muscle
+    sw, orbit, _ = two_muscle
     periods, fpp = 10, 1
     settings = video.VideoSettings(width=96, height=72, fps=10, frames_per_period=fpp,
                                    follow=False, text=False)
@@ -61,7 +61,7 @@ def test_short_clip_decodes_with_count_size_content_and_motion(two_muscle, tmp_p
 
 @pytest.mark.render
 def test_frames_follow_the_centroid_with_overlay_and_panel(two_muscle):
-    sw, orbit = two_muscle
+    sw, orbit, _ = two_muscle
     settings = video.VideoSettings(width=256, height=192, frames_per_period=4, panel=True)
     clip = video.render(sw, 1, orbit=orbit, settings=settings)
     assert clip.shape == (5, 192, 256 + 192, 3) and clip.dtype == np.uint8
@@ -95,8 +95,8 @@ def test_prescribed_png_through_the_cli(tmp_path):
 @pytest.mark.render
 def test_python_force_renders_the_same_picture(two_muscle):
     """The pure-Python fallback steps the same swimmer: a quarter period, same frames."""
-    sw, orbit = two_muscle
-    python_sw, _ = video.swimmer(table1(), table_forcing("two-muscle"), 0.7, force_path="python")
+    sw, orbit, _ = two_muscle
+    python_sw, _, _ = video.swimmer(table1(), table_forcing("two-muscle"), 0.7, force_path="python")
     assert python_sw.force_path == "python"
     settings = video.VideoSettings(width=96, height=72, frames_per_period=4, text=False)
     fast = video.render(sw, 0.25, orbit=orbit, settings=settings)
@@ -251,7 +251,7 @@ def triangle():
 
 @pytest.mark.render
 def test_bead_clip_follows_the_centroid_and_panel_traces_the_arm_loop(triangle):
-    sw, orbit = triangle
+    sw, orbit, _ = triangle
     settings = video.VideoSettings(width=192, height=144, frames_per_period=4, panel=True)
     clip = video.render(sw, 1, orbit=orbit, settings=settings)
     assert clip.shape == (5, 144, 192 + 144, 3)
@@ -274,8 +274,8 @@ def _orange(img):
 def test_bead_python_force_renders_the_same_picture(triangle):
     from mjswim.swimmers import load_swimmer
 
-    sw, orbit = triangle
-    python_sw, _ = video.bead_swimmer(load_swimmer("triangle"), force_path="python")
+    sw, orbit, _ = triangle
+    python_sw, _, _ = video.bead_swimmer(load_swimmer("triangle"), force_path="python")
     assert python_sw.force_path == "python"
     settings = video.VideoSettings(width=96, height=72, frames_per_period=4, text=False)
     fast = video.render(sw, 0.25, orbit=orbit, settings=settings)

@@ -110,10 +110,12 @@ def run(args) -> int:
     else:
         sim = run_settings(args, extrapolation="none")
     backend = video.gl_backend()
+    # The settings as the run uses them (mobility of the file, rest-length split, drag factor,
+    # force path resolved) are what the output reports.
     if bead:
-        sw, orbit = video.bead_swimmer(spec, eps, settings=sim)
+        sw, orbit, sim = video.bead_swimmer(spec, eps, settings=sim)
     else:
-        sw, orbit = video.swimmer(params, forcing, eps, settings=sim)
+        sw, orbit, sim = video.swimmer(params, forcing, eps, settings=sim)
     nframes = settings.frame_count(args.periods)
     with Progress(nframes, "render", enabled=not (args.json or args.no_progress)) as bar:
         info = video.render_to_file(sw, args.periods, args.out, orbit=orbit, start=sim.start,
@@ -124,7 +126,7 @@ def run(args) -> int:
                  fps=info.fps, seconds=info.seconds, periods=info.periods,
                  frames_per_period=info.frames_per_period, delta_x_total=info.delta_x_total,
                  delta_x_per_period=info.delta_x_total / info.periods, eps=eps,
-                 mobility=args.mobility, stokes_number=sw.stokes_number, timestep=sw.timestep,
+                 mobility=sim.mobility, stokes_number=sw.stokes_number, timestep=sw.timestep,
                  gl_backend=backend, native=info.force_path == "plugin",
                  force_path=info.force_path, wall_s=info.wall_s,
                  run_settings=sim.as_dict(), video_settings=dataclasses.asdict(settings))

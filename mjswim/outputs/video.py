@@ -1076,28 +1076,29 @@ def render_to_file(sw, periods: float, path, *, orbit=None, start: str = "orbit"
 
 
 def swimmer(params, forcing=None, eps: float = 0.0, *, settings=None, **overrides):
-    """(Swimmer, orbit) ready for :func:`frames`: the model of the first run of
+    """(Swimmer, orbit, settings) ready for :func:`frames`: the model of the first run of
     :func:`mjswim.simulate.simulate` with the same settings (:func:`mjswim.simulate.swimmer`:
-    rest-length split and implicit drag from the orbit, St and dt, force path) and, for a muscle
-    variant, the reduced model's periodic orbit it starts on (None for the prescribed swimmer).
+    rest-length split and implicit drag from the orbit, St and dt, force path), for a muscle
+    variant the reduced model's periodic orbit it starts on (None for the prescribed swimmer),
+    and the settings as used (the split, drag factor and force path resolved).
     ``overrides``: fields of :class:`mjswim.settings.RunSettings`."""
     gl_backend()  # before mujoco is imported, so that MUJOCO_GL takes effect
     from .. import simulate
 
-    sw, orbit, _ = simulate.swimmer(params, forcing, eps, settings=settings, **overrides)
-    return sw, orbit
+    return simulate.swimmer(params, forcing, eps, settings=settings, **overrides)
 
 
 def bead_swimmer(spec, eps: float | None = None, *, settings=None, **overrides):
-    """(BeadSwimmer, orbit) of a swimmer file (:class:`mjswim.swimmers.SwimmerSpec`) ready for
-    :func:`frames`: the model of the first run of :func:`mjswim.engine.bead_multibody.simulate_swimmer`
-    with the same settings (:func:`mjswim.engine.bead_multibody.swimmer_model`) and the overdamped
-    orbit it starts on (:func:`mjswim.models.beads.periodic_orbit`)."""
+    """(BeadSwimmer, orbit, settings) of a swimmer file (:class:`mjswim.swimmers.SwimmerSpec`)
+    ready for :func:`frames`: the model of the first run of
+    :func:`mjswim.engine.bead_multibody.simulate_swimmer` with the same settings
+    (:func:`mjswim.engine.bead_multibody.swimmer_model`), the overdamped orbit it starts on
+    (:func:`mjswim.models.beads.periodic_orbit`) and the settings as used (the file's mobility,
+    split, drag factor and force path)."""
     gl_backend()  # before mujoco is imported, so that MUJOCO_GL takes effect
     from ..engine import bead_multibody
 
-    sw, orbit, _ = bead_multibody.swimmer_model(spec, eps, settings=settings, **overrides)
-    return sw, orbit
+    return bead_multibody.swimmer_model(spec, eps, settings=settings, **overrides)
 
 
 __all__ = ["VideoSettings", "VideoInfo", "RenderUnavailable", "TraceHook", "gl_backend", "frames",
