@@ -29,7 +29,10 @@ def quick_run(tmp_path_factory):
 def test_quick_crosscheck_meets_the_mujoco_thresholds(quick_run):
     r, out = quick_run
     assert r.returncode == 0, r.stderr[-3000:]
-    results = json.loads((out / "results.json").read_text())
+    # Strict JSON, as every --json output: an undefined value is null, never NaN or "nan".
+    text = (out / "results.json").read_text()
+    results = json.loads(text, parse_constant=lambda c: pytest.fail(f"results.json holds {c}"))
+    assert '"nan"' not in text and '"inf"' not in text
     assert {s["variant"] for s in results["swimmers"]} == {"two-muscle", "muscle-spring"}
     for s in results["swimmers"]:
         ag = s["agreement"]

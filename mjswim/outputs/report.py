@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import json
 import math
 from pathlib import Path
 
@@ -22,20 +21,6 @@ def _num(x) -> str:
     if isinstance(x, float) and not math.isfinite(x):
         return str(x)
     return f"{x:.6g}" if isinstance(x, (float, np.floating)) else str(x)
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer, np.bool_)):
-        return x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return str(x)
-    return x
 
 
 def _write_csv(path: Path, header, rows):
@@ -197,7 +182,7 @@ def budget_table(comp: SwimmerComparison) -> list[str]:
 def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, out: Path) -> Path:
     """Write DIR/report.md, DIR/results.json, figures and their CSV.  Returns the report path."""
     out.mkdir(parents=True, exist_ok=True)
-    meta = {"versions": versions(), "settings": _jsonable(settings.__dict__)}
+    meta = {"versions": versions(), "settings": files.json_ready(settings.__dict__)}
     md = ["# mjswim cross-check", "",
           "Three routes on the paper's two swimmers: the leading order in eps, the reduced ODE model "
           "(steady periodic orbit), and the MuJoCo multibody model extrapolated to St, dt -> 0. "
@@ -243,7 +228,7 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
                    + (f"omega >= {min(bad_w):.3g} at eps = {comp.eps:g} (of the frequencies sampled)."
                       if bad_w else ""), ""]
         md += optima_lines(comp)
-        results["swimmers"].append(_jsonable({
+        results["swimmers"].append(files.json_ready({
             "variant": v, "params": comp.params.as_dict(), "forcing": comp.forcing.as_dict(),
             "eps": comp.eps, "routes": comp.routes, "budget": comp.budget, "agreement": comp.agreement,
             "mujoco": comp.mujoco, "optima": {"ode": opt["optimum_ode"], "leading_order": opt["optimum_leading_order"]},
@@ -254,5 +239,5 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
     md += ["## Errata: claims of the paper that the routes contradict", "", *errata_table(errata)]
     md += ["", "See ERRATA.md in the repository for the full list with the tests that show each."]
     files.write_text(out / "report.md", "\n".join(md) + "\n")
-    files.write_text(out / "results.json", json.dumps(_jsonable(results), indent=2))
+    files.write_text(out / "results.json", files.json_text(results))
     return out / "report.md"
