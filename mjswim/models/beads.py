@@ -72,6 +72,7 @@ from scipy.spatial.transform import Rotation
 
 from .. import hydro
 from ..errors import OrbitError, ParameterError
+from ..metrics import efficiency, work_per_distance
 from ..settings import PERIOD, OrbitSettings
 from ..swimmers import SwimmerSpec
 
@@ -282,24 +283,9 @@ class BeadModel:
     # -- gauge -----------------------------------------------------------------------------------
     def rigid_tangents(self, y) -> np.ndarray:
         """Orthonormal basis (n, p) of the infinitesimal rigid motions of the configuration of y
-        (translations, and rotations about the centroid where d > 1)."""
-        x = self.positions(y)
-        x = x - x.mean(axis=0)
-        cols = []
-        for a in range(self.d):
-            t = np.zeros_like(x)
-            t[:, a] = 1.0
-            cols.append(t.ravel())
-        if self.d == 2:
-            cols.append(np.column_stack([-x[:, 1], x[:, 0]]).ravel())
-        elif self.d == 3:
-            for a in range(3):
-                w = np.zeros(3)
-                w[a] = 1.0
-                cols.append(np.cross(w, x).ravel())
-        A = np.zeros((self.n, len(cols)))
-        A[:self.nx] = np.array(cols).T
-        q, r = np.linalg.qr(A)
+        (the span of :func:`rigid_generators` at y: translations, and rotations where d > 1)."""
+        L, c = rigid_generators(self)
+        q, r = np.linalg.qr((L @ np.asarray(y, float) + c).T)
         keep = np.abs(np.diag(r)) > 1e-12 * max(1.0, float(np.max(np.abs(r))))
         return q[:, keep]
 
@@ -538,31 +524,33 @@ def _newton(model: BeadModel, y: np.ndarray, settings: OrbitSettings):
                      "amplitude or add arms")
 
 
-def _by_collocation(model: BeadModel, y: np.ndarray, settings: OrbitSettings):
+def _by_collocation(model: BeadModel, y: np.ndarray, settings: OrbitSettings, internal: int):
     """The relative periodic orbit by Fourier collocation from the constant start ``y``:
-    (y(0), y(t) as a function, W, co-moving monodromy, its R (identity), Newton iterations,
-    last correction, right-hand-side evaluations, those of the finite-difference Jacobians
-    included)."""
+    (y(0), y(t) as a function, W, co-moving monodromy (None without internal states: no
+    multipliers to give), Newton iterations, last correction, right-hand-side evaluations,
+    those of the finite-difference Jacobians included)."""
     from .collocation import solve
 
-    sol = solve(collocation_field(model), settings, guess=y)
+    sol = solve(collocation_field(model), settings, guess=y, floquet=bool(internal))
     nfev = sol.rhs_evaluations + 2 * model.n * sol.jacobian_evaluations
     return (sol.lab_state(0.0), sol.lab_state, float(sol.drift[0]), sol.monodromy_matrix,
-            np.eye(model.d), sol.newton_iterations, sol.residual, nfev)
+            sol.newton_iterations, sol.residual, nfev)
 
 
 def _by_shooting(model: BeadModel, y: np.ndarray, settings: OrbitSettings, internal: int):
     """The same by Newton on the period map (where there are internal states; else the period
-    from ``y``), then one period integrated at a tight tolerance for the samples."""
-    Phi, R, iterations, residual, nfev = None, None, 0, 0.0, 0
+    from ``y``), then one period integrated at a tight tolerance for the samples; the monodromy
+    is aligned (followed by the rotation that maps the period's end back onto its start)."""
+    aligned, iterations, residual, nfev = None, 0, 0.0, 0
     if internal:
         y, Phi, R, iterations, residual, nfev = _newton(model, y, settings)
+        aligned = _rotate_states(model, R) @ Phi
     sol = solve_ivp(model.with_work, (0.0, PERIOD), np.concatenate([y, [0.0]]), method=_METHOD,
                     dense_output=True, **_TOL_FINAL)
     if not sol.success:
         raise OrbitError(f"integration over one period failed: {sol.message}")
     nfev += sol.nfev
-    return (y, lambda tq: sol.sol(tq)[:model.n], float(sol.y[model.n, -1]), Phi, R, iterations,
+    return (y, lambda tq: sol.sol(tq)[:model.n], float(sol.y[model.n, -1]), aligned, iterations,
             residual, nfev)
 
 
@@ -581,13 +569,11 @@ def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | 
     y = model.start() if y0 is None else np.asarray(y0, float).copy()
     internal = model.shape_directions(model.start()).shape[1]
     t = np.linspace(0.0, PERIOD, settings.samples)
-    if settings.solver == "collocation":
-        y, lab_state, work, Phi, R, iterations, residual, nfev = _by_collocation(model, y, settings)
-    else:
-        y, lab_state, work, Phi, R, iterations, residual, nfev = _by_shooting(model, y, settings, internal)
+    solver = _by_collocation if settings.solver == "collocation" else _by_shooting
+    y, lab_state, work, Phi, iterations, residual, nfev = solver(model, y, settings, internal)
     if internal:
         W = model.shape_directions(y)
-        multipliers = np.linalg.eigvals(W.T @ _rotate_states(model, R) @ Phi @ W)
+        multipliers = np.linalg.eigvals(W.T @ Phi @ W)
     else:
         multipliers = np.zeros(0, complex)
     ys = np.array([lab_state(tk) for tk in t])
@@ -600,8 +586,8 @@ def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | 
     positions = np.array([to_frame(model.positions(yk)) for yk in ys])
     velocities, lengths, tensions = [], [], []
     for tk, yk in zip(t, ys):
-        _, T, L, _, _ = model.rates(tk, yk)
-        v = model.positions(model.rhs(tk, yk)[:model.nx])
+        dy, T, L, _, _ = model.rates(tk, yk)
+        v = model.positions(dy[:model.nx])
         velocities.append(model.embed(v @ R0))
         lengths.append(L)
         tensions.append(T)
@@ -611,7 +597,9 @@ def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | 
                                                  model.lab(model.positions(ys[-1])))
     collinear_x = model.d == 1 and abs(abs(model.basis[0, 0]) - 1.0) < 1e-12
     distance = float(np.linalg.norm(displacement))
-    eta = math.nan if work == 0.0 else 3.0 * float(np.sum(model.radii)) * distance**2 / work
+    # Lighthill's efficiency of N spheres: 3 sum(a_i) |d|^2 / W, i.e. metrics.efficiency with
+    # the mean radius over three (three spheres of radius alpha: 9 alpha delta_x^2 / W).
+    eta = efficiency(float(np.sum(model.radii)) / 3.0, distance, work)
 
     def state(tq):
         return to_frame(model.positions(lab_state(tq)))
@@ -620,7 +608,7 @@ def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | 
         t=t, positions=positions, velocities=np.array(velocities), lengths=np.array(lengths),
         tensions=np.array(tensions), displacement=displacement, rotation=rotation,
         delta_x=float(displacement[0]) if collinear_x else None, work=work,
-        zeta=math.inf if distance == 0.0 else work / distance, eta=eta,
+        zeta=work_per_distance(work, distance), eta=eta,
         floquet_multipliers=multipliers, periodic=bool(internal), internal_dof=int(internal),
         dimension=model.d, newton_iterations=iterations, residual=residual, rhs_evaluations=nfev,
         y0=y, spec=model.spec, eps=model.eps, mobility=model.mobility, _state=state)

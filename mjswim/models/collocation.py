@@ -165,32 +165,40 @@ def _symmetry(f: PeriodicField):
     return None if sym is None or len(sym[1]) == 0 else sym
 
 
+def _velocity(f: PeriodicField, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(L_xi, c_xi)``: the group velocity ``xi`` as one affine motion, ``y -> L_xi y + c_xi``."""
+    L, c = _symmetry(f)
+    return np.tensordot(xi, L, axes=1), np.asarray(xi) @ c
+
+
 def group_matrix(f: PeriodicField, xi: np.ndarray, t: float) -> np.ndarray:
     """``exp(t xi)`` as an ``(n + 1, n + 1)`` affine matrix: ``y = M[:n, :n] w + M[:n, n]``."""
     from scipy.linalg import expm
 
-    L, c = _symmetry(f)
     n = f.n
     X = np.zeros((n + 1, n + 1))
-    X[:n, :n] = np.tensordot(xi, L, axes=1)
-    X[:n, n] = np.asarray(xi) @ c
+    X[:n, :n], X[:n, n] = _velocity(f, xi)
     return expm(t * X)
 
 
 class _CoMoving:
-    """The field of the co-moving state ``w' = f(t, w) - xi . w`` at a fixed group velocity
-    (what the monodromy of a relative periodic orbit is taken of)."""
+    """The field of the co-moving state ``w' = f(t, w) - xi . w`` at a fixed group velocity:
+    what Newton solves for at the current ``xi`` and what the monodromy of a relative periodic
+    orbit is taken of."""
 
     def __init__(self, f: PeriodicField, xi: np.ndarray):
         self.f, self.n, self.reference = f, f.n, f.reference
-        L, c = _symmetry(f)
-        self._L = np.tensordot(xi, L, axes=1)
-        self._c = np.asarray(xi) @ c
+        self._L, self._c = _velocity(f, xi)
 
     def linearise(self, t, u):
         F, J = self.f.linearise(t, u)
         w = np.asarray(self.reference, float)[:, None] + u
         return F - (self._L @ w + self._c[:, None]), J - self._L
+
+
+def _co_moving(f: PeriodicField, xi: np.ndarray):
+    """``f`` itself without symmetry, else its co-moving field at ``xi``."""
+    return _CoMoving(f, xi) if len(xi) else f
 
 
 # -- Fourier pieces -------------------------------------------------------------------------------
@@ -264,7 +272,8 @@ class PeriodicSolution:
     harmonics (the truncation indicator).  Evaluation counts are per time point.
     ``group_velocity``: ``xi`` (p,) of a field with a symmetry (empty otherwise), ``u`` then
     being the co-moving state (:meth:`lab_state` gives ``exp(t xi) . w(t)``);
-    ``monodromy_matrix``: the co-moving monodromy, whose eigenvalues are the multipliers.
+    ``monodromy_matrix``: the co-moving monodromy, whose eigenvalues are the multipliers (None
+    when :func:`solve` was asked for none).
     """
 
     t: np.ndarray
@@ -280,7 +289,7 @@ class PeriodicSolution:
     rhs_evaluations: int
     jacobian_evaluations: int
     group_velocity: np.ndarray
-    monodromy_matrix: np.ndarray = field(repr=False)
+    monodromy_matrix: np.ndarray | None = field(repr=False)
     field: PeriodicField = field(repr=False, compare=False)
 
     def deviation(self, t, derivative: int = 0) -> np.ndarray:
@@ -356,19 +365,18 @@ def _newton(f: PeriodicField, modes: int, u: np.ndarray, xi: np.ndarray, setting
     ref = np.asarray(f.reference, float)[:, None]
     step = math.inf
     for iteration in range(1, settings.max_iter + 1):
-        F, J = f.linearise(t, u)
+        F, J = _co_moving(f, xi).linearise(t, u)      # w' = f - xi . w where there is a symmetry
         counts["rhs"] += N
         counts["jacobian"] += N
         A = base.copy()
         A.reshape(n, N, n, N)[:, diag, :, diag] -= J
         residual = u @ D.T - F
         if p:
-            # w' = f - xi . w: the generators' action at each node, and one phase condition per
-            # generator (the correction orthogonal to the group orbit, summed over the nodes).
+            # xi is an unknown too: its columns are the generators' action at each node, and
+            # one phase condition per generator keeps the correction orthogonal to the group
+            # orbit (summed over the nodes).
             L, c = sym
             G = np.einsum("jab,bk->jak", L, ref + u) + c[:, :, None]       # (p, n, N)
-            residual = residual + np.tensordot(xi, G, axes=1)
-            A.reshape(n, N, n, N)[:, diag, :, diag] += np.tensordot(xi, L, axes=1)
             Gm = G.reshape(p, n * N)
             A = np.block([[A, Gm.T], [Gm / N, np.zeros((p, p))]])
             rhs = -np.concatenate([residual.ravel(), np.zeros(p)])
@@ -486,19 +494,22 @@ def _one_blas_thread():
                     set_(n)
 
 
-def solve(f: PeriodicField, settings: OrbitSettings | None = None, *, guess=None) -> PeriodicSolution:
+def solve(f: PeriodicField, settings: OrbitSettings | None = None, *, guess=None,
+          floquet: bool = True) -> PeriodicSolution:
     """The periodic orbit of ``f``, its quadratures over one period and Floquet multipliers.
 
-    ``guess``: see :func:`_guess_values` (default: the reference state).  Raises
+    ``guess``: see :func:`_guess_values` (default: the reference state).  ``floquet`` False:
+    no monodromy (its multipliers empty, its matrix None), for a caller that has no use for
+    them (a bead swimmer whose shape is all prescribed).  Raises
     :class:`~mjswim.errors.OrbitError` if Newton does not converge or ``settings.max_modes``
     harmonics do not resolve the orbit, and whatever ``f.check`` raises for an orbit that leaves
     the model's domain.
     """
     with _one_blas_thread():
-        return _solve(f, OrbitSettings() if settings is None else settings, guess)
+        return _solve(f, OrbitSettings() if settings is None else settings, guess, floquet)
 
 
-def _solve(f: PeriodicField, settings: OrbitSettings, guess) -> PeriodicSolution:
+def _solve(f: PeriodicField, settings: OrbitSettings, guess, floquet: bool) -> PeriodicSolution:
     modes = settings.modes
     if isinstance(guess, PeriodicSolution):
         modes = max(modes, guess.modes)
@@ -531,10 +542,11 @@ def _solve(f: PeriodicField, settings: OrbitSettings, guess) -> PeriodicSolution
     rates, _ = f.quadratures(t, u, du)
     counts["rhs"] += len(t)
     drift = PERIOD * rates.mean(axis=1)
-    Phi = monodromy(_CoMoving(f, xi) if len(xi) else f, u, settings.floquet_steps)
-    multipliers = np.linalg.eigvals(Phi)
-    multipliers = multipliers[np.argsort(-np.abs(multipliers), kind="stable")]
-    counts["jacobian"] += 3 * settings.floquet_steps
+    Phi, multipliers = None, np.zeros(0, complex)
+    if floquet:
+        Phi = monodromy(_co_moving(f, xi), u, settings.floquet_steps)
+        multipliers = _largest_first(np.linalg.eigvals(Phi))
+        counts["jacobian"] += 3 * settings.floquet_steps
     return PeriodicSolution(t=t, u=u, reference=np.asarray(f.reference, float).copy(), modes=modes,
                             drift=drift, quadrature_names=tuple(f.quadrature_names),
                             floquet_multipliers=multipliers, newton_iterations=iterations,
@@ -581,8 +593,11 @@ def monodromy(f: PeriodicField, u: np.ndarray, steps: int) -> np.ndarray:
 
 def floquet_multipliers(f: PeriodicField, u: np.ndarray, steps: int) -> np.ndarray:
     """Eigenvalues of :func:`monodromy`, largest modulus first."""
-    mult = np.linalg.eigvals(monodromy(f, u, steps))
-    return mult[np.argsort(-np.abs(mult), kind="stable")]
+    return _largest_first(np.linalg.eigvals(monodromy(f, u, steps)))
+
+
+def _largest_first(multipliers: np.ndarray) -> np.ndarray:
+    return multipliers[np.argsort(-np.abs(multipliers), kind="stable")]
 
 
 # -- continuation ---------------------------------------------------------------------------------

@@ -307,14 +307,14 @@ def collocation_field(model: PassiveArmModel):
     p = model.params
     rest = np.array([p.lambda1, p.lambda2])
     c0 = hydro.paper_velocity_coefficients(p.lambda1, p.lambda2, p.alpha)
-    ce0 = _exact_coefficients(p.lambda1, p.lambda2, p.alpha, model.mobility)
+    ce0 = hydro.mean_velocity_one_form(p.lambda1, p.lambda2, p.alpha, 1.0, model.mobility)
 
     def quadratures(t, y, dy):
         L1 = float(y[0])
         tau, G, _, L2, dL2 = model.tensions(t, L1)
         dL = np.array([float(G[0] @ tau), dL2])
         c = hydro.paper_velocity_coefficients(L1, L2, p.alpha)
-        ce = _exact_coefficients(L1, L2, p.alpha, model.mobility)
+        ce = hydro.mean_velocity_one_form(L1, L2, p.alpha, 1.0, model.mobility)
         u = np.array([L1, L2]) - rest
         return (np.array([(c - c0) @ dL, (ce - ce0) @ dL, -tau[1] * dL2]),
                 np.array([c0 @ u, ce0 @ u, 0.0]))
@@ -327,13 +327,6 @@ def collocation_field(model: PassiveArmModel):
     return Pointwise(model.rhs, model.jacobian, [p.lambda1], quadratures=quadratures,
                      quadrature_names=("xi", "xi_oseen", "work"), check=check,
                      max_step=[0.25 * p.lambda1])
-
-
-def _exact_coefficients(L1: float, L2: float, alpha: float, mobility: str) -> np.ndarray:
-    """``c_e`` with ``xi'`` (exact mean) ``= c_e . L'``: ``G^T c_e = w`` (the mean velocity per
-    unit tension)."""
-    G, w = hydro.arm_mobility(L1, L2, alpha, 1.0, mobility)
-    return np.linalg.solve(G.T, w)
 
 
 def periodic_orbit(params: PassiveArmParams, mobility: str = "oseen", *,
