@@ -303,15 +303,18 @@ def loop_data(params: Params, forcing: Forcing, settings: Settings, progress=lam
 
 
 def time_series_data(params: Params, forcing: Forcing, eps: float, settings: Settings,
-                     progress=lambda s: None) -> dict:
-    """xi(t) and tau(t) from rest: ODE, MuJoCo, leading-order tensions (figs. displacement, tensions)."""
+                     progress=lambda s: None, orbit=None) -> dict:
+    """xi(t) and tau(t) from rest: ODE, MuJoCo, leading-order tensions (figs. displacement, tensions).
+
+    ``orbit``: the reduced model's orbit at ``eps``, if already solved; the MuJoCo model sizes
+    its rest-length split and implicit drag on it (the run itself starts from rest)."""
     from ..models.reduced import integrate
     from ..models.theory import leading_order
 
     progress(f"{params.variant}: relaxation from rest, {settings.relax_periods} periods")
     traj = integrate(params, forcing, eps, settings.relax_periods, samples_per_period=SAMPLES)
     rest = _simulate(params, forcing, eps, settings, periods=settings.relax_periods, start="rest",
-                     extrapolation="none")
+                     extrapolation="none", orbit=orbit)
     th = leading_order(params, forcing)
     return {"ode": {"t": traj.t, "xi": traj.xi, "xi_oseen": traj.xi_oseen, "tau": traj.tau,
                     "Lambda": traj.Lambda},
@@ -435,7 +438,7 @@ def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Sett
     """The three routes on one swimmer: metrics, error budget, agreement and all figure data."""
     comp, orb, mj = routes_and_budget(params, forcing, eps, settings, progress)
     comp.loops = loop_data(params, forcing, settings, progress, known={eps: (orb, mj)})
-    comp.time_series = time_series_data(params, forcing, eps, settings, progress)
+    comp.time_series = time_series_data(params, forcing, eps, settings, progress, orbit=orb)
     comp.relaxation = relaxation_data(params, forcing, eps, settings, progress,
                                       time_series=comp.time_series, orbit=orb)
     comp.frequency = frequency_data(params, forcing, eps, settings, progress, mujoco=mj)

@@ -138,13 +138,13 @@ def absent_columns(route: str, variant: str) -> tuple[str, ...]:
     """The output columns ``route`` leaves empty for swimmers of ``variant``."""
     return _ABSENT_MORE.get(variant, ABSENT)[route]
 #: Options each route takes, checked when a Sweep is made: ode, keyword arguments of
-#: reduced.periodic_orbit (the OrbitSettings fields); mujoco, those of simulate.simulate that
-#: RunSettings holds (mobility is the Sweep's own).
+#: reduced.periodic_orbit (the OrbitSettings fields); mujoco, the RunSettings fields of
+#: simulate.simulate but the mobility (the Sweep's own) and the force path (chosen as every
+#: MuJoCo command chooses it: the plugins where they can be built).
 ROUTE_OPTIONS = {
     "theory": (),
     "ode": tuple(f.name for f in fields(OrbitSettings)),
-    "mujoco": ("periods", "stokes_number", "timestep", "extrapolation", "levels", "start",
-               "ce_fraction", "integrator", "samples_per_period", "implicit_drag"),
+    "mujoco": tuple(f.name for f in fields(RunSettings) if f.name not in ("mobility", "force_path")),
 }
 FORMAT = "mjswim-sweep"
 FORMAT_VERSION = 2
