@@ -20,9 +20,10 @@ from mjswim.swimmers import example_names, load_swimmer
 # Four periods started on the overdamped orbit, three levels of St and dt halved together from
 # St = 1e-2, dt = 2 pi / 1000 (28 000 steps): the extrapolated displacement, rotation and W agree
 # with the overdamped route to 1e-5 or better on every example (measured: 8e-6 at worst, the
-# tetrahedron's small displacement), ten times inside the issue's 1e-4.
+# tetrahedron's small displacement), ten times inside the issue's 1e-4.  Asserted at 2e-5: the
+# runs are deterministic, so that is what the measurement supports with a margin of two.
 RUN = dict(periods=4, levels=3)
-TOL = 1e-4
+TOL = 2e-5
 # A displacement or rotation that vanishes: round-off (~1e-16) in the overdamped route, and in
 # MuJoCo what the extrapolation leaves of the spheres' inertia (measured: up to 6e-10 for the
 # rotating tetrahedron under stokes): below 1e-6 of the swimmer's size, while the translations

@@ -78,11 +78,16 @@ def test_plugin_run_matches_python_reference_run(variant, orbits):
     else:
         p, f, orbit = orbits(variant)
         args = (p, f, 0.7)
-    a, b = (simulate.run(multibody.build(*args, timestep=2 * math.pi / 200, force_path=path), 1,
-                         orbit=orbit) for path in ("plugin", "python"))
+    models = [multibody.build(*args, timestep=2 * math.pi / 200, force_path=path)
+              for path in ("plugin", "python")]
+    a, b = (simulate.run(sw, 1, orbit=orbit) for sw in models)
     assert a.force_path == "plugin" and b.force_path == "python"
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(a.tau, b.tau, rtol=0, atol=1e-12 * max(1.0, np.abs(b.tau).max()))
+    # A prescribed arm's tension is its servo's kp (L* - L) + kv (L*' - L'): the round-off of the
+    # lengths (1e-16 of them, measured 8e-16) times kp (1.9e5 here) is what the two paths may
+    # differ by (measured 2.5e-10); the muscles' tensions (kp = 0) agree to 1e-12 as positions do.
+    kp = float(np.abs(models[0].model.actuator_biasprm[:, 1]).max())
+    np.testing.assert_allclose(a.tau, b.tau, rtol=0, atol=1e-12 + 1e-14 * kp)
 
 
 # -- the reduced model's answers -----------------------------------------------------------------

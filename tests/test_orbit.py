@@ -419,3 +419,17 @@ def test_orbits_solved_in_threads_are_the_serial_ones_to_the_last_bit():
             t.join()
         assert found == serial
     assert collocation._BLAS["inside"] == 0      # the limit is lifted again
+    # The limit holds in a thread that is not the first to have set one (threadpoolctl's own
+    # limits would not act there).
+    from threadpoolctl import threadpool_info
+
+    seen = []
+
+    def inside():
+        with collocation._one_blas_thread():
+            seen.extend(i["num_threads"] for i in threadpool_info() if i["internal_api"] == "openblas")
+
+    t = threading.Thread(target=inside)
+    t.start()
+    t.join()
+    assert seen and set(seen) == {1}

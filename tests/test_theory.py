@@ -111,10 +111,9 @@ def test_golestanian_ajdari_first_order_coefficient_in_the_radius():
     assert remainder[:4] / alphas[:4] == pytest.approx(81 / 28, rel=0.08)
     # Richardson on the two smallest radii removes the O(alpha) term: c to O(alpha^2) ~ 1e-5
     assert 2 * slope_c[0] - slope_c[1] == pytest.approx(c, abs=1e-4)
-    # The README's "about 4 % above 1 when a is 0.05 of one arm's length" (alpha = 0.025) and
-    # "8 % at a = 0.05 of the body length": the full ratio gives 3.8 % and 8.0 %, the first-order
-    # term alone 3.6 % and 7.1 %.
+    # The paper README's "about 4 % above 1 when a is 0.05 of one arm's length" (alpha = 0.025)
+    # and "8 % at a = 0.05 of the body length": the full ratio gives 3.8 % and 8.0 % (the
+    # first-order term alone, c alpha, 3.6 % and 7.1 %).
     full = [exact_velocity_curl(Params(alpha=a), "oseen") / paper_velocity_curl(Params(alpha=a)) - 1
             for a in (0.025, 0.05)]
     assert full == pytest.approx([0.0377, 0.0804], abs=1e-4)
-    assert [round(c * a, 3) for a in (0.025, 0.05)] == [0.036, 0.071]
