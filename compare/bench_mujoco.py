@@ -162,7 +162,7 @@ def threads(repeats: int, quick: bool) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(repeats):
             wall = {}
-            for workers in (1, 2):
+            for workers in ((1, 2) if k % 2 == 0 else (2, 1)):   # the order alternates
                 t0 = time.perf_counter()
                 res = run_sweep(sweep, axes, Path(tmp) / f"s{k}_{workers}.csv", workers=workers)
                 wall[workers] = time.perf_counter() - t0
@@ -185,9 +185,9 @@ def threads(repeats: int, quick: bool) -> dict:
     starts = np.array(starts)
     nstep = (20 if quick else 100) * sw.steps_per_period
     roll_ratio = []
-    for _ in range(repeats):
+    for k in range(repeats):
         wall = {}
-        for n in (1, 2):
+        for n in ((1, 2) if k % 2 == 0 else (2, 1)):
             datas = [mujoco.MjData(sw.model) for _ in range(n)]
             t0 = time.perf_counter()
             rollout.rollout(sw.model, datas, starts, nstep=nstep)

@@ -258,7 +258,9 @@ def main():
         out["crosscheck"] = crosscheck_study(args.crosscheck_repeats)
         c = out["crosscheck"]
         print(f"crosscheck: shooting / collocation {c['ratio_shooting_over_collocation']:.2f} "
-              f"(goal >= 3), same printed tables: {c['same_printed_tables']}")
+              "(the orbit solver's share alone: the issue's 3x is against the previous release, "
+              "whose MuJoCo route was also slower; compare/README.md), same printed tables: "
+              f"{c['same_printed_tables']}")
     if args.json:
         print(json.dumps(out, default=float))
 
