@@ -161,7 +161,7 @@ def _bead_report(args, info, sw, spec, eps, echoed, sim, settings, backend) -> i
            "force_path": info.force_path, "integrator": sw.integrator, "wall_s": info.wall_s,
            "run_settings": sim.as_dict(), "video_settings": dataclasses.asdict(settings)}
     what = "frame" if info.frames == 1 else f"{info.frames} frames, {info.seconds:.1f} s at {info.fps} fps"
-    name = spec.name or "passive-arm"
+    name = spec.name
     lines = [f"wrote {info.path} ({what}, {info.width}x{info.height})",
              f"  {name}, {info.periods:g} periods at {info.frames_per_period} frames a period"
              + (f", eps={eps:g}" if eps is not None else "") + f", St={sw.stokes_number:g}, "

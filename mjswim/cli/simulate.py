@@ -89,7 +89,7 @@ def run_beads(args, kind: str) -> int:
     from . import bead_motion_lines
 
     s = res.settings
-    name = spec.name or "passive-arm"
+    name = spec.name
     lines = [f"MuJoCo bead swimmer ({name}, {len(spec.spheres)} spheres, {len(spec.arms)} arms"
              + (f", eps={eps:g}" if eps is not None else "") + f", mobility={spec.mobility}, "
              f"{s.periods} periods, integrator {res.integrator}, "

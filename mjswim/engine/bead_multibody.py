@@ -46,7 +46,8 @@ from . import plugin, runner
 from ..models.beads import BeadModel, BeadOrbit
 from ..errors import DivergenceError, HydroError, NodeCrossingError, ParameterError, SimulationError
 from ..forcing import fourier
-from .multibody import INTEGRATORS, SERVO_KV, SERVO_RATE, Signal, resolve_force_path
+from .multibody import (DEFAULT_CE_FRACTION, INTEGRATORS, SERVO_KV, SERVO_RATE, Signal,
+                        resolve_force_path)
 from ..models.reduced import UnrealisableMuscle
 from ..settings import PERIOD, RunSettings, check_choice
 from ..swimmers import SwimmerSpec
@@ -267,7 +268,7 @@ def build(swimmer: SwimmerSpec, eps: float | None = None, *, mobility: str | Non
     eps = 0.0 if eps is None else float(eps)
     integrator = default_integrator(swimmer) if integrator is None else integrator
     check_choice("integrator", integrator, tuple(INTEGRATORS))
-    ce_fraction = 0.6 if ce_fraction is None and swimmer.muscles else ce_fraction
+    ce_fraction = DEFAULT_CE_FRACTION if ce_fraction is None and swimmer.muscles else ce_fraction
     force_path = resolve_force_path(force_path)
     use_plugins = force_path == "plugin"
     spec = load_frame()

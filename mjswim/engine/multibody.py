@@ -508,7 +508,8 @@ def build(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 
             ["sphere1", "sphere2", "sphere3"], alpha, mobility, damping=b_joint, nodes=nodes)
         for _, inst, c, harm in drives:
             _instance(spec, inst).config = Signal(0, inst, c, 1.0, harm).config()
-    model = spec.compile()
+    # With the plugins, one that refuses its config says why (not MuJoCo's "init failed").
+    model = plugin.compile_spec(spec) if force_path == "plugin" else spec.compile()
 
     def jid(name):
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)

@@ -400,7 +400,7 @@ def swimmer_spec(params: PassiveArmParams, description: str = ""):
     arms = (SpringArm((0, 1), p.lambda1, p.H, p.damping), arm2)
     spheres = tuple(SphereSpec(p.alpha, x)
                     for x in collinear_positions([p.lambda1, float(arm2.length(0.0))]))
-    return SwimmerSpec(spheres, arms, "oseen", description)
+    return SwimmerSpec(spheres, arms, "oseen", description, name="passive-arm")
 
 
 __all__ = ["PassiveArmParams", "PassiveArmTheory", "PassiveArmModel", "PassiveArmOrbit",
