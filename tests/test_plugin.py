@@ -768,3 +768,14 @@ def test_benchmark_script_reports_its_ratios_as_json():
     assert set(result["ratios"]) == {"3", "10", "30"}
     assert all(0 < r < 2 for r in result["ratios"].values())
     assert result["goals"] == {"3": 0.95, "10": 0.5}
+
+
+def test_importing_the_plugin_module_first_warns_of_nothing():
+    # mujoco's import runs its plugin entry points, mjswim's among them; importing
+    # mjswim.engine.plugin before mujoco once made that entry point find the module half made.
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-c",
+                        "from mjswim.engine import plugin"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "circular import" not in r.stderr, r.stderr
