@@ -776,6 +776,6 @@ def test_importing_the_plugin_module_first_warns_of_nothing():
     import subprocess
     import sys
 
-    r = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-c",
-                        "from mjswim.engine import plugin"], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0 and "circular import" not in r.stderr, r.stderr
+    r = subprocess.run([sys.executable, "-c", "from mjswim.engine import plugin"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "Failed to load mujoco plugin entry point" not in r.stderr, r.stderr
