@@ -219,6 +219,65 @@ def crosscheck_study(repeats: int) -> dict:
             "same_printed_tables": same, "differing_lines": diff[:10]}
 
 
+def beads_study() -> dict:
+    """The general bead route and the passive arm: cost and accuracy of both solvers as the
+    swimmer stiffens (in-process seconds per orbit, one solve each; shooting only where it
+    finishes in seconds)."""
+    import dataclasses
+
+    from mjswim.engine.multibody import Stroke
+    from mjswim.models import beads
+    from mjswim.models.passive_arm import PassiveArmParams
+    from mjswim.models.passive_arm import periodic_orbit as passive_orbit
+    from mjswim.simulate import stroke_reference
+    from mjswim.swimmers import load_swimmer, swimmer_from_dict
+
+    shooting = OrbitSettings(solver="shooting")
+
+    def timed(fn, *a, **kw):
+        t0 = time.perf_counter()
+        r = fn(*a, **kw)
+        return r, time.perf_counter() - t0
+
+    def slowed(omega):
+        data = load_swimmer("table1").as_dict()
+        for arm in data["arms"]:
+            for key in ("Js", "Jp", "K"):
+                arm[key] /= omega
+        return swimmer_from_dict(data)
+
+    out = {"table1_file": [], "passive_arm": []}
+    f = table_forcing("two-muscle")
+    for omega in (1.0, 0.1, 1e-2, 1e-3, 1e-4):
+        ref = periodic_orbit(preset("two-muscle").at_frequency(omega), f, EPS)
+        orb, sec = timed(beads.periodic_orbit, slowed(omega), EPS)
+        row = {"omega": omega, "collocation_s": sec, "rhs_evaluations": orb.rhs_evaluations,
+               "delta_x": orb.delta_x,
+               "relative_to_reduced": abs(orb.delta_x / ref.delta_x_oseen - 1),
+               "absolute_to_reduced": abs(orb.delta_x - ref.delta_x_oseen),
+               "work_relative_to_reduced": abs(orb.work / ref.work - 1)}
+        if omega >= 0.1:       # shooting: seconds at 0.1, not finished after 300 s at 0.01
+            sh, sec = timed(beads.periodic_orbit, slowed(omega), EPS, settings=shooting)
+            row.update(shooting_s=sec, shooting_relative_to_reduced=abs(sh.delta_x / ref.delta_x_oseen - 1))
+        out["table1_file"].append(row)
+    ng = load_swimmer("najafi-golestanian")
+    for mobility in ("oseen", "rpy"):
+        orb = beads.periodic_orbit(ng, mobility=mobility)
+        out[f"najafi_golestanian_{mobility}_relative_to_quadrature"] = abs(
+            orb.delta_x / stroke_reference(Stroke(), mobility) - 1)
+    for H in (0.05, 1.592, 200.0, 2e4, 2e6):
+        p = dataclasses.replace(PassiveArmParams(), H=H)
+        orb, sec = timed(passive_orbit, p)
+        fine = passive_orbit(p, settings=OrbitSettings(modes=64, floquet_steps=256, tail_tol=1e-13))
+        row = {"H": H, "collocation_s": sec, "rhs_evaluations": orb.rhs_evaluations,
+               "convergence": abs(orb.delta_x / fine.delta_x - 1)}
+        if H <= 200:
+            sh, sec = timed(passive_orbit, p, settings=shooting)
+            row.update(shooting_s=sec, shooting_relative=abs(sh.delta_x / orb.delta_x - 1))
+        out["passive_arm"].append(row)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--json", action="store_true", help="end with one JSON line holding everything")
@@ -227,6 +286,9 @@ def main():
     ap.add_argument("--sweep-count", type=int, default=10, help="values per swept input (default %(default)s)")
     ap.add_argument("--crosscheck", action="store_true", help="also time the full crosscheck both ways (~1 min)")
     ap.add_argument("--crosscheck-repeats", type=int, default=1)
+    ap.add_argument("--beads", action="store_true",
+                    help="also the bead route (Table 1's file slowed to omega = 1 ... 1e-4) and the "
+                         "passive arm (H = 0.05 ... 2e6), both solvers (~15 s)")
     args = ap.parse_args()
     out = {"eps": EPS, "omegas": list(OMEGAS), "orbit_settings": OrbitSettings().as_dict(),
            "tables": {}}
@@ -261,6 +323,24 @@ def main():
               "(the orbit solver's share alone: the issue's 3x is against the previous release, "
               "whose MuJoCo route was also slower; compare/README.md), same printed tables: "
               f"{c['same_printed_tables']}")
+    if args.beads:
+        out["beads"] = b = beads_study()
+        print("\nbead route, Table 1's file slowed to omega (Js, Jp, K / omega):")
+        for r in b["table1_file"]:
+            shoot = (f", shooting {r['shooting_s']:.2f} s ({r['shooting_relative_to_reduced']:.1e})"
+                     if "shooting_s" in r else ", shooting not run (minutes)")
+            print(f"  omega {r['omega']:g}: collocation {r['collocation_s']:.2f} s, delta_x vs the "
+                  f"reduced model {r['relative_to_reduced']:.1e} ({r['absolute_to_reduced']:.1e} "
+                  f"absolute), W {r['work_relative_to_reduced']:.1e}{shoot}")
+        print(f"  Najafi-Golestanian file against the quadrature: oseen "
+              f"{b['najafi_golestanian_oseen_relative_to_quadrature']:.1e}, rpy "
+              f"{b['najafi_golestanian_rpy_relative_to_quadrature']:.1e}")
+        print("passive arm:")
+        for r in b["passive_arm"]:
+            shoot = (f", shooting {r['shooting_s']:.2f} s (differs {r['shooting_relative']:.1e})"
+                     if "shooting_s" in r else "")
+            print(f"  H {r['H']:g}: collocation {r['collocation_s']:.3f} s, {r['rhs_evaluations']} "
+                  f"evaluations, converged to {r['convergence']:.1e}{shoot}")
     if args.json:
         print(json.dumps(out, default=float))
 

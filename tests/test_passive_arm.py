@@ -193,8 +193,16 @@ def test_collocation_agrees_with_shooting_and_converges(H):
     assert np.allclose(a.Lambda, b.Lambda, atol=1e-9) and np.allclose(a.xi, b.xi, atol=1e-11)
 
 
-def test_the_cost_does_not_grow_with_the_stiffness():
-    """Evaluation counts from H = 0.05 to 2e6 (relaxation 1e6 times faster than the period)."""
-    costs = [periodic_orbit(dataclasses.replace(PassiveArmParams(), H=H)).rhs_evaluations
-             for H in (0.05, 1.592, 200.0, 2e6)]
+def test_the_cost_does_not_grow_with_the_stiffness_nor_the_error():
+    """Evaluation counts from H = 0.05 to 2e6 (relaxation 1e6 times faster than the period), and
+    delta_x converged in the harmonics at every H: the field holds Lambda1 - lambda1 itself, so
+    the spring's H u keeps its digits (from Lambda1 the drift at H = 2e6, 2e-9, was only good to
+    6e-4).  Measured: 2e-10 at H = 2e6, 4e-14 at H = 200."""
+    costs = []
+    for H in (0.05, 1.592, 200.0, 2e6):
+        p = dataclasses.replace(PassiveArmParams(), H=H)
+        orb = periodic_orbit(p)
+        fine = periodic_orbit(p, settings=OrbitSettings(modes=128, tail_tol=1e-13))
+        assert orb.delta_x == pytest.approx(fine.delta_x, rel=1e-9)
+        costs.append(orb.rhs_evaluations)
     assert max(costs) / min(costs) < 3.0

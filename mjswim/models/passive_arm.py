@@ -205,26 +205,29 @@ class PassiveArmModel:
         self.params = params
         self.mobility = hydro.check_mobility(mobility)
 
-    def tensions(self, t: float, L1: float):
-        """(tau (2,), G, L2, L2'): arm tensions solving the spring law and the prescribed rate."""
+    def tensions(self, t: float, L1: float, u1: float | None = None):
+        """(tau (2,), G, L2, L2'): arm tensions solving the spring law and the prescribed rate.
+        ``u1``: ``L1 - lambda1`` itself where the caller holds it (the spring's ``H u1`` then
+        keeps its digits: formed from ``L1`` it carries L1's round-off times H)."""
         p = self.params
         L2, dL2 = float(p.Lambda2(t)), float(p.Lambda2_rate(t))
         hydro.check_geometry(L1, L2, p.alpha)
         G, _ = hydro.arm_mobility(L1, L2, p.alpha, 1.0, self.mobility)
         S = np.array([[1.0 - p.damping * G[0, 0], -p.damping * G[0, 1]], G[1]])
-        tau = np.linalg.solve(S, [p.H * (L1 - p.lambda1), dL2])
+        stretch = L1 - p.lambda1 if u1 is None else u1
+        tau = np.linalg.solve(S, [p.H * stretch, dL2])
         return tau, G, S, L2, dL2
 
-    def rhs(self, t: float, y) -> np.ndarray:
-        """d Lambda1 / dt* (y = (Lambda1,))."""
-        tau, G, *_ = self.tensions(t, float(y[0]))
+    def rhs(self, t: float, y, u1: float | None = None) -> np.ndarray:
+        """d Lambda1 / dt* (y = (Lambda1,); ``u1`` as for :meth:`tensions`)."""
+        tau, G, *_ = self.tensions(t, float(y[0]), u1)
         return np.array([G[0] @ tau])
 
-    def jacobian(self, t: float, y) -> np.ndarray:
+    def jacobian(self, t: float, y, u1: float | None = None) -> np.ndarray:
         """d rhs / d Lambda1, analytic (mobility derivatives from :mod:`mjswim.hydro`)."""
         p = self.params
         L1 = float(y[0])
-        tau, G, S, L2, _ = self.tensions(t, L1)
+        tau, G, S, L2, _ = self.tensions(t, L1, u1)
         dG, _ = hydro.arm_mobility_derivatives(L1, L2, p.alpha, 1.0, self.mobility)
         dG1 = dG[0]
         dS = np.array([[-p.damping * dG1[0, 0], -p.damping * dG1[0, 1]], dG1[1]])
@@ -298,35 +301,51 @@ _TOL = dict(rtol=1e-11, atol=1e-13)
 _TOL_FINAL = dict(rtol=1e-12, atol=1e-14)
 
 
-def collocation_field(model: PassiveArmModel):
-    """The ODE as a :class:`mjswim.models.collocation.PeriodicField` (state Lambda1), with the
-    quadratures xi (V_0), xi_oseen and W; the part of each velocity that is an exact derivative
-    at rest (``c(rest) . L'``) is a potential, so that it does not swamp the drift."""
-    from .collocation import Pointwise
+class CollocationField:
+    """The ODE as a :class:`mjswim.models.collocation.PeriodicField` in the deviation
+    ``u = Lambda1 - lambda1`` (the spring's tension ``H u`` then keeps its digits at any H: from
+    Lambda1 it would carry Lambda1's round-off times H), with the quadratures xi (V_0), xi_oseen
+    and W; the part of each velocity that is an exact derivative at rest (``c(rest) . L'``) is a
+    potential, so that it does not swamp the drift."""
 
-    p = model.params
-    rest = np.array([p.lambda1, p.lambda2])
-    c0 = hydro.paper_velocity_coefficients(p.lambda1, p.lambda2, p.alpha)
-    ce0 = hydro.mean_velocity_one_form(p.lambda1, p.lambda2, p.alpha, 1.0, model.mobility)
+    quadrature_names = ("xi", "xi_oseen", "work")
+    n = 1
 
-    def quadratures(t, y, dy):
-        L1 = float(y[0])
-        tau, G, _, L2, dL2 = model.tensions(t, L1)
-        dL = np.array([float(G[0] @ tau), dL2])
-        c = hydro.paper_velocity_coefficients(L1, L2, p.alpha)
-        ce = hydro.mean_velocity_one_form(L1, L2, p.alpha, 1.0, model.mobility)
-        u = np.array([L1, L2]) - rest
-        return (np.array([(c - c0) @ dL, (ce - ce0) @ dL, -tau[1] * dL2]),
-                np.array([c0 @ u, ce0 @ u, 0.0]))
+    def __init__(self, model: PassiveArmModel):
+        p = self.params = model.params
+        self.model = model
+        self.reference = np.array([p.lambda1])
+        self.max_step = np.array([0.25 * p.lambda1])
+        self._c0 = hydro.paper_velocity_coefficients(p.lambda1, p.lambda2, p.alpha)
+        self._ce0 = hydro.mean_velocity_one_form(p.lambda1, p.lambda2, p.alpha, 1.0, model.mobility)
 
-    def check(y):
-        L1 = float(y[0])
-        if not (math.isfinite(L1) and L1 >= 2.0 * p.alpha):
-            hydro.check_geometry(L1, p.lambda2, p.alpha)
+    def _points(self, t, u):
+        return zip(np.asarray(t, float), self.params.lambda1 + u[0], u[0])
 
-    return Pointwise(model.rhs, model.jacobian, [p.lambda1], quadratures=quadratures,
-                     quadrature_names=("xi", "xi_oseen", "work"), check=check,
-                     max_step=[0.25 * p.lambda1])
+    def rhs(self, t, u):
+        return np.array([[self.model.rhs(tk, [L1], u1)[0] for tk, L1, u1 in self._points(t, u)]])
+
+    def linearise(self, t, u):
+        J = np.array([self.model.jacobian(tk, [L1], u1) for tk, L1, u1 in self._points(t, u)])
+        return self.rhs(t, u), J.reshape(len(J), 1, 1)
+
+    def quadratures(self, t, u, du):
+        p, rates, potentials = self.params, [], []
+        for tk, L1, u1 in self._points(t, u):
+            tau, G, _, L2, dL2 = self.model.tensions(tk, L1, u1)
+            dL = np.array([float(G[0] @ tau), dL2])
+            c = hydro.paper_velocity_coefficients(L1, L2, p.alpha)
+            ce = hydro.mean_velocity_one_form(L1, L2, p.alpha, 1.0, self.model.mobility)
+            shape = np.array([u1, L2 - p.lambda2])
+            rates.append([(c - self._c0) @ dL, (ce - self._ce0) @ dL, -tau[1] * dL2])
+            potentials.append([self._c0 @ shape, self._ce0 @ shape, 0.0])
+        return np.array(rates).T, np.array(potentials).T
+
+    def check(self, u):
+        L1 = self.params.lambda1 + u[0]
+        bad = ~(np.isfinite(L1) & (L1 >= 2.0 * self.params.alpha))
+        if np.any(bad):
+            hydro.check_geometry(float(L1[np.argmax(bad)]), self.params.lambda2, self.params.alpha)
 
 
 def periodic_orbit(params: PassiveArmParams, mobility: str = "oseen", *,
@@ -340,7 +359,7 @@ def periodic_orbit(params: PassiveArmParams, mobility: str = "oseen", *,
     if settings.solver == "collocation":
         from .collocation import solve
 
-        sol = solve(collocation_field(model), settings)
+        sol = solve(CollocationField(model), settings)
         u, Q = sol.sample(t)
         L1, xi, xi_oseen = sol.reference[0] + u[0], Q[0], Q[1]
         dx, dxo, work = (float(v) for v in sol.drift)
@@ -404,4 +423,4 @@ def swimmer_spec(params: PassiveArmParams, description: str = ""):
 
 
 __all__ = ["PassiveArmParams", "PassiveArmTheory", "PassiveArmModel", "PassiveArmOrbit",
-           "leading_order", "periodic_orbit", "swimmer_spec"]
+           "CollocationField", "leading_order", "periodic_orbit", "swimmer_spec"]
