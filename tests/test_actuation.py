@@ -120,21 +120,31 @@ def test_reduced_ode_confirms_the_unit_norm_optimum():
 
 
 def test_leading_order_gain_of_the_constrained_optimum_over_the_papers_forcing():
-    """Under |a~_j| + |b~_j| <= 1 the best forcing of Table 1 is (1, 0, 0, 1) (a quarter-period lag):
-    at leading order it swims 6.69 times as far as the paper's (1, 0, 0.25, 0) with 21.6 times the
-    efficiency.  Independent route: eq. deltax_final_formula (checked in test_paper_formulas) gives
-    delta_x(1, 0, 0, 1) / delta_x(1, 0, 1/4, 0) = (m1^2 - m2^2 + m3^2 - m4^2) / ((1 - 1/16)(m1 m4 + m2 m3))
-    up to sign."""
+    """Under |a~_j| + |b~_j| <= 1 the best forcing of Table 1 is (1, 0, 0, 1) (a quarter-period lag)
+    or, equally good, (1, 0, 0, -1), the same stroke run backwards (it swims the other way): at
+    leading order either swims 6.69 times as far as the paper's (1, 0, 0.25, 0) with 21.6 times
+    the efficiency.  The solver may return either vertex (which one is a tie-break of the grid
+    search and of the BLAS rounding), so the test asserts the optimum's value and that it is one
+    of the two, not which.  Independent route: eq. deltax_final_formula (checked in
+    test_paper_formulas) gives delta_x(1, 0, 0, 1) / delta_x(1, 0, 1/4, 0) =
+    (m1^2 - m2^2 + m3^2 - m4^2) / ((1 - 1/16)(m1 m4 + m2 m3)) up to sign."""
     import mjswim.models.paper_formulas as pf
     from mjswim.studies.actuation import gains
 
     p = table1()
     Q = quadratic_forms(p)
     paper = coefficients_of(table_forcing("two-muscle"), "two-muscle")
+    vertices = np.array([[1.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, -1.0]])
+    # the two vertices are equally good and swim in opposite directions
+    assert Q.delta_x(vertices[1]) == pytest.approx(-Q.delta_x(vertices[0]), rel=1e-12)
+    assert Q.work(vertices[1]) == pytest.approx(Q.work(vertices[0]), rel=1e-12)
     for objective in ("delta_x", "eta"):
         opt = constrained_optimum(Q, objective)
-        assert opt.x == pytest.approx([1.0, 0.0, 0.0, 1.0], abs=1e-9)
+        # x and -x are the same stroke (the objectives are quadratic): compare up to sign
+        x = opt.x * np.sign(opt.x[0])
+        assert min(np.max(np.abs(x - v)) for v in vertices) < 1e-9, opt.x
     g = gains(Q, opt.x, paper)
+    assert gains(Q, vertices[0], paper)["delta_x"] == pytest.approx(g["delta_x"], rel=1e-10)
     m1, m2, m3, m4 = pf.m_coefficients(p)
     closed = abs((m1**2 - m2**2 + m3**2 - m4**2) / ((1 - 1 / 16) * (m1 * m4 + m2 * m3)))
     assert g["delta_x"] == pytest.approx(closed, rel=1e-10)

@@ -80,6 +80,9 @@ def test_the_papers_tables_from_their_files_give_the_reduced_model(orbits):
         assert np.all(np.abs(res.displacement[1:]) < 1e-14) and res.angle < 1e-14  # on the axis
 
 
+ROUND_OFF = 1e-10
+
+
 @pytest.mark.skipif(not plugin.available(), reason="no C compiler")
 @pytest.mark.parametrize("name", ["table1", "najafi-golestanian", "triangle"])
 def test_the_plugins_and_the_python_force_step_the_same_swimmer(name, orbits):
@@ -88,7 +91,10 @@ def test_the_plugins_and_the_python_force_step_the_same_swimmer(name, orbits):
     # triangle's servos act on tendons whose directions turn: there the discrete integrator's
     # implicit step sees the plugin's force and the applied one differently, and the two runs
     # differ by a term that falls faster than dt^2 (measured 1.8e-8 at 200 steps a period,
-    # 3.7e-10 at 800): two integrations of one model converging together.
+    # 3.7e-10 at 800 on mujoco 4.0.1): two integrations of one model converging together.
+    # MuJoCo 4.1.0 treats the two alike: they agree to round-off (1.7e-12 at 200 steps).  The
+    # property asserted is the convergence: the gap falls at least as dt^2 until it reaches the
+    # round-off of one period's positions (ROUND_OFF, 100 x that measured 1.7e-12).
     spec, orb = orbits(name, "oseen")
 
     def difference(n):
@@ -98,7 +104,7 @@ def test_the_plugins_and_the_python_force_step_the_same_swimmer(name, orbits):
 
     if name == "triangle":
         coarse, fine = difference(200), difference(800)
-        assert coarse < 1e-7 and fine < coarse / 16
+        assert coarse < 1e-7 and fine < max(coarse / 16, ROUND_OFF)
     else:
         assert difference(200) < 1e-13
 

@@ -142,7 +142,7 @@ def test_mujoco_sweep_on_threads_and_on_dask_with_two_threads_per_worker(tmp_pat
     threads = run_sweep(sweep, axes, tmp_path / "threads.csv", workers=2)
     assert threads.backend == "threads x2" and serial.failed == threads.failed == 0
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         dask = run_sweep(sweep, axes, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
     assert dask.backend.startswith("dask") and dask.failed == 0
     assert _rows(tmp_path / "serial.csv") == _rows(tmp_path / "threads.csv") == _rows(tmp_path / "dask.csv")

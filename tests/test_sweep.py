@@ -438,7 +438,7 @@ def test_dask_local_cluster_gives_the_serial_rows(tmp_path):
     sweep = Sweep("theory", "two-muscle")
     run_sweep(sweep, axes, tmp_path / "serial.csv", workers=1)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         res = run_sweep(sweep, axes, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
     assert res.backend.startswith("dask") and res.computed == 9
     assert _by_point(tmp_path / "serial.csv") == _by_point(tmp_path / "dask.csv")
@@ -648,7 +648,7 @@ def test_cli_scheduler_address(tmp_path):
     distributed = pytest.importorskip("distributed")
     out = tmp_path / "s.csv"
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
+                                  host="127.0.0.1", dashboard_address=":0") as cluster:
         r = cli("sweep", "--route", "theory", "--param", "eps=0.1:0.7:4", "--scheduler",
                 cluster.scheduler_address, "--json", "--out", str(out))
     assert r.returncode == 0, r.stderr
