@@ -29,6 +29,7 @@
   </default>
   <asset>
     <material name="sphere" rgba="0.85 0.55 0.25 0.6"/>
+    <material name="node" rgba="0.2 0.2 0.2 1"/>
   </asset>
   <worldbody>
     <light name="top" pos="0 -1 2" dir="0 0.4 -1"/>

@@ -21,10 +21,14 @@ PERIOD = 2.0 * math.pi
 """One period in the rescaled time t* = omega t."""
 
 MOBILITIES = ("oseen", "rpy", "stokes")
+FREE_SPACE_MOBILITIES = ("oseen", "rpy", "stokes")
+"""The mobilities without a wall: a swimmer on a line keeps to it (:mod:`mjswim.engine.builder`)."""
 EXTRAPOLATIONS = ("joint", "st", "none")
 INTEGRATORS = ("implicitfast", "implicit", "discrete", "euler")
 FORCE_PATHS = ("auto", "plugin", "python")
-STARTS = ("orbit", "rest", "stroke")
+STARTS = ("orbit", "rest")
+LAYOUTS = ("auto", "line", "space")
+"""The MuJoCo model's joint layout (:func:`mjswim.engine.builder.layout_for`)."""
 ORBIT_SOLVERS = ("collocation", "shooting")
 SPANS = ("centres", "surfaces")
 """What a muscle arm spans: the distance between sphere centres, or the gap between surfaces."""
@@ -68,13 +72,17 @@ class RunSettings(_Settings):
     each time, extrapolated by Richardson (``"joint"``: St and dt halved together; ``"st"``: St
     halved at fixed dt; ``"none"``: one run).  With the defaults, 20 periods take 140 000 steps
     and agree with the reduced model to ~3e-7 on Table 1 (compare/bench_mujoco.py).
-    ``integrator`` None: implicitfast for the muscle swimmers, discrete for prescribed arms.
-    ``ce_fraction`` None: the middle of the rest-length splits that keep every muscle element at
-    positive length on the reduced model's orbit.  ``implicit_drag`` None: sized over the orbit (0: the whole drag explicit).
-    ``force_path``: ``"plugin"`` (the native engine plugin), ``"python"`` (the pure-Python force
-    through qfrc_applied, slow), ``"auto"`` (the plugin where it can be built, else Python with
-    a warning).  ``start``: ``"orbit"`` (the reduced model's periodic orbit at t* = 0; the
-    prescribed swimmer starts on its stroke), ``"rest"``, ``"stroke"``.
+    ``integrator`` None: :func:`mjswim.engine.builder.default_integrator` (implicitfast, or
+    discrete where a servo or a damped spring couples spheres).  ``ce_fraction`` None: the
+    middle of the rest-length splits that keep every muscle element at positive length on the
+    overdamped orbit.  ``implicit_drag`` None: sized over the orbit (0: the whole drag
+    explicit).  ``force_path``: ``"plugin"`` (the native engine plugin), ``"python"`` (the
+    pure-Python force through qfrc_applied, slow), ``"auto"`` (the plugin where it can be built,
+    else Python with a warning).  ``start``: ``"orbit"`` (the overdamped orbit at t* = 0, so
+    that no relaxation transient is carried) or ``"rest"`` (the swimmer file's configuration,
+    every spring at rest).  ``layout``: the joint layout of the model (``"auto"``: one slide
+    joint per sphere where the swimmer lies on a coordinate line in free space, else three;
+    :func:`mjswim.engine.builder.layout_for`).
     """
 
     periods: int = 20
@@ -89,6 +97,7 @@ class RunSettings(_Settings):
     force_path: str = "auto"
     start: str = "orbit"
     samples_per_period: int = 100
+    layout: str = "auto"
 
     def __post_init__(self) -> None:
         if isinstance(self.periods, bool) or int(self.periods) != self.periods or self.periods < 1:
@@ -119,6 +128,7 @@ class RunSettings(_Settings):
                                  "in units of the Stokes drag 6 pi alpha), or 0 (all explicit)")
         check_choice("force_path", self.force_path, FORCE_PATHS)
         check_choice("start", self.start, STARTS)
+        check_choice("layout", self.layout, LAYOUTS)
         if int(self.samples_per_period) != self.samples_per_period or self.samples_per_period < 1:
             raise ParameterError(f"samples_per_period={self.samples_per_period!r} must be a "
                                  "positive integer")
@@ -170,5 +180,6 @@ class OrbitSettings(_Settings):
 
 
 __all__ = ["RunSettings", "OrbitSettings", "check_choice", "PERIOD", "MOBILITIES",
+           "FREE_SPACE_MOBILITIES", "LAYOUTS", "STARTS",
            "EXTRAPOLATIONS", "INTEGRATORS", "FORCE_PATHS", "STARTS", "ORBIT_SOLVERS", "ROUTES",
            "VELOCITIES", "CONVENTIONS"]

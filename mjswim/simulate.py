@@ -1,16 +1,21 @@
-"""Run the MuJoCo swimmer and extrapolate to the overdamped limit.
+"""The MuJoCo route: run any swimmer's multibody model and extrapolate to the overdamped limit.
 
-* :func:`run` advances a :class:`~mjswim.engine.multibody.Swimmer` for a number of periods through the
-  one stepping loop (:func:`mjswim.engine.runner.run`), recording samples; the engine plugins (or, on
-  the Python force path, the same force and checks in Python) stop it with an exception naming
-  the cause if the state leaves where the numbers mean anything.
+* :func:`swimmer_model` makes the model of one run as every run is made: the overdamped orbit
+  it starts from (computed unless given), the rest-length split and the implicit share of the
+  drag sized over that orbit, the force path resolved (:mod:`mjswim.engine.builder`).
+* :func:`run` advances it for a number of periods through the one stepping loop
+  (:func:`mjswim.engine.runner.run`), recording samples; the engine plugins (or, on the Python
+  force path, the same force and checks in Python) stop it with an exception naming the cause
+  if the state leaves where the numbers mean anything.
 * :func:`simulate` does two or three runs at Stokes numbers St, St/2, St/4 (and time steps
   halved with them) and extrapolates (Richardson, :func:`richardson`) to St, dt -> 0, with an
-  error estimate.  It starts on the reduced model's periodic orbit; the comparison with that
-  orbit is the cross-check's (:func:`mjswim.studies.crosscheck.agreement`).
+  error estimate.  Its comparison with the overdamped orbit is :func:`mjswim.agreement.agreement`.
 
-Units are the paper's dimensionless ones; delta_x is the net displacement of the centroid of the
-three spheres over the last period, in body lengths.
+The motion per period is measured as :meth:`mjswim.models.beads.BeadModel.period_motion`
+measures the overdamped one: the centroid's displacement and the rotation of the best rigid
+fit over the last period, in the swimmer's frame at its start; ``delta_x`` is the displacement
+along x of a swimmer that lies on the x axis in free space (the paper's swimmers).  Units are
+the package's dimensionless ones (body lengths per period; W in mu omega l^3).
 """
 
 from __future__ import annotations
@@ -23,192 +28,14 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from . import hydro, metrics
-from .engine import multibody, runner
-from .errors import DivergenceError, NodeCrossingError, SimulationError  # noqa: F401  (re-exported)
-from .forcing import Forcing
-from .engine.multibody import Stroke, Swimmer
-from .params import ParameterError, Params
-from .models.reduced import rest_length_split
+from .engine import builder, runner
+from .engine.swimmer import Swimmer, start_state
+from .errors import DivergenceError, NodeCrossingError, ParameterError, SimulationError  # noqa: F401  (re-exported)
+from .forcing import fourier
 from .settings import PERIOD, RunSettings
+from .swimmers import SwimmerSpec
 
 DEFAULTS = RunSettings()
-
-
-# -- initial state -------------------------------------------------------------------------------
-
-def set_state(sw: Swimmer, data: mujoco.MjData, Lambda, tau, t: float = 0.0) -> None:
-    """Put the swimmer at arm lengths ``Lambda`` and tensions ``tau`` with overdamped velocities.
-
-    Sphere velocities from the mobility relations, v = M(Lambda) E tau; a muscle's node from
-    tau = K (s - s0) and its CE rate from the CE force balance tau = sigma + B c' + k_p (c - c0).
-    The centroid is put at 0.
-    """
-    mujoco.mj_resetData(sw.model, data)
-    Lambda = np.asarray(Lambda, float)
-    tau = np.asarray(tau, float)
-    x1 = -(2.0 * Lambda[0] + Lambda[1]) / 3.0
-    x = np.array([x1, x1 + Lambda[0], x1 + Lambda[0] + Lambda[1]])
-    v = hydro.mobility_matrix(Lambda[0], Lambda[1], sw.alpha, 1.0, sw.mobility) @ hydro.E @ tau
-    data.time = t
-    data.qpos[list(sw.sphere_qpos)] = x
-    data.qvel[list(sw.sphere_dof)] = v
-    if sw.params is not None:
-        sigma = sw.eps * sw.forcing.sigma_tilde(t)
-        for i in sw.params.muscle_arms:
-            K, Js, Jp = sw.params.K[i], sw.params.Js[i], sw.params.Jp[i]
-            B = K / Js
-            c = Lambda[i] - (sw.s0[i] + tau[i] / K)
-            data.qpos[sw.ce_qpos[i]] = c
-            data.qvel[sw.ce_dof[i]] = (tau[i] - sigma[i] - Jp * B * (c - sw.c0[i])) / B
-    runner.forward(sw, data)
-
-
-def set_stroke_state(sw: Swimmer, data: mujoco.MjData, t: float = 0.0) -> None:
-    """Prescribed swimmer on its stroke at ``t``: lengths, rates and the force-free velocity."""
-    mujoco.mj_resetData(sw.model, data)
-    L, Ld = sw.stroke.lengths(t), sw.stroke.rates(t)
-    x1 = -(2.0 * L[0] + L[1]) / 3.0
-    x = np.array([x1, x1 + L[0], x1 + L[0] + L[1]])
-    u = np.array([0.0, Ld[0], Ld[0] + Ld[1]])
-    R = hydro.resistance_matrix(L[0], L[1], sw.alpha, 1.0, sw.mobility)
-    vc = -np.sum(R @ u) / np.sum(R)
-    data.time = t
-    data.qpos[list(sw.sphere_qpos)] = x
-    data.qvel[list(sw.sphere_dof)] = u + vc
-    runner.forward(sw, data)
-
-
-def set_rest_state(sw: Swimmer, data: mujoco.MjData) -> None:
-    """All springs at rest, nothing moving (the --from-rest start)."""
-    mujoco.mj_resetData(sw.model, data)
-    runner.forward(sw, data)
-
-
-# -- one run -------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Run:
-    """One MuJoCo run at fixed St and dt.  Samples ``t`` (rescaled time), sphere positions ``x``
-    (3, n), arm lengths ``Lambda`` (2, n), tensions ``tau`` (2, n), centroid ``xi`` (n,)."""
-
-    t: np.ndarray = field(repr=False)
-    x: np.ndarray = field(repr=False)
-    Lambda: np.ndarray = field(repr=False)
-    tau: np.ndarray = field(repr=False)
-    xi: np.ndarray = field(repr=False)
-    delta_x: float
-    stokes_number: float
-    timestep: float
-    steps: int
-    periods: int
-    samples_per_period: int
-    force_path: str
-    start: str
-    wall_s: float
-    steps_per_second: float
-
-    def last_period(self) -> slice:
-        return slice(len(self.t) - self.samples_per_period - 1, len(self.t))
-
-
-def start_state(sw: Swimmer, data: mujoco.MjData, start: str, orbit=None) -> None:
-    """Set ``data`` to the start of a run and check it.
-
-    ``"orbit"``: the reduced model's periodic orbit at t = 0 (``orbit``), so that no relaxation
-    transient is carried (the prescribed swimmer starts on its stroke); ``"rest"``; ``"stroke"``.
-    """
-    if start == "orbit":
-        if sw.variant == "prescribed":
-            set_stroke_state(sw, data)
-        else:
-            if orbit is None:
-                raise ParameterError("start='orbit' needs the reduced model's orbit")
-            Lambda, tau = orbit.state_at(0.0)
-            set_state(sw, data, Lambda, tau)
-    elif start == "stroke":
-        set_stroke_state(sw, data)
-    elif start == "rest":
-        set_rest_state(sw, data)
-    else:
-        raise ParameterError(f"start={start!r}: choose orbit, rest or stroke")
-    sw.check_state(data)
-
-
-def model_choices(params: Params | Stroke, mobility: str, orbit=None, ce_fraction: float | None = None,
-                  implicit_drag: float | None = None) -> tuple[float, float]:
-    """(ce_fraction, implicit_drag) as every MuJoCo run makes them unless given.
-
-    The rest-length split from the orbit (:func:`mjswim.models.reduced.rest_length_split`), the implicit share of the
-    drag sized over the arm lengths the run will see (:func:`multibody.implicit_drag_factor`).
-    """
-    if isinstance(params, Stroke):
-        lengths = params.lengths(np.linspace(0.0, PERIOD, 65))
-    else:
-        if orbit is None:
-            raise ParameterError("a muscle swimmer's model choices need the reduced model's orbit")
-        if ce_fraction is None:
-            ce_fraction = rest_length_split(params, orbit)
-        lengths = np.concatenate([orbit.Lambda, np.array(params.lambdas)[:, None]], axis=1)
-    if ce_fraction is None:
-        ce_fraction = multibody.DEFAULT_CE_FRACTION
-    if implicit_drag is None:
-        implicit_drag = multibody.implicit_drag_factor(params.alpha, mobility, lengths)
-    return ce_fraction, implicit_drag
-
-
-def run(sw: Swimmer, periods: int, *, start: str = "orbit", orbit=None, samples_per_period: int = 100,
-        hooks=(), coarse: int | None = None) -> Run:
-    """Advance ``sw`` for ``periods`` periods; record ``samples_per_period`` samples per period.
-
-    ``start``: ``"orbit"`` (the reduced model's periodic orbit at t = 0, given as ``orbit``, so
-    that no relaxation transient is carried), ``"rest"``, or for the prescribed swimmer
-    ``"stroke"``.  ``hooks``: more :class:`mjswim.engine.runner.Hook` objects (progress, frames).
-    ``coarse``: steps per period of the coarsest level, whose sample times every level takes
-    (:func:`mjswim.engine.runner.chunks`).
-    """
-    if isinstance(periods, bool) or int(periods) != periods or periods < 1:
-        raise ParameterError(f"periods={periods!r} must be a positive integer")
-    periods = int(periods)
-    n = sw.steps_per_period
-    if abs(n * sw.timestep - PERIOD) > 1e-9 * PERIOD:
-        raise ParameterError(f"timestep={sw.timestep!r} does not divide the period 2 pi; use "
-                             "timestep_for() to pick one that does")
-    samples_per_period = max(1, min(int(samples_per_period), coarse or n))
-    d = mujoco.MjData(sw.model)
-    start_state(sw, d, start, orbit)
-    rec = runner.Recorder()
-    wall0 = time.perf_counter()
-    steps = runner.run(sw, d, runner.chunks(n, samples_per_period, periods, coarse), [rec, *hooks])
-    wall = time.perf_counter() - wall0
-    t = rec.steps * sw.timestep
-    X = rec.qpos[:, list(sw.sphere_qpos)].T
-    tau = sw.tensions_of(rec.qpos.T, rec.actuator_force.T)
-    xi = X.mean(axis=0)
-    Lam = np.array([X[1] - X[0], X[2] - X[1]])
-    nsamp = len(t)
-    last = slice(nsamp - samples_per_period - 1, nsamp)
-    dx = float(xi[-1] - xi[last.start])
-    return Run(t=t, x=X, Lambda=Lam, tau=tau, xi=xi, delta_x=dx, stokes_number=sw.stokes_number,
-               timestep=sw.timestep, steps=steps, periods=periods,
-               samples_per_period=samples_per_period, force_path=sw.force_path, start=start,
-               wall_s=wall, steps_per_second=steps / wall if wall > 0 else math.inf)
-
-
-def bare_steps_per_second(sw: Swimmer, steps: int, repeats: int = 3) -> float:
-    """Rate of plain ``mj_step`` on the same compiled model: the plugins run, no hooks.
-
-    The best of ``repeats`` runs of ``steps`` steps (a run of a few hundredths of a second
-    is easily slowed by anything else on the machine)."""
-    d = mujoco.MjData(sw.model)
-    best = math.inf
-    for _ in range(repeats):
-        mujoco.mj_resetData(sw.model, d)
-        mujoco.mj_forward(sw.model, d)
-        t0 = time.perf_counter()
-        mujoco.mj_step(sw.model, d, nstep=int(steps))
-        best = min(best, time.perf_counter() - t0)
-    return steps / best if best > 0 else math.inf
 
 
 def timestep_for(dt: float) -> float:
@@ -217,8 +44,6 @@ def timestep_for(dt: float) -> float:
         raise ParameterError(f"dt={dt!r} must be positive")
     return PERIOD / math.ceil(PERIOD / dt - 1e-9)
 
-
-# -- extrapolation to St -> 0 ---------------------------------------------------------------------
 
 def richardson(values) -> tuple[np.ndarray, np.ndarray, float | None]:
     """Extrapolate values at h, h/2, h/4 (first order in h, then second) to h -> 0.
@@ -244,55 +69,264 @@ def richardson(values) -> tuple[np.ndarray, np.ndarray, float | None]:
     return r2, np.abs(r2 - r1[1]), order
 
 
+def work(spec: SwimmerSpec, eps: float, t: np.ndarray, lengths: np.ndarray,
+         tensions: np.ndarray) -> float:
+    """W of the active elements over one period from samples ``t`` (S,) spanning it, endpoints
+    included, arm ``lengths`` and ``tensions`` (S, arms) (eq. power): a muscle delivers
+    ``int sigma (tau'/K - L') dt = -int sigma' (tau/K - L) dt`` (by parts; the boundary term
+    vanishes on a periodic orbit, sigma' exact), a prescribed arm ``-int T L' dt`` with its exact
+    rate L'; the trapezoidal rule on these periodic integrands is spectrally accurate."""
+    total = 0.0
+    for k, arm in enumerate(spec.arms):
+        if arm.kind == "muscle":
+            dsigma = eps * fourier(t, arm.forcing, derivative=1)
+            total -= float(np.trapezoid(dsigma * (tensions[:, k] / arm.K - lengths[:, k]), t))
+        elif arm.kind == "prescribed":
+            total -= float(np.trapezoid(tensions[:, k] * arm.rate(t), t))
+    return total
+
+
+def _period_motion(spec: SwimmerSpec, eps: float, first, last) -> tuple[np.ndarray, np.ndarray]:
+    from .models.beads import BeadModel
+
+    return BeadModel(spec, eps if spec.muscles else None).period_motion(first, last)
+
+
+# -- one run ---------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Run:
+    """One MuJoCo run at fixed St and dt: samples ``t`` (S,), sphere ``positions`` (S, N, 3),
+    arm ``lengths`` and ``tensions`` (S, arms); ``displacement``, ``rotation`` over the last
+    period (the swimmer's frame at its start)."""
+
+    t: np.ndarray = field(repr=False)
+    positions: np.ndarray = field(repr=False)
+    lengths: np.ndarray = field(repr=False)
+    tensions: np.ndarray = field(repr=False)
+    displacement: np.ndarray
+    rotation: np.ndarray
+    stokes_number: float
+    timestep: float
+    steps: int
+    periods: int
+    samples_per_period: int
+    force_path: str
+    start: str
+    wall_s: float
+    collinear_x: bool = False
+
+    @property
+    def steps_per_second(self) -> float:
+        return self.steps / self.wall_s if self.wall_s > 0 else math.inf
+
+    @property
+    def delta_x(self) -> float | None:
+        return float(self.displacement[0]) if self.collinear_x else None
+
+    def last_period(self) -> slice:
+        return slice(len(self.t) - self.samples_per_period - 1, len(self.t))
+
+
+def run(sw: Swimmer, periods: int, orbit=None, *, start: str = "orbit",
+        samples_per_period: int = 100, hooks=(), coarse: int | None = None) -> Run:
+    """Advance ``sw`` for ``periods`` periods from ``start`` (``"orbit"``: the overdamped
+    ``orbit`` at t* = 0; ``"rest"``: the file's configuration at rest), with
+    ``samples_per_period`` samples a period (:func:`mjswim.engine.runner.chunks`; ``coarse``:
+    the steps per period of the coarsest level of an extrapolation, whose sample times every
+    level takes).  ``hooks``: more :class:`mjswim.engine.runner.Hook` objects (progress,
+    frames)."""
+    if isinstance(periods, bool) or int(periods) != periods or periods < 1:
+        raise ParameterError(f"periods={periods!r} must be a positive integer")
+    periods = int(periods)
+    n = sw.steps_per_period
+    if abs(n * sw.timestep - PERIOD) > 1e-9 * PERIOD:
+        raise ParameterError(f"timestep={sw.timestep!r} does not divide the period 2 pi; use "
+                             "timestep_for() to pick one that does")
+    samples_per_period = max(1, min(int(samples_per_period), coarse or n))
+    data = mujoco.MjData(sw.model)
+    start_state(sw, data, orbit, start)
+    rec = runner.Recorder()
+    wall0 = time.perf_counter()
+    steps = runner.run(sw, data, runner.chunks(n, samples_per_period, periods, coarse), [rec, *hooks])
+    wall = time.perf_counter() - wall0
+    X = sw.positions(rec.qpos)
+    T = np.array([sw.tensions_of(*s) for s in zip(rec.t, rec.qpos, rec.qvel, rec.act)])
+    disp, rot = _period_motion(sw.swimmer, sw.eps, X[-samples_per_period - 1], X[-1])
+    return Run(t=rec.steps * sw.timestep, positions=X, lengths=sw.arm_lengths(X), tensions=T,
+               displacement=disp, rotation=rot, stokes_number=sw.stokes_number,
+               timestep=sw.timestep, steps=steps, periods=periods,
+               samples_per_period=samples_per_period, force_path=sw.force_path, start=start,
+               wall_s=wall, collinear_x=sw.swimmer.collinear_x)
+
+
+def bare_steps_per_second(sw: Swimmer, steps: int, repeats: int = 3) -> float:
+    """Rate of plain ``mj_step`` on the same compiled model: the plugins run, no hooks.
+
+    The best of ``repeats`` runs of ``steps`` steps (a run of a few hundredths of a second
+    is easily slowed by anything else on the machine)."""
+    d = mujoco.MjData(sw.model)
+    best = math.inf
+    for _ in range(repeats):
+        mujoco.mj_resetData(sw.model, d)
+        mujoco.mj_forward(sw.model, d)
+        t0 = time.perf_counter()
+        mujoco.mj_step(sw.model, d, nstep=int(steps))
+        best = min(best, time.perf_counter() - t0)
+    return steps / best if best > 0 else math.inf
+
+
+# -- the model of a run ------------------------------------------------------------------------
+
+def swimmer_model(spec: SwimmerSpec, eps: float | None = None, *, settings: RunSettings | None = None,
+                  orbit=None, level: int = 0, **overrides) -> tuple[Swimmer, object, RunSettings]:
+    """The MuJoCo swimmer of one run as every run is made: ``(swimmer, orbit, settings)``.
+
+    The mobility is the file's unless the settings name one (``mobility=`` in ``overrides``);
+    ``orbit``: the overdamped orbit to start from and size the model on (the general bead
+    model's, :func:`mjswim.models.beads.periodic_orbit`, unless given: the cross-check gives
+    the paper's reduced model's); the rest-length split (:func:`rest_length_split`) and the
+    implicit share of the drag (:func:`mjswim.engine.builder.implicit_drag_factor`) are sized
+    over it unless set, the force path resolved; ``level`` k has St / 2^k and, for the joint
+    extrapolation, dt / 2^k.  The settings come back with those choices filled in, so a result
+    can say how it was obtained.
+    """
+    settings = (settings or DEFAULTS).replace(**overrides)
+    spec = spec.with_mobility(overrides.get("mobility") or spec.mobility)
+    settings = settings.replace(mobility=spec.mobility)
+    if spec.muscles and not (eps is not None and math.isfinite(eps) and eps > 0):
+        raise ParameterError(f"eps={eps!r}: a swimmer with muscle arms needs an active tension "
+                             "eps > 0 (at eps = 0 nothing moves and the relative errors are "
+                             "undefined)")
+    if not spec.muscles:
+        eps = None
+    if orbit is None:
+        from .models.beads import periodic_orbit
+
+        orbit = periodic_orbit(spec, eps)
+    ce = settings.ce_fraction
+    if ce is None and spec.muscles:
+        ce = rest_length_split(spec, orbit)
+    kappa = settings.implicit_drag
+    if kappa is None:
+        kappa = builder.implicit_drag_factor(spec.radii, spec.mobility,
+                                             np.concatenate([orbit.positions, [spec.positions]]))
+    settings = settings.replace(ce_fraction=ce, implicit_drag=kappa,
+                                force_path=builder.resolve_force_path(settings.force_path))
+    dt = timestep_for(settings.timestep)
+    sw = builder.build(spec, eps, stokes_number=settings.stokes_number / 2**level,
+                       timestep=dt / 2**level if settings.extrapolation == "joint" else dt,
+                       ce_fraction=ce, integrator=settings.integrator, implicit_drag=kappa,
+                       force_path=settings.force_path, layout=settings.layout)
+    return sw, orbit, settings
+
+
+def rest_length_split(spec: SwimmerSpec, orbit, margin: float = 0.5) -> float:
+    """The CE share of each muscle's rest length that keeps every series spring and CE at
+    positive length over the orbit: the point at ``margin`` of the feasible range."""
+    # Until the one orbit record lands: the split of mjswim.models.orbit.
+    from .models.reduced import UnrealisableMuscle
+
+    lo, hi = 0.0, 1.0
+    for k in spec.muscles:
+        arm = spec.arms[k]
+        stretch = np.asarray(orbit.tensions)[:, k] / arm.K
+        s0_min = max(0.0, -float(np.min(stretch)))
+        s0_max = float(np.min(np.asarray(orbit.lengths)[:, k] - stretch))
+        lo, hi = max(lo, 1.0 - s0_max / arm.rest), min(hi, 1.0 - s0_min / arm.rest)
+    if not lo < hi:
+        raise UnrealisableMuscle(
+            "no split of the muscle arms' rest length keeps both the series spring and the "
+            "contractile element at positive length on this orbit: the linear muscle is not "
+            "physically realisable here; reduce eps (or raise K)")
+    return lo + margin * (hi - lo)
+
+
+# -- the extrapolated result ---------------------------------------------------------------------
+
 @dataclass(frozen=True)
 class Level:
-    """One run of an extrapolation: its St, dt, steps and delta_x."""
+    """One run of an extrapolation: its St, dt, steps, and motion over the last period."""
 
     stokes_number: float
     timestep: float
     steps: int
-    delta_x: float
+    displacement: np.ndarray
+    rotation: np.ndarray
+    delta_x: float | None
+
+    def as_dict(self) -> dict:
+        return {"stokes_number": self.stokes_number, "timestep": self.timestep, "steps": self.steps,
+                "displacement": self.displacement.tolist(), "rotation": self.rotation.tolist(),
+                "delta_x": self.delta_x}
 
 
 @dataclass(frozen=True)
 class Result:
-    """A MuJoCo result with everything that produced it.
+    """The MuJoCo route on a swimmer, with everything that produced it.
 
-    ``delta_x``: net centroid displacement over the last period (body lengths), extrapolated to
-    St -> 0 unless ``settings.extrapolation == "none"``; ``delta_x_raw``: the run at the
-    requested St and dt; ``delta_x_error``: the extrapolation's error estimate;
-    ``observed_order``: of the three-level extrapolation.  ``t``, ``Lambda``, ``tau``, ``xi``:
-    the extrapolated samples; ``runs``: each run's own.  ``settings``: the settings as used (the
-    rest-length split and implicit drag filled in), ``orbit``: the reduced model's periodic orbit
-    the runs started from (None for the prescribed stroke).
+    ``displacement`` and ``rotation`` (3,) over the last period extrapolated to St, dt -> 0
+    (unless ``settings.extrapolation == "none"``); ``*_raw``: the coarsest run (the requested St
+    and dt); ``*_error``: the extrapolation's estimate (max over the components);
+    ``observed_order``: of the three-level extrapolation of the displacement's largest
+    component.  ``delta_x``: the displacement along x where the swimmer lies on the x axis in
+    free space (None otherwise).  ``work``: W of the active elements over the last period, from
+    the extrapolated lengths and tensions (:func:`work`); ``work_raw``: the coarsest run's.  ``t``, ``positions`` (S, N, 3),
+    ``lengths``, ``tensions`` (S, arms): the samples, every level's at the same times,
+    extrapolated as the displacement is; ``runs``: each run's own.  ``settings``: as used (the
+    rest-length split and implicit drag filled in); ``orbit``: the overdamped orbit the runs
+    started from.
     """
 
-    variant: str
-    eps: float
+    spec: SwimmerSpec = field(repr=False)
+    eps: float | None
     settings: RunSettings
     integrator: str
+    layout: str
     timestep: float
     steps: int
-    delta_x: float
-    delta_x_raw: float
-    delta_x_error: float
+    displacement: np.ndarray
+    rotation: np.ndarray
+    displacement_raw: np.ndarray
+    rotation_raw: np.ndarray
+    displacement_error: float
+    rotation_error: float
     observed_order: float | None
-    steps_per_second: float
+    work: float | None
+    work_raw: float | None
     force_path: str
     levels: tuple[Level, ...]
-    params: Params | None = field(repr=False)
-    forcing: Forcing | None = field(repr=False)
-    stroke: Stroke | None = field(repr=False)
     orbit: object = field(repr=False)
     runs: tuple[Run, ...] = field(repr=False)
     t: np.ndarray = field(repr=False)
-    Lambda: np.ndarray = field(repr=False)
-    tau: np.ndarray = field(repr=False)
-    xi: np.ndarray = field(repr=False)
+    positions: np.ndarray = field(repr=False)
+    lengths: np.ndarray = field(repr=False)
+    tensions: np.ndarray = field(repr=False)
     samples_per_period: int = 100
     finest: Swimmer | None = field(default=None, repr=False, compare=False)
 
-    # The settings' fields a report quotes, under the names results have always had.
+    # -- per period ---------------------------------------------------------------------------
+    @property
+    def distance(self) -> float:
+        return float(np.linalg.norm(self.displacement))
+
+    @property
+    def angle(self) -> float:
+        return float(np.linalg.norm(self.rotation))
+
+    @property
+    def delta_x(self) -> float | None:
+        return float(self.displacement[0]) if self.spec.collinear_x else None
+
+    @property
+    def delta_x_raw(self) -> float | None:
+        return float(self.displacement_raw[0]) if self.spec.collinear_x else None
+
+    @property
+    def delta_x_error(self) -> float | None:
+        return self.displacement_error if self.spec.collinear_x else None
+
+    # -- the settings' fields a report quotes --------------------------------------------------
     @property
     def mobility(self) -> str:
         return self.settings.mobility
@@ -317,6 +351,27 @@ class Result:
     def start(self) -> str:
         return self.settings.start
 
+    @property
+    def steps_per_second(self) -> float:
+        wall = sum(r.wall_s for r in self.runs)
+        return self.steps / wall if wall > 0 else math.inf
+
+    # -- the samples in the paper's names (three spheres on a line) ---------------------------
+    @property
+    def Lambda(self) -> np.ndarray:
+        """Arm lengths (arms, S)."""
+        return self.lengths.T
+
+    @property
+    def tau(self) -> np.ndarray:
+        """Arm tensions (arms, S)."""
+        return self.tensions.T
+
+    @property
+    def xi(self) -> np.ndarray:
+        """The centroid's x (S,)."""
+        return self.positions[:, :, 0].mean(axis=1)
+
     def last_period(self) -> slice:
         """The samples of the last period (endpoints included)."""
         return slice(len(self.t) - self.samples_per_period - 1, len(self.t))
@@ -328,104 +383,64 @@ class Result:
         not pay it)."""
         return bare_steps_per_second(self.finest, 20_000)
 
-    @property
-    def work(self) -> float | None:
-        """W of the active elements over the last period (eq. power, units mu omega l^3), from the
-        extrapolated samples; None for the prescribed stroke (no active elements)."""
-        if self.params is None:
-            return None
-        sl = self.last_period()
-        t = self.t[sl]
-        K = [self.params.K[i] if i in self.params.muscle_arms else None for i in range(2)]
-        return metrics.work_from_samples(t, metrics.sigma_dot(self.forcing, self.eps, t),
-                                         self.tau[:, sl], self.Lambda[:, sl], K)
+    def as_dict(self) -> dict:
+        """The JSON output of a MuJoCo run (its agreement with the orbit:
+        :func:`mjswim.agreement.agreement`)."""
+        return {"displacement": self.displacement.tolist(), "rotation": self.rotation.tolist(),
+                "distance": self.distance, "angle": self.angle, "delta_x": self.delta_x,
+                "displacement_raw": self.displacement_raw.tolist(),
+                "rotation_raw": self.rotation_raw.tolist(), "delta_x_raw": self.delta_x_raw,
+                "displacement_error": self.displacement_error,
+                "rotation_error": self.rotation_error, "observed_order": self.observed_order,
+                "work": self.work, "work_raw": self.work_raw, "steps": self.steps, "timestep": self.timestep,
+                "force_path": self.force_path, "integrator": self.integrator,
+                "layout": self.layout, "settings": self.settings.as_dict(),
+                "levels": [lv.as_dict() for lv in self.levels]}
 
 
-def stroke_reference(stroke: Stroke, mobility: str, n: int = 4096) -> float:
-    """Exact net displacement per period of the prescribed stroke under ``mobility``.
-
-    ``x' = c(L) . L'`` with ``c = w G^-1`` (:func:`hydro.mean_velocity_one_form`), integrated by
-    the trapezoidal rule on the periodic integrand (spectrally accurate).
-    """
-    t = np.linspace(0.0, PERIOD, n, endpoint=False)
-    L, Ld = stroke.lengths(t), stroke.rates(t)
-    vals = [hydro.mean_velocity_one_form(L[0, k], L[1, k], stroke.alpha, 1.0, mobility) @ Ld[:, k]
-            for k in range(n)]
-    return float(np.sum(vals) * PERIOD / n)
-
-
-def swimmer(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
-            settings: RunSettings | None = None, orbit=None, level: int = 0,
-            **overrides) -> tuple[Swimmer, object, RunSettings]:
-    """The MuJoCo swimmer of one run as every run is made: ``(swimmer, orbit, settings)``.
-
-    The reduced model's orbit (computed unless given; None for the prescribed stroke), the
-    rest-length split and the implicit share of the drag sized over it
-    (:func:`model_choices`), the force path resolved; ``level`` k has St / 2^k and, for the
-    joint extrapolation, dt / 2^k.  The settings come back with those choices filled in, so a
-    result can say how it was obtained.  :func:`simulate` and the video both build here.
-    """
-    settings = (settings or DEFAULTS).replace(**overrides)
-    prescribed = isinstance(params, Stroke)
-    if prescribed:
-        orbit = None
-    elif orbit is None:
-        from .models.reduced import periodic_orbit
-        orbit = periodic_orbit(params, forcing, eps, settings.mobility)
-    ce_fraction, implicit_drag = model_choices(params, settings.mobility, orbit,
-                                               settings.ce_fraction, settings.implicit_drag)
-    start = "stroke" if prescribed and settings.start == "orbit" else settings.start
-    settings = settings.replace(ce_fraction=None if prescribed else ce_fraction,
-                                implicit_drag=implicit_drag, start=start,
-                                force_path=multibody.resolve_force_path(settings.force_path))
-    dt = timestep_for(settings.timestep)
-    sw = multibody.build(params, forcing, eps, mobility=settings.mobility,
-                         stokes_number=settings.stokes_number / 2**level,
-                         timestep=dt / 2**level if settings.extrapolation == "joint" else dt,
-                         ce_fraction=ce_fraction, integrator=settings.integrator,
-                         implicit_drag=implicit_drag, force_path=settings.force_path)
-    return sw, orbit, settings
-
-
-def simulate(params: Params | Stroke, forcing: Forcing | None = None, eps: float = 0.0, *,
-             settings: RunSettings | None = None, orbit=None, **overrides) -> Result:
-    """Run the MuJoCo swimmer at ``settings.levels`` Stokes numbers and extrapolate to St -> 0.
+def simulate(spec: SwimmerSpec, eps: float | None = None, *, settings: RunSettings | None = None,
+             orbit=None, **overrides) -> Result:
+    """Run the swimmer's MuJoCo model at ``settings.levels`` Stokes numbers and extrapolate to
+    St -> 0.
 
     ``settings``: a :class:`~mjswim.settings.RunSettings` (default: its defaults); keyword
     ``overrides`` replace its fields (``periods=``, ``stokes_number=``, ``timestep=``,
     ``mobility=``, ...; None keeps the default).  Extrapolation ``"joint"`` halves St and dt
     together (the leading errors are first order in both, so one Richardson step removes both;
     the default), ``"st"`` halves St at fixed dt (the overdamped limit of the fixed-dt scheme),
-    ``"none"`` one run.  The reduced model's orbit (same mobility; computed unless ``orbit`` is
-    given) gives the start (``start="orbit"``) and the arm lengths over which
-    :func:`multibody.implicit_drag_factor` sizes the implicit part of the drag and
-    :func:`mjswim.models.reduced.rest_length_split` the rest-length split (unless set).
+    ``"none"`` one run.  ``orbit``: the overdamped orbit to start from (see
+    :func:`swimmer_model`).
     """
-    settings = (settings or DEFAULTS).replace(**overrides)
-    prescribed = isinstance(params, Stroke)
-    if not prescribed and not (math.isfinite(eps) and eps > 0):
-        raise ParameterError(f"eps={eps!r}: the MuJoCo swimmer needs an active tension eps > 0 "
-                             "(at eps = 0 nothing moves and the relative errors are undefined)")
-    first, orbit, settings = swimmer(params, forcing, eps, settings=settings, orbit=orbit)
-    sws = [first] + [swimmer(params, forcing, eps, settings=settings, orbit=orbit, level=k)[0]
+    first, orbit, settings = swimmer_model(spec, eps, settings=settings, orbit=orbit, **overrides)
+    sws = [first] + [swimmer_model(spec, eps, settings=settings, orbit=orbit, level=k)[0]
                      for k in range(1, settings.levels)]
-    runs = [run(sw, settings.periods, start=settings.start, orbit=orbit,
+    runs = [run(sw, settings.periods, orbit, start=settings.start,
                 samples_per_period=settings.samples_per_period, coarse=first.steps_per_period)
             for sw in sws]
-    dx, dx_err, order = richardson([r.delta_x for r in runs])
-    Lam, _, _ = richardson([r.Lambda for r in runs])
-    tau, _, _ = richardson([r.tau for r in runs])
-    xi, _, _ = richardson([r.xi for r in runs])
-    steps = sum(r.steps for r in runs)
-    wall = sum(r.wall_s for r in runs)
+    disp, derr, _ = richardson([r.displacement for r in runs])
+    rot, rerr, _ = richardson([r.rotation for r in runs])
+    big = int(np.argmax(np.abs(runs[0].displacement)))
+    _, _, order = richardson([r.displacement[big] for r in runs])
+    positions, _, _ = richardson([r.positions for r in runs])
+    lengths, _, _ = richardson([r.lengths for r in runs])
+    tensions, _, _ = richardson([r.tensions for r in runs])
     r0 = runs[0]
+    last = r0.last_period()
+    W = work(first.swimmer, first.eps, r0.t[last], lengths[last], tensions[last])
+    W_raw = work(first.swimmer, first.eps, r0.t[last], r0.lengths[last], r0.tensions[last])
     return Result(
-        variant=sws[0].variant, eps=float(eps), settings=settings, integrator=sws[0].integrator,
-        timestep=sws[0].timestep, steps=steps, delta_x=float(dx), delta_x_raw=r0.delta_x,
-        delta_x_error=float(dx_err), observed_order=order,
-        steps_per_second=steps / wall if wall > 0 else math.inf,
-        force_path=sws[0].force_path,
-        levels=tuple(Level(r.stokes_number, r.timestep, r.steps, r.delta_x) for r in runs),
-        params=None if prescribed else params, forcing=forcing, stroke=params if prescribed else None,
-        orbit=orbit, runs=tuple(runs), t=r0.t, Lambda=Lam, tau=tau, xi=xi,
-        samples_per_period=r0.samples_per_period, finest=sws[-1])
+        spec=first.swimmer, eps=None if not spec.muscles else float(eps), settings=settings,
+        integrator=first.integrator, layout=first.layout, timestep=first.timestep,
+        steps=sum(r.steps for r in runs), displacement=np.asarray(disp), rotation=np.asarray(rot),
+        displacement_raw=r0.displacement, rotation_raw=r0.rotation,
+        displacement_error=float(np.nanmax(derr)) if len(runs) > 1 else math.nan,
+        rotation_error=float(np.nanmax(rerr)) if len(runs) > 1 else math.nan,
+        observed_order=order, work=W, work_raw=W_raw, force_path=first.force_path,
+        levels=tuple(Level(r.stokes_number, r.timestep, r.steps, r.displacement, r.rotation,
+                           r.delta_x) for r in runs),
+        orbit=orbit, runs=tuple(runs), t=r0.t, positions=positions, lengths=lengths,
+        tensions=tensions, samples_per_period=r0.samples_per_period, finest=sws[-1])
+
+
+__all__ = ["simulate", "swimmer_model", "run", "Run", "Result", "Level", "richardson",
+           "timestep_for", "work", "bare_steps_per_second", "rest_length_split", "DEFAULTS"]

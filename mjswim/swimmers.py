@@ -41,7 +41,7 @@ from typing import Union
 import numpy as np
 
 from .errors import ParameterError
-from .settings import MOBILITIES
+from .settings import FREE_SPACE_MOBILITIES, MOBILITIES
 
 ARM_KINDS = ("prescribed", "spring", "muscle")
 
@@ -335,6 +335,23 @@ class SwimmerSpec:
         return np.array([s.radius for s in self.spheres], float)
 
     @property
+    def axis(self) -> int | None:
+        """The coordinate axis (0, 1, 2) along which every sphere centre lies at t* = 0 (the
+        other two coordinates the same for all, exactly), or None."""
+        x = self.positions
+        for k in range(3):
+            others = [c for c in range(3) if c != k]
+            if np.all(x[:, others] == x[0, others]):
+                return k
+        return None
+
+    @property
+    def collinear_x(self) -> bool:
+        """On the x axis in free space: the swimmer keeps to its line and its displacement per
+        period is ``delta_x`` along x (the paper's swimmers)."""
+        return self.axis == 0 and self.mobility in FREE_SPACE_MOBILITIES
+
+    @property
     def muscles(self) -> tuple[int, ...]:
         """Indices of the muscle arms."""
         return tuple(k for k, arm in enumerate(self.arms) if arm.kind == "muscle")
@@ -452,7 +469,7 @@ def collinear_positions(lengths) -> list[list[float]]:
     return [[float(v), 0.0, 0.0] for v in x]
 
 
-def from_params(params, forcing, description: str = "") -> SwimmerSpec:
+def from_params(params, forcing, description: str = "", name: str | None = None) -> SwimmerSpec:
     """The paper's swimmer (:class:`~mjswim.params.Params`, :class:`~mjswim.forcing.Forcing`)
     as a bead swimmer: three spheres on the x axis at rest, arm 1 joining spheres 0 and 1."""
     arms = []
@@ -464,17 +481,18 @@ def from_params(params, forcing, description: str = "") -> SwimmerSpec:
         else:
             arms.append(SpringArm((i, i + 1), rest, params.H))
     spheres = tuple(SphereSpec(params.alpha, p) for p in collinear_positions(params.lambdas))
-    return SwimmerSpec(spheres, tuple(arms), "oseen", description)
+    return SwimmerSpec(spheres, tuple(arms), "oseen", description, name)
 
 
-def prescribed_three_sphere(alpha: float, lambda1: float, d, phi, description: str = "") -> SwimmerSpec:
-    """The Najafi-Golestanian swimmer (``multibody.Stroke``'s fields): three spheres of radius
+def prescribed_three_sphere(alpha: float, lambda1: float, d, phi, description: str = "",
+                            name: str | None = "prescribed") -> SwimmerSpec:
+    """The Najafi-Golestanian swimmer (:class:`mjswim.models.stroke.Stroke`'s fields): three spheres of radius
     ``alpha``, arms ``L_i = lambda_i + d_i cos(t* + phi_i)``, positioned at t* = 0."""
     lambdas = (lambda1, 1.0 - lambda1)
     arms = tuple(PrescribedArm((i, i + 1), lambdas[i], d[i], phi[i]) for i in range(2))
     spheres = tuple(SphereSpec(alpha, p)
                     for p in collinear_positions([float(arm.length(0.0)) for arm in arms]))
-    return SwimmerSpec(spheres, arms, "oseen", description)
+    return SwimmerSpec(spheres, arms, "oseen", description, name)
 
 
 __all__ = ["ARM_KINDS", "LENGTH_TOLERANCE", "SphereSpec", "PrescribedArm", "SpringArm", "MuscleArm",

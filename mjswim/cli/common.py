@@ -35,7 +35,7 @@ import sys
 from types import SimpleNamespace
 
 from ..params import VARIANTS, table1, table2
-from ..settings import EXTRAPOLATIONS, INTEGRATORS, MOBILITIES, PERIOD, RunSettings
+from ..settings import EXTRAPOLATIONS, INTEGRATORS, LAYOUTS, MOBILITIES, PERIOD, RunSettings
 
 #: The 2015 swimmer: arm 1 a passive spring, arm 2's length prescribed (mjswim.models.passive_arm).
 PASSIVE_ARM = "passive-arm"
@@ -43,8 +43,6 @@ PASSIVE_ARM = "passive-arm"
 ORBIT_VARIANTS = VARIANTS + (PASSIVE_ARM,)
 #: Variants of the MuJoCo commands: those and the prescribed stroke.
 MUJOCO_VARIANTS = VARIANTS + ("prescribed", PASSIVE_ARM)
-#: The prescribed (Najafi-Golestanian) stroke's defaults: alpha, lambda1, d1, d2, phi1, phi2.
-STROKE_DEFAULTS = dict(alpha=0.05, lambda1=0.5, d1=0.05, d2=0.05, phi1=math.pi / 2, phi2=0.0)
 
 RUN = RunSettings()   # the defaults the help texts quote
 
@@ -148,8 +146,9 @@ def _variant_parent(variants) -> argparse.ArgumentParser:
 
 def _params_parent() -> argparse.ArgumentParser:
     from ..models.passive_arm import PassiveArmParams   # numpy only
+    from ..models.stroke import Stroke
 
-    t1, t2, pa = table1(), table2(), PassiveArmParams()
+    t1, t2, pa, sd = table1(), table2(), PassiveArmParams(), Stroke()
     p = _parent()
     g = p.add_argument_group("PARAMS (dimensionless, paper's notation; defaults: the variant's table)")
     g.add_argument("--Js", type=float,
@@ -163,10 +162,10 @@ def _params_parent() -> argparse.ArgumentParser:
                         f"(table: {t2.H:g}; passive-arm: {pa.H:g})")
     g.add_argument("--alpha", type=float,
                    help=f"sphere radius over body length a/l (table: {t1.alpha:g}; passive-arm: "
-                        f"{pa.alpha:g}; prescribed: {STROKE_DEFAULTS['alpha']:g})")
+                        f"{pa.alpha:g}; prescribed: {sd.alpha:g})")
     g.add_argument("--lambda1", type=float,
                    help=f"rest length of arm 1 over body length (table: {t1.lambda1:g}; "
-                        f"passive-arm: {pa.lambda1:g}; prescribed: {STROKE_DEFAULTS['lambda1']:g})")
+                        f"passive-arm: {pa.lambda1:g}; prescribed: {sd.lambda1:g})")
     g.add_argument("--omega", type=float, default=1.0, action=_Given,
                    help="actuation frequency relative to the reference at which Js, Jp, K, H are "
                         "given: those scale as 1/omega (default: 1; not for passive-arm or --swimmer)")
@@ -210,13 +209,18 @@ def _mujoco_run_parent() -> argparse.ArgumentParser:
                    help=f"time step of the run (the coarsest, when extrapolated), rounded down "
                         f"to divide 2 pi (default 2 pi / {round(PERIOD / RUN.timestep)})")
     g.add_argument("--from-rest", action="store_true",
-                   help="start from rest instead of the reduced model's periodic orbit")
+                   help="start from rest (the swimmer's configuration, every spring at rest) "
+                        "instead of the overdamped periodic orbit")
     g.add_argument("--python", action="store_true",
                    help="use the pure-Python hydrodynamic force instead of the engine plugin (slow)")
     g.add_argument("--ce-fraction", type=float, default=None, dest="ce_fraction",
                    help="contractile element's share of each muscle's rest length (default: "
                         "the middle of the range that keeps every element positive on the "
-                        "reduced model's orbit)")
+                        "overdamped orbit)")
+    g.add_argument("--layout", choices=LAYOUTS, default=None,
+                   help="joint layout of the model: line (one slide joint per sphere, for a "
+                        "swimmer on a coordinate line in free space), space (three per sphere), "
+                        f"auto (line where it holds; default {RUN.layout})")
     return p
 
 
@@ -238,8 +242,10 @@ def _stroke_parent(prescribed: bool = True) -> argparse.ArgumentParser:
     passive arm's (arm 2 only, plus arm 1's dashpot); ``prescribed`` False: the passive arm's
     options only (theory, ode, sweep).  Defaults None: each variant has its own."""
     from ..models.passive_arm import PassiveArmParams   # numpy only
+    from ..models.stroke import Stroke
 
-    pa, sd = PassiveArmParams(), STROKE_DEFAULTS
+    pa, st = PassiveArmParams(), Stroke()
+    sd = dict(d1=st.d[0], d2=st.d[1], phi1=st.phi[0], phi2=st.phi[1])
     p = _parent()
     if prescribed:
         g = p.add_argument_group(
@@ -304,12 +310,19 @@ def add_eps_argument(parser, *, required: bool = False, help: str) -> None:
 
 # -- reading the swimmer --------------------------------------------------------------------------
 
-def run_settings(args, **fixed) -> RunSettings:
+def run_settings(args, *, case=None, **fixed) -> RunSettings:
     """The :class:`RunSettings` of a MuJoCo command: its options over the defaults (checked now,
-    before any work).  ``fixed``: values the command sets itself."""
-    values = dict(stokes_number=args.stokes_number, timestep=args.dt, mobility=args.mobility,
+    before any work).  ``fixed``: values the command sets itself; ``case``: the swimmer, for the
+    options that apply only to some (``--ce-fraction`` needs a muscle)."""
+    from ..errors import ParameterError
+
+    if case is not None and args.ce_fraction is not None and not case.spec.muscles:
+        raise ParameterError("--ce-fraction does not apply: this swimmer has no muscle arm; "
+                             "drop --ce-fraction")
+    values = dict(stokes_number=args.stokes_number, timestep=args.dt,
+                  mobility=args.mobility if given(args, "mobility") else None,
                   ce_fraction=args.ce_fraction, force_path="python" if args.python else "auto",
-                  start="rest" if args.from_rest else "orbit")
+                  start="rest" if args.from_rest else "orbit", layout=getattr(args, "layout", None))
     for name in ("extrapolation", "levels", "integrator"):
         if hasattr(args, name):
             values[name] = getattr(args, name)
@@ -378,17 +391,19 @@ def kind_of(args) -> str:
 
 
 def stroke_from_args(args):
-    """The prescribed stroke (``--variant prescribed``)."""
-    from ..engine.multibody import Stroke
+    """The prescribed stroke (``--variant prescribed``): its defaults, overridden by --alpha,
+    --lambda1, --d1, --d2, --phi1, --phi2."""
+    from ..models.stroke import Stroke
 
-    sd = STROKE_DEFAULTS
+    sd = Stroke()
 
-    def value(name):
+    def value(name, default):
         v = getattr(args, name, None)
-        return sd[name] if v is None else v
+        return default if v is None else v
 
-    return Stroke(alpha=value("alpha"), lambda1=value("lambda1"),
-                  d=(value("d1"), value("d2")), phi=(value("phi1"), value("phi2")))
+    return Stroke(alpha=value("alpha", sd.alpha), lambda1=value("lambda1", sd.lambda1),
+                  d=(value("d1", sd.d[0]), value("d2", sd.d[1])),
+                  phi=(value("phi1", sd.phi[0]), value("phi2", sd.phi[1])))
 
 
 def passive_from_args(args):
@@ -401,50 +416,27 @@ def passive_from_args(args):
                                if getattr(args, n, None) is not None})
 
 
-def swimmer_file_from_args(args):
-    """(SwimmerSpec, eps) of ``--swimmer``: the file under ``--mobility`` if given (else the
-    file's), and ``--eps``, required exactly when the file has a muscle arm."""
+def case_from_args(args, kind: str | None = None):
+    """The swimmer the command line describes, as a :class:`mjswim.cases.Case` (its spec under
+    ``--mobility`` where given, else the file's or the paper's Oseen; eps where it has a
+    muscle), the options that do not apply refused first (:func:`kind_of`)."""
+    from .. import cases
     from ..errors import ParameterError
     from ..swimmers import load_swimmer
 
-    spec = load_swimmer(args.swimmer)
-    if given(args, "mobility"):
-        spec = spec.with_mobility(args.mobility)
-    eps = getattr(args, "eps", None)
-    muscles = spec.muscles
-    if muscles and eps is None:
-        raise ParameterError(f"swimmer {spec.name!r} has muscle arms ({', '.join(f'arms[{k}]' for k in muscles)}): "
-                             "give --eps, the amplitude that scales every muscle's forcing")
-    if not muscles and eps is not None:
-        raise ParameterError(f"--eps does not apply to swimmer {spec.name!r}: it has no muscle arm "
-                             "(its prescribed arms' amplitudes are in the file); drop --eps")
-    return spec, eps
-
-
-def bead_from_args(args, kind: str):
-    """(SwimmerSpec, eps, echo) of a swimmer file or of the passive-arm swimmer as one
-    (:func:`mjswim.models.passive_arm.swimmer_spec`), for the swimmer-file routes; ``echo``: what the
-    JSON output repeats of the input."""
+    kind = kind or kind_of(args)
+    mobility = args.mobility if given(args, "mobility") else None
     if kind == "file":
-        spec, eps = swimmer_file_from_args(args)
-        return spec, eps, {"swimmer": spec.as_dict(), "name": spec.name, "eps": eps,
-                           "mobility": spec.mobility}
-    from ..models.passive_arm import swimmer_spec
-
-    p = passive_from_args(args)
-    spec = swimmer_spec(p).with_mobility(args.mobility)
-    return spec, None, {"variant": PASSIVE_ARM, "params": p.as_dict(), "mobility": spec.mobility}
-
-
-def swimmer_from_args(args):
-    """(params or Stroke, forcing, eps) of a MuJoCo command (``--variant prescribed``: the stroke)."""
-    from ..params import ParameterError
-
-    if args.variant == "prescribed":
-        return stroke_from_args(args), None, 0.0
+        spec = load_swimmer(args.swimmer)
+        return cases.file_case(spec.with_mobility(mobility), getattr(args, "eps", None))
+    if kind == PASSIVE_ARM:
+        return cases.passive_arm_case(passive_from_args(args), mobility or "oseen")
+    if kind == "prescribed":
+        return cases.stroke_case(stroke_from_args(args), mobility or "oseen", args.omega)
     if args.eps is None:
         raise ParameterError("--eps is required for the muscle swimmers (the paper's tables use 0.7)")
-    return params_from_args(args), forcing_from_args(args), args.eps
+    return cases.paper_case(params_from_args(args), forcing_from_args(args), args.eps,
+                            mobility or "oseen", args.omega)
 
 
 def params_from_args(args, variant: str | None = None):

@@ -13,7 +13,8 @@ COMMANDS = {"crosscheck": "the main job: theory, reduced ODE and MuJoCo on Table
 
 
 def add_parser(subparsers, parents):
-    from ..studies.crosscheck import RUN_TIME   # numpy only
+    from ..agreement import THRESHOLD             # numpy only
+    from ..studies.crosscheck import RUN_TIME
 
     p = subparsers.add_parser(
         "crosscheck", parents=[parents.json],
@@ -22,7 +23,7 @@ def add_parser(subparsers, parents):
                     "the paper's Table 1 and Table 2 at eps = 0.7; print a table per swimmer; write "
                     "DIR/report.md with the tables, the error budget, the errata, the figures (PNG) "
                     "and the data behind every figure (CSV, results.json). Exits 3 if a route "
-                    "fails, 1 if MuJoCo misses the agreement thresholds (1e-3). Takes "
+                    f"fails, 1 if MuJoCo misses the agreement thresholds ({THRESHOLD:g}). Takes "
                     f"{RUN_TIME['full']} on two cores ({RUN_TIME['quick']} with --quick).")
     p.add_argument("--quick", action="store_true",
                    help=f"a shorter run, {RUN_TIME['quick']} on two cores (fewer periods, levels "
@@ -38,6 +39,7 @@ def add_parser(subparsers, parents):
 
 def run(args) -> int:
     from ..studies.crosscheck import Settings, SwimmerFailed, compare_swimmers, errata_checks, table_swimmers
+    from ..agreement import THRESHOLD
     from ..outputs.report import routes_table, write
 
     settings = Settings.make(args.quick)
@@ -64,7 +66,7 @@ def run(args) -> int:
         ag = comp.agreement
         lines.append(f"  MuJoCo - reduced ODE: delta_x {ag['delta_x_relative']:+.2e} (relative), loop "
                      f"{ag['loop_error']:.2e}, tensions {ag['tension_error']:.2e}: "
-                     f"{'within' if ag['passed'] else 'OUTSIDE'} the 1e-3 thresholds")
+                     f"{'within' if ag['passed'] else 'OUTSIDE'} the {ag['threshold']:g} thresholds")
     lines += ["", f"report: {report}"]
     out = {"report": str(report), "passed": not failed, "wall_s": time.monotonic() - start,
            "settings": settings.__dict__,
@@ -73,7 +75,7 @@ def run(args) -> int:
                          "agreement": c.agreement} for c in comparisons]}
     emit(out, args.json, lines)
     if failed:
-        print(f"mjswim crosscheck: MuJoCo disagrees with the reduced model beyond 1e-3 for "
-              f"{', '.join(failed)}; see {report}", file=sys.stderr)
+        print(f"mjswim crosscheck: MuJoCo disagrees with the reduced model beyond "
+              f"{THRESHOLD:g} for {', '.join(failed)}; see {report}", file=sys.stderr)
         return 1
     return 0

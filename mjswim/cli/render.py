@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from .common import add_eps_argument, echo, emit, kind_of, output_file
+from .common import add_eps_argument, emit, output_file
 
 #: What render writes: a video, or the last frame as a picture.
 SUFFIXES = (".mp4", ".gif", ".png")
@@ -35,16 +35,15 @@ def add_parser(subparsers, parents):
                     "the centroid; arms are coloured by tension (red pulls, blue pushes); a post "
                     "marks the start, and the centroid's trace runs down from it in time, so its "
                     "slope is the net motion. A time-lapse of --frames-per-period frames a period "
-                    "fits many periods in a few seconds. Starts on the reduced model's periodic "
-                    "orbit, as simulate does. --swimmer FILE (and --variant passive-arm): the "
-                    "bead swimmer, every arm between its sphere centres (bar: prescribed; "
-                    "zigzag: spring; bar then zigzag: muscle), seen along the normal of the "
-                    "best-fit plane of the file's positions (a collinear swimmer from the side, "
-                    "with the trace in time below it; otherwise the centroid's path and dots "
-                    "where the sphere centres started), started on the overdamped orbit.")
+                    "fits many periods in a few seconds. Starts on the overdamped periodic orbit, as "
+                    "simulate does. Every arm is drawn between its sphere centres (bar: "
+                    "prescribed; zigzag: spring; bar then zigzag: muscle); the swimmer is seen "
+                    "along the normal of the best-fit plane of its positions (a collinear swimmer "
+                    "from the side, with the trace in time below it; otherwise the centroid's "
+                    "path and dots where the sphere centres started).")
     add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants and "
                              "swimmer files with a muscle: required)")
-    p.add_argument("--periods", type=float, default=6,
+    p.add_argument("--periods", type=float, default=V.periods,
                    help="periods to show (default %(default)s; may be fractional, e.g. 20.25 to "
                         "end a quarter into a stroke)")
     p.add_argument("--out", required=True, metavar="FILE", type=output_file(*SUFFIXES),
@@ -78,20 +77,11 @@ def add_parser(subparsers, parents):
 
 def run(args) -> int:
     from ..outputs import video  # light: mujoco is imported after the GL backend is chosen
-    from .common import run_settings, swimmer_from_args
+    from .common import case_from_args, run_settings
     from ..errors import ParameterError
     from ..progress import Progress
 
-    kind = kind_of(args)
-    bead = kind in ("file", "passive-arm")
-    prescribed = kind == "prescribed"
-    if bead:
-        from .common import bead_from_args
-        from .simulate import bead_settings
-
-        spec, eps, echoed = bead_from_args(args, kind)
-    else:
-        params, forcing, eps = swimmer_from_args(args)
+    case = case_from_args(args)
     if not (math.isfinite(args.periods) and args.periods > 0):
         raise ParameterError(f"--periods {args.periods}: need a positive number of periods")
     fpp = args.frames_per_period
@@ -102,73 +92,50 @@ def run(args) -> int:
         frames_per_period=video.VideoSettings.frames_per_period if fpp is None else fpp,
         panel=args.panel, distance=args.distance, text=not args.no_text,
         follow=not args.fixed_camera)
-    if bead:
-        sim = bead_settings(args, spec, extrapolation="none")   # one run at finite St, checked now
-        if settings.panel and len(spec.arms) < 2:
-            raise ParameterError("--panel draws the loop of the lengths of arms[0] and arms[1]: "
-                                 "this swimmer has one arm; drop --panel")
-    else:
-        sim = run_settings(args, extrapolation="none")
+    if settings.panel and len(case.spec.arms) < 2:
+        raise ParameterError("--panel draws the loop of the lengths of arms[0] and arms[1]: "
+                             "this swimmer has one arm; drop --panel")
+    sim = run_settings(args, case=case, extrapolation="none")   # one run at finite St, checked now
     backend = video.gl_backend()
-    # The settings as the run uses them (mobility of the file, rest-length split, drag factor,
-    # force path resolved) are what the output reports.
-    if bead:
-        sw, orbit, sim = video.bead_swimmer(spec, eps, settings=sim)
-    else:
-        sw, orbit, sim = video.swimmer(params, forcing, eps, settings=sim)
+    from ..simulate import swimmer_model
+
+    # The settings as the run uses them (mobility, rest-length split, drag factor, force path
+    # resolved) are what the output reports.
+    sw, orbit, sim = swimmer_model(case.spec, case.eps, settings=sim, orbit=case.reference_orbit())
     nframes = settings.frame_count(args.periods)
     with Progress(nframes, "render", enabled=not (args.json or args.no_progress)) as bar:
         info = video.render_to_file(sw, args.periods, args.out, orbit=orbit, start=sim.start,
                                     settings=settings, progress=bar)
-    if bead:
-        return _bead_report(args, info, sw, spec, eps, echoed, sim, settings, backend)
-    extra = dict(out=str(info.path), frames=info.frames, width=info.width, height=info.height,
-                 fps=info.fps, seconds=info.seconds, periods=info.periods,
-                 frames_per_period=info.frames_per_period, delta_x_total=info.delta_x_total,
-                 delta_x_per_period=info.delta_x_total / info.periods, eps=eps,
-                 mobility=sim.mobility, stokes_number=sw.stokes_number, timestep=sw.timestep,
-                 gl_backend=backend, native=info.force_path == "plugin",
-                 force_path=info.force_path, wall_s=info.wall_s,
-                 run_settings=sim.as_dict(), video_settings=dataclasses.asdict(settings))
-    if prescribed:
-        out = {"variant": "prescribed", "omega": args.omega, "stroke": params.as_dict(), **extra}
-    else:
-        out = echo(args, params, forcing, **extra)
-    what = "frame" if info.frames == 1 else f"{info.frames} frames, {info.seconds:.1f} s at {info.fps} fps"
-    lines = [f"wrote {info.path} ({what}, {info.width}x{info.height})",
-             f"  {sw.variant}, {info.periods:g} periods at {info.frames_per_period} frames a period, "
-             f"eps={eps:g}, St={sw.stokes_number:g}, dt={sw.timestep:.4g}, "
-             f"{'engine plugin' if info.force_path == 'plugin' else 'Python'} force, {backend} rendering, {info.wall_s:.1f} s",
-             f"  centroid moved {info.delta_x_total:+.5f} body lengths "
-             f"({info.delta_x_total / info.periods:+.3e} a period, one run at finite St)"]
-    emit(out, args.json, lines)
-    return 0
-
-
-def _bead_report(args, info, sw, spec, eps, echoed, sim, settings, backend) -> int:
-    """What render prints for a bead swimmer: the file, the video and how far it moved."""
     import numpy as np
 
-    moved = np.asarray(info.displacement_total)
+    moved = np.asarray(info.displacement_total, float)
     distance = float(np.linalg.norm(moved))
-    out = {**echoed, "out": str(info.path), "frames": info.frames, "width": info.width,
+    out = {**case.echo(), "out": str(info.path), "frames": info.frames, "width": info.width,
            "height": info.height, "fps": info.fps, "seconds": info.seconds,
            "periods": info.periods, "frames_per_period": info.frames_per_period,
-           "displacement_total": list(info.displacement_total), "distance_total": distance,
+           "displacement_total": moved.tolist(), "distance_total": distance,
            "angle_total": info.angle_total, "delta_x_total": info.delta_x_total,
            "distance_per_period": distance / info.periods,
-           "stokes_number": sw.stokes_number, "timestep": sw.timestep, "gl_backend": backend,
-           "force_path": info.force_path, "integrator": sw.integrator, "wall_s": info.wall_s,
-           "run_settings": sim.as_dict(), "video_settings": dataclasses.asdict(settings)}
+           "delta_x_per_period": (None if info.delta_x_total is None
+                                  else info.delta_x_total / info.periods),
+           "stokes_number": sw.stokes_number, "timestep": sw.timestep, "layout": sw.layout,
+           "integrator": sw.integrator, "gl_backend": backend, "force_path": info.force_path,
+           "wall_s": info.wall_s, "settings": sim.as_dict(),
+           "video_settings": dataclasses.asdict(settings)}
     what = "frame" if info.frames == 1 else f"{info.frames} frames, {info.seconds:.1f} s at {info.fps} fps"
-    name = spec.name
+    eps = f", eps={case.eps:g}" if case.eps is not None else ""
+    if info.delta_x_total is not None:
+        motion = (f"  centroid moved {info.delta_x_total:+.5f} body lengths along x "
+                  f"({info.delta_x_total / info.periods:+.3e} a period, one run at finite St)")
+    else:
+        motion = (f"  centroid moved ({', '.join(f'{v:+.5f}' for v in moved)}) body lengths, "
+                  f"|d| = {distance:.5f}; turned {math.degrees(info.angle_total):.3f} degrees "
+                  "(one run at finite St)")
     lines = [f"wrote {info.path} ({what}, {info.width}x{info.height})",
-             f"  {name}, {info.periods:g} periods at {info.frames_per_period} frames a period"
-             + (f", eps={eps:g}" if eps is not None else "") + f", St={sw.stokes_number:g}, "
-             f"dt={sw.timestep:.4g}, {'engine plugin' if info.force_path == 'plugin' else 'Python'} "
-             f"force, {backend} rendering, {info.wall_s:.1f} s",
-             f"  centroid moved ({', '.join(f'{v:+.5f}' for v in moved)}) body lengths, "
-             f"|d| = {distance:.5f}; turned {math.degrees(info.angle_total):.3f} degrees "
-             "(one run at finite St)"]
+             f"  {case.label}, {info.periods:g} periods at {info.frames_per_period} frames a period"
+             f"{eps}, St={sw.stokes_number:g}, dt={sw.timestep:.4g}, "
+             f"{'engine plugin' if info.force_path == 'plugin' else 'Python'} force, {backend} "
+             f"rendering, {info.wall_s:.1f} s",
+             motion]
     emit(out, args.json, lines)
     return 0

@@ -2,16 +2,16 @@
 
 The swimmer is built as the first run of ``mjswim simulate`` builds it (parameters, rest-length
 split, implicit drag, engine plugins configured for it) and opened in ``mujoco.viewer`` on the
-reduced model's periodic orbit; ``--save-xml`` writes it as a self-contained MJCF file instead,
-which ``python -m mujoco.viewer --mjcf FILE`` opens with its hydrodynamics (mjswim registers
-its plugin library with MuJoCo whenever mujoco is imported where mjswim is installed).
-``--swimmer FILE`` (and ``--variant passive-arm``) builds the bead swimmer of a swimmer file as
-``mjswim simulate --swimmer`` builds its first run, on the overdamped orbit.
+overdamped periodic orbit (the reduced model's for the paper's muscle swimmers, the bead
+model's otherwise); ``--save-xml`` writes it as a self-contained MJCF file instead, with that
+start state as its keyframe ``start``, which ``python -m mujoco.viewer --mjcf FILE`` opens with
+its hydrodynamics (mjswim registers its plugin library with MuJoCo whenever mujoco is imported
+where mjswim is installed).
 """
 
 from __future__ import annotations
 
-from .common import add_eps_argument, emit, kind_of, output_file
+from .common import add_eps_argument, emit, output_file
 
 #: The command defined here, with the one-line help ``mjswim --help`` lists.
 COMMANDS = {"view": "open the MuJoCo swimmer in MuJoCo's viewer (needs a display), or --save-xml it"}
@@ -34,8 +34,7 @@ def add_parser(subparsers, parents):
 def run(args) -> int:
     import os
 
-    from .. import simulate
-    from .common import run_settings, swimmer_from_args
+    from .common import case_from_args, run_settings
     from ..errors import ParameterError
 
     if args.python:
@@ -44,40 +43,31 @@ def run(args) -> int:
     if not args.save_xml and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ParameterError("mjswim view needs a display (DISPLAY is not set); use --save-xml FILE "
                              "and open it where there is one with: python -m mujoco.viewer --mjcf FILE")
-    kind = kind_of(args)
-    bead = kind in ("file", "passive-arm")
-    if bead:
-        from .common import bead_from_args
-        from .simulate import bead_settings
+    case = case_from_args(args)
+    settings = run_settings(args, force_path="plugin", case=case)
+    from ..engine.swimmer import start_state
+    from ..simulate import swimmer_model
 
-        spec, eps, echoed = bead_from_args(args, kind)
-        from ..engine import bead_multibody
+    sw, orbit, settings = swimmer_model(case.spec, case.eps, settings=settings,
+                                        orbit=case.reference_orbit())
+    import mujoco
 
-        sw, orbit, settings = bead_multibody.swimmer_model(
-            spec, eps, settings=bead_settings(args, spec, force_path="plugin"))
-        what = {**echoed, "variant": echoed.get("variant", "swimmer")}
-    else:
-        params, forcing, eps = swimmer_from_args(args)
-        sw, orbit, settings = simulate.swimmer(params, forcing, eps,
-                                               settings=run_settings(args, force_path="plugin"))
-        what = {"variant": sw.variant}
+    data = mujoco.MjData(sw.model)
+    start_state(sw, data, orbit, settings.start)
     if args.save_xml:
         from pathlib import Path
 
+        from ..engine.builder import with_keyframe
         from ..files import write_text
 
         path = Path(args.save_xml)
-        write_text(path, sw.spec.to_xml())
-        emit({"out": str(path), **what, "settings": settings.as_dict()}, args.json,
-             [f"wrote {path}: open it with  python -m mujoco.viewer --mjcf {path}"])
+        write_text(path, with_keyframe(sw, data, "start"))
+        emit({"out": str(path), **case.echo(), "keyframe": "start",
+              "settings": settings.as_dict()}, args.json,
+             [f"wrote {path} (keyframe 'start': the state the viewer opens on): open it with  "
+              f"python -m mujoco.viewer --mjcf {path}"])
         return 0
-    import mujoco
     import mujoco.viewer
 
-    data = mujoco.MjData(sw.model)
-    if bead:
-        bead_multibody.start_state(sw, data, orbit)
-    else:
-        simulate.start_state(sw, data, settings.start, orbit)
     mujoco.viewer.launch(sw.model, data)
     return 0

@@ -291,8 +291,8 @@ def time_series(comp, path) -> list[str]:
     ts = comp.time_series
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.6, 5.6), dpi=DPI, sharex=True)
     ode, mj = ts["ode"], ts["mujoco"]
-    a1.plot(ode["t"] / PERIOD, ode["xi"], color="tab:blue", label="ODE, paper's velocity (ODEsystem3)")
-    a1.plot(ode["t"] / PERIOD, ode["xi_oseen"], color="tab:green", label="ODE, exact Oseen mean")
+    a1.plot(ode["t"] / PERIOD, ode["xi_paper"], color="tab:blue", label="ODE, paper's velocity (ODEsystem3)")
+    a1.plot(ode["t"] / PERIOD, ode["xi"], color="tab:green", label="ODE, exact Oseen mean")
     a1.plot(mj["t"][::5] / PERIOD, mj["xi"][::5], **{**STYLE["mj"], "label": "MuJoCo (from rest)"})
     a1.set_ylabel(r"$\xi = x/l$")
     fig.suptitle(f"position and tensions from rest, $\\epsilon$={comp.eps:g}, {TITLES[comp.variant]}",

@@ -55,10 +55,10 @@ def _time_series_rows(comp):
     rows = []
     for src in ("ode", "mujoco"):
         d = comp.time_series[src]
-        xi_oseen = d.get("xi_oseen", [math.nan] * len(d["t"]))
-        rows += [[src, d["t"][k], d["xi"][k], xi_oseen[k], d["tau"][0, k], d["tau"][1, k]]
+        xi_paper = d.get("xi_paper", [math.nan] * len(d["t"]))
+        rows += [[src, d["t"][k], d["xi"][k], xi_paper[k], d["tau"][0, k], d["tau"][1, k]]
                  for k in range(len(d["t"]))]
-    return ["route", "t_star", "xi", "xi_oseen", "tau1", "tau2"], rows
+    return ["route", "t_star", "xi", "xi_paper", "tau1", "tau2"], rows
 
 
 def _frequency_rows(comp):
@@ -207,7 +207,7 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
                f"MuJoCo against the reduced model (same Oseen mobility): delta_x relative difference "
                f"{ag['delta_x_relative']:+.2e} (extrapolation error estimate {ag['delta_x_error_estimate']:.1e}), "
                f"loop error {ag['loop_error']:.2e} body lengths, tension error {ag['tension_error']:.2e} "
-               f"of max |tau|; thresholds 1e-3: {'met' if ag['passed'] else 'NOT met'}. "
+               f"of max |tau|; thresholds {ag['threshold']:g}: {'met' if ag['passed'] else 'NOT met'}. "
                f"MuJoCo: St = {comp.mujoco['stokes_number']:g}, dt = {comp.mujoco['timestep']:.4g}, "
                f"{comp.mujoco['steps']} steps, {comp.mujoco['steps_per_second']:.3g} steps/s "
                f"(bare mj_step {comp.mujoco['bare_steps_per_second']:.3g}/s, force path: {comp.mujoco['force_path']}).", "",

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..agreement import agreement
 from ..errors import MjswimError
 from ..forcing import Forcing, table_forcing
 from ..metrics import measures
@@ -78,102 +79,13 @@ def versions() -> dict:
 SAMPLES = 100   # samples per period of every run here (MuJoCo and the ODE's time series)
 
 
-def mujoco_metrics(result, params: Params) -> dict:
-    """delta_x (extrapolated), W, zeta, eta of a MuJoCo result over its last period."""
+def mujoco_metrics(result, params: Params, raw: bool = False) -> dict:
+    """delta_x, W, zeta, eta of a MuJoCo result over its last period: extrapolated to St,
+    dt -> 0, or (``raw``) of the run at the requested St and dt, both from the same run's
+    samples."""
+    if raw:
+        return measures(params.alpha, result.delta_x_raw, result.work_raw)
     return measures(params.alpha, result.delta_x, result.work)
-
-
-@dataclass(frozen=True)
-class Agreement:
-    """A MuJoCo result against the reduced model's orbit it started from (same mobility), or for
-    the prescribed stroke against the exact mean velocity along the stroke.
-
-    ``reference_delta_x``: the orbit's ``delta_x_oseen`` (the stroke's quadrature,
-    :func:`mjswim.simulate.stroke_reference`); ``relative_error`` = (delta_x - reference) /
-    |reference|; ``loop_error`` (body lengths) and ``tension_error`` (in units of max |tau| of
-    the reference; None for the stroke) are max differences over the last period, of the
-    extrapolated samples and (``*_raw``) of the run at the requested St and dt.
-    ``V0_delta_x``: the Golestanian-Ajdari leading order (prescribed stroke only).
-    """
-
-    reference_delta_x: float
-    relative_error: float
-    loop_error: float
-    loop_error_raw: float
-    tension_error: float | None
-    tension_error_raw: float | None
-    V0_delta_x: float | None = None
-
-    def as_dict(self) -> dict:
-        return dict(self.__dict__)
-
-
-def agreement(result) -> Agreement:
-    """How a :class:`mjswim.simulate.Result` agrees with its reference (see :class:`Agreement`)."""
-    from ..simulate import stroke_reference
-
-    r0 = result.runs[0]
-    last = r0.last_period()
-    tl = r0.t[last]
-    if result.stroke is not None:
-        ref = stroke_reference(result.stroke, result.mobility)
-        L_ref, tau_ref = result.stroke.lengths(tl), None
-    else:
-        orbit = result.orbit
-        ref = orbit.delta_x_oseen
-        states = [orbit.state_at(t) for t in tl]
-        L_ref = np.array([st[0] for st in states]).T
-        tau_ref = np.array([st[1] for st in states]).T
-
-    def loop_err(L):
-        return float(np.max(np.abs(L[:, last] - L_ref)))
-
-    def tension_err(T):
-        if tau_ref is None:
-            return None
-        return float(np.max(np.abs(T[:, last] - tau_ref))) / float(np.max(np.abs(tau_ref)))
-
-    return Agreement(
-        reference_delta_x=float(ref),
-        relative_error=(result.delta_x - ref) / abs(ref) if ref != 0 else math.nan,
-        loop_error=loop_err(result.Lambda), loop_error_raw=loop_err(r0.Lambda),
-        tension_error=tension_err(result.tau), tension_error_raw=tension_err(r0.tau),
-        V0_delta_x=result.stroke.golestanian_ajdari() if result.stroke is not None else None)
-
-
-def swimmer_agreement(result) -> dict:
-    """How a swimmer file's MuJoCo result (:class:`mjswim.engine.bead_multibody.BeadResult`) agrees
-    with the general overdamped route's orbit it started from: the orbit's displacement,
-    rotation, their norms and W (``reference_*``); the relative errors ``(mujoco - reference) /
-    |reference|`` of the norms and of W (NaN, null in JSON, where the reference is 0: then the
-    MuJoCo value itself should vanish); the relative differences of the vectors
-    ``|mujoco - reference| / |reference|`` (both in the swimmer's frame at the start of a
-    period); and where the swimmer is collinear along x, ``delta_x`` (the exact mean),
-    ``reference_delta_x`` and ``relative_error`` as :func:`agreement` gives them for the paper's
-    swimmers (None otherwise)."""
-    orbit = result.orbit
-
-    def rel(value: float, ref: float) -> float:
-        return (value - ref) / abs(ref) if ref != 0 else math.nan
-
-    d_ref, r_ref = np.asarray(orbit.displacement, float), np.asarray(orbit.rotation, float)
-    dist, angle = float(np.linalg.norm(d_ref)), float(np.linalg.norm(r_ref))
-    out = {"reference_displacement": d_ref.tolist(), "reference_rotation": r_ref.tolist(),
-           "reference_distance": dist, "reference_angle": angle, "reference_work": orbit.work,
-           "distance_relative_error": rel(result.distance, dist),
-           "angle_relative_error": rel(result.angle, angle),
-           "work_relative_error": rel(result.work, orbit.work),
-           "displacement_relative_difference":
-               float(np.linalg.norm(result.displacement - d_ref)) / dist if dist else math.nan,
-           "rotation_relative_difference":
-               float(np.linalg.norm(result.rotation - r_ref)) / angle if angle else math.nan}
-    if orbit.delta_x is None:
-        out.update(delta_x=None, reference_delta_x=None, relative_error=None)
-    else:
-        dx = float(result.displacement[0])
-        out.update(delta_x=dx, reference_delta_x=float(orbit.delta_x),
-                   relative_error=rel(dx, float(orbit.delta_x)))
-    return out
 
 
 @dataclass
@@ -196,14 +108,16 @@ def _row(dx, W, alpha):
     return measures(alpha, dx, W)
 
 
-def _simulate(params, forcing, eps, settings: Settings, **kw):
-    """A MuJoCo result at the settings' St, dt, periods and levels (keywords override)."""
+def _simulate(params, forcing, eps, settings: Settings, orbit, **kw):
+    """A MuJoCo result at the settings' St, dt, periods and levels (keywords override), started
+    on (and sized over) the reduced model's ``orbit``."""
+    from ..cases import paper_case
     from ..simulate import simulate
 
     args = dict(periods=settings.periods, stokes_number=settings.stokes_number,
                 timestep=settings.timestep, levels=settings.levels, samples_per_period=SAMPLES)
     args.update(kw)
-    return simulate(params, forcing, eps, **args)
+    return simulate(paper_case(params, forcing, eps).spec, eps, orbit=orbit, **args)
 
 
 def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Settings,
@@ -225,24 +139,23 @@ def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Se
     routes = {
         LO_PAPER: _row(lo["delta_x"], lo["work"], params.alpha),
         "leading order (exact Oseen mean)": _row(lo["delta_x_oseen"], lo["work"], params.alpha),
-        "reduced ODE (paper's velocity)": _row(orb.delta_x, orb.work, params.alpha),
-        "reduced ODE (exact Oseen mean)": _row(orb.delta_x_oseen, orb.work, params.alpha),
+        "reduced ODE (paper's velocity)": _row(orb.delta_x_paper, orb.work, params.alpha),
+        "reduced ODE (exact Oseen mean)": _row(orb.delta_x, orb.work, params.alpha),
     }
     progress(f"{v}: MuJoCo, {settings.levels} levels of St and dt, {settings.periods} periods")
     mj = _simulate(params, forcing, eps, settings, orbit=orb)
     routes["MuJoCo (St, dt -> 0)"] = mujoco_metrics(mj, params)
-    # the raw run's delta_x; W is that of the extrapolated samples (the raw tensions are not kept)
-    routes["MuJoCo raw delta_x (St, dt)"] = _row(mj.delta_x_raw, routes["MuJoCo (St, dt -> 0)"]["work"], params.alpha)
+    routes["MuJoCo raw (St, dt)"] = mujoco_metrics(mj, params, raw=True)
     progress(f"{v}: MuJoCo at St/2 and at dt/2 (inertia and time step apart)")
     half_st = _simulate(params, forcing, eps, settings, extrapolation="none", orbit=orb,
                         stokes_number=settings.stokes_number / 2)
     half_dt = _simulate(params, forcing, eps, settings, extrapolation="none", orbit=orb,
                         timestep=settings.timestep / 2)
     raw = mj.delta_x_raw
-    ref = orb.delta_x_oseen
+    ref = orb.delta_x
     chain = [
-        ("small-eps expansion (ODE - leading order, paper's velocity)", orb.delta_x - lo["delta_x"]),
-        ("paper's small-alpha velocity formula (exact mean - eq. ODEsystem3)", orb.delta_x_oseen - orb.delta_x),
+        ("small-eps expansion (ODE - leading order, paper's velocity)", orb.delta_x_paper - lo["delta_x"]),
+        ("paper's small-alpha velocity formula (exact mean - eq. ODEsystem3)", orb.delta_x - orb.delta_x_paper),
         ("integration residual (MuJoCo at St, dt -> 0 - reduced ODE)", mj.delta_x - ref),
         ("inertia and time step together (MuJoCo raw - extrapolated)", raw - mj.delta_x),
         ("total (MuJoCo raw - leading order)", raw - lo["delta_x"]),
@@ -250,20 +163,18 @@ def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Se
     beside = [
         ("inertia alone, first order: 2 (D(St) - D(St/2))", 2 * (raw - half_st.delta_x_raw)),
         ("time step alone, first order: 2 (D(dt) - D(dt/2))", 2 * (raw - half_dt.delta_x_raw)),
-        ("mobility model (RPY - Oseen, reduced ODE, exact mean)", orb_rpy.delta_x_oseen - ref),
+        ("mobility model (RPY - Oseen, reduced ODE, exact mean)", orb_rpy.delta_x - ref),
     ]
     scale = abs(lo["delta_x"])
     budget = ([{"source": s, "delta_x": d, "relative": d / scale, "in_chain": True} for s, d in chain]
               + [{"source": s, "delta_x": d, "relative": d / scale, "in_chain": False} for s, d in beside])
-    ag = agreement(mj)
-    agreement_row = {"delta_x_relative": (mj.delta_x - ref) / abs(ref),
-                 "delta_x_error_estimate": mj.delta_x_error,
-                 "loop_error": ag.loop_error, "tension_error": ag.tension_error,
-                 "thresholds": {"delta_x_relative": 1e-3, "loop_error": 1e-3, "tension_error": 1e-3}}
-    agreement_row["passed"] = bool(abs(agreement_row["delta_x_relative"]) < 1e-3
-                                   and ag.loop_error < 1e-3 and ag.tension_error < 1e-3)
+    ag = agreement(mj, orb)
+    agreement_row = {"delta_x_relative": ag.relative_error,
+                     "delta_x_error_estimate": mj.delta_x_error,
+                     "loop_error": ag.loop_error, "tension_error": ag.tension_error,
+                     "threshold": ag.threshold, "passed": ag.passed}
     mujoco_info = {"stokes_number": mj.stokes_number, "timestep": mj.timestep, "steps": mj.steps,
-                   "periods": mj.periods, "levels": [lv.__dict__ for lv in mj.levels],
+                   "periods": mj.periods, "levels": [lv.as_dict() for lv in mj.levels],
                    "extrapolation": mj.extrapolation, "delta_x_error": mj.delta_x_error,
                    "steps_per_second": mj.steps_per_second,
                    "bare_steps_per_second": mj.bare_steps_per_second, "force_path": mj.force_path,
@@ -316,7 +227,7 @@ def time_series_data(params: Params, forcing: Forcing, eps: float, settings: Set
     rest = _simulate(params, forcing, eps, settings, periods=settings.relax_periods, start="rest",
                      extrapolation="none", orbit=orbit)
     th = leading_order(params, forcing)
-    return {"ode": {"t": traj.t, "xi": traj.xi, "xi_oseen": traj.xi_oseen, "tau": traj.tau,
+    return {"ode": {"t": traj.t, "xi": traj.xi, "xi_paper": traj.xi_paper, "tau": traj.tau,
                     "Lambda": traj.Lambda},
             "mujoco": {"t": rest.t, "xi": rest.xi - rest.xi[0], "tau": rest.tau, "Lambda": rest.Lambda,
                        "stokes_number": rest.stokes_number, "timestep": rest.timestep},
@@ -404,8 +315,8 @@ def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Setti
         if step.error is not None:
             raise step.error
         orbits[float(w)] = step.solution
-    curve_ode = [_row(orbits[w].delta_x, orbits[w].work, params.alpha) for w in orbits]
-    curve_ode_oseen = [_row(orbits[w].delta_x_oseen, orbits[w].work, params.alpha) for w in orbits]
+    curve_ode = [_row(orbits[w].delta_x_paper, orbits[w].work, params.alpha) for w in orbits]
+    curve_ode_oseen = [_row(orbits[w].delta_x, orbits[w].work, params.alpha) for w in orbits]
     realisable = [orbits[w].realisable for w in orbits]
     best_lo = optimal_frequencies(lo_at, known=dict(zip(omegas, curve_lo)))
     # the curve's orbits are the grid; only Brent's refinement solves new ones
@@ -426,7 +337,7 @@ def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Setti
         else:
             progress(f"{v}: MuJoCo at omega = {w}")
             m = mujoco_metrics(_simulate(p_w, forcing, eps, settings, orbit=o_w), p_w)
-        points.append({"omega": w, **m, "delta_x_ode_oseen": o_w.delta_x_oseen})
+        points.append({"omega": w, **m, "delta_x_ode_oseen": o_w.delta_x})
     return {"omega": omegas, "leading_order": curve_lo, "ode": curve_ode, "ode_oseen": curve_ode_oseen,
             "realisable": realisable, "mujoco": points, "mujoco_skipped": skipped,
             "optimum_leading_order": {k: o.omega for k, o in best_lo.items()},
