@@ -1,10 +1,12 @@
-"""Exact algebra behind ERRATA.md: the Routh-Hurwitz steps of sections 2.1 and 3.1, and the
-first-order finite-radius coefficient of the Golestanian-Ajdari velocity.
+"""Exact algebra behind ERRATA.md: the Routh-Hurwitz steps of sections 2.1 and 3.1, the limits in
+omega of section 2.4's leading-order displacement, and the first-order finite-radius
+coefficient of the Golestanian-Ajdari velocity.
 
 sympy is not a dependency of mjswim; install it into the environment that runs this script
 (``.venv/bin/pip install sympy``).  Every identity is asserted, so the script fails if one
 does not hold, and the numbers it prints are the ones ERRATA.md quotes.  The tests check the
-same statements numerically (tests/test_paper_formulas.py, tests/test_theory.py).
+same statements numerically (tests/test_paper_formulas.py, tests/test_theory.py,
+tests/test_errata_more.py).
 
     python compare/derive_errata.py
 """
@@ -100,6 +102,50 @@ def section_3_1():
     show("pi^2 (PQ - R^2) in u = 1/(3 alpha), p_i = 1/(2 lambda_i)", sp.collect(sp.expand(det), u))
 
 
+def section_2_4():
+    print("=== Section 2.4: delta_x at leading order as omega -> infinity and omega -> 0 ===")
+    # Identical arms, lambda1 = 1/2: the modes u1 +- u2 decouple (section_2_1).  In mode q
+    # (q = Q + R symmetric, Q - R antisymmetric) u' = q tau, tau' = Jp K u + (K q - J~) tau + Js sigma;
+    # for sigma = Im(s e^{it}) the periodic response is u = Im(U e^{it}) with U = H(q) s.
+    U, T, s, q = sp.symbols("U T s q")
+    Hq = -Js * q / (1 + Jp * K * q + sp.I * (K * q - Jt))
+    T_of = sp.I * Hq * s / q
+    check("U = H(q) s, H(q) = -Js q / (1 + Jp K q + i (K q - J~)), solves the mode's equations",
+          sp.I * T_of - (Jp * K * Hq * s + (K * q - Jt) * T_of + Js * s))
+    # With s_j = a~_j + i b~_j, u_1,2 = u_+ +- u_-, s_+- = (s_1 +- s_2)/2 and h = conj(H(Q-R)) H(Q+R),
+    # eq. deltax_ab gives delta_x / eps^2 = (7 pi alpha / 3) [Re h (b~1 a~2 - b~2 a~1)
+    #     + Im h (a~2^2 + b~2^2 - a~1^2 - b~1^2) / 2]                      (tested numerically).
+    # Re h multiplies the area of the forcing loop, which vanishes for the paper's in-phase
+    # forcing; Im h is one power of omega (or 1/omega) smaller: hence omega^-3 and omega^3 there.
+    w = sp.Symbol("w", positive=True)
+    js, jp, k = sp.symbols("j_s j_p k", positive=True)
+
+    def h_parts(Js_, Jp_, K_):
+        dr = lambda q_: 1 + Jp_ * K_ * q_  # noqa: E731
+        di = lambda q_: K_ * q_ - (Js_ + Jp_)  # noqa: E731
+        (rp, ip), (rm, im) = (dr(Q + R), di(Q + R)), (dr(Q - R), di(Q - R))
+        den = (rp**2 + ip**2) * (rm**2 + im**2)
+        return Js_**2 * S * (rm * rp + im * ip) / den, Js_**2 * S * (im * rp - rm * ip) / den
+
+    qs = sp.Symbol("q", real=True)
+    Hr = Hq.subs(q, qs)
+    re_h, im_h = h_parts(Js, Jp, K)
+    h = sp.conjugate(Hr.subs(qs, Q - R)) * Hr.subs(qs, Q + R)
+    check("Re h, Im h as used below", sp.simplify(sp.expand_complex(h) - (re_h + sp.I * im_h)))
+    # omega -> infinity: Js, Jp, K = js w, jp w, k w with w = 1/omega -> 0 (w = omega -> 0 below)
+    limits = {"omega -> infinity (w = 1/omega)": ((js * w, jp * w, k * w),
+                                                   (js**2 * S * w**2, -2 * R * js**2 * k * S * w**3)),
+              "omega -> 0 (w = omega)": ((js / w, jp / w, k / w),
+                                          (js**2 * w**2 / (jp * k) ** 2,
+                                           -2 * R * js**2 * (js + jp) * w**3 / (jp**3 * k**3 * S)))}
+    for name, (rates, (re_lead, im_lead)) in limits.items():
+        re_, im_ = h_parts(*rates)
+        check(f"{name}: Re h = {re_lead} + O(w^3)",
+              sp.series(re_, w, 0, 3).removeO() - re_lead)
+        check(f"{name}: Im h = {im_lead} + O(w^4)",
+              sp.series(im_, w, 0, 4).removeO() - im_lead)
+
+
 def golestanian_ajdari():
     print("=== Golestanian-Ajdari: V/V0 = 1 + c alpha + O(alpha^2), full Oseen mobility ===")
     a, L1, L2 = sp.symbols("a L1 L2", positive=True)
@@ -132,4 +178,5 @@ def golestanian_ajdari():
 if __name__ == "__main__":
     section_2_1()
     section_3_1()
+    section_2_4()
     golestanian_ajdari()

@@ -120,3 +120,168 @@ def test_erratum_table2_orbit_at_eps_07_depends_on_the_assumed_lambda1():
     assert 0.2 < near.Lambda[1].min() < 0.2005
     with pytest.raises(HydroError, match="overlap"):
         periodic_orbit(_table2_at(0.7), f, 0.7)
+
+
+# --- Entry 6: section 2.4's exponents ------------------------------------------------------
+
+CLAIMS = pf.ASYMPTOTIC_CLAIMS
+OMEGAS = {"high": (1e3, 1e4), "low": (1e-4, 1e-3)}
+OUT_OF_PHASE = (1.0, 0.0, 0.0, 1.0)    # the arms a quarter period apart: the forcing loop has area
+# true exponents at leading order: {convention: {end: {quantity: exponent}}}
+IN_PHASE_EXPONENTS = {       # Table 1 (in phase), Table 2 (one muscle, any forcing)
+    "fixed-eps": {"high": {"delta_x": -3, "work": 0, "zeta": 3, "eta": -6},
+                  "low": {"delta_x": 3, "work": 2, "zeta": -1, "eta": 4}},
+    "fixed-force": {"high": {"delta_x": -5, "work": -2, "zeta": 3, "eta": -8},
+                    "low": {"delta_x": 1, "work": 0, "zeta": -1, "eta": 2}}}
+OUT_OF_PHASE_EXPONENTS = {
+    "fixed-eps": {"high": {"delta_x": -2, "work": 0, "zeta": 2, "eta": -4},
+                  "low": {"delta_x": 2, "work": 2, "zeta": 0, "eta": 2}},
+    "fixed-force": {"high": {"delta_x": -4, "work": -2, "zeta": 2, "eta": -6},
+                    "low": {"delta_x": 0, "work": 0, "zeta": 0, "eta": 0}}}
+# the paper's six claims, in CLAIMS' order
+VERDICTS = {
+    ("in phase", "fixed-eps"): ("not sharp", "not sharp", "false", "sharp", "not sharp", "not sharp"),
+    ("in phase", "fixed-force"): ("not sharp", "false", "false", "sharp", "not sharp", "false"),
+    ("out of phase", "fixed-eps"): ("sharp", "sharp", "sharp", "not sharp", "sharp", "false"),
+    ("out of phase", "fixed-force"): ("not sharp", "false", "sharp", "not sharp", "not sharp", "false")}
+
+
+def test_printed_asymptotic_claims_are_transcribed(paper):
+    """pf.ASYMPTOTIC_CLAIMS against the align block of section 2.4."""
+    powers = {r"1/\omega^2": -2, r"\omega^2": 2, r"1/\omega": -1, r"1/\omega^4": -4, r"\omega^3": 3}
+    names = {r"\Delta x": "delta_x", r"\zeta": "zeta", r"\eta": "eta"}
+    found = re.findall(r"(\\Delta x|\\zeta|\\eta)\^\{\\text\{\(leading order\)\}\}\s*&=O\(([^)]*)\) "
+                       r"\\text\{ for \} \\omega \\rightarrow (\+ \\infty|0)", paper)
+    got = {(names[m], "high" if "infty" in end else "low"): powers[p] for m, p, end in found}
+    assert len(found) == 6 and got == CLAIMS
+
+
+def verdict(claimed: int, true: int, end: str) -> str:
+    """f = O(omega^claimed) against f ~ omega^true: as omega -> infinity the bound holds iff
+    true <= claimed, as omega -> 0 iff true >= claimed; sharp iff they are equal."""
+    if true == claimed:
+        return "sharp"
+    holds = true <= claimed if end == "high" else true >= claimed
+    return "not sharp" if holds else "false"
+
+
+CASES = [("in phase", "Table 1", table1, table_forcing("two-muscle"), IN_PHASE_EXPONENTS),
+         ("in phase", "Table 2", table2, table_forcing("muscle-spring"), IN_PHASE_EXPONENTS),
+         ("in phase", "Table 2, b~ = 0.6", table2, Forcing(arm2=((1, 0.3, 0.6),)), IN_PHASE_EXPONENTS),
+         ("out of phase", "Table 1, (1, 0, 0, 1)", table1, Forcing.first_harmonic(*OUT_OF_PHASE),
+          OUT_OF_PHASE_EXPONENTS)]
+
+
+@pytest.mark.parametrize("kind, name, params, forcing, exponents", CASES, ids=[c[1] for c in CASES])
+@pytest.mark.parametrize("convention", ["fixed-eps", "fixed-force"])
+def test_erratum_section_2_4_exponents_and_their_verdicts(kind, name, params, forcing, exponents, convention):
+    """Every exponent fitted within 0.02 of its integer, and each printed O-claim classified."""
+    at = theory_metrics(params(), forcing, 1.0, convention)
+    fitted = {}
+    for end, omegas in OMEGAS.items():
+        rows = [at(w) for w in omegas]
+        for quantity, order in exponents[convention][end].items():
+            fitted[quantity, end] = fitted_order(omegas, [r[quantity] for r in rows])
+            assert fitted[quantity, end] == pytest.approx(order, abs=0.02), (name, convention, end, quantity)
+    got = tuple(verdict(claimed, round(fitted[key]), key[1]) for key, claimed in CLAIMS.items())
+    assert got == VERDICTS[kind, convention], name
+
+
+
+def test_section_2_4_coefficients_are_order_one_over_omega_and_omega_as_printed():
+    """"the coefficients a_i, b_i, c_i, d_i are O(1/omega) ... and O(omega)": right and sharp; the
+    displacement loses a power because its leading term cancels, not because they are wrong."""
+    for params, forcing in ((table1(), table_forcing("two-muscle")), (table2(), table_forcing("muscle-spring"))):
+        for (w1, w2), order in ((OMEGAS["high"], -1), (OMEGAS["low"], 1)):
+            amp = []
+            for w in (w1, w2):
+                Xs, Xc = leading_order(params.at_frequency(w), forcing).harmonics[1]
+                amp.append((np.abs(np.r_[Xs[:2], Xc[:2]]).max(), np.abs(np.r_[Xs[2:], Xc[2:]]).max()))
+            for k in range(2):   # shapes (a, b) and tensions (c, d)
+                assert fitted_order([w1, w2], [amp[0][k], amp[1][k]]) == pytest.approx(order, abs=0.01)
+
+
+def _mode_formula(p, a1, b1, a2, b2):
+    """delta_x / eps^2 from the decoupled modes (compare/derive_errata.py, section_2_4)."""
+    Js, Jp, K = p.Js[0], p.Jp[0], p.K[0]
+    Q, R = pf.QR(p.alpha)
+    H = lambda q: -Js * q / (1 + Jp * K * q + 1j * (K * q - Js - Jp))  # noqa: E731
+    h = np.conj(H(Q - R)) * H(Q + R)
+    return 7 * math.pi * p.alpha / 3 * (h.real * (b1 * a2 - b2 * a1)
+                                         + h.imag * (a2**2 + b2**2 - a1**2 - b1**2) / 2)
+
+
+def test_section_2_4_why_the_paper_forcing_loses_a_power():
+    """delta_x = (7 pi alpha/3)[Re h (b~1 a~2 - b~2 a~1) + Im h (|s2|^2 - |s1|^2)/2] with h of
+    order omega^-2 (Re) and omega^-3 (Im) as omega -> infinity, omega^2 and omega^3 as omega -> 0.
+    The first bracket is the area of the forcing loop: zero for the paper's in-phase arms, so
+    their delta_x is one power smaller at both ends."""
+    rng = np.random.default_rng(5)
+    for w in (1e-3, 0.3, 1.0, 4.0, 1e3):
+        p = table1().at_frequency(w)
+        for x in [(1.0, 0.0, 0.25, 0.0), OUT_OF_PHASE, *rng.normal(size=(3, 4))]:
+            th = leading_order(p, Forcing.first_harmonic(*x))
+            assert _mode_formula(p, *x) == pytest.approx(th.delta_x_per_eps2, rel=1e-9, abs=1e-22)
+    # the leading terms (derive_errata.py): (7 pi alpha/3) Js^2 (Q^2 - R^2) and (7 pi alpha/3)
+    # (Js/(Jp K))^2 times the area; Table 1: Js, Jp, K = 4, 3, 2 at omega = 1
+    p = table1()
+    Q, R = pf.QR(p.alpha)
+    c = 7 * math.pi * p.alpha / 3
+    area = 0.0 * 0.0 - 1.0 * 1.0           # b~1 a~2 - b~2 a~1 for (1, 0, 0, 1)
+    f = Forcing.first_harmonic(*OUT_OF_PHASE)
+    high = leading_order(p.at_frequency(1e4), f).delta_x_per_eps2 * 1e4**2
+    low = leading_order(p.at_frequency(1e-4), f).delta_x_per_eps2 / 1e-4**2
+    assert high == pytest.approx(c * 16 * (Q**2 - R**2) * area, rel=1e-3)
+    assert low == pytest.approx(c * (4 / 6) ** 2 * area, rel=1e-3)
+
+
+def test_section_2_4_conclusion_fails_for_an_out_of_phase_forcing():
+    """The interior optima of section 2.4 need delta_x, eta -> 0 and zeta -> infinity at both ends.
+    They exist for the paper's forcings (tests/test_optimize.py), not for (1, 0, 0, 1): with eps
+    fixed zeta falls monotonically to its omega -> 0 limit (no omega_zeta), and with the force
+    fixed none of the three optima is interior."""
+    p, f = table1(), Forcing.first_harmonic(*OUT_OF_PHASE)
+    at = theory_metrics(p, f, 0.5)
+    # from omega = 1e-3 up (below it zeta - zeta(0) ~ omega^2 sinks under the round-off)
+    omegas = np.geomspace(1e-3, 1e2, 51)
+    zeta = np.array([at(w)["zeta"] for w in omegas])
+    assert np.all(np.diff(zeta) > 0)
+    assert zeta[0] == pytest.approx(17.9325, abs=1e-4)
+    rise = zeta[:8] - 17.932452   # zeta(0+) to 1e-6 (the limit of the leading order)
+    assert fitted_order(omegas[:8], rise) == pytest.approx(2.0, abs=0.05)
+    fixed_eps = optimal_frequencies(at, omega_range=(1e-3, 1e2), grid=41)
+    assert fixed_eps["zeta"].at_boundary and fixed_eps["zeta"].omega == pytest.approx(1e-3)
+    assert not fixed_eps["delta_x"].at_boundary and not fixed_eps["eta"].at_boundary
+    assert fixed_eps["delta_x"].omega == pytest.approx(2.24, abs=0.01)
+    assert fixed_eps["eta"].omega == pytest.approx(1.25, abs=0.01)
+    fixed_force = optimal_frequencies(theory_metrics(p, f, 0.5, "fixed-force"), omega_range=(1e-3, 1e2), grid=41)
+    for m in ("delta_x", "zeta", "eta"):
+        assert fixed_force[m].at_boundary and fixed_force[m].omega == pytest.approx(1e-3), m
+    # the paper's forcing, same range: all interior under both conventions
+    for conv in ("fixed-eps", "fixed-force"):
+        paper = optimal_frequencies(theory_metrics(p, table_forcing("two-muscle"), 0.5, conv),
+                                    omega_range=(1e-3, 1e2), grid=41)
+        assert not any(o.at_boundary for o in paper.values()), conv
+
+
+def _comparisons():
+    """Comparisons as crosscheck.routes_and_budget makes them (only what errata_checks reads)."""
+    from mjswim.studies.crosscheck import LO_PAPER, SwimmerComparison
+
+    names = (LO_PAPER, "reduced ODE (exact Oseen mean)", "MuJoCo (St, dt -> 0)")
+    out = []
+    for p in (table1(), table2()):
+        f = table_forcing(p.variant)
+        dx = leading_order(p, f).delta_x_per_eps2 * 0.49
+        out.append(SwimmerComparison(p.variant, p, f, 0.7, routes={k: {"delta_x": dx} for k in names}))
+    return out
+
+
+def test_errata_rows_on_section_2_4_follow_the_classification():
+    from mjswim.studies.crosscheck import errata_checks
+
+    rows = {r["claim"]: r for r in errata_checks(_comparisons())}
+    dx = rows["delta_x = O(1/omega^2) as omega -> infinity (section 2.4)"]
+    zeta = rows["zeta = O(omega^2) as omega -> infinity (section 2.4)"]
+    assert dx["holds"] is True and "holds, not sharp" in dx["routes"] and "-3.000" in dx["routes"]
+    assert zeta["holds"] is False and "false" in zeta["routes"] and "3.000" in zeta["routes"]

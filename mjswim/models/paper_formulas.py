@@ -184,6 +184,13 @@ def work_two_muscle(p: Params, at1, bt1, at2, bt2, coeffs: dict) -> float:
                  + at1 * c["b1"] + at2 * c["b2"] - bt1 * c["a1"] - bt2 * c["a2"])
 
 
+#: Section 2.4's asymptotics of the leading-order measures, as printed (section 3.4: "exactly
+#: the same"): ``{(measure, end): p}`` for "= O(omega^p)", ``end`` "high" for omega -> infinity
+#: and "low" for omega -> 0.  Each is an upper bound; ERRATA.md entry 6 says which hold.
+ASYMPTOTIC_CLAIMS = {("delta_x", "high"): -2, ("delta_x", "low"): 2, ("zeta", "high"): 2,
+                     ("zeta", "low"): -1, ("eta", "high"): -4, ("eta", "low"): 3}
+
+
 # --- One muscle-like arm and one passive spring (section 3) --------------------------------
 
 def PQR(p: Params) -> tuple[float, float, float]:

@@ -541,11 +541,27 @@ def errata_checks(comparisons: list[SwimmerComparison]) -> list[dict]:
                      "paper": f"{printed:.5g} eps^2", "routes": f"{th.delta_x_per_eps2:.5g} eps^2",
                      "holds": close(printed, th.delta_x_per_eps2)})
         from .optimize import theory_metrics
-        f = theory_metrics(p, c.forcing, 1.0)
-        slope = math.log10(abs(f(1e4)["delta_x"] / f(1e3)["delta_x"]))
-        rows.append({"claim": "delta_x = O(1/omega^2) as omega -> infinity (section 2.4)",
-                     "paper": "exponent -2", "routes": f"fitted exponent {slope:.3f}",
-                     "holds": abs(slope + 2) < 0.05})
+
+        def exponent(quantity, convention):
+            f = theory_metrics(p, c.forcing, 1.0, convention)
+            return math.log10(abs(f(1e4)[quantity] / f(1e3)[quantity]))
+
+        def verdict(claimed, fitted):
+            # O(omega^claimed) as omega -> infinity bounds omega^fitted iff fitted <= claimed
+            if abs(fitted - claimed) < 0.05:
+                return "holds, sharp"
+            return "holds, not sharp" if fitted < claimed else "false"
+
+        for text, quantity in (("delta_x = O(1/omega^2)", "delta_x"), ("zeta = O(omega^2)", "zeta")):
+            claimed = pf.ASYMPTOTIC_CLAIMS[quantity, "high"]
+            eps_fixed, force_fixed = exponent(quantity, "fixed-eps"), exponent(quantity, "fixed-force")
+            v = verdict(claimed, eps_fixed)
+            rows.append({"claim": f"{text} as omega -> infinity (section 2.4)",
+                         "paper": f"exponent at most {claimed}",
+                         "routes": (f"fitted exponent {eps_fixed:.3f} with eps fixed: {v}; "
+                                    f"{force_fixed:.3f} with the physical force fixed: "
+                                    f"{verdict(claimed, force_fixed)}"),
+                         "holds": v != "false"})
     if "muscle-spring" in by:
         c = by["muscle-spring"]
         p = c.params
