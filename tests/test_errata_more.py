@@ -285,3 +285,53 @@ def test_errata_rows_on_section_2_4_follow_the_classification():
     zeta = rows["zeta = O(omega^2) as omega -> infinity (section 2.4)"]
     assert dx["holds"] is True and "holds, not sharp" in dx["routes"] and "-3.000" in dx["routes"]
     assert zeta["holds"] is False and "false" in zeta["routes"] and "3.000" in zeta["routes"]
+
+
+# --- The constrained optimum: two vertices ---------------------------------------------------
+
+def _mirror(x):
+    """Swap the arms (sphere 1 <-> sphere 3, x -> -x): a symmetry of Table 1 (identical arms,
+    lambda1 = 1/2) that reverses delta_x and keeps W."""
+    x = np.asarray(x, float)
+    return np.r_[x[2:], x[:2]]
+
+
+def test_constrained_optimum_is_two_vertices_swimming_opposite_ways():
+    """Under |a~_j| + |b~_j| <= 1, (1, 0, 0, 1) and (1, 0, 0, -1) tie: the second is the first's
+    mirror image delayed a quarter period, so |delta_x|, W and eta agree and delta_x changes
+    sign; with their quarter-period shifts (which keep the constraint) eight vertices tie."""
+    p = table1()
+    Q = quadratic_forms(p)
+    plus, minus = np.array([1.0, 0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0, -1.0])
+    assert np.allclose(time_shift(_mirror(plus), -math.pi / 2), minus, atol=1e-15)
+    for x in np.random.default_rng(2).normal(size=(5, 4)):
+        assert Q.delta_x(_mirror(x)) == pytest.approx(-Q.delta_x(x), rel=1e-10)
+        assert Q.work(_mirror(x)) == pytest.approx(Q.work(x), rel=1e-10)
+    # the 16 vertices: 8 tie at the maximum (4 each way), the other 8 (arms in phase or in
+    # anti-phase, equal amplitude) do not swim at all
+    arm = [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)]
+    values = np.array([Q.delta_x(np.r_[u, v]) for u in arm for v in arm])
+    works = np.array([Q.work(np.r_[u, v]) for u in arm for v in arm])
+    best = np.abs(values).max()
+    tied = np.isclose(np.abs(values), best, rtol=1e-12)
+    assert tied.sum() == 8 and (values[tied] > 0).sum() == 4
+    assert np.allclose(works[tied], works[tied][0], rtol=1e-12)
+    assert np.all(np.abs(values[~tied]) < 1e-12 * best)
+    # on a fine grid of both arms' boundaries the maximum is reached only at those vertices
+    theta = np.linspace(0, 2 * np.pi, 720, endpoint=False)
+    c, s = np.cos(theta), np.sin(theta)
+    dirs = np.stack([c, s], axis=1) / (np.abs(c) + np.abs(s))[:, None]
+    X = np.concatenate([np.repeat(dirs, len(dirs), 0), np.tile(dirs, (len(dirs), 1))], axis=1)
+    grid = np.abs(np.einsum("ki,ij,kj->k", X, Q.D, X))
+    top = X[grid > best * (1 - 1e-9)]
+    assert grid.max() <= best * (1 + 1e-12) and len(top) == 8
+    assert np.allclose(np.abs(top), np.abs(top).round(), atol=1e-12)   # each one a vertex
+    # the reduced ODE at the paper's eps: the mirror symmetry is exact, so the ODE's gains over
+    # the paper's forcing (7.72, 28.6) hold for both; (1, 0, 0, -1) swims the paper's way
+    paper = periodic_orbit(p, table_forcing("two-muscle"), 0.7)
+    op, om = (periodic_orbit(p, Forcing.first_harmonic(*x), 0.7) for x in (plus, minus))
+    assert om.delta_x == pytest.approx(-op.delta_x, rel=1e-9)
+    assert om.work == pytest.approx(op.work, rel=1e-9) and om.eta == pytest.approx(op.eta, rel=1e-9)
+    assert np.sign(om.delta_x) == np.sign(paper.delta_x) == -np.sign(op.delta_x)
+    assert Q.delta_x(minus) > 0 > Q.delta_x(plus)
+    assert round(abs(om.delta_x / paper.delta_x), 2) == 7.72 and round(om.eta / paper.eta, 1) == 28.6
