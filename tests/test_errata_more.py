@@ -122,6 +122,53 @@ def test_erratum_table2_orbit_at_eps_07_depends_on_the_assumed_lambda1():
         periodic_orbit(_table2_at(0.7), f, 0.7)
 
 
+# --- Section 1.4: the count of non-dimensional numbers ---------------------------------------
+
+# (M, L, T) exponents of the physical constants
+DIMENSIONS = {"mu": (1, -1, -1), "a": (0, 1, 0), "l1": (0, 1, 0), "l2": (0, 1, 0),
+              "ks": (1, 0, -2), "kp": (1, 0, -2), "B": (1, 0, -1), "h": (1, 0, -2), "omega": (0, 0, -1)}
+
+
+def _numbers(variant, values):
+    """log of the dimensionless numbers that Params carries, from the physical constants."""
+    v = dict(values)
+    arm = lambda name: (v[name + "1"], v[name + "2"]) if name + "1" in v else (v[name + "2"],) * 2  # noqa: E731
+    phys = PhysicalParams(variant=variant, mu=v["mu"], a=v["a"], l1=v["l1"], l2=v["l2"],
+                          ks=arm("ks"), kp=arm("kp"), B=arm("B"), h=v.get("h"), omega=v["omega"])
+    p, _ = phys.to_dimensionless()
+    arms = (0, 1) if variant == "two-muscle" else (1,)
+    out = [x[i] for x in (p.Js, p.Jp, p.K) for i in arms] + [p.alpha, p.lambda1]
+    return np.log(out + ([p.H] if variant == "muscle-spring" else []))
+
+
+@pytest.mark.parametrize("variant, count", [("two-muscle", 8), ("muscle-spring", 6)])
+def test_erratum_count_of_non_dimensional_numbers(variant, count):
+    """Section 1.4: "through 6 non-dimensional numbers".  Buckingham: 11 constants (mu, a, l1, l2,
+    ks, kp, B of each arm, omega) in 3 dimensions give 8 groups, and Js,i, Jp,i, K_i, alpha,
+    lambda1 are 8 independent ones; 6 is the count of the muscle-spring swimmer of section 1.5
+    (Js,2, Jp,2, K_2, H, alpha, lambda1: 9 constants)."""
+    base = {"mu": 1e-3, "a": 1e-4, "l1": 4e-4, "l2": 6e-4, "omega": 2.0}
+    if variant == "two-muscle":
+        base.update(ks1=2e-6, ks2=3e-6, kp1=1.5e-6, kp2=1e-6, B1=5e-7, B2=7e-7)
+    else:
+        base.update(ks2=2e-6, kp2=1.5e-6, B2=5e-7, h=5e-6)
+    names = list(base)
+    dims = np.array([DIMENSIONS[n if n in DIMENSIONS else n[:-1]] for n in names], float)
+    assert len(names) - np.linalg.matrix_rank(dims) == count
+    # d log(numbers) / d log(constants), by central differences
+    step = 1e-6
+    jac = []
+    for n in names:
+        up, down = dict(base), dict(base)
+        up[n] *= math.exp(step)
+        down[n] *= math.exp(-step)
+        jac.append((_numbers(variant, up) - _numbers(variant, down)) / (2 * step))
+    jac = np.array(jac).T
+    assert jac.shape == (count, len(names))
+    assert np.linalg.matrix_rank(jac, tol=1e-6) == count     # independent
+    assert np.allclose(jac @ dims, 0.0, atol=1e-6)            # dimensionless
+
+
 # --- Entry 6: section 2.4's exponents ------------------------------------------------------
 
 CLAIMS = pf.ASYMPTOTIC_CLAIMS
@@ -335,3 +382,28 @@ def test_constrained_optimum_is_two_vertices_swimming_opposite_ways():
     assert np.sign(om.delta_x) == np.sign(paper.delta_x) == -np.sign(op.delta_x)
     assert Q.delta_x(minus) > 0 > Q.delta_x(plus)
     assert round(abs(om.delta_x / paper.delta_x), 2) == 7.72 and round(om.eta / paper.eta, 1) == 28.6
+
+
+# --- Slips of the text ----------------------------------------------------------------------
+
+def test_typos_of_the_text_are_still_there(paper):
+    """The slips listed under "Typos" that this file checks: if the source is corrected, the
+    test says so and ERRATA.md must follow."""
+    nondim = _section(paper, r"\subsection{Non-dimensionalization}", r"\subsection{TSS with one muscle")
+    assert "through $6$ non-dimensional numbers" in nondim
+    appendix = paper[paper.index(r"\appendix"):]
+    a1 = _section(appendix, r"\subsection{TSS with two muscle-like arms}", r"\subsection{TSS with one")
+    assert r"$c_{1,j}$, $c_2{j}$, $d_{1,j}$" in a1
+    a2 = appendix[appendix.index(r"\subsection{TSS with one muscle-like arm"):]
+    assert r"Let $X=(u_1^{(1)},u_2^{(2)},\tau_2^{(2)})^{tr}$ be the leading order term" in a2
+    body = paper[:paper.index(r"\appendix")]
+    sec34 = body[body.rindex(r"\subsection{Optimization}"):]
+    assert r"\mu \omega l^3 W_2" in sec34 and r"W=\pi \Big[ \frac{1}{K} (\tilde b c_2" in sec34
+    assert "W_2" not in sec34[sec34.index(r"W=\pi"):]       # the formula and what follows say W
+    labels = re.findall(r"\\label\{([^}]*)\}", paper)
+    twice = {name for name in labels if labels.count(name) > 1}
+    assert twice == {"linear_problem_N"}
+    first, second = [m.start() for m in re.finditer(r"\\label\{linear_problem_N\}", paper)]
+    assert first < paper.index(r"\appendix") < second
+    # section 3.2's reference to it therefore resolves to the appendix's N(j) equation
+    assert paper.index(r"if and only if \eqref{linear_problem_N}") < paper.index(r"\appendix")
