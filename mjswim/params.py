@@ -201,7 +201,8 @@ def table1() -> Params:
 
 
 def table2() -> Params:
-    """The paper's Table 2 (passive spring H on arm 1, muscle on arm 2, lambda1 = 1/2)."""
+    """The paper's Table 2 (passive spring H on arm 1, muscle on arm 2).  lambda1 = 1/2 is
+    mjswim's assumption: the paper's Table 2 gives none (ERRATA.md entry 11)."""
     return Params(variant="muscle-spring", Js=4.0, Jp=3.0, K=2.0, H=5.0, alpha=0.1, lambda1=0.5)
 
 

@@ -6,7 +6,8 @@ from mjswim.params import ParameterError
 
 
 def test_erratum_asymptotic_exponents(table):
-    """Section 2.4 (and 3.4): the printed exponents are wrong; these are the fitted ones."""
+    """Section 2.4 (and 3.4): the true exponents for the tables' forcings; the printed ones are upper
+    bounds, zeta's as omega -> inf false, four not sharp (ERRATA.md entry 6)."""
     p, f = table
     expected = {"low": {"delta_x": 3, "work": 2, "zeta": -1, "eta": 4},
                 "high": {"delta_x": -3, "work": 0, "zeta": 3, "eta": -6}}

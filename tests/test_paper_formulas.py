@@ -317,8 +317,9 @@ def test_errata_rows_compute_their_verdicts():
     assert set(next(iter(rows.values()))) == {"claim", "paper", "routes", "holds"}
     holding = {k for k, r in rows.items() if r["holds"]}
     assert holding == {"every eigenvalue of A has negative real part (section 2.1's conclusion)",
+                       "delta_x = O(1/omega^2) as omega -> infinity (section 2.4)",
                        "Table 2 swims with the passive arm ahead (delta_x < 0)"}
-    assert len(rows) == 12
+    assert len(rows) == 13
     # the sign rows read the routes: flip them and the verdicts flip
     flipped = {r["claim"]: r["holds"] for r in errata_checks(_comparisons(table1(), table2(), -dx1, -dx2))}
     sign_rows = [k for k in rows if "swims" in k or "negative (caption" in k]
