@@ -1,6 +1,7 @@
-"""The MuJoCo route's machinery: the engine plugins (plugin, C source in native/), the models
-built from mjcf/ (multibody: the paper's swimmers; bead_multibody: swimmer files) and the one
-stepping loop (runner).  mjswim.simulate runs and extrapolates them.
+"""The MuJoCo route's machinery: the engine plugins (plugin, C source in native/), the one
+builder of every swimmer's model from the frame in mjcf/ (builder), the compiled swimmer and
+what reads, drives and checks it (swimmer), and the one stepping loop (runner).
+mjswim.simulate runs and extrapolates them.
 """
 
 # mujoco first: importing it runs its plugin entry points, mjswim's among them

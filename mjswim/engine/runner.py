@@ -1,6 +1,6 @@
 """The one stepping loop of the MuJoCo swimmer, with per-sample hooks.
 
-:func:`samples` advances a :class:`~mjswim.engine.multibody.Swimmer`'s ``MjData`` through a list of
+:func:`samples` advances a :class:`~mjswim.engine.swimmer.Swimmer`'s ``MjData`` through a list of
 chunks of steps and calls every hook after each chunk (a *sample*); :func:`run` runs it to the
 end.  Everything that watches a run
 subscribes to it instead of copying the loop: :class:`Checks` (the per-step safety record and
@@ -19,8 +19,7 @@ A chunk is stepped on the swimmer's force path (:func:`advance`):
 A swimmer is anything with ``model``, ``force_path``, ``error_states`` (addresses of its
 plugin instances' error records in ``plugin_state``), ``check_state(data)``,
 ``apply_python_forces(data)`` and ``raise_for(code, t, i, j, value)`` (the error in its own
-words): the paper's swimmers (:class:`mjswim.engine.multibody.Swimmer`) and the bead swimmers of swimmer
-files (:class:`mjswim.engine.bead_multibody.BeadSwimmer`).
+words): :class:`mjswim.engine.swimmer.Swimmer`, what the one builder makes of every swimmer.
 
 Either way a run that meets a state where its numbers would be meaningless (spheres that
 overlap, a muscle node that leaves its segment, loss of definiteness, divergence) stops with an
