@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from mjswim.forcing import table_forcing
-from mjswim.engine.multibody import Stroke
+from mjswim.models.stroke import Stroke
 from mjswim.params import table1, table2
 from mjswim.models.passive_arm import PassiveArmParams, swimmer_spec
 from mjswim.swimmers import collinear_positions, from_params, prescribed_three_sphere, swimmer_from_dict

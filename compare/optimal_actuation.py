@@ -52,11 +52,12 @@ def ode(params, x, eps):
 
 def mujoco(params, x, eps, orbit):
     try:
+        from mjswim.cases import paper_case
         from mjswim.simulate import simulate
     except ImportError as err:
         return math.nan, f"MuJoCo route unavailable: {err}"
     try:
-        res = simulate(params, forcing_of(x, params.variant), eps, orbit=orbit)
+        res = simulate(paper_case(params, forcing_of(x, params.variant), eps).spec, eps, orbit=orbit)
         return res.delta_x, ""
     except Exception as err:
         return math.nan, f"{type(err).__name__}: {str(err)[:70]}"

@@ -13,7 +13,7 @@ import pytest
 
 from mjswim.errors import ParameterError
 from mjswim.forcing import table_forcing
-from mjswim.engine.multibody import Stroke
+from mjswim.models.stroke import Stroke
 from mjswim.params import table1, table2
 from mjswim.swimmers import (example_names, from_params, load_swimmer, prescribed_three_sphere,
                              swimmer_from_dict)
