@@ -129,8 +129,11 @@ def _fsync(path: Path) -> None:
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """A temporary path beside ``path`` (same suffix) to write; renamed onto ``path`` when the
     block succeeds, removed when it raises or is interrupted.  The parent folder is made if
-    missing."""
+    missing.  A ``path`` that is a symbolic link is written through: the file it points to is
+    replaced and the link kept."""
     path = Path(path)
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
     _make_folder(path.parent)
     try:
         fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
@@ -233,19 +236,46 @@ def json_text(data, indent: int | None = 2) -> str:
     return json.dumps(json_ready(data), indent=indent, allow_nan=False)
 
 
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _no_duplicates(pairs):
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
+
+
 def parse_json(text: str, where: str):
-    """``json.loads(text)`` with a one-line error naming ``where`` and the line."""
+    """``json.loads(text)`` with a one-line error naming ``where`` and the line: also for a key
+    given twice in one object (JSON leaves that undefined; Python would keep the last) and for
+    nesting too deep to read."""
     try:
-        return json.loads(text)
+        return json.loads(text, object_pairs_hook=_no_duplicates)
     except json.JSONDecodeError as err:
         raise ParameterError(f"{where}, line {err.lineno} column {err.colno}: not valid JSON "
                              f"({err.msg}): fix or replace the file") from None
+    except _DuplicateKey as err:
+        raise ParameterError(f"{where}: key {err.args[0]!r} is given twice in one object: keep "
+                             "one") from None
+    except RecursionError:
+        raise ParameterError(f"{where}: nested too deeply to be a swimmer, forcing or sweep "
+                             "file") from None
 
 
 def read_json(path: str | os.PathLike, what: str):
-    """The JSON value in the file ``path``; ``what`` names it in messages ("forcing file")."""
+    """The JSON value in the file ``path`` (``"-"``: standard input; a pipe or a device is read
+    like a file); ``what`` names it in messages ("forcing file")."""
     try:
-        data = Path(path).read_bytes()
+        if str(path) == "-":
+            import sys
+
+            data = sys.stdin.buffer.read()
+        else:
+            data = Path(path).read_bytes()
     except OSError as err:
         raise ParameterError(f"cannot read {what} {path}: {err.strerror or err}") from None
     try:

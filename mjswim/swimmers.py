@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -249,7 +250,8 @@ class SwimmerSpec:
     not compared).
 
     Checked on construction: sphere indices in range, no arm given twice, every sphere joined
-    to the others, no two spheres overlapping at t* = 0 and no arm whose rest state or stroke
+    to another by an arm (the connected groups are the file's swimmers, :attr:`groups`), no two
+    spheres overlapping at t* = 0 and no arm whose rest state or stroke
     would make its spheres overlap, and each prescribed arm's length at t* = 0 equal (to
     :data:`LENGTH_TOLERANCE`) to the distance of its spheres.
     """
@@ -309,22 +311,44 @@ class SwimmerSpec:
                         f"{where}: spheres {i} and {j} are {have!r} apart at t* = 0, but the arm's "
                         f"length there is rest + amplitude cos(phase) = {want!r}; move the spheres "
                         "(full double precision) or change rest, amplitude or phase")
-        # Every sphere must be joined to the others: a loose sphere would be a second swimmer.
-        reached, todo = {0}, [0]
-        while todo:
-            s = todo.pop()
-            for arm in self.arms:
-                if s in arm.spheres:
-                    other = arm.spheres[1] if arm.spheres[0] == s else arm.spheres[0]
-                    if other not in reached:
-                        reached.add(other)
-                        todo.append(other)
-        if len(reached) < n:
-            loose = sorted(set(range(n)) - reached)
-            raise ParameterError(f"arms: spheres {loose} are not joined to sphere 0 by any chain of "
-                                 "arms; add an arm or remove them")
+        # The arms join the spheres into connected groups: each is one swimmer (a file may hold
+        # several, side by side); a sphere joined to nothing is no swimmer.
+        alone = [g[0] for g in self.groups if len(g) == 1]
+        if alone:
+            raise ParameterError(f"arms: spheres {alone} are not joined to any other sphere by an "
+                                 "arm (a swimmer is two or more spheres joined by arms); add an arm "
+                                 "or remove them")
 
     # -- views ----------------------------------------------------------------------------------
+    @property
+    def groups(self) -> tuple[tuple[int, ...], ...]:
+        """The swimmers of the file: the sets of spheres that chains of arms join (connected
+        components), each sorted, ordered by their first sphere.  One group for a single
+        swimmer; a file whose arms join its spheres into several groups holds several swimmers,
+        which move each with its own rigid motion (and have no periodic orbit of one)."""
+        n = len(self.spheres)
+        parent = list(range(n))
+
+        def root(i):
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        for arm in self.arms:
+            a, b = (root(s) for s in arm.spheres)
+            if a != b:
+                parent[max(a, b)] = min(a, b)
+        out: dict[int, list[int]] = {}
+        for i in range(n):
+            out.setdefault(root(i), []).append(i)
+        return tuple(tuple(g) for _, g in sorted(out.items()))
+
+    def group_arms(self, group: int) -> tuple[int, ...]:
+        """The arms of swimmer ``group`` (an index into :attr:`groups`)."""
+        members = set(self.groups[group])
+        return tuple(k for k, arm in enumerate(self.arms) if arm.spheres[0] in members)
+
     @property
     def positions(self) -> np.ndarray:
         """(N, 3) sphere centres at t* = 0."""
@@ -437,23 +461,22 @@ def example_path(name: str):
 
 
 def load_swimmer(name_or_path: str | Path) -> SwimmerSpec:
-    """Read a swimmer file, or a shipped example by name (see :func:`example_names`)."""
+    """Read a swimmer file, or a shipped example by name (see :func:`example_names`); ``"-"``
+    reads the file from standard input (a pipe or a device path is read like a file)."""
+    from .files import read_json
+
+    text = str(name_or_path)
     path = Path(name_or_path)
-    if path.is_file():
+    if text == "-":
+        source, name = "-", "stdin"
+    elif os.path.exists(path) and not path.is_dir():
         source, name = path, path.stem
-    elif str(name_or_path) in example_names():
-        source, name = example_path(str(name_or_path)), str(name_or_path)
+    elif text in example_names():
+        source, name = example_path(text), text
     else:
-        raise ParameterError(f"swimmer {str(name_or_path)!r}: no such file and no such example "
+        raise ParameterError(f"swimmer {text!r}: no such file and no such example "
                              f"(examples: {', '.join(example_names())})")
-    try:
-        text = source.read_text()
-    except OSError as err:
-        raise ParameterError(f"cannot read swimmer file {source}: {err.strerror}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise ParameterError(f"swimmer file {source} is not valid JSON: {err}") from None
+    data = read_json(source, "swimmer file")
     try:
         return swimmer_from_dict(data, name)
     except ParameterError as err:

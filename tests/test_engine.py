@@ -9,11 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjswim.engine import multibody, plugin, runner
-from mjswim import simulate
+from mjswim import cases, simulate
+from mjswim.engine import builder, plugin, runner
+from mjswim.engine.swimmer import start_state
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
-from mjswim.models.reduced import periodic_orbit
 
 pytestmark = pytest.mark.skipif(not plugin.available(), reason="no C compiler")
 
@@ -45,15 +45,16 @@ def _in_threads(*calls):
 def test_two_swimmers_in_two_threads_match_serial_runs_bit_for_bit():
     # The reproduction of the bug this design removes: Table 1 and Table 2 at eps = 0.7 in two
     # threads (with process-global callbacks Table 1 came out -0.00909 instead of +0.00541).
-    cases = [(table1(), table_forcing("two-muscle")), (table2(), table_forcing("muscle-spring"))]
-    orbits = [periodic_orbit(p, f, 0.7) for p, f in cases]
-    serial = [simulate.simulate(p, f, 0.7, orbit=o, **FAST) for (p, f), o in zip(cases, orbits)]
-    threaded = _in_threads(*[lambda p=p, f=f, o=o: simulate.simulate(p, f, 0.7, orbit=o, **FAST)
-                             for (p, f), o in zip(cases, orbits)])
+    both = [cases.paper_case(table1(), table_forcing("two-muscle"), 0.7),
+            cases.paper_case(table2(), table_forcing("muscle-spring"), 0.7)]
+    orbits = [c.reference_orbit() for c in both]
+    serial = [simulate.simulate(c.spec, 0.7, orbit=o, **FAST) for c, o in zip(both, orbits)]
+    threaded = _in_threads(*[lambda c=c, o=o: simulate.simulate(c.spec, 0.7, orbit=o, **FAST)
+                             for c, o in zip(both, orbits)])
     for a, b in zip(serial, threaded):
         assert a.force_path == b.force_path == "plugin"
-        assert a.delta_x == b.delta_x and np.array_equal(a.Lambda, b.Lambda)
-        assert np.array_equal(a.tau, b.tau)
+        assert a.delta_x == b.delta_x and np.array_equal(a.lengths, b.lengths)
+        assert np.array_equal(a.tensions, b.tensions)
     assert serial[0].delta_x > 0 > serial[1].delta_x
 
 
@@ -70,24 +71,25 @@ def test_a_model_without_the_plugin_is_unaffected_by_a_swimmer_in_another_thread
         return d.qpos.copy(), d.qvel.copy(), d.qfrc_passive.copy()
 
     alone = plain()
-    p, f = table1(), table_forcing("two-muscle")
-    beside, _ = _in_threads(plain, lambda: simulate.simulate(p, f, 0.7, **FAST))
+    spec = cases.paper_case(table1(), table_forcing("two-muscle"), 0.7).spec
+    beside, _ = _in_threads(plain, lambda: simulate.simulate(spec, 0.7, **FAST))
     for x, y in zip(alone, beside):
         assert np.array_equal(x, y)
 
 
 def test_rollout_on_two_threads_matches_serial_stepping_to_the_last_bit():
-    p, f = table1(), table_forcing("two-muscle")
-    orbit = periodic_orbit(p, f, 0.7)
-    sw, _, _ = simulate.swimmer(p, f, 0.7, orbit=orbit, timestep=2 * math.pi / 500,
-                                force_path="plugin")
+    case = cases.paper_case(table1(), table_forcing("two-muscle"), 0.7)
+    orbit = case.reference_orbit()
+    sw, _, _ = simulate.swimmer_model(case.spec, 0.7, orbit=orbit, timestep=2 * math.pi / 500,
+                                      force_path="plugin")
     m = sw.model
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     rng = np.random.default_rng(7)
     starts = []
     d = mujoco.MjData(m)
     for k in range(4):
-        simulate.set_state(sw, d, *orbit.state_at(k * 1.3), t=k * 1.3)
+        start_state(sw, d, orbit)
+        d.time = k * 1.3
         d.qvel[:] += 1e-3 * rng.normal(size=m.nv)
         state = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d, state, spec)
@@ -110,17 +112,17 @@ def test_rollout_on_two_threads_matches_serial_stepping_to_the_last_bit():
 
 def test_runner_samples_are_the_runs_samples():
     # The one loop: run() is samples() to the end, and the hooks see every sample.
-    p, f = table1(), table_forcing("two-muscle")
-    orbit = periodic_orbit(p, f, 0.7)
-    sw = multibody.build(p, f, 0.7, timestep=2 * math.pi / 200, force_path="plugin")
+    case = cases.paper_case(table1(), table_forcing("two-muscle"), 0.7)
+    orbit = case.reference_orbit()
+    sw = builder.build(case.spec, 0.7, timestep=2 * math.pi / 200, force_path="plugin")
     d = mujoco.MjData(sw.model)
-    simulate.start_state(sw, d, "orbit", orbit)
+    start_state(sw, d, orbit)
     rec = runner.Recorder()
     steps = runner.chunks(sw.steps_per_period, 10, 2)
     seen = list(runner.samples(sw, d, steps, [rec]))
     assert seen == list(np.cumsum([0] + steps)) and seen[-1] == 400
-    r = simulate.run(sw, 2, orbit=orbit, samples_per_period=10)
-    np.testing.assert_array_equal(rec.qpos[:, list(sw.sphere_qpos)].T, r.x)
+    r = simulate.run(sw, 2, orbit, samples_per_period=10)
+    np.testing.assert_array_equal(sw.positions(rec.qpos), r.positions)
 
 
 def _rows(path):
@@ -152,16 +154,15 @@ def test_levels_share_their_sample_times_whatever_the_samples_per_period():
     """Richardson combines the levels sample by sample, so they must be sampled at the same
     times: also where the samples do not divide the steps (1000 steps, 300 samples), and where
     more samples are asked than the coarsest level has steps (60 steps, 100 samples)."""
-    from mjswim.engine.bead_multibody import simulate_swimmer
     from mjswim.swimmers import load_swimmer
 
-    p, f = table1(), table_forcing("two-muscle")
+    spec = cases.paper_case(table1(), table_forcing("two-muscle"), 0.7).spec
     for dt, spp in ((2 * math.pi / 1000, 300), (2 * math.pi / 60, 100)):
-        r = simulate.simulate(p, f, 0.7, periods=1, timestep=dt, samples_per_period=spp, levels=3)
+        r = simulate.simulate(spec, 0.7, periods=1, timestep=dt, samples_per_period=spp, levels=3)
         assert all(np.array_equal(run.t, r.runs[0].t) for run in r.runs)
         assert r.samples_per_period == min(spp, r.runs[0].steps)
-        b = simulate_swimmer(load_swimmer("triangle"), periods=1, timestep=dt,
-                             samples_per_period=spp, levels=2)
+        b = simulate.simulate(load_swimmer("triangle"), periods=1, timestep=dt,
+                              samples_per_period=spp, levels=2)
         assert all(np.array_equal(run.t, b.t) for run in b.runs)
         assert b.positions.shape == (len(b.t), 3, 3)
     assert runner.chunks(2000, 300, 1, coarse=1000) == [2 * c for c in runner.chunks(1000, 300, 1)]

@@ -184,3 +184,14 @@ def test_the_report_is_written_through_atomic_files(tmp_path, monkeypatch):
     rows = [[1, 2.0], [3, 4.0]]
     report._write_csv(tmp_path / "t.csv", ["a", "b"], rows)
     assert written == ["t.csv"] and (tmp_path / "t.csv").read_bytes() == b"a,b\r\n1,2.0\r\n3,4.0\r\n"
+
+
+def test_an_output_that_is_a_symbolic_link_is_written_through_and_the_link_kept(tmp_path):
+    target = tmp_path / "data" / "result.json"
+    target.parent.mkdir()
+    target.write_text("old")
+    link = tmp_path / "result.json"
+    link.symlink_to(target)
+    files.write_text(link, "new")
+    assert link.is_symlink() and link.read_text() == "new" and target.read_text() == "new"
+    assert sorted(p.name for p in target.parent.iterdir()) == ["result.json"]   # no temporary left

@@ -114,7 +114,7 @@ BAD = [
     (_set(("arms", 2, "forcing"), [[1, 1.0]]), "arms[2].forcing[0]: must be [j, a_j, b_j]"),
     (_set(("arms", 2, "forcing"), [[1, 1.0, 0.0], [1, 0.0, 1.0]]), "arms[2].forcing[1]: harmonic j = 1 is given twice"),
     (_set(("arms", 2, "forcing"), [[1, "1", 0.0]]), "arms[2].forcing[0][1]: must be a finite number"),
-    (_set(("arms",), [BASE["arms"][0], BASE["arms"][1]]), "arms: spheres [3] are not joined to sphere 0"),
+    (_set(("arms",), [BASE["arms"][0], BASE["arms"][1]]), "arms: spheres [3] are not joined to any other sphere"),
 ]
 
 
@@ -138,10 +138,42 @@ def test_the_base_file_is_valid_and_round_trips():
     assert again == spec
 
 
+@pytest.mark.parametrize("content, message", [
+    ("{\"description\": \"caf\u00e9\"}".encode("latin-1"), "not UTF-8 text"),
+    (json.dumps(BASE).encode("utf-16"), "not UTF-8 text"),
+    (bytes(range(256)), "not UTF-8 text"),
+    (("[" * 100_000 + "]" * 100_000).encode(), "nested too deeply"),
+    (json.dumps(BASE).replace('"radius": 0.05', '"radius": 0.05, "radius": 0.06', 1).encode(),
+     "key 'radius' is given twice"),
+])
+def test_a_file_that_is_not_one_json_swimmer_is_one_line(tmp_path, content, message):
+    """Latin-1, UTF-16, binary, a nesting 100 000 deep, a key given twice: one clear
+    ParameterError each (never UnicodeDecodeError, RecursionError, or the last value winning)."""
+    bad = tmp_path / "bad.json"
+    bad.write_bytes(content)
+    with pytest.raises(ParameterError, match=message) as err:
+        load_swimmer(bad)
+    assert "\n" not in str(err.value)
+
+
+def test_a_swimmer_file_can_be_read_from_a_pipe(tmp_path):
+    """A named pipe (or /dev/stdin) is read like a file, as forcing files are."""
+    import os
+    import threading
+
+    fifo = tmp_path / "swimmer.fifo"
+    os.mkfifo(fifo)
+    writer = threading.Thread(target=lambda: fifo.write_text(json.dumps(BASE)))
+    writer.start()
+    spec = load_swimmer(fifo)
+    writer.join()
+    assert spec == swimmer_from_dict(BASE)
+
+
 def test_load_swimmer_reports_files_that_are_not_json_or_not_there(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
-    with pytest.raises(ParameterError, match="is not valid JSON"):
+    with pytest.raises(ParameterError, match="line 1 column 2: not valid JSON"):
         load_swimmer(bad)
     top = tmp_path / "list.json"
     top.write_text("[1, 2]")

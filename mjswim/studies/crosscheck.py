@@ -131,8 +131,9 @@ def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Se
     from ..models.theory import leading_order
 
     v = params.variant
-    progress(f"{v}: leading order and reduced model")
+    progress(f"{v}: the leading order")
     th = leading_order(params, forcing)
+    progress(f"{v}: the reduced ODE's periodic orbit at eps = {eps:g} (Oseen and RPY)")
     orb = periodic_orbit(params, forcing, eps)
     orb_rpy = periodic_orbit(params, forcing, eps, "rpy")
     lo = th.at_eps(eps)
@@ -357,11 +358,13 @@ def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Sett
 
 
 class SwimmerFailed(MjswimError):
-    """A route failed on one of the swimmers of :func:`compare_swimmers` (``variant``)."""
+    """A route failed on one of the swimmers of :func:`compare_swimmers` (``variant``), at
+    ``stage`` (what it was computing: the route and the point)."""
 
-    def __init__(self, variant: str, error: MjswimError):
-        super().__init__(f"{variant}: a route failed: {error}")
-        self.variant, self.error = variant, error
+    def __init__(self, variant: str, error: MjswimError, stage: str = ""):
+        what = f"{stage} failed" if stage else "a route failed"
+        super().__init__(f"{variant}: {what}: {error}")
+        self.variant, self.error, self.stage = variant, error, stage
 
 
 def compare_swimmers(cases, settings: Settings, progress=lambda s: None,
@@ -369,17 +372,24 @@ def compare_swimmers(cases, settings: Settings, progress=lambda s: None,
     """:func:`compare_swimmer` on each ``(params, forcing, eps)`` of ``cases``, the swimmers in
     ``threads`` threads at once (MuJoCo and numpy's linear algebra step outside the GIL, and the
     engine plugins are per model, so concurrent runs give the numbers serial runs give).
-    Results in the order of ``cases``; the first failure raises :class:`SwimmerFailed`."""
+    Results in the order of ``cases``; the first failure raises :class:`SwimmerFailed`, which
+    names the stage (route and point) that failed."""
     from concurrent.futures import ThreadPoolExecutor
 
     cases = list(cases)
 
     def one(case):
         params, forcing, eps = case
+        stage = {"now": ""}
+
+        def tracked(msg):
+            stage["now"] = msg.split(": ", 1)[-1]
+            progress(msg)
+
         try:
-            return compare_swimmer(params, forcing, eps, settings, progress)
+            return compare_swimmer(params, forcing, eps, settings, tracked)
         except MjswimError as err:
-            raise SwimmerFailed(params.variant, err) from err
+            raise SwimmerFailed(params.variant, err, stage["now"]) from err
 
     if threads <= 1 or len(cases) <= 1:
         return [one(c) for c in cases]
