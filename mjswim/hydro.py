@@ -3,8 +3,9 @@
 N spheres of radii ``a_i`` at positions ``x_i`` (3D) in a fluid of viscosity ``mu``.  The
 velocities ``v`` and the forces ``f`` the spheres exert on the fluid are related by ``v = M(x) f``
 (paper, eqs. oseen1-oseen3, for three spheres on a line); the fluid exerts ``-f = -R(x) v`` on the
-spheres with ``R = M^-1``.  ``M`` is made of 3x3 blocks: ``I / (6 pi mu a_i)`` on the diagonal
-and, for a pair at separation ``r = x_j - x_i``, ``A(r) I + B(r) r r^T / r^2`` with
+spheres with ``R = M^-1``.  ``M`` is made of 3x3 blocks: :func:`self_blocks` on the diagonal
+(``I / (6 pi mu a_i)`` in free space) and, for a pair at separation ``r = x_j - x_i``,
+:func:`pair_blocks`, in free space ``A(r) I + B(r) r r^T / r^2`` with
 
 * ``oseen``: ``A = B = 1 / (8 pi mu r)``, the paper's (point forces);
 * ``rpy``: Rotne-Prager-Yamakawa for unequal spheres (Zuk et al., J. Fluid Mech. 741, R5,
@@ -45,18 +46,21 @@ def check_mobility(model: str) -> str:
 
 
 def pair_coefficients(r: float, ai: float, aj: float, mu: float, model: str) -> tuple[float, float, float, float]:
-    """``(A, B, dA/dr, dB/dr)`` of the pair block ``A I + B r r^T / r^2`` at distance ``r``."""
+    """``(A, B, dA/dr, dB/dr)`` of the pair block ``A I + B r r^T / r^2`` at distance ``r``, in
+    1 / (mu length) (and per length); ``r`` may be an array."""
     if model == "stokes":
         return 0.0, 0.0, 0.0, 0.0
     c = 1.0 / (8.0 * math.pi * mu)
+    u = 1.0 / r                 # powers of 1/r by products: a pow of an array is slow
     if model == "oseen":
-        A = c / r
-        return A, A, -A / r, -A / r
+        A = c * u
+        return A, A, -A * u, -A * u
     if model == "rpy":
         s = ai * ai + aj * aj
-        A = c * (1.0 / r + s / (3.0 * r**3))
-        B = c * (1.0 / r - s / r**3)
-        return A, B, c * (-1.0 / r**2 - s / r**4), c * (-1.0 / r**2 + 3.0 * s / r**4)
+        u2 = u * u
+        A = c * (u + s * u * u2 / 3.0)
+        B = c * (u - s * u * u2)
+        return A, B, c * (-u2 - s * u2 * u2), c * (-u2 + 3.0 * s * u2 * u2)
     raise HydroError(f"mobility={model!r}: choose one of {', '.join(MOBILITIES)}")
 
 
@@ -85,34 +89,95 @@ def check_spheres(x, radii) -> None:
         raise HydroError("a sphere position is not finite: the integration diverged")
     if not np.all(np.isfinite(a) & (a > 0)):
         raise HydroError(f"sphere radii must be positive and finite, got {a.tolist()}")
-    n = len(x)
-    for i in range(n):
-        for j in range(i + 1, n):
-            r = float(np.linalg.norm(x[j] - x[i]))
-            if r <= a[i] + a[j]:
-                raise HydroError(
-                    f"spheres {i} and {j} overlap: their centres are {r:.6g} apart, less than the sum "
-                    f"of their radii {a[i] + a[j]:.6g}. The mobility relations hold only for "
-                    "separated spheres; reduce the stroke or forcing amplitude, or the radii")
+    i, j = np.triu_indices(len(x), 1)           # the pairs in the order (0, 1), (0, 2), ..., (1, 2)
+    r = _norm(x[j] - x[i])
+    overlap = r <= a[i] + a[j]
+    if np.any(overlap):
+        k = int(np.argmax(overlap))                 # the first pair, as a loop would find it
+        p, q = int(i[k]), int(j[k])
+        raise HydroError(
+            f"spheres {p} and {q} overlap: their centres are {float(r[k]):.6g} apart, less than the "
+            f"sum of their radii {a[p] + a[q]:.6g}. The mobility relations hold only for "
+            "separated spheres; reduce the stroke or forcing amplitude, or the radii")
+
+
+def _norm(d):
+    """``|d|`` over the last axis as ``sqrt(d . d)``: analytic, so a complex step passes through."""
+    return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
+
+
+def _tensor(cI, cRR, R, cRz=0.0, czR=0.0, czz=0.0) -> np.ndarray:
+    """``cI I + cRR R R^T + cRz R e_z^T + czR e_z R^T + czz e_z e_z^T`` (..., 3, 3) for vectors
+    ``R`` (..., 3) and coefficients (...), built entry by entry (faster than broadcast outer
+    products over many small blocks, and it keeps a complex step)."""
+    Rc = [R[..., p] for p in range(3)]
+    shape = np.broadcast_shapes(R.shape[:-1], *(np.shape(c) for c in (cI, cRR, cRz, czR, czz)))
+    out = np.empty(shape + (3, 3), dtype=np.result_type(cI, cRR, R, cRz, czR, czz))
+    for p in range(3):
+        for q in range(3):
+            v = cRR * (Rc[p] * Rc[q])
+            if p == q:
+                v = v + cI
+            if q == 2:
+                v = v + cRz * Rc[p]
+            if p == 2:
+                v = v + czR * Rc[q]
+            if p == q == 2:
+                v = v + czz
+            out[..., p, q] = v
+    return out
+
+
+_EYE = np.eye(3)
+
+
+def pair_blocks(xi, xj, ai, aj, mu: float, model: str) -> np.ndarray:
+    """Pair blocks ``M_ij`` (..., 3, 3) of the mobility, in 1 / (mu length): the velocity of
+    sphere i (centre ``xi``, radius ``ai``) per unit force that sphere j (``xj``, ``aj``) exerts on
+    the fluid, for many pairs at once (``xi``, ``xj``: (..., 3); ``ai``, ``aj``: (...) or numbers);
+    ``xi != xj``.
+
+    ``A I + B d d^T / r^2`` with ``d = xj - xi`` and ``(A, B)`` of :func:`pair_coefficients`;
+    ``M_ji = M_ij^T`` (Lorentz reciprocity).
+
+    Checks nothing (:func:`check_spheres` does); analytic in the positions, so complex-step
+    derivatives pass through.
+    """
+    check_mobility(model)
+    xi, xj = np.asarray(xi), np.asarray(xj)
+    d = xj - xi
+    if model == "stokes":
+        return np.zeros(d.shape + (3,), dtype=np.result_type(d, float))
+    r2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+    A, B, _, _ = pair_coefficients(np.sqrt(r2), np.asarray(ai), np.asarray(aj), mu, model)
+    return _tensor(A, B / r2, d)
+
+
+def self_blocks(x, radii, mu: float, model: str) -> np.ndarray:
+    """Self blocks ``M_ii`` (N, 3, 3) in 1 / (mu length) of spheres at ``x`` (N, 3): Stokes'
+    ``I / (6 pi mu a_i)``.  Checks nothing; analytic in ``x``."""
+    check_mobility(model)
+    x = np.asarray(x)
+    a = np.broadcast_to(np.asarray(radii), x.shape[:-1])
+    c = (1.0 / (6.0 * math.pi * mu * a))[..., None]
+    return (c * np.ones(3))[..., :, None] * _EYE
 
 
 def mobility_3n(x, radii, mu: float, model: str) -> np.ndarray:
-    """The (3N, 3N) mobility with ``v = M f`` (sphere i's velocity in rows 3i..3i+2)."""
+    """The (3N, 3N) mobility with ``v = M f`` (sphere i's velocity in rows 3i..3i+2), in
+    1 / (mu length): :func:`self_blocks` on the diagonal, :func:`pair_blocks` ``M_ij`` above it
+    and their transposes below.  Overlap is checked by :func:`check_spheres`, not here."""
     check_mobility(model)
     x, a = _spheres(x, radii)
     n = len(x)
-    M = np.zeros((3 * n, 3 * n))
-    eye = np.eye(3)
-    for i in range(n):
-        M[3 * i:3 * i + 3, 3 * i:3 * i + 3] = eye / (6.0 * math.pi * mu * a[i])
-        for j in range(i + 1, n):
-            d = x[j] - x[i]
-            r = float(np.linalg.norm(d))
-            A, B, _, _ = pair_coefficients(r, a[i], a[j], mu, model)
-            block = A * eye + B * np.outer(d, d) / (r * r)
-            M[3 * i:3 * i + 3, 3 * j:3 * j + 3] = block
-            M[3 * j:3 * j + 3, 3 * i:3 * i + 3] = block
-    return M
+    M = np.zeros((n, 3, n, 3))
+    k = np.arange(n)
+    M[k, :, k, :] = self_blocks(x, a, mu, model)
+    i, j = np.triu_indices(n, 1)
+    blocks = pair_blocks(x[i], x[j], a[i], a[j], mu, model)
+    M[i, :, j, :] = blocks
+    M[j, :, i, :] = np.swapaxes(blocks, -1, -2)
+    return M.reshape(3 * n, 3 * n)
 
 
 def mobility_cholesky(x, radii, mu: float, model: str) -> np.ndarray:

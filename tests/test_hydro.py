@@ -143,3 +143,54 @@ def test_drag_forces_invert_the_mobility_and_overlap_is_refused():
     assert np.allclose(hydro.drag_forces(x, a, v, 1.0, "rpy"), -f, rtol=1e-12, atol=1e-12)
     with pytest.raises(hydro.HydroError, match="spheres 0 and 1 overlap"):
         hydro.check_spheres(np.array([[0.0, 0, 0], [0.09, 0, 0]]), 0.05)
+
+
+# -- the vectorised N-sphere law -----------------------------------------------
+
+def _mobility_by_pairs(x, a, mu, model):
+    """The N-sphere mobility by a loop over pairs, block by block from pair_coefficients."""
+    n = len(x)
+    M = np.zeros((3 * n, 3 * n))
+    for i in range(n):
+        M[3 * i:3 * i + 3, 3 * i:3 * i + 3] = np.eye(3) / (6.0 * math.pi * mu * a[i])
+        for j in range(i + 1, n):
+            d = x[j] - x[i]
+            r = float(np.linalg.norm(d))
+            A, B, _, _ = hydro.pair_coefficients(r, a[i], a[j], mu, model)
+            M[3 * i:3 * i + 3, 3 * j:3 * j + 3] = M[3 * j:3 * j + 3, 3 * i:3 * i + 3] = \
+                A * np.eye(3) + B * np.outer(d, d) / (r * r)
+    return M
+
+
+@pytest.mark.parametrize("model", hydro.MOBILITIES)
+def test_vectorised_mobility_is_the_loop_over_pairs(model):
+    # Same formula, evaluated per pair or for all pairs at once: round-off (a few ulp of |M|).
+    rng = np.random.default_rng(12)
+    x = rng.normal(size=(15, 3)) * 2
+    a = rng.uniform(0.02, 0.08, 15)
+    M = hydro.mobility_3n(x, a, 0.7, model)
+    ref = _mobility_by_pairs(x, a, 0.7, model)
+    assert np.max(np.abs(M - ref)) <= 1e-15 * np.max(np.abs(ref))
+
+
+def test_check_spheres_names_the_first_overlapping_pair():
+    # Pairs (1, 3) and (2, 3) overlap: the first in the order (0, 1), (0, 2), ..., (1, 2), ...
+    x = np.array([[0.0, 0, 0], [1.0, 0, 0], [1.15, 0, 0], [1.09, 0, 0]])
+    with pytest.raises(hydro.HydroError, match=r"^spheres 1 and 3 overlap: their centres are 0\.09 "
+                       r"apart, less than the sum of their radii 0\.1\. "):
+        hydro.check_spheres(x, 0.05)
+    hydro.check_spheres(x[:3], 0.05)
+
+
+def test_200_sphere_chain_costs_milliseconds():
+    # The pair loop took 0.8 s for N = 200 here, the vectorised law ~10 ms on a loaded machine:
+    # 0.1 s (best of three) is 8x below the loop and 10x above what it takes.
+    import time
+    x = np.array([[0.25 * k, 0.0, 0.0] for k in range(200)])
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        hydro.check_spheres(x, 0.1)
+        hydro.mobility_3n(x, 0.1, 1.0, "rpy")
+        best = min(best, time.perf_counter() - t0)
+    assert best < 0.1
