@@ -180,6 +180,49 @@ def mobility_3n(x, radii, mu: float, model: str) -> np.ndarray:
     return M.reshape(3 * n, 3 * n)
 
 
+def velocity_jacobian(x, radii, f, mu: float, model: str) -> np.ndarray:
+    """``J = d(M(x) f)/dx`` (3N, 3N) at fixed forces ``f`` (N, 3), in 1 / (mu length^2) times
+    force: ``J[3i + p, 3k + q]`` is the change of sphere i's velocity component p per unit move
+    of sphere k along axis q (the mobility's part of the Jacobian of a bead model's field
+    ``v = M(x) B(x) T``).
+
+    O(N^2): each pair block depends on its two spheres only, so complex steps of :func:`pair_blocks` over all pairs at once give every derivative,
+    ``dM/dx = Im M(x + i h e) / h``, exact to round-off for ``h = 1e-20 a_min`` (Squire &
+    Trefethen, SIAM Rev. 40, 110, 1998: there is no difference to cancel).  Three steps move
+    sphere i of every pair along each axis; moving sphere j is the opposite (the law is invariant
+    under translations), and the self blocks do not depend on the positions.
+    """
+    check_mobility(model)
+    x, a = _spheres(x, radii)
+    n = len(x)
+    f = np.asarray(f, float)
+    if f.shape != (n, 3):
+        raise HydroError(f"forces must be an ({n}, 3) array like the positions, got shape {f.shape}")
+    J = np.zeros((n, 3, n, 3))
+    if model == "stokes":
+        return J.reshape(3 * n, 3 * n)
+    step = 1e-20 * float(a.min())
+    i, j = np.triu_indices(n, 1)
+    k = np.arange(n)
+    xi, xj, fi, fj = x[i], x[j], f[i], f[j]
+
+    def by_sphere(index, vals):         # sum the rows of vals (P, 3) that belong to each sphere
+        return np.stack([np.bincount(index, vals[:, p], n) for p in range(3)], axis=1)
+
+    for q in range(3):
+        e = 1j * step * _EYE[q]
+        dMi = pair_blocks(xi + e, xj, a[i], a[j], mu, model).imag / step    # dM_ij / dx_i,q
+        dMj = -dMi                                                           # dM_ij / dx_j,q
+        Jq = J[:, :, :, q]                                                   # a view of J
+        # v_i gets M_ij f_j, v_j gets M_ji f_i = M_ij^T f_i
+        Jq[i, :, j] = np.einsum("pab,pb->pa", dMj, fj)
+        Jq[j, :, i] = np.einsum("pba,pb->pa", dMi, fi)
+        diag = by_sphere(i, np.einsum("pab,pb->pa", dMi, fj)) + \
+            by_sphere(j, np.einsum("pba,pb->pa", dMj, fi))
+        Jq[k, :, k] += diag
+    return J.reshape(3 * n, 3 * n)
+
+
 def mobility_cholesky(x, radii, mu: float, model: str) -> np.ndarray:
     """Lower Cholesky factor of :func:`mobility_3n`; checks overlap and definiteness."""
     check_spheres(x, radii)

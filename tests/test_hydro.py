@@ -145,7 +145,7 @@ def test_drag_forces_invert_the_mobility_and_overlap_is_refused():
         hydro.check_spheres(np.array([[0.0, 0, 0], [0.09, 0, 0]]), 0.05)
 
 
-# -- the vectorised N-sphere law -----------------------------------------------
+# -- the vectorised N-sphere law and its derivative -----------------------------------------------
 
 def _mobility_by_pairs(x, a, mu, model):
     """The N-sphere mobility by a loop over pairs, block by block from pair_coefficients."""
@@ -194,3 +194,47 @@ def test_200_sphere_chain_costs_milliseconds():
         hydro.mobility_3n(x, 0.1, 1.0, "rpy")
         best = min(best, time.perf_counter() - t0)
     assert best < 0.1
+
+
+@pytest.mark.parametrize("model", hydro.MOBILITIES)
+@pytest.mark.parametrize("n", [2, 7, 30])
+def test_velocity_jacobian_against_central_differences(model, n):
+    # Central differences with step h: truncation h^2/6 |v'''| ~ (h / s)^2 |J| for the smallest
+    # distance s >= 0.1 here (~1e-10 |J| at h = 1e-6), rounding eps |M f| / h ~ 1e-10 |J| (the
+    # self terms make |M f| ~ |J|).  So 1e-7 |J| is 1000x above the scheme's error; an error in
+    # the Jacobian (a missed block, a transpose) is of order |J|.
+    rng = np.random.default_rng(n)
+    a = rng.uniform(0.03, 0.06, n)
+    x = np.zeros((0, 3))
+    while len(x) < n:           # separated spheres, each above its radius from z = 0
+        p = np.array([*rng.uniform(-0.8, 0.8, 2), rng.uniform(0.1, 1.0)])
+        if np.all(np.linalg.norm(x - p, axis=1) > 0.1):
+            x = np.vstack([x, p])
+    f = rng.normal(size=(n, 3))
+    J = hydro.velocity_jacobian(x, a, f, 1.2, model)
+    h = 1e-6
+    num = np.zeros_like(J)
+    for k in range(3 * n):
+        e = np.zeros(3 * n)
+        e[k] = h
+        vp = hydro.mobility_3n(x + e.reshape(n, 3), a, 1.2, model) @ f.ravel()
+        vm = hydro.mobility_3n(x - e.reshape(n, 3), a, 1.2, model) @ f.ravel()
+        num[:, k] = (vp - vm) / (2 * h)
+    if model == "stokes":
+        assert np.all(J == 0)
+    else:
+        assert np.max(np.abs(J - num)) <= 1e-7 * np.max(np.abs(J))
+
+
+def test_velocity_jacobian_of_two_oseen_spheres_is_the_closed_form():
+    # v_0 = (I + e e^T) f_1 / (8 pi mu r), e = d / r, d = x_1 - x_0 = r e_z, f_1 = e_x.  Moving
+    # sphere 1 by s along z: v_0 = e_x / (8 pi mu (r + s)), so dv_0x/dz_1 = -1 / (8 pi mu r^2);
+    # along x: e (e . f_1) = e s / r + O(s^2), so dv_0z/dx_1 = 1 / (8 pi mu r^2).  Free space is
+    # invariant under translations: dv_0/dx_0 = -dv_0/dx_1.
+    r = 0.5
+    x = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, r]])
+    f = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    J = hydro.velocity_jacobian(x, 0.05, f, 1.0, "oseen")
+    assert J[0, 5] == pytest.approx(-1 / (8 * math.pi * r**2), rel=1e-14)
+    assert J[2, 3] == pytest.approx(1 / (8 * math.pi * r**2), rel=1e-14)
+    assert np.allclose(J[0:3, 0:3], -J[0:3, 3:6], rtol=0, atol=1e-15)
