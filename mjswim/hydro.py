@@ -15,11 +15,26 @@ spheres with ``R = M^-1``.  ``M`` is made of 3x3 blocks: :func:`self_blocks` on 
 * ``stokes``: no interaction; a swimmer then cannot translate (each sphere feels only its own
   Stokes drag, and the internal forces sum to zero).
 
+Above a plane no-slip wall at z = 0 (fluid in z > 0, every centre higher than its radius), the
+free-space blocks gain the wall's images (:func:`wall_image_blocks`) and the self blocks the
+wall's near-field correction to (a/z)^5:
+
+* ``rpy-wall``: the Rotne-Prager tensor above a wall (Swan & Brady, Phys. Fluids 19, 113306,
+  2007, appendix), for unequal spheres by the same construction (Faxen's operators on Blake's
+  tensor); symmetric and positive definite for separated spheres above the wall;
+* ``oseen-wall``: Blake's image system for point forces (Proc. Camb. Phil. Soc. 70, 303, 1971)
+  for the pairs, with the self blocks of ``rpy-wall``.
+
+Far from the wall (heights ``z -> infinity`` at fixed separations) both tend to their free-space
+models, the difference falling as 1/z.  The wall breaks the symmetry under rotations that do not
+fix the z axis and under translations along it.
+
 Along the line of centres the pair term is ``A + B``: ``1 / (4 pi mu r)`` for Oseen and
 ``(1 / (4 pi mu r)) (1 - (a_i^2 + a_j^2) / (3 r^2))`` for RPY.  The collinear three-sphere
 functions below (:func:`mobility_matrix`, :func:`arm_mobility`, ...) are that axial projection
 of the same pair coefficients, so the paper's reduced model, the general bead model and the
-MuJoCo plugin (``mjswim/engine/native``, tested against :func:`mobility_3n`) share one force law.
+MuJoCo plugin (``mjswim/engine/native``, tested against :func:`mobility_3n`) share one force law;
+they are free-space only and refuse a wall mobility.
 
 Units are whatever the caller uses consistently; the dimensionless model uses ``mu = 1`` and
 lengths in body lengths, so ``a = alpha``.
@@ -38,6 +53,11 @@ from .settings import MOBILITIES
 # (eqs. balance1-balance3); the arm lengths change as L' = -E^T v (eqs. kine1-kine2).
 E = np.array([[1.0, 0.0], [-1.0, 1.0], [0.0, -1.0]])
 
+WALL_MOBILITIES = ("rpy-wall", "oseen-wall")
+"""The mobilities above a plane no-slip wall at z = 0."""
+FREE_MOBILITIES = tuple(m for m in MOBILITIES if m not in WALL_MOBILITIES)
+"""The mobilities in an unbounded fluid, the ones the collinear three-sphere functions accept."""
+
 
 def check_mobility(model: str) -> str:
     if model not in MOBILITIES:
@@ -46,8 +66,15 @@ def check_mobility(model: str) -> str:
 
 
 def pair_coefficients(r: float, ai: float, aj: float, mu: float, model: str) -> tuple[float, float, float, float]:
-    """``(A, B, dA/dr, dB/dr)`` of the pair block ``A I + B r r^T / r^2`` at distance ``r``, in
-    1 / (mu length) (and per length); ``r`` may be an array."""
+    """``(A, B, dA/dr, dB/dr)`` of the free-space pair block ``A I + B r r^T / r^2`` at distance
+    ``r``, in 1 / (mu length) (and per length); ``r`` may be an array.  A wall mobility's block
+    depends on more than ``r`` and is refused (see :func:`pair_blocks`)."""
+    if model in WALL_MOBILITIES:
+        raise HydroError(
+            f"mobility={model!r} is a wall mobility: its pair blocks depend on the heights, not "
+            "only on the distance, so the collinear three-sphere functions (pair_coefficients, "
+            "mobility_matrix, arm_mobility, ...) do not apply; use mobility_3n with 3D positions, "
+            f"or a free-space mobility ({', '.join(FREE_MOBILITIES)})")
     if model == "stokes":
         return 0.0, 0.0, 0.0, 0.0
     c = 1.0 / (8.0 * math.pi * mu)
@@ -81,9 +108,25 @@ def _spheres(x, radii) -> tuple[np.ndarray, np.ndarray]:
     return x, a
 
 
-def check_spheres(x, radii) -> None:
+def _check_wall(x: np.ndarray, a: np.ndarray) -> None:
+    """Raise :class:`HydroError` for the first sphere whose centre is not above its radius."""
+    low = x[:, 2] <= a
+    if np.any(low):
+        k = int(np.argmax(low))
+        more = int(low.sum()) - 1
+        raise HydroError(
+            f"sphere {k} is not above the wall: its centre is at height z = {x[k, 2]:.6g}, not "
+            f"more than its radius {a[k]:.6g} from the wall z = 0"
+            + (f" (and {more} more sphere{'s' if more > 1 else ''})" if more else "")
+            + "; the fluid fills z > 0: move the spheres up, or use a free-space mobility "
+            f"({', '.join(FREE_MOBILITIES)})")
+
+
+def check_spheres(x, radii, model: str | None = None) -> None:
     """Raise :class:`HydroError` for non-finite positions, non-positive radii, or two spheres
-    that overlap (``|x_j - x_i| <= a_i + a_j``; the mobility relations need separated spheres)."""
+    that overlap (``|x_j - x_i| <= a_i + a_j``; the mobility relations need separated spheres);
+    for a wall ``model`` (:data:`WALL_MOBILITIES`), also for a sphere that touches or crosses the
+    wall (``z_i <= a_i``)."""
     x, a = _spheres(x, radii)
     if not np.all(np.isfinite(x)):
         raise HydroError("a sphere position is not finite: the integration diverged")
@@ -99,6 +142,8 @@ def check_spheres(x, radii) -> None:
             f"spheres {p} and {q} overlap: their centres are {float(r[k]):.6g} apart, less than the "
             f"sum of their radii {a[p] + a[q]:.6g}. The mobility relations hold only for "
             "separated spheres; reduce the stroke or forcing amplitude, or the radii")
+    if model is not None and check_mobility(model) in WALL_MOBILITIES:
+        _check_wall(x, a)
 
 
 def _norm(d):
@@ -129,6 +174,9 @@ def _tensor(cI, cRR, R, cRz=0.0, czR=0.0, czz=0.0) -> np.ndarray:
 
 
 _EYE = np.eye(3)
+_MIRROR = np.array([1.0, 1.0, -1.0])    # x -> its mirror image in the wall z = 0
+_FREE_PART = {"oseen": "oseen", "rpy": "rpy", "stokes": "stokes",
+              "rpy-wall": "rpy", "oseen-wall": "oseen"}
 
 
 def pair_blocks(xi, xj, ai, aj, mu: float, model: str) -> np.ndarray:
@@ -137,8 +185,10 @@ def pair_blocks(xi, xj, ai, aj, mu: float, model: str) -> np.ndarray:
     the fluid, for many pairs at once (``xi``, ``xj``: (..., 3); ``ai``, ``aj``: (...) or numbers);
     ``xi != xj``.
 
-    ``A I + B d d^T / r^2`` with ``d = xj - xi`` and ``(A, B)`` of :func:`pair_coefficients`;
-    ``M_ji = M_ij^T`` (Lorentz reciprocity).
+    Free space: ``A I + B d d^T / r^2`` with ``d = xj - xi`` and ``(A, B)`` of
+    :func:`pair_coefficients`.  Wall mobilities: the free-space block of the same model (``rpy``
+    for ``rpy-wall``, ``oseen`` for ``oseen-wall``) plus the wall's images,
+    :func:`wall_image_blocks`.  ``M_ji = M_ij^T`` (Lorentz reciprocity).
 
     Checks nothing (:func:`check_spheres` does); analytic in the positions, so complex-step
     derivatives pass through.
@@ -146,29 +196,135 @@ def pair_blocks(xi, xj, ai, aj, mu: float, model: str) -> np.ndarray:
     check_mobility(model)
     xi, xj = np.asarray(xi), np.asarray(xj)
     d = xj - xi
-    if model == "stokes":
+    free = _FREE_PART[model]
+    if free == "stokes":
         return np.zeros(d.shape + (3,), dtype=np.result_type(d, float))
     r2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
-    A, B, _, _ = pair_coefficients(np.sqrt(r2), np.asarray(ai), np.asarray(aj), mu, model)
-    return _tensor(A, B / r2, d)
+    A, B, _, _ = pair_coefficients(np.sqrt(r2), np.asarray(ai), np.asarray(aj), mu, free)
+    block = _tensor(A, B / r2, d)
+    if model in WALL_MOBILITIES:
+        block = block + wall_image_blocks(xi, xj, ai, aj, mu, model)
+    return block
+
+
+def wall_image_blocks(xi, xj, ai, aj, mu: float, model: str) -> np.ndarray:
+    """The wall's part (..., 3, 3) of the pair block ``M_ij``, in 1 / (mu length): what a plane
+    no-slip wall at z = 0 adds to the free-space block (both centres in z > 0).  Finite when
+    ``xi = xj``; it is zero for a free-space ``model``.
+
+    ``oseen-wall``: the image system of a point force above a no-slip plane (Blake, Proc. Camb.
+    Phil. Soc. 70, 303, 1971): an opposite Stokeslet at the mirror image ``xj*`` of ``xj``, and
+    there a Stokes doublet and a source dipole, their strengths ~ ``h`` and ``h^2`` (``h = z_j``).
+    With ``R = xi - xj*``, ``s = |R|``, ``R3 = z_i + z_j``, ``t = z_i``, and ``i`` the velocity
+    component, ``k`` the force component, ``8 pi mu`` times the block is
+
+        (-1/s - 2 h t/s^3) delta_ik + (-1/s^3 + 6 h t/s^5) R_i R_k
+        + (2 h/s^3 - 12 h t R3/s^5) R_i delta_k3 + (2 h/s^3) delta_i3 R_k - (4 h^2/s^3) delta_i3 delta_k3.
+
+    ``rpy-wall``: the Rotne-Prager tensor above a wall of Swan & Brady (Phys. Fluids 19, 113306,
+    2007, appendix), written as Faxen's operators ``(1 + a_i^2/6 lap_i)(1 + a_j^2/6 lap_j)``
+    applied to Blake's tensor (``lap_i`` acting on the position of sphere i, ``lap_j`` on that
+    of sphere j): for ``a_i = a_j`` that is their expression term by term.  It is the average of
+    Blake's tensor over the surfaces of both spheres, exactly (a Stokes flow is biharmonic, and
+    the image singularities lie below the wall, outside both spheres), so the mobility stays
+    symmetric and positive definite for separated spheres above the wall, whatever their radii:
+    the same construction gives the RPY tensor of unequal spheres in free space (Zuk et al. 2014),
+    and it is how this function extends Swan & Brady's equal spheres to unequal ones.  With
+    ``alpha = a_i^2/6``, ``beta = a_j^2/6`` it adds to the five coefficients above (derived with a
+    computer-algebra system from Blake's tensor):
+
+        delta_ik:      alpha (-2/s^3 + 12 h R3/s^5) + beta (-2/s^3 + 12 t R3/s^5)
+                       + alpha beta (24/s^5 - 120 R3^2/s^7)
+        R_i R_k:       alpha (6/s^5 - 60 h R3/s^7) + beta (6/s^5 - 60 t R3/s^7)
+                       + alpha beta (-120/s^7 + 840 R3^2/s^9)
+        R_i delta_k3:  alpha (-12 h/s^5 + 120 h R3^2/s^7) + beta (-(24 t + 12 h)/s^5 + 120 t R3^2/s^7)
+                       + alpha beta (480 R3/s^7 - 1680 R3^3/s^9)
+        delta_i3 R_k:  alpha (12 h/s^5) - beta (12 h/s^5) - alpha beta (240 R3/s^7)
+        delta_i3 delta_k3: -alpha (48 h R3/s^5) + beta (24 R3 (h - t)/s^5)
+                       + alpha beta (-96/s^5 + 720 R3^2/s^7)
+
+    At ``xi = xj`` (``R = (0, 0, 2h)``) the ``rpy-wall`` image is the wall's part of
+    :func:`self_blocks`.
+    """
+    check_mobility(model)
+    xi, xj = np.asarray(xi), np.asarray(xj)
+    if model not in WALL_MOBILITIES:
+        return np.zeros(np.broadcast_shapes(xi.shape, xj.shape) + (3,),
+                        dtype=np.result_type(xi, xj, float))
+    t, h = xi[..., 2], xj[..., 2]
+    R = xi - xj * _MIRROR
+    R3 = t + h
+    u1 = 1.0 / _norm(R)
+    u2 = u1 * u1
+    u3 = u1 * u2
+    u5 = u3 * u2
+    # Blake's point-force image
+    cI = -u1 - 2.0 * h * t * u3
+    cRR = -u3 + 6.0 * h * t * u5
+    cRe = 2.0 * h * u3 - 12.0 * h * t * R3 * u5
+    ceR = 2.0 * h * u3
+    cee = -4.0 * h * h * u3
+    if model == "rpy-wall":
+        # Faxen's Laplacians: alpha on the receiving sphere i, beta on the forcing sphere j
+        al, be = np.asarray(ai) ** 2 / 6.0, np.asarray(aj) ** 2 / 6.0
+        ab = al * be
+        u7 = u5 * u2
+        u9 = u7 * u2
+        R3s = R3 * R3
+        cI = cI + al * (-2.0 * u3 + 12.0 * h * R3 * u5) + be * (-2.0 * u3 + 12.0 * t * R3 * u5) \
+            + ab * (24.0 * u5 - 120.0 * R3s * u7)
+        cRR = cRR + al * (6.0 * u5 - 60.0 * h * R3 * u7) + be * (6.0 * u5 - 60.0 * t * R3 * u7) \
+            + ab * (-120.0 * u7 + 840.0 * R3s * u9)
+        cRe = cRe + al * (-12.0 * h * u5 + 120.0 * h * R3s * u7) \
+            + be * (-(24.0 * t + 12.0 * h) * u5 + 120.0 * t * R3s * u7) \
+            + ab * (480.0 * R3 * u7 - 1680.0 * R3s * R3 * u9)
+        ceR = ceR + (al - be) * 12.0 * h * u5 - ab * 240.0 * R3 * u7
+        cee = cee - al * 48.0 * h * R3 * u5 + be * 24.0 * R3 * (h - t) * u5 \
+            + ab * (-96.0 * u5 + 720.0 * R3s * u7)
+    c = 1.0 / (8.0 * math.pi * mu)
+    return _tensor(c * cI, c * cRR, R, c * cRe, c * ceR, c * cee)
 
 
 def self_blocks(x, radii, mu: float, model: str) -> np.ndarray:
-    """Self blocks ``M_ii`` (N, 3, 3) in 1 / (mu length) of spheres at ``x`` (N, 3): Stokes'
-    ``I / (6 pi mu a_i)``.  Checks nothing; analytic in ``x``."""
+    """Self blocks ``M_ii`` (N, 3, 3) in 1 / (mu length) of spheres at ``x`` (N, 3).
+
+    Free space: Stokes' ``I / (6 pi mu a_i)``.  Wall mobilities (both): Swan & Brady's
+    self-mobility above a no-slip wall (Phys. Fluids 19, 113306, 2007, appendix), with
+    ``q = a_i / z_i``,
+
+        (1 / (6 pi mu a_i)) [(1 - 9/16 q + 1/8 q^3 - 1/16 q^5) (I - e_z e_z^T)
+                             + (1 - 9/8 q + 1/2 q^3 - 1/8 q^5) e_z e_z^T],
+
+    Faxen's operators applied to Blake's image of the sphere's own force (the ``rpy-wall``
+    :func:`wall_image_blocks` at ``xi = xj``).  It agrees with the exact series of a sphere near
+    a wall (Faxen; Brenner 1961) to (a/z)^3, falls monotonically with the height and stays
+    positive down to contact (``z = a``: 1/2 and 1/4 of Stokes' mobility).  Checks nothing;
+    analytic in ``x``.
+    """
     check_mobility(model)
     x = np.asarray(x)
     a = np.broadcast_to(np.asarray(radii), x.shape[:-1])
     c = (1.0 / (6.0 * math.pi * mu * a))[..., None]
-    return (c * np.ones(3))[..., :, None] * _EYE
+    if model not in WALL_MOBILITIES:
+        diag = c * np.ones(3)
+    else:
+        q = a / x[..., 2]
+        q3 = q * q * q
+        par = 1.0 - 9.0 / 16.0 * q + q3 / 8.0 - q3 * q * q / 16.0
+        perp = 1.0 - 9.0 / 8.0 * q + q3 / 2.0 - q3 * q * q / 8.0
+        diag = c * np.stack([par, par, perp], axis=-1)
+    return diag[..., :, None] * _EYE
 
 
 def mobility_3n(x, radii, mu: float, model: str) -> np.ndarray:
     """The (3N, 3N) mobility with ``v = M f`` (sphere i's velocity in rows 3i..3i+2), in
     1 / (mu length): :func:`self_blocks` on the diagonal, :func:`pair_blocks` ``M_ij`` above it
-    and their transposes below.  Overlap is checked by :func:`check_spheres`, not here."""
+    and their transposes below.  Wall mobilities refuse a sphere that is not above the wall
+    (:class:`HydroError`); overlap is checked by :func:`check_spheres`, not here."""
     check_mobility(model)
     x, a = _spheres(x, radii)
+    if model in WALL_MOBILITIES:
+        _check_wall(x, a)
     n = len(x)
     M = np.zeros((n, 3, n, 3))
     k = np.arange(n)
@@ -186,11 +342,13 @@ def velocity_jacobian(x, radii, f, mu: float, model: str) -> np.ndarray:
     of sphere k along axis q (the mobility's part of the Jacobian of a bead model's field
     ``v = M(x) B(x) T``).
 
-    O(N^2): each pair block depends on its two spheres only, so complex steps of :func:`pair_blocks` over all pairs at once give every derivative,
+    O(N^2): each pair block depends on its two spheres only, and a wall self block on its sphere's
+    height, so complex steps of :func:`pair_blocks` over all pairs at once give every derivative,
     ``dM/dx = Im M(x + i h e) / h``, exact to round-off for ``h = 1e-20 a_min`` (Squire &
     Trefethen, SIAM Rev. 40, 110, 1998: there is no difference to cancel).  Three steps move
-    sphere i of every pair along each axis; moving sphere j is the opposite (the law is invariant
-    under translations), and the self blocks do not depend on the positions.
+    sphere i of every pair along each axis; moving sphere j is the opposite wherever the law is
+    invariant under translations (every axis in free space, x and y above a wall), so a wall
+    mobility needs one more step (sphere j along z) and three of :func:`self_blocks`.
     """
     check_mobility(model)
     x, a = _spheres(x, radii)
@@ -198,6 +356,9 @@ def velocity_jacobian(x, radii, f, mu: float, model: str) -> np.ndarray:
     f = np.asarray(f, float)
     if f.shape != (n, 3):
         raise HydroError(f"forces must be an ({n}, 3) array like the positions, got shape {f.shape}")
+    wall = model in WALL_MOBILITIES
+    if wall:
+        _check_wall(x, a)
     J = np.zeros((n, 3, n, 3))
     if model == "stokes":
         return J.reshape(3 * n, 3 * n)
@@ -212,20 +373,25 @@ def velocity_jacobian(x, radii, f, mu: float, model: str) -> np.ndarray:
     for q in range(3):
         e = 1j * step * _EYE[q]
         dMi = pair_blocks(xi + e, xj, a[i], a[j], mu, model).imag / step    # dM_ij / dx_i,q
-        dMj = -dMi                                                           # dM_ij / dx_j,q
+        if wall and q == 2:
+            dMj = pair_blocks(xi, xj + e, a[i], a[j], mu, model).imag / step
+        else:
+            dMj = -dMi
         Jq = J[:, :, :, q]                                                   # a view of J
         # v_i gets M_ij f_j, v_j gets M_ji f_i = M_ij^T f_i
         Jq[i, :, j] = np.einsum("pab,pb->pa", dMj, fj)
         Jq[j, :, i] = np.einsum("pba,pb->pa", dMi, fi)
         diag = by_sphere(i, np.einsum("pab,pb->pa", dMi, fj)) + \
             by_sphere(j, np.einsum("pba,pb->pa", dMj, fi))
+        if wall:
+            diag = diag + np.einsum("pab,pb->pa", self_blocks(x + e, a, mu, model).imag / step, f)
         Jq[k, :, k] += diag
     return J.reshape(3 * n, 3 * n)
 
 
 def mobility_cholesky(x, radii, mu: float, model: str) -> np.ndarray:
     """Lower Cholesky factor of :func:`mobility_3n`; checks overlap and definiteness."""
-    check_spheres(x, radii)
+    check_spheres(x, radii, model)
     M = mobility_3n(x, radii, mu, model)
     try:
         return np.linalg.cholesky(M)
@@ -234,7 +400,8 @@ def mobility_cholesky(x, radii, mu: float, model: str) -> np.ndarray:
         raise HydroError(
             f"the {model} mobility matrix of these {len(M) // 3} spheres is not positive definite "
             f"(smallest eigenvalue {lam:.3g}): the spheres are too close for this mobility model; "
-            "reduce the amplitude or the radii, or use --mobility rpy") from None
+            "reduce the amplitude or the radii, or use --mobility "
+            f"{'rpy-wall' if model in WALL_MOBILITIES else 'rpy'}") from None
 
 
 def resistance_3n(x, radii, mu: float, model: str) -> np.ndarray:

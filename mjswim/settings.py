@@ -20,7 +20,11 @@ from .errors import ParameterError
 PERIOD = 2.0 * math.pi
 """One period in the rescaled time t* = omega t."""
 
-MOBILITIES = ("oseen", "rpy", "stokes")
+MOBILITIES = ("oseen", "rpy", "stokes", "rpy-wall", "oseen-wall")
+"""The hydrodynamic interactions of :mod:`mjswim.hydro`: in free space point forces (``oseen``),
+Rotne-Prager-Yamakawa (``rpy``) or none (``stokes``); above a plane no-slip wall at z = 0,
+Swan & Brady's Rotne-Prager tensor (``rpy-wall``) or Blake's point forces (``oseen-wall``).
+The order is the C plugin's mobility code, which knows only the first three."""
 EXTRAPOLATIONS = ("joint", "st", "none")
 INTEGRATORS = ("implicitfast", "implicit", "discrete", "euler")
 FORCE_PATHS = ("auto", "plugin", "python")

@@ -31,7 +31,7 @@ def test_stokes_mobility_gives_no_mean_velocity():
     assert np.all(w == 0.0)
 
 
-@pytest.mark.parametrize("model", hydro.MOBILITIES)
+@pytest.mark.parametrize("model", hydro.FREE_MOBILITIES)
 def test_derivatives_against_finite_differences(model):
     L, a, h = np.array([0.45, 0.58]), 0.08, 1e-6
     dG, dw = hydro.arm_mobility_derivatives(*L, a, 1.0, model)
@@ -83,7 +83,7 @@ def test_resistance_inverts_mobility():
 
 # -- N spheres in 3D ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("model", hydro.MOBILITIES)
+@pytest.mark.parametrize("model", hydro.FREE_MOBILITIES)
 def test_collinear_3d_mobility_projects_onto_the_paper_matrix(model):
     # Three equal spheres on the x axis, forces along x: the xx entries are eqs. oseen1-oseen3.
     L1, L2, a = 0.43, 0.61, 0.07
@@ -102,7 +102,7 @@ def test_rpy_block_is_the_published_pair_mobility():
     assert np.allclose(M[:3, 3:], expected, rtol=1e-14)
 
 
-@pytest.mark.parametrize("model", hydro.MOBILITIES)
+@pytest.mark.parametrize("model", hydro.FREE_MOBILITIES)
 def test_3d_mobility_is_symmetric_and_rotation_covariant(model):
     rng = np.random.default_rng(3)
     x = rng.normal(size=(5, 3))
@@ -116,7 +116,7 @@ def test_3d_mobility_is_symmetric_and_rotation_covariant(model):
 
 def test_pair_coefficient_derivatives_against_finite_differences():
     h = 1e-6
-    for model in hydro.MOBILITIES:
+    for model in hydro.FREE_MOBILITIES:
         _, _, dA, dB = hydro.pair_coefficients(0.3, 0.05, 0.07, 1.0, model)
         Ap, Bp, _, _ = hydro.pair_coefficients(0.3 + h, 0.05, 0.07, 1.0, model)
         Am, Bm, _, _ = hydro.pair_coefficients(0.3 - h, 0.05, 0.07, 1.0, model)
@@ -162,7 +162,7 @@ def _mobility_by_pairs(x, a, mu, model):
     return M
 
 
-@pytest.mark.parametrize("model", hydro.MOBILITIES)
+@pytest.mark.parametrize("model", hydro.FREE_MOBILITIES)
 def test_vectorised_mobility_is_the_loop_over_pairs(model):
     # Same formula, evaluated per pair or for all pairs at once: round-off (a few ulp of |M|).
     rng = np.random.default_rng(12)
