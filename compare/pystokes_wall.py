@@ -139,9 +139,9 @@ def main() -> int:
           f"(heights {x[k[0] // 3, 2] / a:.2f} a, {x[k[1] // 3, 2] / a:.2f} a)")
     print(f"  max |M - M^T| / max |M|       mjswim {rel(ours - ours.T, ours):9.2e}   "
           f"PyStokes {rel(theirs - theirs.T, theirs):9.2e}")
-    print(f"  smallest eigenvalue / largest mjswim {np.linalg.eigvalsh(ours)[0] / np.linalg.eigvalsh(ours)[-1]:9.3f}   "
-          f"PyStokes (of its symmetric part) "
-          f"{np.linalg.eigvalsh((theirs + theirs.T) / 2)[0] / np.linalg.eigvalsh((theirs + theirs.T) / 2)[-1]:9.3f}")
+    lam_ours, lam_theirs = np.linalg.eigvalsh(ours), np.linalg.eigvalsh((theirs + theirs.T) / 2)
+    print(f"  smallest eigenvalue / largest mjswim {lam_ours[0] / lam_ours[-1]:9.3f}   "
+          f"PyStokes (of its symmetric part) {lam_theirs[0] / lam_theirs[-1]:9.3f}")
     # PyStokes' tensor: free-space RPY + (1 + a^2/3 lap_j) Blake's image; wall_image_blocks with
     # radii (0, sqrt(2) a) is (1 + 0 lap_i)(1 + (2 a^2/6) lap_j) Blake's image
     n = len(x)

@@ -162,7 +162,8 @@ def test_self_block_is_the_image_at_coincidence():
     S = hydro.self_blocks(x, a, 1.3, "rpy-wall") - hydro.self_blocks(x, a, 1.3, "rpy")
     W = hydro.wall_image_blocks(x, x, a, a, 1.3, "rpy-wall")
     assert np.max(np.abs(S - W)) <= 1e-14 * np.max(np.abs(S))
-    assert np.array_equal(hydro.self_blocks(x, a, 1.3, "oseen-wall"), hydro.self_blocks(x, a, 1.3, "rpy-wall"))
+    assert np.array_equal(hydro.self_blocks(x, a, 1.3, "oseen-wall"),
+                          hydro.self_blocks(x, a, 1.3, "rpy-wall"))
 
 
 def test_self_mobility_far_from_the_wall_is_lorentz():
