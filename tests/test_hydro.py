@@ -183,8 +183,9 @@ def test_check_spheres_names_the_first_overlapping_pair():
 
 
 def test_200_sphere_chain_costs_milliseconds():
-    # The pair loop took 0.8 s for N = 200 here, the vectorised law ~10 ms on a loaded machine:
-    # 0.1 s (best of three) is 8x below the loop and 10x above what it takes.
+    # N = 200: the pair loop took 0.8 s here (2.4 s with the two cores loaded 2x), the vectorised
+    # law 13-31 ms: 0.25 s (best of three) is 3x below the loop at its fastest and 8x above the
+    # vectorised law at its slowest.
     import time
     x = np.array([[0.25 * k, 0.0, 0.0] for k in range(200)])
     best = math.inf
@@ -193,7 +194,7 @@ def test_200_sphere_chain_costs_milliseconds():
         hydro.check_spheres(x, 0.1)
         hydro.mobility_3n(x, 0.1, 1.0, "rpy")
         best = min(best, time.perf_counter() - t0)
-    assert best < 0.1
+    assert best < 0.25
 
 
 @pytest.mark.parametrize("model", hydro.MOBILITIES)
