@@ -20,9 +20,16 @@ from .errors import ParameterError
 PERIOD = 2.0 * math.pi
 """One period in the rescaled time t* = omega t."""
 
-MOBILITIES = ("oseen", "rpy", "stokes")
-FREE_SPACE_MOBILITIES = ("oseen", "rpy", "stokes")
-"""The mobilities without a wall: a swimmer on a line keeps to it (:mod:`mjswim.engine.builder`)."""
+MOBILITIES = ("oseen", "rpy", "stokes", "rpy-wall", "oseen-wall")
+"""The hydrodynamic interactions of :mod:`mjswim.hydro`: in free space point forces (``oseen``),
+Rotne-Prager-Yamakawa (``rpy``) or none (``stokes``); above a plane no-slip wall at z = 0,
+Swan & Brady's Rotne-Prager tensor (``rpy-wall``) or Blake's point forces (``oseen-wall``).
+The order is the C plugin's mobility code."""
+WALL_MOBILITIES = ("rpy-wall", "oseen-wall")
+"""The mobilities above a plane no-slip wall at z = 0."""
+FREE_SPACE_MOBILITIES = tuple(m for m in MOBILITIES if m not in WALL_MOBILITIES)
+"""The mobilities of an unbounded fluid: a swimmer on a line keeps to it
+(:mod:`mjswim.engine.builder`), and the paper's collinear formulas hold."""
 EXTRAPOLATIONS = ("joint", "st", "none")
 INTEGRATORS = ("implicitfast", "implicit", "discrete", "euler")
 FORCE_PATHS = ("auto", "plugin", "python")
@@ -180,6 +187,6 @@ class OrbitSettings(_Settings):
 
 
 __all__ = ["RunSettings", "OrbitSettings", "check_choice", "PERIOD", "MOBILITIES",
-           "FREE_SPACE_MOBILITIES", "LAYOUTS", "STARTS",
+           "FREE_SPACE_MOBILITIES", "WALL_MOBILITIES", "LAYOUTS", "STARTS",
            "EXTRAPOLATIONS", "INTEGRATORS", "FORCE_PATHS", "STARTS", "ORBIT_SOLVERS", "ROUTES",
            "VELOCITIES", "CONVENTIONS"]

@@ -31,7 +31,7 @@ def test_stokes_mobility_gives_no_mean_velocity():
     assert np.all(w == 0.0)
 
 
-@pytest.mark.parametrize("model", hydro.MOBILITIES)
+@pytest.mark.parametrize("model", hydro.FREE_MOBILITIES)
 def test_derivatives_against_finite_differences(model):
     L, a, h = np.array([0.45, 0.58]), 0.08, 1e-6
     dG, dw = hydro.arm_mobility_derivatives(*L, a, 1.0, model)
@@ -83,7 +83,7 @@ def test_resistance_inverts_mobility():
 
 # -- N spheres in 3D ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("model", hydro.MOBILITIES)
+@pytest.mark.parametrize("model", hydro.FREE_MOBILITIES)
 def test_collinear_3d_mobility_projects_onto_the_paper_matrix(model):
     # Three equal spheres on the x axis, forces along x: the xx entries are eqs. oseen1-oseen3.
     L1, L2, a = 0.43, 0.61, 0.07
@@ -102,7 +102,7 @@ def test_rpy_block_is_the_published_pair_mobility():
     assert np.allclose(M[:3, 3:], expected, rtol=1e-14)
 
 
-@pytest.mark.parametrize("model", hydro.MOBILITIES)
+@pytest.mark.parametrize("model", hydro.FREE_MOBILITIES)
 def test_3d_mobility_is_symmetric_and_rotation_covariant(model):
     rng = np.random.default_rng(3)
     x = rng.normal(size=(5, 3))
@@ -116,7 +116,7 @@ def test_3d_mobility_is_symmetric_and_rotation_covariant(model):
 
 def test_pair_coefficient_derivatives_against_finite_differences():
     h = 1e-6
-    for model in hydro.MOBILITIES:
+    for model in hydro.FREE_MOBILITIES:
         _, _, dA, dB = hydro.pair_coefficients(0.3, 0.05, 0.07, 1.0, model)
         Ap, Bp, _, _ = hydro.pair_coefficients(0.3 + h, 0.05, 0.07, 1.0, model)
         Am, Bm, _, _ = hydro.pair_coefficients(0.3 - h, 0.05, 0.07, 1.0, model)
@@ -143,3 +143,99 @@ def test_drag_forces_invert_the_mobility_and_overlap_is_refused():
     assert np.allclose(hydro.drag_forces(x, a, v, 1.0, "rpy"), -f, rtol=1e-12, atol=1e-12)
     with pytest.raises(hydro.HydroError, match="spheres 0 and 1 overlap"):
         hydro.check_spheres(np.array([[0.0, 0, 0], [0.09, 0, 0]]), 0.05)
+
+
+# -- the vectorised N-sphere law and its derivative -----------------------------------------------
+
+def _mobility_by_pairs(x, a, mu, model):
+    """The N-sphere mobility by a loop over pairs, block by block from pair_coefficients."""
+    n = len(x)
+    M = np.zeros((3 * n, 3 * n))
+    for i in range(n):
+        M[3 * i:3 * i + 3, 3 * i:3 * i + 3] = np.eye(3) / (6.0 * math.pi * mu * a[i])
+        for j in range(i + 1, n):
+            d = x[j] - x[i]
+            r = float(np.linalg.norm(d))
+            A, B, _, _ = hydro.pair_coefficients(r, a[i], a[j], mu, model)
+            M[3 * i:3 * i + 3, 3 * j:3 * j + 3] = M[3 * j:3 * j + 3, 3 * i:3 * i + 3] = \
+                A * np.eye(3) + B * np.outer(d, d) / (r * r)
+    return M
+
+
+@pytest.mark.parametrize("model", hydro.FREE_MOBILITIES)
+def test_vectorised_mobility_is_the_loop_over_pairs(model):
+    # Same formula, evaluated per pair or for all pairs at once: round-off (a few ulp of |M|).
+    rng = np.random.default_rng(12)
+    x = rng.normal(size=(15, 3)) * 2
+    a = rng.uniform(0.02, 0.08, 15)
+    M = hydro.mobility_3n(x, a, 0.7, model)
+    ref = _mobility_by_pairs(x, a, 0.7, model)
+    assert np.max(np.abs(M - ref)) <= 1e-15 * np.max(np.abs(ref))
+
+
+def test_check_spheres_names_the_first_overlapping_pair():
+    # Pairs (1, 3) and (2, 3) overlap: the first in the order (0, 1), (0, 2), ..., (1, 2), ...
+    x = np.array([[0.0, 0, 0], [1.0, 0, 0], [1.15, 0, 0], [1.09, 0, 0]])
+    with pytest.raises(hydro.HydroError, match=r"^spheres 1 and 3 overlap: their centres are 0\.09 "
+                       r"apart, less than the sum of their radii 0\.1\. "):
+        hydro.check_spheres(x, 0.05)
+    hydro.check_spheres(x[:3], 0.05)
+
+
+def test_200_sphere_chain_costs_milliseconds():
+    # N = 200: the pair loop took 0.8 s here (2.4 s with the two cores loaded 2x), the vectorised
+    # law 13-31 ms: 0.25 s (best of three) is 3x below the loop at its fastest and 8x above the
+    # vectorised law at its slowest.
+    import time
+    x = np.array([[0.25 * k, 0.0, 0.0] for k in range(200)])
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        hydro.check_spheres(x, 0.1)
+        hydro.mobility_3n(x, 0.1, 1.0, "rpy")
+        best = min(best, time.perf_counter() - t0)
+    assert best < 0.25
+
+
+@pytest.mark.parametrize("model", hydro.MOBILITIES)
+@pytest.mark.parametrize("n", [2, 7, 30])
+def test_velocity_jacobian_against_central_differences(model, n):
+    # Central differences with step h: truncation h^2/6 |v'''| ~ (h / s)^2 |J| for the smallest
+    # distance s >= 0.1 here (~1e-10 |J| at h = 1e-6), rounding eps |M f| / h ~ 1e-10 |J| (the
+    # self terms make |M f| ~ |J|).  So 1e-7 |J| is 1000x above the scheme's error; an error in
+    # the Jacobian (a missed block, a transpose) is of order |J|.
+    rng = np.random.default_rng(n)
+    a = rng.uniform(0.03, 0.06, n)
+    x = np.zeros((0, 3))
+    while len(x) < n:           # separated spheres, each above its radius from z = 0
+        p = np.array([*rng.uniform(-0.8, 0.8, 2), rng.uniform(0.1, 1.0)])
+        if np.all(np.linalg.norm(x - p, axis=1) > 0.1):
+            x = np.vstack([x, p])
+    f = rng.normal(size=(n, 3))
+    J = hydro.velocity_jacobian(x, a, f, 1.2, model)
+    h = 1e-6
+    num = np.zeros_like(J)
+    for k in range(3 * n):
+        e = np.zeros(3 * n)
+        e[k] = h
+        vp = hydro.mobility_3n(x + e.reshape(n, 3), a, 1.2, model) @ f.ravel()
+        vm = hydro.mobility_3n(x - e.reshape(n, 3), a, 1.2, model) @ f.ravel()
+        num[:, k] = (vp - vm) / (2 * h)
+    if model == "stokes":
+        assert np.all(J == 0)
+    else:
+        assert np.max(np.abs(J - num)) <= 1e-7 * np.max(np.abs(J))
+
+
+def test_velocity_jacobian_of_two_oseen_spheres_is_the_closed_form():
+    # v_0 = (I + e e^T) f_1 / (8 pi mu r), e = d / r, d = x_1 - x_0 = r e_z, f_1 = e_x.  Moving
+    # sphere 1 by s along z: v_0 = e_x / (8 pi mu (r + s)), so dv_0x/dz_1 = -1 / (8 pi mu r^2);
+    # along x: e (e . f_1) = e s / r + O(s^2), so dv_0z/dx_1 = 1 / (8 pi mu r^2).  Free space is
+    # invariant under translations: dv_0/dx_0 = -dv_0/dx_1.
+    r = 0.5
+    x = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, r]])
+    f = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    J = hydro.velocity_jacobian(x, 0.05, f, 1.0, "oseen")
+    assert J[0, 5] == pytest.approx(-1 / (8 * math.pi * r**2), rel=1e-14)
+    assert J[2, 3] == pytest.approx(1 / (8 * math.pi * r**2), rel=1e-14)
+    assert np.allclose(J[0:3, 0:3], -J[0:3, 3:6], rtol=0, atol=1e-15)
