@@ -1,16 +1,18 @@
 """The MuJoCo engine plugins of mjswim: their one table of names and numbers, build and load.
 
-``mjswim/engine/native/mjswim_plugin.c`` registers three plugins, each configured per instance in the
-MJCF and keeping everything it computes in the ``mjData`` it is stepping (so two runs in two
-threads, or many ``mjData`` of one model in ``mujoco.rollout``, never see each other):
+The C library in ``mjswim/engine/native/`` (laid out as MuJoCo's own ``plugin/`` folder: what the
+plugins share in ``common.h`` / ``common.c``, one file per plugin, the registration in
+``mjswim_plugin.c``) registers three plugins, each configured per instance in the MJCF and
+keeping everything it computes in the ``mjData`` it is stepping (so two runs in two threads, or
+many ``mjData`` of one model in ``mujoco.rollout``, never see each other):
 
-* ``mjswim.hydro`` (passive force): the hydrodynamic force on N spheres in 3D,
+* ``mjswim.hydro`` (passive force, ``hydro.c``): the hydrodynamic force on N spheres in 3D,
   :func:`mjswim.hydro.drag_forces` plus ``b0_i v_i`` (the part of the isolated drag the model
   carries as implicit joint damping), with the admissibility checks of :data:`ERRORS`;
-* ``mjswim.signal`` (actuator): a Fourier series in time, the active tension
+* ``mjswim.signal`` (actuator, ``signal.c``): a Fourier series in time, the active tension
   ``sigma(t) = eps sigma~(t)`` of :class:`mjswim.forcing.Forcing` or a servo's feed-forward;
-* ``mjswim.hill`` (actuator with one activation, the contractile-element length): the paper's
-  Hill muscle on a tendon (eqs. ODE3-ODE4).
+* ``mjswim.hill`` (actuator with one activation, the contractile-element length; ``hill.c``): the
+  paper's Hill muscle on a tendon (eqs. ODE3-ODE4).
 
 Everything the C code and Python must agree on (plugin names, config attributes, the layout of
 the plugin state, error codes, mobility codes) is defined here once; :func:`layout_header`
@@ -323,12 +325,29 @@ def add_actuator(spec: mujoco.MjSpec, instance: str, plugin: str, name: str, *,
 # -- build ---------------------------------------------------------------------------------------
 
 SOURCE = "mjswim_plugin.c"
+"""The library's registration source (``mjPLUGIN_LIB_INIT``), compiled first."""
 HEADER = "mjswim_layout.h"
-CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra")
+CFLAGS = ("-O2", "-std=c99", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra")
+LDFLAGS = ("-shared",)
 
 
-def source_text() -> str:
-    return resources.files("mjswim.engine").joinpath("native", SOURCE).read_text()
+def native_files() -> dict[str, str]:
+    """Every source and header of the library (``native/*.c``, ``native/*.h``) by name: what the
+    build compiles and the cache key covers."""
+    folder = resources.files("mjswim.engine").joinpath("native")
+    names = sorted(f.name for f in folder.iterdir() if f.name.endswith((".c", ".h")))
+    return {name: folder.joinpath(name).read_text() for name in names if name != HEADER}
+
+
+def sources() -> tuple[str, ...]:
+    """The C files the build compiles, :data:`SOURCE` first (each its own object)."""
+    names = [n for n in native_files() if n.endswith(".c")]
+    return (SOURCE, *sorted(n for n in names if n != SOURCE))
+
+
+def source_text(name: str = SOURCE) -> str:
+    """The text of one of the library's files (default: its registration, :data:`SOURCE`)."""
+    return resources.files("mjswim.engine").joinpath("native", name).read_text()
 
 
 def include_dir() -> Path:
@@ -381,9 +400,15 @@ def _compiler_identity(cc: str) -> str:
 
 def _key(cc: str, include: Path, header: str) -> str:
     h = hashlib.sha256()
-    parts = (source_text(), header, mujoco.__version__, _compiler_identity(cc), " ".join(CFLAGS))
+    parts = (header, mujoco.__version__, _compiler_identity(cc), " ".join(CFLAGS),
+             " ".join(LDFLAGS))
     for part in parts:
         h.update(part.encode())
+        h.update(b"\0")
+    for name, text in native_files().items():
+        h.update(name.encode())
+        h.update(b"\0")
+        h.update(text.encode())
         h.update(b"\0")
     for path in sorted((include / "mujoco").glob("*.h")):
         h.update(path.name.encode())
@@ -422,21 +447,46 @@ def build() -> Path:
     # Built in a temporary directory inside the cache (same file system), then renamed into
     # place: concurrent processes may build the same library, and a rename is atomic.
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=".build-") as tmp:
-        src = Path(tmp) / SOURCE
-        src.write_text(source_text())
+        for name, text in native_files().items():
+            (Path(tmp) / name).write_text(text)
         (Path(tmp) / HEADER).write_text(header)
+        objects = [Path(tmp) / (name[:-2] + ".o") for name in sources()]
+        # one compiler per source, all at once; the first failure in source order is reported
+        jobs = [[cc, *CFLAGS, f"-I{tmp}", f"-I{include}", "-c", str(Path(tmp) / name), "-o",
+                 str(obj)] for name, obj in zip(sources(), objects)]
+        for name, proc in zip(sources(), _run_all(cc, jobs)):
+            if proc.returncode != 0:
+                raise PluginUnavailable(f"compiling {name} with {cc} failed: "
+                                        f"{_first_error_line(proc.stderr)}")
         staged = Path(tmp) / out.name
-        cmd = [cc, *CFLAGS, f"-I{tmp}", f"-I{include}", str(src), "-o", str(staged), str(lib),
-               f"-Wl,-rpath,{lib.parent}", "-lm"]
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-        except (OSError, subprocess.TimeoutExpired) as err:
-            raise PluginUnavailable(f"running {cc} failed: {err}") from None
+        link = [cc, *LDFLAGS, *map(str, objects), "-o", str(staged), str(lib),
+                f"-Wl,-rpath,{lib.parent}", "-lm"]
+        (proc,) = _run_all(cc, [link])
         if proc.returncode != 0:
-            raise PluginUnavailable(f"compiling {SOURCE} with {cc} failed: "
+            raise PluginUnavailable(f"linking {out.name} with {cc} failed: "
                                     f"{_first_error_line(proc.stderr)}")
         os.replace(staged, out)
     return out
+
+
+def _run_all(cc: str, commands: list[list[str]]) -> list[subprocess.CompletedProcess]:
+    """Run the commands concurrently; their completed processes, in order."""
+    procs = []
+    try:
+        for cmd in commands:
+            procs.append(subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                          text=True))
+        done = []
+        for cmd, proc in zip(commands, procs):
+            stdout, stderr = proc.communicate(timeout=300)
+            done.append(subprocess.CompletedProcess(cmd, proc.returncode, stdout, stderr))
+        return done
+    except (OSError, subprocess.TimeoutExpired) as err:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        raise PluginUnavailable(f"running {cc} failed: {err}") from None
 
 
 # -- load ----------------------------------------------------------------------------------------

@@ -1,0 +1,128 @@
+/*
+ * What every mjswim plugin uses (C99; common.c): the report of a failed init, the ABI check,
+ * config parsing, Fourier series, the plugin-state error record and the actuator helpers; and the
+ * registration function of each plugin (hydro.c, signal.c, hill.c), which mjswim_plugin.c calls.
+ *
+ * Names, config attributes, the plugin-state layout, the error codes and the mobility codes come
+ * from mjswim_layout.h, generated from the table in mjswim/engine/plugin.py.
+ */
+#ifndef MJSWIM_COMMON_H_
+#define MJSWIM_COMMON_H_
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <mujoco/mujoco.h>
+
+#include "mjswim_layout.h"
+
+#if defined(__GNUC__) || defined(__clang__)
+#define MJSWIM_EXPORT __attribute__((visibility("default")))
+#define MJSWIM_THREAD __thread
+#define MJSWIM_INLINE __attribute__((always_inline)) inline
+#define MJSWIM_PRINTF(f, a) __attribute__((format(printf, f, a)))
+#else
+#define MJSWIM_EXPORT
+#define MJSWIM_THREAD
+#define MJSWIM_INLINE inline
+#define MJSWIM_PRINTF(f, a)
+#endif
+
+/*---------------------------------- init errors ----------------------------------------------*/
+
+/* Forget the reason of the last failed init in this thread (each init starts with it). */
+MJSWIM_EXPORT void mjswim_clear_init_error(void);
+
+/* The instance's name, or "(unnamed)". */
+const char* instance_name(const mjModel* m, int instance);
+
+/* Record why init failed (also as a MuJoCo warning); -1 for init to return. */
+int fail(const char* plugin, const mjModel* m, int instance, const char* fmt, ...)
+    MJSWIM_PRINTF(4, 5);
+
+/* The library must run against the MuJoCo it was compiled for: mjModel, mjData and mjpPlugin
+ * change layout between versions. */
+int abi_mismatch(void);
+int check_abi(const char* plugin, const mjModel* m, int instance);
+
+/*---------------------------------- config parsing -------------------------------------------*/
+
+/* Count the whitespace-separated tokens of s. */
+int count_tokens(const char* s);
+
+/* Copy the next token of *s into buf (size bufsize, truncated if longer) and advance *s past
+ * it: 1, or 0 if there is none, or -1 if it was too long. */
+int next_token(const char** s, char* buf, int bufsize);
+
+/* Parse every token of s as a finite number into out (room for max); the count, or -1 on a
+ * token that is not a finite number, or -2 if there are more than max. */
+int parse_numbers(const char* s, mjtNum* out, int max);
+
+/* The attribute's value, "" if absent. */
+const char* config(const mjModel* m, int instance, const char* attribute);
+
+/* One number: the attribute's value, or dflt if absent (required: dflt = NAN). */
+int read_scalar(const char* plugin, const mjModel* m, int instance, const char* attribute,
+                mjtNum dflt, mjtNum* out);
+
+/* One number or n numbers (a scalar is broadcast), each >= lower (> lower if strict). */
+int read_per_sphere(const char* plugin, const mjModel* m, int instance, const char* attribute,
+                    int n, mjtNum dflt, mjtNum lower, int strict, mjtNum* out);
+
+/*---------------------------------- Fourier series -------------------------------------------*/
+
+typedef struct {
+  mjtNum c0, omega;
+  int n;
+  int* j;
+  mjtNum *a, *b;
+} Fourier;
+
+/* c0 from attribute c0_attr (default 0), omega (default 1), harmonics "j a_j b_j ...". */
+int read_fourier(const char* plugin, const mjModel* m, int instance, const char* c0_attr,
+                 const char* omega_attr, const char* harmonics_attr, Fourier* f);
+void free_fourier(Fourier* f);
+
+/* c0 + sum_j a_j sin(j omega t) + b_j cos(j omega t) */
+mjtNum fourier(const Fourier* f, mjtNum t);
+
+/*---------------------------------- plugin state ---------------------------------------------*/
+
+/* The instance's plugin state: the error record [code, time, i, j, value] first (a plugin may
+ * keep more after it). */
+static MJSWIM_INLINE mjtNum* state_of(const mjModel* m, mjData* d, int instance) {
+  return d->plugin_state + m->plugin_stateadr[instance];
+}
+
+/* The reset callback of every plugin: the state zeroed (no error). */
+void reset_state(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance);
+
+/* Keep the first error only. */
+static MJSWIM_INLINE void record(mjtNum* st, const mjData* d, int code, int i, int j,
+                                 mjtNum value) {
+  if (st[MJSWIM_STATE_CODE] != 0) return;
+  st[MJSWIM_STATE_CODE] = code;
+  st[MJSWIM_STATE_TIME] = d->time;
+  st[MJSWIM_STATE_I] = i;
+  st[MJSWIM_STATE_J] = j;
+  st[MJSWIM_STATE_VALUE] = value;
+}
+
+/*---------------------------------- actuators ------------------------------------------------*/
+
+/* The actuators driven by instance (count; ids into *ids, malloc'ed), -1 if out of memory. */
+int plugin_actuators(const mjModel* m, int instance, int** ids);
+
+/* Every actuator of the instance has one force output and actnum activations. */
+int check_actuators(const char* plugin, const mjModel* m, int instance, const int* ids, int n,
+                    int actnum);
+
+/*---------------------------------- the plugins ----------------------------------------------*/
+
+void register_hydro(void);   /* hydro.c: mjswim.hydro */
+void register_signal(void);  /* signal.c: mjswim.signal */
+void register_hill(void);    /* hill.c: mjswim.hill */
+
+#endif  /* MJSWIM_COMMON_H_ */
