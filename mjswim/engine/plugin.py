@@ -33,6 +33,7 @@ import ctypes
 import hashlib
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -137,7 +138,9 @@ def code(name: str) -> int:
 
 
 def _macro(name: str) -> str:
-    return name.upper().replace(".", "_")
+    """``name`` as part of a C macro name: upper case, every character that cannot be in one
+    ("." of a plugin name, "-" of a mobility such as ``rpy-wall``) an underscore."""
+    return re.sub(r"[^0-9A-Za-z_]", "_", name).upper()
 
 
 def layout_header() -> str:
@@ -163,6 +166,10 @@ def layout_header() -> str:
     lines.append(f"#define MJSWIM_NMOBILITY {len(MOBILITY_CODES)}")
     lines.append("#define MJSWIM_MOBILITY_NAMES " + ", ".join(f'"{n}"' for n in MOBILITY_CODES))
     lines.append("")
+    macros = [ln.split()[1] for ln in lines if ln.startswith("#define ")]
+    twice = sorted({name for name in macros if macros.count(name) > 1})
+    if twice:
+        raise ValueError(f"two entries of the table give the C macro {twice[0]}: rename one")
     body = "\n".join(lines)
     digest = hashlib.sha256(body.encode()).hexdigest()[:16]
     return body + f'#define MJSWIM_LAYOUT_DIGEST "{digest}"\n\n#endif  /* MJSWIM_LAYOUT_H_ */\n'
