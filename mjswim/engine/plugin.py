@@ -549,6 +549,13 @@ def _load(allow_build: bool) -> tuple[Path, ctypes.CDLL]:
     lib.mjswim_clear_init_error.restype = None
     lib.mjswim_plugin_slot.restype = ctypes.c_int
     lib.mjswim_plugin_slot.argtypes = [ctypes.c_char_p]
+    lib.mjswim_run.restype = ctypes.c_int
+    lib.mjswim_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p,
+                               ctypes.c_uint, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+                               ctypes.c_int]
+    lib.mjswim_run_error.restype = ctypes.c_char_p
+    lib.mjswim_is_model_and_data.restype = ctypes.c_int
+    lib.mjswim_is_model_and_data.argtypes = [ctypes.c_void_p] * 4
     built_for, running = lib.mjswim_header_version(), mujoco.mj_version()
     if built_for != running:
         raise PluginUnavailable(
@@ -662,6 +669,75 @@ def make_data(model: mujoco.MjModel) -> mujoco.MjData:
         return mujoco.MjData(model)
 
 
+# -- a whole run in C ------------------------------------------------------------------------------
+
+RUN_SPEC = int(mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS
+               | mujoco.mjtState.mjSTATE_QVEL | mujoco.mjtState.mjSTATE_ACT)
+"""The state :func:`run_chunks` records by default: time, qpos, qvel, act (the runner's
+:class:`~mjswim.engine.runner.Recorder`)."""
+
+
+def error_addresses(model: mujoco.MjModel) -> tuple[int, ...]:
+    """Addresses in ``plugin_state`` of the error record of every mjswim instance of ``model``
+    that keeps one (``mjswim.hydro``, ``mjswim.hill``; layout :data:`STATE_FIELDS`)."""
+    out = []
+    for k in range(model.nplugin):
+        name = instance_plugin(model, k)
+        if name is not None and NSTATE[name]:
+            out.append(int(model.plugin_stateadr[k]))
+    return tuple(out)
+
+
+def run_chunks(model: mujoco.MjModel, data: mujoco.MjData, chunks, spec: int = RUN_SPEC,
+               error_adr=None) -> tuple[np.ndarray, np.ndarray, int]:
+    """Step ``data`` through ``chunks`` (steps per chunk) in one C call, ``mjswim_run`` (run.c).
+
+    Returns ``(states, sensors, completed)``: ``states`` row 0 is ``mj_getState(model, data,
+    spec)`` at the start and row k + 1 the state after chunk k, ``sensors`` the same rows of
+    ``data.sensordata``, for the ``completed + 1`` samples that passed the checks.  After the
+    start and after every chunk the run stops if an error record at ``error_adr`` (default:
+    :func:`error_addresses`) is set, if MuJoCo counted a bad qpos, qvel or qacc since the start,
+    or if the time is not finite: then ``completed < len(chunks)`` and ``data`` holds the state
+    that failed (its record intact, :func:`errors` reads it).  The states are those of
+    ``mujoco.mj_step(model, data, nstep=c)`` per chunk to the last bit.
+
+    The GIL is released for the whole run: runs of different ``MjData`` in different threads
+    proceed in parallel.  A MuJoCo error inside the run raises ``mujoco.FatalError``.
+    """
+    load()
+    assert _loaded is not None
+    lib = _loaded[1]
+    m, d = model._address, data._address  # the raw mjModel* and mjData* of the bindings
+    if not lib.mjswim_is_model_and_data(m, d, model.body_pos.ctypes.data, data.xpos.ctypes.data):
+        raise MjswimError("run_chunks: model._address and data._address are not this MuJoCo's "
+                          "mjModel* and mjData* (the bindings changed: update run_chunks)")
+    sizes = {"qpos": model.nq, "qvel": model.nv, "act": model.na,
+             "plugin_state": model.npluginstate, "sensordata": model.nsensordata}
+    for field, size in sizes.items():
+        if getattr(data, field).shape != (size,):
+            raise ParameterError(f"run_chunks: data.{field} has shape "
+                                 f"{getattr(data, field).shape}, not ({size},): data belongs to "
+                                 "another model")
+    steps = np.array(chunks, dtype=np.int32).reshape(-1)
+    if np.any(steps < 0):
+        raise ParameterError("run_chunks: every chunk must be a number of steps >= 0")
+    spec = int(spec)
+    width = mujoco.mj_stateSize(model, spec)  # raises for a spec that is not a state
+    adr = np.array(error_addresses(model) if error_adr is None else error_adr, dtype=np.int32)
+    if adr.size and (adr.min() < 0 or adr.max() >= model.npluginstate):
+        raise ParameterError(f"run_chunks: error_adr {adr.tolist()} must lie in plugin_state "
+                             f"(0 .. {model.npluginstate - 1})")
+    n = len(steps)
+    states = np.empty((n + 1, width))
+    sensors = np.empty((n + 1, model.nsensordata))
+    completed = lib.mjswim_run(m, d, n, steps.ctypes.data, spec, states.ctypes.data,
+                               sensors.ctypes.data if model.nsensordata else None,
+                               adr.ctypes.data, len(adr))
+    if completed < 0:
+        raise mujoco.FatalError(lib.mjswim_run_error().decode())
+    return states[:completed + 1], sensors[:completed + 1], completed
+
+
 # -- the fallback ----------------------------------------------------------------------------------
 
 _warned = threading.Event()
@@ -689,5 +765,6 @@ __all__ = ["HYDRO", "SIGNAL", "HILL", "PLUGINS", "ATTRIBUTES", "STATE_FIELDS", "
            "signal_config", "hill_config", "add_instance", "add_actuator", "build", "load",
            "load_if_built", "available", "unavailable_reason", "library_path", "init_error",
            "init_errors", "compile_spec", "make_data", "compiler", "cache_dir", "include_dir",
-           "mujoco_library", "source_text", "code", "warn_fallback"]
+           "mujoco_library", "source_text", "native_files", "sources", "code", "warn_fallback",
+           "RUN_SPEC", "error_addresses", "run_chunks"]
 

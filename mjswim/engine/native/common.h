@@ -23,11 +23,13 @@
 #define MJSWIM_THREAD __thread
 #define MJSWIM_INLINE __attribute__((always_inline)) inline
 #define MJSWIM_PRINTF(f, a) __attribute__((format(printf, f, a)))
+#define MJSWIM_WEAK __attribute__((weak))
 #else
 #define MJSWIM_EXPORT
 #define MJSWIM_THREAD
 #define MJSWIM_INLINE inline
 #define MJSWIM_PRINTF(f, a)
+#define MJSWIM_WEAK
 #endif
 
 /*---------------------------------- init errors ----------------------------------------------*/

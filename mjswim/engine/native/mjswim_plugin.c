@@ -7,7 +7,8 @@
  *
  *   hydro.c    mjswim.hydro   (passive force) the hydrodynamic force on N spheres in 3D;
  *   signal.c   mjswim.signal  (actuator) a Fourier series in time;
- *   hill.c     mjswim.hill    (actuator, one activation) the paper's Hill muscle on a tendon.
+ *   hill.c     mjswim.hill    (actuator, one activation) the paper's Hill muscle on a tendon;
+ *   run.c      mjswim_run     a whole run of mj_step with the runner's checks, in one call.
  */
 #include "common.h"
 
