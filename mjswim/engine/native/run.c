@@ -22,7 +22,8 @@ extern mjfLogHandler _mjPRIVATE_getGlobalLogHandler(void) MJSWIM_WEAK;
 
 static MJSWIM_THREAD jmp_buf run_escape;
 static MJSWIM_THREAD char run_error[1024];
-static MJSWIM_THREAD mjfLogHandler run_forward;  /* where warnings go meanwhile */
+static MJSWIM_THREAD mjfLogHandler run_forward;   /* where warnings go meanwhile */
+static MJSWIM_THREAD mjfLogHandler run_previous;  /* the handler to restore after the run */
 
 /* The message of the MuJoCo error that ended the last mjswim_run in this thread ("" if none). */
 MJSWIM_EXPORT const char* mjswim_run_error(void) { return run_error; }
@@ -39,7 +40,7 @@ static void run_log(const mjLogMessage* msg) {
     if (run_forward) run_forward(msg);
     return;
   }
-  snprintf(run_error, sizeof(run_error), "%s%s%s", msg->func ? msg->func : "",
+  snprintf(run_error, sizeof(run_error), "%.200s%s%.800s", msg->func ? msg->func : "",
            msg->func ? ": " : "", msg->subject);
   longjmp(run_escape, 1);
 }
@@ -76,14 +77,13 @@ MJSWIM_EXPORT int mjswim_run(const mjModel* m, mjData* d, int nchunk, const int*
                              unsigned int spec, mjtNum* state_out, mjtNum* sensor_out,
                              const int* error_adr, int nerror) {
   const int intercept = _mjPRIVATE_setTlsLogHandler != NULL;
-  mjfLogHandler previous = NULL;
   run_error[0] = '\0';
   if (intercept) {
-    previous = _mjPRIVATE_setTlsLogHandler(run_log);
-    run_forward = previous ? previous
+    run_previous = _mjPRIVATE_setTlsLogHandler(run_log);
+    run_forward = run_previous ? run_previous
                 : _mjPRIVATE_getGlobalLogHandler ? _mjPRIVATE_getGlobalLogHandler() : NULL;
     if (setjmp(run_escape)) {
-      _mjPRIVATE_setTlsLogHandler(previous);
+      _mjPRIVATE_setTlsLogHandler(run_previous);
       return -1;
     }
   }
@@ -106,6 +106,6 @@ MJSWIM_EXPORT int mjswim_run(const mjModel* m, mjData* d, int nchunk, const int*
       }
     }
   }
-  if (intercept) _mjPRIVATE_setTlsLogHandler(previous);
+  if (intercept) _mjPRIVATE_setTlsLogHandler(run_previous);
   return done;
 }
