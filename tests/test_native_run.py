@@ -247,23 +247,26 @@ def test_two_threads_give_the_serial_bits_and_run_at_once():
     def native(m, d):
         return plugin.run_chunks(m, d, chunks, FULL)
 
-    def control(m, d):  # the bindings' mj_step, which releases the GIL (test_plugin relies on it)
+    def control_run(m, d):  # the bindings' mj_step, which releases the GIL
         mujoco.mj_step(m, d, nstep=sum(chunks))
 
     reference, _ = serially(model, starts, native)
-    ratios, controls = [], []
-    for _ in range(5):  # the machine may be shared: the best of a few tries
+    tries = []
+    for _ in range(8):  # the machine may be shared: a few tries, each against its own control
         out, wall = in_two_threads(model, starts, native)
         for (s, _, cs), (t, _, ct) in zip(reference, out):
             assert cs == ct == len(chunks) and np.array_equal(s, t)
-        ratios.append(wall / serially(model, starts, native)[1])
-        controls.append(in_two_threads(model, starts, control)[1]
-                        / serially(model, starts, control)[1])
-        if min(ratios) < 0.75:
+        ratio = wall / serially(model, starts, native)[1]
+        control = in_two_threads(model, starts, control_run)[1] / serially(model, starts,
+                                                                             control_run)[1]
+        tries.append((ratio, control))
+        # two runs at once take about the time of one (0.5 of serial with two free cores), not
+        # of two (1.0); where the machine's other work leaves no second core, as much as
+        # mj_step gains measured just after
+        if ratio < max(0.75, control + 0.1):
             break
-    # two runs at once take about the time of one (0.5 of serial, with two free cores), not of
-    # two (1.0); on a machine whose other work leaves no second core, as much as mj_step gains
-    assert min(ratios) < max(0.75, min(controls) + 0.1), (ratios, controls)
+    else:
+        raise AssertionError(f"no try ran the two threads at once: (ratio, mj_step's) {tries}")
 
 
 def test_the_c_loop_releases_the_gil_for_the_whole_run():
