@@ -334,7 +334,7 @@ def add_actuator(spec: mujoco.MjSpec, instance: str, plugin: str, name: str, *,
 SOURCE = "mjswim_plugin.c"
 """The library's registration source (``mjPLUGIN_LIB_INIT``), compiled first."""
 HEADER = "mjswim_layout.h"
-CFLAGS = ("-O2", "-std=c99", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra")
+CFLAGS = ("-O3", "-std=c99", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra")
 LDFLAGS = ("-shared",)
 
 
