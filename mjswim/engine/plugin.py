@@ -1,16 +1,18 @@
 """The MuJoCo engine plugins of mjswim: their one table of names and numbers, build and load.
 
-``mjswim/engine/native/mjswim_plugin.c`` registers three plugins, each configured per instance in the
-MJCF and keeping everything it computes in the ``mjData`` it is stepping (so two runs in two
-threads, or many ``mjData`` of one model in ``mujoco.rollout``, never see each other):
+The C library in ``mjswim/engine/native/`` (laid out as MuJoCo's own ``plugin/`` folder: what the
+plugins share in ``common.h`` / ``common.c``, one file per plugin, the registration in
+``mjswim_plugin.c``) registers three plugins, each configured per instance in the MJCF and
+keeping everything it computes in the ``mjData`` it is stepping (so two runs in two threads, or
+many ``mjData`` of one model in ``mujoco.rollout``, never see each other):
 
-* ``mjswim.hydro`` (passive force): the hydrodynamic force on N spheres in 3D,
+* ``mjswim.hydro`` (passive force, ``hydro.c``): the hydrodynamic force on N spheres in 3D,
   :func:`mjswim.hydro.drag_forces` plus ``b0_i v_i`` (the part of the isolated drag the model
   carries as implicit joint damping), with the admissibility checks of :data:`ERRORS`;
-* ``mjswim.signal`` (actuator): a Fourier series in time, the active tension
+* ``mjswim.signal`` (actuator, ``signal.c``): a Fourier series in time, the active tension
   ``sigma(t) = eps sigma~(t)`` of :class:`mjswim.forcing.Forcing` or a servo's feed-forward;
-* ``mjswim.hill`` (actuator with one activation, the contractile-element length): the paper's
-  Hill muscle on a tendon (eqs. ODE3-ODE4).
+* ``mjswim.hill`` (actuator with one activation, the contractile-element length; ``hill.c``): the
+  paper's Hill muscle on a tendon (eqs. ODE3-ODE4).
 
 Everything the C code and Python must agree on (plugin names, config attributes, the layout of
 the plugin state, error codes, mobility codes) is defined here once; :func:`layout_header`
@@ -330,12 +332,29 @@ def add_actuator(spec: mujoco.MjSpec, instance: str, plugin: str, name: str, *,
 # -- build ---------------------------------------------------------------------------------------
 
 SOURCE = "mjswim_plugin.c"
+"""The library's registration source (``mjPLUGIN_LIB_INIT``), compiled first."""
 HEADER = "mjswim_layout.h"
-CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra")
+CFLAGS = ("-O3", "-std=c99", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra")
+LDFLAGS = ("-shared",)
 
 
-def source_text() -> str:
-    return resources.files("mjswim.engine").joinpath("native", SOURCE).read_text()
+def native_files() -> dict[str, str]:
+    """Every source and header of the library (``native/*.c``, ``native/*.h``) by name: what the
+    build compiles and the cache key covers."""
+    folder = resources.files("mjswim.engine").joinpath("native")
+    names = sorted(f.name for f in folder.iterdir() if f.name.endswith((".c", ".h")))
+    return {name: folder.joinpath(name).read_text() for name in names if name != HEADER}
+
+
+def sources() -> tuple[str, ...]:
+    """The C files the build compiles, :data:`SOURCE` first (each its own object)."""
+    names = [n for n in native_files() if n.endswith(".c")]
+    return (SOURCE, *sorted(n for n in names if n != SOURCE))
+
+
+def source_text(name: str = SOURCE) -> str:
+    """The text of one of the library's files (default: its registration, :data:`SOURCE`)."""
+    return resources.files("mjswim.engine").joinpath("native", name).read_text()
 
 
 def include_dir() -> Path:
@@ -388,9 +407,15 @@ def _compiler_identity(cc: str) -> str:
 
 def _key(cc: str, include: Path, header: str) -> str:
     h = hashlib.sha256()
-    parts = (source_text(), header, mujoco.__version__, _compiler_identity(cc), " ".join(CFLAGS))
+    parts = (header, mujoco.__version__, _compiler_identity(cc), " ".join(CFLAGS),
+             " ".join(LDFLAGS))
     for part in parts:
         h.update(part.encode())
+        h.update(b"\0")
+    for name, text in native_files().items():
+        h.update(name.encode())
+        h.update(b"\0")
+        h.update(text.encode())
         h.update(b"\0")
     for path in sorted((include / "mujoco").glob("*.h")):
         h.update(path.name.encode())
@@ -429,21 +454,46 @@ def build() -> Path:
     # Built in a temporary directory inside the cache (same file system), then renamed into
     # place: concurrent processes may build the same library, and a rename is atomic.
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=".build-") as tmp:
-        src = Path(tmp) / SOURCE
-        src.write_text(source_text())
+        for name, text in native_files().items():
+            (Path(tmp) / name).write_text(text)
         (Path(tmp) / HEADER).write_text(header)
+        objects = [Path(tmp) / (name[:-2] + ".o") for name in sources()]
+        # one compiler per source, all at once; the first failure in source order is reported
+        jobs = [[cc, *CFLAGS, f"-I{tmp}", f"-I{include}", "-c", str(Path(tmp) / name), "-o",
+                 str(obj)] for name, obj in zip(sources(), objects)]
+        for name, proc in zip(sources(), _run_all(cc, jobs)):
+            if proc.returncode != 0:
+                raise PluginUnavailable(f"compiling {name} with {cc} failed: "
+                                        f"{_first_error_line(proc.stderr)}")
         staged = Path(tmp) / out.name
-        cmd = [cc, *CFLAGS, f"-I{tmp}", f"-I{include}", str(src), "-o", str(staged), str(lib),
-               f"-Wl,-rpath,{lib.parent}", "-lm"]
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-        except (OSError, subprocess.TimeoutExpired) as err:
-            raise PluginUnavailable(f"running {cc} failed: {err}") from None
+        link = [cc, *LDFLAGS, *map(str, objects), "-o", str(staged), str(lib),
+                f"-Wl,-rpath,{lib.parent}", "-lm"]
+        (proc,) = _run_all(cc, [link])
         if proc.returncode != 0:
-            raise PluginUnavailable(f"compiling {SOURCE} with {cc} failed: "
+            raise PluginUnavailable(f"linking {out.name} with {cc} failed: "
                                     f"{_first_error_line(proc.stderr)}")
         os.replace(staged, out)
     return out
+
+
+def _run_all(cc: str, commands: list[list[str]]) -> list[subprocess.CompletedProcess]:
+    """Run the commands concurrently; their completed processes, in order."""
+    procs = []
+    try:
+        for cmd in commands:
+            procs.append(subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                          text=True))
+        done = []
+        for cmd, proc in zip(commands, procs):
+            stdout, stderr = proc.communicate(timeout=300)
+            done.append(subprocess.CompletedProcess(cmd, proc.returncode, stdout, stderr))
+        return done
+    except (OSError, subprocess.TimeoutExpired) as err:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        raise PluginUnavailable(f"running {cc} failed: {err}") from None
 
 
 # -- load ----------------------------------------------------------------------------------------
@@ -499,6 +549,13 @@ def _load(allow_build: bool) -> tuple[Path, ctypes.CDLL]:
     lib.mjswim_clear_init_error.restype = None
     lib.mjswim_plugin_slot.restype = ctypes.c_int
     lib.mjswim_plugin_slot.argtypes = [ctypes.c_char_p]
+    lib.mjswim_run.restype = ctypes.c_int
+    lib.mjswim_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p,
+                               ctypes.c_uint, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+                               ctypes.c_int]
+    lib.mjswim_run_error.restype = ctypes.c_char_p
+    lib.mjswim_is_model_and_data.restype = ctypes.c_int
+    lib.mjswim_is_model_and_data.argtypes = [ctypes.c_void_p] * 4
     built_for, running = lib.mjswim_header_version(), mujoco.mj_version()
     if built_for != running:
         raise PluginUnavailable(
@@ -612,6 +669,75 @@ def make_data(model: mujoco.MjModel) -> mujoco.MjData:
         return mujoco.MjData(model)
 
 
+# -- a whole run in C ------------------------------------------------------------------------------
+
+RUN_SPEC = int(mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS
+               | mujoco.mjtState.mjSTATE_QVEL | mujoco.mjtState.mjSTATE_ACT)
+"""The state :func:`run_chunks` records by default: time, qpos, qvel, act (the runner's
+:class:`~mjswim.engine.runner.Recorder`)."""
+
+
+def error_addresses(model: mujoco.MjModel) -> tuple[int, ...]:
+    """Addresses in ``plugin_state`` of the error record of every mjswim instance of ``model``
+    that keeps one (``mjswim.hydro``, ``mjswim.hill``; layout :data:`STATE_FIELDS`)."""
+    out = []
+    for k in range(model.nplugin):
+        name = instance_plugin(model, k)
+        if name is not None and NSTATE[name]:
+            out.append(int(model.plugin_stateadr[k]))
+    return tuple(out)
+
+
+def run_chunks(model: mujoco.MjModel, data: mujoco.MjData, chunks, spec: int = RUN_SPEC,
+               error_adr=None) -> tuple[np.ndarray, np.ndarray, int]:
+    """Step ``data`` through ``chunks`` (steps per chunk) in one C call, ``mjswim_run`` (run.c).
+
+    Returns ``(states, sensors, completed)``: ``states`` row 0 is ``mj_getState(model, data,
+    spec)`` at the start and row k + 1 the state after chunk k, ``sensors`` the same rows of
+    ``data.sensordata``, for the ``completed + 1`` samples that passed the checks.  After the
+    start and after every chunk the run stops if an error record at ``error_adr`` (default:
+    :func:`error_addresses`) is set, if MuJoCo counted a bad qpos, qvel or qacc since the start,
+    or if the time is not finite: then ``completed < len(chunks)`` and ``data`` holds the state
+    that failed (its record intact, :func:`errors` reads it).  The states are those of
+    ``mujoco.mj_step(model, data, nstep=c)`` per chunk to the last bit.
+
+    The GIL is released for the whole run: runs of different ``MjData`` in different threads
+    proceed in parallel.  A MuJoCo error inside the run raises ``mujoco.FatalError``.
+    """
+    load()
+    assert _loaded is not None
+    lib = _loaded[1]
+    m, d = model._address, data._address  # the raw mjModel* and mjData* of the bindings
+    if not lib.mjswim_is_model_and_data(m, d, model.body_pos.ctypes.data, data.xpos.ctypes.data):
+        raise MjswimError("run_chunks: model._address and data._address are not this MuJoCo's "
+                          "mjModel* and mjData* (the bindings changed: update run_chunks)")
+    sizes = {"qpos": model.nq, "qvel": model.nv, "act": model.na,
+             "plugin_state": model.npluginstate, "sensordata": model.nsensordata}
+    for field, size in sizes.items():
+        if getattr(data, field).shape != (size,):
+            raise ParameterError(f"run_chunks: data.{field} has shape "
+                                 f"{getattr(data, field).shape}, not ({size},): data belongs to "
+                                 "another model")
+    steps = np.array(chunks, dtype=np.int32).reshape(-1)
+    if np.any(steps < 0):
+        raise ParameterError("run_chunks: every chunk must be a number of steps >= 0")
+    spec = int(spec)
+    width = mujoco.mj_stateSize(model, spec)  # raises for a spec that is not a state
+    adr = np.array(error_addresses(model) if error_adr is None else error_adr, dtype=np.int32)
+    if adr.size and (adr.min() < 0 or adr.max() >= model.npluginstate):
+        raise ParameterError(f"run_chunks: error_adr {adr.tolist()} must lie in plugin_state "
+                             f"(0 .. {model.npluginstate - 1})")
+    n = len(steps)
+    states = np.empty((n + 1, width))
+    sensors = np.empty((n + 1, model.nsensordata))
+    completed = lib.mjswim_run(m, d, n, steps.ctypes.data, spec, states.ctypes.data,
+                               sensors.ctypes.data if model.nsensordata else None,
+                               adr.ctypes.data, len(adr))
+    if completed < 0:
+        raise mujoco.FatalError(lib.mjswim_run_error().decode())
+    return states[:completed + 1], sensors[:completed + 1], completed
+
+
 # -- the fallback ----------------------------------------------------------------------------------
 
 _warned = threading.Event()
@@ -639,5 +765,6 @@ __all__ = ["HYDRO", "SIGNAL", "HILL", "PLUGINS", "ATTRIBUTES", "STATE_FIELDS", "
            "signal_config", "hill_config", "add_instance", "add_actuator", "build", "load",
            "load_if_built", "available", "unavailable_reason", "library_path", "init_error",
            "init_errors", "compile_spec", "make_data", "compiler", "cache_dir", "include_dir",
-           "mujoco_library", "source_text", "code", "warn_fallback"]
+           "mujoco_library", "source_text", "native_files", "sources", "code", "warn_fallback",
+           "RUN_SPEC", "error_addresses", "run_chunks"]
 
