@@ -168,3 +168,55 @@ def test_levels_share_their_sample_times_whatever_the_samples_per_period():
     assert runner.chunks(2000, 300, 1, coarse=1000) == [2 * c for c in runner.chunks(1000, 300, 1)]
     with pytest.raises(simulate.ParameterError, match="not a multiple of the coarsest"):
         runner.chunks(1500, 10, 1, coarse=1000)
+
+
+class _Sees(runner.Hook):
+    """A hook that must see MjData at every sample (as the video's frames): the Python loop."""
+
+    def sample(self, sw, data, step):
+        self.last = float(data.time)
+
+
+@pytest.mark.parametrize("name", ["table1", "triangle"])
+def test_a_run_in_c_is_the_python_loop_to_the_last_bit(name):
+    """runner.run steps in one C call where every hook takes its samples afterwards: the same
+    states as the Python loop (a hook that must see MjData forces it), with or without a
+    progress bar (calls of a quarter second)."""
+    from mjswim.progress import Progress
+    from mjswim.swimmers import load_swimmer
+
+    spec = load_swimmer(name)
+    eps = 0.7 if spec.muscles else None
+    orbit = cases.file_case(spec, eps).reference_orbit()
+    sw, _, _ = simulate.swimmer_model(spec, eps, orbit=orbit, timestep=2 * math.pi / 300)
+    steps = runner.chunks(sw.steps_per_period, 30, 3)
+    records = []
+    for extra in ([], [_Sees()], [runner.ProgressHook(Progress(sum(steps), enabled=False))]):
+        rec = runner.Recorder()
+        assert runner.in_c(sw, [rec, *extra]) == (not any(isinstance(h, _Sees) for h in extra))
+        d = mujoco.MjData(sw.model)
+        start_state(sw, d, orbit)
+        assert runner.run(sw, d, steps, [rec, *extra]) == sum(steps)
+        records.append(rec)
+    for rec in records[1:]:
+        assert np.array_equal(rec.t, records[0].t) and np.array_equal(rec.qpos, records[0].qpos)
+        assert np.array_equal(rec.qvel, records[0].qvel) and np.array_equal(rec.act, records[0].act)
+        assert np.array_equal(rec.steps, records[0].steps)
+
+
+def test_a_run_in_c_stops_with_the_python_loops_error():
+    """A contractile element that runs out of length: the C loop stops at the chunk where the
+    plugin records it, and the runner raises what the Python loop raises."""
+    from mjswim.errors import NodeCrossingError
+
+    case = cases.paper_case(table1(), table_forcing("two-muscle"), 0.7)
+    orbit = case.reference_orbit()
+    sw = builder.build(case.spec, 0.7, ce_fraction=0.3, force_path="plugin")
+    messages = []
+    for extra in ([], [_Sees()]):
+        d = mujoco.MjData(sw.model)
+        start_state(sw, d, orbit)
+        with pytest.raises(NodeCrossingError) as err:
+            runner.run(sw, d, runner.chunks(sw.steps_per_period, 100, 2), [runner.Recorder(), *extra])
+        messages.append(str(err.value))
+    assert messages[0] == messages[1]
