@@ -10,8 +10,10 @@ strict JSON.
   file name: ffmpeg, matplotlib) write to a temporary file in the destination's folder and
   ``os.replace`` it onto the destination when the block succeeds; on an error or an interrupt
   the temporary file is removed.  A reader therefore sees the previous file or the new one,
-  never half of one.  (A process killed with SIGKILL can leave its hidden temporary file
-  ``.NAME.*.tmp*`` behind, never a partial file under NAME.)
+  never half of one.  A process killed with SIGKILL can leave its hidden temporary file
+  ``.NAME.PID.*.tmp*`` behind (never a partial file under NAME); its name carries the writer's
+  process id, and the next write to NAME removes the temporaries of writers no longer running
+  (:func:`remove_stale_temporaries`; a folder shared by several machines is not expected).
 * :func:`terminate_as_interrupt` turns SIGTERM into KeyboardInterrupt, so that a killed command
   cleans up as after Ctrl-C.
 * :func:`json_text`: the one JSON encoder of the command line, strict (NaN and infinities
@@ -125,15 +127,55 @@ def _fsync(path: Path) -> None:
         os.close(fd)
 
 
+def _running(pid: int) -> bool:
+    """Whether a process ``pid`` exists on this machine (another user's counts)."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except PermissionError:       # it exists, under another user
+        return True
+    except (ProcessLookupError, OverflowError):
+        return False
+    return True
+
+
+def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
+    """Remove the temporary files of :func:`atomic_path` for ``path`` whose writer is no longer
+    running (a process killed by SIGKILL cannot remove its own); return what was removed.
+
+    A temporary is ``.NAME.PID.XXXXXXXX.tmpSUFFIX`` beside ``path``; those of a running process
+    are left alone, whatever it is (a pid that was reused keeps its file until the next write)."""
+    path = Path(path)
+    head, tail = f".{path.name}.", f".tmp{path.suffix}"
+    removed = []
+    try:
+        names = os.listdir(path.parent)
+    except OSError:
+        return removed
+    for name in names:
+        if not (name.startswith(head) and name.endswith(tail)) or len(name) <= len(head) + len(tail):
+            continue
+        pid = name[len(head):].split(".", 1)[0]
+        if not pid.isdigit() or _running(int(pid)):
+            continue
+        with contextlib.suppress(OSError):
+            os.unlink(path.parent / name)
+            removed.append(path.parent / name)
+    return removed
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """A temporary path beside ``path`` (same suffix) to write; renamed onto ``path`` when the
     block succeeds, removed when it raises or is interrupted.  The parent folder is made if
-    missing."""
+    missing; temporaries that killed writers left for ``path`` are removed first
+    (:func:`remove_stale_temporaries`)."""
     path = Path(path)
     _make_folder(path.parent)
+    remove_stale_temporaries(path)
     try:
-        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
+        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}.",
                                     suffix=f".tmp{path.suffix}")
     except OSError as err:
         raise OutputError(f"cannot write {path} ({err.strerror or err}): choose a folder you "
@@ -256,6 +298,6 @@ def read_json(path: str | os.PathLike, what: str):
     return parse_json(text, f"{what} {path}")
 
 
-__all__ = ["OutputError", "check_output", "atomic_path", "atomic_write", "write_text",
+__all__ = ["OutputError", "check_output", "remove_stale_temporaries", "atomic_path", "atomic_write", "write_text",
            "write_bytes", "terminate_as_interrupt", "json_ready", "json_text", "parse_json",
            "read_json"]
