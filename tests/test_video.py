@@ -1,8 +1,10 @@
-"""Off-screen videos: a short clip rendered, written, decoded and checked; drawing helpers.
+"""Off-screen videos: a short clip rendered, written, decoded and checked; drawing helpers;
+the one view of every swimmer (camera, text, panel).
 
 The clips are tiny (96x72, a handful of frames) so that they run in the default test run; the
 ``render`` marker only labels them (``-m "not render"`` leaves them out on a machine without
-an off-screen OpenGL).
+an off-screen OpenGL).  Swimmers come from the shipped swimmer files (``table1`` is the paper's
+Table 1 swimmer, on the line layout; ``triangle`` a planar one, on the space layout).
 """
 
 import json
@@ -16,16 +18,23 @@ import numpy as np
 import pytest
 
 from mjswim.outputs import video
-from mjswim.forcing import table_forcing
-from mjswim.params import ParameterError, table1
+from mjswim.params import ParameterError
 
 SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
 
 
+def _model(name, eps=None, **overrides):
+    """(Swimmer, orbit, settings) of a shipped swimmer file, as ``mjswim render`` makes them."""
+    from mjswim.simulate import swimmer_model
+    from mjswim.swimmers import load_swimmer
+
+    return swimmer_model(load_swimmer(name), eps, **overrides)
+
+
 @pytest.fixture(scope="module")
 def two_muscle():
-    """Table 1 at eps = 0.7: the swimmer and the reduced model's orbit it starts on."""
-    return video.swimmer(table1(), table_forcing("two-muscle"), 0.7)
+    """Table 1 at eps = 0.7: the swimmer and the overdamped orbit it starts on."""
+    return _model("table1", 0.7)
 
 
 def _orange_column(img):
@@ -92,17 +101,43 @@ def test_prescribed_png_through_the_cli(tmp_path):
         assert im.size == (96, 72)
 
 
+def _run_states(sw, orbit, periods=1, samples=8):
+    """qpos and act at ``samples`` times a period of a run of ``sw`` from the orbit."""
+    import mujoco
+
+    from mjswim.engine import runner
+    from mjswim.engine.swimmer import start_state
+
+    data = mujoco.MjData(sw.model)
+    start_state(sw, data, orbit, "orbit")
+    rec = runner.Recorder()
+    runner.run(sw, data, runner.chunks(sw.steps_per_period, samples, periods), [rec])
+    return np.hstack([rec.qpos, rec.act])
+
+
+def _same_picture(model, name, eps):
+    """The pure-Python force path steps the same swimmer as the engine plugin: the two runs agree
+    to round-off, so a video of either is the same video, byte for byte.
+
+    Measured: over a period the states differ by 1e-16 (Table 1) and 1.2e-12 (triangle) body
+    lengths; the renderer takes positions in float32 (a relative 6e-8), so a difference of 1e-12
+    moves no vertex by a representable step and every pixel must agree.  An 8/255 tolerance per
+    pixel would have passed two different motions."""
+    sw, orbit, _ = model
+    python_sw, _, _ = _model(name, eps, orbit=orbit, force_path="python")
+    assert sw.force_path == "plugin" and python_sw.force_path == "python"
+    fast, slow = _run_states(sw, orbit), _run_states(python_sw, orbit)
+    assert np.abs(fast - slow).max() < 1e-10
+    settings = video.VideoSettings(width=96, height=72, frames_per_period=4, text=False)
+    a = video.render(sw, 0.5, orbit=orbit, settings=settings)
+    b = video.render(python_sw, 0.5, orbit=orbit, settings=settings)
+    assert a.shape == b.shape == (3, 72, 96, 3)
+    assert np.array_equal(a, b)
+
+
 @pytest.mark.render
 def test_python_force_renders_the_same_picture(two_muscle):
-    """The pure-Python fallback steps the same swimmer: a quarter period, same frames."""
-    sw, orbit, _ = two_muscle
-    python_sw, _, _ = video.swimmer(table1(), table_forcing("two-muscle"), 0.7, force_path="python")
-    assert python_sw.force_path == "python"
-    settings = video.VideoSettings(width=96, height=72, frames_per_period=4, text=False)
-    fast = video.render(sw, 0.25, orbit=orbit, settings=settings)
-    slow = video.render(python_sw, 0.25, orbit=orbit, settings=settings)
-    assert fast.shape == slow.shape == (2, 72, 96, 3)
-    assert np.abs(fast.astype(int) - slow.astype(int)).max() <= 8
+    _same_picture(two_muscle, "table1", 0.7)
 
 
 def test_cli_errors_name_the_fix(tmp_path):
@@ -128,7 +163,7 @@ def test_cli_errors_name_the_fix(tmp_path):
 ])
 def test_unusable_backend_says_what_to_install(monkeypatch, user, probes, message):
     """Whatever this machine has: the probes are made to fail, so the error path always runs."""
-    monkeypatch.setattr(video, "_probe", lambda backend: probes.get(backend, "unexpected probe"))
+    monkeypatch.setattr(video.backend, "_probe", lambda backend: probes.get(backend, "unexpected probe"))
     monkeypatch.setenv("MUJOCO_GL", user)
     video.gl_backend.cache_clear()
     try:
@@ -139,7 +174,7 @@ def test_unusable_backend_says_what_to_install(monkeypatch, user, probes, messag
 
 
 def test_a_working_backend_is_kept_and_exported(monkeypatch):
-    monkeypatch.setattr(video, "_probe", lambda backend: None if backend == "osmesa" else "no EGL")
+    monkeypatch.setattr(video.backend, "_probe", lambda backend: None if backend == "osmesa" else "no EGL")
     monkeypatch.setenv("MUJOCO_GL", "")      # unset for gl_backend; restored afterwards
     video.gl_backend.cache_clear()
     try:
@@ -168,6 +203,40 @@ def test_settings_validation_and_duration():
     assert video.VideoSettings(frames_per_period=8).frame_count(20.25) == 163
     with pytest.raises(ParameterError, match="write .mp4 or .gif"):
         video.write([], "x.avi", 30)
+    # The render command's default number of periods is the settings' own.
+    assert video.VideoSettings().periods == 6
+    with pytest.raises(ParameterError, match="periods"):
+        video.VideoSettings(periods=0)
+
+
+def test_importing_the_video_package_leaves_mujoco_unimported():
+    """The command line chooses the GL backend (MUJOCO_GL) after importing the package: mujoco
+    must not have been imported by then."""
+    code = ("import sys; from mjswim.outputs import video; video.VideoSettings(); "
+            "print('mujoco' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"
+
+
+def test_the_panel_draws_the_reference_loop_over_the_trace():
+    """The traced loop (thick, green) lies on the reference loop it follows: the reference must
+    still show, a dark line over it, not hide under it."""
+    t = np.linspace(0.0, 2 * np.pi, 201)
+    loop = np.stack([0.5 + 0.1 * np.cos(t), 0.5 + 0.05 * np.sin(t)])
+    panel = video.ShapePanel(240, loop, "orbit")
+    before = panel.image()
+    panel.extend(loop.T)                  # MuJoCo traced exactly the reference
+    after = panel.image()
+    xy = np.rint(panel.pixels(loop.T[5:-5:10])).astype(int)   # away from the current point
+    # Along the loop, within a pixel of it: the reference's dark grey over the trace's green.
+    dark = after.max(axis=-1) < 70
+    near = [dark[r - 1:r + 2, c - 1:c + 2].any() for c, r in xy]
+    assert all(near), near
+    def green(img):
+        return ((img[..., 1] > 100) & (img[..., 0] < 80) & (img[..., 2] < 100)).sum()
+
+    assert green(after) > green(before) + 300     # the trace shows either side of the reference
 
 
 def test_tension_colour_is_grey_when_slack_red_pulling_blue_pushing():
@@ -218,14 +287,13 @@ def test_camera_frame_is_mujocos_free_camera(azimuth, elevation):
 ])
 def test_a_bead_swimmer_is_seen_along_the_normal_of_its_plane(name, forward, line):
     from mjswim.swimmers import load_swimmer
-    from mjswim.outputs.video import _camera_angles
 
     spec = load_swimmer(name)
     f, right, on_line = video.view_direction(spec.positions)
     assert np.allclose(f, forward)
     assert (on_line is None) == (line is None) and (line is None or np.allclose(np.abs(on_line), line))
     # The camera made from it looks that way, with the principal axis to the right in the frame.
-    cf, _, cr = video.camera_frame(*_camera_angles(f, right))
+    cf, _, cr = video.camera_frame(*video.camera_angles(f, right))
     assert np.allclose(cf, forward, atol=1e-12) and abs(cr @ right) == pytest.approx(1.0)
 
 
@@ -244,9 +312,8 @@ def test_view_direction_of_a_vertical_plane_a_3d_swimmer_and_a_line_along_y():
 
 @pytest.fixture(scope="module")
 def triangle():
-    from mjswim.swimmers import load_swimmer
-
-    return video.bead_swimmer(load_swimmer("triangle"))
+    """The planar triangle swimmer (space layout) and its overdamped orbit."""
+    return _model("triangle")
 
 
 @pytest.mark.render
@@ -261,8 +328,8 @@ def test_bead_clip_follows_the_centroid_and_panel_traces_the_arm_loop(triangle):
     assert np.sum(masks[0] ^ masks[2]) > 10
     green = (clip[:, :, 192:, 1] > 100) & (clip[:, :, 192:, 0] < 80)
     assert green[-1].sum() > green[0].sum() + 30
-    with pytest.raises(ParameterError, match="start='rest'"):
-        next(video.frames(sw, 1, orbit=orbit, start="rest", settings=settings))
+    with pytest.raises(ParameterError, match="choose orbit or rest"):
+        next(video.frames(sw, 1, orbit=orbit, start="rset", settings=settings))
 
 
 def _orange(img):
@@ -272,13 +339,54 @@ def _orange(img):
 
 @pytest.mark.render
 def test_bead_python_force_renders_the_same_picture(triangle):
-    from mjswim.swimmers import load_swimmer
+    _same_picture(triangle, "triangle", None)
 
+
+def _text_of(model, periods=1.0):
+    """The text overlay of a swimmer after ``periods`` periods of its orbit (no rendering)."""
+    import mujoco
+
+    from mjswim.engine import runner
+    from mjswim.engine.swimmer import start_state
+
+    sw, orbit, _ = model
+    data = mujoco.MjData(sw.model)
+    start_state(sw, data, orbit, "orbit")
+    trace = video.Trace()
+    trace.start(sw, 2)
+    trace.record(sw, data)
+    runner.run(sw, data, [int(periods * sw.steps_per_period)])
+    trace.record(sw, data)
+    from mjswim.outputs.video.frames import overlay_texts, turner
+
+    camera = video.Camera.for_positions(sw.swimmer.positions)
+    return overlay_texts(sw, data, trace, camera, video.VideoSettings(), turner(sw)), trace
+
+
+def test_the_text_says_net_x_on_a_line_and_the_turn_otherwise(two_muscle, triangle):
+    texts, trace = _text_of(two_muscle)
+    assert texts["top-left"].splitlines()[:2] == ["t* = 6.28", "period 1.00"]
+    assert "sigma1 = " in texts["top-left"] and "sigma2 = " in texts["top-left"]
+    name, motion = texts["top-right"].splitlines()
+    assert name == "table1, eps = 0.7"
+    dx = trace.centroids[-1][0] - trace.centroids[0][0]
+    assert motion == f"net x = {dx:+.4f} body lengths" and dx > 0
+    assert "time runs down" in texts["bottom-left"]
+    texts, trace = _text_of(triangle)
+    assert "sigma" not in texts["top-left"] and "L1 = " in texts["top-left"]   # no muscle
+    lines = texts["top-right"].splitlines()
+    assert lines[0] == "triangle" and lines[1].startswith("net |d| = ")
+    assert lines[2].startswith("turned ") and lines[2].endswith(" deg")
+    assert "start positions" in texts["bottom-left"]
+
+
+@pytest.mark.render
+def test_a_planar_swimmer_reports_its_turn_and_no_delta_x(triangle, tmp_path):
     sw, orbit, _ = triangle
-    python_sw, _, _ = video.bead_swimmer(load_swimmer("triangle"), force_path="python")
-    assert python_sw.force_path == "python"
-    settings = video.VideoSettings(width=96, height=72, frames_per_period=4, text=False)
-    fast = video.render(sw, 0.25, orbit=orbit, settings=settings)
-    slow = video.render(python_sw, 0.25, orbit=orbit, settings=settings)
-    assert fast.shape == slow.shape == (2, 72, 96, 3)
-    assert np.abs(fast.astype(int) - slow.astype(int)).max() <= 8
+    settings = video.VideoSettings(width=96, height=72, frames_per_period=4)
+    info = video.render_to_file(sw, 1, tmp_path / "t.png", orbit=orbit, settings=settings)
+    assert info.frames == 1 and info.delta_x_total is None
+    assert info.distance_total == pytest.approx(np.linalg.norm(info.displacement_total))
+    assert info.distance_total > 0
+    # One period of the orbit turns the triangle by the orbit's own rotation (finite St: 10%).
+    assert info.angle_total == pytest.approx(np.linalg.norm(orbit.rotation), rel=0.1)

@@ -25,6 +25,11 @@ import numpy as np
 from .camera import Camera
 from .draw import MARK, TRACE, tension_colour, zigzag
 
+# What mjv_initGeom is given for every decoration (size, position, orientation), made once: the
+# trace alone adds hundreds of geoms a frame.
+_ZERO3 = np.zeros(3)
+_EYE3 = np.eye(3).ravel()
+
 
 class Scene:
     """The decorations of one swimmer ``sw`` (:class:`mjswim.engine.swimmer.Swimmer`) seen by
@@ -68,8 +73,7 @@ class Scene:
         if scene.ngeom >= scene.maxgeom:
             return None
         g = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(g, gtype, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
-                            np.asarray(rgba, np.float32))
+        mujoco.mjv_initGeom(g, gtype, _ZERO3, _ZERO3, _EYE3, np.asarray(rgba, np.float32))
         g.category = mujoco.mjtCatBit.mjCAT_DECOR
         g.castshadow = 0  # a shadow pass per geom costs more than the geom under llvmpipe
         scene.ngeom += 1
@@ -95,6 +99,7 @@ class Scene:
                                  else width_px, p, q)
 
     def _polyline(self, scene, pts, rgba, width_px):
+        rgba = np.asarray(rgba, np.float32)
         for p, q in zip(pts[:-1], pts[1:]):
             self._line(scene, p, q, rgba, width_px)
 
