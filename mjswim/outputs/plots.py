@@ -26,6 +26,8 @@ STYLE = {"ode": dict(color="tab:blue", lw=1.6, label="reduced ODE, paper's veloc
          "lo": dict(color="tab:red", lw=1.4, ls="--", label="leading order"),
          "mj": dict(color="k", marker="o", ms=3.5, ls="none", mfc="none", label="MuJoCo")}
 DPI = 90
+#: MuJoCo's markers where they lie on a curve they must not hide: below it, small, thin.
+_UNDER = dict(ms=2.8, mew=0.7, zorder=2)
 CORNERS = ("upper left", "upper right", "lower right", "lower left")
 _PAD_PX = 2.0     # a text closer than this to a curve counts as touching it (half a marker)
 
@@ -155,10 +157,10 @@ def _save(fig, path) -> list[str]:
     return problems
 
 
-def _px_per_unit(ax) -> float:
-    """Display pixels per data unit along x (equal aspect: along y too)."""
-    (x0, _), (x1, _) = ax.transData.transform([(0.0, 0.0), (1.0, 0.0)])
-    return abs(x1 - x0)
+def _px_per_unit(ax) -> np.ndarray:
+    """Display pixels per data unit along x and along y, (2,)."""
+    (x0, y0), (x1, y1) = ax.transData.transform([(0.0, 0.0), (1.0, 1.0)])
+    return np.abs([x1 - x0, y1 - y0])
 
 
 # -- figures ---------------------------------------------------------------------------------------
@@ -183,7 +185,9 @@ def _label_loops(ax, labelled: list[tuple[float, np.ndarray]], extent: np.ndarra
                         arrowprops=dict(arrowstyle="-", color="0.45", lw=0.6, shrinkA=1.5, shrinkB=0.0))
             for (e, _), p in zip(labelled, far)]
     fig = ax.figure
-    for _ in range(3):  # the labels move the data limits, the limits the pixels per unit
+    for _ in range(4):  # the labels move the data limits, the limits the pixels per unit
+        ax.relim()
+        ax.update_datalim(extent.T)
         fig.canvas.draw()
         r = fig.canvas.get_renderer()
         ppu = _px_per_unit(ax)
@@ -191,7 +195,7 @@ def _label_loops(ax, labelled: list[tuple[float, np.ndarray]], extent: np.ndarra
                           for a in anns]) / ppu
         # step between neighbouring labels across the long axis, clearance beyond the far end
         step = 1.35 * sizes[:, other].max() if axis == 0 else 1.2 * sizes[:, other].max()
-        clear = extent[axis].max() + 8.0 / ppu
+        clear = extent[axis].max() + 8.0 / ppu[axis]
         n = len(anns)
         corners = []
         for i, a in enumerate(anns):
@@ -232,10 +236,14 @@ def loops(comp, path) -> list[str]:
     ax.set_title(title, fontsize=8)
     ax.set_xlabel(r"$\Lambda_1 = L_1/l$")
     ax.set_ylabel(r"$\Lambda_2 = L_2/l$")
-    ax.set_aspect("equal", adjustable="datalim")
+    # The axes are zoomed to the loops and their labels, a margin around them: the loops are
+    # much longer along one arm than the other, so that at equal scales they would be a thin
+    # band across an empty square.
+    ax.margins(0.06)
     fig.tight_layout()
     _label_loops(ax, labelled, np.hstack(drawn))
-    legend(ax, fontsize=7)
+    legend(ax, fontsize=7, outside="below", ncol_outside=3)
+    fig.tight_layout()
     return _save(fig, path)
 
 
@@ -291,18 +299,21 @@ def time_series(comp, path) -> list[str]:
     ts = comp.time_series
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.6, 5.6), dpi=DPI, sharex=True)
     ode, mj = ts["ode"], ts["mujoco"]
-    a1.plot(ode["t"] / PERIOD, ode["xi_paper"], color="tab:blue", label="ODE, paper's velocity (ODEsystem3)")
-    a1.plot(ode["t"] / PERIOD, ode["xi"], color="tab:green", label="ODE, exact Oseen mean")
-    a1.plot(mj["t"][::5] / PERIOD, mj["xi"][::5], **{**STYLE["mj"], "label": "MuJoCo (from rest)"})
+    # MuJoCo agrees with the exact-mean curve to the width of a line: its markers go under the
+    # curves (zorder), small and hollow, so that the curve they sit on still shows through.
+    a1.plot(ode["t"] / PERIOD, ode["xi_paper"], color="tab:blue", zorder=3,
+            label="ODE, paper's velocity (ODEsystem3)")
+    a1.plot(ode["t"] / PERIOD, ode["xi"], color="tab:green", zorder=3, label="ODE, exact Oseen mean")
+    a1.plot(mj["t"][::5] / PERIOD, mj["xi"][::5], **{**STYLE["mj"], **_UNDER, "label": "MuJoCo (from rest)"})
     a1.set_ylabel(r"$\xi = x/l$")
     fig.suptitle(f"position and tensions from rest, $\\epsilon$={comp.eps:g}, {TITLES[comp.variant]}",
                  fontsize=9)
     lo = ts["leading_order_tau"]
     colours = ("tab:blue", "tab:orange")
     for i, c in enumerate(colours):
-        a2.plot(ode["t"] / PERIOD, ode["tau"][i], color=c)
-        a2.plot(lo["t"] / PERIOD, lo["tau"][i], color=c, ls="--", lw=1)
-        a2.plot(mj["t"][::5] / PERIOD, mj["tau"][i][::5], color=c, marker="o", ms=3, ls="none", mfc="none")
+        a2.plot(ode["t"] / PERIOD, ode["tau"][i], color=c, zorder=3)
+        a2.plot(lo["t"] / PERIOD, lo["tau"][i], color=c, ls="--", lw=1, zorder=3)
+        a2.plot(mj["t"][::5] / PERIOD, mj["tau"][i][::5], **{**STYLE["mj"], **_UNDER, "mec": c})
     a2.set_xlabel(r"$t^*/2\pi$ (periods)")
     a2.set_ylabel(r"$\tau_i = T_i/(\mu\omega l^2)$")
     fig.tight_layout()
