@@ -61,10 +61,12 @@ def sphere_spec(x, radii, *, joint="slide", axis=0, timestep=1e-3, mass=1.0, dam
     return spec
 
 
-def hydro_model(x, radii, mobility, *, b0=0.0, mu=1.0, joint="slide", axis=0, timestep=1e-9):
+def hydro_model(x, radii, mobility, *, b0=0.0, mu=1.0, joint="slide", axis=0, timestep=1e-9,
+                solver="auto"):
     spec = sphere_spec(x, radii, joint=joint, axis=axis, timestep=timestep)
     plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
-        [f"s{i}" for i in range(len(x))], radii, mobility, viscosity=mu, damping=b0))
+        [f"s{i}" for i in range(len(x))], radii, mobility, viscosity=mu, damping=b0,
+        solver=solver))
     return plugin.compile_spec(spec)
 
 
@@ -238,6 +240,222 @@ def test_hydro_force_enters_through_the_jacobian_of_any_joint_layout():
         + np.array([0.3, 0.1])[:, None] * v
     expected = np.einsum("ipk,ip->k", J, f)
     assert np.allclose(data.qfrc_passive, expected, rtol=1e-13, atol=1e-15)
+
+
+# -- the cg solve of many spheres ----------------------------------------------------------------
+
+def dissipation_error(M, y, y_exact):
+    """|y - y*|_M / |y*|_M: the relative error of the force y in the norm of the power it
+    dissipates, and the bound plugin.CG_TOLERANCE documents for it, sqrt(cond(D^-1 M)) tol."""
+    e = y - y_exact
+    d = np.sqrt(np.diag(M))
+    K = M / np.outer(d, d)  # D^-1/2 M D^-1/2 (D is M's diagonal)
+    lam = np.linalg.eigvalsh(K)
+    return math.sqrt(e @ M @ e / (y_exact @ M @ y_exact)), math.sqrt(lam[-1] / lam[0])
+
+
+def set_reference(model, data, x_ref):
+    """Give a cg instance (instance 0) the reference configuration x_ref (N, 3)."""
+    st = plugin.solver_state(model, data, 0)
+    st["x_ref"][:] = x_ref
+    plugin.state(model, data, 0)[len(plugin.STATE_FIELDS)] = 1.0  # "reference"
+
+
+def test_cg_force_is_the_exact_force_within_its_tolerance_over_random_configurations():
+    # Clouds of 20 to 48 spheres of unequal radii, half of them placed next to another with a
+    # gap of 1e-6 to 0.1 of their radii, random velocities; the reference the configuration
+    # shifted at random by 0.3 to 0.95 of the renewal distance, and translated (what cg meets
+    # before it renews).  The exact force: numpy's solve of hydro.mobility_3n's mobility.
+    rng = np.random.default_rng(7)
+    iterations = []
+    for case in range(40):
+        n = int(rng.integers(plugin.CG_MIN_SPHERES, 49))
+        a = rng.uniform(0.03, 0.08, n)
+        x = random_spheres(rng, n, a)
+        model = hydro_model(x, a, "rpy", timestep=1e-6)
+        assert plugin.solver_state(model, plugin.make_data(model), 0) is not None  # auto: cg
+        data = plugin.make_data(model)
+        v = rng.normal(size=(n, 3))
+        data.qvel[:] = v.ravel()
+        shift = rng.normal(size=(n, 3))
+        shift -= shift.mean(axis=0)  # what the renewal rule measures: no mean displacement
+        shift *= rng.uniform(0.3, 0.95) * plugin.CG_REFERENCE_SHIFT / (
+            np.linalg.norm(shift, axis=1) / a).max()
+        set_reference(model, data, x + shift + rng.normal(size=3))  # and a translation
+        mujoco.mj_forward(model, data)
+        assert plugin.first_error(model, data) is None
+        M = hydro.mobility_3n(x, a, 1.0, "rpy")
+        exact = np.linalg.solve(M, v.ravel())
+        iterations.append(int(plugin.solver_state(model, data, 0)["iterations"]))
+        err, bound = dissipation_error(M, -data.qfrc_passive, exact)
+        assert err <= bound * plugin.CG_TOLERANCE + 1e-13, (case, err, bound)
+    # every case iterated on its reference (incoherent shifts near contact: the hardest kind)
+    assert 0 < min(iterations) and max(iterations) <= plugin.CG_MAX_ITERATIONS, iterations
+
+
+def test_cg_renews_its_reference_with_the_exact_solve_of_the_step():
+    # Without a reference (a fresh or reset mjData) the step factorises M at its own centres:
+    # the force of solver="cholesky" to the last bit, and that configuration becomes the reference.
+    rng = np.random.default_rng(8)
+    n = 30
+    a = np.full(n, 0.05)
+    x = random_spheres(rng, n, a)
+    v = rng.normal(size=n * 3)
+    out = {}
+    for solver in ("cg", "cholesky"):
+        model = hydro_model(x, a, "rpy", solver=solver)
+        data = plugin.make_data(model)
+        data.qvel[:] = v
+        mujoco.mj_forward(model, data)
+        out[solver] = (model, data)
+    (mc, dc), (_, dx) = out["cg"], out["cholesky"]
+    assert np.array_equal(dc.qfrc_passive, dx.qfrc_passive)
+    st = plugin.solver_state(mc, dc, 0)
+    assert st["reference"] == 1 and st["iterations"] == 0 and np.array_equal(st["x_ref"], x)
+    assert mc.plugin_statenum[0] == plugin.NSTATE[plugin.HYDRO] + 2 + 3 * n
+    # the next evaluation iterates on that reference
+    dc.qvel[:] = rng.normal(size=n * 3)
+    mujoco.mj_forward(mc, dc)
+    assert 1 <= plugin.solver_state(mc, dc, 0)["iterations"] <= 3
+
+
+def stirred_chain(n, solver, *, a=0.05, spacing=0.175, push=0.6, timestep=1e-3):
+    """n spheres of radius a on three slide joints each, in a line along x `spacing` apart, the
+    drag all explicit (no joint damping); sphere i pushed along y by push sin(2 pi t + i pi / 2):
+    neighbours move about a radius apart every period, so the reference is renewed."""
+    x = np.zeros((n, 3))
+    x[:, 0] = spacing * np.arange(n)
+    spec = sphere_spec(x, a, timestep=timestep, mass=0.05)
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    for g in range(4):
+        plugin.add_instance(spec, plugin.SIGNAL, f"push{g}", plugin.signal_config(
+            omega=2 * math.pi, harmonics=[(1, push * math.cos(g * math.pi / 2),
+                                           push * math.sin(g * math.pi / 2))]))
+    for i in range(n):
+        plugin.add_actuator(spec, f"push{i % 4}", plugin.SIGNAL, f"u{i}", joint=f"s{i}y")
+    plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
+        [f"s{i}" for i in range(n)], a, "rpy", solver=solver))
+    return plugin.compile_spec(spec)
+
+
+def test_cg_force_along_a_run_is_the_exact_force_within_its_tolerance():
+    # Every step of a period of a stirred chain: the force the step used against the exact
+    # force at the state it started from; the run itself against the same run factorising
+    # every step.
+    n = 24
+    model = stirred_chain(n, "auto")
+    exact_model = stirred_chain(n, "cholesky")
+    hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PLUGIN, "hydro")
+    assert model.plugin_statenum[hid] > plugin.NSTATE[plugin.HYDRO]  # auto: cg
+    data, exact = plugin.make_data(model), plugin.make_data(exact_model)
+    base = model.body_pos[1:]  # the centres at qpos = 0 (three slides each)
+    a = np.full(n, 0.05)
+    iterations = []
+    for step in range(1000):
+        x, v = base + data.qpos.reshape(n, 3), data.qvel.copy()
+        mujoco.mj_step(model, data)
+        mujoco.mj_step(exact_model, exact)
+        iterations.append(int(plugin.solver_state(model, data, hid)["iterations"]))
+        if step % 10 != 9:  # (the start is at rest)
+            continue
+        M = hydro.mobility_3n(x, a, 1.0, "rpy")
+        err, bound = dissipation_error(M, -data.qfrc_passive, np.linalg.solve(M, v))
+        assert err <= bound * plugin.CG_TOLERANCE + 1e-13, (step, err, bound)
+    assert plugin.first_error(model, data) is None
+    renewals = iterations.count(0)
+    assert 5 <= renewals <= 100 and max(iterations) <= plugin.CG_MAX_ITERATIONS, iterations
+    # the two runs: the spheres moved about a radius, and agree to the tolerance's order
+    moved = np.abs(data.xpos[1:, 1]).max()
+    assert moved > 0.02 and np.abs(data.qpos - exact.qpos).max() <= 1e-9 * moved
+
+
+def test_cg_runs_are_a_function_of_the_state_in_threads_and_rollout():
+    # The reference lives in the plugin state; the factor in plugin_data is only a cache: a
+    # state set into an mjData that ran something else, rollout's shared mjData and threads all
+    # give the serial bits.
+    model = stirred_chain(24, "cg")
+    data = plugin.make_data(model)
+    mujoco.mj_step(model, data, nstep=150)
+    starts = []
+    for k in range(3):
+        mujoco.mj_step(model, data, nstep=37)
+        starts.append(np.empty(mujoco.mj_stateSize(model, FULL)))
+        mujoco.mj_getState(model, data, starts[-1], FULL)
+    starts = np.array(starts)
+    nstep = 200
+    reference = [serial(model, s, nstep) for s in starts]
+    used = plugin.make_data(model)  # an mjData whose cached factor is of another reference
+    mujoco.mj_step(model, used, nstep=90)
+    mujoco.mj_setState(model, used, starts[1], FULL)
+    again = np.empty((nstep, starts.shape[1]))
+    for k in range(nstep):
+        mujoco.mj_step(model, used)
+        mujoco.mj_getState(model, used, again[k], FULL)
+    assert np.array_equal(again, reference[1])
+    rolled, _ = mujoco.rollout.rollout(model, [plugin.make_data(model) for _ in range(2)], starts,
+                                       nstep=nstep)
+    for k in range(3):
+        assert np.array_equal(rolled[k], reference[k])
+    datas = [plugin.make_data(model) for _ in range(2)]
+    for d, s in zip(datas, starts):
+        mujoco.mj_setState(model, d, s, FULL)
+    threads = [threading.Thread(target=mujoco.mj_step, args=(model, d), kwargs={"nstep": nstep})
+               for d in datas]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    for d, ref in zip(datas, reference):
+        got = np.empty(starts.shape[1])
+        mujoco.mj_getState(model, d, got, FULL)
+        assert np.array_equal(got, ref[-1])
+
+
+def test_solver_choice_state_size_and_refusals(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)  # MuJoCo's default warning handler writes MUJOCO_LOG.TXT here
+    rng = np.random.default_rng(9)
+    n = plugin.CG_MIN_SPHERES
+    for count, mobility, solver, cg in ((n, "rpy", "auto", True), (n - 1, "rpy", "auto", False),
+                                        (n, "oseen", "auto", False), (n, "stokes", "auto", False),
+                                        (n, "rpy", "cholesky", False), (3, "rpy", "cg", True)):
+        a = np.full(count, 0.05)
+        model = hydro_model(random_spheres(rng, count, a), a, mobility, solver=solver)
+        assert model.plugin_statenum[0] == plugin.NSTATE[plugin.HYDRO] + cg * (2 + 3 * count)
+    with pytest.raises(ParameterError, match="solver='fast'"):
+        plugin.hydro_config(["s0"], 0.1, "rpy", solver="fast")
+    for mobility, value, message in (("oseen", "cg", "attribute 'solver'=\"cg\" needs"),
+                                     ("rpy", "fast", "attribute 'solver'=\"fast\": choose")):
+        spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1)
+        cfg = plugin.hydro_config(["s0", "s1"], 0.1, mobility)
+        cfg["solver"] = value
+        plugin.add_instance(spec, plugin.HYDRO, "hydro", cfg)
+        with pytest.raises(ParameterError, match=message):
+            plugin.compile_spec(spec)
+
+
+def test_the_checks_of_many_spheres_report_as_for_few():
+    # cg (rpy): an overlap is recorded before any solve; oseen at the same N still factorises,
+    # and its pivots report the loss of definiteness of a dense chain near contact.
+    n = 24
+    x = np.zeros((n, 3))
+    x[:, 0] = 0.3 * np.arange(n)
+    x[7, 0] = x[6, 0] + 0.15  # spheres 6 and 7 overlap (radii 0.1)
+    model = hydro_model(x, 0.1, "rpy", timestep=1e-3)
+    data = plugin.make_data(model)
+    mujoco.mj_forward(model, data)
+    code, t, i, j, value = plugin.state(model, data, 0)[:5]
+    assert (code, i, j) == (plugin.code("OVERLAP"), 6, 7) and value == pytest.approx(0.15)
+    assert np.all(data.qfrc_passive == 0)
+    x = np.zeros((n, 3))
+    x[:, 0] = 0.2 * (1 + 1e-4) * np.arange(n)  # gaps of 1e-4 of the radii sum
+    x[:, 1] = 1e-3 * np.sin(np.arange(n))      # off the axis: the 3D step
+    model = hydro_model(x, 0.1, "oseen", timestep=1e-3)
+    data = plugin.make_data(model)
+    data.qvel[:] = 0.01
+    mujoco.mj_forward(model, data)
+    err = plugin.first_error(model, data)
+    assert err is not None and err.code == plugin.code("INDEFINITE"), err
+    assert first_failing_pivot(hydro.mobility_3n(x, np.full(n, 0.1), 1.0, "oseen")) is not None
 
 
 # -- error codes ---------------------------------------------------------------------------------

@@ -58,8 +58,9 @@ PLUGINS = (HYDRO, SIGNAL, HILL)
 
 ATTRIBUTES: dict[str, tuple[str, ...]] = {
     # bodies: names of the N sphere bodies; radius, damping: one number or N; viscosity: mu;
-    # mobility: one of MOBILITIES; nodes: triples "cejoint bodyA bodyB" of muscle nodes.
-    HYDRO: ("bodies", "radius", "viscosity", "mobility", "damping", "nodes"),
+    # mobility: one of MOBILITIES; nodes: triples "cejoint bodyA bodyB" of muscle nodes;
+    # solver: one of SOLVERS (default auto).
+    HYDRO: ("bodies", "radius", "viscosity", "mobility", "damping", "nodes", "solver"),
     # force = c0 + sum_j a_j sin(j omega t) + b_j cos(j omega t); harmonics: "j a_j b_j ...".
     SIGNAL: ("c0", "omega", "harmonics"),
     # tau = K (L - c - s0), act_dot = c' = (tau - sigma(t) - kp (c - c0)) / B, force = -tau;
@@ -74,6 +75,61 @@ NSTATE = {HYDRO: len(STATE_FIELDS), SIGNAL: 0, HILL: len(STATE_FIELDS)}
 
 MOBILITY_CODES = {name: k for k, name in enumerate(MOBILITIES)}
 """The mobility models by the code the C uses for them (the order of settings.MOBILITIES)."""
+
+SOLVERS = ("auto", "cholesky", "cg")
+"""How ``mjswim.hydro`` solves ``M y = v`` off the collinear path (which factorises its N x N
+system every step; stokes, M diagonal, divides).  ``cholesky``: M factorised every step,
+(3N)^3 / 6 multiply-adds, its pivots the definiteness check.  ``cg``: conjugate gradients on M,
+(3N)^2 per iteration, preconditioned by the factor of M at a reference configuration kept in the
+plugin state (:data:`HYDRO_CG_FIELDS`) and renewed, with an exact solve, where the spheres have
+moved :data:`CG_REFERENCE_SHIFT` radii from it; to the residual :data:`CG_TOLERANCE`.  Only for
+rpy, positive definite wherever the spheres do not overlap (Zuk et al. 2014), which is checked
+every step; oseen's definiteness depends on the configuration and is the pivots' to check, so
+oseen factorises at every N.  ``auto``: cg for rpy from :data:`CG_MIN_SPHERES` spheres on,
+cholesky otherwise."""
+SOLVER_CODES = {name: k for k, name in enumerate(SOLVERS)}
+
+CG_MIN_SPHERES = 20
+"""From this many spheres on, ``solver="auto"`` takes cg for rpy.  Measured per step on a chain
+whose spheres move a radius across it every period (the reference renewed 18 times a period):
+cg costs 1.1 times a factorisation at N = 10, 0.64 at 20, 0.36 at 30, 0.17 at 120."""
+
+CG_TOLERANCE = 1e-10
+"""cg stops at ``|r|_D^-1 <= CG_TOLERANCE |v|_D^-1``: the residual ``r = v - M y`` weighted by
+the isolated drag ``D = diag(1 / (6 pi mu a_i))``.  That bounds the relative error of the
+hydrodynamic force ``f = M^-1 v`` in the norm of the power it dissipates, ``|f|_M = sqrt(f^T M f)
+= sqrt(f . v)``, by ``sqrt(cond(D^-1 M)) CG_TOLERANCE`` (1.8e-10 for 200 spheres 10 radii apart
+on a line, 5.3e-10 for 200 in a cloud 3 radii apart).
+
+Why 1e-10, tied to the time step's own error: a step of a first-order integrator holds the force
+of its start over the whole step, a relative error of about ``omega dt`` (1e-3 to 1e-2 in
+mjswim's runs), and the runs' extrapolation in dt then leaves ~1e-6 of a result.  The solve's
+error does not extrapolate away (its size jumps with the iteration count rather than varying
+smoothly with dt), so it is held four orders of magnitude below what the extrapolation leaves;
+and far above round-off (the exact solve errs by ~1e-14 cond), so that the recurrence's drift
+from the true residual never decides the stop.  A decade costs a fraction of an iteration
+(the reference factor makes each one gain five or more)."""
+
+CG_REFERENCE_SHIFT = 0.5
+"""The reference configuration is renewed (M factorised there, the step solved exactly) when a
+sphere has moved this many of its radii from its reference position, less the spheres' mean
+displacement (a translation leaves M as it is), or when cg does not reach the tolerance in
+:data:`CG_MAX_ITERATIONS`.  Measured at 120 spheres moving a radius a period: 0.1 radii renews
+82 times a period (cg 0.27 of a factorisation per step), 0.25: 35 (0.16), 0.5: 18 (0.18, 3.9
+iterations a step), 1.0: 9 (0.22, 4.5 iterations); 0.5 because a renewal's cost grows as N^3
+and an iteration's as N^2."""
+
+CG_MAX_ITERATIONS = 30
+"""Iterations after which cg gives up and the step renews the reference instead (typically 2 to
+5 are needed; more means the spheres crowded since the reference)."""
+
+HYDRO_CG_FIELDS = ("reference", "iterations")
+"""The plugin state of an ``mjswim.hydro`` instance that solves by cg, after its error record
+(:data:`STATE_FIELDS`): ``reference`` (1 if ``x_ref`` holds the configuration whose mobility
+preconditions the solve, 0 after a reset), ``iterations`` (of the last solve, 0 where it
+factorised), then ``x_ref``, the N reference centres (3N).  The force is thus a function of the
+state mj_getState returns, like every other force: a run restarted from a state gives the same
+bits however its mjData was used before."""
 
 
 @dataclass(frozen=True)
@@ -158,6 +214,10 @@ def layout_header() -> str:
         lines += [f"#define MJSWIM_{key}_{_macro(a)} {k}" for k, a in enumerate(attrs)]
         lines.append("")
     lines += [f"#define MJSWIM_STATE_{_macro(f)} {k}" for k, f in enumerate(STATE_FIELDS)]
+    lines += [f"#define MJSWIM_HYDRO_STATE_{_macro(f)} {len(STATE_FIELDS) + k}"
+              for k, f in enumerate(HYDRO_CG_FIELDS)]
+    lines.append(f"#define MJSWIM_HYDRO_STATE_XREF {len(STATE_FIELDS) + len(HYDRO_CG_FIELDS)}")
+    lines.append(f"#define MJSWIM_HYDRO_NCG {len(HYDRO_CG_FIELDS)}")
     lines.append("")
     lines += [f"#define MJSWIM_ERR_{e.name} {e.code}  /* {e.meaning} */" for e in ERRORS.values()]
     lines.append("")
@@ -165,6 +225,14 @@ def layout_header() -> str:
               for name, code in MOBILITY_CODES.items()]
     lines.append(f"#define MJSWIM_NMOBILITY {len(MOBILITY_CODES)}")
     lines.append("#define MJSWIM_MOBILITY_NAMES " + ", ".join(f'"{n}"' for n in MOBILITY_CODES))
+    lines.append("")
+    lines += [f"#define MJSWIM_SOLVER_{_macro(name)} {code}" for name, code in SOLVER_CODES.items()]
+    lines.append(f"#define MJSWIM_NSOLVER {len(SOLVER_CODES)}")
+    lines.append("#define MJSWIM_SOLVER_NAMES " + ", ".join(f'"{n}"' for n in SOLVER_CODES))
+    lines.append(f"#define MJSWIM_CG_MIN_SPHERES {CG_MIN_SPHERES}")
+    lines.append(f"#define MJSWIM_CG_TOLERANCE {CG_TOLERANCE!r}")
+    lines.append(f"#define MJSWIM_CG_REFERENCE_SHIFT {CG_REFERENCE_SHIFT!r}")
+    lines.append(f"#define MJSWIM_CG_MAX_ITERATIONS {CG_MAX_ITERATIONS}")
     lines.append("")
     macros = [ln.split()[1] for ln in lines if ln.startswith("#define ")]
     twice = sorted({name for name in macros if macros.count(name) > 1})
@@ -238,6 +306,19 @@ def errors(model: mujoco.MjModel, data: mujoco.MjData) -> list[PluginError]:
     return sorted(out, key=lambda e: e.time)
 
 
+def solver_state(model: mujoco.MjModel, data: mujoco.MjData, instance: int) -> dict | None:
+    """The cg solver's part of an ``mjswim.hydro`` instance's state (:data:`HYDRO_CG_FIELDS`:
+    ``reference``, ``iterations``, ``x_ref`` (N, 3), views into ``data.plugin_state``), or None
+    if the instance solves exactly."""
+    s = state(model, data, instance)
+    if instance_plugin(model, instance) != HYDRO or len(s) == NSTATE[HYDRO]:
+        return None
+    k = len(STATE_FIELDS)
+    out = {name: s[k + i] for i, name in enumerate(HYDRO_CG_FIELDS)}
+    out["x_ref"] = s[k + len(HYDRO_CG_FIELDS):].reshape(-1, 3)
+    return out
+
+
 def first_error(model: mujoco.MjModel, data: mujoco.MjData) -> PluginError | None:
     """The earliest error of :func:`errors`, or None."""
     errs = errors(model, data)
@@ -268,16 +349,20 @@ def _harmonics(harmonics) -> str:
 
 
 def hydro_config(bodies, radius, mobility: str, *, viscosity: float = 1.0, damping=0.0,
-                 nodes=()) -> dict[str, str]:
+                 nodes=(), solver: str = "auto") -> dict[str, str]:
     """Config of an ``mjswim.hydro`` instance.
 
     ``bodies``: names of the N sphere bodies; ``radius``, ``damping`` (b0): a number or N;
-    ``nodes``: ``(cejoint, bodyA, bodyB)`` per muscle node.
+    ``nodes``: ``(cejoint, bodyA, bodyB)`` per muscle node; ``solver``: one of :data:`SOLVERS`.
     """
+    if solver not in SOLVERS:
+        raise ParameterError(f"solver={solver!r}: choose one of {', '.join(SOLVERS)}")
     cfg = {"bodies": " ".join(bodies), "radius": _nums(radius), "viscosity": _num(viscosity),
            "mobility": str(mobility), "damping": _nums(damping)}
     if nodes:
         cfg["nodes"] = " ".join(" ".join(map(str, triple)) for triple in nodes)
+    if solver != "auto":
+        cfg["solver"] = solver
     return cfg
 
 
@@ -766,5 +851,7 @@ __all__ = ["HYDRO", "SIGNAL", "HILL", "PLUGINS", "ATTRIBUTES", "STATE_FIELDS", "
            "load_if_built", "available", "unavailable_reason", "library_path", "init_error",
            "init_errors", "compile_spec", "make_data", "compiler", "cache_dir", "include_dir",
            "mujoco_library", "source_text", "native_files", "sources", "code", "warn_fallback",
-           "RUN_SPEC", "error_addresses", "run_chunks"]
+           "RUN_SPEC", "error_addresses", "run_chunks", "SOLVERS", "SOLVER_CODES",
+           "CG_MIN_SPHERES", "CG_TOLERANCE", "CG_REFERENCE_SHIFT", "CG_MAX_ITERATIONS",
+           "HYDRO_CG_FIELDS", "solver_state"]
 

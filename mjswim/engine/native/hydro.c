@@ -1,9 +1,21 @@
 /*
  * mjswim.hydro (passive force): the hydrodynamic force on N spheres in 3D, exactly
  * mjswim.hydro.drag_forces: the 3x3-block mobility M (Oseen, RPY for unequal radii, or Stokes)
- * of the sphere centres, f = -(M^-1 v) by a Cholesky solve every step, plus b0_i v_i (the part of
- * the isolated drag the model carries as implicit joint damping), entered into qfrc_passive
- * through each body's translational Jacobian at its frame origin.
+ * of the sphere centres, f = -(M^-1 v), plus b0_i v_i (the part of the isolated drag the model
+ * carries as implicit joint damping), entered into qfrc_passive through each body's
+ * translational Jacobian at its frame origin.
+ *
+ * The solve (plugin.SOLVERS): spheres on one line moving along it, an N x N system factorised
+ * every step; stokes, M diagonal, a division; otherwise M factorised every step (its pivots the
+ * definiteness check), or, for rpy at N >= MJSWIM_CG_MIN_SPHERES, conjugate gradients
+ * preconditioned by the factor of M at a reference configuration kept in the plugin state,
+ * (3N)^2 per iteration instead of (3N)^3 / 6 per step.
+ *
+ * The mobility models enter through pair(), the coefficients of the block A I + B r r^T / r^2
+ * of a pair of spheres, which hydro_mobility() assembles into M, and the predicates
+ * mobility_ok() and always_definite().  A model whose blocks have another form (a wall's) gets
+ * its case in hydro_mobility(), and leaves the collinear reduction (solve_line, which needs
+ * M's along-line block to decouple) to the free-space models; the 3D solvers take any M.
  *
  * The config is parsed at init into data owned by that mjData (d->plugin_data), together with
  * the work buffers; the step writes only into its own mjData.  The first error is recorded in
@@ -16,6 +28,7 @@
 typedef struct {
   int n;              /* spheres */
   int mobility;       /* MJSWIM_MOBILITY_* */
+  int cg;             /* solve by conjugate gradients (the state holds HYDRO_CG_FIELDS, x_ref) */
   mjtNum mu;
   int* body;          /* (n) body ids */
   mjtNum* a;          /* (n) radii */
@@ -41,14 +54,21 @@ typedef struct {
   mjtNum* vl;         /* (n) on a line: velocities along it, then M^-1 v along it */
   mjtNum* jl;         /* (n) on a line: the Jacobian entry of sphere i's slide dof */
   mjtNum* invd;       /* (3n) reciprocals of the Cholesky pivots */
-  mjtNum* w;          /* (3n) Cholesky work row */
+  mjtNum* w;          /* (3n) Cholesky work row; the mobility's pair coefficients */
+  /* cg only */
+  mjtNum* P;          /* (3n x 3n) the factor of M at the reference configuration */
+  mjtNum* Pinvd;      /* (3n) reciprocals of its pivots */
+  mjtNum* key;        /* (3n) the reference configuration P was factorised at */
+  int have_key;       /* P and key hold a factor (a cache: the state's x_ref says which) */
+  mjtNum *r, *z, *p, *q;  /* (3n) cg vectors */
 } Hydro;
 
 static void hydro_free(Hydro* h) {
   if (!h) return;
   void* buffers[] = {h->body, h->a, h->b0, h->self, h->chainadr, h->chain, h->slide,
                      h->node_qpos, h->node_a, h->node_b, h->x, h->v, h->y, h->jac, h->M, h->xl,
-                     h->vl, h->jl, h->invd, h->w};
+                     h->vl, h->jl, h->invd, h->w, h->P, h->Pinvd, h->key, h->r, h->z, h->p,
+                     h->q};
   for (size_t k = 0; k < sizeof(buffers) / sizeof(buffers[0]); k++) free(buffers[k]);
   free(h);
 }
@@ -69,6 +89,48 @@ static int body_chain(const mjModel* m, int body, int* out) {
     n++;
   }
   return n;
+}
+
+/* The mobility model named by the attribute, -1 if none is. */
+static int mobility_code(const char* name) {
+  const char* names[] = {MJSWIM_MOBILITY_NAMES};
+  for (int k = 0; k < MJSWIM_NMOBILITY; k++) {
+    if (strcmp(name, names[k]) == 0) return k;
+  }
+  return -1;
+}
+
+/* The models this plugin computes. */
+static int mobility_ok(int mobility) {
+  return mobility == MJSWIM_MOBILITY_OSEEN || mobility == MJSWIM_MOBILITY_RPY ||
+         mobility == MJSWIM_MOBILITY_STOKES;
+}
+
+/* The models whose mobility is positive definite in every configuration that passes the overlap
+ * check, so that a solve needs no factorisation to tell (Zuk et al. 2014 for rpy): cg's. */
+static int always_definite(int mobility) { return mobility == MJSWIM_MOBILITY_RPY; }
+
+/* The solver named by the attribute ("" : auto), -1 if none is. */
+static int solver_code(const char* name) {
+  const char* names[] = {MJSWIM_SOLVER_NAMES};
+  if (!name[0]) return MJSWIM_SOLVER_AUTO;
+  for (int k = 0; k < MJSWIM_NSOLVER; k++) {
+    if (strcmp(name, names[k]) == 0) return k;
+  }
+  return -1;
+}
+
+/* 1 if the instance solves by cg (its state then holds HYDRO_CG_FIELDS and x_ref): read from
+ * the config alone, for nstate, which MuJoCo asks before init. */
+static int uses_cg(const mjModel* m, int instance, int n) {
+  const char* attrs[] = {MJSWIM_HYDRO_ATTRIBUTES};
+  const int mobility = mobility_code(config(m, instance, attrs[MJSWIM_HYDRO_MOBILITY]));
+  char solver[64];
+  const char* s = config(m, instance, attrs[MJSWIM_HYDRO_SOLVER]);
+  if (next_token(&s, solver, sizeof(solver)) < 0) return 0;
+  const int code = solver_code(solver);
+  if (!always_definite(mobility)) return 0;
+  return code == MJSWIM_SOLVER_CG || (code == MJSWIM_SOLVER_AUTO && n >= MJSWIM_CG_MIN_SPHERES);
 }
 
 static int hydro_read(const mjModel* m, int instance, Hydro* h) {
@@ -137,16 +199,42 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
   h->c = 1.0 / (8.0 * mjPI * h->mu);
   for (int i = 0; i < n; i++) h->self[i] = 1.0 / (6.0 * mjPI * h->mu * h->a[i]);
 
-  /* mobility */
-  const char* names[] = {MJSWIM_MOBILITY_NAMES};
+  /* mobility, solver */
   const char* mob = config(m, instance, attrs[MJSWIM_HYDRO_MOBILITY]);
-  h->mobility = -1;
-  for (int k = 0; k < MJSWIM_NMOBILITY; k++) {
-    if (strcmp(mob, names[k]) == 0) h->mobility = k;
-  }
-  if (h->mobility != MJSWIM_MOBILITY_OSEEN && h->mobility != MJSWIM_MOBILITY_RPY &&
-      h->mobility != MJSWIM_MOBILITY_STOKES) {
+  h->mobility = mobility_code(mob);
+  if (!mobility_ok(h->mobility)) {
     return fail(P, m, instance, "attribute 'mobility'=\"%s\": choose oseen, rpy or stokes", mob);
+  }
+  const char* solver = config(m, instance, attrs[MJSWIM_HYDRO_SOLVER]);
+  char token[64];
+  const char* rest = solver;
+  const int code = next_token(&rest, token, sizeof(token)) < 0 || count_tokens(solver) > 1
+                   ? -1 : solver_code(token);
+  if (code < 0) {
+    return fail(P, m, instance, "attribute 'solver'=\"%s\": choose auto, cholesky or cg",
+                solver);
+  }
+  if (code == MJSWIM_SOLVER_CG && !always_definite(h->mobility)) {
+    return fail(P, m, instance, "attribute 'solver'=\"cg\" needs a mobility that is positive "
+                "definite wherever the spheres do not overlap (rpy); %s's definiteness is checked "
+                "by the pivots of solver=\"cholesky\"", mob);
+  }
+  h->cg = uses_cg(m, instance, n);
+  const int nstate = MJSWIM_HYDRO_NSTATE + (h->cg ? MJSWIM_HYDRO_NCG + n3 : 0);
+  if (m->plugin_statenum[instance] != nstate) {
+    return fail(P, m, instance, "the model holds %d numbers of plugin state for this instance, "
+                "not %d: compiled with another build of the plugins; recompile it",
+                m->plugin_statenum[instance], nstate);
+  }
+  if (h->cg) {
+    h->P = (mjtNum*)malloc(sizeof(mjtNum) * n3 * n3);
+    mjtNum** vecs[] = {&h->Pinvd, &h->key, &h->r, &h->z, &h->p, &h->q};
+    for (size_t k = 0; k < sizeof(vecs) / sizeof(vecs[0]); k++) {
+      *vecs[k] = (mjtNum*)malloc(sizeof(mjtNum) * n3);
+    }
+    if (!h->P || !h->Pinvd || !h->key || !h->r || !h->z || !h->p || !h->q) {
+      return fail(P, m, instance, "out of memory for %d spheres", n);
+    }
   }
 
   /* nodes */
@@ -221,26 +309,34 @@ static MJSWIM_INLINE void pair(const Hydro* h, int i, int j, mjtNum inv_r, mjtNu
   }
 }
 
-/* Lower triangle of the (3n x 3n) mobility of hydro.mobility_3n. */
-static void hydro_mobility(const Hydro* h, mjtNum* M) {
+/* Lower triangle of the (3n x 3n) mobility of hydro.mobility_3n at centres x (3n): row by row,
+ * first the pair coefficients of sphere i with every j < i (A_j, and B_j / r^2 in w, room for 2n),
+ * then the blocks. */
+static void hydro_mobility(const Hydro* h, const mjtNum* x, mjtNum* M, mjtNum* w) {
   const int n = h->n, n3 = 3 * n;
+  mjtNum* restrict A = w;
+  mjtNum* restrict Br2 = w + n;
   for (int i = 0; i < n; i++) {
+    mjtNum* Mi = M + (size_t)(3 * i) * n3;
     const mjtNum self = h->self[i];
     for (int p = 0; p < 3; p++) {
-      for (int q = 0; q <= p; q++) M[(3 * i + p) * n3 + 3 * i + q] = p == q ? self : 0.0;
+      for (int q = 0; q <= p; q++) Mi[p * n3 + 3 * i + q] = p == q ? self : 0.0;
+    }
+    const mjtNum* xi = x + 3 * i;
+    for (int j = 0; j < i; j++) {
+      const mjtNum* xj = x + 3 * j;
+      const mjtNum d0 = xj[0] - xi[0], d1 = xj[1] - xi[1], d2 = xj[2] - xi[2];
+      const mjtNum inv_r = 1.0 / sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+      mjtNum B;
+      pair(h, i, j, inv_r, A + j, &B);
+      Br2[j] = B * inv_r * inv_r;
     }
     for (int j = 0; j < i; j++) {
-      const mjtNum* xi = h->x + 3 * i;
-      const mjtNum* xj = h->x + 3 * j;
+      const mjtNum* xj = x + 3 * j;
       const mjtNum dx[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
-      const mjtNum inv_r = 1.0 / sqrt(dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2]);
-      mjtNum A, B;
-      pair(h, i, j, inv_r, &A, &B);
-      const mjtNum Br2 = B * inv_r * inv_r;
       for (int p = 0; p < 3; p++) {
-        for (int q = 0; q < 3; q++) {
-          M[(3 * i + p) * n3 + 3 * j + q] = (p == q ? A : 0.0) + Br2 * dx[p] * dx[q];
-        }
+        mjtNum* row = Mi + p * n3 + 3 * j;
+        for (int q = 0; q < 3; q++) row[q] = (p == q ? A[j] : 0.0) + Br2[j] * dx[p] * dx[q];
       }
     }
   }
@@ -321,6 +417,154 @@ static int solve_line(Hydro* h, mjtNum* pivot) {
   const int r = cholesky(Ml, n, h->invd, h->w, pivot);
   if (r < 0) cholesky_solve(Ml, h->invd, n, h->vl, h->vl);
   return r;
+}
+
+/*---------------------------------- the cg solve ---------------------------------------------*/
+
+/* q = M p, M symmetric (n x n) by its lower triangle: row r gives q_r its part up to the
+ * diagonal (a dot product in four partial sums) and adds M_rc p_r to q_c below it. */
+static void symv(const mjtNum* restrict M, int n, const mjtNum* restrict p, mjtNum* restrict q) {
+  for (int r = 0; r < n; r++) q[r] = 0;
+  for (int r = 0; r < n; r++) {
+    const mjtNum* restrict Mr = M + (size_t)r * n;
+    const mjtNum pr = p[r];
+    mjtNum s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    int c = 0;
+    for (; c + 4 <= r; c += 4) {
+      s0 += Mr[c] * p[c];
+      s1 += Mr[c + 1] * p[c + 1];
+      s2 += Mr[c + 2] * p[c + 2];
+      s3 += Mr[c + 3] * p[c + 3];
+      q[c] += Mr[c] * pr;
+      q[c + 1] += Mr[c + 1] * pr;
+      q[c + 2] += Mr[c + 2] * pr;
+      q[c + 3] += Mr[c + 3] * pr;
+    }
+    for (; c < r; c++) {
+      s0 += Mr[c] * p[c];
+      q[c] += Mr[c] * pr;
+    }
+    q[r] += ((s0 + s1) + (s2 + s3)) + Mr[r] * pr;
+  }
+}
+
+/* z = P^-1 r from P's factor L D L^T (cholesky): both triangular solves by rows of L, so that
+ * every pass reads L in storage order. */
+static void factor_solve(const mjtNum* restrict L, const mjtNum* restrict invd, int n,
+                         const mjtNum* restrict r, mjtNum* restrict z) {
+  for (int k = 0; k < n; k++) z[k] = r[k] - dot(L + (size_t)k * n, z, k);
+  for (int k = 0; k < n; k++) z[k] *= invd[k];
+  for (int k = n - 1; k > 0; k--) {  /* L^T z = .: z_k final, then out of the rows above */
+    const mjtNum* restrict Lk = L + (size_t)k * n;
+    const mjtNum zk = z[k];
+    for (int c = 0; c < k; c++) z[c] -= Lk[c] * zk;
+  }
+}
+
+/* Factorise M at the centres x into P (the step's exact solve when x is the step's own);
+ * the row whose pivot fails, or -1. */
+static int factor_at(Hydro* h, const mjtNum* x, mjtNum* pivot) {
+  const int n3 = 3 * h->n;
+  hydro_mobility(h, x, h->P, h->w);
+  const int row = cholesky(h->P, n3, h->Pinvd, h->w, pivot);
+  h->have_key = row < 0;
+  if (row < 0) memcpy(h->key, x, sizeof(mjtNum) * n3);
+  return row;
+}
+
+/* Squared norm of r weighted by the isolated mobility D = diag(self_i): sum_k r_k^2 / self_k. */
+static mjtNum drag_norm2(const Hydro* h, const mjtNum* r) {
+  mjtNum s = 0;
+  for (int i = 0; i < h->n; i++) s += dot(r + 3 * i, r + 3 * i, 3) / h->self[i];
+  return s;
+}
+
+/* h->y = M^-1 h->v at the centres h->x by conjugate gradients on M, from y = 0, preconditioned
+ * by the factor of P, M at the reference centres x_ref in the state st (HYDRO_CG_FIELDS), to
+ *
+ *   |r|_D^-1 <= MJSWIM_CG_TOLERANCE |v|_D^-1,  r = v - M y,  D = diag(1 / (6 pi mu a_i)),
+ *
+ * the residual weighted by the isolated drag (plugin.CG_TOLERANCE says what that bounds).
+ *
+ * P is renewed at the step's own centres, which solves the step exactly, where there is no
+ * reference (after a reset), where a sphere has moved MJSWIM_CG_REFERENCE_SHIFT radii from its
+ * reference relative to the spheres' mean displacement (a translation leaves M as it is), or
+ * where cg does not converge in MJSWIM_CG_MAX_ITERATIONS (or meets p^T M p <= 0, which M
+ * positive definite excludes): that factorisation is the definiteness check.  P itself
+ * is a cache in plugin_data, recomputed from x_ref when it is another's (a state set from
+ * another run), so that the force is a function of the state alone.  Returns -1, or the row of
+ * M whose pivot failed (its value in *pivot). */
+static int solve_cg(Hydro* h, mjtNum* st, mjtNum* pivot) {
+  const int n = h->n, n3 = 3 * n;
+  const mjtNum* restrict x = h->x;
+  const mjtNum* restrict v = h->v;
+  mjtNum* restrict y = h->y;
+  mjtNum* restrict xref = st + MJSWIM_HYDRO_STATE_XREF;
+  int renew = st[MJSWIM_HYDRO_STATE_REFERENCE] == 0;
+  if (!renew) {  /* M depends on the centres' differences: the mean displacement does not count */
+    mjtNum t[3] = {0, 0, 0};
+    for (int i = 0; i < n; i++) {
+      for (int k = 0; k < 3; k++) t[k] += x[3 * i + k] - xref[3 * i + k];
+    }
+    for (int k = 0; k < 3; k++) t[k] /= n;
+    for (int i = 0; i < n && !renew; i++) {
+      const mjtNum shift = MJSWIM_CG_REFERENCE_SHIFT * h->a[i];
+      mjtNum u2 = 0;
+      for (int k = 0; k < 3; k++) {
+        const mjtNum u = x[3 * i + k] - xref[3 * i + k] - t[k];
+        u2 += u * u;
+      }
+      renew = u2 > shift * shift;
+    }
+  }
+  if (!renew && !(h->have_key && memcmp(h->key, xref, sizeof(mjtNum) * n3) == 0)) {
+    renew = factor_at(h, xref, pivot) >= 0;  /* not this data's reference: refactorise it */
+  }
+  if (!renew) {
+    mjtNum* restrict r = h->r;
+    mjtNum* restrict z = h->z;
+    mjtNum* restrict p = h->p;
+    mjtNum* restrict q = h->q;
+    const mjtNum target = MJSWIM_CG_TOLERANCE * MJSWIM_CG_TOLERANCE * drag_norm2(h, v);
+    memset(y, 0, sizeof(mjtNum) * n3);
+    memcpy(r, v, sizeof(mjtNum) * n3);
+    int it = 0, converged = drag_norm2(h, r) <= target;
+    if (!converged) {
+      hydro_mobility(h, x, h->M, h->w);
+      factor_solve(h->P, h->Pinvd, n3, r, z);
+      memcpy(p, z, sizeof(mjtNum) * n3);
+    }
+    mjtNum rz = converged ? 0 : dot(r, z, n3);
+    while (!converged && it < MJSWIM_CG_MAX_ITERATIONS) {
+      symv(h->M, n3, p, q);
+      const mjtNum pq = dot(p, q, n3);
+      if (!(pq > 0)) break;
+      const mjtNum alpha = rz / pq;
+      for (int k = 0; k < n3; k++) {
+        y[k] += alpha * p[k];
+        r[k] -= alpha * q[k];
+      }
+      it++;
+      if ((converged = drag_norm2(h, r) <= target)) break;
+      factor_solve(h->P, h->Pinvd, n3, r, z);
+      const mjtNum rz_next = dot(r, z, n3);
+      const mjtNum beta = rz_next / rz;
+      for (int k = 0; k < n3; k++) p[k] = z[k] + beta * p[k];
+      rz = rz_next;
+    }
+    if (converged) {
+      st[MJSWIM_HYDRO_STATE_ITERATIONS] = it;
+      return -1;
+    }
+  }
+  /* a new reference: this configuration, solved exactly */
+  const int row = factor_at(h, x, pivot);
+  if (row >= 0) return row;
+  memcpy(xref, x, sizeof(mjtNum) * n3);
+  st[MJSWIM_HYDRO_STATE_REFERENCE] = 1;
+  st[MJSWIM_HYDRO_STATE_ITERATIONS] = 0;
+  cholesky_solve(h->P, h->Pinvd, n3, v, y);
+  return -1;
 }
 
 /* (4), (5): the two elements of each muscle node have positive length; else record, return 0 */
@@ -498,10 +742,21 @@ static void hydro_compute(const mjModel* m, mjData* d, int instance, int capabil
     }
     return;
   }
-  hydro_mobility(h, h->M);
-  const int row = cholesky(h->M, n3, h->invd, h->w, &pivot);
-  if (row >= 0) { record(st, d, MJSWIM_ERR_INDEFINITE, row / 3, row, pivot); return; }
-  cholesky_solve(h->M, h->invd, n3, v, h->y);
+  if (h->mobility == MJSWIM_MOBILITY_STOKES) {
+    /* M = D: what the factorisation of a diagonal gives, to the bit, without it */
+    for (int i = 0; i < n; i++) {
+      const mjtNum inv = 1.0 / h->self[i];
+      for (int k = 3 * i; k < 3 * i + 3; k++) h->y[k] = v[k] * inv;
+    }
+  } else if (h->cg) {
+    const int row = solve_cg(h, st, &pivot);
+    if (row >= 0) { record(st, d, MJSWIM_ERR_INDEFINITE, row / 3, row, pivot); return; }
+  } else {
+    hydro_mobility(h, x, h->M, h->w);
+    const int row = cholesky(h->M, n3, h->invd, h->w, &pivot);
+    if (row >= 0) { record(st, d, MJSWIM_ERR_INDEFINITE, row / 3, row, pivot); return; }
+    cholesky_solve(h->M, h->invd, n3, v, h->y);
+  }
 
   /* f_i = -(M^-1 v)_i + b0_i v_i, into qfrc_passive by J_i^T f_i */
   const mjtNum* restrict y = h->y;
@@ -518,9 +773,9 @@ static void hydro_compute(const mjModel* m, mjData* d, int instance, int capabil
 }
 
 static int hydro_nstate(const mjModel* m, int instance) {
-  (void)m;
-  (void)instance;
-  return MJSWIM_HYDRO_NSTATE;
+  const char* attrs[] = {MJSWIM_HYDRO_ATTRIBUTES};
+  const int n = count_tokens(config(m, instance, attrs[MJSWIM_HYDRO_BODIES]));
+  return MJSWIM_HYDRO_NSTATE + (uses_cg(m, instance, n) ? MJSWIM_HYDRO_NCG + 3 * n : 0);
 }
 
 void register_hydro(void) {
