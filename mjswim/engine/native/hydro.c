@@ -56,8 +56,10 @@ typedef struct {
   mjtNum* invd;       /* (3n) reciprocals of the Cholesky pivots */
   mjtNum* w;          /* (3n) Cholesky work row; the mobility's pair coefficients */
   /* cg only */
-  mjtNum* P;          /* (3n x 3n) the factor of M at the reference configuration */
-  mjtNum* Pinvd;      /* (3n) reciprocals of its pivots */
+  float* L;           /* the unit lower factor L of P = L D L^T, M at the reference configuration,
+                       * rows packed below the diagonal (3n (3n - 1) / 2), in single precision:
+                       * a preconditioner needs no more, and the solves read half the bytes */
+  mjtNum* Pinvd;      /* (3n) D^-1, reciprocals of P's pivots */
   mjtNum* key;        /* (3n) the reference configuration P was factorised at */
   int have_key;       /* P and key hold a factor (a cache: the state's x_ref says which) */
   mjtNum *r, *z, *p, *q;  /* (3n) cg vectors */
@@ -67,7 +69,7 @@ static void hydro_free(Hydro* h) {
   if (!h) return;
   void* buffers[] = {h->body, h->a, h->b0, h->self, h->chainadr, h->chain, h->slide,
                      h->node_qpos, h->node_a, h->node_b, h->x, h->v, h->y, h->jac, h->M, h->xl,
-                     h->vl, h->jl, h->invd, h->w, h->P, h->Pinvd, h->key, h->r, h->z, h->p,
+                     h->vl, h->jl, h->invd, h->w, h->L, h->Pinvd, h->key, h->r, h->z, h->p,
                      h->q};
   for (size_t k = 0; k < sizeof(buffers) / sizeof(buffers[0]); k++) free(buffers[k]);
   free(h);
@@ -227,12 +229,12 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
                 m->plugin_statenum[instance], nstate);
   }
   if (h->cg) {
-    h->P = (mjtNum*)malloc(sizeof(mjtNum) * n3 * n3);
+    h->L = (float*)malloc(sizeof(float) * ((size_t)n3 * (n3 - 1) / 2 + 1));
     mjtNum** vecs[] = {&h->Pinvd, &h->key, &h->r, &h->z, &h->p, &h->q};
     for (size_t k = 0; k < sizeof(vecs) / sizeof(vecs[0]); k++) {
       *vecs[k] = (mjtNum*)malloc(sizeof(mjtNum) * n3);
     }
-    if (!h->P || !h->Pinvd || !h->key || !h->r || !h->z || !h->p || !h->q) {
+    if (!h->L || !h->Pinvd || !h->key || !h->r || !h->z || !h->p || !h->q) {
       return fail(P, m, instance, "out of memory for %d spheres", n);
     }
   }
@@ -448,28 +450,46 @@ static void symv(const mjtNum* restrict M, int n, const mjtNum* restrict p, mjtN
   }
 }
 
-/* z = P^-1 r from P's factor L D L^T (cholesky): both triangular solves by rows of L, so that
- * every pass reads L in storage order. */
-static void factor_solve(const mjtNum* restrict L, const mjtNum* restrict invd, int n,
+/* z = P^-1 r from P = L D L^T (h->L, h->Pinvd): both triangular solves by rows of L, so that
+ * every pass reads L in storage order; single-precision entries, double arithmetic. */
+static void factor_solve(const float* restrict L, const mjtNum* restrict invd, int n,
                          const mjtNum* restrict r, mjtNum* restrict z) {
-  for (int k = 0; k < n; k++) z[k] = r[k] - dot(L + (size_t)k * n, z, k);
+  for (int k = 0; k < n; k++) {
+    const float* restrict Lk = L + (size_t)k * (k - 1) / 2;
+    mjtNum s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    int c = 0;
+    for (; c + 4 <= k; c += 4) {
+      s0 += Lk[c] * z[c];
+      s1 += Lk[c + 1] * z[c + 1];
+      s2 += Lk[c + 2] * z[c + 2];
+      s3 += Lk[c + 3] * z[c + 3];
+    }
+    for (; c < k; c++) s0 += Lk[c] * z[c];
+    z[k] = r[k] - ((s0 + s1) + (s2 + s3));
+  }
   for (int k = 0; k < n; k++) z[k] *= invd[k];
   for (int k = n - 1; k > 0; k--) {  /* L^T z = .: z_k final, then out of the rows above */
-    const mjtNum* restrict Lk = L + (size_t)k * n;
+    const float* restrict Lk = L + (size_t)k * (k - 1) / 2;
     const mjtNum zk = z[k];
     for (int c = 0; c < k; c++) z[c] -= Lk[c] * zk;
   }
 }
 
-/* Factorise M at the centres x into P (the step's exact solve when x is the step's own);
- * the row whose pivot fails, or -1. */
+/* Factorise M at the centres x: its factor in h->M (double, the step's exact solve when x is
+ * the step's own) and, rounded, in h->L; the row whose pivot fails, or -1. */
 static int factor_at(Hydro* h, const mjtNum* x, mjtNum* pivot) {
   const int n3 = 3 * h->n;
-  hydro_mobility(h, x, h->P, h->w);
-  const int row = cholesky(h->P, n3, h->Pinvd, h->w, pivot);
+  hydro_mobility(h, x, h->M, h->w);
+  const int row = cholesky(h->M, n3, h->Pinvd, h->w, pivot);
   h->have_key = row < 0;
-  if (row < 0) memcpy(h->key, x, sizeof(mjtNum) * n3);
-  return row;
+  if (row >= 0) return row;
+  memcpy(h->key, x, sizeof(mjtNum) * n3);
+  for (int k = 1; k < n3; k++) {
+    const mjtNum* Mk = h->M + (size_t)k * n3;
+    float* Lk = h->L + (size_t)k * (k - 1) / 2;
+    for (int c = 0; c < k; c++) Lk[c] = (float)Mk[c];
+  }
+  return -1;
 }
 
 /* Squared norm of r weighted by the isolated mobility D = diag(self_i): sum_k r_k^2 / self_k. */
@@ -531,7 +551,7 @@ static int solve_cg(Hydro* h, mjtNum* st, mjtNum* pivot) {
     int it = 0, converged = drag_norm2(h, r) <= target;
     if (!converged) {
       hydro_mobility(h, x, h->M, h->w);
-      factor_solve(h->P, h->Pinvd, n3, r, z);
+      factor_solve(h->L, h->Pinvd, n3, r, z);
       memcpy(p, z, sizeof(mjtNum) * n3);
     }
     mjtNum rz = converged ? 0 : dot(r, z, n3);
@@ -546,7 +566,7 @@ static int solve_cg(Hydro* h, mjtNum* st, mjtNum* pivot) {
       }
       it++;
       if ((converged = drag_norm2(h, r) <= target)) break;
-      factor_solve(h->P, h->Pinvd, n3, r, z);
+      factor_solve(h->L, h->Pinvd, n3, r, z);
       const mjtNum rz_next = dot(r, z, n3);
       const mjtNum beta = rz_next / rz;
       for (int k = 0; k < n3; k++) p[k] = z[k] + beta * p[k];
@@ -563,7 +583,7 @@ static int solve_cg(Hydro* h, mjtNum* st, mjtNum* pivot) {
   memcpy(xref, x, sizeof(mjtNum) * n3);
   st[MJSWIM_HYDRO_STATE_REFERENCE] = 1;
   st[MJSWIM_HYDRO_STATE_ITERATIONS] = 0;
-  cholesky_solve(h->P, h->Pinvd, n3, v, y);
+  cholesky_solve(h->M, h->Pinvd, n3, v, y);
   return -1;
 }
 
