@@ -1,18 +1,30 @@
 """Benchmark of the mjswim.hydro engine plugin: steps per second with it over bare ``mj_step``.
 
-For each swimmer, the same model is compiled twice, with and without the ``mjswim.hydro``
-instance, and stepped with ``mujoco.mj_step(model, data, nstep)`` (MuJoCo's own loop, no
-Python per step), the two interleaved in one run; the ratio is of the median rates.  Rates are
-steps per second of this thread's CPU time, so that time the machine gives to other processes
-does not count (on a shared machine wall time swings by a factor of two between runs).
+For each swimmer, the same model is compiled with and without the ``mjswim.hydro`` instance
+(and, from ``plugin.CG_MIN_SPHERES`` spheres on, once more with ``solver="cholesky"``, the
+factorisation every step that ``solver="auto"`` replaces there by conjugate gradients) and
+stepped with ``mujoco.mj_step(model, data, nstep)`` (MuJoCo's own loop, no Python per step), the
+variants interleaved in one run; ratios are of the median rates.  Rates are steps per second of
+this thread's CPU time, so that time the machine gives to other processes does not count (on a
+shared machine wall time swings by a factor of two between runs); every run starts from the same
+state and takes one untimed step first (the first step of a cg run factorises, as a run does
+once where its configuration stays near the reference, ``plugin.CG_REFERENCE_SHIFT``).
 
 * N = 3: the paper's collinear two-muscle swimmer as shipped (``mjcf/two_muscle.xml``: slide
   joints, muscle nodes, tendons, implicitfast), Oseen, the node lengths checked, with its plugins
   (hydro and the two muscles' signals) over the same file stripped of them (goal >= 0.95);
-* N = 10, 30: spheres on free joints in a 3D cloud, RPY, the isolated drag as implicit joint
-  damping (goal >= 0.5 at N = 10; none at N = 30, where the dense (3N)^3 / 6 Cholesky rules).
+* N = 10, 30, 60, 100, 200: spheres of radius 0.05 on free joints in a 3D cloud, centres at least
+  3 radii apart, RPY, the isolated drag as implicit joint damping (goal >= 0.5 at N = 10);
+* N = 200 chain: spheres of radius 0.05 spaced 0.5 apart on a line, each on three slide joints
+  (x, y, z), RPY, the isolated drag as implicit joint damping.
 
-Prints ratios, never bare absolute times; ``--json``: the last line is one JSON object.
+Besides the ratios: the plugin's own share of a step in ms (the plugin's CPU time less bare
+``mj_step``'s, per step; goal <= 2 ms at N = 200), that of the factorisation every step where it
+was replaced, the cost exponents fitted to the cg clouds and to the factorisation
+(``share ~ N^p``), and the largest difference of the plugin's force from the exact one (the same
+state, ``solver="cholesky"``) over the largest force.
+
+Prints ratios and fitted numbers; ``--json``: the last line is one JSON object.
 Run: ``python compare/bench_plugin.py [--quick] [--json]``.
 """
 
@@ -31,7 +43,10 @@ import numpy as np
 from mjswim.engine import plugin
 from mjswim.engine.multibody import load_spec
 
-GOALS = {3: 0.95, 10: 0.5}
+GOALS = {"3": 0.95, "10": 0.5}
+MS_GOALS = {"200": 2.0, "200-chain": 2.0}
+CLOUDS = (10, 30, 60, 100, 200)
+RADIUS = 0.05
 
 
 def collinear_swimmer(with_plugin: bool) -> mujoco.MjModel:
@@ -42,29 +57,53 @@ def collinear_swimmer(with_plugin: bool) -> mujoco.MjModel:
     return plugin.compile_spec(spec) if with_plugin else spec.compile()
 
 
-def cloud(n: int, with_plugin: bool, seed: int = 1) -> mujoco.MjModel:
-    """n spheres of radius 0.05 on free joints, centres at least 3 radii apart in a cube."""
-    rng = np.random.default_rng(seed)
-    a, side = 0.05, 0.3 * n ** (1 / 3)
-    x: list[np.ndarray] = []
-    while len(x) < n:
-        p = rng.uniform(0, side, 3)
-        if all(np.linalg.norm(p - q) > 3 * a for q in x):
-            x.append(p)
+def _spheres(x: np.ndarray, joint: str, solver: str | None) -> mujoco.MjModel:
+    """Spheres of radius RADIUS at ``x`` on free joints (``joint="free"``) or three slide joints
+    each (``"slide"``), the isolated drag as implicit joint damping; with an ``mjswim.hydro``
+    instance (RPY) of ``solver``, or none (None)."""
     spec = mujoco.MjSpec()
     spec.option.timestep = 1e-3
     spec.option.gravity = [0, 0, 0]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    b0 = 6 * math.pi * a
+    b0 = 6 * math.pi * RADIUS
     for i, p in enumerate(x):
         body = spec.worldbody.add_body(name=f"s{i}", pos=list(map(float, p)))
-        body.add_freejoint(name=f"s{i}").damping = [b0, 0, 0]
-        body.add_geom(size=[a, 0, 0], mass=0.05)
-    if with_plugin:
+        if joint == "free":
+            body.add_freejoint(name=f"s{i}").damping = [b0, 0, 0]
+        else:
+            for c, axis in zip("xyz", np.eye(3)):
+                body.add_joint(name=f"s{i}{c}", type=mujoco.mjtJoint.mjJNT_SLIDE,
+                               axis=list(axis), damping=[b0, 0, 0])
+        body.add_geom(size=[RADIUS, 0, 0], mass=0.05)
+    if solver is not None:
         plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
-            [f"s{i}" for i in range(n)], a, "rpy", damping=b0))
+            [f"s{i}" for i in range(len(x))], RADIUS, "rpy", damping=b0, solver=solver))
     return plugin.compile_spec(spec)
+
+
+def cloud_centres(n: int, seed: int = 1) -> np.ndarray:
+    """n centres at least 3 radii apart, uniform in a cube of side 0.3 n^(1/3)."""
+    rng = np.random.default_rng(seed)
+    side = 0.3 * n ** (1 / 3)
+    x: list[np.ndarray] = []
+    while len(x) < n:
+        p = rng.uniform(0, side, 3)
+        if all(np.linalg.norm(p - q) > 3 * RADIUS for q in x):
+            x.append(p)
+    return np.array(x)
+
+
+def cloud(n: int, with_plugin: bool, seed: int = 1, solver: str = "auto") -> mujoco.MjModel:
+    """n spheres of radius 0.05 on free joints, centres at least 3 radii apart in a cube."""
+    return _spheres(cloud_centres(n, seed), "free", solver if with_plugin else None)
+
+
+def chain(n: int, with_plugin: bool, solver: str = "auto") -> mujoco.MjModel:
+    """n spheres of radius 0.05 spaced 0.5 apart along x, each on three slide joints."""
+    x = np.zeros((n, 3))
+    x[:, 0] = 0.5 * np.arange(n)
+    return _spheres(x, "slide", solver if with_plugin else None)
 
 
 def start(model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -72,23 +111,82 @@ def start(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     data.qvel[:] = 1e-3 * np.cos(np.arange(model.nv))
 
 
-def ratio(n: int, nstep: int, repeats: int) -> dict:
-    models = [collinear_swimmer(w) if n == 3 else cloud(n, w) for w in (False, True)]
+def _models(name: str) -> list[mujoco.MjModel]:
+    """bare, plugin (auto) and, where auto does not factorise, plugin with solver="cholesky"."""
+    if name == "3":
+        return [collinear_swimmer(False), collinear_swimmer(True)]
+    n = int(name.split("-")[0])
+    make = (lambda w, s="auto": chain(n, w, s)) if name.endswith("chain") else (
+        lambda w, s="auto": cloud(n, w, solver=s))
+    models = [make(False), make(True)]
+    hid = mujoco.mj_name2id(models[1], mujoco.mjtObj.mjOBJ_PLUGIN, "hydro")
+    if models[1].plugin_statenum[hid] > plugin.NSTATE[plugin.HYDRO]:  # auto solves by cg
+        models.append(make(True, "cholesky"))
+    return models
+
+
+def _force_difference(models, datas) -> float:
+    """max |f - f_exact| / max |f_exact| at the plugin run's final state: its qfrc_passive
+    against that of the same state under solver="cholesky"."""
+    m, d = models[1], datas[1]
+    me, de = models[2], datas[2]
+    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_PHYSICS))
+    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_PHYSICS)
+    mujoco.mj_setState(me, de, state, mujoco.mjtState.mjSTATE_PHYSICS)
+    mujoco.mj_forward(m, d)
+    mujoco.mj_forward(me, de)
+    return float(np.abs(d.qfrc_passive - de.qfrc_passive).max()
+                 / np.abs(de.qfrc_passive).max())
+
+
+def _steps(model: mujoco.MjModel, data: mujoco.MjData, seconds: float) -> int:
+    """Steps that take about ``seconds`` of this thread's time (after the untimed first)."""
+    start(model, data)
+    mujoco.mj_step(model, data)
+    t0 = time.thread_time()
+    mujoco.mj_step(model, data, nstep=3)
+    return int(min(20000, max(5, seconds * 3 / max(time.thread_time() - t0, 1e-9))))
+
+
+def measure(name: str, seconds: float, repeats: int) -> dict:
+    models = _models(name)
     datas = [plugin.make_data(m) for m in models]
-    rates: list[list[float]] = [[], []]
+    nsteps = [_steps(m, d, seconds) for m, d in zip(models, datas)]
+    seconds_per_step: list[list[float]] = [[] for _ in models]
+    iterations = []
     for _ in range(repeats):
-        for k in (0, 1):
-            start(models[k], datas[k])
+        for k, (m, d) in enumerate(zip(models, datas)):
+            start(m, d)
+            mujoco.mj_step(m, d)  # the first step of a cg run factorises: not timed
             t0 = time.thread_time()
-            mujoco.mj_step(models[k], datas[k], nstep=nstep)
-            rates[k].append(nstep / (time.thread_time() - t0))
-            err = plugin.first_error(models[k], datas[k])
+            mujoco.mj_step(m, d, nstep=nsteps[k])
+            seconds_per_step[k].append((time.thread_time() - t0) / nsteps[k])
+            err = plugin.first_error(m, d)
             if err is not None:  # an instance that stopped adding its force would flatter it
-                raise SystemExit(f"N={n}: the plugin recorded an error: {err.message}")
-    bare, hydro = statistics.median(rates[0]), statistics.median(rates[1])
-    return {"n": n, "nv": int(models[1].nv), "ratio": hydro / bare, "goal": GOALS.get(n),
-            "spread_bare": (max(rates[0]) - min(rates[0])) / bare,
-            "spread_plugin": (max(rates[1]) - min(rates[1])) / hydro}
+                raise SystemExit(f"N={name}: the plugin recorded an error: {err.message}")
+        if len(models) == 3:
+            iterations.append(plugin.solver_state(models[1], datas[1], 0)["iterations"])
+    seconds = seconds_per_step
+    bare, hydro = (statistics.median(s) for s in seconds[:2])
+    row = {"name": name, "n": 3 if name == "3" else int(name.split("-")[0]),
+           "nv": int(models[1].nv), "solver": "cg" if len(models) == 3 else "cholesky",
+           "ratio": bare / hydro, "ms": 1e3 * (hydro - bare), "goal": GOALS.get(name),
+           "ms_goal": MS_GOALS.get(name),
+           "spread_bare": (max(seconds[0]) - min(seconds[0])) / bare,
+           "spread_plugin": (max(seconds[1]) - min(seconds[1])) / hydro}
+    if len(models) == 3:
+        exact = statistics.median(seconds[2])
+        row.update(exact_ratio=bare / exact, exact_ms=1e3 * (exact - bare),
+                   iterations=float(np.mean(iterations)),
+                   force_difference=_force_difference(models, datas))
+    return row
+
+
+def fitted_exponent(rows: list[dict], key: str) -> float:
+    """p of ``share ~ N^p``: least squares of log share against log N over the cg clouds."""
+    pts = [(r["n"], r[key]) for r in rows
+           if r["solver"] == "cg" and not r["name"].endswith("chain") and r[key] > 0]
+    return float(np.polyfit(np.log([n for n, _ in pts]), np.log([v for _, v in pts]), 1)[0])
 
 
 def main(argv=None) -> int:
@@ -97,21 +195,45 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="last line: one JSON object")
     args = ap.parse_args(argv)
     plugin.load()
-    repeats = 5 if args.quick else 21
-    rows = [ratio(n, (200 if args.quick else 4000) // (1 if n < 30 else 10), repeats)
-            for n in (3, 10, 30)]
-    print(f"mjswim.hydro plugin: mj_step rate with the force over bare mj_step, median of "
-          f"{repeats} interleaved runs (MuJoCo {mujoco.__version__})")
+    repeats = 3 if args.quick else 11
+    names = ["3", *map(str, CLOUDS), "200-chain"]
+    rows = [measure(name, 0.01 if args.quick else 0.2, repeats) for name in names]
+    exponent = fitted_exponent(rows, "ms")
+    exact_exponent = fitted_exponent(rows, "exact_ms")
+    print(f"mjswim.hydro plugin: mj_step rate with the force over bare mj_step, and the plugin's "
+          f"share of a step (CPU time), median of {repeats} interleaved runs "
+          f"(MuJoCo {mujoco.__version__})")
     for r in rows:
         goal = "" if r["goal"] is None else (f"  goal >= {r['goal']}: "
                                              f"{'met' if r['ratio'] >= r['goal'] else 'MISSED'}")
-        print(f"  N = {r['n']:2d} (nv = {r['nv']:3d}): {r['ratio']:.3f}{goal}  "
-              f"(spread of the runs: {r['spread_bare']:.0%} bare, {r['spread_plugin']:.0%} plugin)")
+        ms_goal = "" if r["ms_goal"] is None else (
+            f"  goal <= {r['ms_goal']} ms: {'met' if r['ms'] <= r['ms_goal'] else 'MISSED'}")
+        print(f"  N = {r['name']:>9} (nv = {r['nv']:4d}, {r['solver']:8}): ratio {r['ratio']:.3f}, "
+              f"{r['ms']:.3f} ms{goal}{ms_goal}  (spread of the runs: {r['spread_bare']:.0%} "
+              f"bare, {r['spread_plugin']:.0%} plugin)")
+        if r["solver"] == "cg":
+            print(f"  {'':13}factorising every step: ratio {r['exact_ratio']:.4f}, "
+                  f"{r['exact_ms']:.3f} ms ({r['exact_ms'] / r['ms']:.1f}x cg's); "
+                  f"{r['iterations']:.1f} iterations a step; force within "
+                  f"{r['force_difference']:.1e} of the exact one")
+    print(f"  cost exponent (share ~ N^p over the cg clouds): p = {exponent:.2f} with cg, "
+          f"{exact_exponent:.2f} factorising every step")
     if args.json:
         print(json.dumps({"mujoco": mujoco.__version__, "repeats": repeats, "quick": args.quick,
-                          "ratios": {str(r["n"]): r["ratio"] for r in rows},
-                          "goals": {str(n): g for n, g in GOALS.items()},
-                          "met": {str(r["n"]): r["ratio"] >= r["goal"] for r in rows if r["goal"]},
+                          "ratios": {r["name"]: r["ratio"] for r in rows},
+                          "ms_per_step": {r["name"]: r["ms"] for r in rows},
+                          "exact_ratios": {r["name"]: r["exact_ratio"] for r in rows
+                                           if r["solver"] == "cg"},
+                          "exact_ms_per_step": {r["name"]: r["exact_ms"] for r in rows
+                                                if r["solver"] == "cg"},
+                          "max_force_difference": max(r["force_difference"] for r in rows
+                                                      if r["solver"] == "cg"),
+                          "exponent": exponent, "exact_exponent": exact_exponent,
+                          "goals": dict(GOALS), "ms_goals": dict(MS_GOALS),
+                          "met": {**{n: next(r for r in rows if r["name"] == n)["ratio"] >= g
+                                     for n, g in GOALS.items()},
+                                  **{f"{n} ms": next(r for r in rows if r["name"] == n)["ms"] <= g
+                                     for n, g in MS_GOALS.items()}},
                           "rows": rows}))
     return 0
 
