@@ -14,14 +14,25 @@ import pytest
 from mjswim import simulate
 from mjswim.engine import bead_multibody as bm
 from mjswim.engine import multibody, plugin, runner
-from mjswim.errors import ParameterError
+from mjswim.errors import ParameterError, PluginUnavailable
 from mjswim.forcing import table_forcing
 from mjswim.models.reduced import periodic_orbit
 from mjswim.params import table1, table2
 from mjswim.swimmers import load_swimmer
 
-REASON = plugin.unavailable_reason()
-pytestmark = pytest.mark.skipif(REASON is not None, reason=f"plugins unavailable: {REASON}")
+
+
+def _compiler():
+    try:
+        return plugin.compiler()
+    except PluginUnavailable:
+        return None
+
+
+# skipped without a C compiler only: with one, a library that does not build is a failure
+# (tests/test_plugin.py says why)
+pytestmark = pytest.mark.skipif(_compiler() is None,
+                                reason=f"plugins unavailable: {plugin.unavailable_reason()}")
 
 FULL = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 

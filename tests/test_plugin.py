@@ -1,10 +1,15 @@
-"""The MuJoCo engine plugins (mjswim/engine/native/mjswim_plugin.c) against mjswim's Python routes.
+"""The MuJoCo engine plugins (mjswim/engine/native/: hydro.c, signal.c, hill.c) against
+mjswim's Python routes.
 
 Each plugin is checked against an independent Python evaluation of the same law: the hydro
-force against :func:`mjswim.hydro.drag_forces` (numpy's Cholesky), the signal against
+force against :func:`mjswim.hydro.drag_forces` (numpy's Cholesky; its cg solve of many spheres
+against numpy's exact solve, to its documented tolerance), the signal against
 :meth:`Forcing.sigma_tilde`, the Hill muscle against the paper's reduced model
 (:class:`mjswim.models.reduced.ReducedModel`).  Then: every error code, thread safety and rollout to
 the last bit, and the build/load paths in fresh processes.
+
+Without a C compiler the plugins cannot exist here and the module is skipped; with one, a
+library that does not build or load is a failure (the first test says why), not a skip.
 """
 
 import json
@@ -22,13 +27,23 @@ import pytest
 
 from mjswim import hydro
 from mjswim.engine import plugin
-from mjswim.errors import HydroError, ParameterError, SimulationError
+from mjswim.errors import HydroError, ParameterError, PluginUnavailable, SimulationError
 from mjswim.forcing import Forcing
 from mjswim.params import Params
 from mjswim.models.reduced import ReducedModel
 
+
+
+def _compiler():
+    try:
+        return plugin.compiler()
+    except PluginUnavailable:
+        return None
+
+
+COMPILER = _compiler()
 REASON = plugin.unavailable_reason()
-pytestmark = pytest.mark.skipif(REASON is not None, reason=f"plugins unavailable: {REASON}")
+pytestmark = pytest.mark.skipif(COMPILER is None, reason=f"plugins unavailable: {REASON}")
 
 EPS = np.finfo(float).eps
 AXES = np.eye(3)
@@ -129,19 +144,61 @@ def first_failing_pivot(M):
     return None
 
 
-# -- the table -----------------------------------------------------------------------------------
+# -- the build and the table ---------------------------------------------------------------------
 
-def test_the_library_reports_the_layout_table_it_was_built_from():
+def test_the_plugins_build_and_load_wherever_a_c_compiler_is():
+    assert REASON is None, f"a C compiler ({COMPILER}) is here but the plugins are not: {REASON}"
+
+
+def test_the_library_reports_the_layout_table_it_was_built_from(tmp_path):
     header = plugin.layout_header()
     for code, entry in plugin.ERRORS.items():
         assert f"#define MJSWIM_ERR_{entry.name} {code}" in header
         entry.message(1.5, 2, 1, 0.25)  # every template formats with the state's fields
     for name, attributes in plugin.ATTRIBUTES.items():
         assert ", ".join(f'"{a}"' for a in attributes) in header
+    digest = plugin.layout_digest()
+    assert f'#define MJSWIM_LAYOUT_DIGEST "{digest}"' in header and len(digest) == 16
     lib = plugin._loaded[1]
-    assert lib.mjswim_layout_digest().decode() == plugin.layout_digest()
+    assert lib.mjswim_layout_digest().decode() == digest
     assert lib.mjswim_header_version() == mujoco.mj_version()
     assert plugin.STATE_FIELDS == ("code", "time", "i", "j", "value")
+    # A library built from another table (here one constant changed), found where this table's
+    # library belongs, is refused by its digest.
+    other, cache = tmp_path / "other", tmp_path / "cache"
+    proc = run_python("""
+        from mjswim.engine import plugin
+        plugin.CG_MAX_ITERATIONS += 1
+        print(plugin.layout_digest(), plugin.build())
+        """, env={"MJSWIM_CACHE": str(other)})
+    assert proc.returncode == 0, proc.stderr
+    other_digest, built = proc.stdout.split()
+    assert other_digest != digest
+    proc = run_python(f"""
+        import shutil
+        from mjswim.engine import plugin
+        from mjswim.errors import PluginUnavailable
+        target = plugin.library_path()
+        target.parent.mkdir(parents=True)
+        shutil.copy({built!r}, target)
+        try:
+            plugin.load()
+        except PluginUnavailable as err:
+            print("refused:", err)
+        """, env={"MJSWIM_CACHE": str(cache)})
+    assert proc.returncode == 0, proc.stderr
+    assert "refused:" in proc.stdout and "built from another layout table" in proc.stdout
+
+
+def test_c_names_from_the_table_hold_any_name(monkeypatch):
+    assert plugin._macro("rpy-wall") == "RPY_WALL"
+    assert plugin._macro("mjswim.hydro") == "MJSWIM_HYDRO"
+    monkeypatch.setattr(plugin, "MOBILITY_CODES", {**plugin.MOBILITY_CODES, "rpy-wall": 3})
+    header = plugin.layout_header()
+    assert "#define MJSWIM_MOBILITY_RPY_WALL 3" in header and '"rpy-wall"' in header
+    monkeypatch.setattr(plugin, "MOBILITY_CODES", {**plugin.MOBILITY_CODES, "rpy_wall": 4})
+    with pytest.raises(ValueError, match="MJSWIM_MOBILITY_RPY_WALL"):
+        plugin.layout_header()
 
 
 # -- mjswim.hydro against mjswim.hydro.drag_forces -----------------------------------------------
@@ -977,15 +1034,26 @@ def test_concurrent_builds_leave_one_complete_library(tmp_path, monkeypatch):
 
 
 def test_benchmark_script_reports_its_ratios_as_json():
-    # a smoke test: the ratios are measured, not asserted (compare/bench_plugin.py has the goals)
+    # a smoke test: the numbers are measured, not asserted (compare/bench_plugin.py has the
+    # goals); each is a finite positive number under the keys the script documents
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     proc = subprocess.run([sys.executable, os.path.join(root, "compare", "bench_plugin.py"),
                            "--quick", "--json"], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert set(result["ratios"]) == {"3", "10", "30"}
-    assert all(0 < r < 2 for r in result["ratios"].values())
+    names = {"3", "10", "30", "60", "100", "200", "200-chain"}
+    cg = {name for name in names if name not in ("3", "10")}  # from CG_MIN_SPHERES spheres on
+    assert set(result["ratios"]) == set(result["ms_per_step"]) == names
+    assert set(result["exact_ratios"]) == set(result["exact_ms_per_step"]) == cg
+    assert [r["name"] for r in result["rows"]] == ["3", "10", "30", "60", "100", "200",
+                                                   "200-chain"]
+    numbers = [*result["ratios"].values(), *result["ms_per_step"].values(),
+               *result["exact_ratios"].values(), *result["exact_ms_per_step"].values(),
+               result["exponent"], result["exact_exponent"], result["max_force_difference"]]
+    assert all(isinstance(x, float) and math.isfinite(x) and x > 0 for x in numbers), numbers
     assert result["goals"] == {"3": 0.95, "10": 0.5}
+    assert result["ms_goals"] == {"200": 2.0, "200-chain": 2.0}
+    assert set(result["met"]) == {"3", "10", "200 ms", "200-chain ms"}
 
 
 def test_importing_the_plugin_module_first_warns_of_nothing():
