@@ -14,10 +14,13 @@ many ``mjData`` of one model in ``mujoco.rollout``, never see each other):
 * ``mjswim.hill`` (actuator with one activation, the contractile-element length; ``hill.c``): the
   paper's Hill muscle on a tendon (eqs. ODE3-ODE4).
 
+The library also exports ``mjswim_run`` (``run.c``), a whole run of ``mj_step`` with the runner's
+checks in one C call, which :func:`run_chunks` wraps.
+
 Everything the C code and Python must agree on (plugin names, config attributes, the layout of
-the plugin state, error codes, mobility codes) is defined here once; :func:`layout_header`
-writes it as the C header ``mjswim_layout.h`` that the build compiles in, and the library
-reports a digest of that table which :func:`load` checks.
+the plugin state, error codes, mobility codes, the cg solver's constants) is defined here once;
+:func:`layout_header` writes it as the C header ``mjswim_layout.h`` that the build compiles in,
+and the library reports a digest of that table which :func:`load` checks.
 
 The library is compiled at run time with the system C compiler against the headers of the
 installed ``mujoco`` wheel and linked to that wheel's ``libmujoco`` (the ABI is exact-version:
@@ -96,7 +99,8 @@ cg costs 1.1 times a factorisation at N = 10, 0.64 at 20, 0.36 at 30, 0.17 at 12
 
 CG_TOLERANCE = 1e-10
 """cg stops at ``|r|_D^-1 <= CG_TOLERANCE |v|_D^-1``: the residual ``r = v - M y`` weighted by
-the isolated drag ``D = diag(1 / (6 pi mu a_i))``.  That bounds the relative error of the
+the isolated drag, ``|r|_D^-1 = sqrt(r^T D^-1 r)`` with ``D = diag(1 / (6 pi mu a_i))`` the
+isolated mobility.  That bounds the relative error of the
 hydrodynamic force ``f = M^-1 v`` in the norm of the power it dissipates, ``|f|_M = sqrt(f^T M f)
 = sqrt(f . v)``, by ``sqrt(cond(D^-1 M)) CG_TOLERANCE`` (1.8e-10 for 200 spheres 10 radii apart
 on a line, 5.3e-10 for 200 in a cloud 3 radii apart).
@@ -107,8 +111,8 @@ mjswim's runs), and the runs' extrapolation in dt then leaves ~1e-6 of a result.
 error does not extrapolate away (its size jumps with the iteration count rather than varying
 smoothly with dt), so it is held four orders of magnitude below what the extrapolation leaves;
 and far above round-off (the exact solve errs by ~1e-14 cond), so that the recurrence's drift
-from the true residual never decides the stop.  A decade costs a fraction of an iteration
-(the reference factor makes each one gain five or more)."""
+from the true residual never decides the stop.  A decade costs at most about one iteration, and
+a fraction of one near the reference (where each iteration gains five decades or more)."""
 
 CG_REFERENCE_SHIFT = 0.5
 """The reference configuration is renewed (M factorised there, the step solved exactly) when a
@@ -120,16 +124,17 @@ iterations a step), 1.0: 9 (0.22, 4.5 iterations); 0.5 because a renewal's cost 
 and an iteration's as N^2."""
 
 CG_MAX_ITERATIONS = 30
-"""Iterations after which cg gives up and the step renews the reference instead (typically 2 to
-5 are needed; more means the spheres crowded since the reference)."""
+"""Iterations after which cg gives up and the step renews the reference instead (2 to 5 are
+needed in a run; 10 to 15 where spheres near contact have moved half a radius apart since the
+reference, the worst the renewal rule allows)."""
 
 HYDRO_CG_FIELDS = ("reference", "iterations")
 """The plugin state of an ``mjswim.hydro`` instance that solves by cg, after its error record
 (:data:`STATE_FIELDS`): ``reference`` (1 if ``x_ref`` holds the configuration whose mobility
-preconditions the solve, 0 after a reset), ``iterations`` (of the last solve, 0 where it
-factorised), then ``x_ref``, the N reference centres (3N).  The force is thus a function of the
-state mj_getState returns, like every other force: a run restarted from a state gives the same
-bits however its mjData was used before."""
+preconditions the solve, 0 after a reset), ``iterations`` (of the last solve; 0 where it
+factorised, or where v = 0), then ``x_ref``, the N reference centres (3N).  The force is thus a
+function of the state mj_getState returns, like every other force: a run restarted from a state
+gives the same bits however its mjData was used before."""
 
 
 @dataclass(frozen=True)
