@@ -20,8 +20,13 @@ in the reference length, forces in mu omega l^2)::
   ``eps sigma~(t*)`` with ``sigma~ = sum_j a_j sin(j t*) + b_j cos(j t*)`` (``forcing`` is the
   list of ``[j, a_j, b_j]``; ``eps`` is given when the swimmer is run).
 
+An optional ``"bends": [{"spheres": [i, j, k], "stiffness": kb}, ...]`` adds bending springs
+(:class:`BendSpec`): at sphere j, energy ``kb (1 + cos theta)`` of the angle between the
+directions to i and k, zero when straight (a chain kept straight above a wall).
+
 Positions are those at t* = 0; they must agree with every prescribed arm's length there.  A
-positive tension pulls the two spheres of an arm towards each other.
+positive tension pulls the two spheres of an arm towards each other.  The arms join the spheres
+into connected groups: a file with several groups holds several swimmers (:attr:`SwimmerSpec.groups`).
 
 :func:`load_swimmer` reads a file or a shipped example by name (:func:`example_names`); every
 field is checked and a bad one gives a one-line :class:`~mjswim.errors.ParameterError` that
@@ -233,6 +238,57 @@ class MuscleArm:
                 "Jp": self.Jp, "K": self.K, "forcing": [list(h) for h in self.forcing]}
 
 
+@dataclass(frozen=True)
+class BendSpec:
+    """A bending spring at sphere ``spheres[1]`` between the directions to ``spheres[0]`` and
+    ``spheres[2]``: energy ``stiffness (1 + cos theta)``, zero when the three centres are in a
+    straight line (theta = pi) and ``(stiffness / 2) phi^2`` for a small bend phi = pi - theta,
+    so ``stiffness`` is the bending stiffness (torque per radian, mu omega l^3).  It keeps a
+    chain straight without fighting its arms' lengths (a spring between the outer spheres would).
+    Forces: :meth:`forces`."""
+
+    spheres: tuple[int, int, int]
+    stiffness: float
+    kind = "bend"
+
+    def __post_init__(self) -> None:
+        v = self.spheres
+        if (not isinstance(v, (list, tuple)) or len(v) != 3
+                or any(isinstance(k, bool) or not isinstance(k, int) for k in v)):
+            raise ParameterError(f"spheres: must be a list of three sphere indices [i, j, k] (the "
+                                 f"bend is at j), got {_show(v)}")
+        if len(set(v)) != 3:
+            raise ParameterError(f"spheres: a bend joins three different spheres, got {_show(list(v))}")
+        object.__setattr__(self, "spheres", tuple(int(k) for k in v))
+        object.__setattr__(self, "stiffness", _number(self.stiffness, "stiffness", minimum=0.0,
+                                                      strict=True))
+
+    def energy(self, x) -> float:
+        """The bending energy of centres ``x`` (N, 3)."""
+        i, j, k = self.spheres
+        u, w = x[i] - x[j], x[k] - x[j]
+        return self.stiffness * (1.0 + float(u @ w) / math.sqrt(float(u @ u) * float(w @ w)))
+
+    def forces(self, x) -> np.ndarray:
+        """The forces (N, 3) of the bend on the spheres (minus the gradient of its energy; zero
+        on all but its three), at centres ``x`` (N, 3)."""
+        i, j, k = self.spheres
+        x = np.asarray(x, float)
+        u, w = x[i] - x[j], x[k] - x[j]
+        lu, lw = math.sqrt(float(u @ u)), math.sqrt(float(w @ w))
+        eu, ew = u / lu, w / lw
+        c = float(eu @ ew)
+        gi = (ew - c * eu) / lu          # d(cos theta)/dx_i
+        gk = (eu - c * ew) / lw          # d(cos theta)/dx_k
+        f = np.zeros_like(x)
+        f[i], f[k] = -self.stiffness * gi, -self.stiffness * gk
+        f[j] = self.stiffness * (gi + gk)
+        return f
+
+    def as_dict(self) -> dict:
+        return {"spheres": list(self.spheres), "stiffness": self.stiffness}
+
+
 ArmSpec = Union[PrescribedArm, SpringArm, MuscleArm]
 _ARM_CLASSES = {"prescribed": PrescribedArm, "spring": SpringArm, "muscle": MuscleArm}
 _ARM_FIELDS = {
@@ -261,10 +317,12 @@ class SwimmerSpec:
     mobility: str = "oseen"
     description: str = field(default="", compare=False)
     name: str | None = field(default=None, compare=False)
+    bends: tuple[BendSpec, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "spheres", tuple(self.spheres))
         object.__setattr__(self, "arms", tuple(self.arms))
+        object.__setattr__(self, "bends", tuple(self.bends))
         if self.mobility not in MOBILITIES:
             raise ParameterError(f"mobility: choose one of {', '.join(MOBILITIES)}, got "
                                  f"{_show(self.mobility)}")
@@ -318,6 +376,15 @@ class SwimmerSpec:
             raise ParameterError(f"arms: spheres {alone} are not joined to any other sphere by an "
                                  "arm (a swimmer is two or more spheres joined by arms); add an arm "
                                  "or remove them")
+        group = {s: g for g, members in enumerate(self.groups) for s in members}
+        for k, bend in enumerate(self.bends):
+            if not all(0 <= s < n for s in bend.spheres):
+                raise ParameterError(f"bends[{k}].spheres: a sphere index out of range (the "
+                                     f"swimmer has {n} spheres, indices 0 to {n - 1})")
+            if len({group[s] for s in bend.spheres}) != 1:
+                raise ParameterError(f"bends[{k}].spheres: spheres {list(bend.spheres)} belong to "
+                                     "different swimmers (no chain of arms joins them): a bend "
+                                     "acts within one swimmer")
 
     # -- views ----------------------------------------------------------------------------------
     @property
@@ -388,7 +455,7 @@ class SwimmerSpec:
         """The same swimmer under another mobility model (None: unchanged)."""
         if mobility is None or mobility == self.mobility:
             return self
-        return SwimmerSpec(self.spheres, self.arms, mobility, self.description, self.name)
+        return SwimmerSpec(self.spheres, self.arms, mobility, self.description, self.name, self.bends)
 
     def moved(self, rotation, translation=(0.0, 0.0, 0.0)) -> "SwimmerSpec":
         """The swimmer with every position mapped by ``x -> rotation @ x + translation``."""
@@ -397,13 +464,15 @@ class SwimmerSpec:
             raise ParameterError("moved: rotation must be a proper 3x3 rotation matrix")
         b = np.asarray(translation, float)
         spheres = tuple(SphereSpec(s.radius, tuple(R @ np.array(s.position) + b)) for s in self.spheres)
-        return SwimmerSpec(spheres, self.arms, self.mobility, self.description, self.name)
+        return SwimmerSpec(spheres, self.arms, self.mobility, self.description, self.name, self.bends)
 
     def as_dict(self) -> dict:
         """The swimmer file (JSON-able), as :func:`swimmer_from_dict` reads it."""
         out = {"description": self.description, "mobility": self.mobility,
                "spheres": [s.as_dict() for s in self.spheres],
                "arms": [arm.as_dict() for arm in self.arms]}
+        if self.bends:
+            out["bends"] = [b.as_dict() for b in self.bends]
         if not self.description:
             del out["description"]
         return out
@@ -431,7 +500,7 @@ def _arm_from_dict(data, k: int) -> ArmSpec:
 
 def swimmer_from_dict(data, name: str | None = None) -> SwimmerSpec:
     """A :class:`SwimmerSpec` from the parsed JSON of a swimmer file (every field checked)."""
-    _keys(data, "", ("spheres", "arms"), ("description", "mobility"))
+    _keys(data, "", ("spheres", "arms"), ("description", "mobility", "bends"))
     spheres_data, arms_data = data["spheres"], data["arms"]
     if not isinstance(spheres_data, list):
         raise ParameterError(f"spheres: must be a list of spheres, got {_show(spheres_data)}")
@@ -445,8 +514,18 @@ def swimmer_from_dict(data, name: str | None = None) -> SwimmerSpec:
         except ParameterError as err:
             raise ParameterError(f"spheres[{k}].{err}") from None
     arms = [_arm_from_dict(a, k) for k, a in enumerate(arms_data)]
+    bends_data = data.get("bends", [])
+    if not isinstance(bends_data, list):
+        raise ParameterError(f"bends: must be a list of bends, got {_show(bends_data)}")
+    bends = []
+    for k, b in enumerate(bends_data):
+        _keys(b, f"bends[{k}]", ("spheres", "stiffness"), ())
+        try:
+            bends.append(BendSpec(b["spheres"], b["stiffness"]))
+        except ParameterError as err:
+            raise ParameterError(f"bends[{k}].{err}") from None
     return SwimmerSpec(tuple(spheres), tuple(arms), data.get("mobility", "oseen"),
-                       data.get("description", ""), name)
+                       data.get("description", ""), name, tuple(bends))
 
 
 def example_names() -> tuple[str, ...]:
@@ -519,5 +598,5 @@ def prescribed_three_sphere(alpha: float, lambda1: float, d, phi, description: s
 
 
 __all__ = ["ARM_KINDS", "LENGTH_TOLERANCE", "SphereSpec", "PrescribedArm", "SpringArm", "MuscleArm",
-           "ArmSpec", "SwimmerSpec", "swimmer_from_dict", "load_swimmer", "example_names",
+           "ArmSpec", "BendSpec", "SwimmerSpec", "swimmer_from_dict", "load_swimmer", "example_names",
            "example_path", "from_params", "prescribed_three_sphere", "collinear_positions"]

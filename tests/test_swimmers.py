@@ -239,3 +239,49 @@ def test_moved_keeps_the_prescribed_lengths_and_rejects_a_reflection():
     assert np.allclose(moved.positions, spec.positions @ R.T + [1.0, -2.0, 0.5])
     with pytest.raises(ParameterError, match="proper 3x3 rotation"):
         spec.moved(np.diag([1.0, 1.0, -1.0]))
+
+
+def test_a_bend_force_is_minus_the_gradient_of_its_energy_and_vanishes_when_straight():
+    from mjswim.swimmers import BendSpec
+
+    rng = np.random.default_rng(3)
+    bend = BendSpec((0, 1, 2), 2.5)
+    for _ in range(5):
+        x = rng.normal(size=(4, 3))
+        f = bend.forces(x)
+        h = 1e-6
+        for s in range(4):
+            for c in range(3):
+                xp, xm = x.copy(), x.copy()
+                xp[s, c] += h
+                xm[s, c] -= h
+                # central differences: error ~ h^2 |E'''| ~ 1e-12 relative here
+                grad = (bend.energy(xp) - bend.energy(xm)) / (2 * h)
+                assert f[s, c] == pytest.approx(-grad, rel=1e-6, abs=1e-8)
+        assert np.allclose(f.sum(axis=0), 0, atol=1e-12)                 # no net force
+        assert np.allclose(np.cross(x, f).sum(axis=0), 0, atol=1e-12)    # no net torque
+    straight = np.array([[0.0, 0, 0], [0.4, 0, 0], [1.1, 0, 0], [5, 5, 5]])
+    assert bend.energy(straight) == pytest.approx(0, abs=1e-15)
+    assert np.abs(bend.forces(straight)).max() < 1e-14
+    # a small bend phi costs (stiffness / 2) phi^2
+    phi = 1e-3
+    bent = straight.copy()
+    bent[2] = bent[1] + 0.7 * np.array([math.cos(phi), math.sin(phi), 0])
+    assert bend.energy(bent) == pytest.approx(0.5 * 2.5 * phi**2, rel=1e-5)
+
+
+def test_bends_round_trip_and_bad_bends_are_one_line():
+    data = copy.deepcopy(BASE)
+    data["bends"] = [{"spheres": [0, 1, 2], "stiffness": 3.0}]
+    spec = swimmer_from_dict(data)
+    assert len(spec.bends) == 1 and swimmer_from_dict(spec.as_dict()) == spec
+    assert spec != swimmer_from_dict(BASE)
+    for bends, message in (([{"spheres": [0, 1], "stiffness": 1.0}], r"bends\[0\].spheres: must be a list of three"),
+                           ([{"spheres": [0, 1, 1], "stiffness": 1.0}], r"bends\[0\].spheres: a bend joins three different"),
+                           ([{"spheres": [0, 1, 9], "stiffness": 1.0}], r"bends\[0\].spheres: a sphere index out of range"),
+                           ([{"spheres": [0, 1, 2], "stiffness": 0}], r"bends\[0\].stiffness: must be a number > 0"),
+                           ([{"spheres": [0, 1, 2]}], r"bends\[0\].stiffness: missing"),
+                           ({"spheres": [0, 1, 2]}, "bends: must be a list")):
+        data["bends"] = bends
+        with pytest.raises(ParameterError, match=message):
+            swimmer_from_dict(data)
