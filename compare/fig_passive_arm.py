@@ -43,14 +43,16 @@ def main():
         th = leading_order(p).at_d2()
         o, r = periodic_orbit(p, "oseen"), periodic_orbit(p, "rpy")
         bead = beads.periodic_orbit(swimmer_spec(p)).delta_x if float(H) in check_at else math.nan
+        # (the leading order's delta_x is the paper's V_0, delta_x_oseen the exact mean; the
+        # orbit's delta_x is the exact mean, delta_x_paper V_0)
         rows.append({"H": float(H), "theory_delta_x": th["delta_x"],
-                     "theory_delta_x_oseen": th["delta_x_oseen"], "ode_delta_x": o.delta_x,
-                     "ode_delta_x_oseen": o.delta_x_oseen, "ode_delta_x_rpy": r.delta_x_oseen,
+                     "theory_delta_x_oseen": th["delta_x_oseen"], "ode_delta_x": o.delta_x_paper,
+                     "ode_delta_x_oseen": o.delta_x, "ode_delta_x_rpy": r.delta_x,
                      "beads_delta_x_oseen": bead, "work": o.work,
-                     "floquet_multiplier": o.floquet_multiplier})
+                     "floquet_multiplier": float(o.floquet_multipliers[0].real)})
 
     th0 = leading_order(base)
-    best = minimize_scalar(lambda s: periodic_orbit(base.with_H(math.exp(s))).delta_x_oseen,
+    best = minimize_scalar(lambda s: periodic_orbit(base.with_H(math.exp(s))).delta_x,
                            bounds=(math.log(Hs[0]), math.log(Hs[-1])), method="bounded",
                            options={"xatol": 1e-5})
     H_num = math.exp(best.x)

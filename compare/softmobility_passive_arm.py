@@ -107,7 +107,7 @@ def main() -> int:
     print(f"{'H':>8} {'mjswim delta_x':>16} {'SoftMobility':>16} {'relative difference':>20}")
     for H in Hs:
         p = PassiveArmParams(H=H)
-        ours = periodic_orbit(p, "rpy").delta_x_oseen
+        ours = periodic_orbit(p, "rpy").delta_x
         try:
             theirs = softmobility_delta_x(p, periods, args.steps)
         except Exception as err:                         # report, do not hide, a failure to run

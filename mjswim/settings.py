@@ -131,19 +131,29 @@ class RunSettings(_Settings):
 
 @dataclass(frozen=True)
 class OrbitSettings(_Settings):
-    """The periodic-orbit solver of the reduced models.
+    """The periodic-orbit solver of every model (:func:`mjswim.models.orbit.solve`): the one
+    set of tolerances, whichever model the field is.
 
     ``solver``: ``"collocation"`` (Fourier collocation with Newton, :mod:`mjswim.models.collocation`;
     cost independent of the stiffness) or ``"shooting"`` (Newton on the period map, monodromy
-    from the variational equations; the independent check).  Both stop when a Newton correction
-    (collocation) or the period map's move of the start (shooting) is below ``tol`` (max norm),
-    within ``max_iter`` iterations.  ``samples``: points of the stored orbit over one period.
+    from the variational equations, :mod:`mjswim.models.shooting`; the independent check).  Both
+    stop when a Newton correction (of the node values; of the start and the group velocity) is
+    below ``tol`` (max norm), within ``max_iter`` iterations.  ``samples``: points of the
+    stored orbit over one period, endpoints included.
 
-    Collocation only: ``modes`` harmonics to start with (2 modes + 1 nodes); while the top
-    quarter of the harmonics holds more than ``tail_tol`` of a component's amplitude the solve
-    is repeated with more, up to ``max_modes``.  ``floquet_steps``: steps of the three-stage
-    Radau IIA integration of the variational equation along the orbit that gives the monodromy
-    matrix (error ~ steps^-5; 64 give the multipliers of Tables 1 and 2 to ~1e-11).
+    Collocation only: ``modes`` harmonics to start with (2 modes + 1 nodes; at least twice the
+    field's highest forcing harmonic, and a forcing beyond ``max_modes / 2`` is refused); while
+    the top quarter of the harmonics holds more than ``tail_tol`` of a component's amplitude the
+    solve is repeated with more, up to ``max_modes``.  ``floquet_steps``: steps of the
+    three-stage Radau IIA integration of the variational equation along the orbit that gives the
+    monodromy matrix, per period of the highest forcing harmonic (error ~ steps^-5; 64 give the
+    multipliers of Tables 1 and 2 to ~1e-11).
+
+    Shooting only (LSODA, relative and absolute tolerances): ``rtol``, ``atol`` for the period
+    maps whose residual Newton drives to zero; ``variational_rtol``, ``variational_atol``
+    for the period maps with the variational equations (the monodromy and the derivative in the
+    group velocity: they steer Newton and give the multipliers); ``final_rtol``, ``final_atol``
+    for the converged period integrated once more with its quadratures and dense output.
     """
 
     solver: str = "collocation"
@@ -154,11 +164,23 @@ class OrbitSettings(_Settings):
     max_modes: int = 256
     tail_tol: float = 1e-10
     floquet_steps: int = 64
+    rtol: float = 1e-11
+    atol: float = 1e-13
+    variational_rtol: float = 1e-8
+    variational_atol: float = 1e-10
+    final_rtol: float = 1e-12
+    final_atol: float = 1e-14
 
     def __post_init__(self) -> None:
         check_choice("solver", self.solver, ORBIT_SOLVERS)
-        _positive("tol", self.tol)
-        _positive("tail_tol", self.tail_tol)
+        for name in ("tol", "tail_tol", "rtol", "atol", "variational_rtol", "variational_atol",
+                     "final_rtol", "final_atol"):
+            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+        for name in ("rtol", "variational_rtol", "final_rtol"):
+            # LSODA raises tolerances below 100 machine epsilons itself, with a warning
+            if getattr(self, name) < 1e-13:
+                raise ParameterError(f"{name}={getattr(self, name)!r} must be at least 1e-13 "
+                                     "(LSODA cannot work to a tighter relative tolerance)")
         for name, low in (("max_iter", 1), ("samples", 2), ("modes", 1), ("max_modes", 1),
                           ("floquet_steps", 1)):
             value = getattr(self, name)

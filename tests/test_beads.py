@@ -25,7 +25,8 @@ from mjswim.swimmers import (PrescribedArm, SphereSpec, SpringArm, SwimmerSpec, 
 
 # The reduced model and the bead model's collocation both converge Newton to 1e-10 in the state
 # (and the shooting solver integrates at rtol 1e-11..1e-12), so their per-period numbers agree to
-# ~1e-10 relative; 1e-8 (the acceptance tolerance) leaves a margin of a hundred.
+# ~1e-10 relative; 1e-8 (the acceptance tolerance) leaves a margin of a hundred.  Both records
+# name them alike: delta_x the exact mean, delta_x_paper the paper's formula.
 REL = 1e-8
 SHOOTING = OrbitSettings(solver="shooting")
 
@@ -35,9 +36,18 @@ def test_table_files_reproduce_the_reduced_model(name, params):
     forcing = table_forcing(params.variant)
     ref = reduced.periodic_orbit(params, forcing, TABLE_EPS)
     orb = beads.periodic_orbit(load_swimmer(name), TABLE_EPS)
-    assert orb.delta_x == pytest.approx(ref.delta_x_oseen, rel=REL)
-    assert orb.work == pytest.approx(ref.work, rel=REL)
+    assert orb.model == "beads" and ref.model == "reduced" and orb.spec == ref.spec
+    # one meaning per name, whichever model describes the swimmer
+    for key in ("delta_x", "delta_x_paper", "work", "zeta", "eta", "zeta_paper", "eta_paper", "distance"):
+        assert getattr(orb, key) == pytest.approx(getattr(ref, key), rel=REL), key
     assert np.allclose(orb.displacement[1:], 0.0) and np.allclose(orb.rotation, 0.0)
+    assert np.allclose(orb.displacement, ref.displacement, rtol=REL, atol=0)
+    assert (orb.internal_dof, orb.dimension, orb.periodic) == (ref.internal_dof, ref.dimension, True)
+    # the samples in the swimmer's frame: the same spheres on the x axis, moving alike
+    assert np.max(np.abs(orb.positions - ref.positions)) < 1e-8
+    assert np.max(np.abs(orb.velocities - ref.velocities)) < 1e-7
+    assert np.max(np.abs(orb.xi - ref.xi)) < 1e-10 and np.max(np.abs(orb.xi_paper - ref.xi_paper)) < 1e-10
+    assert set(orb.as_dict()) == set(ref.as_dict())
     # The shape multipliers are the reduced model's (same count: x modulo translation = the two
     # arm lengths, plus the muscle tensions); the monodromy is integrated at rtol 1e-8.
     mine = np.sort(np.abs(orb.floquet_multipliers))[::-1]
@@ -114,17 +124,18 @@ def test_spring_arm_reproduces_the_passive_arm_ode(damping):
     p = PassiveArmParams(H=0.5, damping=damping)
     ref = passive_orbit(p)
     orb = beads.periodic_orbit(swimmer_spec(p))
-    assert orb.internal_dof == 1
-    assert orb.delta_x == pytest.approx(ref.delta_x_oseen, rel=REL)
-    assert orb.work == pytest.approx(ref.work, rel=REL)
-    assert orb.floquet_multipliers[0].real == pytest.approx(ref.floquet_multiplier, rel=1e-6)
+    assert orb.internal_dof == 1 == ref.internal_dof and orb.spec == ref.spec
+    for key in ("delta_x", "delta_x_paper", "work", "zeta", "eta"):
+        assert getattr(orb, key) == pytest.approx(getattr(ref, key), rel=REL), key
+    assert orb.floquet_multipliers[0].real == pytest.approx(ref.floquet_multipliers[0].real, rel=1e-6)
     assert np.max(np.abs(orb.lengths[:, 0] - ref.Lambda[0])) < 1e-8
+    assert np.max(np.abs(orb.positions - ref.positions)) < 1e-8
 
 
 def test_the_passive_arm_example_is_the_passive_arm_swimmer():
     ref = passive_orbit(PassiveArmParams())
     orb = beads.periodic_orbit(load_swimmer("passive-arm"))
-    assert orb.delta_x == pytest.approx(ref.delta_x_oseen, rel=REL)
+    assert orb.delta_x == pytest.approx(ref.delta_x, rel=REL)
     assert orb.work == pytest.approx(ref.work, rel=REL)
 
 
@@ -227,11 +238,13 @@ def test_a_muscle_file_needs_eps_and_prescribed_files_ignore_it():
 
 def test_the_output_is_json_and_echoes_the_swimmer():
     orb = beads.periodic_orbit(load_swimmer("triangle"), mobility="rpy")
-    out = json.loads(json.dumps(orb.as_dict()))
+    out = json.loads(json.dumps(orb.as_dict(), allow_nan=False))
     assert out["mobility"] == "rpy" and out["swimmer"]["mobility"] == "rpy"
     assert len(out["displacement"]) == 3 and len(out["rotation"]) == 3 and out["delta_x"] is None
-    assert out["name"] == "triangle" and out["periodic"] is True
-    samples = json.loads(json.dumps(orb.samples_dict()))
+    assert out["delta_x_paper"] is None and out["zeta_paper"] is None and out["params"] is None
+    assert out["name"] == "triangle" and out["periodic"] is True and out["model"] == "beads"
+    assert out["distance"] == orb.distance > 0 and out["angle"] == orb.angle > 0
+    samples = json.loads(json.dumps(orb.samples_dict(), allow_nan=False))
     assert np.array(samples["positions"]).shape == (len(orb.t), 3, 3)
 
 
@@ -306,7 +319,8 @@ def test_the_cost_does_not_grow_with_stiffness_and_stays_the_reduced_models():
         spec = _stiffer(load_swimmer("table1"), 1.0 / omega)
         orb = beads.periodic_orbit(spec, TABLE_EPS)
         ref = reduced.periodic_orbit(table1().at_frequency(omega), table_forcing("two-muscle"), TABLE_EPS)
-        assert orb.delta_x == pytest.approx(ref.delta_x_oseen, rel=1e-8, abs=1e-16)
+        assert orb.delta_x == pytest.approx(ref.delta_x, rel=1e-8, abs=1e-16)
         assert orb.work == pytest.approx(ref.work, rel=1e-8)
-        costs.append(orb.rhs_evaluations)
+        # (each Jacobian is 2 n + 1 evaluations of the field by finite differences)
+        costs.append(orb.solver.rhs_evaluations + orb.solver.jacobian_evaluations)
     assert max(costs) / min(costs) < 3.0

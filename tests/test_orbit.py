@@ -1,5 +1,6 @@
-"""The Fourier collocation orbit solver: against shooting, convergence, both ends of omega,
-Floquet multipliers, continuation, and the solver on a field with a closed-form orbit."""
+"""The orbit solvers: Fourier collocation against shooting, convergence, both ends of omega,
+Floquet multipliers, continuation, both solvers on fields with closed-form orbits, a forcing
+beyond the collocation's resolution, and the one orbit record."""
 
 import math
 
@@ -7,13 +8,13 @@ import numpy as np
 import pytest
 
 from conftest import fitted_order
-from mjswim.models import collocation
+from mjswim.models import collocation, orbit, periodic
 from mjswim import hydro
-from mjswim.errors import ParameterError
-from mjswim.forcing import table_forcing
+from mjswim.errors import OrbitError, ParameterError
+from mjswim.forcing import Forcing, table_forcing
 from mjswim.params import preset, table1
 from mjswim.models.reduced import (CollocationField, ReducedModel, arm_mobility_many, continuation,
-                            periodic_orbit)
+                                   periodic_orbit)
 from mjswim.settings import OrbitSettings
 from mjswim.models.theory import leading_order
 
@@ -83,26 +84,28 @@ def test_collocation_agrees_with_shooting(table, omega):
     p, f = _at(table, omega)
     col = periodic_orbit(p, f, EPS)
     sh = periodic_orbit(p, f, EPS, settings=SHOOTING)
-    assert col.solver == "collocation" and sh.solver == "shooting"
+    assert col.solver.name == "collocation" and sh.solver.name == "shooting"
     # shooting integrates with rtol 1e-11 (quadratures 1e-12) and stops at a residual of 1e-10
-    for name in ("delta_x", "delta_x_oseen", "work"):
+    for name in ("delta_x", "delta_x_paper", "work"):
         assert getattr(col, name) == pytest.approx(getattr(sh, name), rel=1e-9), name
-    assert np.allclose(col.y0, sh.y0, atol=1e-9)
+    assert np.allclose(col.solution.state(0.0), sh.solution.state(0.0), atol=1e-9)
     assert np.max(np.abs(col.Lambda - sh.Lambda)) < 1e-9
     assert np.max(np.abs(col.tau - sh.tau)) < 1e-9
     assert np.max(np.abs(col.xi - sh.xi)) < 1e-10
-    assert np.max(np.abs(col.xi_oseen - sh.xi_oseen)) < 1e-10
-    # Floquet multipliers, largest first in both (those below 1e-15 are round-off in both)
-    assert np.max(np.abs(col.floquet_multipliers - sh.floquet_multipliers)) < 1e-9
-    L, tau = col.state_at(1.0)
-    L_sh, tau_sh = sh.state_at(1.0)
-    assert np.allclose(L, L_sh, atol=1e-9) and np.allclose(tau, tau_sh, atol=1e-9)
+    assert np.max(np.abs(col.xi_paper - sh.xi_paper)) < 1e-10
+    assert np.max(np.abs(col.positions - sh.positions)) < 1e-9
+    assert np.max(np.abs(col.velocities - sh.velocities)) < 1e-9
+    # Floquet multipliers, largest first in both (those below 1e-15 are round-off in both); the
+    # shooting solver's monodromy is integrated at variational_rtol = 1e-8
+    assert np.max(np.abs(col.floquet_multipliers - sh.floquet_multipliers)) < 1e-8
+    for at in ("lengths_at", "tensions_at", "positions_at", "velocities_at"):
+        assert np.allclose(getattr(col, at)(1.0), getattr(sh, at)(1.0), atol=1e-9), at
 
 
 def test_misspelt_solver_is_a_parameter_error():
     p, f = table1(), table_forcing("two-muscle")
     with pytest.raises(ParameterError, match="solver='shoting': choose one of collocation, shooting"):
-        periodic_orbit(p, f, 0.3, solver="shoting")
+        periodic_orbit(p, f, 0.3, settings=OrbitSettings(solver="shoting"))
     with pytest.raises(ParameterError, match="modes"):
         OrbitSettings(modes=0)
     assert OrbitSettings().solver == "collocation"
@@ -113,14 +116,14 @@ def test_misspelt_solver_is_a_parameter_error():
 def test_error_falls_geometrically_with_the_harmonics(table):
     """Spectral accuracy: log(error) is linear in the number of harmonics, not in its log."""
     p, f = table
-    ref = periodic_orbit(p, f, EPS, modes=40)
+    ref = periodic_orbit(p, f, EPS, settings=OrbitSettings(modes=40))
     modes = np.arange(4, 13, 2)
     err_loop, err_dx = [], []
     for k in modes:
         o = periodic_orbit(p, f, EPS, settings=OrbitSettings(modes=int(k), tail_tol=1.0))
-        assert o.modes == k                      # tail_tol = 1: no refinement
+        assert o.solver.modes == k               # tail_tol = 1: no refinement
         err_loop.append(np.max(np.abs(o.Lambda - ref.Lambda)))
-        err_dx.append(abs(o.delta_x / ref.delta_x - 1))
+        err_dx.append(max(abs(getattr(o, dx) / getattr(ref, dx) - 1) for dx in ("delta_x", "delta_x_paper")))
     slope, intercept = np.polyfit(modes, np.log(err_loop), 1)
     resid = np.log(err_loop) - (slope * modes + intercept)
     # measured: the loop error falls by e^1.7 ~ 5.5 per harmonic for both tables
@@ -131,8 +134,9 @@ def test_error_falls_geometrically_with_the_harmonics(table):
     assert err_dx[3] < 1e-12
     # and the adaptive default stops where the spectrum has decayed to tail_tol
     auto = periodic_orbit(p, f, EPS)
-    assert auto.solution.tail <= OrbitSettings().tail_tol
+    assert auto.solver.tail <= OrbitSettings().tail_tol
     assert auto.delta_x == pytest.approx(ref.delta_x, rel=1e-13)
+    assert auto.delta_x_paper == pytest.approx(ref.delta_x_paper, rel=1e-13)
 
 
 # -- both ends of omega ---------------------------------------------------------------------------
@@ -140,8 +144,8 @@ def test_error_falls_geometrically_with_the_harmonics(table):
 def _relative_to_leading_order(p, f, eps):
     th = leading_order(p, f)
     o = periodic_orbit(p, f, eps)
-    return (o.delta_x / (th.delta_x_per_eps2 * eps**2) - 1,
-            o.delta_x_oseen / (th.delta_x_oseen_per_eps2 * eps**2) - 1,
+    return (o.delta_x_paper / (th.delta_x_per_eps2 * eps**2) - 1,
+            o.delta_x / (th.delta_x_oseen_per_eps2 * eps**2) - 1,
             o.work / (th.work_per_eps2 * eps**2) - 1)
 
 
@@ -185,7 +189,7 @@ def test_low_omega_orbit_is_quasi_static(table):
         work.append(o.work)
         assert np.max(np.abs(o.floquet_multipliers)) < 1e-90
         # bounded cost: the same harmonics and no more Newton iterations than at omega = 1
-        assert o.modes == OrbitSettings().modes and o.newton_iterations <= 4
+        assert o.solver.modes == OrbitSettings().modes and o.solver.newton_iterations <= 4
     assert dev[0] < 1e-3
     assert fitted_order(omegas, dev) == pytest.approx(1.0, abs=0.05)
     # the exponents of the low-frequency asymptotics (ERRATA.md): delta_x ~ omega^3, W ~ omega^2
@@ -201,7 +205,7 @@ def test_low_omega_orbit_is_quasi_static(table):
 def test_floquet_multipliers_converge_in_the_radau_steps(table):
     p, f = table
     orb = periodic_orbit(p, f, EPS)
-    fld, u = orb.solution.field, orb.solution.u
+    fld, u = orb.solution.field, orb.solution.path.u
     ref = collocation.floquet_multipliers(fld, u, 512)
     steps = np.array([16, 32, 64])
     err = [np.max(np.abs(collocation.floquet_multipliers(fld, u, s) - ref)) for s in steps]
@@ -230,10 +234,10 @@ def test_continuation_reproduces_independent_solves(table):
     iterations = []
     for s in steps:
         alone = periodic_orbit(p0.at_frequency(s.value), f, EPS)
-        for name in ("delta_x", "delta_x_oseen", "work"):
+        for name in ("delta_x", "delta_x_paper", "work"):
             assert getattr(s.solution, name) == pytest.approx(getattr(alone, name), rel=1e-12)
         assert np.max(np.abs(s.solution.Lambda - alone.Lambda)) < 1e-12
-        iterations.append((s.solution.newton_iterations, alone.newton_iterations))
+        iterations.append((s.solution.solver.newton_iterations, alone.solver.newton_iterations))
     # from the secant the later orbits need fewer Newton iterations than from rest
     assert all(cont < rest for cont, rest in iterations[2:])
 
@@ -251,10 +255,10 @@ def test_continuation_reports_a_lost_value_and_goes_on():
 def test_shooting_continuation_starts_from_the_neighbour(table):
     p, f = table
     steps = list(continuation(lambda e: ReducedModel(p, f, e), [0.3, 0.35], SHOOTING))
-    assert all(s.ok and s.solution.solver == "shooting" for s in steps)
+    assert all(s.ok and s.solution.solver.name == "shooting" for s in steps)
     alone = periodic_orbit(p, f, 0.35, settings=SHOOTING)
     assert steps[1].solution.delta_x == pytest.approx(alone.delta_x, rel=1e-9)
-    assert steps[1].solution.newton_iterations < alone.newton_iterations
+    assert steps[1].solution.solver.newton_iterations < alone.solver.newton_iterations
 
 
 # -- the solver on its own ------------------------------------------------------------------------
@@ -264,6 +268,7 @@ class Relaxation:
 
     n = 1
     reference = np.zeros(1)
+    max_harmonic = 1
     quadrature_names = ("u2", "u")
     max_step = np.array([math.inf])
 
@@ -284,26 +289,39 @@ class Relaxation:
         pass
 
 
-@pytest.mark.parametrize("a", [0.3, 1e6])
-def test_a_field_with_a_closed_form_orbit(a):
-    sol = collocation.solve(Relaxation(a), OrbitSettings(modes=4))
+# Per solver: relative accuracy of the state and of the drift, and of the multiplier with its
+# absolute floor (collocation: round-off; shooting: LSODA at final_rtol 1e-12, the monodromy at
+# variational_rtol 1e-8 and atol 1e-10).  a = 1e6 is for the collocation, whose cost and accuracy
+# do not depend on the stiffness; shooting is checked on a stiff field at a = 30.
+CLOSED_FORM = {("collocation", 0.3): (1e-12, 1e-12, 1e-9, 0.0),
+               ("collocation", 1e6): (1e-12, 1e-12, 0.0, 1e-200),   # Radau damps it by ~1/(h a)
+               ("shooting", 0.3): (1e-10, 1e-10, 1e-7, 0.0),
+               ("shooting", 30.0): (1e-10, 1e-9, 0.0, 1e-9)}
+
+
+@pytest.mark.parametrize("solver, a", sorted(CLOSED_FORM))
+def test_a_field_with_a_closed_form_orbit(solver, a):
+    state_tol, drift_tol, mult_rel, mult_abs = CLOSED_FORM[solver, a]
+    sol = orbit.solve(Relaxation(a), OrbitSettings(modes=4, solver=solver))
+    assert sol.solver.name == solver
     t = np.linspace(0, 2 * math.pi, 9)
     exact = (a * np.cos(t) + np.sin(t)) / (1 + a * a)
-    assert np.allclose(sol.deviation(t)[0], exact, rtol=1e-12, atol=1e-16)
-    assert sol.drift[0] == pytest.approx(math.pi / (1 + a * a), rel=1e-12)
+    scale = 1 / math.sqrt(1 + a * a)                       # the orbit's amplitude
+    assert np.allclose(sol.deviation(t)[0], exact, rtol=0, atol=state_tol * scale)
+    assert sol.drift[0] == pytest.approx(math.pi / (1 + a * a), rel=drift_tol)
     u, Q = sol.sample(t)
-    assert np.allclose(Q[1], exact - exact[0], atol=1e-15)
+    assert np.allclose(Q[1], exact - exact[0], rtol=0, atol=state_tol * scale)
     # Q_0(t) = int_0^t u^2, in closed form
     c = 1 / (1 + a * a)
     ts, tc = np.sin(2 * t) / 2, (1 - np.cos(2 * t)) / 2
     q0 = c * c * (a * a * (t / 2 + ts / 2) + (t / 2 - ts / 2) + 2 * a * tc / 2)
-    assert np.allclose(Q[0], q0, rtol=1e-10, atol=1e-16)
-    if a < 1:
-        assert sol.floquet_multipliers[0] == pytest.approx(math.exp(-2 * math.pi * a), rel=1e-9)
-    else:   # exp(-2 pi 1e6) underflows; Radau damps the mode by ~1/(h a) per step instead
-        assert abs(sol.floquet_multipliers[0]) < 1e-200
-    # linear: the first Newton step lands on the orbit, the second confirms it (step ~1e-16)
-    assert sol.newton_iterations == 2 and sol.modes == 4
+    assert np.allclose(Q[0], q0, rtol=max(1e-10, drift_tol), atol=1e-16)
+    # a later period adds the drift
+    assert sol.sample(t + 2 * math.pi)[1] == pytest.approx(Q + sol.drift[:, None], rel=1e-12, abs=1e-15)
+    assert sol.floquet_multipliers[0] == pytest.approx(math.exp(-2 * math.pi * a), rel=mult_rel, abs=mult_abs)
+    # linear: the first Newton step lands on the orbit, the second confirms it
+    assert sol.solver.newton_iterations == 2
+    assert sol.solver.modes == (4 if solver == "collocation" else 0)
 
 
 def test_pointwise_functions_give_the_vectorised_field(table):
@@ -315,11 +333,11 @@ def test_pointwise_functions_give_the_vectorised_field(table):
     def quadratures(t, y, dy):
         _, q = model.quadrature_rates(t, y)
         return np.array([q[2]]), np.zeros(1)      # the work; the drifts need care, not tested here
-    slow = collocation.solve(collocation.Pointwise(model.rhs, model.jacobian, model.rest,
-                                                   quadratures=quadratures, quadrature_names=("work",),
-                                                   max_step=CollocationField(model).max_step))
-    assert slow.modes == fast.modes
-    assert np.max(np.abs(slow.u - fast.u)) < 1e-12
+    slow = collocation.solve(periodic.Pointwise(model.rhs, model.jacobian, model.rest, max_harmonic=1,
+                                                quadratures=quadratures, quadrature_names=("work",),
+                                                max_step=CollocationField(model).max_step))
+    assert slow.solver.modes == fast.solver.modes
+    assert np.max(np.abs(slow.path.u - fast.path.u)) < 1e-12
     assert slow.drift[0] == pytest.approx(fast.drift[2], rel=1e-10)
     assert np.max(np.abs(slow.floquet_multipliers - fast.floquet_multipliers)) < 1e-12
 
@@ -344,7 +362,7 @@ def test_unresolved_orbit_is_an_error_that_says_what_to_change():
 def test_costs_do_not_grow_with_stiffness():
     """Counts, not times: the evaluations per orbit from omega = 1e-4 to 1e4 stay within 3x."""
     p0, f = table1(), table_forcing("two-muscle")
-    costs = [periodic_orbit(p0.at_frequency(w), f, EPS).jacobian_evaluations
+    costs = [periodic_orbit(p0.at_frequency(w), f, EPS).solver.jacobian_evaluations
              for w in (1e-4, 1e-2, 1.0, 1e2, 1e4)]
     assert max(costs) / min(costs) < 3.0
     assert preset("two-muscle") == table1()
@@ -368,33 +386,36 @@ def _spinning_point(a: float, b: float, v: float, k: float):
         return ((a + b * math.cos(t)) * J + (v * math.sin(t) - k * rho) * np.eye(2)
                 - k * np.outer(y, y) / (y @ y))
 
-    return collocation.Pointwise(rhs, jacobian, [1.0, 0.0], symmetry=([J], [[0.0, 0.0]]))
+    return periodic.Pointwise(rhs, jacobian, [1.0, 0.0], max_harmonic=1, symmetry=([J], [[0.0, 0.0]]))
 
 
-def test_a_relative_periodic_orbit_in_closed_form():
+@pytest.mark.parametrize("solver, tol", [("collocation", 1e-12), ("shooting", 1e-9)])
+def test_a_relative_periodic_orbit_in_closed_form(solver, tol):
+    """Both solvers on the same co-moving formulation (unknowns w and xi, one phase condition
+    per generator): the shooting solver needs no gauge code of its own."""
     a, b, v, k = 0.3, 0.5, 0.2, 0.7
-    sol = collocation.solve(_spinning_point(a, b, v, k), OrbitSettings(modes=16))
-    assert sol.group_velocity == pytest.approx([a], rel=1e-12)
+    sol = orbit.solve(_spinning_point(a, b, v, k), OrbitSettings(modes=16, solver=solver))
+    assert sol.group_velocity == pytest.approx([a], rel=tol)
     t = np.linspace(0.0, 2 * math.pi, 7)
     y = np.array([sol.lab_state(tk) for tk in t])
     rho = np.log(np.hypot(y[:, 0], y[:, 1]))
-    assert np.allclose(rho, v * (k * np.sin(t) - np.cos(t)) / (1 + k * k), atol=1e-12)
+    assert np.allclose(rho, v * (k * np.sin(t) - np.cos(t)) / (1 + k * k), atol=tol)
     angle = np.unwrap(np.arctan2(y[:, 1], y[:, 0]))
-    assert np.allclose(angle - angle[0], a * t + b * np.sin(t), atol=1e-12)
+    assert np.allclose(angle - angle[0], a * t + b * np.sin(t), atol=tol)
     # Over a period the lab state turns by 2 pi a: exp(2 pi xi) is that rotation.
-    M = collocation.group_matrix(sol.field, sol.group_velocity, 2 * math.pi)
+    M = periodic.group_matrix(sol.field, sol.group_velocity, 2 * math.pi)
     c, s = math.cos(2 * math.pi * a), math.sin(2 * math.pi * a)
-    assert np.allclose(M[:2, :2], [[c, -s], [s, c]], atol=1e-12)
+    assert np.allclose(M[:2, :2], [[c, -s], [s, c]], atol=tol)
     # The co-moving monodromy: 1 along the symmetry, exp(-2 pi k) for the radius.
     assert np.abs(sol.floquet_multipliers) == pytest.approx([1.0, math.exp(-2 * math.pi * k)],
-                                                            rel=1e-8)
+                                                            rel=1e-8 if solver == "collocation" else 1e-6)
 
 
 def test_a_symmetry_of_the_wrong_shape_is_refused():
     J = np.array([[0.0, -1.0], [1.0, 0.0]])
-    with pytest.raises(collocation.OrbitError, match=r"\(p, 2, 2\) and \(p, 2\)"):
-        collocation.Pointwise(lambda t, y: J @ y, lambda t, y: J, [1.0, 0.0],
-                              symmetry=([J], [[0.0, 0.0, 0.0]]))
+    with pytest.raises(OrbitError, match=r"\(p, 2, 2\) and \(p, 2\)"):
+        periodic.Pointwise(lambda t, y: J @ y, lambda t, y: J, [1.0, 0.0], max_harmonic=1,
+                           symmetry=([J], [[0.0, 0.0, 0.0]]))
 
 
 def test_orbits_solved_in_threads_are_the_serial_ones_to_the_last_bit():
@@ -404,13 +425,13 @@ def test_orbits_solved_in_threads_are_the_serial_ones_to_the_last_bit():
 
     p0, f = table1(), table_forcing("two-muscle")
     omegas = (0.5, 2 / 3, 5 / 6, 1.0)
-    serial = {w: periodic_orbit(p0.at_frequency(w), f, EPS).delta_x_oseen for w in omegas}
+    serial = {w: periodic_orbit(p0.at_frequency(w), f, EPS).delta_x for w in omegas}
     for _ in range(3):
         found: dict = {}
 
         def solve(ws):
             for w in ws:
-                found[w] = periodic_orbit(p0.at_frequency(w), f, EPS).delta_x_oseen
+                found[w] = periodic_orbit(p0.at_frequency(w), f, EPS).delta_x
 
         threads = [threading.Thread(target=solve, args=(omegas[k::2],)) for k in range(2)]
         for t in threads:
@@ -418,7 +439,7 @@ def test_orbits_solved_in_threads_are_the_serial_ones_to_the_last_bit():
         for t in threads:
             t.join()
         assert found == serial
-    assert collocation._BLAS["inside"] == 0      # the limit is lifted again
+    assert periodic._BLAS["inside"] == 0         # the limit is lifted again
     # The limit holds in a thread that is not the first to have set one (threadpoolctl's own
     # limits would not act there).
     from threadpoolctl import threadpool_info
@@ -426,10 +447,118 @@ def test_orbits_solved_in_threads_are_the_serial_ones_to_the_last_bit():
     seen = []
 
     def inside():
-        with collocation._one_blas_thread():
+        with periodic.one_blas_thread():
             seen.extend(i["num_threads"] for i in threadpool_info() if i["internal_api"] == "openblas")
 
     t = threading.Thread(target=inside)
     t.start()
     t.join()
     assert seen and set(seen) == {1}
+
+
+# -- a forcing beyond the collocation's resolution ------------------------------------------------
+
+def test_a_forcing_harmonic_beyond_the_default_resolution_is_resolved():
+    """Harmonic 40 on arm 1, above the 16 harmonics the collocation starts with by default: on
+    33 nodes it would alias onto harmonic 7.  The field declares it (max_harmonic), the solve
+    starts with at least twice as many harmonics and the multipliers' Radau steps per period of
+    it; collocation then equals shooting, which integrates the forcing as it is."""
+    p, j = table1(), 40
+    f = Forcing(arm1=((j, 1.0, 0.0),), arm2=((1, 0.25, 0.0),))
+    assert CollocationField(ReducedModel(p, f, EPS)).max_harmonic == j
+    col = periodic_orbit(p, f, EPS)
+    sh = periodic_orbit(p, f, EPS, settings=SHOOTING)
+    assert col.solver.modes >= 2 * j and col.solver.tail <= OrbitSettings().tail_tol
+    for name in ("delta_x", "delta_x_paper", "work"):
+        assert getattr(col, name) == pytest.approx(getattr(sh, name), rel=1e-9), name
+    assert np.max(np.abs(col.Lambda - sh.Lambda)) < 1e-9
+    assert np.max(np.abs(col.floquet_multipliers - sh.floquet_multipliers)) < 1e-8
+
+
+@pytest.mark.parametrize("j", [200, 1000])
+def test_a_forcing_beyond_max_modes_is_refused_not_aliased(j):
+    """Before, harmonic 200 (1000) on arm 1 gave delta_x = 7.7e-4 (-3.35e-4) on Table 1 and the
+    swimmer file's route +5.76e-3 (+7.31e-5): the forcing aliased onto a low harmonic at the 16
+    harmonics the solve started with, and nothing in the spectrum said so.  Now the collocation
+    refuses, saying what to change, before any Newton step."""
+    from mjswim.models import beads
+    from mjswim.swimmers import load_swimmer, swimmer_from_dict
+
+    f = Forcing(arm1=((j, 1.0, 0.0),), arm2=((1, 0.25, 0.0),))
+    with pytest.raises(OrbitError, match=rf"harmonic {j}.*solver='shooting'.*OrbitSettings.max_modes"):
+        periodic_orbit(table1(), f, EPS)
+    data = load_swimmer("table1").as_dict()
+    data["arms"][0]["forcing"] = [[j, 1.0, 0.0]]
+    with pytest.raises(OrbitError, match=rf"harmonic {j}.*solver='shooting'"):
+        beads.periodic_orbit(swimmer_from_dict(data), EPS)
+    # the limit is the settings': twice the harmonic must fit in max_modes
+    fld = CollocationField(ReducedModel(table1(), f, EPS))
+    assert collocation.starting_modes(fld, OrbitSettings(max_modes=2 * j)) == 2 * j
+
+
+def test_a_field_must_declare_its_forcing_harmonic():
+    class Undeclared(Relaxation):
+        max_harmonic = None
+
+    with pytest.raises(OrbitError, match="must declare max_harmonic"):
+        orbit.solve(Undeclared(0.3))
+
+
+# -- the record -----------------------------------------------------------------------------------
+
+def test_the_record_is_one_period_of_three_spheres_on_the_x_axis(table):
+    p, f = table
+    o = periodic_orbit(p, f, EPS)
+    S = OrbitSettings().samples
+    assert o.model == "reduced" and o.params == p and o.forcing == f and o.eps == EPS
+    assert o.t.shape == (S,) and o.positions.shape == (S, 3, 3) and o.lengths.shape == (S, 2)
+    assert o.spec.positions.mean(axis=0) == pytest.approx(np.zeros(3), abs=1e-15)
+    assert np.all(o.positions[:, :, 1:] == 0.0) and o.dimension == 1 and o.periodic
+    # centroid 0 at t* = 0, the lengths between the spheres, the exact mean's centroid
+    assert o.xi[0] == pytest.approx(0.0, abs=1e-15) and o.xi_paper[0] == 0.0
+    assert np.allclose(np.diff(o.positions[:, :, 0], axis=1), o.lengths, rtol=0, atol=1e-15)
+    assert o.xi[-1] - o.xi[0] == pytest.approx(o.delta_x, rel=1e-12)
+    assert o.xi_paper[-1] == pytest.approx(o.delta_x_paper, rel=1e-12)
+    assert o.displacement == pytest.approx([o.delta_x, 0, 0]) and o.distance == abs(o.delta_x)
+    assert o.angle == 0.0 and o.Lambda.shape == (2, S) and np.array_equal(o.tau, o.tensions.T)
+    # per period: W / distance, Lighthill's efficiency, and the same from the paper's formula
+    assert o.zeta == pytest.approx(o.work / abs(o.delta_x))
+    assert o.eta == pytest.approx(9 * p.alpha * o.delta_x**2 / o.work)
+    assert o.zeta_paper == pytest.approx(o.work / abs(o.delta_x_paper))
+    assert o.eta_paper == pytest.approx(9 * p.alpha * o.delta_x_paper**2 / o.work)
+    # the velocities are the positions' derivative (central differences on 401 samples: ~1e-6)
+    dt = o.t[1] - o.t[0]
+    central = (o.positions[2:] - o.positions[:-2]) / (2 * dt)
+    assert np.max(np.abs(central - o.velocities[1:-1])) < 1e-5
+    assert np.allclose(o.velocities[:, :, 0].mean(axis=1), np.gradient(o.xi, dt), atol=1e-4)
+    # dense access is the samples between them, and a later period the first moved by delta_x
+    k = 123
+    assert np.allclose(o.positions_at(o.t[k]), o.positions[k], atol=1e-14)
+    assert np.allclose(o.velocities_at(o.t[k]), o.velocities[k], atol=1e-14)
+    assert np.allclose(o.lengths_at(o.t[k]), o.lengths[k], atol=1e-14)
+    assert np.allclose(o.tensions_at(o.t[k]), o.tensions[k], atol=1e-14)
+    assert np.array_equal(o.state_at(1.0), o.positions_at(1.0))
+    later = o.positions_at(o.t[k] + 2 * math.pi)
+    assert np.allclose(later, o.positions[k] + o.displacement, atol=1e-14)
+
+
+def test_the_record_has_one_strict_json_form():
+    import json
+
+    o = periodic_orbit(table1(), table_forcing("two-muscle"), EPS)
+    d = json.loads(json.dumps(o.as_dict(), allow_nan=False))
+    assert d["model"] == "reduced" and d["delta_x"] == o.delta_x and d["delta_x_paper"] == o.delta_x_paper
+    assert d["zeta"] == o.zeta and d["eta_paper"] == o.eta_paper and d["params"] == table1().as_dict()
+    assert d["solver"]["name"] == "collocation" and d["settings"] == OrbitSettings().as_dict()
+    assert [complex(*m) for m in d["floquet_multipliers"]] == list(o.floquet_multipliers)
+    assert d["swimmer"] == o.spec.as_dict() and len(d["displacement"]) == 3
+    samples = json.loads(json.dumps(o.samples_dict(), allow_nan=False))
+    assert np.array(samples["positions"]).shape == o.positions.shape and samples["xi"][0] == o.xi[0]
+    # a swimmer that does not move (no stroke): zeta is infinite, eta undefined, null in JSON
+    from mjswim.models.passive_arm import PassiveArmParams
+    from mjswim.models.passive_arm import periodic_orbit as passive_orbit
+
+    still = passive_orbit(PassiveArmParams(d2=0.0))
+    assert still.delta_x == 0.0 and still.zeta == math.inf and math.isnan(still.eta)
+    d = json.loads(json.dumps(still.as_dict(), allow_nan=False))
+    assert d["zeta"] is None and d["eta"] is None and d["model"] == "passive-arm"

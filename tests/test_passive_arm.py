@@ -31,22 +31,26 @@ def test_leading_order_is_the_small_stroke_limit_of_the_ode(damping):
     base = PassiveArmParams(H=2.0, damping=damping)
     th = leading_order(base)
     d2s = np.array([0.04, 0.02, 0.01, 0.005])
-    errors = {"delta_x": [], "delta_x_oseen": [], "work": []}
+    # the orbit's name -> the leading order's (whose delta_x is still the paper's V_0)
+    pairs = {"delta_x_paper": "delta_x_per_d2sq", "delta_x": "delta_x_oseen_per_d2sq",
+             "work": "work_per_d2sq"}
+    errors = {name: [] for name in pairs}
     for d2 in d2s:
         p = PassiveArmParams(H=2.0, damping=damping, d2=float(d2))
         orb = periodic_orbit(p)
-        errors["delta_x"].append(orb.delta_x / d2**2 - th.delta_x_per_d2sq)
-        errors["delta_x_oseen"].append(orb.delta_x_oseen / d2**2 - th.delta_x_oseen_per_d2sq)
-        errors["work"].append(orb.work / d2**2 - th.work_per_d2sq)
+        for name, lo in pairs.items():
+            errors[name].append(getattr(orb, name) / d2**2 - getattr(th, lo))
     for name, err in errors.items():
         assert fitted_order(d2s, err) == pytest.approx(2.0, abs=0.1), name
-        assert abs(err[-1]) < 1e-3 * abs(getattr(th, f"{name}_per_d2sq"))
+        assert abs(err[-1]) < 1e-3 * abs(getattr(th, pairs[name]))
 
 
 def test_the_multiplier_tends_to_the_linear_relaxation():
     p = PassiveArmParams(H=0.5, d2=0.005)
     th = leading_order(p)
-    assert periodic_orbit(p).floquet_multiplier == pytest.approx(math.exp(-2 * math.pi * th.kappa), rel=1e-4)
+    multipliers = periodic_orbit(p).floquet_multipliers
+    assert len(multipliers) == 1
+    assert multipliers[0] == pytest.approx(math.exp(-2 * math.pi * th.kappa), rel=1e-4)
 
 
 def test_the_analytic_jacobian_is_the_derivative():
@@ -68,7 +72,7 @@ def test_the_optimal_stiffness(damping):
     assert leading_order(PassiveArmParams(H=th.H_opt, damping=damping)).kappa == pytest.approx(1.0)
 
     def minus_distance(logH):
-        return periodic_orbit(PassiveArmParams(H=math.exp(logH), damping=damping, d2=0.01)).delta_x_oseen
+        return periodic_orbit(PassiveArmParams(H=math.exp(logH), damping=damping, d2=0.01)).delta_x
 
     # delta_x < 0 everywhere, so the largest |delta_x| is the minimum of delta_x.
     best = minimize_scalar(minus_distance, bounds=(math.log(0.1), math.log(20.0)), method="bounded",
@@ -96,14 +100,14 @@ def test_the_swimmer_moves_with_the_passive_arm_ahead(mobility):
             except Exception as err:          # a soft spring lets arm 1 collapse at large strokes
                 assert "overlap" in str(err)
                 continue
-            assert orb.delta_x_oseen < 0 and orb.delta_x < 0
+            assert orb.delta_x < 0 and orb.delta_x_paper < 0
 
 
 def test_no_stroke_no_motion_and_swapping_the_phase_changes_nothing():
-    assert periodic_orbit(PassiveArmParams(d2=0.0)).delta_x_oseen == 0.0
+    assert periodic_orbit(PassiveArmParams(d2=0.0)).delta_x == 0.0
     a = periodic_orbit(PassiveArmParams(phi2=0.0))
     b = periodic_orbit(PassiveArmParams(phi2=1.0))        # a shift in time: the same orbit
-    assert b.delta_x_oseen == pytest.approx(a.delta_x_oseen, rel=1e-8)
+    assert b.delta_x == pytest.approx(a.delta_x, rel=1e-8)
     assert b.work == pytest.approx(a.work, rel=1e-8)
 
 
@@ -112,8 +116,10 @@ def test_the_example_file_is_the_default_swimmer_and_the_general_route_agrees():
     assert load_swimmer("passive-arm") == swimmer_spec(p)
     ref = periodic_orbit(p, "rpy")
     orb = beads.periodic_orbit(load_swimmer("passive-arm"), mobility="rpy")
-    # Both integrate at rtol 1e-11..1e-12 with Newton to 1e-10: 1e-8 relative is a margin of 100.
-    assert orb.delta_x == pytest.approx(ref.delta_x_oseen, rel=1e-8)
+    assert ref.model == "passive-arm" and ref.spec == load_swimmer("passive-arm").with_mobility("rpy")
+    # Both converge Newton to 1e-10: 1e-8 relative is a margin of 100.
+    assert orb.delta_x == pytest.approx(ref.delta_x, rel=1e-8)
+    assert orb.delta_x_paper == pytest.approx(ref.delta_x_paper, rel=1e-8)
     assert orb.work == pytest.approx(ref.work, rel=1e-8)
 
 
@@ -136,8 +142,9 @@ def test_results_are_json_numbers():
     import json
     th = json.loads(json.dumps(leading_order(PassiveArmParams()).as_dict(), default=float))
     assert th["leading_arm"] == "passive (arm 1)" and th["H_opt"] > 0
-    orb = json.loads(json.dumps(periodic_orbit(PassiveArmParams()).as_dict(), default=float))
-    assert orb["delta_x_oseen"] < 0 and len(orb["floquet_multipliers"]) == 1
+    orb = json.loads(json.dumps(periodic_orbit(PassiveArmParams()).as_dict(), allow_nan=False))
+    assert orb["delta_x"] < 0 and len(orb["floquet_multipliers"]) == 1
+    assert orb["params"] == PassiveArmParams().as_dict() and orb["eps"] is None
 
 
 def test_the_figure_script_runs(tmp_path):
@@ -183,14 +190,15 @@ def test_collocation_agrees_with_shooting_and_converges(H):
     a = periodic_orbit(p)
     b = periodic_orbit(p, settings=OrbitSettings(solver="shooting"))
     fine = periodic_orbit(p, settings=OrbitSettings(modes=64, floquet_steps=256, tail_tol=1e-13))
-    assert a.solver == "collocation" and b.solver == "shooting"
-    for name in ("delta_x", "delta_x_oseen", "work"):
+    assert a.solver.name == "collocation" and b.solver.name == "shooting"
+    for name in ("delta_x", "delta_x_paper", "work"):
         # the convergence study (default against four times the harmonics) ...
         assert getattr(a, name) == pytest.approx(getattr(fine, name), rel=1e-10)
-        # ... and shooting, whose LSODA at rtol 1e-11 is the looser of the two (3.6e-9 at H = 200)
+        # ... and shooting, whose LSODA at rtol 1e-11 is the looser of the two (4e-9 at H = 200)
         assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-8)
-    assert a.floquet_multiplier == pytest.approx(b.floquet_multiplier, rel=1e-6, abs=1e-12)
-    assert np.allclose(a.Lambda, b.Lambda, atol=1e-9) and np.allclose(a.xi, b.xi, atol=1e-11)
+    assert a.floquet_multipliers[0] == pytest.approx(b.floquet_multipliers[0], rel=1e-6, abs=1e-12)
+    assert np.allclose(a.Lambda, b.Lambda, atol=1e-9)
+    assert np.allclose(a.xi, b.xi, atol=1e-11) and np.allclose(a.xi_paper, b.xi_paper, atol=1e-11)
 
 
 def test_the_cost_does_not_grow_with_the_stiffness_nor_the_error():
@@ -204,5 +212,6 @@ def test_the_cost_does_not_grow_with_the_stiffness_nor_the_error():
         orb = periodic_orbit(p)
         fine = periodic_orbit(p, settings=OrbitSettings(modes=128, tail_tol=1e-13))
         assert orb.delta_x == pytest.approx(fine.delta_x, rel=1e-9)
-        costs.append(orb.rhs_evaluations)
+        assert orb.delta_x_paper == pytest.approx(fine.delta_x_paper, rel=1e-9)
+        costs.append(orb.solver.rhs_evaluations + orb.solver.jacobian_evaluations)
     assert max(costs) / min(costs) < 3.0

@@ -9,30 +9,35 @@ from mjswim.hydro import HydroError
 from mjswim.params import ParameterError, table1
 from mjswim.models.reduced import OrbitError, integrate, periodic_orbit
 from mjswim.models.theory import leading_order
+from mjswim.settings import OrbitSettings
 
 
 @pytest.mark.parametrize("solver", ["collocation", "shooting"])
 def test_orbit_is_the_limit_of_long_integration(table, solver):
     p, f = table
-    orb = periodic_orbit(p, f, 0.5, solver=solver)
-    assert orb.solver == solver
+    orb = periodic_orbit(p, f, 0.5, settings=OrbitSettings(solver=solver))
+    assert orb.solver.name == solver
     traj = integrate(p, f, 0.5, periods=30, samples_per_period=100)
     last = slice(-101, None)
     # the slowest Floquet multiplier is ~0.11 per period: after 29 periods the transient is gone
     assert np.max(np.abs(traj.Lambda[:, last] - orb.Lambda[:, ::4])) < 1e-9
     assert np.max(np.abs(traj.tau[:, last] - orb.tau[:, ::4])) < 1e-9
-    dx_long = traj.xi[-1] - traj.xi[-101]
-    assert dx_long == pytest.approx(orb.delta_x, rel=1e-8)
-    assert traj.xi_oseen[-1] - traj.xi_oseen[-101] == pytest.approx(orb.delta_x_oseen, rel=1e-8)
+    assert traj.xi[-1] - traj.xi[-101] == pytest.approx(orb.delta_x, rel=1e-8)
+    assert traj.xi_paper[-1] - traj.xi_paper[-101] == pytest.approx(orb.delta_x_paper, rel=1e-8)
+    # and the centroid over the last period, both ways, is the orbit's from its start
+    for name in ("xi", "xi_paper"):
+        run = getattr(traj, name)[last]
+        assert np.max(np.abs(run - run[0] - getattr(orb, name)[::4])) < 1e-9, name
 
 
-def test_orbit_state_at_is_periodic(table):
+def test_orbit_lengths_and_tensions_at_are_periodic(table):
     p, f = table
     orb = periodic_orbit(p, f, 0.3)
-    L0, t0 = orb.state_at(0.0)
-    L1, t1 = orb.state_at(2 * math.pi)
-    assert np.allclose(L0, L1) and np.allclose(t0, t1)
+    assert np.allclose(orb.lengths_at(0.0), orb.lengths_at(2 * math.pi))
+    assert np.allclose(orb.tensions_at(0.0), orb.tensions_at(2 * math.pi))
     assert np.allclose(orb.Lambda[:, 0], orb.Lambda[:, -1], atol=1e-10)
+    # the positions come back moved by the period's displacement
+    assert np.allclose(orb.positions_at(2 * math.pi), orb.positions_at(0.0) + orb.displacement)
 
 
 def test_delta_x_error_against_leading_order_is_fourth_order(table):
@@ -42,7 +47,7 @@ def test_delta_x_error_against_leading_order_is_fourth_order(table):
     th = leading_order(p, f)
     eps = np.array([0.025, 0.05, 0.1])
     orbits = [periodic_orbit(p, f, e) for e in eps]
-    for attr, lo in (("delta_x", th.delta_x_per_eps2), ("delta_x_oseen", th.delta_x_oseen_per_eps2),
+    for attr, lo in (("delta_x_paper", th.delta_x_per_eps2), ("delta_x", th.delta_x_oseen_per_eps2),
                      ("work", th.work_per_eps2)):
         err = [getattr(o, attr) - lo * e**2 for o, e in zip(orbits, eps)]
         assert fitted_order(eps, err) == pytest.approx(4.0, abs=0.05), attr
@@ -55,7 +60,7 @@ def test_delta_x_error_against_leading_order_is_fourth_order(table):
 @pytest.mark.parametrize("solver", ["collocation", "shooting"])
 def test_floquet_multipliers_tend_to_exp_of_the_eigenvalues(table, solver):
     p, f = table
-    orb = periodic_orbit(p, f, 1e-3, solver=solver)
+    orb = periodic_orbit(p, f, 1e-3, settings=OrbitSettings(solver=solver))
     expected = np.exp(2 * math.pi * leading_order(p, f).eigenvalues)
     assert np.allclose(np.sort(np.abs(orb.floquet_multipliers)), np.sort(np.abs(expected)),
                        rtol=1e-4, atol=1e-12)
@@ -65,13 +70,15 @@ def test_floquet_multipliers_tend_to_exp_of_the_eigenvalues(table, solver):
 def test_stokes_mobility_does_not_swim(table):
     p, f = table
     orb = periodic_orbit(p, f, 0.5, mobility="stokes")
-    assert abs(orb.delta_x_oseen) < 1e-12
-    assert abs(orb.delta_x) > 1e-4   # the paper's formula presumes the Oseen interaction
+    assert abs(orb.delta_x) < 1e-12
+    assert abs(orb.delta_x_paper) > 1e-4   # the paper's formula presumes the Oseen interaction
 
 
 def test_metrics_are_consistent(table):
     p, f = table
     orb = periodic_orbit(p, f, 0.7)
+    assert orb.zeta_paper == pytest.approx(orb.work / abs(orb.delta_x_paper))
+    assert orb.eta_paper == pytest.approx(9 * p.alpha * orb.delta_x_paper**2 / orb.work)
     assert orb.zeta == pytest.approx(orb.work / abs(orb.delta_x))
     assert orb.eta == pytest.approx(9 * p.alpha * orb.delta_x**2 / orb.work)
     assert orb.work > 0
@@ -80,17 +87,15 @@ def test_metrics_are_consistent(table):
 @pytest.mark.parametrize("solver", ["collocation", "shooting"])
 def test_collision_is_an_error_not_a_number(solver):
     with pytest.raises((HydroError, OrbitError), match="overlap|converge"):
-        periodic_orbit(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0), 3.0, solver=solver)
+        periodic_orbit(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0), 3.0,
+                       settings=OrbitSettings(solver=solver))
 
 
-def test_keyword_arguments_override_the_settings():
-    from mjswim.settings import OrbitSettings
-
-    base = OrbitSettings(solver="shooting", samples=101)
-    orb = periodic_orbit(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0), 0.3, settings=base,
-                         solver="collocation", modes=12)
-    assert orb.solver == "collocation" and orb.t.shape == (101,) and orb.modes >= 12
-    assert orb.settings["samples"] == 101 and orb.settings["solver"] == "collocation"
+def test_the_orbit_echoes_its_settings():
+    settings = OrbitSettings(samples=101, modes=12)
+    orb = periodic_orbit(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0), 0.3, settings=settings)
+    assert orb.solver.name == "collocation" and orb.t.shape == (101,) and orb.solver.modes >= 12
+    assert orb.settings == settings and orb.as_dict()["settings"]["samples"] == 101
 
 
 def test_bad_eps():

@@ -22,24 +22,18 @@ tensions.  The work W of the active elements is a quadrature: prescribed arms de
 ``-T_p L_p'``, muscles ``eps sigma~ (tau'/K - L')`` (reduced.py's eq. power).
 
 The vector field (:meth:`BeadModel.rhs`) and its Jacobian (:meth:`BeadModel.jacobian`, central
-finite differences of the vector field) are separate methods, so that any periodic-orbit solver
-of the form "f(t, y), Jacobian, quadratures, period 2 pi" can use them.
+finite differences of the vector field) are separate methods; :class:`BeadField` is the model as a
+:class:`~mjswim.models.periodic.PeriodicField`, which both orbit solvers take.
 
 The field is equivariant under the rigid motions of the subspace (the mobility and the arm forces
 turn and move with the spheres; tensions and lengths do not change), so the steady motion is a
 *relative* periodic orbit: the shape comes back after a period, the positions up to a rigid
-motion.  :func:`periodic_orbit` finds it with one of two solvers (``OrbitSettings.solver``):
-
-* ``"collocation"`` (default): Fourier collocation of the co-moving state ``w(t)`` and a
-  constant rigid velocity ``xi`` (translations, and rotations about the subspace's origin),
-  ``y(t) = exp(t xi) . w(t)`` (:mod:`mjswim.models.collocation` with this model's
-  :func:`rigid_generators` as the field's symmetry): no time stepping, so its cost does not grow
-  with the stiffness of springs or muscles;
-* ``"shooting"``: Newton's method on the period map with the variational equations (LSODA),
-  the rigid-motion gauge handled explicitly (the unknowns are the start ``y`` and the rigid
-  motion ``g`` that maps the end of the period back onto the start; ``g . Phi(y) = y`` is
-  bordered by the condition that the correction is orthogonal to the rigid motions of the
-  start): the independent check.
+motion.  :func:`periodic_orbit` finds it (:func:`mjswim.models.orbit.periodic_orbit`) with the
+field's :func:`rigid_generators` (translations, and rotations about the subspace's origin) as its
+symmetry: a co-moving state ``w(t)`` and a constant rigid velocity ``xi``,
+``y(t) = exp(t xi) . w(t)``, by Fourier collocation (the default: no time stepping, so its cost
+does not grow with the stiffness of springs or muscles) or by shooting (Newton on the co-moving
+period map; the independent check).
 
 The Floquet multipliers are those of the shape dynamics: the (co-moving) monodromy restricted to
 the directions that keep the prescribed lengths and are orthogonal to rigid motions (so without
@@ -47,7 +41,7 @@ the trivial multipliers 1 of rigid motions, nor the ``exp(-2 pi kappa)`` of the 
 directions).  Where nothing but prescribed arms moves the shape there are none, and the period
 is that from the file's configuration (every period is the same up to a rigid motion).
 
-Outputs (:class:`BeadOrbit`) are in the swimmer's frame at the start of the period: the frame in
+Outputs (:class:`~mjswim.models.orbit.Orbit`) are in the swimmer's frame at the start of the period: the frame in
 which the period's first configuration, moved by the rigid motion that best fits it (least
 squares over the sphere centres) to the file's configuration, *is* that fit.  Concretely
 ``positions[0]`` is the rigid motion of the period's first configuration closest to the file's
@@ -63,28 +57,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.linalg import null_space
 from scipy.spatial.transform import Rotation
 
 from .. import hydro
 from ..errors import OrbitError, ParameterError
-from ..metrics import efficiency, work_per_distance
 from ..settings import PERIOD, OrbitSettings
 from ..swimmers import SwimmerSpec
+from . import orbit as orbits
+from . import shooting
+from .orbit import Orbit
+from .periodic import largest_first
 
 #: Rate at which a prescribed arm's length error decays (see the module docstring).
 KAPPA = 1.0
-# LSODA as in reduced.py: stiff at low frequency, non-stiff otherwise.
-_METHOD = "LSODA"
-_TOL = dict(rtol=1e-11, atol=1e-13)
-_TOL_FINAL = dict(rtol=1e-12, atol=1e-14)
-# The monodromy only steers Newton and gives the multipliers: a looser tolerance is enough
-# (multipliers to ~1e-7) and keeps the n^2 variational equations cheap.
-_TOL_VARIATIONAL = dict(rtol=1e-8, atol=1e-10)
 # Relative step of the central differences of the Jacobian: truncation ~h^2, rounding ~1e-16/h.
 _FD_STEP = 1e-6
 
@@ -268,18 +256,6 @@ class BeadModel:
             J[:, k] = (self.rhs(t, yp) - self.rhs(t, ym)) / (2.0 * h)
         return J
 
-    def augmented(self, t: float, z: np.ndarray) -> np.ndarray:
-        """State, work and the variational equation Phi' = J Phi, flattened."""
-        n = self.n
-        y = z[:n]
-        dy, *_, power = self.rates(t, y)
-        Phi = z[n + 1:].reshape(n, n)
-        return np.concatenate([dy, [power], (self.jacobian(t, y) @ Phi).ravel()])
-
-    def with_work(self, t: float, z: np.ndarray) -> np.ndarray:
-        dy, *_, power = self.rates(t, z[:self.n])
-        return np.concatenate([dy, [power]])
-
     # -- gauge -----------------------------------------------------------------------------------
     def rigid_tangents(self, y) -> np.ndarray:
         """Orthonormal basis (n, p) of the infinitesimal rigid motions of the configuration of y
@@ -317,91 +293,6 @@ class BeadModel:
         return (self.embed(g.mean(axis=0) - f.mean(axis=0)),
                 Rotation.from_matrix(self.rotation_3d(R)).as_rotvec())
 
-    def align(self, y_end, y_start):
-        """(R, b, aligned y_end): y_end's configuration moved by the best rigid fit onto y_start's."""
-        R, b = kabsch(self.positions(y_end), self.positions(y_start))
-        out = np.array(y_end, float)
-        out[:self.nx] = (self.positions(y_end) @ R.T + b).ravel()
-        return R, b, out
-
-
-# -- results -----------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class BeadOrbit:
-    """One period of a bead swimmer (the steady orbit where it has internal states).
-
-    ``t`` (S,) rescaled times over one period; ``positions`` (S, N, 3), ``velocities`` (S, N, 3)
-    in the swimmer's frame at the start of the period (module docstring); ``lengths``,
-    ``tensions`` (S, n_arms) (tension positive when the arm pulls its spheres together, in
-    mu omega l^2).  ``displacement`` (3,) and ``rotation`` (3,, a rotation vector in radians)
-    over the period in that frame; ``delta_x`` = ``displacement[0]`` where the swimmer is
-    collinear along x, else None; ``work`` W of the active elements per period (mu omega l^3);
-    ``zeta = W / |displacement|``; ``eta`` Lighthill's efficiency ``3 sum(a_i) |displacement|^2 / W``
-    (the reduced model's 9 alpha delta_x^2 / W for three spheres).  ``floquet_multipliers``: of
-    the shape dynamics (empty where nothing but prescribed arms move the shape, ``periodic`` is
-    then False and the period is the first one from the file's configuration).
-    ``y0``: the state at t* = 0 in the model's subspace coordinates (:class:`BeadModel`).
-    """
-
-    t: np.ndarray = field(repr=False)
-    positions: np.ndarray = field(repr=False)
-    velocities: np.ndarray = field(repr=False)
-    lengths: np.ndarray = field(repr=False)
-    tensions: np.ndarray = field(repr=False)
-    displacement: np.ndarray
-    rotation: np.ndarray
-    delta_x: float | None
-    work: float
-    zeta: float
-    eta: float
-    floquet_multipliers: np.ndarray
-    periodic: bool
-    internal_dof: int
-    dimension: int
-    newton_iterations: int
-    residual: float
-    rhs_evaluations: int
-    y0: np.ndarray = field(repr=False)
-    spec: SwimmerSpec = field(repr=False)
-    eps: float
-    mobility: str
-    _state: Callable = field(repr=False, compare=False)
-
-    def state_at(self, t) -> np.ndarray:
-        """(N, 3) positions at rescaled time t in [0, 2 pi], same frame as ``positions``."""
-        return self._state(float(t))
-
-    @property
-    def stable(self) -> bool:
-        """All shape multipliers inside the unit circle (True where there are none)."""
-        m = self.floquet_multipliers
-        return bool(len(m) == 0 or np.max(np.abs(m)) < 1.0)
-
-    def as_dict(self) -> dict:
-        """The JSON output: the swimmer, the settings and the per-period numbers."""
-        return {"swimmer": self.spec.as_dict(), "name": self.spec.name, "eps": self.eps,
-                "mobility": self.mobility,
-                "displacement": [float(v) for v in self.displacement],
-                "rotation": [float(v) for v in self.rotation],
-                "distance": float(np.linalg.norm(self.displacement)),
-                "angle": float(np.linalg.norm(self.rotation)),
-                "delta_x": None if self.delta_x is None else float(self.delta_x),
-                "work": float(self.work), "zeta": float(self.zeta), "eta": float(self.eta),
-                "floquet_multipliers": [[float(m.real), float(m.imag)] for m in self.floquet_multipliers],
-                "stable": self.stable, "periodic": self.periodic, "internal_dof": self.internal_dof,
-                "dimension": self.dimension, "newton_iterations": self.newton_iterations,
-                "residual": float(self.residual), "rhs_evaluations": self.rhs_evaluations,
-                "lengths_min": self.lengths.min(axis=0).tolist(),
-                "lengths_max": self.lengths.max(axis=0).tolist(),
-                "tension_max": np.abs(self.tensions).max(axis=0).tolist()}
-
-    def samples_dict(self) -> dict:
-        """The orbit samples as lists (for a MuJoCo comparison, a video or a file)."""
-        return {"t": self.t.tolist(), "positions": self.positions.tolist(),
-                "velocities": self.velocities.tolist(), "lengths": self.lengths.tolist(),
-                "tensions": self.tensions.tolist()}
-
 
 def rigid_generators(model: BeadModel) -> tuple[np.ndarray, np.ndarray]:
     """The infinitesimal rigid motions of the subspace acting on the state, ``(L, c)``: motion
@@ -429,189 +320,142 @@ def rigid_generators(model: BeadModel) -> tuple[np.ndarray, np.ndarray]:
     return np.array(Ls), np.array(cs)
 
 
-def collocation_field(model: BeadModel):
-    """The model as a :class:`mjswim.models.collocation.PeriodicField` with its rigid motions as
-    the symmetry and W as the one quadrature (the power is invariant under rigid motions)."""
-    from .collocation import Pointwise
+class BeadField:
+    """The bead model as a :class:`~mjswim.models.periodic.PeriodicField` (its Jacobian by the
+    model's finite differences), with the rigid motions of its subspace as the symmetry
+    (:func:`rigid_generators`) and the quadratures, both invariant under them: ``work`` (W of the
+    active elements) and, for three equal spheres on the x axis, ``xi_paper`` (the paper's
+    velocity formula, eq. ODEsystem3, in the arm lengths between neighbours along x: rate
+    ``(c(L) - c(L_file)) . L'``, potential ``c(L_file) . L``, as the reduced model splits it).
+    :meth:`record` makes a solution the swimmer's :class:`~mjswim.models.orbit.Orbit`."""
 
-    shortest = min(float(min(arm.rest for arm in model.spec.arms)), 1.0)
-    limit = np.full(model.n, math.inf)
-    limit[:model.nx] = 0.25 * shortest      # as the shooting solver: a quarter of the shortest arm
+    def __init__(self, model: BeadModel):
+        self.model = model
+        self.n = model.n
+        self.reference = model.start()
+        self.symmetry = rigid_generators(model)
+        arms = model.spec.arms
+        # a prescribed arm moves at the first harmonic; a muscle at those of its forcing
+        self.max_harmonic = max([1] + [j for k in model.muscles for j, _, _ in arms[k].forcing])
+        shortest = min(float(min(arm.rest for arm in arms)), 1.0)
+        self.max_step = np.full(model.n, math.inf)
+        self.max_step[:model.nx] = 0.25 * shortest      # a quarter of the shortest arm
+        self.internal_dof = int(model.shape_directions(model.start()).shape[1])
+        self.needs_monodromy = self.internal_dof > 0
+        self._paper = self._paper_chain()
+        self.quadrature_names = ("work",) + (() if self._paper is None else ("xi_paper",))
 
-    def check(y):
-        L, _ = model.arm_geometry(model.positions(y))
-        if np.any(~np.isfinite(L)) or np.any(L <= 0):
-            raise hydro.HydroError("an arm length is not positive")
-        model.mobility_matrix(model.positions(y))      # raises for spheres that overlap
+    def _paper_chain(self):
+        """(sphere order along +x, sign of the subspace axis along x, radius, c at the file's
+        lengths) where the paper's formula applies (three equal spheres on the x axis), else
+        None."""
+        m = self.model
+        collinear_x = m.d == 1 and abs(abs(m.basis[0, 0]) - 1.0) < 1e-12
+        if not (collinear_x and m.N == 3 and np.ptp(m.radii) == 0.0):
+            return None
+        sign = float(np.sign(m.basis[0, 0]))
+        order = np.argsort(sign * m.x_file[:, 0], kind="stable")
+        L = np.diff(sign * m.x_file[order, 0])
+        return order, sign, float(m.radii[0]), hydro.paper_velocity_coefficients(L[0], L[1], m.radii[0])
 
-    return Pointwise(model.rhs, model.jacobian, model.start(),
-                     quadratures=lambda t, y, dy: (np.array([model.power(t, y)]), np.zeros(1)),
-                     quadrature_names=("work",), check=check, max_step=limit,
-                     symmetry=rigid_generators(model))
+    def _states(self, u):
+        return self.reference[:, None] + u
 
+    def rhs(self, t, u):
+        y = self._states(u)
+        return np.array([self.model.rhs(float(tk), y[:, k]) for k, tk in enumerate(t)]).T.reshape(u.shape)
 
-def _period_map(model: BeadModel, y0: np.ndarray, monodromy: bool):
-    """(y(2 pi), monodromy or None, rhs evaluations) from y(0) = y0."""
-    n = model.n
-    if monodromy:
-        z0 = np.concatenate([y0, [0.0], np.eye(n).ravel()])
-        sol = solve_ivp(model.augmented, (0.0, PERIOD), z0, method=_METHOD, **_TOL_VARIATIONAL)
-        evaluations = sol.nfev * (2 * n + 1)
-    else:
-        sol = solve_ivp(model.with_work, (0.0, PERIOD), np.concatenate([y0, [0.0]]),
-                        method=_METHOD, **_TOL)
-        evaluations = sol.nfev
-    if not sol.success:
-        raise OrbitError(f"integration over one period failed: {sol.message}")
-    z = sol.y[:, -1]
-    if not np.all(np.isfinite(z)):
-        raise OrbitError("the integration diverged (non-finite state)")
-    return z[:n], (z[n + 1:].reshape(n, n) if monodromy else None), evaluations
+    def linearise(self, t, u):
+        y = self._states(u)
+        J = np.array([self.model.jacobian(float(tk), y[:, k]) for k, tk in enumerate(t)])
+        return self.rhs(t, u), J.reshape(len(t), self.n, self.n)
 
+    def _lengths(self, y):
+        """Arm lengths between neighbours along x (2,) of a state's positions (paper's chain)."""
+        order, sign = self._paper[0], self._paper[1]
+        return np.diff(sign * self.model.positions(y)[order, 0])
 
-def _rotate_states(model: BeadModel, R: np.ndarray) -> np.ndarray:
-    """The linear map of a rigid rotation R on the state (positions rotated, tensions kept)."""
-    G = np.eye(model.n)
-    G[:model.nx, :model.nx] = np.kron(np.eye(model.N), R)
-    return G
+    def quadratures(self, t, u, du):
+        y, m = self._states(u), len(t)
+        q = len(self.quadrature_names)
+        rates, potentials = np.zeros((q, m)), np.zeros((q, m))
+        for k, tk in enumerate(t):
+            rates[0, k] = self.model.power(float(tk), y[:, k])
+            if self._paper is not None:
+                _, _, a, c0 = self._paper
+                L, dL = self._lengths(y[:, k]), self._lengths(du[:, k])
+                rates[1, k] = (hydro.paper_velocity_coefficients(L[0], L[1], a) - c0) @ dL
+                potentials[1, k] = c0 @ L
+        return rates, potentials
 
+    def check(self, u):
+        y = self._states(u)
+        for k in range(u.shape[1]):
+            xd = self.model.positions(y[:, k])
+            L, _ = self.model.arm_geometry(xd)
+            if np.any(~np.isfinite(L)) or np.any(L <= 0):
+                raise hydro.HydroError("an arm length is not positive")
+            self.model.mobility_matrix(xd)      # raises for spheres that overlap
 
-def _newton(model: BeadModel, y: np.ndarray, settings: OrbitSettings):
-    """Newton on ``g . Phi(y) = y`` with the gauge bordered; returns (y, monodromy, g's R,
-    iterations, residual, rhs evaluations).
+    def record(self, solution, settings: OrbitSettings) -> Orbit:
+        """The :class:`~mjswim.models.orbit.Orbit` of a solution in the swimmer's frame at the
+        start of the period (module docstring)."""
+        model = self.model
+        t = np.linspace(0.0, PERIOD, settings.samples)
+        y0 = solution.lab_state(0.0)
+        multipliers = np.zeros(0, complex)
+        if self.internal_dof and solution.monodromy_matrix is not None:
+            W = model.shape_directions(y0)
+            multipliers = largest_first(np.linalg.eigvals(W.T @ solution.monodromy_matrix @ W))
+        ys = np.array([solution.lab_state(tk) for tk in t])
+        # The swimmer's frame: fit the file's configuration onto the first one.
+        R0, b0 = kabsch(model.x_file, model.positions(ys[0]))
 
-    The monodromy is kept from one iteration to the next while the residual falls at least
-    tenfold per iteration (a chord step costs one period instead of n^2 variational equations),
-    and recomputed at the converged start unless it was taken within 1e-6 of it.
-    """
-    nfev, residual, previous = 0, math.inf, math.inf
-    Phi, at = None, None
-    shortest = min(float(min(arm.rest for arm in model.spec.arms)), 1.0)
-    for iteration in range(1, settings.max_iter + 1):
-        yT, _, nf = _period_map(model, y, False)
-        nfev += nf
-        R, _, gyT = model.align(yT, y)
-        F = gyT - y
-        residual = float(np.max(np.abs(F)))
-        if residual < settings.tol:
-            if Phi is None or float(np.max(np.abs(y - at))) > 1e-6:
-                _, Phi, nf = _period_map(model, y, True)
-                nfev += nf
-            return y, Phi, R, iteration, residual, nfev
-        if Phi is None or residual > 0.1 * previous:
-            _, Phi, nf = _period_map(model, y, True)
-            nfev += nf
-            at = y.copy()
-        previous = residual
-        T0 = model.rigid_tangents(y)
-        Tg = model.rigid_tangents(gyT)
-        p = T0.shape[1]
-        A = np.zeros((model.n + p, model.n + p))
-        A[:model.n, :model.n] = _rotate_states(model, R) @ Phi - np.eye(model.n)
-        A[:model.n, model.n:] = Tg
-        A[model.n:, :model.n] = T0.T
-        rhs = np.concatenate([-F, np.zeros(p)])
-        try:
-            step = np.linalg.solve(A, rhs)[:model.n]
-        except np.linalg.LinAlgError:
-            step = np.linalg.lstsq(A, rhs, rcond=None)[0][:model.n]
-        # Damped Newton: never move a sphere by more than a quarter of the shortest arm.
-        big = float(np.max(np.abs(step[:model.nx]))) if model.nx else 0.0
-        y = y + min(1.0, 0.25 * shortest / max(big, 1e-300)) * step
-    raise OrbitError(f"Newton on the period map did not converge in {settings.max_iter} iterations "
-                     f"(residual {residual:.3g}): the orbit may not exist or be unstable, or the "
-                     "arms may leave a shape mode free (a multiplier near 1); try a smaller "
-                     "amplitude or add arms")
+        def to_frame(xd):
+            return model.lab((np.asarray(xd) - b0) @ R0)          # R0^T (x - b0), then to 3D
 
+        def at(tk, yk):
+            dy, T, L, _, _ = model.rates(tk, yk)
+            v = model.positions(dy[:model.nx])
+            return to_frame(model.positions(yk)), model.embed(v @ R0), L, T
 
-def _by_collocation(model: BeadModel, y: np.ndarray, settings: OrbitSettings, internal: int):
-    """The relative periodic orbit by Fourier collocation from the constant start ``y``:
-    (y(0), y(t) as a function, W, co-moving monodromy (None without internal states: no
-    multipliers to give), Newton iterations, last correction, right-hand-side evaluations,
-    those of the finite-difference Jacobians included)."""
-    from .collocation import solve
-
-    sol = solve(collocation_field(model), settings, guess=y, floquet=bool(internal))
-    nfev = sol.rhs_evaluations + 2 * model.n * sol.jacobian_evaluations
-    return (sol.lab_state(0.0), sol.lab_state, float(sol.drift[0]), sol.monodromy_matrix,
-            sol.newton_iterations, sol.residual, nfev)
-
-
-def _by_shooting(model: BeadModel, y: np.ndarray, settings: OrbitSettings, internal: int):
-    """The same by Newton on the period map (where there are internal states; else the period
-    from ``y``), then one period integrated at a tight tolerance for the samples; the monodromy
-    is aligned (followed by the rotation that maps the period's end back onto its start)."""
-    aligned, iterations, residual, nfev = None, 0, 0.0, 0
-    if internal:
-        y, Phi, R, iterations, residual, nfev = _newton(model, y, settings)
-        aligned = _rotate_states(model, R) @ Phi
-    sol = solve_ivp(model.with_work, (0.0, PERIOD), np.concatenate([y, [0.0]]), method=_METHOD,
-                    dense_output=True, **_TOL_FINAL)
-    if not sol.success:
-        raise OrbitError(f"integration over one period failed: {sol.message}")
-    nfev += sol.nfev
-    return (y, lambda tq: sol.sol(tq)[:model.n], float(sol.y[model.n, -1]), aligned, iterations,
-            residual, nfev)
+        samples = [at(tk, yk) for tk, yk in zip(t, ys)]
+        positions, velocities, lengths, tensions = (np.array(s) for s in zip(*samples))
+        for yk in ys:
+            hydro.mobility_cholesky(model.lab(model.positions(yk)), model.radii, 1.0, model.mobility)
+        displacement, rotation = model.period_motion(model.lab(model.positions(ys[0])),
+                                                     model.lab(model.positions(ys[-1])))
+        collinear_x = model.d == 1 and abs(abs(model.basis[0, 0]) - 1.0) < 1e-12
+        xi_paper = dx_paper = None
+        if self._paper is not None:
+            _, Q = solution.sample(t)
+            xi_paper = positions[0, :, 0].mean() + Q[1]
+            dx_paper = float(solution.drift[1])
+        spec = model.spec
+        return Orbit(model="beads", spec=spec, eps=model.eps if spec.muscles else None,
+                     mobility=model.mobility, params=None, forcing=None, t=t, positions=positions,
+                     velocities=velocities, lengths=lengths, tensions=tensions,
+                     displacement=displacement, rotation=rotation,
+                     delta_x=float(displacement[0]) if collinear_x else None,
+                     delta_x_paper=dx_paper, work=float(solution.drift[0]),
+                     floquet_multipliers=multipliers, periodic=bool(self.internal_dof),
+                     internal_dof=self.internal_dof, dimension=model.d, solver=solution.solver,
+                     settings=settings, solution=solution, xi_paper=xi_paper,
+                     _dense=lambda tq: at(tq, solution.lab_state(tq)))
 
 
 def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | None = None, *,
-                   settings: OrbitSettings | None = None, y0: np.ndarray | None = None) -> BeadOrbit:
-    """The steady periodic orbit (or the one period) of a bead swimmer; see :class:`BeadOrbit`.
+                   settings: OrbitSettings | None = None, guess=None) -> Orbit:
+    """The steady periodic orbit (or the one period) of a bead swimmer:
+    :func:`mjswim.models.orbit.periodic_orbit` on its :class:`BeadField`.
 
-    ``mobility`` None: the file's.  ``settings``: the solver (module docstring), its tolerance
-    (collocation: the last Newton correction; shooting: the aligned period-map residual, both in
-    max norm), Newton iterations and number of samples (:class:`~mjswim.settings.OrbitSettings`).
-    ``y0``: a start in the model's subspace coordinates (default: the file's configuration,
-    muscles at zero tension).
+    ``eps`` scales every muscle's forcing (needed where there are muscles); ``mobility`` None:
+    the file's.  ``settings``: :class:`~mjswim.settings.OrbitSettings` (the solver, its
+    tolerances, Newton iterations and number of samples); ``guess``: a neighbouring orbit, or a
+    start in the model's subspace coordinates (default: the file's configuration, muscles at
+    zero tension).
     """
-    settings = OrbitSettings() if settings is None else settings
-    model = BeadModel(spec, eps, mobility)
-    y = model.start() if y0 is None else np.asarray(y0, float).copy()
-    internal = model.shape_directions(model.start()).shape[1]
-    t = np.linspace(0.0, PERIOD, settings.samples)
-    solver = _by_collocation if settings.solver == "collocation" else _by_shooting
-    y, lab_state, work, Phi, iterations, residual, nfev = solver(model, y, settings, internal)
-    if internal:
-        W = model.shape_directions(y)
-        multipliers = np.linalg.eigvals(W.T @ Phi @ W)
-    else:
-        multipliers = np.zeros(0, complex)
-    ys = np.array([lab_state(tk) for tk in t])
-    # The swimmer's frame: fit the file's configuration onto the first one.
-    R0, b0 = kabsch(model.x_file, model.positions(ys[0]))
-
-    def to_frame(xd):
-        return model.lab((np.asarray(xd) - b0) @ R0)          # R0^T (x - b0), then to 3D
-
-    positions = np.array([to_frame(model.positions(yk)) for yk in ys])
-    velocities, lengths, tensions = [], [], []
-    for tk, yk in zip(t, ys):
-        dy, T, L, _, _ = model.rates(tk, yk)
-        v = model.positions(dy[:model.nx])
-        velocities.append(model.embed(v @ R0))
-        lengths.append(L)
-        tensions.append(T)
-    for yk in ys:
-        hydro.mobility_cholesky(model.lab(model.positions(yk)), model.radii, 1.0, model.mobility)
-    displacement, rotation = model.period_motion(model.lab(model.positions(ys[0])),
-                                                 model.lab(model.positions(ys[-1])))
-    collinear_x = model.d == 1 and abs(abs(model.basis[0, 0]) - 1.0) < 1e-12
-    distance = float(np.linalg.norm(displacement))
-    # Lighthill's efficiency of N spheres: 3 sum(a_i) |d|^2 / W, i.e. metrics.efficiency with
-    # the mean radius over three (three spheres of radius alpha: 9 alpha delta_x^2 / W).
-    eta = efficiency(float(np.sum(model.radii)) / 3.0, distance, work)
-
-    def state(tq):
-        return to_frame(model.positions(lab_state(tq)))
-
-    return BeadOrbit(
-        t=t, positions=positions, velocities=np.array(velocities), lengths=np.array(lengths),
-        tensions=np.array(tensions), displacement=displacement, rotation=rotation,
-        delta_x=float(displacement[0]) if collinear_x else None, work=work,
-        zeta=work_per_distance(work, distance), eta=eta,
-        floquet_multipliers=multipliers, periodic=bool(internal), internal_dof=int(internal),
-        dimension=model.d, newton_iterations=iterations, residual=residual, rhs_evaluations=nfev,
-        y0=y, spec=model.spec, eps=model.eps, mobility=model.mobility, _state=state)
+    return orbits.periodic_orbit(BeadField(BeadModel(spec, eps, mobility)), settings, guess=guess)
 
 
 @dataclass(frozen=True)
@@ -627,14 +471,21 @@ class BeadTrajectory:
 
 
 def integrate(spec: SwimmerSpec, eps: float | None = None, mobility: str | None = None, *,
-              periods: int = 1, samples_per_period: int = 200) -> BeadTrajectory:
-    """Integrate from the file's configuration (muscles at zero tension) for ``periods`` periods."""
+              periods: int = 1, samples_per_period: int = 200,
+              settings: OrbitSettings | None = None) -> BeadTrajectory:
+    """Integrate from the file's configuration (muscles at zero tension) for ``periods`` periods,
+    by LSODA at the tolerances of the shooting solver's final period (``settings.final_rtol``,
+    ``final_atol``)."""
+    from scipy.integrate import solve_ivp
+
     if isinstance(periods, bool) or int(periods) != periods or periods < 1:
         raise ParameterError(f"periods={periods!r} must be a positive integer")
+    settings = OrbitSettings() if settings is None else settings
     model = BeadModel(spec, eps, mobility)
     n_t = int(periods) * samples_per_period + 1
     t = np.linspace(0.0, periods * PERIOD, n_t)
-    sol = solve_ivp(model.rhs, (0.0, t[-1]), model.start(), method=_METHOD, t_eval=t, **_TOL_FINAL)
+    sol = solve_ivp(model.rhs, (0.0, t[-1]), model.start(), method=shooting.METHOD, t_eval=t,
+                    rtol=settings.final_rtol, atol=settings.final_atol)
     if not sol.success:
         raise OrbitError(f"integration failed: {sol.message}")
     positions = np.array([model.lab(model.positions(y)) for y in sol.y.T])
@@ -644,5 +495,5 @@ def integrate(spec: SwimmerSpec, eps: float | None = None, mobility: str | None 
                           displacements=np.diff(c, axis=0), rhs_evaluations=sol.nfev)
 
 
-__all__ = ["BeadModel", "BeadOrbit", "BeadTrajectory", "periodic_orbit", "integrate", "kabsch", "KAPPA",
-           "rigid_generators", "collocation_field"]
+__all__ = ["BeadModel", "BeadField", "BeadTrajectory", "periodic_orbit", "integrate", "kabsch", "KAPPA",
+           "rigid_generators"]

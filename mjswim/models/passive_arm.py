@@ -25,22 +25,25 @@ velocity of the mobility model, as in :mod:`mjswim.models.theory`).  The displac
 ``kappa = 1`` (the arm relaxes at the actuation frequency): ``H_opt = (1 - g0 damping) / (-g0)``.
 
 :func:`leading_order` gives those numbers, :func:`periodic_orbit` the steady orbit of the ODE
-and its one Floquet multiplier (Fourier collocation by default, Newton on the period map with
+and its one Floquet multiplier (:func:`mjswim.models.orbit.periodic_orbit` on
+:class:`CollocationField`: Fourier collocation by default, Newton on the period map with
 ``OrbitSettings(solver="shooting")``), :func:`swimmer_spec` the same swimmer as a bead swimmer
-file for the general model (:mod:`mjswim.models.beads`).
+file for the general model (:mod:`mjswim.models.beads`), an independent route to the same orbit.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from .. import hydro
-from ..errors import OrbitError, ParameterError
+from ..errors import ParameterError
 from ..metrics import efficiency, work_per_distance
 from ..settings import PERIOD, OrbitSettings
+from . import orbit as orbits
+from .orbit import Orbit
 
 
 def _finite(name: str, value, *, minimum: float | None = None, strict: bool = True) -> float:
@@ -199,7 +202,7 @@ def leading_order(params: PassiveArmParams, mobility: str = "oseen") -> PassiveA
 # -- the one-state ODE -----------------------------------------------------------------------------
 
 class PassiveArmModel:
-    """The passive arm's ODE (module docstring): vector field, Jacobian and quadratures."""
+    """The passive arm's ODE (module docstring), point by point: vector field and Jacobian."""
 
     def __init__(self, params: PassiveArmParams, mobility: str = "oseen"):
         self.params = params
@@ -234,82 +237,18 @@ class PassiveArmModel:
         dtau = np.linalg.solve(S, np.array([p.H, 0.0]) - dS @ tau)
         return np.array([[dG1[0] @ tau + G[0] @ dtau]])
 
-    def quadrature_rates(self, t: float, y):
-        """(Lambda1', [xi' (paper's formula V_0), xi' (exact mean), power -tau2 Lambda2'])."""
-        p = self.params
-        L1 = float(y[0])
-        tau, G, _, L2, dL2 = self.tensions(t, L1)
-        dL1 = float(G[0] @ tau)
-        _, w = hydro.arm_mobility(L1, L2, p.alpha, 1.0, self.mobility)
-        c = hydro.paper_velocity_coefficients(L1, L2, p.alpha)
-        return dL1, np.array([c @ np.array([dL1, dL2]), w @ tau, -tau[1] * dL2])
-
-    def augmented(self, t: float, z):
-        dL1, q = self.quadrature_rates(t, z[:1])
-        return np.concatenate([[dL1], q, [self.jacobian(t, z[:1])[0, 0] * z[4]]])
-
-    def with_quadratures(self, t: float, z):
-        dL1, q = self.quadrature_rates(t, z[:1])
-        return np.concatenate([[dL1], q])
-
-
-@dataclass(frozen=True)
-class PassiveArmOrbit:
-    """The steady periodic orbit of the passive arm over one period, as :class:`mjswim.models.reduced.Orbit`:
-    ``delta_x`` (paper's V_0), ``delta_x_oseen`` (exact mean), ``work`` (W of the prescribed arm,
-    mu omega l^3), ``zeta``, ``eta``; its one ``floquet_multiplier``; the ``solver`` that found it."""
-
-    t: np.ndarray = field(repr=False)
-    Lambda: np.ndarray = field(repr=False)
-    tau: np.ndarray = field(repr=False)
-    xi: np.ndarray = field(repr=False)
-    xi_oseen: np.ndarray = field(repr=False)
-    y0: float
-    delta_x: float
-    delta_x_oseen: float
-    work: float
-    zeta: float
-    eta: float
-    eta_oseen: float
-    floquet_multiplier: float
-    newton_iterations: int
-    residual: float
-    rhs_evaluations: int
-    params: PassiveArmParams
-    mobility: str
-    solver: str = "collocation"
-
-    @property
-    def stable(self) -> bool:
-        return abs(self.floquet_multiplier) < 1.0
-
-    def as_dict(self) -> dict:
-        return {"params": self.params.as_dict(), "mobility": self.mobility,
-                "delta_x": self.delta_x, "delta_x_oseen": self.delta_x_oseen, "work": self.work,
-                "zeta": self.zeta, "eta": self.eta, "eta_oseen": self.eta_oseen,
-                "floquet_multipliers": [[self.floquet_multiplier, 0.0]], "stable": self.stable,
-                "leading_arm": "passive (arm 1)" if self.delta_x_oseen < 0 else "prescribed (arm 2)",
-                "solver": self.solver,
-                "newton_iterations": self.newton_iterations, "residual": self.residual,
-                "rhs_evaluations": self.rhs_evaluations, "Lambda1_start": self.y0,
-                "Lambda_min": self.Lambda.min(axis=1).tolist(),
-                "Lambda_max": self.Lambda.max(axis=1).tolist(),
-                "tau_max": np.abs(self.tau).max(axis=1).tolist()}
-
-
-_TOL = dict(rtol=1e-11, atol=1e-13)
-_TOL_FINAL = dict(rtol=1e-12, atol=1e-14)
-
 
 class CollocationField:
-    """The ODE as a :class:`mjswim.models.collocation.PeriodicField` in the deviation
-    ``u = Lambda1 - lambda1`` (the spring's tension ``H u`` then keeps its digits at any H: from
-    Lambda1 it would carry Lambda1's round-off times H), with the quadratures xi (V_0), xi_oseen
-    and W; the part of each velocity that is an exact derivative at rest (``c(rest) . L'``) is a
-    potential, so that it does not swamp the drift."""
+    """The ODE as a :class:`~mjswim.models.periodic.PeriodicField` (the field both orbit solvers
+    take) in the deviation ``u = Lambda1 - lambda1`` (the spring's tension ``H u`` then keeps its
+    digits at any H: from Lambda1 it would carry Lambda1's round-off times H), with the
+    quadratures xi_paper (V_0), xi (the exact mean) and W; the part of each velocity that is an
+    exact derivative at rest (``c(rest) . L'``) is a potential, so that it does not swamp the
+    drift.  :meth:`record` makes a solution the swimmer's :class:`~mjswim.models.orbit.Orbit`."""
 
-    quadrature_names = ("xi", "xi_oseen", "work")
+    quadrature_names = ("xi_paper", "xi", "work")
     n = 1
+    max_harmonic = 1          # arm 2's stroke, cos(t* + phi2)
 
     def __init__(self, model: PassiveArmModel):
         p = self.params = model.params
@@ -348,64 +287,48 @@ class CollocationField:
             hydro.check_geometry(float(L1[np.argmax(bad)]), self.params.lambda2, self.params.alpha)
 
 
+    def record(self, solution, settings: OrbitSettings) -> Orbit:
+        """The :class:`~mjswim.models.orbit.Orbit` of a solution: ``settings.samples`` samples over
+        the period (three spheres on the x axis, centroid 0 at t* = 0), ``delta_x`` the exact
+        mean, ``delta_x_paper`` from V_0, W of the prescribed arm."""
+        from .reduced import three_spheres
+
+        p, model = self.params, self.model
+
+        def at(t, u, Q):
+            L = np.array([p.lambda1 + u[0], p.Lambda2(t)])
+            tau = np.array([model.tensions(tk, L1, u1)[0] for tk, L1, u1 in zip(t, L[0], u[0])]).T
+            x, v = three_spheres(L, tau, Q[1], p.alpha, model.mobility)
+            return x, v, L, tau
+
+        t = np.linspace(0.0, PERIOD, settings.samples)
+        u, Q = solution.sample(t)
+        self.check(u)
+        positions, velocities, L, tau = at(t, u, Q)
+        dx_paper, dx, work = (float(v) for v in solution.drift)
+
+        def dense(tq: float):
+            tt = np.array([tq])
+            x, v, Lq, tauq = at(tt, *solution.sample(tt))
+            return x[0], v[0], Lq[:, 0], tauq[:, 0]
+
+        return Orbit(model="passive-arm", spec=swimmer_spec(p).with_mobility(model.mobility),
+                     eps=None, mobility=model.mobility, params=p, forcing=None, t=t,
+                     positions=positions, velocities=velocities, lengths=L.T, tensions=tau.T,
+                     displacement=np.array([dx, 0.0, 0.0]), rotation=np.zeros(3), delta_x=dx,
+                     delta_x_paper=dx_paper, work=work,
+                     floquet_multipliers=solution.floquet_multipliers, periodic=True,
+                     internal_dof=1, dimension=1, solver=solution.solver, settings=settings,
+                     solution=solution, xi_paper=Q[0], _dense=dense)
+
+
 def periodic_orbit(params: PassiveArmParams, mobility: str = "oseen", *,
-                   settings: OrbitSettings | None = None) -> PassiveArmOrbit:
-    """The steady orbit of the passive arm and its Floquet multiplier: by Fourier collocation
-    (``settings.solver == "collocation"``, the default: cost independent of the stiffness H) or
-    by Newton's method on the period map with the variational equation (``"shooting"``)."""
-    settings = OrbitSettings() if settings is None else settings
-    model = PassiveArmModel(params, mobility)
-    t = np.linspace(0.0, PERIOD, settings.samples)
-    if settings.solver == "collocation":
-        from .collocation import solve
-
-        sol = solve(CollocationField(model), settings)
-        u, Q = sol.sample(t)
-        L1, xi, xi_oseen = sol.reference[0] + u[0], Q[0], Q[1]
-        dx, dxo, work = (float(v) for v in sol.drift)
-        y, phi = float(sol.state(0.0)[0]), float(sol.floquet_multipliers[0].real)
-        iteration, residual = sol.newton_iterations, sol.residual
-        nfev = sol.rhs_evaluations + sol.jacobian_evaluations
-    else:
-        L1, xi, xi_oseen, dx, dxo, work, y, phi, iteration, residual, nfev = _by_shooting(model, settings, t)
-    L2 = params.Lambda2(t)
-    tau = np.array([model.tensions(tk, Lk)[0] for tk, Lk in zip(t, L1)]).T
-    return PassiveArmOrbit(
-        t=t, Lambda=np.array([L1, L2]), tau=tau, xi=xi, xi_oseen=xi_oseen, y0=float(y), delta_x=dx,
-        delta_x_oseen=dxo, work=work, zeta=work_per_distance(work, dx),
-        eta=efficiency(params.alpha, dx, work), eta_oseen=efficiency(params.alpha, dxo, work),
-        floquet_multiplier=float(phi), newton_iterations=iteration, residual=float(residual),
-        rhs_evaluations=nfev, params=params, mobility=mobility, solver=settings.solver)
-
-
-def _by_shooting(model: PassiveArmModel, settings: OrbitSettings, t: np.ndarray):
-    """Newton on the period map (LSODA with the variational equation), then one period at a
-    tight tolerance: (Lambda1, xi, xi_oseen at t; delta_x, delta_x_oseen, W; start, multiplier,
-    iterations, residual, evaluations)."""
-    from scipy.integrate import solve_ivp   # here: the command line reads the defaults above
-
-    params = model.params
-    y, nfev, residual = params.lambda1, 0, math.inf
-    for iteration in range(1, settings.max_iter + 1):
-        sol = solve_ivp(model.augmented, (0.0, PERIOD), [y, 0.0, 0.0, 0.0, 1.0], method="LSODA", **_TOL)
-        if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
-            raise OrbitError(f"integration over one period failed: {sol.message}")
-        nfev += sol.nfev
-        yT, phi = sol.y[0, -1], sol.y[4, -1]
-        residual = abs(yT - y)
-        if residual < settings.tol:
-            break
-        step = -(yT - y) / (phi - 1.0)
-        y += max(-0.25 * params.lambda1, min(0.25 * params.lambda1, step))
-    else:
-        raise OrbitError(f"Newton on the period map did not converge in {settings.max_iter} "
-                         f"iterations (residual {residual:.3g})")
-    sol = solve_ivp(model.with_quadratures, (0.0, PERIOD), [y, 0.0, 0.0, 0.0], method="LSODA",
-                    dense_output=True, **_TOL_FINAL)
-    nfev += sol.nfev
-    z = sol.sol(t)
-    dx, dxo, work = (float(v) for v in sol.y[1:, -1])
-    return z[0], z[1], z[2], dx, dxo, work, y, phi, iteration, residual, nfev
+                   settings: OrbitSettings | None = None) -> Orbit:
+    """The steady orbit of the passive arm and its Floquet multiplier
+    (:func:`mjswim.models.orbit.periodic_orbit` on :class:`CollocationField`): by Fourier
+    collocation (the default: cost independent of the stiffness H) or by shooting
+    (``OrbitSettings(solver="shooting")``)."""
+    return orbits.periodic_orbit(CollocationField(PassiveArmModel(params, mobility)), settings)
 
 
 def swimmer_spec(params: PassiveArmParams, description: str = ""):
@@ -422,5 +345,5 @@ def swimmer_spec(params: PassiveArmParams, description: str = ""):
     return SwimmerSpec(spheres, arms, "oseen", description, name="passive-arm")
 
 
-__all__ = ["PassiveArmParams", "PassiveArmTheory", "PassiveArmModel", "PassiveArmOrbit",
-           "CollocationField", "leading_order", "periodic_orbit", "swimmer_spec"]
+__all__ = ["PassiveArmParams", "PassiveArmTheory", "PassiveArmModel", "CollocationField",
+           "leading_order", "periodic_orbit", "swimmer_spec"]
