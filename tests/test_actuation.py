@@ -115,8 +115,11 @@ def test_reduced_ode_confirms_the_unit_norm_optimum():
     eps = 0.1
     orb_p = periodic_orbit(table1(), forcing_of(paper, "two-muscle"), eps)
     orb_b = periodic_orbit(table1(), forcing_of(best, "two-muscle"), eps)
+    assert abs(orb_b.delta_x_paper) > 3 * abs(orb_p.delta_x_paper)
+    assert orb_b.delta_x_paper == pytest.approx(Q.delta_x(best) * eps**2, rel=0.05)
+    # the exact mean: the same gain, D_oseen being D times the ratio of the curls at rest
     assert abs(orb_b.delta_x) > 3 * abs(orb_p.delta_x)
-    assert orb_b.delta_x == pytest.approx(Q.delta_x(best) * eps**2, rel=0.05)
+    assert orb_b.delta_x == pytest.approx(Q.delta_x(best, oseen=True) * eps**2, rel=0.05)
 
 
 def test_leading_order_gain_of_the_constrained_optimum_over_the_papers_forcing():
@@ -157,16 +160,17 @@ def test_leading_order_gain_of_the_constrained_optimum_over_the_papers_forcing()
 
 def test_reduced_ode_gain_at_the_papers_eps_is_larger_than_the_leading_order_one():
     """At eps = 0.7 the reduced ODE gives 7.72 (|delta_x|) and 28.6 (eta), the figures quoted
-    before as the gains; the leading order's 6.69 and 21.6 are their eps -> 0 limits."""
+    before as the gains; the leading order's 6.69 and 21.6 are their eps -> 0 limits (both by
+    the paper's velocity formula, as the leading order's D: the orbit's delta_x_paper, eta_paper)."""
     from mjswim.models.reduced import periodic_orbit
 
     p = table1()
     paper = periodic_orbit(p, table_forcing("two-muscle"), 0.7)
     best = periodic_orbit(p, forcing_of([1.0, 0.0, 0.0, 1.0], "two-muscle"), 0.7)
-    g_dx, g_eta = abs(best.delta_x / paper.delta_x), best.eta / paper.eta
+    g_dx, g_eta = abs(best.delta_x_paper / paper.delta_x_paper), best.eta_paper / paper.eta_paper
     assert (round(g_dx, 2), round(g_eta, 1)) == (7.72, 28.6)
     small_p = periodic_orbit(p, table_forcing("two-muscle"), 0.05)
     small_b = periodic_orbit(p, forcing_of([1.0, 0.0, 0.0, 1.0], "two-muscle"), 0.05)
     # the ODE's gain tends to the leading order's as eps -> 0: at eps = 0.05 the O(eps^2)
     # corrections are (0.05/0.7)^2 of those at 0.7, i.e. 6.69 + (7.72 - 6.69)/196 ~ 6.697
-    assert abs(small_b.delta_x / small_p.delta_x) == pytest.approx(6.692, abs=0.01)
+    assert abs(small_b.delta_x_paper / small_p.delta_x_paper) == pytest.approx(6.692, abs=0.01)

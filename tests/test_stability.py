@@ -23,7 +23,7 @@ def test_continuation_agrees_with_direct_orbits(settings):
     for q in pts:
         orb = periodic_orbit(p, f, q.eps, settings=settings)          # from rest
         # both converge to round-off (collocation) or to the tolerance 1e-10 (shooting)
-        assert np.allclose(q.y0, orb.y0, atol=1e-9)
+        assert np.allclose(q.y0, orb.solution.state(0.0), atol=1e-9)
         assert q.max_multiplier == pytest.approx(np.max(np.abs(orb.floquet_multipliers)), rel=1e-6)
         assert q.min_arm == pytest.approx(orb.Lambda.min(), abs=1e-8)
         assert q.margin == pytest.approx(orb.Lambda.min() - 2 * p.alpha, abs=1e-8)

@@ -89,7 +89,7 @@ def orbit_metrics(params: Params, forcing: Forcing, eps: float, convention: str 
                 raise
             orb = periodic_orbit(p, forcing, e, mobility, settings=settings)
         known[omega] = orb
-        dx = orb.delta_x if velocity == "paper" else orb.delta_x_oseen
+        dx = orb.delta_x_paper if velocity == "paper" else orb.delta_x
         return {**measures(params.alpha, dx, orb.work), "realisable": orb.realisable}
     return at
 

@@ -35,8 +35,9 @@ class Point:
     """The orbit at one eps, or why there is none.
 
     ``max_multiplier`` = max |Floquet multiplier|; ``min_arm`` the shortest arm length over the
-    period (body lengths) and ``margin = min_arm - 2 alpha`` (0: the spheres touch); ``orbit``
-    the :class:`~mjswim.models.reduced.Orbit` (the start for a neighbouring eps).
+    period (body lengths) and ``margin = min_arm - 2 alpha`` (0: the spheres touch); ``y0`` the
+    model's state at t* = 0; ``orbit`` the :class:`~mjswim.models.orbit.Orbit` (the start for a
+    neighbouring eps).
     """
 
     eps: float
@@ -67,9 +68,10 @@ def _point(params: Params, eps: float, orb=None, err: MjswimError | None = None)
         return Point(eps, status, None, math.nan, math.nan, math.nan, None, 0, str(err))
     mult = np.asarray(orb.floquet_multipliers)
     rho = float(np.max(np.abs(mult)))
-    min_arm = float(orb.Lambda.min())
+    min_arm = float(orb.lengths.min())
     return Point(eps, "stable" if rho < 1.0 else "unstable", mult, rho, min_arm,
-                 min_arm - 2.0 * params.alpha, orb.y0.copy(), orb.newton_iterations, orbit=orb)
+                 min_arm - 2.0 * params.alpha, orb.solution.state(0.0), orb.solver.newton_iterations,
+                 orbit=orb)
 
 
 def _points(params: Params, forcing: Forcing, eps_values, mobility: str, start, settings):
