@@ -3,15 +3,16 @@
 For each table and omega in {1e-4, 1e-2, 1, 1e2, 1e4} (the physical swimmer of the table, so
 Js, Jp, K, H ~ 1/omega):
 
-* accuracy: delta_x, delta_x_oseen, W and the Floquet multipliers from the Fourier collocation
+* accuracy: delta_x (the exact mean), delta_x_paper (the paper's formula), W and the Floquet
+  multipliers from the Fourier collocation
   solver at its default settings (A) and at twice the harmonics with 256 Radau steps for the
   multipliers (B), their differences (the convergence study), the shooting solver's values
   where it is accurate and their differences, and the leading order (delta_x approaches it at
   high omega: the rest is the eps^4 term, ~1e-8 of it at omega = 1e4).  Shooting is not run
-  at omega = 1e-4 (stiff: minutes of LSODA per period map) and its delta_x at omega = 1e4 is
-  not accurate (the drift, 1e-12, is below what the period map's residual 1e-10 leaves), nor
-  delta_x and W to 1e-8 at omega = 1e-2 (stiff; the drift is 1e-4 of the velocity it
-  integrates): see SHOOTING_INACCURATE;
+  at omega = 1e-4 (stiff: minutes of LSODA per period map) and its delta_x is not accurate to
+  1e-8 at omega = 1e4 (multipliers 0.9997 amplify the period map's integration error in the
+  orbit, and the drift, 1e-12, carries it) nor at omega = 1e-2 (stiff; the drift moves with
+  LSODA's tolerances): see SHOOTING_INACCURATE;
 * cost: right-hand-side and Jacobian evaluations (per time point) and in-process time per
   orbit, the median of --repeats solves interleaved over the omegas (shooting: at omega = 1
   only, the other omegas once); ``speedup_at_omega_1`` (shooting over collocation, the smaller
@@ -43,31 +44,32 @@ from unittest import mock
 
 import numpy as np
 
-from mjswim.models import reduced
+from mjswim.models import orbit as orbits
 from mjswim.forcing import table_forcing
 from mjswim.params import preset
 from mjswim.models.reduced import periodic_orbit
 from mjswim.settings import OrbitSettings
 from mjswim.models.theory import leading_order
 
+SHOOTING = OrbitSettings(solver="shooting")
+
 OMEGAS = (1e-4, 1e-2, 1.0, 1e2, 1e4)
 EPS = 0.7
 SHOOTING_OMEGAS = (1e-2, 1.0, 1e2, 1e4)
-_STIFF_DRIFT = ("the drift (~2e-8) is 1e-4 of the velocity it integrates, so it carries 1e-4 of "
-                "the integrator's error: it moves by up to 4e-8 (relative) between rtol 1e-11, "
-                "1e-12 and 1e-13")
-_RESIDUAL = ("the drift per period (~1e-12) is below what the period map's residual (tol 1e-10, "
-             "times the velocity coefficient ~0.03) leaves")
+_STIFF_DRIFT = ("stiff (rates ~40-700): the drift (~2e-8 per period) moves with LSODA's tolerances, "
+                "by up to 3e-8 (relative) at rtol 1e-11 and 2e-9 at rtol 1e-12 and 1e-13")
+_NEAR_ONE = ("the multipliers are 0.9997: the period map's integration error (rtol 1e-11) is "
+             "amplified 1/(1 - mu) ~ 4e3 times in the orbit Newton converges to, and the drift "
+             "(~1e-12, second order in the arms' 4e-4 motion) carries it: 5e-8 to 1e-7 (relative), "
+             "4e-9 at rtol 1e-12")
 #: Quantities the shooting solver does not give to 1e-8, and why (measured by rerunning it with
-#: rtol 1e-11, 1e-12, 1e-13 and Newton tolerances 1e-10, 1e-13).
+#: rtol 1e-11, 1e-12, 1e-13 and Newton tolerances 1e-10, 1e-12).
 SHOOTING_INACCURATE = {
-    1e-2: {"delta_x": _STIFF_DRIFT, "delta_x_oseen": _STIFF_DRIFT,
-           "work": "stiff (rates ~40-700): LSODA's W scatters by ~1e-8 (relative) over rtol "
-                   "1e-11 ... 1e-13"},
-    1e4: {"delta_x": _RESIDUAL, "delta_x_oseen": _RESIDUAL},
+    1e-2: {"delta_x": _STIFF_DRIFT, "delta_x_paper": _STIFF_DRIFT},
+    1e4: {"delta_x": _NEAR_ONE, "delta_x_paper": _NEAR_ONE},
 }
 NOT_RUN = {1e-4: "stiff (rates ~1e4): LSODA needs minutes per period map"}
-VALUES = ("delta_x", "delta_x_oseen", "work")
+VALUES = ("delta_x", "delta_x_paper", "work")
 
 
 def _timed(fn):
@@ -85,10 +87,11 @@ def _multiplier_diff(a, b):
 
 
 def _orbit_row(orb, seconds):
-    return {"delta_x": orb.delta_x, "delta_x_oseen": orb.delta_x_oseen, "work": orb.work,
+    s = orb.solver
+    return {"delta_x": orb.delta_x, "delta_x_paper": orb.delta_x_paper, "work": orb.work,
             "floquet_multipliers_abs": [float(abs(m)) for m in orb.floquet_multipliers],
-            "rhs_evaluations": orb.rhs_evaluations, "jacobian_evaluations": orb.jacobian_evaluations,
-            "newton_iterations": orb.newton_iterations, "modes": orb.modes, "seconds": seconds}
+            "rhs_evaluations": s.rhs_evaluations, "jacobian_evaluations": s.jacobian_evaluations,
+            "newton_iterations": s.newton_iterations, "modes": s.modes, "seconds": seconds}
 
 
 def table_study(variant: str, repeats: int) -> dict:
@@ -102,15 +105,17 @@ def table_study(variant: str, repeats: int) -> dict:
         for w in OMEGAS:
             col[w], dt = _timed(lambda: periodic_orbit(params[w], forcing, EPS))
             col_times[w].append(dt)
-        sh1, dt = _timed(lambda: periodic_orbit(params[1.0], forcing, EPS, solver="shooting"))
+        sh1, dt = _timed(lambda: periodic_orbit(params[1.0], forcing, EPS, settings=SHOOTING))
         sh_times.append(dt)
     rows = {}
     for w in OMEGAS:
         a = col[w]
-        fine = OrbitSettings(modes=2 * a.modes, tail_tol=1e-13, floquet_steps=256)
+        fine = OrbitSettings(modes=2 * a.solver.modes, tail_tol=1e-13, floquet_steps=256)
         b = periodic_orbit(params[w], forcing, EPS, settings=fine)
         th = leading_order(params[w], forcing)
-        lo = {"delta_x": th.delta_x_per_eps2 * EPS**2, "delta_x_oseen": th.delta_x_oseen_per_eps2 * EPS**2,
+        # (the leading order's delta_x_per_eps2 is the paper's formula, delta_x_oseen_per_eps2 the
+        # exact mean)
+        lo = {"delta_x": th.delta_x_oseen_per_eps2 * EPS**2, "delta_x_paper": th.delta_x_per_eps2 * EPS**2,
               "work": th.work_per_eps2 * EPS**2}
         row = {"omega": w,
                "collocation": {**_orbit_row(a, statistics.median(col_times[w])), "seconds_all": col_times[w]},
@@ -123,7 +128,7 @@ def table_study(variant: str, repeats: int) -> dict:
             if w == 1.0:
                 sh, seconds = sh1, statistics.median(sh_times)
             else:
-                sh, seconds = _timed(lambda: periodic_orbit(params[w], forcing, EPS, solver="shooting"))
+                sh, seconds = _timed(lambda: periodic_orbit(params[w], forcing, EPS, settings=SHOOTING))
             diff = {k: _rel(getattr(a, k), getattr(sh, k)) for k in VALUES}
             diff["floquet_abs"] = _multiplier_diff(a.floquet_multipliers, sh.floquet_multipliers)
             row["shooting"] = {**_orbit_row(sh, seconds), "differences": diff,
@@ -198,13 +203,14 @@ def crosscheck_study(repeats: int) -> dict:
 
     settings = Settings.make(False)
     # crosscheck has no solver switch: swap the default of every orbit it solves (periodic_orbit,
-    # reduced.continuation, the MuJoCo runs' starts) for shooting, which is what it ran before.
+    # reduced.continuation, the MuJoCo runs' starts: all made in mjswim.models.orbit) for
+    # shooting, which is what it ran before.
     shooting = functools.partial(OrbitSettings, solver="shooting")
     times = {"collocation": [], "shooting": []}
     tables = {}
     for r in range(repeats):
         for solver in ("collocation", "shooting"):
-            patch = (mock.patch.object(reduced, "OrbitSettings", shooting) if solver == "shooting"
+            patch = (mock.patch.object(orbits, "OrbitSettings", shooting) if solver == "shooting"
                      else contextlib.nullcontext())
             with patch:
                 t = time.perf_counter()
@@ -232,7 +238,7 @@ def beads_study() -> dict:
     from mjswim.simulate import stroke_reference
     from mjswim.swimmers import load_swimmer, swimmer_from_dict
 
-    shooting = OrbitSettings(solver="shooting")
+    shooting = SHOOTING
 
     def timed(fn, *a, **kw):
         t0 = time.perf_counter()
@@ -251,25 +257,29 @@ def beads_study() -> dict:
     for omega in (1.0, 0.1, 1e-2, 1e-3, 1e-4):
         ref = periodic_orbit(preset("two-muscle").at_frequency(omega), f, EPS)
         orb, sec = timed(beads.periodic_orbit, slowed(omega), EPS)
-        row = {"omega": omega, "collocation_s": sec, "rhs_evaluations": orb.rhs_evaluations,
-               "delta_x": orb.delta_x,
-               "relative_to_reduced": abs(orb.delta_x / ref.delta_x_oseen - 1),
-               "absolute_to_reduced": abs(orb.delta_x - ref.delta_x_oseen),
+        row = {"omega": omega, "collocation_s": sec, "rhs_evaluations": orb.solver.rhs_evaluations,
+               "jacobian_evaluations": orb.solver.jacobian_evaluations, "delta_x": orb.delta_x,
+               "relative_to_reduced": abs(orb.delta_x / ref.delta_x - 1),
+               "absolute_to_reduced": abs(orb.delta_x - ref.delta_x),
                "work_relative_to_reduced": abs(orb.work / ref.work - 1)}
         if omega >= 0.1:       # shooting: seconds at 0.1, not finished after 300 s at 0.01
             sh, sec = timed(beads.periodic_orbit, slowed(omega), EPS, settings=shooting)
-            row.update(shooting_s=sec, shooting_relative_to_reduced=abs(sh.delta_x / ref.delta_x_oseen - 1))
+            row.update(shooting_s=sec, shooting_relative_to_reduced=abs(sh.delta_x / ref.delta_x - 1))
         out["table1_file"].append(row)
     ng = load_swimmer("najafi-golestanian")
     for mobility in ("oseen", "rpy"):
         orb = beads.periodic_orbit(ng, mobility=mobility)
+        sh = beads.periodic_orbit(ng, mobility=mobility, settings=shooting)
         out[f"najafi_golestanian_{mobility}_relative_to_quadrature"] = abs(
             orb.delta_x / stroke_reference(Stroke(), mobility) - 1)
+        out[f"najafi_golestanian_{mobility}_shooting_relative_to_quadrature"] = abs(
+            sh.delta_x / stroke_reference(Stroke(), mobility) - 1)
     for H in (0.05, 1.592, 200.0, 2e4, 2e6):
         p = dataclasses.replace(PassiveArmParams(), H=H)
         orb, sec = timed(passive_orbit, p)
         fine = passive_orbit(p, settings=OrbitSettings(modes=64, floquet_steps=256, tail_tol=1e-13))
-        row = {"H": H, "collocation_s": sec, "rhs_evaluations": orb.rhs_evaluations,
+        row = {"H": H, "collocation_s": sec,
+               "rhs_evaluations": orb.solver.rhs_evaluations + orb.solver.jacobian_evaluations,
                "convergence": abs(orb.delta_x / fine.delta_x - 1)}
         if H <= 200:
             sh, sec = timed(passive_orbit, p, settings=shooting)
@@ -334,7 +344,9 @@ def main():
                   f"absolute), W {r['work_relative_to_reduced']:.1e}{shoot}")
         print(f"  Najafi-Golestanian file against the quadrature: oseen "
               f"{b['najafi_golestanian_oseen_relative_to_quadrature']:.1e}, rpy "
-              f"{b['najafi_golestanian_rpy_relative_to_quadrature']:.1e}")
+              f"{b['najafi_golestanian_rpy_relative_to_quadrature']:.1e} (shooting: oseen "
+              f"{b['najafi_golestanian_oseen_shooting_relative_to_quadrature']:.1e}, rpy "
+              f"{b['najafi_golestanian_rpy_shooting_relative_to_quadrature']:.1e})")
         print("passive arm:")
         for r in b["passive_arm"]:
             shoot = (f", shooting {r['shooting_s']:.2f} s (differs {r['shooting_relative']:.1e})"

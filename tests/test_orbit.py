@@ -316,8 +316,11 @@ def test_a_field_with_a_closed_form_orbit(solver, a):
     ts, tc = np.sin(2 * t) / 2, (1 - np.cos(2 * t)) / 2
     q0 = c * c * (a * a * (t / 2 + ts / 2) + (t / 2 - ts / 2) + 2 * a * tc / 2)
     assert np.allclose(Q[0], q0, rtol=max(1e-10, drift_tol), atol=1e-16)
-    # a later period adds the drift
-    assert sol.sample(t + 2 * math.pi)[1] == pytest.approx(Q + sol.drift[:, None], rel=1e-12, abs=1e-15)
+    # a later period adds the drift (2 pi is the first period's end: the path's own, which for
+    # shooting is its start moved by the last residual)
+    later = sol.sample(t[1:] + 2 * math.pi)[1]
+    assert later == pytest.approx(Q[:, 1:] + sol.drift[:, None], rel=1e-12, abs=1e-15)
+    assert sol.sample([2 * math.pi])[1][:, 0] == pytest.approx(sol.drift, rel=0, abs=state_tol * scale)
     assert sol.floquet_multipliers[0] == pytest.approx(math.exp(-2 * math.pi * a), rel=mult_rel, abs=mult_abs)
     # linear: the first Newton step lands on the orbit, the second confirms it
     assert sol.solver.newton_iterations == 2

@@ -7,7 +7,8 @@ reduced model: :class:`mjswim.models.reduced.CollocationField`; the bead swimmer
 
 * :func:`solve` finds the field's (relative) periodic orbit, by Fourier collocation
   (:mod:`mjswim.models.collocation`, the default) or by shooting (:mod:`mjswim.models.shooting`,
-  the independent check), as :class:`~mjswim.models.orbit.PeriodicSolution`, whichever solver;
+  the independent check), as one :class:`~mjswim.models.periodic.PeriodicSolution` whichever
+  solver;
 * :func:`periodic_orbit` solves and returns the field's :class:`Orbit`, the one record: the
   swimmer as a bead swimmer file, samples over one period, the per-period measures, the Floquet
   multipliers and how it was obtained, with one JSON form (:meth:`Orbit.as_dict`);
@@ -37,7 +38,7 @@ from ..metrics import efficiency, work_per_distance
 from ..settings import SPANS, OrbitSettings, check_choice
 from ..swimmers import SwimmerSpec
 from . import collocation, shooting
-from .periodic import PeriodicField, PeriodicSolution, SolverStats
+from .periodic import PeriodicField, PeriodicSolution, SolverStats, one_blas_thread
 
 
 class UnrealisableMuscle(OrbitError):
@@ -70,8 +71,11 @@ def periodic_orbit(field: PeriodicField, settings: OrbitSettings | None = None, 
         raise OrbitError(f"{type(field).__name__} has no record(solution, settings): use "
                          "mjswim.models.orbit.solve for its PeriodicSolution")
     settings = OrbitSettings() if settings is None else settings
-    sol = solve(field, settings, guess=guess, floquet=getattr(field, "needs_monodromy", True))
-    return record(sol, settings)
+    # The record's small dense products (a bead swimmer's 401 group motions) on one BLAS thread
+    # too, as the solvers': on busy cores a threaded 7x7 product waits milliseconds.
+    with one_blas_thread():
+        sol = solve(field, settings, guess=guess, floquet=getattr(field, "needs_monodromy", True))
+        return record(sol, settings)
 
 
 def continuation(make_field: Callable[[float], PeriodicField], values,
@@ -94,7 +98,7 @@ def continuation(make_field: Callable[[float], PeriodicField], values,
 
 # -- the record -----------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)        # (arrays: compared by identity)
 class Orbit:
     """One period of a swimmer on its steady (relative) periodic orbit, whichever model.
 
@@ -306,6 +310,9 @@ def rest_length_split(spec: SwimmerSpec, orbit: Orbit, margin: float = 0.5, *,
     (``ell0`` the rest length), or raises :class:`UnrealisableMuscle` if it is empty.
     """
     check_choice("span", span, SPANS)
+    if not isinstance(spec, SwimmerSpec):
+        raise TypeError(f"rest_length_split takes the swimmer as a SwimmerSpec (the orbit's own is "
+                        f"orbit.spec), not {type(spec).__name__}")
     if not spec.muscles:
         return None
     radii = spec.radii

@@ -215,11 +215,11 @@ class CoMoving:
 class SolverStats:
     """How an orbit was found: the ``name`` of the solver (``"collocation"`` or ``"shooting"``),
     its ``newton_iterations`` and ``residual`` (the last Newton correction, in max norm: of the
-    node values, or of the start and the group velocity), evaluations of the
-    field per time point (``rhs_evaluations``; ``jacobian_evaluations``, each a linearisation),
-    and for the collocation the ``modes`` (harmonics) and ``tail`` (the largest share of a
-    component's amplitude in its top quarter of harmonics, the truncation indicator); shooting
-    has ``modes = 0`` and ``tail = None``."""
+    node values, or of the start and the group velocity), evaluations of the field per time
+    point (``rhs_evaluations``; ``jacobian_evaluations``, each a linearisation), and for the
+    collocation the ``modes`` (harmonics) and ``tail`` (the largest share of a component's
+    amplitude in its top quarter of harmonics, the truncation indicator); shooting has
+    ``modes = 0`` and ``tail = None``."""
 
     name: str
     newton_iterations: int
@@ -246,7 +246,7 @@ class Path(Protocol):
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)        # (arrays: compared by identity)
 class PeriodicSolution:
     """A periodic (or relative periodic) orbit of a :class:`PeriodicField`, whichever solver
     found it.
@@ -256,8 +256,8 @@ class PeriodicSolution:
     over one period (``quadrature_names``); ``group_velocity``: ``xi`` (p,) of a field with a
     symmetry (empty otherwise), the states of ``path`` then being co-moving (:meth:`lab_state`
     gives ``exp(t xi) . w(t)``); ``floquet_multipliers`` (largest modulus first) and
-    ``monodromy_matrix``: of the co-moving field (empty and None when :func:`solve` was asked for
-    none); ``solver``: :class:`SolverStats`.
+    ``monodromy_matrix``: of the co-moving field (empty and None when the solve was asked for
+    none, :func:`mjswim.models.orbit.solve`); ``solver``: :class:`SolverStats`.
     """
 
     path: Path = field(repr=False)
@@ -271,9 +271,10 @@ class PeriodicSolution:
     field: PeriodicField = field(repr=False, compare=False)
 
     def deviation(self, t, derivative: int = 0) -> np.ndarray:
-        """``u`` (or its time derivative) at times ``t`` (any real; ``u`` is 2 pi-periodic):
-        shape (n,) for a scalar t, else (n, len(t))."""
-        return self.path.deviation(np.mod(t, PERIOD), derivative)
+        """``u`` (or its time derivative) at times ``t`` (any real; ``u`` is 2 pi-periodic, and
+        ``t`` in [0, 2 pi] is the path's own, its end included: shooting's integrated end differs
+        from its start by the last residual): shape (n,) for a scalar t, else (n, len(t))."""
+        return self.path.deviation(_within(t)[0], derivative)
 
     def state(self, t) -> np.ndarray:
         """The state ``reference + u`` at times ``t`` (co-moving, where there is a symmetry)."""
@@ -292,11 +293,17 @@ class PeriodicSolution:
         """``(u, Q)`` at the times ``t`` (an array, any reals >= 0): the deviation (n, m) and each
         quadrature from 0 to t, ``Q_j(t) = int_0^t rates_j + potentials_j(t) - potentials_j(0)``
         (q, m); a whole period adds ``drift``."""
-        t = np.asarray(t, float)
-        periods = np.floor(t / PERIOD)
-        inside = t - periods * PERIOD
+        inside, periods = _within(np.asarray(t, float))
         u, Q = self.path.sample(inside)
         return u, Q + self.drift[:, None] * periods
+
+
+def _within(t):
+    """``(t - k 2 pi, k)`` with the first in [0, 2 pi]: ``k`` whole periods before ``t`` (a time in
+    (2 pi k, 2 pi (k + 1)] belongs to period k, so that 2 pi is the first period's end)."""
+    t = np.asarray(t, float)
+    k = np.where(t > 0, np.ceil(t / PERIOD) - 1.0, np.floor(t / PERIOD))
+    return t - k * PERIOD, k
 
 
 # -- BLAS on one thread ---------------------------------------------------------------------------

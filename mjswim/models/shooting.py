@@ -12,18 +12,19 @@ onto ``w0`` in the co-moving frame, and the rigid motion over a period is ``exp(
 The Newton matrix ``[[Phi - I, Psi], [G(w0), 0]]`` comes from the variational equations along
 the period, ``Phi' = J_c Phi`` (the monodromy, ``J_c`` the co-moving Jacobian) and
 ``Psi' = J_c Psi - G(w)`` (the derivative of the end in ``xi``, ``G`` the generators' action).
-Newton stops, as the collocation's, when its correction is below ``OrbitSettings.tol`` (the period
-map's residual alone does not bound the distance to the orbit: where a multiplier is near 1 the
-residual is ``1 - mu`` times that distance).  Each iteration integrates the state alone over the
-period at ``OrbitSettings.rtol``, for the residual; the variational equations, ``n (n + p)`` more components, are integrated (with the
-state) at ``variational_rtol``: only where the residual did not fall tenfold since they were
-last taken (a chord step otherwise: one state period instead of ``n (n + p)`` more equations,
-each with the field's Jacobian), and once more at the converged start for the Floquet
-multipliers.  The converged period is then
-integrated at ``final_rtol`` with the quadrature rates and a dense output
-(:class:`DensePath`).  The drift of a quadrature is the integral of its rate: its potential,
-whose difference over a period is zero on a periodic orbit, would only carry the period map's
-residual into it.
+Newton stops, as the collocation's, when its correction is below ``OrbitSettings.tol`` (the
+period map's residual alone does not bound the distance to the orbit: where a multiplier is
+near 1 the residual is ``1 - mu`` times that distance).  Each iteration integrates the state
+alone over the period at ``OrbitSettings.rtol``, for the residual; the variational equations,
+``n (n + p)`` more components, are integrated (with the state) at ``variational_rtol``, only
+where the residual did not fall tenfold since they were last taken (a chord step otherwise: one
+state period instead of ``n (n + p)`` more equations, each with the field's Jacobian), and once
+more at the converged start for the Floquet multipliers.  Where the group turns, ``xi`` starts
+from the field's mean rigid velocity at the start state (:func:`_frozen_velocity`).  The
+converged period is then integrated at ``final_rtol`` with the quadrature rates and a dense
+output (:class:`DensePath`).  The drift of a quadrature is the integral of its rate: its
+potential, whose difference over a period is zero on a periodic orbit, would only carry the
+period map's residual into it.
 
 All integrations are LSODA, which switches between Adams (non-stiff) and BDF (stiff) methods by
 itself: at low omega the relaxation rates (~1/omega) make the system stiff and an explicit method
@@ -226,10 +227,9 @@ def _solve(f: PeriodicField, settings: OrbitSettings, guess, floquet: bool) -> P
     else:
         raise OrbitError(f"Newton on the period map did not converge in {settings.max_iter} "
                          f"iterations (last correction {step:.3g}, residual {residual:.3g}); the "
-                         "orbit may not exist or be "
-                         "unstable, or the arms may leave a shape mode free (a multiplier near "
-                         "1): start from a nearby orbit (mjswim.models.orbit.continuation) or "
-                         "try a smaller amplitude")
+                         "orbit may not exist or be unstable, or the arms may leave a shape mode "
+                         "free (a multiplier near 1): start from a nearby orbit "
+                         "(mjswim.models.orbit.continuation) or try a smaller amplitude")
     multipliers = np.zeros(0, complex)
     if floquet:
         if at is None or not (np.array_equal(at[0], u0) and np.array_equal(at[1], xi)):
