@@ -8,7 +8,9 @@ Then every forcing is run through the reduced ODE (steady orbit) at eps = 0.1 an
 through MuJoCo (mjswim.simulate.simulate, extrapolated to St -> 0) unless --no-mujoco.
 Each forcing's gain over the paper's (|delta_x| and eta ratios) is given at two levels, labelled:
 the leading order (ratios of the eps^2 coefficients, the eps -> 0 limit) and the reduced ODE at
-that eps.  Writes the table as CSV (--out).
+that eps, both by the paper's velocity formula (D; the orbit's delta_x_paper, eta_paper); the
+orbit's delta_x, the exact mean, is what MuJoCo's centroid is compared with.  Writes the table
+as CSV (--out).
 
     python compare/optimal_actuation.py [--out compare/out/optimal_actuation.csv] [--no-mujoco]
 """
@@ -97,29 +99,31 @@ def main():
                        **{f"x_{n}": c for n, c in zip(Q.names, opt.x)}, "norm": opt.norm,
                        "theory_delta_x": opt.delta_x_per_eps2 * eps**2,
                        "theory_eta": opt.eta_per_eps2 * eps**2,
-                       "ode_delta_x": math.nan, "ode_delta_x_oseen": math.nan, "ode_work": math.nan,
-                       "ode_eta": math.nan, "ode_zeta": math.nan, "mujoco_delta_x": math.nan,
+                       "ode_delta_x_paper": math.nan, "ode_delta_x": math.nan, "ode_work": math.nan,
+                       "ode_eta_paper": math.nan, "ode_zeta_paper": math.nan, "mujoco_delta_x": math.nan,
                        "gain_delta_x_leading_order": lo_gain[name]["delta_x"],
                        "gain_eta_leading_order": lo_gain[name]["eta"],
                        "gain_delta_x_ode": math.nan, "gain_eta_ode": math.nan, "error": err}
                 if orb is not None:
-                    row.update(ode_delta_x=orb.delta_x, ode_delta_x_oseen=orb.delta_x_oseen,
-                               ode_work=orb.work, ode_eta=orb.eta, ode_zeta=orb.zeta)
+                    # the paper's formula, as the leading order's D (theory_*): its gains
+                    row.update(ode_delta_x_paper=orb.delta_x_paper, ode_delta_x=orb.delta_x,
+                               ode_work=orb.work, ode_eta_paper=orb.eta_paper,
+                               ode_zeta_paper=orb.zeta_paper)
                     if not args.no_mujoco:
                         row["mujoco_delta_x"], mj_err = mujoco(params, opt.x, eps, orb)
                         row["error"] = mj_err
                 if name == "paper":
-                    ref_dx, ref_eta = row["ode_delta_x"], row["ode_eta"]
+                    ref_dx, ref_eta = row["ode_delta_x_paper"], row["ode_eta_paper"]
                 gain = ""
                 if ref_dx:
-                    row.update(gain_delta_x_ode=abs(row["ode_delta_x"] / ref_dx),
-                               gain_eta_ode=row["ode_eta"] / ref_eta)
+                    row.update(gain_delta_x_ode=abs(row["ode_delta_x_paper"] / ref_dx),
+                               gain_eta_ode=row["ode_eta_paper"] / ref_eta)
                     gain = (f"gain: ODE at eps = {eps} x{row['gain_delta_x_ode']:5.2f} |dx|, "
                             f"x{row['gain_eta_ode']:5.2f} eta; leading order x{lo_gain[name]['delta_x']:5.2f}, "
                             f"x{lo_gain[name]['eta']:5.2f}")
-                print(f"  {name:15s} ode dx {row['ode_delta_x']:+.5e} (theory {row['theory_delta_x']:+.5e}) "
-                      f"eta {row['ode_eta']:.3e} zeta {row['ode_zeta']:7.2f}  "
-                      f"mujoco dx {row['mujoco_delta_x']:+.5e} (ode exact mean {row['ode_delta_x_oseen']:+.5e})"
+                print(f"  {name:15s} ode dx {row['ode_delta_x_paper']:+.5e} (theory {row['theory_delta_x']:+.5e}) "
+                      f"eta {row['ode_eta_paper']:.3e} zeta {row['ode_zeta_paper']:7.2f}  "
+                      f"mujoco dx {row['mujoco_delta_x']:+.5e} (ode exact mean {row['ode_delta_x']:+.5e})"
                       f"  {gain} {row['error']}")
                 rows.append(row)
     out = Path(args.out)

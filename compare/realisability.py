@@ -1,7 +1,7 @@
 """Where the paper's linear muscle is physically realisable, for both spans of the muscle.
 
 The series spring and the contractile element of a muscle arm must both keep a positive length
-on the steady orbit (mjswim.models.reduced.rest_length_split).  The muscle spans either the distance
+on the steady orbit (mjswim.models.orbit.rest_length_split).  The muscle spans either the distance
 between the sphere centres, L (``centres``, what the MuJoCo model's node spans and what the
 figures shade), or only the gap between the sphere surfaces, L - 2 alpha (``surfaces``,
 stricter).  For Table 1 and Table 2 this bisects

@@ -128,4 +128,4 @@ def test_the_python_example_runs_and_says_what_it_claims():
     exec(compile(blocks[0], "README.md", "exec"), scope)
     orbit, r = scope["orbit"], scope["r"]
     assert r.force_path in ("plugin", "python")
-    assert abs(r.delta_x / orbit.delta_x_oseen - 1) < 1e-6
+    assert abs(r.delta_x / orbit.delta_x - 1) < 1e-6
