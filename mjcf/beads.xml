@@ -1,17 +1,18 @@
 <!--
-  The frame of a bead swimmer read from a swimmer file (mjswim/swimmers.py): options, visuals,
-  defaults, a light and a camera.  mjswim.engine.bead_multibody adds, through MjSpec, one body per
-  sphere on three slide joints (x, y, z: free to move in 3D, the isolated Stokes drag as
-  implicit joint damping), one spatial tendon per arm between the sphere centres, the arms'
-  actuators and springs, and the engine plugins (mjswim.hydro for the hydrodynamic
-  interaction, mjswim.signal and mjswim.hill for the arms' drives).  The compiled swimmer is a
-  self-contained MJCF (`mjswim view --swimmer NAME --save-xml FILE`).
+  The frame of every swimmer mjswim runs (a swimmer file, mjswim/swimmers.py; the paper's
+  swimmers are files too): options, visuals, defaults, materials, a light and the cameras.
+  mjswim/engine/builder.py adds, through MjSpec, one body per sphere on slide joints (one along
+  the line of a swimmer on a coordinate line in free space, else x, y, z; the isolated Stokes
+  drag as implicit joint damping), one tendon per arm, the arms' servos, springs and muscles,
+  and the engine plugins (mjswim.hydro for the hydrodynamic interaction, mjswim.signal and
+  mjswim.hill for the arms' drives).  The compiled swimmer is a self-contained MJCF
+  (`mjswim view --swimmer NAME --save-xml FILE`; the shipped two_muscle.xml, muscle_spring.xml
+  and prescribed.xml are such files).
 
   Dimensionless units (mu = omega = 1, lengths in the swimmer file's reference length).
 -->
-<mujoco model="mjswim_beads">
-  <!-- masses come from the Stokes number (mjswim.engine.bead_multibody), never from the geoms; saved
-       with the model (view --save-xml), since MjSpec bodies carry no inertial clause -->
+<mujoco model="mjswim">
+  <!-- masses come from the Stokes number (mjswim/engine/builder.py), never from the geoms -->
   <compiler angle="radian" autolimits="true" inertiafromgeom="false" saveinertial="true"/>
   <option timestep="0.002" integrator="discrete" gravity="0 0 0" density="0" viscosity="0">
     <flag contact="disable" autoreset="disable"/>
@@ -34,5 +35,6 @@
   <worldbody>
     <light name="top" pos="0 -1 2" dir="0 0.4 -1"/>
     <camera name="side" pos="0 -1.6 0" xyaxes="1 0 0 0 0 1"/>
+    <camera name="follow" mode="trackcom" pos="0 -1.6 0" xyaxes="1 0 0 0 0 1"/>
   </worldbody>
 </mujoco>

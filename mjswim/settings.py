@@ -30,6 +30,10 @@ WALL_MOBILITIES = ("rpy-wall", "oseen-wall")
 FREE_SPACE_MOBILITIES = tuple(m for m in MOBILITIES if m not in WALL_MOBILITIES)
 """The mobilities of an unbounded fluid: a swimmer on a line keeps to it
 (:mod:`mjswim.engine.builder`), and the paper's collinear formulas hold."""
+PAPER_FORMULA_MOBILITIES = ("oseen", "rpy")
+"""Where the paper's small-radius velocity formula (eq. ODEsystem3, the leading order in a/l of
+interacting spheres in free space) applies: not under ``stokes`` (no interaction: nothing moves)
+nor above a wall."""
 EXTRAPOLATIONS = ("joint", "st", "none")
 INTEGRATORS = ("implicitfast", "implicit", "discrete", "euler")
 FORCE_PATHS = ("auto", "plugin", "python")
@@ -209,6 +213,6 @@ class OrbitSettings(_Settings):
 
 
 __all__ = ["RunSettings", "OrbitSettings", "check_choice", "PERIOD", "MOBILITIES",
-           "FREE_SPACE_MOBILITIES", "WALL_MOBILITIES", "LAYOUTS", "STARTS",
+           "FREE_SPACE_MOBILITIES", "WALL_MOBILITIES", "PAPER_FORMULA_MOBILITIES", "LAYOUTS", "STARTS",
            "EXTRAPOLATIONS", "INTEGRATORS", "FORCE_PATHS", "STARTS", "ORBIT_SOLVERS", "ROUTES",
            "VELOCITIES", "CONVENTIONS"]

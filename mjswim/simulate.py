@@ -185,7 +185,8 @@ def swimmer_model(spec: SwimmerSpec, eps: float | None = None, *, settings: RunS
     The mobility is the file's unless the settings name one (``mobility=`` in ``overrides``);
     ``orbit``: the overdamped orbit to start from and size the model on (the general bead
     model's, :func:`mjswim.models.beads.periodic_orbit`, unless given: the cross-check gives
-    the paper's reduced model's); the rest-length split (:func:`rest_length_split`) and the
+    the paper's reduced model's); the rest-length split
+    (:func:`mjswim.models.orbit.rest_length_split`) and the
     implicit share of the drag (:func:`mjswim.engine.builder.implicit_drag_factor`) are sized
     over it unless set, the force path resolved; ``level`` k has St / 2^k and, for the joint
     extrapolation, dt / 2^k.  The settings come back with those choices filled in, so a result
@@ -206,6 +207,8 @@ def swimmer_model(spec: SwimmerSpec, eps: float | None = None, *, settings: RunS
         orbit = periodic_orbit(spec, eps)
     ce = settings.ce_fraction
     if ce is None and spec.muscles:
+        from .models.orbit import rest_length_split
+
         ce = rest_length_split(spec, orbit)
     kappa = settings.implicit_drag
     if kappa is None:
@@ -219,27 +222,6 @@ def swimmer_model(spec: SwimmerSpec, eps: float | None = None, *, settings: RunS
                        ce_fraction=ce, integrator=settings.integrator, implicit_drag=kappa,
                        force_path=settings.force_path, layout=settings.layout)
     return sw, orbit, settings
-
-
-def rest_length_split(spec: SwimmerSpec, orbit, margin: float = 0.5) -> float:
-    """The CE share of each muscle's rest length that keeps every series spring and CE at
-    positive length over the orbit: the point at ``margin`` of the feasible range."""
-    # Until the one orbit record lands: the split of mjswim.models.orbit.
-    from .models.reduced import UnrealisableMuscle
-
-    lo, hi = 0.0, 1.0
-    for k in spec.muscles:
-        arm = spec.arms[k]
-        stretch = np.asarray(orbit.tensions)[:, k] / arm.K
-        s0_min = max(0.0, -float(np.min(stretch)))
-        s0_max = float(np.min(np.asarray(orbit.lengths)[:, k] - stretch))
-        lo, hi = max(lo, 1.0 - s0_max / arm.rest), min(hi, 1.0 - s0_min / arm.rest)
-    if not lo < hi:
-        raise UnrealisableMuscle(
-            "no split of the muscle arms' rest length keeps both the series spring and the "
-            "contractile element at positive length on this orbit: the linear muscle is not "
-            "physically realisable here; reduce eps (or raise K)")
-    return lo + margin * (hi - lo)
 
 
 # -- the extrapolated result ---------------------------------------------------------------------
@@ -443,4 +425,4 @@ def simulate(spec: SwimmerSpec, eps: float | None = None, *, settings: RunSettin
 
 
 __all__ = ["simulate", "swimmer_model", "run", "Run", "Result", "Level", "richardson",
-           "timestep_for", "work", "bare_steps_per_second", "rest_length_split", "DEFAULTS"]
+           "timestep_for", "work", "bare_steps_per_second", "DEFAULTS"]

@@ -12,6 +12,7 @@ import pytest
 from mjswim import cases, presets, simulate
 from mjswim.engine import builder, plugin
 from mjswim.forcing import table_forcing
+from mjswim.models.orbit import rest_length_split
 from mjswim.params import table1, table2
 from mjswim.swimmers import load_swimmer
 
@@ -137,7 +138,7 @@ def test_two_runs_are_identical(name):
     eps = 0.7 if spec.muscles else None
     orbit = cases.file_case(spec, eps).reference_orbit()
     sw = builder.build(spec, eps, stokes_number=5e-3, timestep=2 * math.pi / 500,
-                       ce_fraction=simulate.rest_length_split(spec, orbit) if spec.muscles else None)
+                       ce_fraction=rest_length_split(spec, orbit) if spec.muscles else None)
     a = simulate.run(sw, 2, orbit)
     b = simulate.run(sw, 2, orbit)
     assert np.array_equal(a.positions, b.positions) and np.array_equal(a.tensions, b.tensions)

@@ -16,6 +16,7 @@ from mjswim.engine import builder, plugin, runner
 from mjswim.engine.swimmer import start_state
 from mjswim.errors import DivergenceError, NodeCrossingError
 from mjswim.forcing import table_forcing
+from mjswim.models.orbit import rest_length_split
 from mjswim.models.stroke import Stroke
 from mjswim.params import Params, table1, table2
 from mjswim.swimmers import example_names, load_swimmer
@@ -100,6 +101,9 @@ def test_plugin_force_is_the_python_force(mobility, layout, paper):
         v = rng.normal(size=m0.nv)
         for m, d in ((m1, d1), (m0, d0)):
             d.qpos[:], d.qvel[:] = q, v
+            for muscle in without.muscles:       # a massless node's CE at its rest length
+                if muscle.ce_act is not None:
+                    d.act[muscle.ce_act] = muscle.c0
             mujoco.mj_forward(m, d)
         without.apply_python_forces(d0)
         expected = d0.qfrc_passive + d0.qfrc_applied
@@ -130,7 +134,7 @@ def test_the_plugins_and_the_python_force_step_the_same_swimmer(name, files):
 
     def difference(n):
         runs = [simulate.run(builder.build(spec, eps, timestep=2 * math.pi / n, force_path=path,
-                                           ce_fraction=simulate.rest_length_split(spec, orb)
+                                           ce_fraction=rest_length_split(spec, orb)
                                            if spec.muscles else None), 1, orb)
                 for path in ("plugin", "python")]
         assert runs[0].force_path == "plugin" and runs[1].force_path == "python"
@@ -273,7 +277,7 @@ def test_close_spheres_need_more_implicit_drag(paper):
     p = Params(variant="two-muscle", Js=4.0, Jp=3.0, K=2.0, alpha=0.2, lambda1=0.5)
     case, orbit = paper("two-muscle", eps=0.3, params=p)
     kw = dict(stokes_number=1e-4, timestep=2 * math.pi / 500,
-              ce_fraction=simulate.rest_length_split(case.spec, orbit))
+              ce_fraction=rest_length_split(case.spec, orbit))
     with pytest.raises(DivergenceError, match="unstable"):
         simulate.run(_build(case, implicit_drag=1.0, **kw), 2, orbit)
     kappa = builder.implicit_drag_factor(case.spec.radii, "oseen", orbit.positions)

@@ -202,6 +202,8 @@ def build(swimmer: SwimmerSpec, eps: float | None = None, *, stokes_number: floa
     plugins = force_path == "plugin"
 
     spec = load_frame()
+    if swimmer.name:
+        spec.modelname = "mjswim_" + "".join(c if c.isalnum() else "_" for c in swimmer.name)
     spec.option.timestep = timestep
     spec.option.integrator = MJ_INTEGRATORS[integrator]
     x, radii = swimmer.positions, swimmer.radii

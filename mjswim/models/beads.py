@@ -64,7 +64,7 @@ from scipy.spatial.transform import Rotation
 
 from .. import hydro
 from ..errors import OrbitError, ParameterError
-from ..settings import PERIOD, OrbitSettings
+from ..settings import PAPER_FORMULA_MOBILITIES, PERIOD, OrbitSettings
 from ..swimmers import SwimmerSpec
 from . import orbit as orbits
 from . import shooting
@@ -351,7 +351,8 @@ class BeadField:
         None."""
         m = self.model
         collinear_x = m.d == 1 and abs(abs(m.basis[0, 0]) - 1.0) < 1e-12
-        if not (collinear_x and m.N == 3 and np.ptp(m.radii) == 0.0):
+        if not (collinear_x and m.N == 3 and np.ptp(m.radii) == 0.0
+                and m.mobility in PAPER_FORMULA_MOBILITIES):
             return None
         sign = float(np.sign(m.basis[0, 0]))
         order = np.argsort(sign * m.x_file[:, 0], kind="stable")

@@ -41,7 +41,7 @@ import numpy as np
 from .. import hydro
 from ..errors import ParameterError
 from ..metrics import efficiency, work_per_distance
-from ..settings import PERIOD, OrbitSettings
+from ..settings import PAPER_FORMULA_MOBILITIES, PERIOD, OrbitSettings
 from . import orbit as orbits
 from .orbit import Orbit
 
@@ -306,6 +306,7 @@ class CollocationField:
         self.check(u)
         positions, velocities, L, tau = at(t, u, Q)
         dx_paper, dx, work = (float(v) for v in solution.drift)
+        model_mobility_ok = model.mobility in PAPER_FORMULA_MOBILITIES   # the paper's formula applies
 
         def dense(tq: float):
             tt = np.array([tq])
@@ -316,10 +317,10 @@ class CollocationField:
                      eps=None, mobility=model.mobility, params=p, forcing=None, t=t,
                      positions=positions, velocities=velocities, lengths=L.T, tensions=tau.T,
                      displacement=np.array([dx, 0.0, 0.0]), rotation=np.zeros(3), delta_x=dx,
-                     delta_x_paper=dx_paper, work=work,
+                     delta_x_paper=dx_paper if model_mobility_ok else None, work=work,
                      floquet_multipliers=solution.floquet_multipliers, periodic=True,
                      internal_dof=1, dimension=1, solver=solution.solver, settings=settings,
-                     solution=solution, xi_paper=Q[0], _dense=dense)
+                     solution=solution, xi_paper=Q[0] if model_mobility_ok else None, _dense=dense)
 
 
 def periodic_orbit(params: PassiveArmParams, mobility: str = "oseen", *,

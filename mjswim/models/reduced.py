@@ -35,7 +35,7 @@ from .. import hydro
 from ..errors import OrbitError
 from ..forcing import Forcing
 from ..params import Params, ParameterError
-from ..settings import PERIOD, OrbitSettings
+from ..settings import PAPER_FORMULA_MOBILITIES, PERIOD, OrbitSettings
 from . import orbit as orbits
 from . import shooting
 # The one rest-length split and its error live with the orbit record; importers of this module
@@ -387,6 +387,7 @@ class CollocationField:
         L, tau = self._lam[:, None] + u[:2], self.tensions(u)
         positions, velocities = three_spheres(L, tau, Q[1], p.alpha, m.mobility)
         dx_paper, dx, work = (float(v) for v in solution.drift)
+        model_mobility_ok = m.mobility in PAPER_FORMULA_MOBILITIES   # the paper's formula applies
 
         def dense(tq: float):
             uq, Qq = solution.sample(np.array([tq]))
@@ -398,10 +399,10 @@ class CollocationField:
                      eps=m.eps, mobility=m.mobility, params=p, forcing=m.forcing, t=t,
                      positions=positions, velocities=velocities, lengths=L.T, tensions=tau.T,
                      displacement=np.array([dx, 0.0, 0.0]), rotation=np.zeros(3), delta_x=dx,
-                     delta_x_paper=dx_paper, work=work,
+                     delta_x_paper=dx_paper if model_mobility_ok else None, work=work,
                      floquet_multipliers=solution.floquet_multipliers, periodic=True,
                      internal_dof=self.n, dimension=1, solver=solution.solver, settings=settings,
-                     solution=solution, xi_paper=Q[0], _dense=dense)
+                     solution=solution, xi_paper=Q[0] if model_mobility_ok else None, _dense=dense)
 
 
 @dataclass(frozen=True)
