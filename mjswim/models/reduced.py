@@ -344,16 +344,15 @@ class CollocationField:
         dc = (a / 6.0) * np.array([-ds + 2.0 * d2 - d1, ds - 2.0 * d1 + d2])
         mobility = self.model.mobility
         G, _, _ = arm_mobility_many(L[0], L[1], a, mobility, derivatives=False, mean=False)
-        dM = np.zeros((u.shape[1], 3, 3))    # M(Lambda) - M(rest): the self terms cancel
-        dM[:, 0, 1] = dM[:, 1, 0] = _pair_difference(u[0], lam[0], a, mobility)
-        dM[:, 1, 2] = dM[:, 2, 1] = _pair_difference(u[1], lam[1], a, mobility)
-        dM[:, 0, 2] = dM[:, 2, 0] = _pair_difference(u[0] + u[1], 1.0, a, mobility)
-        dME = dM @ hydro.E
-        dG = -np.einsum("ji,mjk->mik", hydro.E, dME)
-        dw = dME.sum(axis=1) / 3.0
+        # M(Lambda) - M(rest) (the self terms cancel) and its dG = -E^T dM E, dw = 1^T dM E / 3
+        d12 = _pair_difference(u[0], lam[0], a, mobility)
+        d23 = _pair_difference(u[1], lam[1], a, mobility)
+        d13 = _pair_difference(u[0] + u[1], 1.0, a, mobility)
+        dG, dw = _arm_block([(0.0, d12, d13), (d12, 0.0, d23), (d13, d23, 0.0)])
         # G^T c_e = w and G0^T c_e0 = w0 give G^T (c_e - c_e0) = dw - dG^T c_e0
-        dce = np.linalg.solve(np.transpose(G, (0, 2, 1)),
-                              (dw - np.einsum("mji,j->mi", dG, self._ce0))[..., None])[..., 0].T
+        c0 = self._ce0
+        rhs = np.stack([dw[i] - (dG[0][i] * c0[0] + dG[1][i] * c0[1]) for i in range(2)], axis=1)
+        dce = np.linalg.solve(np.transpose(G, (0, 2, 1)), rhs[..., None])[..., 0].T
         sig = self.sigma(t)
         power = np.zeros(u.shape[1])
         for k, i in enumerate(self.muscles):
