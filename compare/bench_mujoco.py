@@ -75,7 +75,7 @@ def stepping(nstep: int, repeats: int) -> dict:
 
     def start(model, data):
         # The same state for every model: the orbit's start of the plugin swimmer.
-        simulate.set_state(sw, scratch, *orbit.state_at(0.0))
+        simulate.set_state(sw, scratch, orbit.lengths_at(0.0), orbit.tensions_at(0.0))
         mujoco.mj_resetData(model, data)
         data.qpos[:], data.qvel[:], data.time = scratch.qpos, scratch.qvel, 0.0
 
@@ -120,7 +120,7 @@ else:
     spec.delete(next(q for q in spec.plugins if q.name == multibody.HYDRO_INSTANCE))
     m = plugin.compile_spec(spec)
 start = mujoco.MjData(sw.model)
-simulate.set_state(sw, start, *orb.state_at(0.0))
+simulate.set_state(sw, start, orb.lengths_at(0.0), orb.tensions_at(0.0))
 d = mujoco.MjData(m)
 d.qpos[:], d.qvel[:] = start.qpos, start.qvel
 mujoco.mj_step(m, d, nstep=int(sys.argv[2]))
@@ -178,7 +178,7 @@ def threads(repeats: int, quick: bool) -> dict:
     d = mujoco.MjData(sw.model)
     starts = []
     for k in range(8):
-        simulate.set_state(sw, d, *orbit.state_at(0.7 * k), t=0.7 * k)
+        simulate.set_state(sw, d, orbit.lengths_at(0.7 * k), orbit.tensions_at(0.7 * k), t=0.7 * k)
         s = np.empty(mujoco.mj_stateSize(sw.model, spec))
         mujoco.mj_getState(sw.model, d, s, spec)
         starts.append(s)
@@ -200,7 +200,7 @@ def threads(repeats: int, quick: bool) -> dict:
 def steps_for_accuracy(target: float, ns) -> list[dict]:
     p, f = table1(), table_forcing("two-muscle")
     orbit = periodic_orbit(p, f, 0.7)
-    ref = orbit.delta_x_oseen
+    ref = orbit.delta_x
     St_per_dt = 1e-2 / (2 * math.pi / 1000)     # the defaults' ratio
     rows = []
     for levels in (1, 2, 3):
