@@ -13,13 +13,12 @@ from scipy.spatial.transform import Rotation
 from mjswim.models import beads, reduced
 from mjswim.errors import ParameterError
 from mjswim.forcing import table_forcing
-from mjswim.engine.multibody import Stroke
+from mjswim.models.stroke import Stroke, exact_displacement
 from mjswim.params import TABLE_EPS, table1, table2
 from mjswim.settings import OrbitSettings
 from mjswim.models.passive_arm import PassiveArmParams
 from mjswim.models.passive_arm import periodic_orbit as passive_orbit
 from mjswim.models.passive_arm import swimmer_spec
-from mjswim.simulate import stroke_reference
 from mjswim.swimmers import (PrescribedArm, SphereSpec, SpringArm, SwimmerSpec, from_params,
                              load_swimmer, prescribed_three_sphere)
 
@@ -102,7 +101,7 @@ def test_collinear_prescribed_file_reproduces_najafi_golestanian(mobility):
     spec = load_swimmer("najafi-golestanian")
     orb = beads.periodic_orbit(spec, mobility=mobility)
     assert not orb.periodic and orb.internal_dof == 0 and len(orb.floquet_multipliers) == 0
-    assert orb.delta_x == pytest.approx(stroke_reference(stroke, mobility), rel=REL)
+    assert orb.delta_x == pytest.approx(exact_displacement(stroke, mobility), rel=REL)
     # positions[0] is the file's configuration (first period, nothing to fit).
     assert np.allclose(orb.positions[0], spec.positions, atol=1e-15)
 
@@ -112,7 +111,7 @@ def test_a_different_stroke_and_phase_order_flips_the_direction():
     a = beads.periodic_orbit(prescribed_three_sphere(0.05, 0.5, (0.04, 0.06), (math.pi / 2, 0.0)))
     b = beads.periodic_orbit(prescribed_three_sphere(0.05, 0.5, (0.06, 0.04), (0.0, math.pi / 2)))
     assert a.delta_x > 0 and b.delta_x == pytest.approx(-a.delta_x, rel=1e-9)
-    assert a.delta_x == pytest.approx(stroke_reference(Stroke(0.05, 0.5, (0.04, 0.06), (math.pi / 2, 0.0)),
+    assert a.delta_x == pytest.approx(exact_displacement(Stroke(0.05, 0.5, (0.04, 0.06), (math.pi / 2, 0.0)),
                                                        "oseen"), rel=REL)
 
 

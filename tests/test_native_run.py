@@ -11,13 +11,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjswim import simulate
-from mjswim.engine import bead_multibody as bm
-from mjswim.engine import multibody, plugin, runner
+from mjswim import presets, simulate
+from mjswim.engine import builder, plugin, runner
+from mjswim.engine.swimmer import start_state
 from mjswim.errors import ParameterError, PluginUnavailable
-from mjswim.forcing import table_forcing
-from mjswim.models.reduced import periodic_orbit
-from mjswim.params import table1, table2
 from mjswim.swimmers import load_swimmer
 
 
@@ -61,30 +58,28 @@ def copy_data(model, data):
 def shipped():
     """The swimmers of mjcf/*.xml on the plugin route, each started as its runs start."""
     out = []
-    for params, forcing in ((table1(), table_forcing("two-muscle")),
-                            (table2(), table_forcing("muscle-spring")),
-                            (multibody.Stroke(), None)):
-        orbit = None if forcing is None else periodic_orbit(params, forcing, 0.7)
-        sw, orbit, _ = simulate.swimmer(params, forcing, 0.7, orbit=orbit, force_path="plugin",
-                                        timestep=2 * math.pi / 400)
+    for name in presets.FILES:
+        case = presets.case(name)
+        sw, orbit, _ = simulate.swimmer_model(case.spec, case.eps, orbit=case.reference_orbit(),
+                                              force_path="plugin", timestep=2 * math.pi / 400)
         out.append((sw, orbit))
     return out
 
 
 def test_the_c_loop_gives_the_runners_states_to_the_last_bit_on_the_shipped_models(shipped):
-    assert sorted(sw.variant for sw, _ in shipped) == sorted(multibody.VARIANTS)
+    assert len(shipped) == len(presets.FILES)
     for sw, orbit in shipped:
         m = sw.model
         chunks = runner.chunks(sw.steps_per_period, 40, 3)
         python = plugin.make_data(m)
-        simulate.start_state(sw, python, "orbit", orbit)
+        start_state(sw, python, orbit)
         native = copy_data(m, python)
         rec = runner.Recorder()
-        runner.run(sw, python, chunks, [rec])
-        states, sensors, completed = plugin.run_chunks(m, native, chunks, runner.Recorder._SPEC,
+        list(runner.samples(sw, python, chunks, [rec]))      # the Python loop itself
+        states, sensors, completed = plugin.run_chunks(m, native, chunks, runner.RUN_SPEC,
                                                        sw.error_states)
         assert completed == len(chunks) and states.shape == (len(chunks) + 1, rec._state.shape[1])
-        assert np.array_equal(states, rec._state), sw.variant
+        assert np.array_equal(states, rec._state), sw.swimmer.name
         assert sensors.shape == (len(chunks) + 1, m.nsensordata)
         # the full physics state (plugin state included) of both ends too
         for d in (python, native):
@@ -96,7 +91,7 @@ def test_the_c_loop_gives_the_runners_states_to_the_last_bit_on_the_shipped_mode
 
 
 def test_the_c_loop_gives_the_python_loops_states_on_a_bead_model_with_sensors():
-    sw = bm.build(load_swimmer("tetrahedron"), None, mobility="rpy", force_path="plugin")
+    sw = builder.build(load_swimmer("tetrahedron").with_mobility("rpy"), None, force_path="plugin")
     # the same swimmer with sensors: recorded rows of sensordata as well
     mspec = sw.spec.copy()
     mspec.add_sensor(name="x0", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
