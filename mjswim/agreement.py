@@ -77,8 +77,8 @@ def agreement(result, reference=None) -> Agreement:
     r0 = result.runs[0]
     last = r0.last_period()
     times = r0.t[last]
-    L_ref = np.array([orbit.lengths_at(t) for t in times])
-    T_ref = np.array([orbit.tensions_at(t) for t in times])
+    L_ref = orbit.lengths_at(times)
+    T_ref = orbit.tensions_at(times)
     passive = [k for k, arm in enumerate(result.spec.arms) if arm.kind != "prescribed"]
 
     def loop(lengths):

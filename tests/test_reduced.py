@@ -71,7 +71,9 @@ def test_stokes_mobility_does_not_swim(table):
     p, f = table
     orb = periodic_orbit(p, f, 0.5, mobility="stokes")
     assert abs(orb.delta_x) < 1e-12
-    assert abs(orb.delta_x_paper) > 1e-4   # the paper's formula presumes the Oseen interaction
+    # The paper's formula presumes interacting spheres: it is not offered under stokes (where it
+    # would say the swimmer moves), nor are the measures made from it.
+    assert orb.delta_x_paper is None and orb.xi_paper is None and orb.zeta_paper is None
 
 
 def test_metrics_are_consistent(table):

@@ -442,7 +442,8 @@ class BeadField:
                      floquet_multipliers=multipliers, periodic=bool(self.internal_dof),
                      internal_dof=self.internal_dof, dimension=model.d, solver=solution.solver,
                      settings=settings, solution=solution, xi_paper=xi_paper,
-                     _dense=lambda tq: at(tq, solution.lab_state(tq)))
+                     _dense=lambda tq: tuple(np.array(v) for v in zip(
+                         *(at(tk, solution.lab_state(tk)) for tk in tq))))
 
 
 def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | None = None, *,

@@ -261,6 +261,7 @@ class FourierPath:
         self.modes = (u.shape[1] - 1) // 2
         self.t = nodes(self.modes)
         self._c = coefficients(u)
+        self._anti = None
 
     def deviation(self, t, derivative: int = 0) -> np.ndarray:
         return evaluate(self._c, t, derivative)
@@ -271,8 +272,10 @@ class FourierPath:
         tt = np.concatenate([[0.0], np.asarray(t, float)])
         u, du = evaluate(self._c, tt), evaluate(self._c, tt, 1)
         f = self.field
-        rates, _ = f.quadratures(self.t, self.u, self.u @ differentiation_matrix(self.modes).T)
-        mean, anti = _antiderivative(rates)
+        if self._anti is None:      # the rates at the nodes, integrated once per orbit
+            rates, _ = f.quadratures(self.t, self.u, self.u @ differentiation_matrix(self.modes).T)
+            self._anti = _antiderivative(rates)
+        mean, anti = self._anti
         _, pot = f.quadratures(tt, u, du)
         Q = mean[:, None] * tt + evaluate(anti, tt) + pot
         return u[:, 1:], Q[:, 1:] - Q[:, :1]

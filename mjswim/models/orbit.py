@@ -163,7 +163,7 @@ class Orbit:
     settings: OrbitSettings = field(repr=False)
     solution: PeriodicSolution = field(repr=False, compare=False)
     xi_paper: np.ndarray | None = field(repr=False)
-    _dense: Callable = field(repr=False, compare=False)
+    _dense: Callable = field(repr=False, compare=False)   # times (m,) -> the 4 samples at them
 
     # -- per period ---------------------------------------------------------------------------
     @property
@@ -222,22 +222,31 @@ class Orbit:
         return self.positions[:, :, 0].mean(axis=1)
 
     # -- dense access ---------------------------------------------------------------------------
+    def _at(self, t, k: int) -> np.ndarray:
+        """Item ``k`` of the dense state at ``t``: a scalar time gives one, an array of times
+        gives them stacked (one evaluation of the orbit for all)."""
+        times = np.asarray(t, float)
+        out = self._dense(np.atleast_1d(times))[k]
+        return out[0] if times.ndim == 0 else out
+
     def positions_at(self, t) -> np.ndarray:
         """(N, 3) sphere positions at rescaled time t (any t >= 0: a later period is the first
-        moved by the period's rigid motion), in the frame of ``positions``."""
-        return self._dense(float(t))[0]
+        moved by the period's rigid motion), in the frame of ``positions``; (m, N, 3) at an
+        array of m times."""
+        return self._at(t, 0)
 
     def velocities_at(self, t) -> np.ndarray:
-        """(N, 3) sphere velocities at rescaled time t, in the frame of ``velocities``."""
-        return self._dense(float(t))[1]
+        """(N, 3) sphere velocities at rescaled time t, in the frame of ``velocities`` ((m, N, 3)
+        at m times)."""
+        return self._at(t, 1)
 
     def lengths_at(self, t) -> np.ndarray:
-        """(arms,) arm lengths at rescaled time t."""
-        return self._dense(float(t))[2]
+        """(arms,) arm lengths at rescaled time t ((m, arms) at m times)."""
+        return self._at(t, 2)
 
     def tensions_at(self, t) -> np.ndarray:
-        """(arms,) arm tensions at rescaled time t."""
-        return self._dense(float(t))[3]
+        """(arms,) arm tensions at rescaled time t ((m, arms) at m times)."""
+        return self._at(t, 3)
 
     def state_at(self, t) -> np.ndarray:
         """:meth:`positions_at` (kept under its earlier name)."""

@@ -308,10 +308,9 @@ class CollocationField:
         dx_paper, dx, work = (float(v) for v in solution.drift)
         model_mobility_ok = model.mobility in PAPER_FORMULA_MOBILITIES   # the paper's formula applies
 
-        def dense(tq: float):
-            tt = np.array([tq])
-            x, v, Lq, tauq = at(tt, *solution.sample(tt))
-            return x[0], v[0], Lq[:, 0], tauq[:, 0]
+        def dense(tq: np.ndarray):
+            x, v, Lq, tauq = at(tq, *solution.sample(tq))
+            return x, v, Lq.T, tauq.T
 
         return Orbit(model="passive-arm", spec=swimmer_spec(p).with_mobility(model.mobility),
                      eps=None, mobility=model.mobility, params=p, forcing=None, t=t,

@@ -388,11 +388,11 @@ class CollocationField:
         dx_paper, dx, work = (float(v) for v in solution.drift)
         model_mobility_ok = m.mobility in PAPER_FORMULA_MOBILITIES   # the paper's formula applies
 
-        def dense(tq: float):
-            uq, Qq = solution.sample(np.array([tq]))
+        def dense(tq: np.ndarray):
+            uq, Qq = solution.sample(tq)
             Lq, tq_tau = self._lam[:, None] + uq[:2], self.tensions(uq)
             x, v = three_spheres(Lq, tq_tau, Qq[1], p.alpha, m.mobility)
-            return x[0], v[0], Lq[:, 0], tq_tau[:, 0]
+            return x, v, Lq.T, tq_tau.T
 
         return Orbit(model="reduced", spec=from_params(p, m.forcing).with_mobility(m.mobility),
                      eps=m.eps, mobility=m.mobility, params=p, forcing=m.forcing, t=t,

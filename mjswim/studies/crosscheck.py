@@ -246,7 +246,7 @@ def distance_to_orbit(t: np.ndarray, Lambda: np.ndarray, orbit) -> np.ndarray:
 
     The norm of :class:`Agreement`'s ``loop_error``, so the two can be read against each other.
     """
-    ref = np.array([orbit.state_at(tk)[0] for tk in t]).T
+    ref = orbit.lengths_at(np.asarray(t)).T
     return np.max(np.abs(np.asarray(Lambda) - ref), axis=0)
 
 
