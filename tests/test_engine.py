@@ -148,6 +148,11 @@ def test_mujoco_sweep_on_threads_and_on_dask_with_two_threads_per_worker(tmp_pat
         dask = run_sweep(sweep, axes, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
     assert dask.backend.startswith("dask") and dask.failed == 0
     assert _rows(tmp_path / "serial.csv") == _rows(tmp_path / "threads.csv") == _rows(tmp_path / "dask.csv")
+    # The same file to the last bit, rows in the grid's order whichever finished first.
+    serial_bytes = (tmp_path / "serial.csv").read_bytes()
+    assert (tmp_path / "threads.csv").read_bytes() == (tmp_path / "dask.csv").read_bytes() == serial_bytes
+    row = next(iter(_rows(tmp_path / "serial.csv").values()))
+    assert row["delta_x"] != "" and row["delta_x_paper"] == "" and row["reference_delta_x"] != ""
 
 
 def test_levels_share_their_sample_times_whatever_the_samples_per_period():

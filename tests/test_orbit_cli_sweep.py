@@ -1,4 +1,4 @@
-"""The orbit solver through the sweep (batches that continue from neighbours) and the CLI."""
+"""The orbit solver through the sweep (batches of independent points) and the CLI."""
 
 import argparse
 import json
@@ -9,39 +9,42 @@ from pathlib import Path
 
 import pytest
 
-from mjswim.studies.sweep import Sweep, _batch_size, evaluate_batch, evaluate_point, grid_points, parse_axis
+from mjswim.studies.sweep import Sweep, batch_size, evaluate_batch, evaluate_point, grid_points, parse_axis
 
 SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
-METRICS = ("delta_x", "work", "zeta", "eta", "delta_x_oseen", "eta_oseen", "max_floquet", "min_arm")
 
 
 def run(*args):
     return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=300)
 
 
-def test_a_batch_gives_the_rows_of_single_points():
-    sweep = Sweep("ode", "two-muscle")
-    points = grid_points([parse_axis("eps=0.3,0.5"), parse_axis("a2=0.2:0.4:4")])
+@pytest.mark.parametrize("solver", ["collocation", "shooting"])
+def test_a_batch_gives_the_rows_of_single_points_to_the_last_bit(solver):
+    """Every point starts from its own start (rest), never from its neighbour's orbit: a batch's
+    rows are the single points' rows exactly, Newton iterations included, whatever the batch
+    holds and in whichever order (with neighbour starts they differed by 6e-15, and 4e-9 for
+    shooting)."""
+    sweep = Sweep("ode", "two-muscle", options={"solver": solver})
+    axes = [parse_axis("eps=0.3,0.5"), parse_axis("a2=0.2:0.4:4" if solver == "collocation" else "a2=0.3")]
+    points = grid_points(axes)
     batch = evaluate_batch(sweep, points)
-    for p, row in zip(points, batch):
+    backwards = evaluate_batch(sweep, points[::-1])[::-1]
+    for p, row, back in zip(points, batch, backwards):
         alone = evaluate_point(sweep, p)
         assert row["error"] == alone["error"] == ""
-        for name in METRICS:
-            assert row[name] == pytest.approx(alone[name], rel=1e-12, abs=1e-300), name
-    # along the last axis each orbit starts from the previous one's; the first of each row
-    # (two inputs change) starts from rest like a single point
-    its = [r["newton_iterations"] for r in batch]
-    alone_its = [evaluate_point(sweep, p)["newton_iterations"] for p in points]
-    assert its[0] == alone_its[0] and its[4] == alone_its[4]
-    assert all(its[k] < alone_its[k] for k in (1, 2, 3, 5, 6, 7))
+        assert row == alone == back
 
 
 def test_batch_sizes():
-    assert _batch_size("mujoco", 1000, 2) == 1
-    assert _batch_size("ode", 10_000, 2) == 64
-    assert _batch_size("theory", 10_000, 2) == 1250
-    assert _batch_size("ode", 3, 2) == 1
-    assert _batch_size("theory", 100_000, 2) == 2048
+    ode, theory, mujoco = Sweep("ode", "two-muscle"), Sweep("theory", "two-muscle"), Sweep("mujoco", "two-muscle")
+    assert batch_size(mujoco, 1000, 2) == 1
+    assert batch_size(ode, 10_000, 2) == 64
+    assert batch_size(theory, 10_000, 2) == 1250
+    assert batch_size(ode, 3, 2) == 1
+    assert batch_size(theory, 100_000, 2) == 2048
+    # An orbit that takes seconds is a task of its own.
+    assert batch_size(Sweep("ode", "two-muscle", options={"solver": "shooting"}), 10_000, 2) == 1
+    assert batch_size(Sweep("ode", "passive-arm"), 10_000, 2) == 1
 
 
 def test_shooting_through_the_sweep_agrees(tmp_path):
@@ -55,7 +58,7 @@ def test_shooting_through_the_sweep_agrees(tmp_path):
         assert res.failed == 0
         rows[solver] = {float(r["eps"]): r for r in read_sweep(out).rows}
     for eps in (0.2, 0.4):
-        for name in ("delta_x", "delta_x_oseen", "work"):
+        for name in ("delta_x", "delta_x_paper", "work"):
             assert float(rows["shooting"][eps][name]) == pytest.approx(
                 float(rows["collocation"][eps][name]), rel=1e-9)
 
@@ -65,7 +68,8 @@ def test_cli_solver_option(tmp_path):
     r = run("ode", "--eps", "0.5", "--solver", "shooting", "--json")
     assert r.returncode == 0 and r.stderr == ""            # quiet under --json
     sh = json.loads(r.stdout)
-    assert col["solver"] == "collocation" and col["modes"] >= 16 and sh["solver"] == "shooting"
+    assert col["solver"]["name"] == "collocation" and col["solver"]["modes"] >= 16
+    assert sh["solver"]["name"] == "shooting"
     assert sh["delta_x"] == pytest.approx(col["delta_x"], rel=1e-9)
     assert run("ode", "--eps", "0.5", "--solver", "shoting").returncode == 2
     out = tmp_path / "s.csv"

@@ -94,18 +94,26 @@ def test_point_builds_params_and_forcing_like_the_cli():
 
 
 def test_theory_row_matches_leading_order():
+    """delta_x is the leading order of the exact mean, delta_x_paper of the paper's formula;
+    zeta, eta from the first, zeta_paper, eta_paper from the second."""
     row = evaluate_point(Sweep("theory", "muscle-spring"), {"eps": 0.3, "H": 2.0})
     th = leading_order(dataclasses.replace(table2(), H=2.0), table_forcing("muscle-spring"))
     assert row["error"] == ""
-    assert row["delta_x"] == pytest.approx(th.delta_x_per_eps2 * 0.09, rel=1e-14)
+    assert row["delta_x"] == pytest.approx(th.delta_x_oseen_per_eps2 * 0.09, rel=1e-14)
+    assert row["delta_x_paper"] == pytest.approx(th.delta_x_per_eps2 * 0.09, rel=1e-14)
     assert row["work"] == pytest.approx(th.work_per_eps2 * 0.09, rel=1e-14)
-    assert row["zeta"] == pytest.approx(th.zeta, rel=1e-14)
+    assert row["zeta_paper"] == pytest.approx(th.zeta, rel=1e-14)
+    assert row["zeta"] == pytest.approx(row["work"] / abs(row["delta_x"]), rel=1e-14)
+    assert row["eta"] == pytest.approx(9 * 0.1 * row["delta_x"]**2 / row["work"], rel=1e-14)
+    # The paper's formula holds for interacting spheres only: empty under stokes.
+    stokes = evaluate_point(Sweep("theory", "muscle-spring", mobility="stokes"), {"eps": 0.3})
+    assert stokes["delta_x_paper"] is stokes["zeta_paper"] is stokes["eta_paper"] is None
 
 
 def test_a_failing_point_gives_nan_and_the_reason():
     row = evaluate_point(Sweep("theory", "two-muscle"), {"alpha": 0.3})
     assert "ParameterError" in row["error"] and "need alpha < 0.25" in row["error"]
-    assert all(math.isnan(row[k]) for k in ("delta_x", "work", "zeta", "eta"))
+    assert all(math.isnan(row[k]) for k in ("delta_x", "delta_x_paper", "work", "zeta", "eta"))
 
 
 # -- the passive arm and swimmer files ------------------------------------------------------------
@@ -115,15 +123,18 @@ def test_passive_arm_rows_are_its_leading_order_and_its_orbit():
 
     th = evaluate_point(Sweep("theory", "passive-arm", base={"d2": 0.05}), {"H": 2.0, "damping": 0.3})
     lo = leading_order(PassiveArmParams(H=2.0, damping=0.3, d2=0.05))
-    assert th["error"] == "" and th["delta_x"] == pytest.approx(lo.delta_x_per_d2sq * 0.05**2, rel=1e-14)
+    assert th["error"] == "" and th["delta_x"] == pytest.approx(lo.delta_x_oseen_per_d2sq * 0.05**2, rel=1e-14)
+    assert th["delta_x_paper"] == pytest.approx(lo.delta_x_per_d2sq * 0.05**2, rel=1e-14)
     assert th["max_re_eigenvalue"] == pytest.approx(-lo.kappa, rel=1e-14)
     orb = periodic_orbit(PassiveArmParams(phi2=1.0))
     row = evaluate_point(Sweep("ode", "passive-arm"), {"phi2": 1.0})
-    assert row["delta_x"] == orb.delta_x and row["delta_x_oseen"] == orb.delta_x_oseen
-    assert row["max_floquet"] == abs(orb.floquet_multiplier) and row["continued"] == 0.0
-    # The same names as the paper's swimmers; the mujoco route leaves what it cannot measure empty.
-    assert Sweep("ode", "passive-arm").outputs() == Sweep("ode", "two-muscle").outputs()
-    assert set(Sweep("mujoco", "passive-arm").absent()) == {"delta_x", "zeta", "eta", "loop_error"}
+    assert row["delta_x"] == orb.delta_x and row["delta_x_paper"] == orb.delta_x_paper
+    assert row["eta"] == orb.eta and row["zeta_paper"] == orb.zeta_paper
+    assert row["max_floquet"] == np.max(np.abs(orb.floquet_multipliers)) and row["continued"] == 0.0
+    # The same names as the paper's swimmers; MuJoCo has no counterpart of the paper's formula.
+    for route in ("theory", "ode", "mujoco"):
+        assert Sweep(route, "passive-arm").outputs() == Sweep(route, "two-muscle").outputs()
+    assert Sweep("mujoco", "passive-arm").never_filled() == ("delta_x_paper", "zeta_paper", "eta_paper")
     bad = evaluate_point(Sweep("theory", "passive-arm"), {"d2": 0.35})
     assert "d2=0.35: arm 2 would shrink" in bad["error"] and math.isnan(bad["delta_x"])
 
@@ -189,9 +200,12 @@ def test_swimmer_sweep_point_is_the_bead_orbit_and_the_reduced_model():
     sweep.check_axes([parse_axis("eps=0.5", (), sweep.name_problem)])
     row = evaluate_point(sweep, {"eps": 0.5})
     ref = periodic_orbit(table2(), table_forcing("muscle-spring"), 0.5)
-    assert row["error"] == "" and row["distance"] == pytest.approx(abs(ref.delta_x_oseen), rel=1e-8)
-    assert row["displacement_x"] == pytest.approx(ref.delta_x_oseen, rel=1e-8)
+    assert row["error"] == "" and row["distance"] == pytest.approx(abs(ref.delta_x), rel=1e-8)
+    assert row["displacement_x"] == row["delta_x"] == pytest.approx(ref.delta_x, rel=1e-8)
+    assert row["delta_x_paper"] == pytest.approx(ref.delta_x_paper, rel=1e-8)
     assert row["angle"] == 0.0 and row["work"] == pytest.approx(ref.work, rel=1e-8)
+    for name in ("zeta", "eta", "zeta_paper", "eta_paper"):
+        assert row[name] == pytest.approx(getattr(ref, name), rel=1e-8), name
 
 
 def test_swimmer_sweeps_refuse_what_they_cannot_run(tmp_path):
@@ -208,17 +222,18 @@ def test_swimmer_sweeps_refuse_what_they_cannot_run(tmp_path):
 
 
 def test_a_swimmer_sweep_resumes_only_onto_the_same_file(tmp_path, monkeypatch):
-    import mjswim.studies.sweep as sweep_module
+    from mjswim.studies.sweep import routes
 
     # The bead model is not what is tested here: a stand-in gives each point its value.
-    monkeypatch.setattr(sweep_module, "_swimmer_metrics", lambda sweep, point: {"distance": 1.0})
+    monkeypatch.setitem(routes.ROWS, "ode", lambda sweep, case: {
+        **dict.fromkeys(sweep.outputs()[:-1]), "distance": 1.0})
     out = tmp_path / "s.csv"
     axes = [parse_axis("arms[2].stiffness=1,2")]
     res = run_sweep(Sweep("ode", "swimmer", swimmer=_file(), name="triangle"), axes, out, workers=1)
     assert res.computed == 2
     sf = read_sweep(out)
     assert sf.inputs == ["arms[2].stiffness"] and sf.meta["name"] == "triangle"
-    assert sf.rows[0]["distance"] == "1.0" and sf.rows[0]["work"] == "nan"
+    assert sf.rows[0]["distance"] == "1.0" and sf.rows[0]["work"] == ""
     other = _file()
     other["arms"][2]["damping"] = 0.1
     with pytest.raises(SweepError, match="differs in: swimmer"):
@@ -241,8 +256,9 @@ def test_csv_header_metadata_and_rows(tmp_path):
     assert (res.total, res.computed, res.skipped, res.failed) == (12, 12, 0, 0)
     lines = data_lines(out)
     header = lines[0].split(",")
-    assert header[:6] == ["eps", "phase", "delta_x", "work", "zeta", "eta"]
-    assert header[-1] == "error" and "delta_x_oseen" in header
+    assert header[:9] == ["eps", "phase", "delta_x", "delta_x_paper", "work", "zeta", "eta",
+                          "zeta_paper", "eta_paper"]
+    assert header[-1] == "error" and "max_re_eigenvalue" in header
     assert len(lines) == 13
     sf = read_sweep(out)
     assert sf.meta["route"] == "theory" and sf.meta["inputs"] == ["eps", "phase"]
@@ -355,7 +371,7 @@ def test_retry_errors_replaces_the_error_row(tmp_path):
 
 
 def test_an_interrupted_sweep_keeps_whole_rows_and_no_temporary_file(tmp_path, monkeypatch):
-    import mjswim.studies.sweep as sweep_module
+    from mjswim.studies.sweep import routes as sweep_module
 
     real = sweep_module.evaluate_point
     calls = []
@@ -378,7 +394,10 @@ def test_an_interrupted_sweep_keeps_whole_rows_and_no_temporary_file(tmp_path, m
 @pytest.mark.parametrize("edit, message", [
     (lambda t: t.replace('"format": "mjswim-sweep", ', '"format": "mjswim-sweep" '),
      r"line 2: the '# meta:' line is not valid JSON \(Expecting ',' delimiter"),
-    (lambda t: t.replace('"version": 2', '"version": 99'), "field 'version' is 99"),
+    (lambda t: t.replace('"version": 3', '"version": 99'), "field 'version' is 99"),
+    (lambda t: t.replace('"version": 3', '"version": 2'), "format version 2, whose delta_x column "
+                                                          "is the paper's formula"),
+    (lambda t: t.replace('"fixed": {', '"fixed": {"eps": 0.5, '), "field 'fixed'"),
     (lambda t: t.replace('"route": "theory"', '"route": "odd"'), "field 'route' is 'odd'"),
     (lambda t: t.replace('"mobility": "oseen"', '"mobility": 3'), "field 'mobility' is 3"),
     (lambda t: t.replace('"log": []', '"log": ["K"]'), "field 'log'"),
@@ -428,8 +447,10 @@ def test_ode_route_through_processes(tmp_path):
     assert res.failed == 0
     rows = {float(r["eps"]): r for r in read_sweep(out).rows}
     orb = periodic_orbit(table2(), table_forcing("muscle-spring"), 0.4)
-    assert float(rows[0.4]["delta_x"]) == pytest.approx(orb.delta_x, rel=1e-12)
-    assert float(rows[0.4]["max_floquet"]) == pytest.approx(np.max(np.abs(orb.floquet_multipliers)))
+    # The row is the orbit 'mjswim ode' gives, to the last bit, whichever process computed it.
+    assert float(rows[0.4]["delta_x"]) == orb.delta_x
+    assert float(rows[0.4]["delta_x_paper"]) == orb.delta_x_paper
+    assert float(rows[0.4]["max_floquet"]) == np.max(np.abs(orb.floquet_multipliers))
 
 
 def test_dask_local_cluster_gives_the_serial_rows(tmp_path):
@@ -461,47 +482,51 @@ def test_mujoco_route_one_short_point(tmp_path):
     res = run_sweep(sweep, [parse_axis("eps=0.3")], out, workers=1)
     assert res.failed == 0, res.errors
     r = read_sweep(out).rows[0]
-    # The centroid is the exact mean: it is delta_x_oseen, and the columns defined from the
-    # paper's velocity formula (delta_x, zeta, eta) are left empty, not filled with it.
-    assert r["delta_x"] == r["zeta"] == r["eta"] == ""
+    # The centroid is the exact mean, delta_x; the columns of the paper's velocity formula
+    # (delta_x_paper, zeta_paper, eta_paper) are left empty, not filled with it.
+    assert r["delta_x_paper"] == r["zeta_paper"] == r["eta_paper"] == ""
     orb = periodic_orbit(table1(), table_forcing("two-muscle"), 0.3)
-    assert float(r["reference_delta_x"]) == pytest.approx(orb.delta_x_oseen, rel=1e-12)
+    assert float(r["reference_delta_x"]) == orb.delta_x     # the ode route's delta_x
     # One run at St = 1e-2: within a few percent of the reduced model (first order in St, dt).
-    assert float(r["delta_x_oseen"]) == pytest.approx(orb.delta_x_oseen, rel=0.05)
+    assert float(r["delta_x"]) == pytest.approx(orb.delta_x, rel=0.05)
     assert float(r["work"]) == pytest.approx(orb.work, rel=0.05)
-    assert float(r["eta_oseen"]) == pytest.approx(
-        efficiency(0.1, float(r["delta_x_oseen"]), float(r["work"])), rel=1e-12)
+    assert float(r["eta"]) == pytest.approx(
+        efficiency(0.1, float(r["delta_x"]), float(r["work"])), rel=1e-12)
+    assert float(r["relative_error"]) == pytest.approx(float(r["delta_x"]) / orb.delta_x - 1, rel=1e-9)
 
 
-def test_every_route_names_its_outputs_as_ode_json_does(tmp_path):
-    """delta_x is the paper's velocity formula, delta_x_oseen the exact mean, on every route."""
+def test_every_route_names_its_outputs_as_the_orbit_record_does(tmp_path):
+    """delta_x is the exact mean, delta_x_paper the paper's velocity formula, on every route
+    (the names of mjswim.models.orbit.Orbit and of 'mjswim ode --json')."""
     from mjswim.models.reduced import periodic_orbit
 
     th = leading_order(table2(), table_forcing("muscle-spring"))
     orb = periodic_orbit(table2(), table_forcing("muscle-spring"), 0.4)
     rows = {route: evaluate_point(Sweep(route, "muscle-spring"), {"eps": 0.4})
             for route in ("theory", "ode")}
-    assert rows["theory"]["delta_x"] == pytest.approx(th.delta_x_per_eps2 * 0.16, rel=1e-14)
-    assert rows["theory"]["delta_x_oseen"] == pytest.approx(th.delta_x_oseen_per_eps2 * 0.16, rel=1e-14)
-    assert rows["ode"]["delta_x"] == pytest.approx(orb.delta_x, rel=1e-12)
-    assert rows["ode"]["delta_x_oseen"] == pytest.approx(orb.delta_x_oseen, rel=1e-12)
+    assert rows["theory"]["delta_x_paper"] == pytest.approx(th.delta_x_per_eps2 * 0.16, rel=1e-14)
+    assert rows["theory"]["delta_x"] == pytest.approx(th.delta_x_oseen_per_eps2 * 0.16, rel=1e-14)
+    for name in ("delta_x", "delta_x_paper", "work", "zeta", "eta", "zeta_paper", "eta_paper"):
+        assert rows["ode"][name] == getattr(orb, name), name
     # The two velocities differ by ~20 % here: a mix-up would not hide in the tolerance.
-    assert abs(orb.delta_x / orb.delta_x_oseen - 1) > 0.1
+    assert abs(orb.delta_x_paper / orb.delta_x - 1) > 0.1
+    assert rows["theory"]["delta_x"] == pytest.approx(orb.delta_x, rel=0.05)
     for route in ("theory", "ode", "mujoco"):
         outputs = Sweep(route, "two-muscle").outputs()
-        assert outputs[:4] == ("delta_x", "work", "zeta", "eta") and "delta_x_oseen" in outputs
+        assert outputs[:7] == ("delta_x", "delta_x_paper", "work", "zeta", "eta", "zeta_paper",
+                               "eta_paper")
 
 
 def test_only_the_packages_own_errors_become_rows(tmp_path, monkeypatch):
-    import mjswim.studies.sweep as sweep_module
     from mjswim.errors import OrbitError
+    from mjswim.studies.sweep import routes
 
-    def broken(sweep, params, forcing, eps, warm=None):
-        if eps > 0.2:
+    def broken(sweep, case):
+        if case.eps > 0.2:
             raise ZeroDivisionError("a bug")
         raise OrbitError("no orbit here")
 
-    monkeypatch.setattr(sweep_module, "_metrics", broken)
+    monkeypatch.setitem(routes.ROWS, "ode", broken)
     row = evaluate_point(Sweep("ode", "two-muscle"), {"eps": 0.1})
     assert row["error"].startswith("OrbitError: no orbit here")
     with pytest.raises(ZeroDivisionError):
@@ -575,7 +600,7 @@ def test_cli_a_sweep_whose_points_all_failed_exits_1(tmp_path):
     assert len(read_sweep(out).rows) == 2
 
 
-def test_cli_plot_of_the_mujoco_route_uses_the_exact_mean(tmp_path):
+def test_cli_plot_of_the_mujoco_route_plots_the_exact_mean(tmp_path):
     out = tmp_path / "mj.csv"
     r = cli("sweep", "--route", "mujoco", "--param", "eps=0.2,0.3", "--periods", "2",
             "--extrapolation", "none", "--workers", "1", "--quiet", "--out", str(out))
@@ -584,10 +609,10 @@ def test_cli_plot_of_the_mujoco_route_uses_the_exact_mean(tmp_path):
     r = cli("sweep-plot", str(out), "--x", "eps", "--out", str(fig), "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert d["z"] == "delta_x_oseen" and d["points"] == 2 and d["without_value"] == 0
-    r = cli("sweep-plot", str(out), "--x", "eps", "--z", "delta_x", "--out", str(fig))
+    assert d["z"] == "delta_x" and d["points"] == 2 and d["without_value"] == 0
+    r = cli("sweep-plot", str(out), "--x", "eps", "--z", "delta_x_paper", "--out", str(fig))
     assert r.returncode == 2 and "the mujoco route leaves it empty" in r.stderr
-    assert "delta_x_oseen" in r.stderr
+    assert "delta_x, work" in r.stderr
 
 
 @pytest.mark.parametrize("extra, message", [
@@ -622,10 +647,10 @@ def test_cli_killed_sweep_keeps_its_rows_and_resumes(tmp_path):
     import time
 
     out = tmp_path / "s.csv"
-    # Shooting orbits (~0.1 s each): collocation's take milliseconds, and the sweep would be
-    # over (its process exiting, past the SIGTERM handler) before the signal arrives.
-    args = ["sweep", "--route", "ode", "--variant", "muscle-spring", "--param", "eps=0.1:0.8:8",
-            "--solver", "shooting", "--workers", "2", "--quiet", "--out", str(out)]
+    # The passive arm's orbits (~0.5 s each): the paper's swimmers' take milliseconds, and the
+    # sweep would be over (its process exiting, past the SIGTERM handler) before the signal.
+    args = ["sweep", "--route", "ode", "--variant", "passive-arm", "--param", "H=1:8:8",
+            "--workers", "2", "--quiet", "--out", str(out)]
     proc = subprocess.Popen([SCRIPT, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and (not out.exists() or len(data_lines(out)) < 3):
@@ -641,7 +666,7 @@ def test_cli_killed_sweep_keeps_its_rows_and_resumes(tmp_path):
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["skipped"] == kept and d["computed"] == 8 - kept
-    assert sorted(float(r["eps"]) for r in read_sweep(out).rows) == pytest.approx(np.linspace(0.1, 0.8, 8))
+    assert sorted(float(r["H"]) for r in read_sweep(out).rows) == pytest.approx(np.linspace(1, 8, 8))
 
 
 def test_cli_scheduler_address(tmp_path):

@@ -1,52 +1,60 @@
 """``mjswim sweep`` and ``mjswim sweep-plot``: grids of parameters through any route, and plots.
 
-Thin: parse, call :mod:`mjswim.studies.sweep`, print a summary.  matplotlib is imported only by
-``sweep-plot``, Dask only when ``--scheduler`` is given.
+Thin: parse, call :mod:`mjswim.studies.sweep` (the sweep, and what a plot shows:
+:func:`mjswim.studies.sweep.select`), print a summary; draw the figure.  matplotlib is
+imported only by ``sweep-plot``, Dask only when ``--scheduler`` is given.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 
 from .common import (RUN, add_eps_argument, emit, forcing_from_args, given, int_at_least,
-                         kind_of, output_file)
-from ..settings import EXTRAPOLATIONS, ROUTES
+                     kind_of, output_file)
+from ..settings import ROUTES
+
+#: Exit status of a sweep whose Dask scheduler went away midway (the rows computed are kept).
+EXIT_SCHEDULER_LOST = 3
 
 SWEEP_DESCRIPTION = """\
 Evaluate a grid of parameters and forcing coefficients through one route (theory: leading
-order in eps; ode: the reduced model's steady orbit; mujoco: the multibody model), in parallel,
+order in eps; ode: the swimmer's own overdamped periodic orbit, as 'mjswim ode' gives it;
+mujoco: the multibody model from that orbit, as 'mjswim simulate' gives it), in parallel,
 writing one CSV row per point to --out as points finish (the file is replaced atomically, so
-it is always complete). Rerunning the same command skips the points already in the file, so
-an interrupted sweep resumes where it stopped; a rerun with another grid adds its points (the
-meta line records each grid); any other difference from the file's settings is refused.
+it is always complete, and rows are in the grid's order, so the same command gives the same
+file whatever ran it). Rerunning the same command skips the points already in the file, so an
+interrupted sweep resumes where it stopped; a rerun with another grid adds its points (the
+meta line records each grid); any other difference from the file's settings is refused. A
+second sweep onto a file another sweep is writing is refused.
 
-Outputs are named as 'mjswim ode --json' names them: delta_x is the paper's velocity formula
-(zeta, eta from it), delta_x_oseen the exact mean velocity (eta_oseen from it). The mujoco
-route measures the centroid, the exact mean: it fills delta_x_oseen and leaves delta_x, zeta
-and eta empty.
+Columns (one meaning each, on every route; empty: does not apply there; nan: the point failed):
+{columns}
 
-A point that fails (e.g. the spheres collide) gets NaN metrics and the reason in the 'error'
-column; --retry-errors recomputes those points and replaces their rows. Exit status 1 if
-every point of the grid failed, 2 for bad input.
+A point that fails (e.g. the spheres collide) gets nan and the reason in the 'error' column;
+--retry-errors recomputes those points and replaces their rows. Exit status 1 if every point
+of the grid failed, 2 for bad input (or a file another sweep is writing, or a Dask scheduler
+that does not answer within {timeout:g} s), 3 if the Dask scheduler went away midway (the rows
+computed are in the file: rerun to compute the rest).
 
 Swept names: omega Js Jp K H alpha lambda1 eps a1 b1 a2 b2 phase (radians; arm 2's forcing
 advanced by phase). Example:
   mjswim sweep --route ode --param eps=0.1:0.9:9 --param phase=0:3.1416:13 --out s.csv
 
 --variant passive-arm (the 2015 swimmer): H damping d2 phi2 alpha lambda1, through theory
-(leading order in d2), ode (its one-state orbit) or mujoco, with the same output columns
-(the mujoco route also leaves work and eta_oseen empty). Example:
+(leading order in d2), ode (its one-state orbit) or mujoco, with the same columns. Example:
   mjswim sweep --variant passive-arm --param H=0.1:100:31 --log H --out h.csv
 
 --swimmer NAME|FILE (a swimmer file, routes ode and mujoco): eps (files with a muscle) and any
 numeric field of the file by its path: spheres[I].radius, spheres[I].position[K],
 arms[K].rest|stiffness|damping (spring), arms[K].rest|Js|Jp|K|forcing[H][1]|forcing[H][2]
 (muscle; a_j and b_j of harmonic H); not a prescribed arm's rest, amplitude or phase, nor
-the position of a sphere it joins (they must agree at t* = 0). Outputs distance, angle,
-displacement_x/y/z, rotation_x/y/z (radians), work (empty on the mujoco route), and the
-route's extras. Quote a path in the shell. Example:
+the position of a sphere it joins (they must agree at t* = 0). Its columns start with the
+motion (distance, angle, displacement_x/y/z, rotation_x/y/z), then the same measures as
+above. Quote a path in the shell. Example:
   mjswim sweep --swimmer triangle --param 'arms[2].stiffness=0.25:4:5' --log 'arms[2].stiffness' --out t.csv
+
+The mujoco route takes the MUJOCO RUN and EXTRAPOLATION options of 'mjswim simulate'
+(every RunSettings field but the mobility and the force path).
 """
 
 PLOT_DESCRIPTION = """\
@@ -66,14 +74,18 @@ COMMANDS = {"sweep": "grid of parameters/forcing through theory, ode or mujoco -
 def add_parser(subparsers, parents):
     import argparse
 
+    from ..studies.sweep import CONNECT_TIMEOUT_S
+    from ..studies.sweep.columns import help_text
+
     P = parents
     p = subparsers.add_parser("sweep", parents=[P.variant, P.params, P.forcing, P.passive, P.swimmer,
-                                                P.mobility, P.json],
+                                                P.mobility, P.mujoco_run, P.extrapolation, P.json],
                               help=COMMANDS["sweep"],
-                              description=SWEEP_DESCRIPTION,
+                              description=SWEEP_DESCRIPTION.format(columns=help_text(),
+                                                                   timeout=CONNECT_TIMEOUT_S),
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--route", choices=ROUTES, default="ode",
-                   help="leading order, reduced ODE orbit, or MuJoCo (default %(default)s)")
+                   help="leading order, the overdamped orbit, or MuJoCo (default %(default)s)")
     add_eps_argument(p, help="amplitude of the active tension when not swept, > 0 (default: the "
                              "paper's 0.7)")
     g = p.add_argument_group("GRID")
@@ -85,10 +97,12 @@ def add_parser(subparsers, parents):
     r = p.add_argument_group("WHERE TO RUN")
     ex = r.add_mutually_exclusive_group()
     ex.add_argument("--workers", type=int_at_least(1), default=None,
-                    help="processes on this machine (default: all cores; 1: in this process)")
+                    help="processes on this machine, threads for the mujoco route (default: "
+                         "all cores; 1: in this process)")
     ex.add_argument("--scheduler", metavar="ADDRESS",
-                    help="address of a running Dask scheduler, e.g. tcp://host:8786 "
-                         "(needs pip install 'mjswim[cluster]')")
+                    help="address of a running Dask scheduler, e.g. tcp://host:8786 (checked at "
+                         f"once; refused if it does not answer within {CONNECT_TIMEOUT_S:g} s; "
+                         "needs pip install 'mjswim[cluster]')")
     r.add_argument("--out", required=True, metavar="FILE.csv", type=output_file(),
                    help="results (resumed if it exists; checked before the sweep runs)")
     r.add_argument("--retry-errors", action="store_true",
@@ -101,10 +115,6 @@ def add_parser(subparsers, parents):
     m = p.add_argument_group("MUJOCO ROUTE")
     m.add_argument("--periods", type=int_at_least(1), default=None,
                    help=f"periods per run (default {RUN.periods})")
-    m.add_argument("--stokes-number", type=float, default=None, dest="stokes_number",
-                   help=f"Stokes number of the first run (default {RUN.stokes_number:g})")
-    m.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default=None,
-                   help=f"Richardson extrapolation to St -> 0 (default {RUN.extrapolation})")
     p.set_defaults(func=run)
 
     q = subparsers.add_parser("sweep-plot", parents=[P.json],
@@ -113,14 +123,38 @@ def add_parser(subparsers, parents):
     q.add_argument("--x", required=True, metavar="NAME", help="swept input on the horizontal axis")
     q.add_argument("--y", metavar="NAME", help="second swept input: draw a heat map")
     q.add_argument("--z", default=None, metavar="OUTPUT",
-                   help="output column to plot (default delta_x; distance for a swimmer file's sweep; delta_x_oseen for the mujoco "
-                        "route, which leaves delta_x empty)")
+                   help="output column to plot (default delta_x; distance for a swimmer off the "
+                        "x axis)")
     q.add_argument("--where", action="append", default=[], metavar="NAME=VALUE",
                    help="keep only rows with this swept input at VALUE (nearest grid value)")
     q.add_argument("--out", required=True, metavar="FIG.png", type=output_file(*FIGURE_SUFFIXES),
                    help="figure file (" + ", ".join(FIGURE_SUFFIXES) + ")")
     q.set_defaults(func=run_plot)
     return None
+
+
+def _route_options(args) -> dict:
+    """The route's options the command line gives (those that differ from the defaults, so that
+    the file records what changes the numbers), the others refused."""
+    from ..errors import ParameterError
+    from ..settings import OrbitSettings
+    from ..studies.sweep import ROUTE_OPTIONS
+    from .common import run_settings
+
+    if args.python:
+        raise ParameterError("--python does not apply to sweep: its mujoco route takes the "
+                             "engine plugin where it can be built, as every MuJoCo command does")
+    run = run_settings(args, periods=args.periods).as_dict()
+    mujoco = {k: v for k, v in run.items()
+              if k in ROUTE_OPTIONS["mujoco"] and v != getattr(RUN, k)}
+    ode = {"solver": args.solver} if args.solver not in (None, OrbitSettings().solver) else {}
+    if args.route != "mujoco" and mujoco:
+        name = sorted(mujoco)[0]
+        flag = {"timestep": "dt", "start": "from-rest"}.get(name, name.replace("_", "-"))
+        raise ParameterError(f"--{flag} applies to --route mujoco only")
+    if args.route != "ode" and args.solver is not None:
+        raise ParameterError("--solver applies to --route ode only")
+    return {"theory": {}, "ode": ode, "mujoco": mujoco}[args.route]
 
 
 def _sweep_of(args, kind: str, options: dict):
@@ -160,20 +194,10 @@ def _sweep_of(args, kind: str, options: dict):
 
 def run(args) -> int:
     from ..errors import ParameterError
-    from ..studies.sweep import parse_axis, run_sweep
+    from ..studies.sweep import SchedulerLost, parse_axis, run_sweep
 
     kind = kind_of(args)
-    options = {}
-    if args.route == "mujoco":
-        options = {k: v for k, v in (("periods", args.periods), ("stokes_number", args.stokes_number),
-                                     ("extrapolation", args.extrapolation)) if v is not None}
-    elif any(v is not None for v in (args.periods, args.stokes_number, args.extrapolation)):
-        raise ParameterError("--periods, --stokes-number and --extrapolation apply to --route mujoco only")
-    if args.solver is not None:
-        if args.route != "ode":
-            raise ParameterError("--solver applies to --route ode only")
-        options = {"solver": args.solver}
-    sweep = _sweep_of(args, kind, options)
+    sweep = _sweep_of(args, kind, _route_options(args))
     axes = [parse_axis(text, args.log, sweep.name_problem) for text in args.param]
     names = [a.name for a in axes]
     stray = [n for n in args.log if n not in names]
@@ -193,10 +217,14 @@ def run(args) -> int:
         print(f"\nmjswim sweep: interrupted; the rows already computed are in {args.out}: rerun "
               "the same command to compute the rest", file=sys.stderr)
         return 130
+    except SchedulerLost as err:
+        print(f"mjswim sweep: {err}; the rows computed until then are in {args.out}: rerun the "
+              "same command once the scheduler is back to compute the rest", file=sys.stderr)
+        return EXIT_SCHEDULER_LOST
     lines = [f"{res.path}: {res.total} points, {res.computed} computed ({res.backend}, "
              f"{res.wall_s:.1f} s), {res.skipped} already in the file"]
     if res.failed:
-        lines.append(f"  {res.failed} point(s) failed (NaN metrics, reason in the 'error' column), e.g.:")
+        lines.append(f"  {res.failed} point(s) failed (nan, reason in the 'error' column), e.g.:")
         for point, err in res.errors[:3]:
             where = ", ".join(f"{k}={v:.6g}" for k, v in point.items())
             lines.append(f"    {where}: {err[:160]}")
@@ -212,124 +240,96 @@ def run(args) -> int:
     return 0
 
 
-def _parse_where(items, inputs):
-    from ..errors import ParameterError
+# -- sweep-plot ---------------------------------------------------------------------------------
 
-    out = {}
-    for text in items:
-        name, sep, value = text.partition("=")
-        if not sep or name not in inputs:
-            raise ParameterError(f"--where {text!r}: expected NAME=VALUE with NAME one of the swept "
-                                 f"inputs {', '.join(inputs)}")
-        try:
-            out[name] = float(value)
-        except ValueError:
-            raise ParameterError(f"--where {text!r}: VALUE must be a number")
-    return out
+#: At most this many labelled decades on a log axis (more are thinned).
+LOG_LABELS = 6
 
 
-def run_plot(args) -> int:
-    import numpy as np
+def _labels_overlap(axis, renderer) -> bool:
+    boxes = [t.get_window_extent(renderer) for t in axis.get_ticklabels(which="both")
+             if t.get_visible() and t.get_text()]
+    return any(a.overlaps(b) for k, a in enumerate(boxes) for b in boxes[k + 1:])
 
-    from ..errors import ParameterError
-    from ..studies.sweep import cell_value, latest_rows, read_sweep
 
-    sf = read_sweep(args.file)
-    inputs = sf.inputs
-    for label, name in (("--x", args.x), ("--y", args.y)):
-        if name is not None and name not in inputs:
-            raise ParameterError(f"{label} {name}: not a swept input of {args.file} "
-                                 f"(swept: {', '.join(inputs)})")
-    if args.z:
-        z = args.z
-    elif "distance" in sf.columns:          # a swimmer file's sweep
-        z = "distance"
-    else:
-        z = "delta_x_oseen" if "delta_x" in sf.absent else "delta_x"
-    outputs = [c for c in sf.columns if c not in inputs and c != "error" and c not in sf.absent]
-    if z in sf.absent:
-        raise ParameterError(f"--z {z}: the {sf.meta['route']} route leaves it empty in "
-                             f"{args.file}; choose one of {', '.join(outputs)}")
-    if z not in sf.columns or z == "error" or z in inputs:
-        raise ParameterError(f"--z {z}: choose an output of {args.file}: {', '.join(outputs)}")
-    if args.y == args.x:
-        raise ParameterError("--x and --y must be different swept inputs")
-    rows = latest_rows(sf)
-    if not rows:
-        raise ParameterError(f"{args.file} has no rows yet: run (or resume) the sweep first")
-    where = _parse_where(args.where, inputs)
-    for name, value in where.items():
-        vals = np.array(sorted({float(r[name]) for r in rows}))
-        nearest = vals[np.argmin(np.abs(vals - value))]
-        rows = [r for r in rows if float(r[name]) == nearest]
-        where[name] = float(nearest)
-    shown = [args.x] + ([args.y] if args.y else [])
-    others = [n for n in inputs if n not in shown and n not in where
-              and len({r[n] for r in rows}) > 1]
-    if args.y and others:
-        raise ParameterError(f"heat map of {args.x} x {args.y}: {', '.join(others)} also vary; fix "
-                             f"them with --where {others[0]}=VALUE")
-    if not rows:
-        raise ParameterError("no rows left to plot (check --where)")
+def _tidy_log_axis(fig, axis) -> None:
+    """Tick labels of a log axis that do not overlap: at most :data:`LOG_LABELS` decades
+    labelled (``LogLocator(numticks=...)``), the minor ticks' labels (2x10^0, 3x10^0, ... that
+    matplotlib adds on a short range) dropped where they collide, and fewer decades until none
+    do."""
+    from matplotlib.ticker import LogLocator, NullFormatter
 
+    axis.set_major_locator(LogLocator(base=10, numticks=LOG_LABELS))
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    if _labels_overlap(axis, renderer):
+        axis.set_minor_formatter(NullFormatter())
+    numticks = LOG_LABELS
+    while _labels_overlap(axis, renderer) and numticks > 2:
+        numticks -= 1
+        axis.set_major_locator(LogLocator(base=10, numticks=numticks))
+        fig.canvas.draw()
+
+
+def figure(selection):
+    """The matplotlib figure of a :class:`mjswim.studies.sweep.Selection`: curves of ``z``
+    over ``x``, or a heat map over ``x`` and ``y``; log axes where the sweep spaced them so,
+    their tick labels kept apart."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
 
-    logs = set(sf.meta.get("log", []))
-    meta = sf.meta
+    s = selection
+    logs = s.log
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    if args.y is None:
-        groups = {}
-        for r in rows:
-            groups.setdefault(tuple((n, float(r[n])) for n in others), []).append(r)
-        for key, grp in sorted(groups.items()):
-            grp.sort(key=lambda r: float(r[args.x]))
-            x = np.array([float(r[args.x]) for r in grp])
-            zs = np.array([cell_value(r[z]) for r in grp])
-            label = ", ".join(f"{n}={v:.4g}" for n, v in key) or None
-            ax.plot(x, zs, marker="o", ms=3, label=label)
-        if others:
+    if s.y is None:
+        for label, x, z in s.curves():
+            ax.plot(x, z, marker="o", ms=3, label=label)
+        if s.others:
             ax.legend(fontsize=7)
-        ax.set_ylabel(z)
-        if args.x in logs:
-            ax.set_xscale("log")
+        ax.set_ylabel(s.z)
     else:
-        xs = np.array(sorted({float(r[args.x]) for r in rows}))
-        ys = np.array(sorted({float(r[args.y]) for r in rows}))
-        Z = np.full((len(ys), len(xs)), np.nan)
-        for r in rows:
-            Z[np.searchsorted(ys, float(r[args.y])), np.searchsorted(xs, float(r[args.x]))] = cell_value(r[z])
+        xs, ys, Z = s.grid()
         style = {}
         finite = Z[np.isfinite(Z)]
         if finite.size and finite.min() < 0 < finite.max():
             # A signed output (delta_x): diverging colours centred on zero.
             lim = float(np.max(np.abs(finite)))
             style = {"cmap": "RdBu_r", "vmin": -lim, "vmax": lim}
-        mesh = ax.pcolormesh(_edges(xs, args.x in logs), _edges(ys, args.y in logs),
+        mesh = ax.pcolormesh(_edges(xs, s.x in logs), _edges(ys, s.y in logs),
                              np.ma.masked_invalid(Z), shading="flat", **style)
-        fig.colorbar(mesh, ax=ax, label=z)
-        ax.set_ylabel(args.y)
-        if args.x in logs:
-            ax.set_xscale("log")
-        if args.y in logs:
+        fig.colorbar(mesh, ax=ax, label=s.z)
+        ax.set_ylabel(s.y)
+        if s.y in logs:
             ax.set_yscale("log")
-    ax.set_xlabel(args.x)
-    fixed = ", ".join(f"{n}={v:.4g}" for n, v in where.items())
-    swept = {g["name"] for g in meta.get("grid", [])}
-    base_eps = "" if "eps" in swept or meta["eps"] is None else f", eps={meta['eps']:g}"
-    what = meta.get("name") or "swimmer file" if meta["variant"] == "swimmer" else meta["variant"]
-    ax.set_title(f"{meta['route']} route, {what}{base_eps}"
-                 + (f", {fixed}" if fixed else ""), fontsize=9)
+    if s.x in logs:
+        ax.set_xscale("log")
+    ax.set_xlabel(s.x)
+    ax.set_title(s.title(), fontsize=9)
     fig.tight_layout()
+    for name, axis in ((s.x, ax.xaxis), (s.y, ax.yaxis)):
+        if name is not None and name in logs:
+            _tidy_log_axis(fig, axis)
+    fig.tight_layout()
+    return fig
+
+
+def run_plot(args) -> int:
     from ..files import atomic_write
+    from ..studies.sweep import read_sweep, select
+
+    sel = select(read_sweep(args.file), args.x, args.y, args.z, args.where)
+    import matplotlib.pyplot as plt
+
+    fig = figure(sel)
     with atomic_write(args.out, "wb") as fh:
         fig.savefig(fh, format=args.out.suffix[1:].lower(), dpi=120)
     plt.close(fig)
-    bad = sum(1 for r in rows if not math.isfinite(cell_value(r[z])))
-    emit({"out": str(args.out), "file": str(args.file), "z": z, "points": len(rows),
-          "without_value": bad, "where": where},
-         args.json, [f"wrote {args.out} ({len(rows)} points" + (f", {bad} without a value" if bad else "") + ")"])
+    bad = sel.without_value
+    emit({"out": str(args.out), "file": str(args.file), "z": sel.z, "points": len(sel.rows),
+          "without_value": bad, "where": sel.where},
+         args.json, [f"wrote {args.out} ({len(sel.rows)} points" + (f", {bad} without a value" if bad else "") + ")"])
     return 0
 
 
