@@ -167,15 +167,16 @@ def _sweep_of(args, kind: str, options: dict):
         if args.route == "theory":
             raise ParameterError("--route theory is the leading order of the paper's swimmers and "
                                  "the passive arm: sweep a swimmer file through --route ode or mujoco")
-        from .common import swimmer_file_from_args
+        from ..cases import file_case
         from ..swimmers import load_swimmer
 
         spec = load_swimmer(args.swimmer)
         spec = spec.with_mobility(args.mobility) if given(args, "mobility") else spec
-        # eps: needed when the file has a muscle, unless it is swept (checked with the grid).
+        # eps: needed when the file has a muscle, unless it is swept (checked with the grid),
+        # refused when it has none (the one check of every command, cases.file_case).
         swept_eps = any(text.partition("=")[0].strip() == "eps" for text in args.param)
         if not (swept_eps and spec.muscles):
-            swimmer_file_from_args(args)
+            file_case(spec, args.eps)
         return Sweep(route=args.route, variant="swimmer", eps=args.eps, swimmer=spec.as_dict(),
                      name=spec.name, mobility=spec.mobility, options=options)
     if kind == "passive-arm":
@@ -244,31 +245,65 @@ def run(args) -> int:
 
 #: At most this many labelled decades on a log axis (more are thinned).
 LOG_LABELS = 6
+#: On a crowded log axis the minor ticks' labels are thinned to every k-th, k from this list.
+MINOR_EVERY = (2, 3, 4, 6)
 
 
-def _labels_overlap(axis, renderer) -> bool:
-    boxes = [t.get_window_extent(renderer) for t in axis.get_ticklabels(which="both")
-             if t.get_visible() and t.get_text()]
+def shown_tick_labels(axis):
+    """The tick labels of ``axis`` that are drawn: with text, at a tick inside the view."""
+    lo, hi = sorted(axis.get_view_interval())
+    out = []
+    for locs, labels in ((axis.get_majorticklocs(), axis.get_majorticklabels()),
+                         (axis.get_minorticklocs(), axis.get_minorticklabels())):
+        for loc, label in zip(locs, labels):
+            if lo * (1 - 1e-9) <= loc <= hi * (1 + 1e-9) and label.get_visible() and label.get_text():
+                out.append(label)
+    return out
+
+
+def _labels_overlap(fig, axis) -> bool:
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = [t.get_window_extent(renderer) for t in shown_tick_labels(axis)]
     return any(a.overlaps(b) for k, a in enumerate(boxes) for b in boxes[k + 1:])
+
+
+def _every(inner, k: int):
+    """``inner`` (matplotlib's minor log formatter) keeping every ``k``-th of its labels (none
+    for ``k`` = 0)."""
+    from matplotlib.ticker import Formatter
+
+    class Every(Formatter):
+        keep = frozenset()
+
+        def set_locs(self, locs):
+            inner.set_locs(locs)
+            labelled = [x for x in locs if inner(x)] if k else []
+            self.keep = frozenset(labelled[::k] if k else ())
+
+        def __call__(self, x, pos=None):
+            return inner(x, pos) if x in self.keep else ""
+
+    return Every()
 
 
 def _tidy_log_axis(fig, axis) -> None:
     """Tick labels of a log axis that do not overlap: at most :data:`LOG_LABELS` decades
-    labelled (``LogLocator(numticks=...)``), the minor ticks' labels (2x10^0, 3x10^0, ... that
-    matplotlib adds on a short range) dropped where they collide, and fewer decades until none
-    do."""
-    from matplotlib.ticker import LogLocator, NullFormatter
+    labelled (``LogLocator(numticks=...)``); where the labels matplotlib puts on minor ticks
+    over a short range (2x10^0, 3x10^0, ...) collide, every second of them, every third, ...
+    (:data:`MINOR_EVERY`), then none; then fewer decades until no two labels overlap."""
+    from matplotlib.ticker import LogLocator
 
     axis.set_major_locator(LogLocator(base=10, numticks=LOG_LABELS))
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
-    if _labels_overlap(axis, renderer):
-        axis.set_minor_formatter(NullFormatter())
+    inner = axis.get_minor_formatter()
+    for k in MINOR_EVERY + (0,):
+        if not _labels_overlap(fig, axis):
+            break
+        axis.set_minor_formatter(_every(inner, k))
     numticks = LOG_LABELS
-    while _labels_overlap(axis, renderer) and numticks > 2:
+    while numticks > 2 and _labels_overlap(fig, axis):
         numticks -= 1
         axis.set_major_locator(LogLocator(base=10, numticks=numticks))
-        fig.canvas.draw()
 
 
 def figure(selection):

@@ -186,6 +186,23 @@ def check_address(address: str) -> str:
     return f"{scheme}://{host}:{int(port)}"
 
 
+@contextlib.contextmanager
+def _quiet_distributed():
+    """Dask's own loggers silenced but for CRITICAL, for the block."""
+    import logging
+
+    names = ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+
+
 def _host_port(address: str) -> tuple[str, int]:
     rest = address.partition("://")[2]
     host, _, port = rest.rpartition(":")
@@ -231,19 +248,11 @@ class Dask:
 
     def __exit__(self, *exc):
         if self.client is not None:
-            import logging
-
-            # After a loss the client's reconnection attempts end in logged tracebacks: the
-            # sweep has said in one line what happened.
-            quiet = logging.getLogger("distributed")
-            level = quiet.level
-            if self.lost:
-                quiet.setLevel(logging.CRITICAL)
-            try:
+            # After a loss the client's cancelled reconnection logs its traceback as it closes:
+            # the sweep says in one line what happened.
+            with _quiet_distributed() if self.lost else contextlib.nullcontext():
                 with contextlib.suppress(Exception):
                     self.client.close(timeout=2)
-            finally:
-                quiet.setLevel(level)
         return False
 
     def run(self, sweep, todo: list[dict], write) -> None:
