@@ -6,6 +6,9 @@ included).  Prints points per second for each and their ratio (goal >= 1.8), and
 ratio for a pure CPU loop (what the two cores give at that moment: on a shared or
 hyper-threaded machine it is below 2, and no sweep can beat it).  With
 ``--route theory`` the points are ~0.2 ms each and the ratio mostly measures the pool's start-up.
+Last, whether the two files are the same bytes: a row depends on its point alone, not on how
+the grid was cut into tasks (each orbit from its own start), and the rows are written in the
+grid's order.
 
     python compare/bench_sweep.py [--route ode|theory|mujoco] [--points 64] [--repeat 1]
 """
@@ -57,6 +60,7 @@ def main():
     sweep = Sweep(args.route, "two-muscle", options=options)
     rates = {1: [], 2: []}
     control = []
+    identical = True
     with tempfile.TemporaryDirectory() as tmp:
         for rep in range(args.repeat):
             for workers in (1, 2):
@@ -64,6 +68,8 @@ def main():
                 assert res.failed == 0, res.errors
                 rates[workers].append(res.computed / res.wall_s)
             control.append(machine_ratio())
+            files = [(Path(tmp) / f"w{w}-{rep}.csv").read_bytes() for w in (1, 2)]
+            identical = identical and files[0] == files[1]
     best = {w: max(r) for w, r in rates.items()}
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"sweep of {n_eps * n_phase} points, route {args.route}, {cores} cores available, "
@@ -75,6 +81,7 @@ def main():
     print(f"ratio 2 cores / 1 core: {ratio:.2f}  (goal >= 1.8)")
     print(f"control: a pure CPU loop gets {max(control):.2f} from 2 processes on this machine now, "
           f"so the sweep's parallel efficiency is {ratio / max(control):.0%} of what the cores allow")
+    print(f"the files of 1 and 2 workers are the same bytes: {'yes' if identical else 'NO'}")
 
 
 if __name__ == "__main__":
