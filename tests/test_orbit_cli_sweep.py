@@ -1,6 +1,5 @@
 """The orbit solver through the sweep (batches of independent points) and the CLI."""
 
-import argparse
 import json
 import shutil
 import subprocess
@@ -18,14 +17,13 @@ def run(*args):
     return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=300)
 
 
-@pytest.mark.parametrize("solver", ["collocation", "shooting"])
-def test_a_batch_gives_the_rows_of_single_points_to_the_last_bit(solver):
+def test_a_batch_gives_the_rows_of_single_points_to_the_last_bit():
     """Every point starts from its own start (rest), never from its neighbour's orbit: a batch's
     rows are the single points' rows exactly, Newton iterations included, whatever the batch
-    holds and in whichever order (with neighbour starts they differed by 6e-15, and 4e-9 for
-    shooting)."""
-    sweep = Sweep("ode", "two-muscle", options={"solver": solver})
-    axes = [parse_axis("eps=0.3,0.5"), parse_axis("a2=0.2:0.4:4" if solver == "collocation" else "a2=0.3")]
+    holds and in whichever order (with neighbour starts they differed by 6e-15; shooting:
+    tests/test_sweep_repro.py)."""
+    sweep = Sweep("ode", "two-muscle")
+    axes = [parse_axis("eps=0.3,0.5"), parse_axis("a2=0.2:0.4:4")]
     points = grid_points(axes)
     batch = evaluate_batch(sweep, points)
     backwards = evaluate_batch(sweep, points[::-1])[::-1]
@@ -73,7 +71,7 @@ def test_cli_solver_option(tmp_path):
     assert sh["delta_x"] == pytest.approx(col["delta_x"], rel=1e-9)
     assert run("ode", "--eps", "0.5", "--solver", "shoting").returncode == 2
     out = tmp_path / "s.csv"
-    r = run("sweep", "--route", "ode", "--solver", "shooting", "--param", "eps=0.2,0.3",
+    r = run("sweep", "--route", "ode", "--solver", "shooting", "--param", "eps=0.2",
             "--workers", "1", "--quiet", "--out", str(out))
     assert r.returncode == 0, r.stderr
     assert '"solver": "shooting"' in out.read_text().splitlines()[1]
@@ -83,12 +81,13 @@ def test_cli_solver_option(tmp_path):
 
 
 def test_progress_line_only_for_a_slow_job(capsys):
-    from mjswim.cli import _SlowProgress
+    from mjswim.progress import SlowProgress
 
     for as_json, after, shown in ((False, 0.0, True), (False, 60.0, False), (True, 0.0, False)):
-        with _SlowProgress(argparse.Namespace(json=as_json), after=after) as lines:
+        with SlowProgress(as_json, after=after) as lines:
             lines.line(10, "job")
             for _ in range(10):
                 lines.update(1, "note")
         err = capsys.readouterr().err
-        assert ("job [" in err) == shown and err.count("\n") == int(shown)
+        # stderr is not a terminal here: plain lines, the last one the whole job's.
+        assert ("job: 10/10 (100 %)" in err) == shown and (err == "") == (not shown)

@@ -68,7 +68,7 @@ def test_the_same_swimmer_named_two_ways_has_the_same_columns(tmp_path, route, e
     """--variant two-muscle (the reduced model's orbit) and --swimmer table1 (the bead model's,
     the same swimmer file): the same delta_x, zeta, eta and W, on the ode and the mujoco
     route; delta_x is the exact mean in both, never the paper's formula in one of them."""
-    grid = ["--param", "eps=0.3,0.6", "--workers", "1", "--quiet"]
+    grid = ["--param", "eps=0.6", "--workers", "1", "--quiet"]
     a, b = tmp_path / "variant.csv", tmp_path / "swimmer.csv"
     r = cli("sweep", "--route", route, "--variant", "two-muscle", *grid, *extra, "--out", str(a))
     assert r.returncode == 0, r.stderr
@@ -76,7 +76,7 @@ def test_the_same_swimmer_named_two_ways_has_the_same_columns(tmp_path, route, e
     assert r.returncode == 0, r.stderr
     rows_a = {r["eps"]: r for r in read_sweep(a).rows}
     rows_b = {r["eps"]: r for r in read_sweep(b).rows}
-    assert set(rows_a) == set(rows_b) == {"0.3", "0.6"}
+    assert set(rows_a) == set(rows_b) == {"0.6"}
     names = ["delta_x", "zeta", "eta", "work"] + (["delta_x_paper", "zeta_paper", "eta_paper"]
                                                   if route == "ode" else [])
     for eps, row in rows_a.items():

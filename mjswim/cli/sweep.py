@@ -134,8 +134,8 @@ def add_parser(subparsers, parents):
 
 
 def _route_options(args) -> dict:
-    """The route's options the command line gives (those that differ from the defaults, so that
-    the file records what changes the numbers), the others refused."""
+    """The route's options the command line gives (those that differ from the defaults: the
+    Sweep keeps those), the others refused."""
     from ..errors import ParameterError
     from ..settings import OrbitSettings
     from ..studies.sweep import ROUTE_OPTIONS

@@ -123,7 +123,8 @@ class Sweep:
                 raise SweepError(f"eps={self.eps!r} must be > 0 (eps = 0 is no active tension)")
 
     def _check_options(self) -> None:
-        """A misspelt or invalid route option is an error now, not a column of failed rows."""
+        """A misspelt or invalid route option is an error now, not a column of failed rows;
+        the options kept are those that differ from the settings' defaults."""
         check_choice("mobility", self.mobility, MOBILITIES)
         allowed = ROUTE_OPTIONS[self.route]
         unknown = sorted(set(self.options) - set(allowed))
@@ -131,10 +132,14 @@ class Sweep:
             choices = ", ".join(allowed) if allowed else "none"
             raise SweepError(f"option {unknown[0]!r} does not apply to the {self.route} route "
                              f"(its options: {choices})")
-        if self.route == "ode":
-            OrbitSettings(**self.options)
-        elif self.route == "mujoco":
-            RunSettings(**self.options)
+        if self.route != "theory":
+            # The file records what changes the numbers: the fields that differ from the
+            # defaults, as the settings hold them (extrapolation='none' is levels=1 too).
+            kind = OrbitSettings if self.route == "ode" else RunSettings
+            default = kind().as_dict()
+            given = kind(**self.options).as_dict()
+            object.__setattr__(self, "options", {k: v for k, v in given.items()
+                                                 if k in allowed and v != default[k]})
 
     # -- what varies ---------------------------------------------------------------------------
     def name_problem(self, name: str) -> str | None:
