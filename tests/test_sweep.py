@@ -543,10 +543,31 @@ def test_only_the_packages_own_errors_become_rows(tmp_path, monkeypatch):
     ("theory", {"periods": 4}, "'periods' does not apply to the theory route"),
     ("ode", {"tol": -1.0}, "tol=-1.0 must be a positive"),
     ("mujoco", {"extrapolation": "joined"}, "extrapolation='joined': choose one of"),
+    ("mujoco", {"layout": "diagonal"}, "layout='diagonal': choose one of"),
 ])
 def test_route_options_are_checked_when_the_sweep_is_made(route, options, message):
     with pytest.raises(SweepError if "apply" in message else ParameterError, match=message):
         Sweep(route, "two-muscle", options=options)
+
+
+def test_route_options_are_the_settings_fields_that_differ_from_their_defaults():
+    """Every RunSettings field but the mobility and the force path is a mujoco option (a new
+    field, layout, without a second list); defaults are not recorded, so one computation has
+    one signature however it was asked for."""
+    from mjswim.settings import RunSettings
+
+    sweep = Sweep("mujoco", "two-muscle", options={"layout": "space", "periods": RunSettings().periods,
+                                                   "extrapolation": "none"})
+    assert sweep.options == {"layout": "space", "extrapolation": "none", "levels": 1}
+    assert Sweep("ode", "two-muscle", options={"solver": "collocation"}).options == {}
+    with pytest.raises(SweepError, match="'force_path' does not apply to the mujoco route"):
+        Sweep("mujoco", "two-muscle", options={"force_path": "python"})
+
+
+@pytest.mark.parametrize("option", [["--dt", "0.01"], ["--layout", "line"], ["--from-rest"]])
+def test_cli_mujoco_options_are_refused_on_other_routes(tmp_path, option):
+    r = cli("sweep", "--route", "ode", "--param", "eps=0.2", *option, "--out", str(tmp_path / "s.csv"))
+    assert r.returncode == 2 and f"{option[0]} applies to --route mujoco only" in r.stderr
 
 
 def test_eps_zero_is_refused_before_anything_runs(tmp_path):
