@@ -113,9 +113,9 @@ def table_study(variant: str, repeats: int) -> dict:
         fine = OrbitSettings(modes=2 * a.solver.modes, tail_tol=1e-13, floquet_steps=256)
         b = periodic_orbit(params[w], forcing, EPS, settings=fine)
         th = leading_order(params[w], forcing)
-        # (the leading order's delta_x_per_eps2 is the paper's formula, delta_x_oseen_per_eps2 the
+        # (the leading order's delta_x_paper_per_eps2 is the paper's formula, delta_x_per_eps2 the
         # exact mean)
-        lo = {"delta_x": th.delta_x_oseen_per_eps2 * EPS**2, "delta_x_paper": th.delta_x_per_eps2 * EPS**2,
+        lo = {"delta_x": th.delta_x_per_eps2 * EPS**2, "delta_x_paper": th.delta_x_paper_per_eps2 * EPS**2,
               "work": th.work_per_eps2 * EPS**2}
         row = {"omega": w,
                "collocation": {**_orbit_row(a, statistics.median(col_times[w])), "seconds_all": col_times[w]},

@@ -43,10 +43,10 @@ def main():
         th = leading_order(p).at_d2()
         o, r = periodic_orbit(p, "oseen"), periodic_orbit(p, "rpy")
         bead = beads.periodic_orbit(swimmer_spec(p)).delta_x if float(H) in check_at else math.nan
-        # (the leading order's delta_x is the paper's V_0, delta_x_oseen the exact mean; the
-        # orbit's delta_x is the exact mean, delta_x_paper V_0)
-        rows.append({"H": float(H), "theory_delta_x": th["delta_x"],
-                     "theory_delta_x_oseen": th["delta_x_oseen"], "ode_delta_x": o.delta_x_paper,
+        # (delta_x is the exact mean, delta_x_paper V_0, in the leading order and the orbit alike;
+        # the columns keep their names: theory/ode_delta_x V_0, *_oseen the exact mean)
+        rows.append({"H": float(H), "theory_delta_x": th["delta_x_paper"],
+                     "theory_delta_x_oseen": th["delta_x"], "ode_delta_x": o.delta_x_paper,
                      "ode_delta_x_oseen": o.delta_x, "ode_delta_x_rpy": r.delta_x,
                      "beads_delta_x_oseen": bead, "work": o.work,
                      "floquet_multiplier": float(o.floquet_multipliers[0].real)})
@@ -69,8 +69,8 @@ def main():
              for row in rows if not math.isnan(row["beads_delta_x_oseen"])]
     print(f"passive-arm swimmer, alpha = {base.alpha:g}, lambda1 = {base.lambda1:g}, d2 = {base.d2:g}")
     print(f"  leading order: H_opt = {th0.H_opt:.6g} (kappa = 1), delta_x there = "
-          f"{th0.delta_x_oseen_opt_per_d2sq * base.d2**2:.6e} (exact Oseen mean), "
-          f"{th0.delta_x_opt_per_d2sq * base.d2**2:.6e} (paper's V_0)")
+          f"{th0.delta_x_opt_per_d2sq * base.d2**2:.6e} (exact Oseen mean), "
+          f"{th0.delta_x_paper_opt_per_d2sq * base.d2**2:.6e} (paper's V_0)")
     print(f"  ODE at d2 = {base.d2:g}: H_opt = {H_num:.6g}, delta_x there = {best.fun:.6e} "
           f"(shift of the optimum {H_num / th0.H_opt - 1:+.2%})")
     if signs == {-1.0}:

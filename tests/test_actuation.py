@@ -27,10 +27,11 @@ def test_forms_reproduce_leading_order_exactly(forms):
     assert np.allclose(forms.D, forms.D.T) and np.allclose(forms.W, forms.W.T)
     for x in np.random.default_rng(3).normal(size=(5, len(forms.names))):
         th = leading_order(p, forcing_of(x, p.variant))
-        assert forms.delta_x(x) == pytest.approx(th.delta_x_per_eps2, rel=1e-12, abs=1e-17)
-        assert forms.delta_x(x, oseen=True) == pytest.approx(th.delta_x_oseen_per_eps2, rel=1e-12, abs=1e-17)
+        assert forms.delta_x(x) == pytest.approx(th.delta_x_paper_per_eps2, rel=1e-12, abs=1e-17)
+        assert forms.delta_x(x, oseen=True) == pytest.approx(th.delta_x_per_eps2, rel=1e-12, abs=1e-17)
         assert forms.work(x) == pytest.approx(th.work_per_eps2, rel=1e-12)
-        assert forms.eta(x) == pytest.approx(th.eta_per_eps2, rel=1e-11)
+        assert forms.eta(x) == pytest.approx(th.eta_paper_per_eps2, rel=1e-11)
+        assert forms.eta(x, oseen=True) == pytest.approx(th.eta_per_eps2, rel=1e-11)
 
 
 def test_work_is_positive_definite(forms):

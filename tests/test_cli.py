@@ -45,10 +45,11 @@ def test_theory_json_fields_and_echo():
     r = run("theory", "--variant", "muscle-spring", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    for key in ("delta_x_per_eps2", "work_per_eps2", "zeta", "eta_per_eps2", "eigenvalues", "stable"):
+    for key in ("delta_x_per_eps2", "delta_x_paper_per_eps2", "work_per_eps2", "zeta", "eta_per_eps2",
+                "zeta_paper", "eta_paper_per_eps2", "eigenvalues", "stable"):
         assert key in d
     assert d["params"]["H"] == 5.0 and d["forcing"]["arm2"] == [[1, 1.0, 0.0]]
-    assert d["delta_x_per_eps2"] < 0 and d["stable"] is True
+    assert d["delta_x_paper_per_eps2"] < 0 and d["stable"] is True
 
 
 def test_ode_json_agrees_with_library():

@@ -88,31 +88,31 @@ def test_erratum_table2_delta_x_depends_on_the_assumed_lambda1():
     for lam in LAMBDA1:
         th = leading_order(_table2_at(lam), f)
         dx, dx_oseen, W = LO[lam]
-        assert th.delta_x_per_eps2 == pytest.approx(dx, rel=1e-5), lam
-        assert th.delta_x_oseen_per_eps2 == pytest.approx(dx_oseen, rel=1e-5), lam
+        assert th.delta_x_paper_per_eps2 == pytest.approx(dx, rel=1e-5), lam
+        assert th.delta_x_per_eps2 == pytest.approx(dx_oseen, rel=1e-5), lam
         assert th.work_per_eps2 == pytest.approx(W, rel=1e-5), lam
         # eq. deltax_ab (7 pi alpha / 3 for the curl) with the true coefficients: right at 1/2
         # only, off by the factor 7 / (1/lambda1^2 + 1/lambda2^2 - 1) elsewhere (entry 8)
         Xs, Xc = th.harmonics[1]
         printed = pf.delta_x_ab(0.1, Xs[0], Xc[0], Xs[1], Xc[1])
-        ratio = printed / th.delta_x_per_eps2
+        ratio = printed / th.delta_x_paper_per_eps2
         assert ratio == pytest.approx(7 / (1 / lam**2 + 1 / (1 - lam) ** 2 - 1), rel=1e-12)
         assert (abs(ratio - 1) < 1e-12) == (lam == 0.5)
     # the sign holds for every lambda1 (passive arm ahead); the size does not: at lambda1 = 0.3
     # the swimmer goes 1.91 times as far as at 1/2, and 1/2 lies near the minimum of |delta_x|
     assert all(v[0] < 0 for v in LO.values())
     assert LO[0.3][0] / LO[0.5][0] == pytest.approx(1.911, abs=1e-3)
-    best = minimize_scalar(lambda lam: abs(leading_order(_table2_at(lam), f).delta_x_per_eps2),
+    best = minimize_scalar(lambda lam: abs(leading_order(_table2_at(lam), f).delta_x_paper_per_eps2),
                            bounds=(0.3, 0.75), method="bounded", options={"xatol": 1e-6})
     assert best.x == pytest.approx(0.5558, abs=1e-3)
-    assert abs(leading_order(_table2_at(best.x), f).delta_x_per_eps2) == pytest.approx(6.643e-3, rel=1e-3)
+    assert abs(leading_order(_table2_at(best.x), f).delta_x_paper_per_eps2) == pytest.approx(6.643e-3, rel=1e-3)
 
 
 def test_erratum_table2_orbit_at_eps_07_depends_on_the_assumed_lambda1():
     f = table_forcing("muscle-spring")
     for lam, (dx, realisable) in ORBIT.items():
         orb = periodic_orbit(_table2_at(lam), f, 0.7)
-        assert orb.delta_x == pytest.approx(dx, rel=1e-4), lam
+        assert orb.delta_x_paper == pytest.approx(dx, rel=1e-4), lam     # ERRATA's table: V_0
         assert orb.realisable is realisable, lam
     # lambda1 = 0.7: the muscle arm (rest length 0.3) comes within 5e-4 of contact (2 alpha)
     # already at eps = 0.5; at 0.7 there is no orbit with the spheres apart
@@ -268,7 +268,7 @@ def test_section_2_4_why_the_paper_forcing_loses_a_power():
         p = table1().at_frequency(w)
         for x in [(1.0, 0.0, 0.25, 0.0), OUT_OF_PHASE, *rng.normal(size=(3, 4))]:
             th = leading_order(p, Forcing.first_harmonic(*x))
-            assert _mode_formula(p, *x) == pytest.approx(th.delta_x_per_eps2, rel=1e-9, abs=1e-22)
+            assert _mode_formula(p, *x) == pytest.approx(th.delta_x_paper_per_eps2, rel=1e-9, abs=1e-22)
     # the leading terms (derive_errata.py): (7 pi alpha/3) Js^2 (Q^2 - R^2) and (7 pi alpha/3)
     # (Js/(Jp K))^2 times the area; Table 1: Js, Jp, K = 4, 3, 2 at omega = 1
     p = table1()
@@ -276,8 +276,8 @@ def test_section_2_4_why_the_paper_forcing_loses_a_power():
     c = 7 * math.pi * p.alpha / 3
     area = 0.0 * 0.0 - 1.0 * 1.0           # b~1 a~2 - b~2 a~1 for (1, 0, 0, 1)
     f = Forcing.first_harmonic(*OUT_OF_PHASE)
-    high = leading_order(p.at_frequency(1e4), f).delta_x_per_eps2 * 1e4**2
-    low = leading_order(p.at_frequency(1e-4), f).delta_x_per_eps2 / 1e-4**2
+    high = leading_order(p.at_frequency(1e4), f).delta_x_paper_per_eps2 * 1e4**2
+    low = leading_order(p.at_frequency(1e-4), f).delta_x_paper_per_eps2 / 1e-4**2
     assert high == pytest.approx(c * 16 * (Q**2 - R**2) * area, rel=1e-3)
     assert low == pytest.approx(c * (4 / 6) ** 2 * area, rel=1e-3)
 
@@ -319,7 +319,7 @@ def _comparisons():
     out = []
     for p in (table1(), table2()):
         f = table_forcing(p.variant)
-        dx = leading_order(p, f).delta_x_per_eps2 * 0.49
+        dx = leading_order(p, f).delta_x_paper_per_eps2 * 0.49
         out.append(SwimmerComparison(p.variant, p, f, 0.7, routes={k: {"delta_x": dx} for k in names}))
     return out
 
@@ -378,10 +378,13 @@ def test_constrained_optimum_is_two_vertices_swimming_opposite_ways():
     paper = periodic_orbit(p, table_forcing("two-muscle"), 0.7)
     op, om = (periodic_orbit(p, Forcing.first_harmonic(*x), 0.7) for x in (plus, minus))
     assert om.delta_x == pytest.approx(-op.delta_x, rel=1e-9)
+    assert om.delta_x_paper == pytest.approx(-op.delta_x_paper, rel=1e-9)
     assert om.work == pytest.approx(op.work, rel=1e-9) and om.eta == pytest.approx(op.eta, rel=1e-9)
     assert np.sign(om.delta_x) == np.sign(paper.delta_x) == -np.sign(op.delta_x)
     assert Q.delta_x(minus) > 0 > Q.delta_x(plus)
-    assert round(abs(om.delta_x / paper.delta_x), 2) == 7.72 and round(om.eta / paper.eta, 1) == 28.6
+    # the gains as the paper measures them, by its velocity formula (as the leading order's D)
+    assert round(abs(om.delta_x_paper / paper.delta_x_paper), 2) == 7.72
+    assert round(om.eta_paper / paper.eta_paper, 1) == 28.6
 
 
 # --- Slips of the text ----------------------------------------------------------------------

@@ -144,8 +144,8 @@ def test_error_falls_geometrically_with_the_harmonics(table):
 def _relative_to_leading_order(p, f, eps):
     th = leading_order(p, f)
     o = periodic_orbit(p, f, eps)
-    return (o.delta_x_paper / (th.delta_x_per_eps2 * eps**2) - 1,
-            o.delta_x / (th.delta_x_oseen_per_eps2 * eps**2) - 1,
+    return (o.delta_x_paper / (th.delta_x_paper_per_eps2 * eps**2) - 1,
+            o.delta_x / (th.delta_x_per_eps2 * eps**2) - 1,
             o.work / (th.work_per_eps2 * eps**2) - 1)
 
 

@@ -39,8 +39,8 @@ def test_two_muscle_closed_forms_that_hold(p):
         c = pf.first_order_coefficients(p, at1, bt1, at2, bt2)
         assert np.allclose([c["a1"], c["a2"], c["c1"], c["c2"]], Xs, atol=1e-13)
         assert np.allclose([c["b1"], c["b2"], c["d1"], c["d2"]], Xc, atol=1e-13)
-        assert pf.delta_x_ab(p.alpha, Xs[0], Xc[0], Xs[1], Xc[1]) == pytest.approx(th.delta_x_per_eps2, rel=1e-12)
-        assert pf.delta_x_final(p, at1, bt1, at2, bt2) == pytest.approx(th.delta_x_per_eps2, rel=1e-10, abs=1e-16)
+        assert pf.delta_x_ab(p.alpha, Xs[0], Xc[0], Xs[1], Xc[1]) == pytest.approx(th.delta_x_paper_per_eps2, rel=1e-12)
+        assert pf.delta_x_final(p, at1, bt1, at2, bt2) == pytest.approx(th.delta_x_paper_per_eps2, rel=1e-10, abs=1e-16)
         assert pf.work_two_muscle(p, at1, bt1, at2, bt2, c) == pytest.approx(th.work_per_eps2, rel=1e-12)
 
 
@@ -249,8 +249,8 @@ def test_erratum_synchronised_factor(ratio):
     th = leading_order(p, Forcing.first_harmonic(0.6, 0.3, 0.6 * ratio, 0.3 * ratio))
     printed = pf.delta_x_synchronised(p, 0.6, 0.3, ratio)
     corrected = printed / (ratio - 1) * (ratio**2 - 1)
-    assert corrected == pytest.approx(th.delta_x_per_eps2, rel=1e-10)
-    assert printed != pytest.approx(th.delta_x_per_eps2, rel=1e-3)
+    assert corrected == pytest.approx(th.delta_x_paper_per_eps2, rel=1e-10)
+    assert printed != pytest.approx(th.delta_x_paper_per_eps2, rel=1e-3)
 
 
 @pytest.mark.parametrize("p", SPRING)
@@ -270,7 +270,7 @@ def test_muscle_spring_closed_forms(p):
         # 7/6 = (1/lambda1^2 + 1/lambda2^2 - 1)/6 of eq. deltax_nondim changes with lambda1.
         factor = (1 / p.lambda1**2 + 1 / p.lambda2**2 - 1) / 7
         assert factor * pf.delta_x_ab(p.alpha, Xs[0], Xc[0], Xs[1], Xc[1]) == pytest.approx(
-            th.delta_x_per_eps2, rel=1e-12)
+            th.delta_x_paper_per_eps2, rel=1e-12)
         assert pf.work_elastic(p, at, bt, c) == pytest.approx(th.work_per_eps2, rel=1e-12)
 
 
@@ -294,7 +294,7 @@ def test_erratum_two_muscle_sign_of_delta_x():
     eq. deltax_final_formula (and the orbit) give delta_x > 0.  Table 2 is negative, as stated."""
     assert pf.delta_x_final(table1(), 1.0, 0.0, 0.25, 0.0) > 0
     th2 = leading_order(table2(), Forcing(arm2=((1, 1.0, 0.0),)))
-    assert th2.delta_x_per_eps2 < 0
+    assert th2.delta_x_paper_per_eps2 < 0
 
 
 def _comparisons(two, spring, dx_two, dx_spring):
@@ -311,8 +311,8 @@ def test_errata_rows_compute_their_verdicts():
     """crosscheck.errata_checks: every verdict comes from its two sides, so it follows the inputs."""
     from mjswim.studies.crosscheck import errata_checks
 
-    dx1 = leading_order(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0)).delta_x_per_eps2 * 0.49
-    dx2 = leading_order(table2(), Forcing(arm2=((1, 1.0, 0.0),))).delta_x_per_eps2 * 0.49
+    dx1 = leading_order(table1(), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0)).delta_x_paper_per_eps2 * 0.49
+    dx2 = leading_order(table2(), Forcing(arm2=((1, 1.0, 0.0),))).delta_x_paper_per_eps2 * 0.49
     rows = {r["claim"]: r for r in errata_checks(_comparisons(table1(), table2(), dx1, dx2))}
     assert set(next(iter(rows.values()))) == {"claim", "paper", "routes", "holds"}
     holding = {k for k, r in rows.items() if r["holds"]}

@@ -32,7 +32,7 @@ def test_leading_order_is_the_small_stroke_limit_of_the_ode(damping):
     th = leading_order(base)
     d2s = np.array([0.04, 0.02, 0.01, 0.005])
     # the orbit's name -> the leading order's (whose delta_x is still the paper's V_0)
-    pairs = {"delta_x_paper": "delta_x_per_d2sq", "delta_x": "delta_x_oseen_per_d2sq",
+    pairs = {"delta_x_paper": "delta_x_paper_per_d2sq", "delta_x": "delta_x_per_d2sq",
              "work": "work_per_d2sq"}
     errors = {name: [] for name in pairs}
     for d2 in d2s:
@@ -78,11 +78,11 @@ def test_the_optimal_stiffness(damping):
     best = minimize_scalar(minus_distance, bounds=(math.log(0.1), math.log(20.0)), method="bounded",
                            options={"xatol": 1e-4})
     assert math.exp(best.x) == pytest.approx(th.H_opt, rel=2e-3)
-    assert best.fun / 0.01**2 == pytest.approx(th.delta_x_oseen_opt_per_d2sq, rel=2e-3)
+    assert best.fun / 0.01**2 == pytest.approx(th.delta_x_opt_per_d2sq, rel=2e-3)
     # The optimum is interior: softer and stiffer springs both swim less.
     for H in (th.H_opt / 4, th.H_opt * 4):
-        assert abs(leading_order(PassiveArmParams(H=H, damping=damping)).delta_x_oseen_per_d2sq) \
-            < 0.7 * abs(th.delta_x_oseen_opt_per_d2sq)
+        assert abs(leading_order(PassiveArmParams(H=H, damping=damping)).delta_x_per_d2sq) \
+            < 0.7 * abs(th.delta_x_opt_per_d2sq)
 
 
 @pytest.mark.parametrize("mobility", ["oseen", "rpy"])
@@ -93,7 +93,7 @@ def test_the_swimmer_moves_with_the_passive_arm_ahead(mobility):
     for lambda1 in (0.3, 0.5, 0.7):
         for H in (0.05, 1.0, 20.0):
             th = leading_order(PassiveArmParams(lambda1=lambda1, H=H), mobility)
-            assert th.delta_x_oseen_per_d2sq < 0 and th.delta_x_per_d2sq < 0
+            assert th.delta_x_per_d2sq < 0 and th.delta_x_paper_per_d2sq < 0
             d2 = 0.9 * ((1 - lambda1) - 0.2)
             try:
                 orb = periodic_orbit(PassiveArmParams(lambda1=lambda1, H=H, d2=d2), mobility)

@@ -47,7 +47,7 @@ def test_delta_x_error_against_leading_order_is_fourth_order(table):
     th = leading_order(p, f)
     eps = np.array([0.025, 0.05, 0.1])
     orbits = [periodic_orbit(p, f, e) for e in eps]
-    for attr, lo in (("delta_x_paper", th.delta_x_per_eps2), ("delta_x", th.delta_x_oseen_per_eps2),
+    for attr, lo in (("delta_x_paper", th.delta_x_paper_per_eps2), ("delta_x", th.delta_x_per_eps2),
                      ("work", th.work_per_eps2)):
         err = [getattr(o, attr) - lo * e**2 for o, e in zip(orbits, eps)]
         assert fitted_order(eps, err) == pytest.approx(4.0, abs=0.05), attr

@@ -99,10 +99,11 @@ def test_theory_row_matches_leading_order():
     row = evaluate_point(Sweep("theory", "muscle-spring"), {"eps": 0.3, "H": 2.0})
     th = leading_order(dataclasses.replace(table2(), H=2.0), table_forcing("muscle-spring"))
     assert row["error"] == ""
-    assert row["delta_x"] == pytest.approx(th.delta_x_oseen_per_eps2 * 0.09, rel=1e-14)
-    assert row["delta_x_paper"] == pytest.approx(th.delta_x_per_eps2 * 0.09, rel=1e-14)
+    assert row["delta_x"] == pytest.approx(th.delta_x_per_eps2 * 0.09, rel=1e-14)
+    assert row["delta_x_paper"] == pytest.approx(th.delta_x_paper_per_eps2 * 0.09, rel=1e-14)
     assert row["work"] == pytest.approx(th.work_per_eps2 * 0.09, rel=1e-14)
-    assert row["zeta_paper"] == pytest.approx(th.zeta, rel=1e-14)
+    assert row["zeta_paper"] == pytest.approx(th.zeta_paper, rel=1e-14)
+    assert row["zeta"] == pytest.approx(th.zeta, rel=1e-14)
     assert row["zeta"] == pytest.approx(row["work"] / abs(row["delta_x"]), rel=1e-14)
     assert row["eta"] == pytest.approx(9 * 0.1 * row["delta_x"]**2 / row["work"], rel=1e-14)
     # The paper's formula holds for interacting spheres only: empty under stokes.
@@ -123,8 +124,8 @@ def test_passive_arm_rows_are_its_leading_order_and_its_orbit():
 
     th = evaluate_point(Sweep("theory", "passive-arm", base={"d2": 0.05}), {"H": 2.0, "damping": 0.3})
     lo = leading_order(PassiveArmParams(H=2.0, damping=0.3, d2=0.05))
-    assert th["error"] == "" and th["delta_x"] == pytest.approx(lo.delta_x_oseen_per_d2sq * 0.05**2, rel=1e-14)
-    assert th["delta_x_paper"] == pytest.approx(lo.delta_x_per_d2sq * 0.05**2, rel=1e-14)
+    assert th["error"] == "" and th["delta_x"] == pytest.approx(lo.delta_x_per_d2sq * 0.05**2, rel=1e-14)
+    assert th["delta_x_paper"] == pytest.approx(lo.delta_x_paper_per_d2sq * 0.05**2, rel=1e-14)
     assert th["max_re_eigenvalue"] == pytest.approx(-lo.kappa, rel=1e-14)
     orb = periodic_orbit(PassiveArmParams(phi2=1.0))
     row = evaluate_point(Sweep("ode", "passive-arm"), {"phi2": 1.0})
@@ -504,8 +505,8 @@ def test_every_route_names_its_outputs_as_the_orbit_record_does(tmp_path):
     orb = periodic_orbit(table2(), table_forcing("muscle-spring"), 0.4)
     rows = {route: evaluate_point(Sweep(route, "muscle-spring"), {"eps": 0.4})
             for route in ("theory", "ode")}
-    assert rows["theory"]["delta_x_paper"] == pytest.approx(th.delta_x_per_eps2 * 0.16, rel=1e-14)
-    assert rows["theory"]["delta_x"] == pytest.approx(th.delta_x_oseen_per_eps2 * 0.16, rel=1e-14)
+    assert rows["theory"]["delta_x_paper"] == pytest.approx(th.delta_x_paper_per_eps2 * 0.16, rel=1e-14)
+    assert rows["theory"]["delta_x"] == pytest.approx(th.delta_x_per_eps2 * 0.16, rel=1e-14)
     for name in ("delta_x", "delta_x_paper", "work", "zeta", "eta", "zeta_paper", "eta_paper"):
         assert rows["ode"][name] == getattr(orb, name), name
     # The two velocities differ by ~20 % here: a mix-up would not hide in the tolerance.

@@ -106,9 +106,9 @@ def test_theory_passive_arm_is_the_leading_order_with_its_options():
     p = PassiveArmParams(alpha=0.08, lambda1=0.45, H=2.0, damping=0.1, d2=0.05, phi2=0.3)
     th = leading_order(p, "rpy")
     assert d["params"] == p.as_dict() and d["variant"] == "passive-arm" and d["mobility"] == "rpy"
-    for key in ("delta_x_per_d2sq", "delta_x_oseen_per_d2sq", "work_per_d2sq", "kappa", "H_opt"):
+    for key in ("delta_x_paper_per_d2sq", "delta_x_per_d2sq", "work_per_d2sq", "kappa", "H_opt"):
         assert d[key] == pytest.approx(getattr(th, key), rel=1e-14)
-    assert d["delta_x"] == pytest.approx(th.delta_x_per_d2sq * 0.05**2, rel=1e-14)
+    assert d["delta_x"] == pytest.approx(th.delta_x_paper_per_d2sq * 0.05**2, rel=1e-14)
 
 
 def test_ode_passive_arm_orbit_agrees_with_the_bead_file_and_the_leading_order():
@@ -158,7 +158,7 @@ def test_sweep_passive_arm_theory_and_mujoco_routes(tmp_path):
 
     rows = read_sweep(tmp_path / "t.csv").rows
     lo = leading_order(PassiveArmParams(d2=0.1))
-    assert float(rows[1]["delta_x"]) == pytest.approx(lo.delta_x_per_d2sq * 0.01, rel=1e-14)
+    assert float(rows[1]["delta_x"]) == pytest.approx(lo.delta_x_paper_per_d2sq * 0.01, rel=1e-14)
     assert float(rows[1]["max_re_eigenvalue"]) == pytest.approx(-lo.kappa, rel=1e-14)
     # mujoco: one short point; the centroid is the exact mean (delta_x_oseen), and W from the
     # extrapolated tensions and lengths; no paper's velocity formula, no loop comparison.

@@ -43,26 +43,26 @@ def test_swapping_the_arms_flips_delta_x():
     for f in (Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0), Forcing.first_harmonic(0.3, 0.5, -0.7, 0.1),
               Forcing(arm1=((2, 0.4, 0.0),), arm2=((1, 0.0, 1.0),))):
         a, b = leading_order(p, f), leading_order(p, f.swapped())
+        assert b.delta_x_paper_per_eps2 == pytest.approx(-a.delta_x_paper_per_eps2, rel=1e-12)
         assert b.delta_x_per_eps2 == pytest.approx(-a.delta_x_per_eps2, rel=1e-12)
-        assert b.delta_x_oseen_per_eps2 == pytest.approx(-a.delta_x_oseen_per_eps2, rel=1e-12)
         assert b.work_per_eps2 == pytest.approx(a.work_per_eps2, rel=1e-12)
 
 
 def test_synchronised_arms():
     p = table1()
     equal = leading_order(p, Forcing.first_harmonic(0.6, 0.3, 0.6, 0.3))
-    assert abs(equal.delta_x_per_eps2) < 1e-16 and abs(equal.delta_x_oseen_per_eps2) < 1e-16
+    assert abs(equal.delta_x_paper_per_eps2) < 1e-16 and abs(equal.delta_x_per_eps2) < 1e-16
     unequal = leading_order(p, Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0))
-    assert abs(unequal.delta_x_per_eps2) > 1e-3
+    assert abs(unequal.delta_x_paper_per_eps2) > 1e-3
     # only one arm active still swims (the paper's remark below eq. deltax_final_formula)
-    assert abs(leading_order(p, Forcing.first_harmonic(1.0, 0.0, 0.0, 0.0)).delta_x_per_eps2) > 1e-3
+    assert abs(leading_order(p, Forcing.first_harmonic(1.0, 0.0, 0.0, 0.0)).delta_x_paper_per_eps2) > 1e-3
 
 
 def test_delta_x_is_quadratic_form_in_the_forcing():
     # delta_x(f + g) + delta_x(f - g) = 2 delta_x(f) + 2 delta_x(g) for a quadratic form
     p = table1()
     f, g = (0.4, 0.1, -0.3, 0.2), (-0.2, 0.5, 0.1, 0.6)
-    dx = lambda c: leading_order(p, Forcing.first_harmonic(*c)).delta_x_per_eps2
+    dx = lambda c: leading_order(p, Forcing.first_harmonic(*c)).delta_x_paper_per_eps2
     plus, minus = (np.add(f, g)), (np.subtract(f, g))
     assert dx(plus) + dx(minus) == pytest.approx(2 * dx(f) + 2 * dx(g), rel=1e-12)
 
@@ -87,7 +87,7 @@ def test_leading_order_velocity_formulas_agree_as_alpha_vanishes():
     ratios = []
     for alpha in (0.004, 0.008, 0.016):
         th = leading_order(Params(alpha=alpha), Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0))
-        ratios.append(th.delta_x_oseen_per_eps2 / th.delta_x_per_eps2 - 1)
+        ratios.append(th.delta_x_per_eps2 / th.delta_x_paper_per_eps2 - 1)
     slope = np.polyfit(np.log([0.004, 0.008, 0.016]), np.log(np.abs(ratios)), 1)[0]
     assert slope == pytest.approx(1.0, abs=0.1)
 

@@ -38,19 +38,20 @@ def theory_passive_arm(args) -> int:
 
     th = leading_order(p, args.mobility)
     out = {"variant": "passive-arm", **th.as_dict()}
+    paper = th.delta_x_paper_per_d2sq is not None
     lines = [f"leading order in d2 (passive-arm: H={p.H:g}, damping={p.damping:g}, alpha={p.alpha:g}, "
              f"lambda1={p.lambda1:g}, d2={p.d2:g}, phi2={p.phi2:g}, mobility={args.mobility})",
-             f"  delta_x / d2^2        {th.delta_x_per_d2sq: .6e}   (paper's velocity formula)",
-             f"  delta_x_oseen / d2^2  {th.delta_x_oseen_per_d2sq: .6e}   (exact mean velocity)",
+             f"  delta_x / d2^2        {th.delta_x_per_d2sq: .6e}   (exact mean velocity)",
+             (f"  delta_x_paper / d2^2  {th.delta_x_paper_per_d2sq: .6e}   (the paper's velocity formula V_0)"
+              if paper else "  delta_x_paper          n/a (the paper's formula needs interacting spheres)"),
              f"  W / d2^2              {th.work_per_d2sq: .6e}",
              f"  zeta = W/|delta_x|    {th.zeta: .6e}",
              f"  eta / d2^2            {th.eta_per_d2sq: .6e}",
-             f"  at d2 = {p.d2:g}: delta_x {out['delta_x']: .6e}, delta_x_oseen "
-             f"{out['delta_x_oseen']: .6e}, W {out['work']: .6e}",
+             f"  at d2 = {p.d2:g}: delta_x {out['delta_x']: .6e}, W {out['work']: .6e}",
              f"  kappa                 {th.kappa:.6g}   (relaxation rate of the passive arm; "
              f"lag {th.lag:.4g} rad)",
              f"  H_opt                 {th.H_opt:.6g}   (kappa = 1: delta_x / d2^2 there "
-             f"{th.delta_x_opt_per_d2sq: .6e}, exact mean {th.delta_x_oseen_opt_per_d2sq: .6e})",
+             f"{th.delta_x_opt_per_d2sq: .6e})",
              f"  leading arm           {out['leading_arm']}"]
     emit(out, args.json, lines)
     return 0
@@ -60,30 +61,29 @@ def run(args) -> int:
     if kind_of(args) == "passive-arm":
         return theory_passive_arm(args)
     params, forcing = params_from_args(args), forcing_from_args(args)
-    from ..metrics import efficiency, work_per_distance
     from ..models.theory import leading_order  # scipy: after the input is checked
 
     th = leading_order(params, forcing, args.mobility)
     # delta_x is the exact mean velocity's under the mobility; the paper's small-radius formula
     # (eq. ODEsystem3, a leading order of the Oseen interaction) under its own name, and not
     # under the stokes mobility, where the spheres do not interact and nothing moves.
-    paper = args.mobility != "stokes"
-    dx, dxp, W = th.delta_x_oseen_per_eps2, th.delta_x_per_eps2, th.work_per_eps2
+    paper = th.delta_x_paper_per_eps2 is not None
     out = echo(args, params, forcing, mobility=args.mobility,
-               delta_x_per_eps2=dx, delta_x_paper_per_eps2=dxp if paper else None,
-               work_per_eps2=W, zeta=work_per_distance(W, dx), eta_per_eps2=efficiency(params.alpha, dx, W),
-               zeta_paper=work_per_distance(W, dxp) if paper else None,
-               eta_paper_per_eps2=efficiency(params.alpha, dxp, W) if paper else None,
+               delta_x_per_eps2=th.delta_x_per_eps2, delta_x_paper_per_eps2=th.delta_x_paper_per_eps2,
+               work_per_eps2=th.work_per_eps2, zeta=th.zeta, eta_per_eps2=th.eta_per_eps2,
+               zeta_paper=th.zeta_paper, eta_paper_per_eps2=th.eta_paper_per_eps2,
                eigenvalues=[[float(e.real), float(e.imag)] for e in th.eigenvalues],
                characteristic_polynomial=[float(c) for c in th.characteristic_polynomial],
                routh_first_column=[float(c) for c in th.routh_first_column], stable=th.stable)
     lines = [f"leading order in eps ({params.variant}, omega={args.omega}, mobility={args.mobility})",
-             f"  delta_x / eps^2        {dx: .6e}   (exact mean velocity of the {args.mobility} mobility)",
-             (f"  delta_x_paper / eps^2  {dxp: .6e}   (the paper's small-radius formula, eq. ODEsystem3)"
+             f"  delta_x / eps^2        {th.delta_x_per_eps2: .6e}   (exact mean velocity of the "
+             f"{args.mobility} mobility)",
+             (f"  delta_x_paper / eps^2  {th.delta_x_paper_per_eps2: .6e}   (the paper's small-radius "
+              "formula, eq. ODEsystem3)"
               if paper else "  delta_x_paper          n/a (the paper's formula needs interacting spheres)"),
-             f"  W / eps^2              {W: .6e}",
-             f"  zeta = W/|delta_x|     {out['zeta']: .6e}",
-             f"  eta / eps^2            {out['eta_per_eps2']: .6e}",
+             f"  W / eps^2              {th.work_per_eps2: .6e}",
+             f"  zeta = W/|delta_x|     {th.zeta: .6e}",
+             f"  eta / eps^2            {th.eta_per_eps2: .6e}",
              "  eigenvalues of A       " + ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in th.eigenvalues),
              f"  stable (Routh-Hurwitz) {th.stable}"]
     emit(out, args.json, lines)

@@ -134,8 +134,10 @@ class PassiveArmTheory:
     ``kappa``: relaxation rate of the passive arm (the linearised multiplier is
     ``exp(-2 pi kappa)``); ``lag``: phase by which arm 1's oscillation lags arm 2's, in (0, pi/2)
     radians; ``H_opt``: the stiffness that maximises |delta_x| (kappa = 1), with the
-    displacement there.  ``delta_x`` from the paper's velocity formula V_0, ``delta_x_oseen``
-    from the exact mean velocity of the mobility model.  Negative delta_x: the swimmer moves
+    displacement there.  ``delta_x`` from the exact mean velocity of the mobility model (as the
+    orbits'), ``delta_x_paper`` from the paper's velocity formula V_0 (None where it does not
+    apply, :data:`~mjswim.settings.PAPER_FORMULA_MOBILITIES`); ``zeta``, ``eta`` from the
+    first, ``zeta_paper``, ``eta_paper`` from the second.  Negative delta_x: the swimmer moves
     towards sphere 1, with the passive arm ahead.
     """
 
@@ -143,32 +145,37 @@ class PassiveArmTheory:
     beta: float
     lag: float
     delta_x_per_d2sq: float
-    delta_x_oseen_per_d2sq: float
+    delta_x_paper_per_d2sq: float | None
     work_per_d2sq: float
     zeta: float
     eta_per_d2sq: float
+    zeta_paper: float | None
+    eta_paper_per_d2sq: float | None
     H_opt: float
     delta_x_opt_per_d2sq: float
-    delta_x_oseen_opt_per_d2sq: float
+    delta_x_paper_opt_per_d2sq: float | None
     params: PassiveArmParams
     mobility: str
 
     def at_d2(self, d2: float | None = None) -> dict:
         d2 = self.params.d2 if d2 is None else d2
+        paper = self.delta_x_paper_per_d2sq is not None
         return {"delta_x": self.delta_x_per_d2sq * d2**2,
-                "delta_x_oseen": self.delta_x_oseen_per_d2sq * d2**2,
+                "delta_x_paper": self.delta_x_paper_per_d2sq * d2**2 if paper else None,
                 "work": self.work_per_d2sq * d2**2, "zeta": self.zeta,
-                "eta": self.eta_per_d2sq * d2**2}
+                "eta": self.eta_per_d2sq * d2**2, "zeta_paper": self.zeta_paper,
+                "eta_paper": self.eta_paper_per_d2sq * d2**2 if paper else None}
 
     def as_dict(self) -> dict:
         return {"params": self.params.as_dict(), "mobility": self.mobility, "kappa": self.kappa,
                 "beta": self.beta, "lag": self.lag, "delta_x_per_d2sq": self.delta_x_per_d2sq,
-                "delta_x_oseen_per_d2sq": self.delta_x_oseen_per_d2sq,
+                "delta_x_paper_per_d2sq": self.delta_x_paper_per_d2sq,
                 "work_per_d2sq": self.work_per_d2sq, "zeta": self.zeta,
-                "eta_per_d2sq": self.eta_per_d2sq, "H_opt": self.H_opt,
+                "eta_per_d2sq": self.eta_per_d2sq, "zeta_paper": self.zeta_paper,
+                "eta_paper_per_d2sq": self.eta_paper_per_d2sq, "H_opt": self.H_opt,
                 "delta_x_opt_per_d2sq": self.delta_x_opt_per_d2sq,
-                "delta_x_oseen_opt_per_d2sq": self.delta_x_oseen_opt_per_d2sq,
-                "leading_arm": "passive (arm 1)" if self.delta_x_oseen_per_d2sq < 0 else "prescribed (arm 2)",
+                "delta_x_paper_opt_per_d2sq": self.delta_x_paper_opt_per_d2sq,
+                "leading_arm": "passive (arm 1)" if self.delta_x_per_d2sq < 0 else "prescribed (arm 2)",
                 **{k: v for k, v in self.at_d2().items()}}
 
 
@@ -189,13 +196,16 @@ def leading_order(params: PassiveArmParams, mobility: str = "oseen") -> PassiveA
     dV = 1j * V
     # W = -int tau2 u2' dt*, tau2 = (u2' - G21 tau1) / G22; int Re(A e) Re(B e) = pi Re(A B*).
     work = -math.pi * ((dV * dV.conjugate()).real - G[1, 0] * (tau1 * dV.conjugate()).real) / G[1, 1]
-    dx = curl_paper * shape
+    dx = curl_exact * shape
+    dx_paper = curl_paper * shape if mobility in PAPER_FORMULA_MOBILITIES else None
     return PassiveArmTheory(
         kappa=kappa, beta=beta, lag=math.atan(1.0 / kappa) if kappa > 0 else math.pi / 2,
-        delta_x_per_d2sq=dx, delta_x_oseen_per_d2sq=curl_exact * shape, work_per_d2sq=work,
+        delta_x_per_d2sq=dx, delta_x_paper_per_d2sq=dx_paper, work_per_d2sq=work,
         zeta=work_per_distance(work, dx), eta_per_d2sq=efficiency(p.alpha, dx, work),
-        H_opt=one / -g, delta_x_opt_per_d2sq=curl_paper * math.pi * beta / 2.0,
-        delta_x_oseen_opt_per_d2sq=curl_exact * math.pi * beta / 2.0,
+        zeta_paper=None if dx_paper is None else work_per_distance(work, dx_paper),
+        eta_paper_per_d2sq=None if dx_paper is None else efficiency(p.alpha, dx_paper, work),
+        H_opt=one / -g, delta_x_opt_per_d2sq=curl_exact * math.pi * beta / 2.0,
+        delta_x_paper_opt_per_d2sq=None if dx_paper is None else curl_paper * math.pi * beta / 2.0,
         params=p, mobility=mobility)
 
 

@@ -29,6 +29,7 @@ from .. import hydro
 from ..forcing import Forcing
 from ..metrics import efficiency, work_per_distance
 from ..params import Params
+from ..settings import PAPER_FORMULA_MOBILITIES
 
 
 def linear_system(params: Params, mobility: str = "oseen") -> tuple[np.ndarray, np.ndarray]:
@@ -119,15 +120,24 @@ def paper_velocity_curl(params: Params) -> float:
 
 @dataclass(frozen=True)
 class Theory:
-    """Leading-order results; every ``*_per_eps2`` is the coefficient of eps^2."""
+    """Leading-order results; every ``*_per_eps2`` is the coefficient of eps^2.
+
+    ``delta_x_per_eps2``: from the exact mean velocity of the mobility model (as the orbits'
+    ``delta_x``); ``delta_x_paper_per_eps2``: from the paper's small-radius velocity formula (eq.
+    deltax_nondim), None where it does not apply (:data:`~mjswim.settings.PAPER_FORMULA_MOBILITIES`);
+    ``zeta`` = W/|delta_x| and ``eta_per_eps2`` from the first, ``zeta_paper`` and
+    ``eta_paper_per_eps2`` from the second (zeta does not depend on eps at leading order).
+    """
 
     harmonics: dict          # j -> (X_s, X_c): first-order state coefficients
     A: np.ndarray
-    delta_x_per_eps2: float          # paper's velocity formula, eq. deltax_nondim
-    delta_x_oseen_per_eps2: float    # exact mean velocity of the mobility model
+    delta_x_per_eps2: float
+    delta_x_paper_per_eps2: float | None
     work_per_eps2: float
-    zeta: float                      # W / |delta_x| at leading order (independent of eps)
+    zeta: float
     eta_per_eps2: float
+    zeta_paper: float | None
+    eta_paper_per_eps2: float | None
     eigenvalues: np.ndarray
     characteristic_polynomial: np.ndarray
     routh_first_column: list
@@ -157,11 +167,15 @@ class Theory:
         return eps * X[2:4]
 
     def at_eps(self, eps: float) -> dict:
-        """delta_x, work, zeta, eta at amplitude eps (leading order)."""
-        dx = self.delta_x_per_eps2 * eps**2
-        W = self.work_per_eps2 * eps**2
-        return {"delta_x": dx, "delta_x_oseen": self.delta_x_oseen_per_eps2 * eps**2, "work": W,
-                "zeta": self.zeta, "eta": self.eta_per_eps2 * eps**2}
+        """delta_x, delta_x_paper, work, zeta, eta, zeta_paper, eta_paper at amplitude eps
+        (leading order; the paper's None where its formula does not apply)."""
+        e2 = eps**2
+        paper = self.delta_x_paper_per_eps2 is not None
+        return {"delta_x": self.delta_x_per_eps2 * e2,
+                "delta_x_paper": self.delta_x_paper_per_eps2 * e2 if paper else None,
+                "work": self.work_per_eps2 * e2, "zeta": self.zeta,
+                "eta": self.eta_per_eps2 * e2, "zeta_paper": self.zeta_paper,
+                "eta_paper": self.eta_paper_per_eps2 * e2 if paper else None}
 
 
 def leading_order(params: Params, forcing: Forcing, mobility: str = "oseen") -> Theory:
@@ -185,12 +199,15 @@ def leading_order(params: Params, forcing: Forcing, mobility: str = "oseen") -> 
             c, d = Xs[2 + k], Xc[2 + k]
             a, b = Xs[i], Xc[i]
             work += math.pi * j * ((bt * c - at * d) / p.K[i] - (bt * a - at * b))
-    dx = paper_velocity_curl(p) * math.pi * area
-    dx_oseen = exact_velocity_curl(p, mobility) * math.pi * area
+    dx = exact_velocity_curl(p, mobility) * math.pi * area
+    dx_paper = paper_velocity_curl(p) * math.pi * area if mobility in PAPER_FORMULA_MOBILITIES else None
     poly = characteristic_polynomial(A)
     stable, first_column = routh_hurwitz(poly)
-    return Theory(harmonics=harmonics, A=A, delta_x_per_eps2=dx, delta_x_oseen_per_eps2=dx_oseen,
+    return Theory(harmonics=harmonics, A=A, delta_x_per_eps2=dx, delta_x_paper_per_eps2=dx_paper,
                   work_per_eps2=work, zeta=work_per_distance(work, dx),
-                  eta_per_eps2=efficiency(p.alpha, dx, work), eigenvalues=np.linalg.eigvals(A),
+                  eta_per_eps2=efficiency(p.alpha, dx, work),
+                  zeta_paper=None if dx_paper is None else work_per_distance(work, dx_paper),
+                  eta_paper_per_eps2=None if dx_paper is None else efficiency(p.alpha, dx_paper, work),
+                  eigenvalues=np.linalg.eigvals(A),
                   characteristic_polynomial=poly, routh_first_column=first_column, stable=stable,
                   params=p, forcing=forcing, mobility=mobility)

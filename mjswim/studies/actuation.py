@@ -89,7 +89,7 @@ def quadratic_forms(params: Params, mobility: str = "oseen") -> QuadraticForms:
         if not np.any(x):
             return np.zeros(3)
         th = leading_order(params, forcing_of(x, params.variant), mobility)
-        return np.array([th.delta_x_per_eps2, th.delta_x_oseen_per_eps2, th.work_per_eps2])
+        return np.array([th.delta_x_paper_per_eps2, th.delta_x_per_eps2, th.work_per_eps2])
 
     M = np.zeros((3, n, n))
     for i in range(n):
@@ -100,7 +100,9 @@ def quadratic_forms(params: Params, mobility: str = "oseen") -> QuadraticForms:
 
 @dataclass(frozen=True)
 class ForcingOptimum:
-    """An optimal forcing ``x`` and its leading-order metrics per eps^2."""
+    """An optimal forcing ``x`` and its leading-order metrics per eps^2, of the velocity the
+    optimisation used: the paper's formula (the forms' ``D``, as the paper's section on
+    optimisation does), or the exact mean (``D_oseen``, ``oseen=True``)."""
 
     kind: str
     x: np.ndarray

@@ -138,8 +138,8 @@ def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Se
     orb_rpy = periodic_orbit(params, forcing, eps, "rpy")
     lo = th.at_eps(eps)
     routes = {
-        LO_PAPER: _row(lo["delta_x"], lo["work"], params.alpha),
-        "leading order (exact Oseen mean)": _row(lo["delta_x_oseen"], lo["work"], params.alpha),
+        LO_PAPER: _row(lo["delta_x_paper"], lo["work"], params.alpha),
+        "leading order (exact Oseen mean)": _row(lo["delta_x"], lo["work"], params.alpha),
         "reduced ODE (paper's velocity)": _row(orb.delta_x_paper, orb.work, params.alpha),
         "reduced ODE (exact Oseen mean)": _row(orb.delta_x, orb.work, params.alpha),
     }
@@ -155,18 +155,18 @@ def routes_and_budget(params: Params, forcing: Forcing, eps: float, settings: Se
     raw = mj.delta_x_raw
     ref = orb.delta_x
     chain = [
-        ("small-eps expansion (ODE - leading order, paper's velocity)", orb.delta_x_paper - lo["delta_x"]),
+        ("small-eps expansion (ODE - leading order, paper's velocity)", orb.delta_x_paper - lo["delta_x_paper"]),
         ("paper's small-alpha velocity formula (exact mean - eq. ODEsystem3)", orb.delta_x - orb.delta_x_paper),
         ("integration residual (MuJoCo at St, dt -> 0 - reduced ODE)", mj.delta_x - ref),
         ("inertia and time step together (MuJoCo raw - extrapolated)", raw - mj.delta_x),
-        ("total (MuJoCo raw - leading order)", raw - lo["delta_x"]),
+        ("total (MuJoCo raw - leading order)", raw - lo["delta_x_paper"]),
     ]
     beside = [
         ("inertia alone, first order: 2 (D(St) - D(St/2))", 2 * (raw - half_st.delta_x_raw)),
         ("time step alone, first order: 2 (D(dt) - D(dt/2))", 2 * (raw - half_dt.delta_x_raw)),
         ("mobility model (RPY - Oseen, reduced ODE, exact mean)", orb_rpy.delta_x - ref),
     ]
-    scale = abs(lo["delta_x"])
+    scale = abs(lo["delta_x_paper"])
     budget = ([{"source": s, "delta_x": d, "relative": d / scale, "in_chain": True} for s, d in chain]
               + [{"source": s, "delta_x": d, "relative": d / scale, "in_chain": False} for s, d in beside])
     ag = agreement(mj, orb)
@@ -459,8 +459,8 @@ def errata_checks(comparisons: list[SwimmerComparison]) -> list[dict]:
         th = leading_order(p, Forcing.first_harmonic(1.0, 0.0, 0.25, 0.0))
         printed = pf.delta_x_synchronised(p, 1.0, 0.0, 0.25)
         rows.append({"claim": "synchronised arms, (a2, b2) = 0.25 (a1, b1): factor (eta - 1)",
-                     "paper": f"{printed:.5g} eps^2", "routes": f"{th.delta_x_per_eps2:.5g} eps^2",
-                     "holds": close(printed, th.delta_x_per_eps2)})
+                     "paper": f"{printed:.5g} eps^2", "routes": f"{th.delta_x_paper_per_eps2:.5g} eps^2",
+                     "holds": close(printed, th.delta_x_paper_per_eps2)})
         from .optimize import theory_metrics
 
         def exponent(quantity, convention):

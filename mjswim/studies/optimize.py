@@ -55,7 +55,7 @@ def theory_metrics(params: Params, forcing: Forcing, eps: float, convention: str
     def at(omega: float) -> dict:
         th = leading_order(params.at_frequency(omega), forcing, mobility)
         e = eps_at(omega, eps, convention)
-        dx = (th.delta_x_per_eps2 if velocity == "paper" else th.delta_x_oseen_per_eps2) * e**2
+        dx = (th.delta_x_paper_per_eps2 if velocity == "paper" else th.delta_x_per_eps2) * e**2
         W = th.work_per_eps2 * e**2
         return measures(params.alpha, dx, W)
     return at

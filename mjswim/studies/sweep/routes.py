@@ -57,14 +57,16 @@ def theory_row(sweep, case) -> dict:
 
         th = leading_order(case.passive, case.mobility)
         d2 = case.passive.d2
-        dx, dxp, W = th.delta_x_oseen_per_d2sq * d2**2, th.delta_x_per_d2sq * d2**2, th.work_per_d2sq * d2**2
+        dx, W = th.delta_x_per_d2sq * d2**2, th.work_per_d2sq * d2**2
+        dxp = th.delta_x_paper_per_d2sq * d2**2 if paper else None
         radius, eig = case.passive.alpha, -th.kappa     # the linearised arm: u1' = -kappa u1 + ...
     else:
         from ...models.theory import leading_order
 
         th = leading_order(case.params, case.forcing, case.mobility)
         e2 = case.eps**2
-        dx, dxp, W = th.delta_x_oseen_per_eps2 * e2, th.delta_x_per_eps2 * e2, th.work_per_eps2 * e2
+        dx, W = th.delta_x_per_eps2 * e2, th.work_per_eps2 * e2
+        dxp = th.delta_x_paper_per_eps2 * e2 if paper else None
         radius, eig = case.params.alpha, float(np.max(th.eigenvalues.real))
     return {**_measures(radius, dx, dxp if paper else None, abs(dx), W), "max_re_eigenvalue": eig}
 
