@@ -10,10 +10,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mjswim.cases import paper_case
 from mjswim.metrics import sigma_dot, work_from_samples
 from mjswim.forcing import table_forcing
 from mjswim.params import table1, table2
 from mjswim.models.reduced import periodic_orbit
+from mjswim.settings import OrbitSettings
+
+
+def _simulate(p, f, eps, **kw):
+    from mjswim.simulate import simulate
+
+    return simulate(paper_case(p, f, eps).spec, eps, **kw)
 
 SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
 
@@ -52,30 +60,29 @@ def test_budget_rows_are_the_differences_they_name(quick_run, variant):
     # wrong velocity formula, orbit, run or sign would not match.  Same code on the same inputs
     # (MuJoCo is deterministic), so to round-off.
     from mjswim.studies.crosscheck import SAMPLES, Settings, table_swimmers
-    from mjswim.simulate import simulate
     from mjswim.models.theory import leading_order
 
     _, out = quick_run
     sw = next(s for s in json.loads((out / "results.json").read_text())["swimmers"] if s["variant"] == variant)
     p, f, eps = next(t for t in table_swimmers() if t[0].variant == variant)
     st = Settings.make(quick=True)
-    lo = leading_order(p, f).at_eps(eps)["delta_x"]
+    lo = leading_order(p, f).at_eps(eps)["delta_x_paper"]
     orb, orb_rpy = periodic_orbit(p, f, eps), periodic_orbit(p, f, eps, "rpy")
     run = dict(periods=st.periods, samples_per_period=SAMPLES, orbit=orb, stokes_number=st.stokes_number,
                timestep=st.timestep)
-    extrapolated = simulate(p, f, eps, levels=st.levels, **run).delta_x
-    raw = simulate(p, f, eps, extrapolation="none", **run).delta_x
-    half_st = simulate(p, f, eps, extrapolation="none", **{**run, "stokes_number": st.stokes_number / 2}).delta_x
-    half_dt = simulate(p, f, eps, extrapolation="none", **{**run, "timestep": st.timestep / 2}).delta_x
+    extrapolated = _simulate(p, f, eps, levels=st.levels, **run).delta_x
+    raw = _simulate(p, f, eps, extrapolation="none", **run).delta_x
+    half_st = _simulate(p, f, eps, extrapolation="none", **{**run, "stokes_number": st.stokes_number / 2}).delta_x
+    half_dt = _simulate(p, f, eps, extrapolation="none", **{**run, "timestep": st.timestep / 2}).delta_x
     expected = {
-        "small-eps expansion": orb.delta_x - lo,
-        "paper's small-alpha velocity formula": orb.delta_x_oseen - orb.delta_x,
-        "integration residual": extrapolated - orb.delta_x_oseen,
+        "small-eps expansion": orb.delta_x_paper - lo,
+        "paper's small-alpha velocity formula": orb.delta_x - orb.delta_x_paper,
+        "integration residual": extrapolated - orb.delta_x,
         "inertia and time step together": raw - extrapolated,
         "total": raw - lo,
         "inertia alone, first order": 2 * (raw - half_st),
         "time step alone, first order": 2 * (raw - half_dt),
-        "mobility model": orb_rpy.delta_x_oseen - orb.delta_x_oseen,
+        "mobility model": orb_rpy.delta_x - orb.delta_x,
     }
     rows = _budget(sw)
     assert set(rows) == set(expected)
@@ -85,8 +92,8 @@ def test_budget_rows_are_the_differences_they_name(quick_run, variant):
     # and the routes table holds the quantities the rows are differences of
     r = sw["routes"]
     assert r["leading order (paper's velocity)"]["delta_x"] == pytest.approx(lo, rel=1e-12)
-    assert r["reduced ODE (exact Oseen mean)"]["delta_x"] == pytest.approx(orb.delta_x_oseen, rel=1e-12)
-    assert r["MuJoCo raw delta_x (St, dt)"]["delta_x"] == pytest.approx(raw, rel=1e-9)
+    assert r["reduced ODE (exact Oseen mean)"]["delta_x"] == pytest.approx(orb.delta_x, rel=1e-12)
+    assert r["MuJoCo raw (St, dt)"]["delta_x"] == pytest.approx(raw, rel=1e-9)
 
 
 def test_inertia_and_time_step_parts_add_up_to_their_joint_part(quick_run):
@@ -146,25 +153,25 @@ def test_quick_crosscheck_writes_every_figure_and_table(quick_run):
             assert len(data.read_text().splitlines()) > 10
             assert png.name in report and data.name in report
     assert "Error budget" in report and "Errata" in report
-    assert "two-muscle" in r.stdout and "within the 1e-3 thresholds" in r.stdout
+    assert "two-muscle" in r.stdout and "within the 0.001 thresholds" in r.stdout
 
 
 @pytest.mark.parametrize("p", [table1(), table2()])
 def test_work_from_samples_matches_the_orbit_quadrature(p):
     # The independent route used for MuJoCo's W: integration by parts on samples.
     f = table_forcing(p.variant)
-    orb = periodic_orbit(p, f, 0.5, samples=101)
+    orb = periodic_orbit(p, f, 0.5, settings=OrbitSettings(samples=101))
     K = [p.K[i] if i in p.muscle_arms else None for i in range(2)]
     W = work_from_samples(orb.t, sigma_dot(f, 0.5, orb.t), orb.tau, orb.Lambda, K)
     assert W == pytest.approx(orb.work, rel=1e-8)
 
 
 def test_safe_split_keeps_every_element_positive_or_says_why():
-    from mjswim.models.reduced import UnrealisableMuscle, rest_length_split
+    from mjswim.models.orbit import UnrealisableMuscle, rest_length_split
 
     p = table1()
     orb = periodic_orbit(p, table_forcing("two-muscle"), 0.7)
-    f = rest_length_split(p, orb)
+    f = rest_length_split(orb.spec, orb)
     assert orb.realisable
     for i in (0, 1):
         s = (1 - f) * p.lambdas[i] + orb.tau[i] / p.K[i]      # series spring length
@@ -173,16 +180,14 @@ def test_safe_split_keeps_every_element_positive_or_says_why():
     orb_fast = periodic_orbit(fast, table_forcing("two-muscle"), 0.7)
     assert not orb_fast.realisable
     with pytest.raises(UnrealisableMuscle, match="not physically realisable"):
-        rest_length_split(fast, orb_fast)
+        rest_length_split(orb_fast.spec, orb_fast)
 
 
 @pytest.mark.parametrize("p", [table1(), table2()])
 def test_mujoco_work_agrees_with_the_reduced_model(p):
-    from mjswim.simulate import simulate
-
     f = table_forcing(p.variant)
     orb = periodic_orbit(p, f, 0.7)
-    res = simulate(p, f, 0.7, periods=2, levels=2, orbit=orb)
+    res = _simulate(p, f, 0.7, periods=2, levels=2, orbit=orb)
     # the tension error is ~1e-5 of max |tau| after extrapolation at these settings
     assert res.work == pytest.approx(orb.work, rel=1e-4)
 
@@ -217,11 +222,11 @@ def test_mujoco_from_rest_settles_where_mujoco_from_the_orbit_runs(relaxation):
     # rest it must reach the same offset as a run started on the orbit (its loop_error_raw,
     # same norm).  Transients left: 0.19 |mu1|^6 from rest, O(offset) |mu1|^5 from the orbit,
     # both below 1e-3 of the offset.
-    from mjswim.studies.crosscheck import SAMPLES, agreement
-    from mjswim.simulate import simulate
+    from mjswim.agreement import agreement
+    from mjswim.studies.crosscheck import SAMPLES
 
     p, f, orb, rx = relaxation
-    on_orbit = simulate(p, f, 0.7, periods=6, extrapolation="none", samples_per_period=SAMPLES, orbit=orb)
+    on_orbit = _simulate(p, f, 0.7, periods=6, extrapolation="none", samples_per_period=SAMPLES, orbit=orb)
     raw = agreement(on_orbit).loop_error_raw
     assert rx["mujoco"]["distance_per_period"][-1] == pytest.approx(raw, rel=1e-3)
     assert raw > 100 * rx["ode"]["distance_per_period"][-1]
