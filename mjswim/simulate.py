@@ -372,7 +372,7 @@ class Result:
                 "distance": self.distance, "angle": self.angle, "delta_x": self.delta_x,
                 "displacement_raw": self.displacement_raw.tolist(),
                 "rotation_raw": self.rotation_raw.tolist(), "delta_x_raw": self.delta_x_raw,
-                "displacement_error": self.displacement_error,
+                "delta_x_error": self.delta_x_error, "displacement_error": self.displacement_error,
                 "rotation_error": self.rotation_error, "observed_order": self.observed_order,
                 "work": self.work, "work_raw": self.work_raw, "steps": self.steps, "timestep": self.timestep,
                 "force_path": self.force_path, "integrator": self.integrator,

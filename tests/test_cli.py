@@ -62,7 +62,8 @@ def test_ode_json_agrees_with_library():
     d = json.loads(r.stdout)
     orb = periodic_orbit(table1(), Forcing.first_harmonic(1.0, 0.0, 0.5, 0.2), 0.3)
     assert d["delta_x"] == pytest.approx(orb.delta_x, rel=1e-12)
-    for key in ("delta_x_oseen", "work", "zeta", "eta", "floquet_multipliers"):
+    assert d["delta_x_paper"] == pytest.approx(orb.delta_x_paper, rel=1e-12)
+    for key in ("work", "zeta", "eta", "zeta_paper", "eta_paper", "floquet_multipliers", "solver"):
         assert key in d
 
 
@@ -166,7 +167,7 @@ def test_every_command_prints_strict_json(tmp_path, command, args):
     assert isinstance(d, dict) and d
     if command == "simulate":
         assert d["reference_delta_x"] == 0.0 and d["relative_error"] is None
-        assert d["run_settings"]["mobility"] == "stokes" and d["run_settings"]["levels"] == 2
+        assert d["settings"]["mobility"] == "stokes" and d["settings"]["levels"] == 2
     if command == "ode":
         assert d["orbit_settings"]["tol"] == 1e-10
     if command == "ode-swimmer":

@@ -49,7 +49,8 @@ def test_muscle_spring_with_options_and_out_file(tmp_path):
     assert len(d["levels"]) == 2 and d["delta_x"] < 0
     with np.load(out) as z:
         summary = json.loads(str(z["summary"]), parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
-        assert z["Lambda"].shape[0] == 2 and summary["delta_x"] == d["delta_x"]
+        assert z["lengths"].shape[1] == 2 and z["positions"].shape[1:] == (3, 3)
+        assert summary["delta_x"] == d["delta_x"]
     assert [p.name for p in out.parent.iterdir()] == ["traj.npz"]     # no temporary file left
 
 
@@ -71,7 +72,7 @@ def test_errors_exit_2_with_advice():
     r = run("--variant", "prescribed", "--K", "3")
     assert r.returncode == 2 and "does not apply" in r.stderr
     r = run("--eps", "0.7", "--periods", "2", "--ce-fraction", "0.45")
-    assert r.returncode == 2 and "contractile element of arm 1" in r.stderr
+    assert r.returncode == 2 and "contractile element of arms[0]" in r.stderr
     assert "Traceback" not in r.stderr
 
 
@@ -85,7 +86,7 @@ def test_without_a_c_compiler_falls_back_to_python_with_a_warning(tmp_path):
     assert r.stderr.count("engine plugin unavailable") == 1, r.stderr
     assert f"about {plugin.PYTHON_SLOWDOWN:g}x slower: compare/bench_mujoco.py" in r.stderr
     slow = json.loads(r.stdout)
-    assert slow["native"] is False
+    assert slow["force_path"] == "python"
     fast = json.loads(run(*args).stdout)
-    assert fast["native"] is True
+    assert fast["force_path"] == "plugin"
     assert slow["delta_x"] == pytest.approx(fast["delta_x"], rel=1e-9, abs=1e-15)
