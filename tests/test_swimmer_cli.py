@@ -83,7 +83,7 @@ def test_ode_swimmer_mobility_only_when_given(tmp_path):
     assert default["mobility"] == "rpy" and given["mobility"] == "oseen"
     # The passive arm's own ODE under each mobility: an independent route to the same number.
     for d, mobility in ((default, "rpy"), (given, "oseen")):
-        ref = passive_orbit(PassiveArmParams(), mobility).delta_x_oseen
+        ref = passive_orbit(PassiveArmParams(), mobility).delta_x
         assert d["delta_x"] == pytest.approx(ref, rel=1e-8)
     assert abs(default["delta_x"] / given["delta_x"] - 1) > 1e-3   # the two models differ
 
@@ -93,8 +93,11 @@ def test_ode_swimmer_with_a_muscle_takes_eps():
     paper = cli_json("ode", "--variant", "muscle-spring", "--eps", "0.7")
     # The bead model of the file is the paper's reduced model on a line (tests/test_beads.py):
     # the displacement is the reduced model's exact mean, to the orbits' tolerance.
-    assert d["delta_x"] == pytest.approx(paper["delta_x_oseen"], rel=1e-8)
+    assert d["delta_x"] == pytest.approx(paper["delta_x"], rel=1e-8)
+    assert d["delta_x_paper"] == pytest.approx(paper["delta_x_paper"], rel=1e-8)
     assert d["work"] == pytest.approx(paper["work"], rel=1e-8)
+    for key in ("zeta", "eta", "zeta_paper", "eta_paper"):      # one meaning per name
+        assert d[key] == pytest.approx(paper[key], rel=1e-8), key
     assert d["eps"] == 0.7
 
 
@@ -108,7 +111,8 @@ def test_theory_passive_arm_is_the_leading_order_with_its_options():
     assert d["params"] == p.as_dict() and d["variant"] == "passive-arm" and d["mobility"] == "rpy"
     for key in ("delta_x_paper_per_d2sq", "delta_x_per_d2sq", "work_per_d2sq", "kappa", "H_opt"):
         assert d[key] == pytest.approx(getattr(th, key), rel=1e-14)
-    assert d["delta_x"] == pytest.approx(th.delta_x_paper_per_d2sq * 0.05**2, rel=1e-14)
+    assert d["delta_x"] == pytest.approx(th.delta_x_per_d2sq * 0.05**2, rel=1e-14)
+    assert d["delta_x_paper"] == pytest.approx(th.delta_x_paper_per_d2sq * 0.05**2, rel=1e-14)
 
 
 def test_ode_passive_arm_orbit_agrees_with_the_bead_file_and_the_leading_order():
@@ -120,13 +124,13 @@ def test_ode_passive_arm_orbit_agrees_with_the_bead_file_and_the_leading_order()
     th = cli_json("theory", "--variant", "passive-arm", "--d2", "0.02")
     assert math.log(m) == pytest.approx(-2 * math.pi * th["kappa"], rel=1e-3)
     # delta_x = O(d2^2) with an O(d2^4) correction: relative 1e-3 at d2 = 0.02 bounds it loosely.
-    assert d["delta_x_oseen"] == pytest.approx(th["delta_x_oseen"], rel=1e-3)
+    assert d["delta_x"] == pytest.approx(th["delta_x"], rel=1e-3)
     # The same swimmer as a bead file (passive_arm.swimmer_spec) through the general bead model:
     # two independent integrations, Newton to 1e-10; they agree to ~1e-10, asserted at 1e-8.
     spec = PassiveArmParams(d2=0.02)
     bead = beads.periodic_orbit(__import__("mjswim.models.passive_arm").models.passive_arm.swimmer_spec(spec))
-    assert bead.delta_x == pytest.approx(d["delta_x_oseen"], rel=1e-8)
-    assert d["leading_arm"] == "passive (arm 1)" and d["delta_x_oseen"] < 0
+    assert bead.delta_x == pytest.approx(d["delta_x"], rel=1e-8)
+    assert th["leading_arm"] == "passive (arm 1)" and d["delta_x"] < 0
 
 
 def test_sweep_passive_arm_over_H_finds_the_leading_order_optimum(tmp_path):
@@ -140,14 +144,15 @@ def test_sweep_passive_arm_over_H_finds_the_leading_order_optimum(tmp_path):
     from mjswim.studies.sweep import read_sweep
 
     sf = read_sweep(out)
-    assert sf.columns[:5] == ["H", "delta_x", "work", "zeta", "eta"]
+    assert sf.columns[:8] == ["H", "delta_x", "delta_x_paper", "work", "zeta", "eta",
+                              "zeta_paper", "eta_paper"]
     assert sf.meta["variant"] == "passive-arm" and sf.meta["eps"] is None
-    H, dx = sf.column("H"), sf.column("delta_x_oseen")
+    H, dx = sf.column("H"), sf.column("delta_x")
     assert H[np.argmax(np.abs(dx))] == pytest.approx(th["H_opt"], rel=1e-12)
     # Each row is the passive arm's orbit at that H.
     orb = passive_orbit(PassiveArmParams(H=float(H[1]), d2=0.02))
     assert sf.column("delta_x")[1] == pytest.approx(orb.delta_x, rel=1e-12)
-    assert sf.column("max_floquet")[1] == pytest.approx(abs(orb.floquet_multiplier), rel=1e-12)
+    assert sf.column("max_floquet")[1] == pytest.approx(abs(orb.floquet_multipliers[0]), rel=1e-12)
 
 
 def test_sweep_passive_arm_theory_and_mujoco_routes(tmp_path):
@@ -158,20 +163,22 @@ def test_sweep_passive_arm_theory_and_mujoco_routes(tmp_path):
 
     rows = read_sweep(tmp_path / "t.csv").rows
     lo = leading_order(PassiveArmParams(d2=0.1))
-    assert float(rows[1]["delta_x"]) == pytest.approx(lo.delta_x_paper_per_d2sq * 0.01, rel=1e-14)
+    assert float(rows[1]["delta_x"]) == pytest.approx(lo.delta_x_per_d2sq * 0.01, rel=1e-14)
+    assert float(rows[1]["delta_x_paper"]) == pytest.approx(lo.delta_x_paper_per_d2sq * 0.01, rel=1e-14)
     assert float(rows[1]["max_re_eigenvalue"]) == pytest.approx(-lo.kappa, rel=1e-14)
-    # mujoco: one short point; the centroid is the exact mean (delta_x_oseen), and W from the
-    # extrapolated tensions and lengths; no paper's velocity formula, no loop comparison.
+    # mujoco: one short point; the centroid is the exact mean (delta_x), and W from the
+    # extrapolated tensions and lengths; no paper's velocity formula.
     # (The first period carries the start's transient, of order St: measure the second.)
     mj = cli_json("sweep", "--variant", "passive-arm", "--route", "mujoco", "--param", "H=5",
                   "--periods", "2", "--workers", "1", "--out", tmp_path / "m.csv")
     assert mj["failed"] == 0
     row, = read_sweep(tmp_path / "m.csv").rows
-    assert row["delta_x"] == row["zeta"] == row["eta"] == row["loop_error"] == ""
+    assert row["delta_x_paper"] == row["zeta_paper"] == row["eta_paper"] == ""
+    assert float(row["delta_x"]) < 0 and float(row["loop_error"]) < 1e-3
     # Three levels: the extrapolation reaches ~1e-6 here (the residual is third order in St).
     assert abs(float(row["relative_error"])) < 1e-4
     assert float(row["work"]) == pytest.approx(passive_orbit(PassiveArmParams()).work, rel=1e-4)
-    assert float(row["reference_delta_x"]) == pytest.approx(passive_orbit(PassiveArmParams()).delta_x_oseen,
+    assert float(row["reference_delta_x"]) == pytest.approx(passive_orbit(PassiveArmParams()).delta_x,
                                                            rel=1e-8)
 
 
@@ -179,10 +186,10 @@ def test_simulate_passive_arm_agrees_with_its_ode(passive_ode):
     d = cli_json("simulate", "--variant", "passive-arm", "--periods", "2", "--levels", "2")
     ode = passive_ode
     assert d["variant"] == "passive-arm" and d["params"] == ode["params"]
-    assert d["reference_delta_x"] == pytest.approx(ode["delta_x_oseen"], rel=1e-8)
+    assert d["reference_delta_x"] == pytest.approx(ode["delta_x"], rel=1e-8)
     # Two levels at St = 1e-2: the extrapolated error is second order, ~1e-5 (compare
     # tetrahedron below); 1e-4 leaves a margin of ten.
-    assert d["relative_error"] < 1e-4 and rel(d["delta_x"], ode["delta_x_oseen"]) < 1e-4
+    assert d["relative_error"] < 1e-4 and rel(d["delta_x"], ode["delta_x"]) < 1e-4
     assert d["angle"] == 0.0 and d["angle_relative_error"] is None    # collinear: no turn
 
 
@@ -224,11 +231,14 @@ def test_sweep_over_an_arm_field_of_a_file(tmp_path, triangle_ode):
     d = cli_json("sweep", "--swimmer", "triangle", "--param", "arms[2].stiffness=0.5,2", "--workers", "1",
                  "--out", out)
     assert d["computed"] == 2 and d["failed"] == 0
-    from mjswim.studies.sweep import SWIMMER_METRICS, read_sweep
+    from mjswim.studies.sweep import read_sweep
+    from mjswim.studies.sweep.columns import MEASURES, MOTION
 
     sf = read_sweep(out)
-    assert sf.columns[:10] == ["arms[2].stiffness", *SWIMMER_METRICS]
-    assert sf.meta["name"] == "triangle" and sf.meta["swimmer"]["arms"][2]["stiffness"] == 0.5
+    assert sf.columns[:1 + len(MOTION) + len(MEASURES)] == ["arms[2].stiffness", *MOTION, *MEASURES]
+    # the meta says what is swept: the swept field is null in the file it records
+    assert sf.meta["name"] == "triangle" and sf.meta["swimmer"]["arms"][2]["stiffness"] is None
+    assert sf.meta["swimmer"]["arms"][0] == load_swimmer("triangle").as_dict()["arms"][0]
     # The file's own stiffness is 0.5: that row is `ode --swimmer triangle`.
     ode = triangle_ode
     first, second = sf.rows
@@ -288,7 +298,7 @@ def test_render_swimmer_triangle_png_and_gif(tmp_path, triangle_ode):
                  "--width", "96", "--height", "72", "--out", tmp_path / "f.png")
     assert d["frames"] == 1 and (d["width"], d["height"]) == (96, 72) and d["name"] == "triangle"
     # The settings reported are those the run used (resolved), not the command line's.
-    used = d["run_settings"]
+    used = d["settings"]
     assert used["mobility"] == "oseen" and used["force_path"] in ("plugin", "python")
     assert used["implicit_drag"] is not None and used["ce_fraction"] is None   # no muscle arm
     with Image.open(tmp_path / "f.png") as im:
@@ -314,10 +324,10 @@ def test_render_swimmer_triangle_png_and_gif(tmp_path, triangle_ode):
 def test_render_passive_arm_moves_along_x(tmp_path, passive_ode):
     d = cli_json("render", "--variant", "passive-arm", "--periods", "2", "--frames-per-period", "2",
                  "--mobility", "rpy", "--width", "64", "--height", "48", "--out", tmp_path / "p.gif")
-    assert d["frames"] == 5 and d["variant"] == "passive-arm" and d["run_settings"]["mobility"] == "rpy"
+    assert d["frames"] == 5 and d["variant"] == "passive-arm" and d["settings"]["mobility"] == "rpy"
     # It swims with the passive arm ahead (-x), about 1e-3 a period.
     rpy = cli_json("ode", "--variant", "passive-arm", "--mobility", "rpy")
-    assert d["delta_x_total"] == pytest.approx(2 * rpy["delta_x_oseen"], rel=2e-2)
+    assert d["delta_x_total"] == pytest.approx(2 * rpy["delta_x"], rel=2e-2)
     assert d["displacement_total"][1:] == [0.0, 0.0] and d["angle_total"] == 0.0
 
 
