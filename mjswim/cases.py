@@ -100,16 +100,29 @@ class Case:
         return self.spec.name or "swimmer file"
 
 
+def _free_space(mobility: str, what: str) -> str:
+    from .errors import ParameterError
+    from .settings import WALL_MOBILITIES
+
+    if mobility in WALL_MOBILITIES:
+        raise ParameterError(f"--mobility {mobility}: {what} is a free-space model (its spheres sit on "
+                             "the x axis, in the wall); put a swimmer above the wall in a swimmer "
+                             "file (--swimmer FILE with positions at z > radius) instead")
+    return mobility
+
+
 def paper_case(params, forcing, eps: float, mobility: str = "oseen", omega: float = 1.0) -> Case:
     """The paper's swimmer (Table 1 or 2, or any Params) as a case."""
     from .swimmers import from_params
 
+    _free_space(mobility, "the paper's swimmer")
     spec = from_params(params, forcing, name=params.variant).with_mobility(mobility)
     return Case("muscle", spec, float(eps), params=params, forcing=forcing, omega=omega)
 
 
 def stroke_case(stroke, mobility: str = "oseen", omega: float = 1.0) -> Case:
     """The Najafi-Golestanian stroke as a case."""
+    _free_space(mobility, "the prescribed stroke")
     return Case("prescribed", stroke.spec().with_mobility(mobility), None, stroke=stroke, omega=omega)
 
 
@@ -117,6 +130,7 @@ def passive_arm_case(p, mobility: str = "oseen") -> Case:
     """The passive-arm swimmer as a case."""
     from .models.passive_arm import swimmer_spec
 
+    _free_space(mobility, "the passive-arm swimmer")
     return Case("passive-arm", swimmer_spec(p).with_mobility(mobility), None, passive=p)
 
 
@@ -126,7 +140,7 @@ def file_case(spec: SwimmerSpec, eps: float | None = None) -> Case:
 
     if spec.muscles and eps is None:
         raise ParameterError(f"swimmer {spec.name!r} has muscle arms "
-                             f"({', '.join(f'arms[{k}]' for k in spec.muscles)}): give eps (--eps), "
+                             f"({', '.join(f'arms[{k}]' for k in spec.muscles)}): give --eps, "
                              "the amplitude that scales every muscle's forcing")
     if not spec.muscles and eps is not None:
         raise ParameterError(f"--eps does not apply to swimmer {spec.name!r}: it has no muscle arm "
