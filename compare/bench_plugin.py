@@ -40,8 +40,10 @@ import time
 import mujoco
 import numpy as np
 
-from mjswim.engine import plugin
-from mjswim.engine.multibody import load_spec
+from mjswim.engine import builder, plugin
+from mjswim.forcing import table_forcing
+from mjswim.params import TABLE_EPS, table1
+from mjswim.swimmers import from_params
 
 GOALS = {"3": 0.95, "10": 0.5}
 MS_GOALS = {"200": 2.0, "200-chain": 2.0}
@@ -50,11 +52,12 @@ RADIUS = 0.05
 
 
 def collinear_swimmer(with_plugin: bool) -> mujoco.MjModel:
-    """The paper's two-muscle swimmer as shipped (``mjcf/two_muscle.xml``, Table 1 at eps = 0.7),
-    with its engine plugins (hydro and the muscles' signals), or stripped of them (the muscles'
-    actuators then plain motors with no control)."""
-    spec = load_spec("two-muscle", plugins=with_plugin)
-    return plugin.compile_spec(spec) if with_plugin else spec.compile()
+    """The paper's two-muscle swimmer (Table 1 at eps = 0.7) as the one builder makes it (line
+    layout: slide joints, muscle nodes, tendons, implicitfast), with its engine plugins (hydro
+    and the muscles' signals), or the same model without them (the Python force path's: the
+    muscles' actuators plain motors with no control)."""
+    spec = from_params(table1(), table_forcing("two-muscle"))
+    return builder.build(spec, TABLE_EPS, force_path="plugin" if with_plugin else "python").model
 
 
 def _spheres(x: np.ndarray, joint: str, solver: str | None) -> mujoco.MjModel:
