@@ -301,14 +301,65 @@ def test_hydro_force_enters_through_the_jacobian_of_any_joint_layout():
 
 # -- the cg solve of many spheres ----------------------------------------------------------------
 
-def dissipation_error(M, y, y_exact):
+def dissipation_error(M, y, y_exact, D=None):
     """|y - y*|_M / |y*|_M: the relative error of the force y in the norm of the power it
-    dissipates, and the bound plugin.CG_TOLERANCE documents for it, sqrt(cond(D^-1 M)) tol."""
+    dissipates, and the bound plugin.CG_TOLERANCE documents for it, sqrt(cond(D^-1/2 M D^-1/2))
+    tol, D the weights of cg's residual, the isolated mobility (default: M's diagonal, which it
+    is in free space)."""
     e = y - y_exact
-    d = np.sqrt(np.diag(M))
-    K = M / np.outer(d, d)  # D^-1/2 M D^-1/2 (D is M's diagonal)
+    d = np.sqrt(np.diag(M) if D is None else D)
+    K = M / np.outer(d, d)
     lam = np.linalg.eigvalsh(K)
     return math.sqrt(e @ M @ e / (y_exact @ M @ y_exact)), math.sqrt(lam[-1] / lam[0])
+
+
+def spaced_spheres(rng, n, a, gap=1.0):
+    """Centres of n spheres uniform in a cube, each pair at least ``gap`` times its radii sum
+    apart at the surfaces (a cloud 4 radii apart for gap 1), the cube sized for a spacing of
+    about twice that."""
+    side = 2.0 * (2 + gap) * float(np.mean(a)) * n ** (1 / 3)
+    x: list[np.ndarray] = []
+    while len(x) < n:
+        p = rng.uniform(0, side, 3)
+        i = len(x)
+        if all(np.linalg.norm(p - q) > (1 + gap) * (a[i] + a[k]) for k, q in enumerate(x)):
+            x.append(p)
+    return np.array(x)
+
+
+def cg_against_exact(rng, mobility, x, a, shift_scale, translation):
+    """One state of a cg instance against the exact solve: centres x, radii a, random velocities,
+    the reference x shifted at random by ``shift_scale`` of the renewal distance (less the mean
+    shift along ``translation``'s nonzero axes) and translated by ``translation``.  Where
+    solver="cholesky" records an error at the state, cg records the same, to the bit; else its
+    force is within the documented bound.  Returns the iterations (None where refused)."""
+    n = len(x)
+    model = hydro_model(x, a, mobility, timestep=1e-6)
+    data = plugin.make_data(model)
+    assert plugin.solver_state(model, data, 0) is not None  # auto: cg
+    v = rng.normal(size=(n, 3))
+    data.qvel[:] = v.ravel()
+    shift = rng.normal(size=(n, 3))
+    free = np.asarray(translation) != 0
+    shift[:, free] -= shift[:, free].mean(axis=0)  # what the renewal rule measures
+    shift *= shift_scale * plugin.CG_REFERENCE_SHIFT / (np.linalg.norm(shift, axis=1) / a).max()
+    set_reference(model, data, x + shift + translation)
+    mujoco.mj_forward(model, data)
+    exact_model = hydro_model(x, a, mobility, timestep=1e-6, solver="cholesky")
+    exact_data = plugin.make_data(exact_model)
+    exact_data.qvel[:] = v.ravel()
+    mujoco.mj_forward(exact_model, exact_data)
+    record = plugin.state(exact_model, exact_data, 0)
+    if record[0]:
+        assert record[0] == plugin.code("INDEFINITE"), record
+        assert np.array_equal(plugin.state(model, data, 0)[:5], record)
+        return None
+    assert plugin.first_error(model, data) is None
+    M = hydro.mobility_3n(x, a, 1.0, mobility)
+    D = np.repeat(1 / (6 * math.pi * a), 3)
+    err, bound = dissipation_error(M, -data.qfrc_passive, np.linalg.solve(M, v.ravel()), D)
+    assert err <= bound * plugin.CG_TOLERANCE + 1e-13, (err, bound)
+    return int(plugin.solver_state(model, data, 0)["iterations"])
 
 
 def set_reference(model, data, x_ref):
@@ -318,49 +369,47 @@ def set_reference(model, data, x_ref):
     plugin.state(model, data, 0)[len(plugin.STATE_FIELDS)] = 1.0  # "reference"
 
 
-def test_cg_force_is_the_exact_force_within_its_tolerance_over_random_configurations():
-    # Clouds of 20 to 48 spheres of unequal radii, half of them placed next to another with a
-    # gap of 1e-6 to 0.1 of their radii, random velocities; the reference the configuration
-    # shifted at random by 0.3 to 0.95 of the renewal distance, and translated (what cg meets
-    # before it renews).  The exact force: numpy's solve of hydro.mobility_3n's mobility.
+@pytest.mark.parametrize("mobility, spacing", [("rpy", "near contact"), ("oseen", "spaced"),
+                                              ("oseen", "near contact")])
+def test_cg_force_is_the_exact_force_within_its_tolerance_over_random_configurations(mobility,
+                                                                                     spacing):
+    # Clouds of 20 to 48 spheres of unequal radii: near contact (half of them placed next to
+    # another with a gap of 1e-6 to 0.1 of their radii) or spaced (surfaces at least a radii sum
+    # apart); random velocities; the reference the configuration shifted at random by 0.3 to
+    # 0.95 of the renewal distance, and translated (what cg meets before it renews).  The exact
+    # force: numpy's solve of hydro.mobility_3n's mobility.  oseen iterates only on its
+    # certificate of definiteness (plugin.CG_CERTIFIED): near contact, where a shift of half a
+    # radius can take M across a loss of definiteness, it rarely has one, and where M is
+    # indefinite it records what solver="cholesky" records.
     rng = np.random.default_rng(7)
     iterations = []
-    for case in range(40):
+    for case in range(30):
         n = int(rng.integers(plugin.CG_MIN_SPHERES, 49))
         a = rng.uniform(0.03, 0.08, n)
-        x = random_spheres(rng, n, a)
-        model = hydro_model(x, a, "rpy", timestep=1e-6)
-        assert plugin.solver_state(model, plugin.make_data(model), 0) is not None  # auto: cg
-        data = plugin.make_data(model)
-        v = rng.normal(size=(n, 3))
-        data.qvel[:] = v.ravel()
-        shift = rng.normal(size=(n, 3))
-        shift -= shift.mean(axis=0)  # what the renewal rule measures: no mean displacement
-        shift *= rng.uniform(0.3, 0.95) * plugin.CG_REFERENCE_SHIFT / (
-            np.linalg.norm(shift, axis=1) / a).max()
-        set_reference(model, data, x + shift + rng.normal(size=3))  # and a translation
-        mujoco.mj_forward(model, data)
-        assert plugin.first_error(model, data) is None
-        M = hydro.mobility_3n(x, a, 1.0, "rpy")
-        exact = np.linalg.solve(M, v.ravel())
-        iterations.append(int(plugin.solver_state(model, data, 0)["iterations"]))
-        err, bound = dissipation_error(M, -data.qfrc_passive, exact)
-        assert err <= bound * plugin.CG_TOLERANCE + 1e-13, (case, err, bound)
-    # every case iterated on its reference (incoherent shifts near contact: the hardest kind)
-    assert 0 < min(iterations) and max(iterations) <= plugin.CG_MAX_ITERATIONS, iterations
+        x = random_spheres(rng, n, a) if spacing == "near contact" else spaced_spheres(rng, n, a)
+        iterations.append(cg_against_exact(rng, mobility, x, a, rng.uniform(0.3, 0.95),
+                                           rng.normal(size=3)))
+    done = [k for k in iterations if k is not None]
+    assert max(done) <= plugin.CG_MAX_ITERATIONS, iterations
+    if (mobility, spacing) != ("oseen", "near contact"):
+        # every case iterated on its reference (incoherent shifts: the hardest kind)
+        assert len(done) == len(iterations) and min(done) > 0, iterations
+    else:
+        assert None in iterations and 0 in done, iterations
 
 
-def test_cg_renews_its_reference_with_the_exact_solve_of_the_step():
+@pytest.mark.parametrize("mobility", ["rpy", "oseen"])
+def test_cg_renews_its_reference_with_the_exact_solve_of_the_step(mobility):
     # Without a reference (a fresh or reset mjData) the step factorises M at its own centres:
     # the force of solver="cholesky" to the last bit, and that configuration becomes the reference.
     rng = np.random.default_rng(8)
     n = 30
     a = np.full(n, 0.05)
-    x = random_spheres(rng, n, a)
+    x = random_spheres(rng, n, a) if mobility == "rpy" else spaced_spheres(rng, n, a)
     v = rng.normal(size=n * 3)
     out = {}
     for solver in ("cg", "cholesky"):
-        model = hydro_model(x, a, "rpy", solver=solver)
+        model = hydro_model(x, a, mobility, solver=solver)
         data = plugin.make_data(model)
         data.qvel[:] = v
         mujoco.mj_forward(model, data)
@@ -376,12 +425,15 @@ def test_cg_renews_its_reference_with_the_exact_solve_of_the_step():
     assert 1 <= plugin.solver_state(mc, dc, 0)["iterations"] <= 3
 
 
-def stirred_chain(n, solver, *, a=0.05, spacing=0.175, push=0.6, timestep=1e-3):
-    """n spheres of radius a on three slide joints each, in a line along x `spacing` apart, the
-    drag all explicit (no joint damping); sphere i pushed along y by push sin(2 pi t + i pi / 2):
-    neighbours move about a radius apart every period, so the reference is renewed."""
+def stirred_chain(n, solver, *, a=0.05, spacing=0.175, push=0.6, timestep=1e-3, mobility="rpy",
+                  height=None):
+    """n spheres of radius a on three slide joints each, in a line along x `spacing` apart (at
+    z = ``height``, for a wall mobility), the drag all explicit (no joint damping); sphere i
+    pushed along y by push sin(2 pi t + i pi / 2): neighbours move about a radius apart every
+    period, so the reference is renewed."""
     x = np.zeros((n, 3))
     x[:, 0] = spacing * np.arange(n)
+    x[:, 2] = height or 0.0
     spec = sphere_spec(x, a, timestep=timestep, mass=0.05)
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     for g in range(4):
@@ -391,22 +443,26 @@ def stirred_chain(n, solver, *, a=0.05, spacing=0.175, push=0.6, timestep=1e-3):
     for i in range(n):
         plugin.add_actuator(spec, f"push{i % 4}", plugin.SIGNAL, f"u{i}", joint=f"s{i}y")
     plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
-        [f"s{i}" for i in range(n)], a, "rpy", solver=solver))
+        [f"s{i}" for i in range(n)], a, mobility, solver=solver))
     return plugin.compile_spec(spec)
 
 
-def test_cg_force_along_a_run_is_the_exact_force_within_its_tolerance():
-    # Every step of a period of a stirred chain: the force the step used against the exact
-    # force at the state it started from; the run itself against the same run factorising
-    # every step.
+@pytest.mark.parametrize("mobility", ["rpy", "oseen", "rpy-wall", "oseen-wall"])
+def test_cg_force_along_a_run_is_the_exact_force_within_its_tolerance(mobility):
+    # Every step of a period of a stirred chain (above the wall, 4 radii up, for the wall
+    # mobilities): the force the step used against the exact force at the state it started
+    # from; the run itself against the same run factorising every step.  oseen's certificate
+    # holds along it: its renewals are the renewal rule's, as rpy's.
     n = 24
-    model = stirred_chain(n, "auto")
-    exact_model = stirred_chain(n, "cholesky")
+    height = 0.2 if mobility in ("rpy-wall", "oseen-wall") else None
+    model = stirred_chain(n, "auto", mobility=mobility, height=height)
+    exact_model = stirred_chain(n, "cholesky", mobility=mobility, height=height)
     hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PLUGIN, "hydro")
     assert model.plugin_statenum[hid] > plugin.NSTATE[plugin.HYDRO]  # auto: cg
     data, exact = plugin.make_data(model), plugin.make_data(exact_model)
     base = model.body_pos[1:]  # the centres at qpos = 0 (three slides each)
     a = np.full(n, 0.05)
+    D = np.repeat(1 / (6 * math.pi * a), 3)
     iterations = []
     for step in range(1000):
         x, v = base + data.qpos.reshape(n, 3), data.qvel.copy()
@@ -415,8 +471,8 @@ def test_cg_force_along_a_run_is_the_exact_force_within_its_tolerance():
         iterations.append(int(plugin.solver_state(model, data, hid)["iterations"]))
         if step % 10 != 9:  # (the start is at rest)
             continue
-        M = hydro.mobility_3n(x, a, 1.0, "rpy")
-        err, bound = dissipation_error(M, -data.qfrc_passive, np.linalg.solve(M, v))
+        M = hydro.mobility_3n(x, a, 1.0, mobility)
+        err, bound = dissipation_error(M, -data.qfrc_passive, np.linalg.solve(M, v), D)
         assert err <= bound * plugin.CG_TOLERANCE + 1e-13, (step, err, bound)
     assert plugin.first_error(model, data) is None
     renewals = iterations.count(0)
@@ -426,11 +482,12 @@ def test_cg_force_along_a_run_is_the_exact_force_within_its_tolerance():
     assert moved > 0.02 and np.abs(data.qpos - exact.qpos).max() <= 1e-9 * moved
 
 
-def test_cg_runs_are_a_function_of_the_state_in_threads_and_rollout():
-    # The reference lives in the plugin state; the factor in plugin_data is only a cache: a
-    # state set into an mjData that ran something else, rollout's shared mjData and threads all
-    # give the serial bits.
-    model = stirred_chain(24, "cg")
+@pytest.mark.parametrize("mobility", ["rpy", "oseen"])
+def test_cg_runs_are_a_function_of_the_state_in_threads_and_rollout(mobility):
+    # The reference lives in the plugin state; the factor in plugin_data (and oseen's
+    # certificate, a function of the reference) is only a cache: a state set into an mjData that
+    # ran something else, rollout's shared mjData and threads all give the serial bits.
+    model = stirred_chain(24, "cg", mobility=mobility)
     data = plugin.make_data(model)
     mujoco.mj_step(model, data, nstep=150)
     starts = []
@@ -473,14 +530,20 @@ def test_solver_choice_state_size_and_refusals(monkeypatch, tmp_path):
     rng = np.random.default_rng(9)
     n = plugin.CG_MIN_SPHERES
     for count, mobility, solver, cg in ((n, "rpy", "auto", True), (n - 1, "rpy", "auto", False),
-                                        (n, "oseen", "auto", False), (n, "stokes", "auto", False),
-                                        (n, "rpy", "cholesky", False), (3, "rpy", "cg", True)):
+                                        (n, "oseen", "auto", True), (n - 1, "oseen", "auto", False),
+                                        (n, "rpy-wall", "auto", True),
+                                        (n, "oseen-wall", "auto", True),
+                                        (n, "stokes", "auto", False),
+                                        (n, "rpy", "cholesky", False), (3, "rpy", "cg", True),
+                                        (3, "oseen", "cg", True)):
         a = np.full(count, 0.05)
-        model = hydro_model(random_spheres(rng, count, a), a, mobility, solver=solver)
+        x = random_spheres(rng, count, a) + [0, 0, 2]
+        model = hydro_model(x, a, mobility, solver=solver)
         assert model.plugin_statenum[0] == plugin.NSTATE[plugin.HYDRO] + cg * (2 + 3 * count)
     with pytest.raises(ParameterError, match="solver='fast'"):
         plugin.hydro_config(["s0"], 0.1, "rpy", solver="fast")
-    for mobility, value, message in (("oseen", "cg", "attribute 'solver'=\"cg\" needs"),
+    for mobility, value, message in (("stokes", "cg", "attribute 'solver'=\"cg\": the stokes "
+                                                      "mobility is diagonal"),
                                      ("rpy", "fast", "attribute 'solver'=\"fast\": choose")):
         spec = sphere_spec([[0, 0, 0], [0.5, 0, 0]], 0.1)
         cfg = plugin.hydro_config(["s0", "s1"], 0.1, mobility)
@@ -491,8 +554,9 @@ def test_solver_choice_state_size_and_refusals(monkeypatch, tmp_path):
 
 
 def test_the_checks_of_many_spheres_report_as_for_few():
-    # cg (rpy): an overlap is recorded before any solve; oseen at the same N still factorises,
-    # and its pivots report the loss of definiteness of a dense chain near contact.
+    # cg (rpy): an overlap is recorded before any solve; oseen at the same N (cg too) reports
+    # the loss of definiteness of a dense chain near contact as solver="cholesky" does: the
+    # same row and pivot.
     n = 24
     x = np.zeros((n, 3))
     x[:, 0] = 0.3 * np.arange(n)
@@ -506,13 +570,105 @@ def test_the_checks_of_many_spheres_report_as_for_few():
     x = np.zeros((n, 3))
     x[:, 0] = 0.2 * (1 + 1e-4) * np.arange(n)  # gaps of 1e-4 of the radii sum
     x[:, 1] = 1e-3 * np.sin(np.arange(n))      # off the axis: the 3D step
-    model = hydro_model(x, 0.1, "oseen", timestep=1e-3)
-    data = plugin.make_data(model)
-    data.qvel[:] = 0.01
-    mujoco.mj_forward(model, data)
-    err = plugin.first_error(model, data)
-    assert err is not None and err.code == plugin.code("INDEFINITE"), err
-    assert first_failing_pivot(hydro.mobility_3n(x, np.full(n, 0.1), 1.0, "oseen")) is not None
+    records = []
+    for solver in ("auto", "cholesky"):
+        model = hydro_model(x, 0.1, "oseen", timestep=1e-3, solver=solver)
+        assert (plugin.solver_state(model, plugin.make_data(model), 0) is None) == (
+            solver == "cholesky")
+        data = plugin.make_data(model)
+        data.qvel[:] = 0.01
+        mujoco.mj_forward(model, data)
+        err = plugin.first_error(model, data)
+        assert err is not None and err.code == plugin.code("INDEFINITE"), err
+        records.append(plugin.state(model, data, 0)[:5].copy())
+    assert np.array_equal(records[0], records[1])
+    row = first_failing_pivot(hydro.mobility_3n(x, np.full(n, 0.1), 1.0, "oseen"))
+    assert row is not None and records[0][3] == row
+
+
+def closing_chain(gap):
+    """24 spheres of radius 0.1 along x, surfaces ``gap`` of a diameter apart, in the plane
+    z = 0 (a wiggle of 1e-3 in y: off the axis, the 3D step): oseen loses definiteness between
+    gaps of 0.05 and 0.03 (lambda_min of D^-1/2 M D^-1/2: 0.013 at 0.05, -0.006 at 0.03), in
+    modes within the plane."""
+    x = np.zeros((24, 3))
+    x[:, 0] = 0.2 * (1 + gap) * np.arange(24)
+    x[:, 1] = 1e-3 * np.sin(np.arange(24))
+    return x
+
+
+def pcg(M, v, P, tol=plugin.CG_TOLERANCE, maxit=plugin.CG_MAX_ITERATIONS):
+    """Conjugate gradients on M y = v preconditioned by P, as the plugin iterates (its residual
+    weighted by M's diagonal, the isolated mobility); y, or None where it meets p^T M p <= 0."""
+    d = np.diag(M)
+    y, r = np.zeros_like(v), v.copy()
+    z = np.linalg.solve(P, r)
+    p, rz = z.copy(), r @ z
+    for _ in range(maxit):
+        q = M @ p
+        if not p @ q > 0:
+            return None
+        alpha = rz / (p @ q)
+        y, r = y + alpha * p, r - alpha * q
+        if (r * r / d).sum() <= tol ** 2 * (v * v / d).sum():
+            return y
+        z = np.linalg.solve(P, r)
+        p, rz = z + (r @ z) / rz * p, r @ z
+    return None
+
+
+def test_cg_alone_does_not_see_a_loss_of_definiteness():
+    # Why oseen's cg carries a certificate (plugin.CG_CERTIFIED) rather than watching p^T M p:
+    # past the loss of definiteness of a closing chain, preconditioned by M where it was still
+    # definite, cg on the velocities normal to the chain's plane (which the modes that lose
+    # definiteness do not touch) converges without meeting the negative curvature.
+    a = np.full(24, 0.1)
+    P = hydro.mobility_3n(closing_chain(0.05), a, 1.0, "oseen")
+    M = hydro.mobility_3n(closing_chain(0.03), a, 1.0, "oseen")
+    assert np.linalg.eigvalsh(M)[0] < 0 and first_failing_pivot(M) is not None
+    y = pcg(M, np.tile([0.0, 0.0, 1.0], 24), P)
+    assert y is not None and np.allclose(M @ y, np.tile([0.0, 0.0, 1.0], 24))
+    assert pcg(M, np.random.default_rng(1).normal(size=72), P) is None  # a generic v does
+
+
+@pytest.mark.parametrize("velocity", ["normal to the plane", "zero"])
+def test_oseen_cg_reports_a_loss_of_definiteness_where_the_factorisation_does(velocity):
+    # The chain closing through its loss of definiteness in steps of 1e-3 of a diameter, each
+    # state set into the same mjData (the reference and its certificate carried over): cg (auto)
+    # against solver="cholesky" at every state.  Where cholesky passes, cg's force is within its
+    # tolerance (iterating on its certificate where it holds); at the first state where cholesky
+    # fails, cg records the same error, to the bit, though cg alone would converge there
+    # (test_cg_alone_does_not_see_a_loss_of_definiteness), and at v = 0 would have nothing to do.
+    a = np.full(24, 0.1)
+    gaps = np.arange(0.06, 0.0295, -0.001)
+    models = [hydro_model(closing_chain(gaps[0]), a, "oseen", timestep=1e-3, solver=solver)
+              for solver in ("auto", "cholesky")]
+    datas = [plugin.make_data(m) for m in models]
+    assert plugin.solver_state(models[0], datas[0], 0) is not None
+    v = np.tile([0.0, 0.0, 1.0], 24) * (velocity != "zero")
+    iterated = 0
+    for k, gap in enumerate(gaps):
+        for m, d in zip(models, datas):
+            d.qpos[:] = (closing_chain(gap) - closing_chain(gaps[0])).ravel()
+            d.qvel[:] = v
+            d.time = k
+            mujoco.mj_forward(m, d)
+        cg, exact = (plugin.state(m, d, 0)[:5].copy() for m, d in zip(models, datas))
+        if exact[0]:
+            assert exact[0] == plugin.code("INDEFINITE") and np.array_equal(cg, exact), (gap, cg)
+            break
+        assert cg[0] == 0, (gap, cg)
+        iterated += plugin.solver_state(models[0], datas[0], 0)["iterations"] > 0
+        M = hydro.mobility_3n(closing_chain(gap), a, 1.0, "oseen")
+        if velocity != "zero":
+            err, bound = dissipation_error(M, -datas[0].qfrc_passive, -datas[1].qfrc_passive)
+            assert err <= bound * plugin.CG_TOLERANCE + 1e-13, (gap, err, bound)
+        else:
+            assert np.all(datas[0].qfrc_passive == 0)
+    else:
+        raise AssertionError("the chain kept its definiteness")
+    assert 0.03 < gap < 0.05 and first_failing_pivot(M) is None
+    assert iterated >= 5 if velocity != "zero" else True, iterated
 
 
 # -- error codes ---------------------------------------------------------------------------------

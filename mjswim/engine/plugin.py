@@ -50,7 +50,7 @@ import mujoco
 import numpy as np
 
 from ..errors import HydroError, MjswimError, ParameterError, PluginUnavailable, SimulationError
-from ..settings import MOBILITIES
+from ..settings import MOBILITIES, WALL_MOBILITIES
 
 # -- the table -----------------------------------------------------------------------------------
 
@@ -85,11 +85,13 @@ system every step; stokes, M diagonal, divides).  ``cholesky``: M factorised eve
 (3N)^3 / 6 multiply-adds, its pivots the definiteness check.  ``cg``: conjugate gradients on M,
 (3N)^2 per iteration, preconditioned by the factor of M at a reference configuration kept in the
 plugin state (:data:`HYDRO_CG_FIELDS`) and renewed, with an exact solve, where the spheres have
-moved :data:`CG_REFERENCE_SHIFT` radii from it; to the residual :data:`CG_TOLERANCE`.  Only for
-rpy, positive definite wherever the spheres do not overlap (Zuk et al. 2014), which is checked
-every step; oseen's definiteness depends on the configuration and is the pivots' to check, so
-oseen factorises at every N.  ``auto``: cg for rpy from :data:`CG_MIN_SPHERES` spheres on,
-cholesky otherwise."""
+moved :data:`CG_REFERENCE_SHIFT` radii from it; to the residual :data:`CG_TOLERANCE`.  For the
+mobilities of :data:`CG_DEFINITE`, positive definite wherever the spheres do not overlap (and,
+above a wall, stay above it), which is checked every step; for the others (oseen, oseen-wall)
+every step that iterates carries a certificate that M is positive definite there
+(:data:`CG_CERTIFIED`), and a step without one renews: the pivots of its factorisation then
+decide, as under ``cholesky``.  Not for stokes (which divides).  ``auto``: cg from
+:data:`CG_MIN_SPHERES` spheres on, cholesky otherwise."""
 SOLVER_CODES = {name: k for k, name in enumerate(SOLVERS)}
 
 CG_MIN_SPHERES = 20
@@ -127,6 +129,61 @@ CG_MAX_ITERATIONS = 30
 """Iterations after which cg gives up and the step renews the reference instead (2 to 5 are
 needed in a run; 10 to 15 where spheres near contact have moved half a radius apart since the
 reference, the worst the renewal rule allows)."""
+
+CG_DEFINITE = ("rpy", "rpy-wall")
+"""The mobilities that are positive definite in every configuration the checks admit: rpy for
+separated spheres (Zuk et al., J. Fluid Mech. 741, R5, 2014), rpy-wall for separated spheres
+above the wall (the average of Blake's tensor over both spheres' surfaces,
+:func:`mjswim.hydro.wall_image_blocks`).  cg solves them without a certificate."""
+
+CG_CERTIFIED = ("oseen", "oseen-wall")
+"""The mobilities whose definiteness depends on the configuration; under cg a step iterates only
+where a certificate shows M positive definite, and otherwise renews its reference, whose
+factorisation reports INDEFINITE at the same row with the same pivot as ``solver="cholesky"``
+would at that state.
+
+The certificate, with ``D = diag(1 / (6 pi mu a_i))`` (the isolated mobility) and
+``K = D^-1/2 M D^-1/2``: at each renewal, after the factorisation of ``M_ref`` (the step's exact
+solve and the preconditioner), an estimate ``theta >= lambda_min(K_ref)`` by
+:data:`CG_ESTIMATE_ITERATIONS` inverse iterations with that factor, and ``M_ref - sigma D``
+factorised for ``sigma = theta`` times each of :data:`CG_MARGIN_FRACTIONS` in turn: the first
+whose pivots all pass proves ``lambda_min(K_ref) > sigma`` (none: ``sigma = 0``).  At a later step
+``E = M - M_ref``, and by Weyl's inequality and the row-sum bound ``||D^-1/2 E D^-1/2||_2 <=
+max_r sum_c |E_rc| / sqrt(D_r D_c)``, ``lambda_min(K) > sigma - that sum``; the step iterates
+only where the sum is below ``sigma`` less :data:`CG_ROUNDING` ``(3N)^2 eps``, an allowance for
+the rounding of the sum and of the shifted factorisation (backward error about ``(3N)^2 eps`` in
+K) that also covers Demmel's condition under which the factorisation of M itself succeeds
+(``lambda_min > 3N gamma_3N+1``).  So a certified M is one whose factorisation passes.  A step
+without a certificate factorises M at its own configuration: as a new reference where the old
+one had a certificate to give (``sigma > 0``), else (near a loss of definiteness, where no
+reference certifies much) as ``solver="cholesky"`` does, keeping the reference until
+:data:`CG_REFERENCE_SHIFT` renews it.  Either way its pivots decide and report, so cg records
+INDEFINITE exactly where ``cholesky`` does, with the same row and pivot.
+
+Why not let cg find out (``p^T M p <= 0``, or no convergence): cg on an indefinite M can
+converge without meeting the negative curvature, wherever v has little of the directions
+concerned (a chain sedimenting as a whole is orthogonal to the modes that lose definiteness in
+it), and at v = 0 it has nothing to meet; the factorisation would still refuse the state.
+
+The sum costs one pass over M and ``M_ref`` a step (about half a cg iteration); a renewal two
+factorisations and four solves instead of one factorisation.  Measured: along a chain of 60 to
+200 spheres 3.5 radii apart stirred by a radius, the sum stays below 0.12 within the renewal
+distance while sigma is 0.22 (theta 0.44), so renewals are those of :data:`CG_REFERENCE_SHIFT`;
+in clouds 3 radii apart the sum reaches sigma where the spheres have moved 0.05 (N = 200) to 0.4
+(N = 30) radii apart incoherently."""
+
+CG_MARGIN_FRACTIONS = (0.5, 1.0 / 8.0)
+"""The shifts ``sigma / theta`` a renewal tries for the certificate (:data:`CG_CERTIFIED`), in
+order: half the estimate leaves room for an estimate up to twice the smallest eigenvalue."""
+
+CG_ESTIMATE_ITERATIONS = 4
+"""Inverse iterations (each a solve with the reference factor, (3N)^2) for ``theta``, from a fixed
+pseudo-random start (so that sigma is a function of ``x_ref`` alone).  Measured theta /
+lambda_min after 4: 1.2 to 1.4 in clouds and chains of 20 to 200 spheres, 1.0 to 1.2 in
+near-contact clouds; the first shift then passes."""
+
+CG_ROUNDING = 8.0
+"""The certificate's rounding allowance, in units of ``(3N)^2 eps`` (:data:`CG_CERTIFIED`)."""
 
 HYDRO_CG_FIELDS = ("reference", "iterations")
 """The plugin state of an ``mjswim.hydro`` instance that solves by cg, after its error record
@@ -186,6 +243,12 @@ ERRORS: dict[int, ErrorCode] = {e.code: e for e in (
     ErrorCode(6, "UNSTABLE", "sphere i moves more than its radius in one step; value: |v_i| dt",
               "t={time:.6g}: sphere {i} moves {value:.3g} in one step, more than its radius: the "
               "integration is unstable (not physics); reduce the timestep", SimulationError),
+    ErrorCode(7, "WALL", "sphere i touches or crosses the wall z = 0 of a wall mobility, "
+              "z_i <= a_i; value: the height z_i of its centre",
+              "t={time:.6g}: sphere {i} touched the wall (centre {value:.6g} above it, not more "
+              "than its radius): the mobility above a wall holds only for spheres in the fluid "
+              "z > 0; reduce the stroke or forcing amplitude, or start the spheres higher",
+              HydroError),
 )}
 
 
@@ -202,6 +265,12 @@ def _macro(name: str) -> str:
     """``name`` as part of a C macro name: upper case, every character that cannot be in one
     ("." of a plugin name, "-" of a mobility such as ``rpy-wall``) an underscore."""
     return re.sub(r"[^0-9A-Za-z_]", "_", name).upper()
+
+
+def _membership(macro: str, names) -> str:
+    """A C macro ``macro(m)``: 1 where the mobility code m is one of ``names``."""
+    terms = " || ".join(f"(m) == MJSWIM_MOBILITY_{_macro(n)}" for n in names) or "0"
+    return f"#define {macro}(m) ({terms})"
 
 
 def layout_header() -> str:
@@ -238,6 +307,14 @@ def layout_header() -> str:
     lines.append(f"#define MJSWIM_CG_TOLERANCE {CG_TOLERANCE!r}")
     lines.append(f"#define MJSWIM_CG_REFERENCE_SHIFT {CG_REFERENCE_SHIFT!r}")
     lines.append(f"#define MJSWIM_CG_MAX_ITERATIONS {CG_MAX_ITERATIONS}")
+    lines.append(f"#define MJSWIM_CG_ESTIMATE_ITERATIONS {CG_ESTIMATE_ITERATIONS}")
+    lines.append(f"#define MJSWIM_CG_ROUNDING {CG_ROUNDING!r}")
+    lines.append(f"#define MJSWIM_CG_NMARGIN {len(CG_MARGIN_FRACTIONS)}")
+    lines.append("#define MJSWIM_CG_MARGIN_FRACTIONS "
+                 + ", ".join(repr(float(f)) for f in CG_MARGIN_FRACTIONS))
+    lines.append(_membership("MJSWIM_IS_WALL", WALL_MOBILITIES))
+    lines.append(_membership("MJSWIM_CG_DEFINITE", CG_DEFINITE))
+    lines.append(_membership("MJSWIM_CG_CERTIFIED", CG_CERTIFIED))
     lines.append("")
     macros = [ln.split()[1] for ln in lines if ln.startswith("#define ")]
     twice = sorted({name for name in macros if macros.count(name) > 1})
@@ -424,7 +501,7 @@ def add_actuator(spec: mujoco.MjSpec, instance: str, plugin: str, name: str, *,
 SOURCE = "mjswim_plugin.c"
 """The library's registration source (``mjPLUGIN_LIB_INIT``), compiled first."""
 HEADER = "mjswim_layout.h"
-CFLAGS = ("-O3", "-std=c99", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra")
+CFLAGS = ("-O3", "-std=c99", "-fno-math-errno", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra")
 LDFLAGS = ("-shared",)
 
 
@@ -849,7 +926,8 @@ def warn_fallback(reason: str) -> None:
           "compare/bench_mujoco.py", file=sys.stderr)
 
 
-__all__ = ["HYDRO", "SIGNAL", "HILL", "PLUGINS", "ATTRIBUTES", "STATE_FIELDS", "NSTATE",
+__all__ = ["HYDRO", "SIGNAL", "HILL", "PLUGINS", "CG_DEFINITE",
+           "CG_CERTIFIED", "CG_MARGIN_FRACTIONS", "CG_ESTIMATE_ITERATIONS", "CG_ROUNDING", "ATTRIBUTES", "STATE_FIELDS", "NSTATE",
            "MOBILITY_CODES", "ERRORS", "ErrorCode", "PluginError", "layout_header",
            "layout_digest", "state", "errors", "first_error", "instance_plugin", "hydro_config",
            "signal_config", "hill_config", "add_instance", "add_actuator", "build", "load",

@@ -29,7 +29,7 @@ from . import plugin
 from .runner import forward
 from ..errors import DivergenceError, HydroError, NodeCrossingError, ParameterError, SimulationError
 from ..forcing import fourier
-from ..settings import PERIOD
+from ..settings import PERIOD, WALL_MOBILITIES
 from ..swimmers import SwimmerSpec
 
 
@@ -239,6 +239,10 @@ class Swimmer:
             i, j = np.unravel_index(np.argmin(r + np.diag(np.full(len(x), np.inf))), r.shape)
             self.raise_for(plugin.code("OVERLAP"), t, int(min(i, j)), int(max(i, j)),
                            float(np.linalg.norm(x[j] - x[i])))
+        if self.mobility in WALL_MOBILITIES:
+            low = np.nonzero(~(x[:, 2] > self.radii))[0]
+            if len(low):
+                self.raise_for(plugin.code("WALL"), t, int(low[0]), -1, float(x[low[0], 2]))
         L = self.arm_lengths(x)
         for k, m in enumerate(self.muscles):
             c = m.length(data.qpos, data.act)
@@ -266,10 +270,16 @@ class Swimmer:
                              "than the sum of their radii): the mobility relations hold only for "
                              "separated spheres; reduce the forcing amplitude eps, the stroke or "
                              "the radii")
+        if name == "WALL":
+            raise HydroError(f"sphere {i} touched the wall {where} (centre {value:.6g} above it, "
+                             f"radius {self.radii[i]:.6g}): the {self.mobility} mobility holds only "
+                             "for spheres in the fluid above the wall z = 0; reduce the forcing "
+                             "amplitude eps or the stroke, or start the swimmer higher")
         if name == "INDEFINITE":
             raise HydroError(f"the {self.mobility} mobility matrix is not positive definite {where} "
                              f"(pivot {value:.3g}): the spheres are too close for this mobility "
-                             "model; reduce eps, the stroke or the radii, or use --mobility rpy")
+                             "model; reduce eps, the stroke or the radii, or use --mobility "
+                             f"{'rpy-wall' if self.mobility in WALL_MOBILITIES else 'rpy'}")
         if name in ("CE_LENGTH", "SERIES_LENGTH"):
             muscle = self._muscle_of(i, j)
             part = "contractile element" if name == "CE_LENGTH" else "series spring"

@@ -1,7 +1,7 @@
 /*
  * What every mjswim plugin uses (declared in common.h): the report of a failed init, the ABI
- * check, config parsing, Fourier series, the plugin-state reset, the actuator helpers, and the
- * functions the library exports for mjswim/engine/plugin.py to read (ctypes).
+ * check, config parsing, Fourier series, the plugin-state reset, the actuator and body helpers,
+ * and the functions the library exports for mjswim/engine/plugin.py to read (ctypes).
  */
 #include "common.h"
 
@@ -252,3 +252,35 @@ int check_actuators(const char* plugin, const mjModel* m, int instance, const in
   return 0;
 }
 
+
+/*---------------------------------- bodies ---------------------------------------------------*/
+
+int movable_body(const mjModel* m, const char* name) {
+  const int id = mj_name2id(m, mjOBJ_BODY, name);
+  return id > 0 ? id : -1;  /* the world body cannot move */
+}
+
+int body_chain(const mjModel* m, int body, int* out) {
+  const int weld = m->body_weldid[body];
+  int n = 0;
+  if (m->body_dofnum[weld] == 0) return 0;
+  for (int i = m->body_dofadr[weld] + m->body_dofnum[weld] - 1; i >= 0; i = m->dof_parentid[i]) {
+    if (out) out[n] = i;
+    n++;
+  }
+  return n;
+}
+
+void chain_jacobian(const mjModel* m, const mjData* d, int body, const int* chain, int nchain,
+                    mjtNum* J) {
+  const mjtNum* x = d->xpos + 3 * body;
+  const mjtNum* com = d->subtree_com + 3 * m->body_rootid[body];
+  const mjtNum o0 = x[0] - com[0], o1 = x[1] - com[1], o2 = x[2] - com[2];
+  for (int c = 0; c < nchain; c++) {
+    const mjtNum* cdof = d->cdof + 6 * chain[c];
+    mjtNum* Jc = J + 3 * c;
+    Jc[0] = cdof[3] + (cdof[1] * o2 - cdof[2] * o1);
+    Jc[1] = cdof[4] + (cdof[2] * o0 - cdof[0] * o2);
+    Jc[2] = cdof[5] + (cdof[0] * o1 - cdof[1] * o0);
+  }
+}

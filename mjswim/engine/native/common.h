@@ -121,6 +121,23 @@ int plugin_actuators(const mjModel* m, int instance, int** ids);
 int check_actuators(const char* plugin, const mjModel* m, int instance, const int* ids, int n,
                     int actnum);
 
+/*---------------------------------- bodies ---------------------------------------------------*/
+
+/* The world body cannot move: the id of the body named name, or -1 if there is none or it is
+ * the world. */
+int movable_body(const mjModel* m, const char* name);
+
+/* The dofs whose columns of the body's translational Jacobian can be nonzero, in the order
+ * mj_jac visits them (the ancestor chain of the body's last dof), into out (if not NULL); their
+ * count. */
+int body_chain(const mjModel* m, int body, int* out);
+
+/* The translational Jacobian of the body's frame origin, columns of the dofs chain[0..nchain-1]
+ * (body_chain) into J (3 x nchain, column c at J + 3c), as mj_jacBody: cdof's linear part plus
+ * its angular part cross the offset from the subtree's centre of mass. */
+void chain_jacobian(const mjModel* m, const mjData* d, int body, const int* chain, int nchain,
+                    mjtNum* J);
+
 /*---------------------------------- the plugins ----------------------------------------------*/
 
 void register_hydro(void);   /* hydro.c: mjswim.hydro */

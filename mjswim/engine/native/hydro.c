@@ -1,21 +1,24 @@
 /*
  * mjswim.hydro (passive force): the hydrodynamic force on N spheres in 3D, exactly
- * mjswim.hydro.drag_forces: the 3x3-block mobility M (Oseen, RPY for unequal radii, or Stokes)
+ * mjswim.hydro.drag_forces: the 3x3-block mobility M (Oseen, RPY for unequal radii, or Stokes in
+ * free space; above a plane no-slip wall at z = 0, Swan & Brady's RPY or Blake's point forces)
  * of the sphere centres, f = -(M^-1 v), plus b0_i v_i (the part of the isolated drag the model
  * carries as implicit joint damping), entered into qfrc_passive through each body's
  * translational Jacobian at its frame origin.
  *
- * The solve (plugin.SOLVERS): spheres on one line moving along it, an N x N system factorised
- * every step; stokes, M diagonal, a division; otherwise M factorised every step (its pivots the
- * definiteness check), or, for rpy at N >= MJSWIM_CG_MIN_SPHERES, conjugate gradients
- * preconditioned by the factor of M at a reference configuration kept in the plugin state,
- * (3N)^2 per iteration instead of (3N)^3 / 6 per step.
+ * The solve (plugin.SOLVERS): spheres on one line moving along it in free space, an N x N
+ * system factorised every step; stokes, M diagonal, a division; otherwise M factorised every
+ * step (its pivots the definiteness check), or, at N >= MJSWIM_CG_MIN_SPHERES, conjugate
+ * gradients preconditioned by the factor of M at a reference configuration kept in the plugin
+ * state, (3N)^2 per iteration instead of (3N)^3 / 6 per step; for oseen and oseen-wall every
+ * step that iterates carries a certificate that M is positive definite (plugin.CG_CERTIFIED).
  *
- * The mobility models enter through pair(), the coefficients of the block A I + B r r^T / r^2
- * of a pair of spheres, which hydro_mobility() assembles into M, and the predicates
- * mobility_ok() and always_definite().  A model whose blocks have another form (a wall's) gets
- * its case in hydro_mobility(), and leaves the collinear reduction (solve_line, which needs
- * M's along-line block to decouple) to the free-space models; the 3D solvers take any M.
+ * The free-space models enter through pair(), the coefficients of the block A I + B r r^T / r^2
+ * of a pair of spheres, which hydro_mobility() assembles into M.  The wall models add the
+ * wall's images to those blocks and a height-dependent self block (hydro_mobility_wall); they
+ * leave the collinear reductions (solve_line, which needs M's along-line block to decouple, and
+ * hydro_line) to the free-space models: a line parallel to a wall does not stay a line.  The 3D
+ * solvers take any M.
  *
  * The config is parsed at init into data owned by that mjData (d->plugin_data), together with
  * the work buffers; the step writes only into its own mjData.  The first error is recorded in
@@ -25,10 +28,15 @@
  */
 #include "common.h"
 
+#include <float.h>
+
 typedef struct {
   int n;              /* spheres */
   int mobility;       /* MJSWIM_MOBILITY_* */
+  int free;           /* the free-space model of its pair blocks (rpy for rpy-wall, ...) */
+  int wall;           /* above the plane wall z = 0 */
   int cg;             /* solve by conjugate gradients (the state holds HYDRO_CG_FIELDS, x_ref) */
+  int certify;        /* cg iterates only on a certificate of definiteness (plugin.CG_CERTIFIED) */
   mjtNum mu;
   int* body;          /* (n) body ids */
   mjtNum* a;          /* (n) radii */
@@ -55,6 +63,7 @@ typedef struct {
   mjtNum* jl;         /* (n) on a line: the Jacobian entry of sphere i's slide dof */
   mjtNum* invd;       /* (3n) reciprocals of the Cholesky pivots */
   mjtNum* w;          /* (3n) Cholesky work row; the mobility's pair coefficients */
+  mjtNum* xs;         /* (3n) the centres by coordinate, x0[n] x1[n] x2[n], for the assembly */
   /* cg only */
   float* L;           /* the unit lower factor L of P = L D L^T, M at the reference configuration,
                        * rows packed below the diagonal (3n (3n - 1) / 2), in single precision:
@@ -63,34 +72,24 @@ typedef struct {
   mjtNum* key;        /* (3n) the reference configuration P was factorised at */
   int have_key;       /* P and key hold a factor (a cache: the state's x_ref says which) */
   mjtNum *r, *z, *p, *q;  /* (3n) cg vectors */
+  /* certify only (with the cache P, key) */
+  float* Mref;        /* M at the reference, lower triangle packed by rows (3n (3n + 1) / 2),
+                       * rounded to single precision (the certificate allows for it: rho) */
+  mjtNum rho;         /* max_r sum_c |Mref_rc| sc_r sc_c, in double */
+  mjtNum sigma;       /* lambda_min(D^-1/2 Mref D^-1/2) > sigma, proved by the pivots of Mref -
+                       * sigma D (0: no certificate) */
+  mjtNum* sc;         /* (3n) D^-1/2: 1 / sqrt(self_i) */
 } Hydro;
 
 static void hydro_free(Hydro* h) {
   if (!h) return;
   void* buffers[] = {h->body, h->a, h->b0, h->self, h->chainadr, h->chain, h->slide,
-                     h->node_qpos, h->node_a, h->node_b, h->x, h->v, h->y, h->jac, h->M, h->xl,
+                     h->node_qpos, h->node_a, h->node_b, h->x, h->v, h->y, h->xs, h->jac, h->M,
+                     h->xl,
                      h->vl, h->jl, h->invd, h->w, h->L, h->Pinvd, h->key, h->r, h->z, h->p,
-                     h->q};
+                     h->q, h->Mref, h->sc};
   for (size_t k = 0; k < sizeof(buffers) / sizeof(buffers[0]); k++) free(buffers[k]);
   free(h);
-}
-
-static int body_id(const mjModel* m, const char* name) {
-  int id = mj_name2id(m, mjOBJ_BODY, name);
-  return id > 0 ? id : -1;  /* the world body cannot move */
-}
-
-/* The dofs whose columns of the body's translational Jacobian can be nonzero, in the order
- * mj_jac visits them (the ancestor chain of the body's last dof); their count. */
-static int body_chain(const mjModel* m, int body, int* out) {
-  const int weld = m->body_weldid[body];
-  int n = 0;
-  if (m->body_dofnum[weld] == 0) return 0;
-  for (int i = m->body_dofadr[weld] + m->body_dofnum[weld] - 1; i >= 0; i = m->dof_parentid[i]) {
-    if (out) out[n] = i;
-    n++;
-  }
-  return n;
 }
 
 /* The mobility model named by the attribute, -1 if none is. */
@@ -102,15 +101,18 @@ static int mobility_code(const char* name) {
   return -1;
 }
 
-/* The models this plugin computes. */
-static int mobility_ok(int mobility) {
-  return mobility == MJSWIM_MOBILITY_OSEEN || mobility == MJSWIM_MOBILITY_RPY ||
-         mobility == MJSWIM_MOBILITY_STOKES;
+/* The free-space model whose pair blocks a wall model adds its images to. */
+static int free_part(int mobility) {
+  return mobility == MJSWIM_MOBILITY_RPY_WALL ? MJSWIM_MOBILITY_RPY
+         : mobility == MJSWIM_MOBILITY_OSEEN_WALL ? MJSWIM_MOBILITY_OSEEN : mobility;
 }
 
-/* The models whose mobility is positive definite in every configuration that passes the overlap
- * check, so that a solve needs no factorisation to tell (Zuk et al. 2014 for rpy): cg's. */
-static int always_definite(int mobility) { return mobility == MJSWIM_MOBILITY_RPY; }
+/* The models cg solves: positive definite wherever the checks pass (plugin.CG_DEFINITE), or
+ * with a certificate at every step that iterates (plugin.CG_CERTIFIED).  Not stokes: it
+ * divides. */
+static int cg_solves(int mobility) {
+  return MJSWIM_CG_DEFINITE(mobility) || MJSWIM_CG_CERTIFIED(mobility);
+}
 
 /* The solver named by the attribute ("" : auto), -1 if none is. */
 static int solver_code(const char* name) {
@@ -131,7 +133,7 @@ static int uses_cg(const mjModel* m, int instance, int n) {
   const char* s = config(m, instance, attrs[MJSWIM_HYDRO_SOLVER]);
   if (next_token(&s, solver, sizeof(solver)) < 0) return 0;
   const int code = solver_code(solver);
-  if (!always_definite(mobility)) return 0;
+  if (mobility < 0 || !cg_solves(mobility)) return 0;
   return code == MJSWIM_SOLVER_CG || (code == MJSWIM_SOLVER_AUTO && n >= MJSWIM_CG_MIN_SPHERES);
 }
 
@@ -151,7 +153,7 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
   for (size_t k = 0; k < sizeof(nums) / sizeof(nums[0]); k++) {
     *nums[k] = (mjtNum*)malloc(sizeof(mjtNum) * n);
   }
-  mjtNum** nums3[] = {&h->x, &h->v, &h->y, &h->invd, &h->w};
+  mjtNum** nums3[] = {&h->x, &h->v, &h->y, &h->invd, &h->w, &h->xs};
   for (size_t k = 0; k < sizeof(nums3) / sizeof(nums3[0]); k++) {
     *nums3[k] = (mjtNum*)malloc(sizeof(mjtNum) * n3);
   }
@@ -160,13 +162,13 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
   h->slide = (int*)malloc(sizeof(int) * n);
   h->chainadr = (int*)malloc(sizeof(int) * (n + 1));
   if (!h->a || !h->b0 || !h->self || !h->xl || !h->vl || !h->jl || !h->x || !h->v || !h->y ||
-      !h->invd || !h->w || !h->M || !h->body || !h->slide || !h->chainadr) {
+      !h->invd || !h->w || !h->xs || !h->M || !h->body || !h->slide || !h->chainadr) {
     return fail(P, m, instance, "out of memory for %d spheres", n);
   }
   const char* s = bodies;
   h->chainadr[0] = 0;
   for (int i = 0; i < n; i++) {
-    if (next_token(&s, name, sizeof(name)) <= 0 || (h->body[i] = body_id(m, name)) < 0) {
+    if (next_token(&s, name, sizeof(name)) <= 0 || (h->body[i] = movable_body(m, name)) < 0) {
       return fail(P, m, instance, "attribute 'bodies': no movable body named '%s'", name);
     }
     for (int k = 0; k < i; k++) {
@@ -204,9 +206,18 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
   /* mobility, solver */
   const char* mob = config(m, instance, attrs[MJSWIM_HYDRO_MOBILITY]);
   h->mobility = mobility_code(mob);
-  if (!mobility_ok(h->mobility)) {
-    return fail(P, m, instance, "attribute 'mobility'=\"%s\": choose oseen, rpy or stokes", mob);
+  if (h->mobility < 0) {
+    const char* names[] = {MJSWIM_MOBILITY_NAMES};
+    char choices[256] = "";
+    for (int k = 0; k < MJSWIM_NMOBILITY; k++) {
+      strncat(choices, k ? (k + 1 < MJSWIM_NMOBILITY ? ", " : " or ") : "",
+              sizeof(choices) - strlen(choices) - 1);
+      strncat(choices, names[k], sizeof(choices) - strlen(choices) - 1);
+    }
+    return fail(P, m, instance, "attribute 'mobility'=\"%s\": choose %s", mob, choices);
   }
+  h->free = free_part(h->mobility);
+  h->wall = MJSWIM_IS_WALL(h->mobility);
   const char* solver = config(m, instance, attrs[MJSWIM_HYDRO_SOLVER]);
   char token[64];
   const char* rest = solver;
@@ -216,12 +227,12 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
     return fail(P, m, instance, "attribute 'solver'=\"%s\": choose auto, cholesky or cg",
                 solver);
   }
-  if (code == MJSWIM_SOLVER_CG && !always_definite(h->mobility)) {
-    return fail(P, m, instance, "attribute 'solver'=\"cg\" needs a mobility that is positive "
-                "definite wherever the spheres do not overlap (rpy); %s's definiteness is checked "
-                "by the pivots of solver=\"cholesky\"", mob);
+  if (code == MJSWIM_SOLVER_CG && !cg_solves(h->mobility)) {
+    return fail(P, m, instance, "attribute 'solver'=\"cg\": the %s mobility is diagonal and is "
+                "solved by a division; use solver=\"auto\"", mob);
   }
   h->cg = uses_cg(m, instance, n);
+  h->certify = h->cg && MJSWIM_CG_CERTIFIED(h->mobility);
   const int nstate = MJSWIM_HYDRO_NSTATE + (h->cg ? MJSWIM_HYDRO_NCG + n3 : 0);
   if (m->plugin_statenum[instance] != nstate) {
     return fail(P, m, instance, "the model holds %d numbers of plugin state for this instance, "
@@ -237,6 +248,12 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
     if (!h->L || !h->Pinvd || !h->key || !h->r || !h->z || !h->p || !h->q) {
       return fail(P, m, instance, "out of memory for %d spheres", n);
     }
+  }
+  if (h->certify) {
+    h->Mref = (float*)malloc(sizeof(float) * ((size_t)n3 * (n3 + 1) / 2));
+    h->sc = (mjtNum*)malloc(sizeof(mjtNum) * n3);
+    if (!h->Mref || !h->sc) return fail(P, m, instance, "out of memory for %d spheres", n);
+    for (int k = 0; k < n3; k++) h->sc[k] = 1.0 / sqrt(h->self[k / 3]);
   }
 
   /* nodes */
@@ -263,7 +280,7 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
     h->node_qpos[k] = m->jnt_qposadr[jnt];
     int* ends[2] = {h->node_a + k, h->node_b + k};
     for (int e = 0; e < 2; e++) {
-      if (next_token(&s, name, sizeof(name)) <= 0 || (*ends[e] = body_id(m, name)) < 0) {
+      if (next_token(&s, name, sizeof(name)) <= 0 || (*ends[e] = movable_body(m, name)) < 0) {
         return fail(P, m, instance, "attribute 'nodes': no movable body named '%s' (triple %d)",
                     name, k);
       }
@@ -295,14 +312,14 @@ static mjtNum dist2(const mjtNum* a, const mjtNum* b) {
   return d0 * d0 + d1 * d1 + d2 * d2;
 }
 
-/* Pair coefficients (A, B) of the block A I + B r r^T / r^2, as hydro.pair_coefficients, from
- * inv_r = 1 / r. */
+/* Pair coefficients (A, B) of the free-space block A I + B r r^T / r^2, as
+ * hydro.pair_coefficients, from inv_r = 1 / r (a wall model's free part, h->free). */
 static MJSWIM_INLINE void pair(const Hydro* h, int i, int j, mjtNum inv_r, mjtNum* A,
                                 mjtNum* B) {
   const mjtNum cr = h->c * inv_r;
-  if (h->mobility == MJSWIM_MOBILITY_OSEEN) {
+  if (h->free == MJSWIM_MOBILITY_OSEEN) {
     *A = *B = cr;
-  } else if (h->mobility == MJSWIM_MOBILITY_RPY) {
+  } else if (h->free == MJSWIM_MOBILITY_RPY) {
     const mjtNum s = (h->a[i] * h->a[i] + h->a[j] * h->a[j]) * inv_r * inv_r;
     *A = cr * (1.0 + s / 3.0);
     *B = cr * (1.0 - s);
@@ -311,35 +328,164 @@ static MJSWIM_INLINE void pair(const Hydro* h, int i, int j, mjtNum inv_r, mjtNu
   }
 }
 
+/* The centres x (3n) by coordinate into h->xs: x0[n] x1[n] x2[n], so that the assembly's loops
+ * over the spheres j < i read consecutive numbers. */
+static void by_coordinate(const Hydro* h, const mjtNum* x) {
+  const int n = h->n;
+  mjtNum* restrict xs = h->xs;
+  for (int i = 0; i < n; i++) {
+    xs[i] = x[3 * i];
+    xs[n + i] = x[3 * i + 1];
+    xs[2 * n + i] = x[3 * i + 2];
+  }
+}
+
+/* The self block of sphere i above the wall (hydro.self_blocks: Swan & Brady's, q = a_i / z_i)
+ * into its rows of M (lower triangle). */
+static MJSWIM_INLINE void wall_self(const Hydro* h, int i, mjtNum z, mjtNum* Mi, int n3) {
+  const mjtNum q = h->a[i] / z, q3 = q * q * q;
+  const mjtNum par = 1.0 - 9.0 / 16.0 * q + q3 / 8.0 - q3 * q * q / 16.0;
+  const mjtNum perp = 1.0 - 9.0 / 8.0 * q + q3 / 2.0 - q3 * q * q / 8.0;
+  const mjtNum diag[3] = {h->self[i] * par, h->self[i] * par, h->self[i] * perp};
+  for (int p = 0; p < 3; p++) {
+    for (int c = 0; c <= p; c++) Mi[p * n3 + 3 * i + c] = p == c ? diag[p] : 0.0;
+  }
+}
+
+/* Lower triangle of the mobility of a wall model (hydro.mobility_3n): the self blocks of
+ * hydro.self_blocks, and below the diagonal, at row i > j, the transpose of
+ * hydro.pair_blocks(x_j, x_i), as mobility_3n writes it: the free-space block (symmetric), with
+ * d = x_i - x_j, A I + B d d^T / r^2, plus the wall's image (hydro.wall_image_blocks) of the force
+ * on sphere i seen at sphere j: with R = x_j - x_i* (x_i* the mirror image of x_i), t = z_j,
+ * h = z_i, R3 = t + h, the block  cI I + cRR R R^T + cRe R e_z^T + ceR e_z R^T + cee e_z e_z^T
+ * (its entry (c, p) into M's (p, c)), the coefficients in the order of the Python terms. */
+static void hydro_mobility_wall(const Hydro* h, const mjtNum* x, mjtNum* M) {
+  const int n = h->n, n3 = 3 * n;
+  const int rpy = h->mobility == MJSWIM_MOBILITY_RPY_WALL;
+  by_coordinate(h, x);
+  const mjtNum* restrict X0 = h->xs;
+  const mjtNum* restrict X1 = h->xs + n;
+  const mjtNum* restrict X2 = h->xs + 2 * n;
+  const mjtNum* restrict a = h->a;
+  const mjtNum c8 = h->c;
+  for (int i = 0; i < n; i++) {
+    mjtNum* restrict Mi = M + (size_t)(3 * i) * n3;
+    wall_self(h, i, X2[i], Mi, n3);
+    mjtNum* restrict R0w = Mi;
+    mjtNum* restrict R1w = Mi + n3;
+    mjtNum* restrict R2w = Mi + 2 * n3;
+    const mjtNum xi0 = X0[i], xi1 = X1[i], hf = X2[i], be = a[i] * a[i] / 6.0;
+    for (int j = 0; j < i; j++) {
+      /* free space */
+      const mjtNum d0 = xi0 - X0[j], d1 = xi1 - X1[j], d2 = hf - X2[j];
+      const mjtNum r2 = d0 * d0 + d1 * d1 + d2 * d2;
+      const mjtNum inv_r = 1.0 / sqrt(r2);
+      mjtNum A, B;
+      pair(h, j, i, inv_r, &A, &B);
+      const mjtNum Br2 = B / r2;
+      /* the image */
+      const mjtNum t = X2[j];
+      const mjtNum R0 = X0[j] - xi0, R1 = X1[j] - xi1, R2 = t + hf, R3 = t + hf;
+      const mjtNum u1 = 1.0 / sqrt(R0 * R0 + R1 * R1 + R2 * R2);
+      const mjtNum u2 = u1 * u1, u3 = u1 * u2, u5 = u3 * u2;
+      mjtNum cI = -u1 - 2.0 * hf * t * u3;
+      mjtNum cRR = -u3 + 6.0 * hf * t * u5;
+      mjtNum cRe = 2.0 * hf * u3 - 12.0 * hf * t * R3 * u5;
+      mjtNum ceR = 2.0 * hf * u3;
+      mjtNum cee = -4.0 * hf * hf * u3;
+      if (rpy) {  /* Faxen's Laplacians: al on the receiving sphere j, be on the forcing one i */
+        const mjtNum al = a[j] * a[j] / 6.0, ab = al * be;
+        const mjtNum u7 = u5 * u2, u9 = u7 * u2, R3s = R3 * R3;
+        cI = cI + al * (-2.0 * u3 + 12.0 * hf * R3 * u5) + be * (-2.0 * u3 + 12.0 * t * R3 * u5)
+             + ab * (24.0 * u5 - 120.0 * R3s * u7);
+        cRR = cRR + al * (6.0 * u5 - 60.0 * hf * R3 * u7) + be * (6.0 * u5 - 60.0 * t * R3 * u7)
+              + ab * (-120.0 * u7 + 840.0 * R3s * u9);
+        cRe = cRe + al * (-12.0 * hf * u5 + 120.0 * hf * R3s * u7)
+              + be * (-(24.0 * t + 12.0 * hf) * u5 + 120.0 * t * R3s * u7)
+              + ab * (480.0 * R3 * u7 - 1680.0 * R3s * R3 * u9);
+        ceR = ceR + (al - be) * 12.0 * hf * u5 - ab * 240.0 * R3 * u7;
+        cee = cee - al * 48.0 * hf * R3 * u5 + be * 24.0 * R3 * (hf - t) * u5
+              + ab * (-96.0 * u5 + 720.0 * R3s * u7);
+      }
+      const mjtNum k0 = c8 * cI, k1 = c8 * cRR, k2 = c8 * cRe, k3 = c8 * ceR, k4 = c8 * cee;
+      /* M[3i+p][3j+c] = (Br2 d_c d_p + A [c = p]) + (k1 R_c R_p + k0 [c = p] + k2 R_c [p = z]
+       *                 + k3 R_p [c = z] + k4 [c = p = z]) */
+      mjtNum* restrict m0 = R0w + 3 * j;
+      mjtNum* restrict m1 = R1w + 3 * j;
+      mjtNum* restrict m2 = R2w + 3 * j;
+      m0[0] = (Br2 * (d0 * d0) + A) + (k1 * (R0 * R0) + k0);
+      m0[1] = Br2 * (d1 * d0) + k1 * (R1 * R0);
+      m0[2] = Br2 * (d2 * d0) + (k1 * (R2 * R0) + k3 * R0);
+      m1[0] = Br2 * (d0 * d1) + k1 * (R0 * R1);
+      m1[1] = (Br2 * (d1 * d1) + A) + (k1 * (R1 * R1) + k0);
+      m1[2] = Br2 * (d2 * d1) + (k1 * (R2 * R1) + k3 * R1);
+      m2[0] = Br2 * (d0 * d2) + (k1 * (R0 * R2) + k2 * R0);
+      m2[1] = Br2 * (d1 * d2) + (k1 * (R1 * R2) + k2 * R1);
+      m2[2] = (Br2 * (d2 * d2) + A) + ((((k1 * (R2 * R2) + k0) + k2 * R2) + k3 * R2) + k4);
+    }
+  }
+}
+
 /* Lower triangle of the (3n x 3n) mobility of hydro.mobility_3n at centres x (3n): row by row,
  * first the pair coefficients of sphere i with every j < i (A_j, and B_j / r^2 in w, room for 2n),
- * then the blocks. */
+ * then the blocks.  A wall model: hydro_mobility_wall. */
 static void hydro_mobility(const Hydro* h, const mjtNum* x, mjtNum* M, mjtNum* w) {
+  if (h->wall) {
+    hydro_mobility_wall(h, x, M);
+    return;
+  }
   const int n = h->n, n3 = 3 * n;
   mjtNum* restrict A = w;
   mjtNum* restrict Br2 = w + n;
+  by_coordinate(h, x);
+  const mjtNum* restrict X0 = h->xs;
+  const mjtNum* restrict X1 = h->xs + n;
+  const mjtNum* restrict X2 = h->xs + 2 * n;
+  const mjtNum* restrict a = h->a;
+  const mjtNum c = h->c;
   for (int i = 0; i < n; i++) {
-    mjtNum* Mi = M + (size_t)(3 * i) * n3;
+    mjtNum* restrict Mi = M + (size_t)(3 * i) * n3;
     const mjtNum self = h->self[i];
     for (int p = 0; p < 3; p++) {
       for (int q = 0; q <= p; q++) Mi[p * n3 + 3 * i + q] = p == q ? self : 0.0;
     }
-    const mjtNum* xi = x + 3 * i;
-    for (int j = 0; j < i; j++) {
-      const mjtNum* xj = x + 3 * j;
-      const mjtNum d0 = xj[0] - xi[0], d1 = xj[1] - xi[1], d2 = xj[2] - xi[2];
-      const mjtNum inv_r = 1.0 / sqrt(d0 * d0 + d1 * d1 + d2 * d2);
-      mjtNum B;
-      pair(h, i, j, inv_r, A + j, &B);
-      Br2[j] = B * inv_r * inv_r;
-    }
-    for (int j = 0; j < i; j++) {
-      const mjtNum* xj = x + 3 * j;
-      const mjtNum dx[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
-      for (int p = 0; p < 3; p++) {
-        mjtNum* row = Mi + p * n3 + 3 * j;
-        for (int q = 0; q < 3; q++) row[q] = (p == q ? A[j] : 0.0) + Br2[j] * dx[p] * dx[q];
+    const mjtNum xi0 = X0[i], xi1 = X1[i], xi2 = X2[i];
+    /* the coefficients as pair(), in loops of their own per model (so that they vectorise) */
+    if (h->free == MJSWIM_MOBILITY_RPY) {
+      const mjtNum ai2 = a[i] * a[i];
+      for (int j = 0; j < i; j++) {
+        const mjtNum d0 = X0[j] - xi0, d1 = X1[j] - xi1, d2 = X2[j] - xi2;
+        const mjtNum inv_r = 1.0 / sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+        const mjtNum cr = c * inv_r, s = (ai2 + a[j] * a[j]) * inv_r * inv_r;
+        A[j] = cr * (1.0 + s / 3.0);
+        Br2[j] = cr * (1.0 - s) * inv_r * inv_r;
       }
+    } else if (h->free == MJSWIM_MOBILITY_OSEEN) {
+      for (int j = 0; j < i; j++) {
+        const mjtNum d0 = X0[j] - xi0, d1 = X1[j] - xi1, d2 = X2[j] - xi2;
+        const mjtNum inv_r = 1.0 / sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+        const mjtNum cr = c * inv_r;
+        A[j] = cr;
+        Br2[j] = cr * inv_r * inv_r;
+      }
+    } else {
+      for (int j = 0; j < i; j++) A[j] = Br2[j] = 0.0;
+    }
+    mjtNum* restrict R0 = Mi;
+    mjtNum* restrict R1 = Mi + n3;
+    mjtNum* restrict R2 = Mi + 2 * n3;
+    for (int j = 0; j < i; j++) {  /* the block A I + (B / r^2) d d^T, d = x_j - x_i */
+      const mjtNum d0 = X0[j] - xi0, d1 = X1[j] - xi1, d2 = X2[j] - xi2;
+      const mjtNum b0 = Br2[j] * d0, b1 = Br2[j] * d1, b2 = Br2[j] * d2, Aj = A[j];
+      R0[3 * j] = Aj + b0 * d0;
+      R0[3 * j + 1] = b0 * d1;
+      R0[3 * j + 2] = b0 * d2;
+      R1[3 * j] = b1 * d0;
+      R1[3 * j + 1] = Aj + b1 * d1;
+      R1[3 * j + 2] = b1 * d2;
+      R2[3 * j] = b2 * d0;
+      R2[3 * j + 1] = b2 * d1;
+      R2[3 * j + 2] = Aj + b2 * d2;
     }
   }
 }
@@ -423,63 +569,169 @@ static int solve_line(Hydro* h, mjtNum* pivot) {
 
 /*---------------------------------- the cg solve ---------------------------------------------*/
 
-/* q = M p, M symmetric (n x n) by its lower triangle: row r gives q_r its part up to the
- * diagonal (a dot product in four partial sums) and adds M_rc p_r to q_c below it. */
+/* Pairs of doubles (GCC's vector extension, which gcc and clang share): the kernels below
+ * work on two consecutive columns at a time in SSE2 (or any target's) vector registers, every
+ * pair of columns in the same order whatever the target, so the bits are the target's
+ * arithmetic's alone. */
+#if !(defined(__GNUC__) || defined(__clang__))
+#error "mjswim's hydro.c needs GCC's vector extension (gcc or clang)"
+#endif
+typedef double pair_t __attribute__((vector_size(16)));
+
+static MJSWIM_INLINE pair_t load2(const mjtNum* a) {
+  pair_t v;
+  memcpy(&v, a, sizeof(v));
+  return v;
+}
+
+static MJSWIM_INLINE pair_t load2f(const float* a) { return (pair_t){a[0], a[1]}; }
+
+static MJSWIM_INLINE void store2(mjtNum* a, pair_t v) { memcpy(a, &v, sizeof(v)); }
+
+/* q = M p, M symmetric (n x n) by its lower triangle, four rows at a time: rows r..r+3 give
+ * q_r..q_r+3 their parts left of the block (dot products in pairs of partial sums) and add
+ * M_rc p_r + ... + M_r+3,c p_r+3 to every q_c left of it, so that p_c and q_c are read once per
+ * four rows; then the 4 x 4 block on the diagonal; the last n mod 4 rows one by one. */
 static void symv(const mjtNum* restrict M, int n, const mjtNum* restrict p, mjtNum* restrict q) {
   for (int r = 0; r < n; r++) q[r] = 0;
-  for (int r = 0; r < n; r++) {
+  int r = 0;
+  for (; r + 4 <= n; r += 4) {
+    const mjtNum* restrict M0 = M + (size_t)r * n;
+    const mjtNum* restrict M1 = M0 + n;
+    const mjtNum* restrict M2 = M1 + n;
+    const mjtNum* restrict M3 = M2 + n;
+    const pair_t p0 = {p[r], p[r]}, p1 = {p[r + 1], p[r + 1]};
+    const pair_t p2 = {p[r + 2], p[r + 2]}, p3 = {p[r + 3], p[r + 3]};
+    pair_t s0 = {0, 0}, s1 = {0, 0}, s2 = {0, 0}, s3 = {0, 0};
+    for (int c = 0; c < r; c += 2) {  /* r is a multiple of 4 */
+      const pair_t pc = load2(p + c);
+      const pair_t m0 = load2(M0 + c), m1 = load2(M1 + c);
+      const pair_t m2 = load2(M2 + c), m3 = load2(M3 + c);
+      s0 += m0 * pc;
+      s1 += m1 * pc;
+      s2 += m2 * pc;
+      s3 += m3 * pc;
+      store2(q + c, load2(q + c) + ((m0 * p0 + m1 * p1) + (m2 * p2 + m3 * p3)));
+    }
+    mjtNum t[4] = {s0[0] + s0[1], s1[0] + s1[1], s2[0] + s2[1], s3[0] + s3[1]};
+    const mjtNum* rows[4] = {M0, M1, M2, M3};
+    for (int a = 0; a < 4; a++) {
+      for (int b = 0; b < a; b++) {
+        t[a] += rows[a][r + b] * p[r + b];
+        q[r + b] += rows[a][r + b] * p[r + a];
+      }
+      q[r + a] += t[a] + rows[a][r + a] * p[r + a];
+    }
+  }
+  for (; r < n; r++) {
     const mjtNum* restrict Mr = M + (size_t)r * n;
     const mjtNum pr = p[r];
-    mjtNum s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    int c = 0;
-    for (; c + 4 <= r; c += 4) {
-      s0 += Mr[c] * p[c];
-      s1 += Mr[c + 1] * p[c + 1];
-      s2 += Mr[c + 2] * p[c + 2];
-      s3 += Mr[c + 3] * p[c + 3];
-      q[c] += Mr[c] * pr;
-      q[c + 1] += Mr[c + 1] * pr;
-      q[c + 2] += Mr[c + 2] * pr;
-      q[c + 3] += Mr[c + 3] * pr;
-    }
-    for (; c < r; c++) {
-      s0 += Mr[c] * p[c];
+    mjtNum s = 0;
+    for (int c = 0; c < r; c++) {
+      s += Mr[c] * p[c];
       q[c] += Mr[c] * pr;
     }
-    q[r] += ((s0 + s1) + (s2 + s3)) + Mr[r] * pr;
+    q[r] += s + Mr[r] * pr;
   }
 }
 
-/* z = P^-1 r from P = L D L^T (h->L, h->Pinvd): both triangular solves by rows of L, so that
- * every pass reads L in storage order; single-precision entries, double arithmetic. */
+/* z = P^-1 r from P = L D L^T (h->L, h->Pinvd; single-precision entries, double arithmetic):
+ * both triangular solves by rows of L, so that every pass reads L in storage order, and four
+ * rows at a time, so that z is read once per four rows (forward: four dot products with the
+ * solved part, then the 4 x 4 triangle; backward: the triangle, then the four rows' updates of
+ * every z_c left of it); the rows that do not fill a block one by one. */
 static void factor_solve(const float* restrict L, const mjtNum* restrict invd, int n,
                          const mjtNum* restrict r, mjtNum* restrict z) {
-  for (int k = 0; k < n; k++) {
-    const float* restrict Lk = L + (size_t)k * (k - 1) / 2;
-    mjtNum s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    int c = 0;
-    for (; c + 4 <= k; c += 4) {
-      s0 += Lk[c] * z[c];
-      s1 += Lk[c + 1] * z[c + 1];
-      s2 += Lk[c + 2] * z[c + 2];
-      s3 += Lk[c + 3] * z[c + 3];
-    }
-    for (; c < k; c++) s0 += Lk[c] * z[c];
-    z[k] = r[k] - ((s0 + s1) + (s2 + s3));
+#define ROW(k) (L + (size_t)(k) * ((k) - 1) / 2)
+  int k = 0;
+  for (; k < n && k < 4; k++) {
+    const float* restrict Lk = ROW(k);
+    mjtNum s = 0;
+    for (int c = 0; c < k; c++) s += Lk[c] * z[c];
+    z[k] = r[k] - s;
   }
-  for (int k = 0; k < n; k++) z[k] *= invd[k];
-  for (int k = n - 1; k > 0; k--) {  /* L^T z = .: z_k final, then out of the rows above */
-    const float* restrict Lk = L + (size_t)k * (k - 1) / 2;
+  for (; k + 4 <= n; k += 4) {  /* k is a multiple of 4 */
+    const float* restrict L0 = ROW(k);
+    const float* restrict L1 = ROW(k + 1);
+    const float* restrict L2 = ROW(k + 2);
+    const float* restrict L3 = ROW(k + 3);
+    pair_t s0 = {0, 0}, s1 = {0, 0}, s2 = {0, 0}, s3 = {0, 0};
+    for (int c = 0; c < k; c += 2) {
+      const pair_t zc = load2(z + c);
+      s0 += load2f(L0 + c) * zc;
+      s1 += load2f(L1 + c) * zc;
+      s2 += load2f(L2 + c) * zc;
+      s3 += load2f(L3 + c) * zc;
+    }
+    z[k] = r[k] - (s0[0] + s0[1]);
+    z[k + 1] = r[k + 1] - ((s1[0] + s1[1]) + L1[k] * z[k]);
+    z[k + 2] = r[k + 2] - ((s2[0] + s2[1]) + (L2[k] * z[k] + L2[k + 1] * z[k + 1]));
+    z[k + 3] = r[k + 3] - ((s3[0] + s3[1]) + (L3[k] * z[k] + L3[k + 1] * z[k + 1]
+                                              + L3[k + 2] * z[k + 2]));
+  }
+  for (; k < n; k++) {
+    const float* restrict Lk = ROW(k);
+    mjtNum s = 0;
+    for (int c = 0; c < k; c++) s += Lk[c] * z[c];
+    z[k] = r[k] - s;
+  }
+  for (k = 0; k < n; k++) z[k] *= invd[k];
+  /* L^T z = .: z_k final, then out of the rows above; rows above the last multiple of 4 first */
+  for (k = n - 1; k >= 4 && (k + 1) % 4; k--) {
+    const float* restrict Lk = ROW(k);
     const mjtNum zk = z[k];
     for (int c = 0; c < k; c++) z[c] -= Lk[c] * zk;
   }
+  for (; k >= 7; k -= 4) {  /* rows b .. b+3, b = k - 3 a multiple of 4 */
+    const int b = k - 3;
+    const float* restrict L0 = ROW(b);
+    const float* restrict L1 = ROW(b + 1);
+    const float* restrict L2 = ROW(b + 2);
+    const float* restrict L3 = ROW(b + 3);
+    z[b + 2] -= L3[b + 2] * z[b + 3];
+    z[b + 1] -= L3[b + 1] * z[b + 3] + L2[b + 1] * z[b + 2];
+    z[b] -= L3[b] * z[b + 3] + L2[b] * z[b + 2] + L1[b] * z[b + 1];
+    const pair_t z0 = {z[b], z[b]}, z1 = {z[b + 1], z[b + 1]};
+    const pair_t z2 = {z[b + 2], z[b + 2]}, z3 = {z[b + 3], z[b + 3]};
+    for (int c = 0; c < b; c += 2) {
+      store2(z + c, load2(z + c) - ((load2f(L0 + c) * z0 + load2f(L1 + c) * z1)
+                                    + (load2f(L2 + c) * z2 + load2f(L3 + c) * z3)));
+    }
+  }
+  for (; k > 0; k--) {
+    const float* restrict Lk = ROW(k);
+    const mjtNum zk = z[k];
+    for (int c = 0; c < k; c++) z[c] -= Lk[c] * zk;
+  }
+#undef ROW
 }
 
 /* Factorise M at the centres x: its factor in h->M (double, the step's exact solve when x is
- * the step's own) and, rounded, in h->L; the row whose pivot fails, or -1. */
+ * the step's own) and, rounded, in h->L; with a certificate to carry, M itself, rounded, in
+ * h->Mref, and h->rho.  The row whose pivot fails, or -1. */
 static int factor_at(Hydro* h, const mjtNum* x, mjtNum* pivot) {
   const int n3 = 3 * h->n;
   hydro_mobility(h, x, h->M, h->w);
+  if (h->certify) {
+    mjtNum* restrict sum = h->q;
+    for (int k = 0; k < n3; k++) sum[k] = 0;
+    for (int r = 0; r < n3; r++) {
+      const mjtNum* Mr = h->M + (size_t)r * n3;
+      float* Fr = h->Mref + (size_t)r * (r + 1) / 2;
+      mjtNum acc = 0;
+      for (int c = 0; c < r; c++) {
+        Fr[c] = (float)Mr[c];
+        const mjtNum e = fabs(Mr[c]) * h->sc[c];
+        acc += e;
+        sum[c] += e * h->sc[r];
+      }
+      Fr[r] = (float)Mr[r];
+      sum[r] += (acc + fabs(Mr[r]) * h->sc[r]) * h->sc[r];
+    }
+    h->rho = 0;
+    for (int k = 0; k < n3; k++) h->rho = sum[k] > h->rho ? sum[k] : h->rho;
+    h->sigma = 0;
+  }
   const int row = cholesky(h->M, n3, h->Pinvd, h->w, pivot);
   h->have_key = row < 0;
   if (row >= 0) return row;
@@ -490,6 +742,125 @@ static int factor_at(Hydro* h, const mjtNum* x, mjtNum* pivot) {
     for (int c = 0; c < k; c++) Lk[c] = (float)Mk[c];
   }
   return -1;
+}
+
+/* The certificate of the reference (plugin.CG_CERTIFIED), from h->M holding the double factor
+ * of M at the reference h->key (factor_at; destroyed here): theta >= lambda_min(K_ref),
+ * K = D^-1/2 M D^-1/2, by inverse iteration with the factor from a fixed start (so that sigma is
+ * a function of x_ref alone), then h->sigma the first of MJSWIM_CG_MARGIN_FRACTIONS times theta
+ * at which M - sigma D, assembled again at the reference, factorises with every pivot > 0, or 0. */
+static void certify_reference(Hydro* h) {
+  const int n3 = 3 * h->n;
+  const mjtNum* sc = h->sc;
+  mjtNum* restrict z = h->r;
+  mjtNum* restrict y = h->z;
+  uint32_t seed = 2463534242u;
+  for (int k = 0; k < n3; k++) {  /* xorshift: every mode of K in the start, the same bits */
+    seed ^= seed << 13;
+    seed ^= seed >> 17;
+    seed ^= seed << 5;
+    z[k] = (mjtNum)seed / 4294967296.0 - 0.5;
+  }
+  mjtNum mu = 0;  /* the Rayleigh quotient of K^-1 = D^1/2 M^-1 D^1/2 at z, <= 1 / lambda_min */
+  for (int it = 0; it < MJSWIM_CG_ESTIMATE_ITERATIONS; it++) {
+    const mjtNum zz = dot(z, z, n3);
+    for (int k = 0; k < n3; k++) y[k] = z[k] / sc[k];
+    cholesky_solve(h->M, h->Pinvd, n3, y, y);
+    for (int k = 0; k < n3; k++) y[k] /= sc[k];
+    mu = dot(z, y, n3) / zz;
+    const mjtNum norm = sqrt(dot(y, y, n3));
+    for (int k = 0; k < n3; k++) z[k] = y[k] / norm;
+  }
+  const mjtNum theta = 1.0 / mu;
+  const mjtNum fractions[] = {MJSWIM_CG_MARGIN_FRACTIONS};
+  h->sigma = 0;
+  for (int f = 0; f < MJSWIM_CG_NMARGIN && theta > 0; f++) {
+    const mjtNum sigma = fractions[f] * theta;
+    hydro_mobility(h, h->key, h->M, h->w);
+    for (int r = 0; r < n3; r++) h->M[(size_t)r * n3 + r] -= sigma * h->self[r / 3];
+    mjtNum pivot;
+    if (cholesky(h->M, n3, h->q, h->w, &pivot) < 0) {
+      h->sigma = sigma;
+      return;
+    }
+  }
+}
+
+/* Pairs of bits: |v| of a pair_t by clearing the sign bits. */
+typedef int64_t bits_t __attribute__((vector_size(16)));
+
+static MJSWIM_INLINE pair_t abs2(pair_t v) {
+  return (pair_t)((bits_t)v & (bits_t){INT64_MAX, INT64_MAX});
+}
+
+/* 1 if M (h->M, assembled at the step's centres) is certified positive definite: with
+ * E = M - Mref, max_r sum_c |E_rc| sc_r sc_c (a bound on ||D^-1/2 E D^-1/2||_2) below h->sigma
+ * less the rounding allowance MJSWIM_CG_ROUNDING (3n)^2 eps and the single-precision rounding of
+ * Mref, at most FLT_EPSILON / 2 of each entry, FLT_EPSILON rho (plugin.CG_CERTIFIED).  The sums
+ * four rows at a time, as symv. */
+static int certified(Hydro* h) {
+  const int n = 3 * h->n;
+  const mjtNum* restrict M = h->M;
+  const float* restrict F = h->Mref;
+  const mjtNum* restrict sc = h->sc;
+  mjtNum* restrict sum = h->q;
+  const mjtNum room = h->sigma - MJSWIM_CG_ROUNDING * (mjtNum)n * n * DBL_EPSILON
+                      - FLT_EPSILON * h->rho;
+  if (!(room > 0)) return 0;
+  for (int k = 0; k < n; k++) sum[k] = 0;
+  int r = 0;
+  for (; r + 4 <= n; r += 4) {
+    const mjtNum* restrict M0 = M + (size_t)r * n;
+    const mjtNum* restrict M1 = M0 + n;
+    const mjtNum* restrict M2 = M1 + n;
+    const mjtNum* restrict M3 = M2 + n;
+    const float* restrict F0 = F + (size_t)r * (r + 1) / 2;
+    const float* restrict F1 = F0 + r + 1;
+    const float* restrict F2 = F1 + r + 2;
+    const float* restrict F3 = F2 + r + 3;
+    const pair_t s0 = {sc[r], sc[r]}, s1 = {sc[r + 1], sc[r + 1]};
+    const pair_t s2 = {sc[r + 2], sc[r + 2]}, s3 = {sc[r + 3], sc[r + 3]};
+    pair_t a0 = {0, 0}, a1 = {0, 0}, a2 = {0, 0}, a3 = {0, 0};
+    for (int c = 0; c < r; c += 2) {  /* r is a multiple of 4 */
+      const pair_t w = load2(sc + c);
+      const pair_t e0 = abs2(load2(M0 + c) - load2f(F0 + c)) * w;
+      const pair_t e1 = abs2(load2(M1 + c) - load2f(F1 + c)) * w;
+      const pair_t e2 = abs2(load2(M2 + c) - load2f(F2 + c)) * w;
+      const pair_t e3 = abs2(load2(M3 + c) - load2f(F3 + c)) * w;
+      a0 += e0;
+      a1 += e1;
+      a2 += e2;
+      a3 += e3;
+      store2(sum + c, load2(sum + c) + ((e0 * s0 + e1 * s1) + (e2 * s2 + e3 * s3)));
+    }
+    mjtNum t[4] = {a0[0] + a0[1], a1[0] + a1[1], a2[0] + a2[1], a3[0] + a3[1]};
+    const mjtNum* rows[4] = {M0, M1, M2, M3};
+    const float* refs[4] = {F0, F1, F2, F3};
+    for (int a = 0; a < 4; a++) {
+      const mjtNum sa = sc[r + a];
+      for (int b = 0; b < a; b++) {
+        const mjtNum e = fabs(rows[a][r + b] - refs[a][r + b]) * sc[r + b];
+        t[a] += e;
+        sum[r + b] += e * sa;
+      }
+      sum[r + a] += (t[a] + fabs(rows[a][r + a] - refs[a][r + a]) * sa) * sa;
+    }
+  }
+  for (; r < n; r++) {
+    const mjtNum* restrict Mr = M + (size_t)r * n;
+    const float* restrict Fr = F + (size_t)r * (r + 1) / 2;
+    const mjtNum sr = sc[r];
+    mjtNum acc = 0;
+    for (int c = 0; c < r; c++) {
+      const mjtNum e = fabs(Mr[c] - Fr[c]) * sc[c];
+      acc += e;
+      sum[c] += e * sr;
+    }
+    sum[r] += (acc + fabs(Mr[r] - Fr[r]) * sr) * sr;
+  }
+  mjtNum worst = 0;
+  for (int k = 0; k < n; k++) worst = sum[k] > worst ? sum[k] : worst;
+  return worst < room;
 }
 
 /* Squared norm of r weighted by the isolated mobility D = diag(self_i): sum_k r_k^2 / self_k. */
@@ -508,12 +879,16 @@ static mjtNum drag_norm2(const Hydro* h, const mjtNum* r) {
  *
  * P is renewed at the step's own centres, which solves the step exactly, where there is no
  * reference (after a reset), where a sphere has moved MJSWIM_CG_REFERENCE_SHIFT radii from its
- * reference relative to the spheres' mean displacement (a translation leaves M as it is), or
- * where cg does not converge in MJSWIM_CG_MAX_ITERATIONS (or meets p^T M p <= 0, which M
- * positive definite excludes): that factorisation is the definiteness check.  P itself
- * is a cache in plugin_data, recomputed from x_ref when it is another's (a state set from
- * another run), so that the force is a function of the state alone.  Returns -1, or the row of
- * M whose pivot failed (its value in *pivot). */
+ * reference relative to the spheres' mean displacement (a translation leaves M as it is; above
+ * a wall only one parallel to it), where a certificate of definiteness is needed and M has none
+ * (certified) while the reference has one to give, or where cg does not converge in
+ * MJSWIM_CG_MAX_ITERATIONS (or meets p^T M p <= 0, which M positive definite excludes): that
+ * factorisation is the definiteness check, the same as solver="cholesky" makes.  A step that
+ * needs a certificate where the reference has none to give (sigma = 0: near a loss of
+ * definiteness) factorises M and solves exactly, keeping its reference: as solver="cholesky".  P (and the certificate) is a cache in plugin_data, recomputed
+ * from x_ref when it is another's (a state set from another run), so that the force is a
+ * function of the state alone.  Returns -1, or the row of M whose pivot failed (its value in
+ * *pivot). */
 static int solve_cg(Hydro* h, mjtNum* st, mjtNum* pivot) {
   const int n = h->n, n3 = 3 * n;
   const mjtNum* restrict x = h->x;
@@ -527,6 +902,7 @@ static int solve_cg(Hydro* h, mjtNum* st, mjtNum* pivot) {
       for (int k = 0; k < 3; k++) t[k] += x[3 * i + k] - xref[3 * i + k];
     }
     for (int k = 0; k < 3; k++) t[k] /= n;
+    if (h->wall) t[2] = 0;  /* the heights count */
     for (int i = 0; i < n && !renew; i++) {
       const mjtNum shift = MJSWIM_CG_REFERENCE_SHIFT * h->a[i];
       mjtNum u2 = 0;
@@ -539,6 +915,23 @@ static int solve_cg(Hydro* h, mjtNum* st, mjtNum* pivot) {
   }
   if (!renew && !(h->have_key && memcmp(h->key, xref, sizeof(mjtNum) * n3) == 0)) {
     renew = factor_at(h, xref, pivot) >= 0;  /* not this data's reference: refactorise it */
+    if (!renew && h->certify) certify_reference(h);
+  }
+  int assembled = 0;
+  if (!renew && h->certify) {  /* even where v = 0: the factorisation would check M */
+    hydro_mobility(h, x, h->M, h->w);
+    assembled = 1;
+    if (!certified(h)) {
+      if (h->sigma > 0) {
+        renew = 1;  /* a reference here may certify the steps that follow */
+      } else {      /* this reference certifies none: the step factorises, as under cholesky */
+        const int row = cholesky(h->M, n3, h->invd, h->w, pivot);
+        if (row >= 0) return row;
+        cholesky_solve(h->M, h->invd, n3, v, y);
+        st[MJSWIM_HYDRO_STATE_ITERATIONS] = 0;
+        return -1;
+      }
+    }
   }
   if (!renew) {
     mjtNum* restrict r = h->r;
@@ -550,7 +943,7 @@ static int solve_cg(Hydro* h, mjtNum* st, mjtNum* pivot) {
     memcpy(r, v, sizeof(mjtNum) * n3);
     int it = 0, converged = drag_norm2(h, r) <= target;
     if (!converged) {
-      hydro_mobility(h, x, h->M, h->w);
+      if (!assembled) hydro_mobility(h, x, h->M, h->w);
       factor_solve(h->L, h->Pinvd, n3, r, z);
       memcpy(p, z, sizeof(mjtNum) * n3);
     }
@@ -584,6 +977,7 @@ static int solve_cg(Hydro* h, mjtNum* st, mjtNum* pivot) {
   st[MJSWIM_HYDRO_STATE_REFERENCE] = 1;
   st[MJSWIM_HYDRO_STATE_ITERATIONS] = 0;
   cholesky_solve(h->M, h->Pinvd, n3, v, y);
+  if (h->certify) certify_reference(h);
   return -1;
 }
 
@@ -685,7 +1079,7 @@ static void hydro_compute(const mjModel* m, mjData* d, int instance, int capabil
     }
   }
 
-  if (h->all_slide && hydro_line(m, d, h, st)) return;
+  if (h->all_slide && !h->wall && hydro_line(m, d, h, st)) return;
 
   /* positions of the sphere centres, the nonzero columns of their translational Jacobians
    * (as mj_jacBody: cdof's linear part plus its angular part cross the offset from the
@@ -740,14 +1134,21 @@ static void hydro_compute(const mjModel* m, mjData* d, int instance, int capabil
     }
   }
 
+  /* (7) above a wall, every sphere in the fluid: its centre higher than its radius */
+  if (h->wall) {
+    for (int i = 0; i < n; i++) {
+      if (!(x[3 * i + 2] > a[i])) { record(st, d, MJSWIM_ERR_WALL, i, -1, x[3 * i + 2]); return; }
+    }
+  }
+
   /* (4), (5) */
   if (!nodes_ok(h, d, st)) return;
 
-  /* (3) definiteness, by the Cholesky factorisation that gives the force */
+  /* (3) definiteness: by the factorisation that gives the force (cg: solve_cg says how) */
   mjtNum* restrict qfrc = d->qfrc_passive;
   mjtNum pivot = 0;
-  const int axis = on_axis[0] ? 0 : on_axis[1] ? 1 : on_axis[2] ? 2 : -1;
-  if (axis >= 0) {  /* on a coordinate axis, moving along it: f is along the line */
+  const int axis = h->wall ? -1 : on_axis[0] ? 0 : on_axis[1] ? 1 : on_axis[2] ? 2 : -1;
+  if (axis >= 0) {  /* on a coordinate axis, moving along it in free space: f is along it */
     for (int i = 0; i < n; i++) {
       h->xl[i] = x[3 * i + axis];
       h->vl[i] = v[3 * i + axis];
