@@ -18,7 +18,9 @@ dimensionless units (mu = omega = 1):
   - a muscle arm: the paper's Hill element (series spring K, dashpot B = K/Js, parallel spring
     Jp B, active tension eps sigma~(t*)), its tension ``K (L - c - s0)``;
 * the ``mjswim.hydro`` plugin over all spheres: the rest of the fluid force,
-  ``-(R(x) - kappa B) v`` with ``R = M^-1`` of :mod:`mjswim.hydro`'s mobility.
+  ``-(R(x) - kappa B) v`` with ``R = M^-1`` of :mod:`mjswim.hydro`'s mobility;
+* the file's bends (:class:`~mjswim.swimmers.BendSpec`), in the space layout, an ``mjswim.bend``
+  instance over the spheres (on a line every bend is straight and exerts no force).
 
 The joint layout is the builder's choice (:func:`layout_for`), not a second model:
 
@@ -70,6 +72,8 @@ SERVO_KV = 1e4
 SERVO_RATE = 20.0
 #: The name of the hydro plugin instance in every model.
 HYDRO_INSTANCE = "hydro"
+#: The name of the bend plugin instance of a model with bends.
+BEND_INSTANCE = "bends"
 #: Radius of a muscle node's drawn sphere, relative to its spheres' (it has no hydrodynamics).
 NODE_RADIUS = 0.2
 
@@ -302,9 +306,13 @@ def build(swimmer: SwimmerSpec, eps: float | None = None, *, stokes_number: floa
                               gaintype=mujoco.mjtGain.mjGAIN_FIXED, gainprm=[K] + [0.0] * 9,
                               biastype=mujoco.mjtBias.mjBIAS_AFFINE,
                               biasprm=[K * const["s0"], -K, 0.0] + [0.0] * 7)
+    bends = swimmer.bends if layout == "space" else ()
     if plugins:
         plugin.add_instance(spec, plugin.HYDRO, HYDRO_INSTANCE, plugin.hydro_config(
             names, radii, swimmer.mobility, damping=implicit_drag * drag, nodes=nodes))
+        if bends:
+            plugin.add_instance(spec, plugin.BEND, BEND_INSTANCE, plugin.bend_config(
+                names, [b.spheres for b in bends], [b.stiffness for b in bends]))
         model = plugin.compile_spec(spec)
     else:
         model = spec.compile()
@@ -342,7 +350,7 @@ def build(swimmer: SwimmerSpec, eps: float | None = None, *, stokes_number: floa
                    implicit_drag=float(implicit_drag), ce_fraction=ce_fraction,
                    force_path=force_path, radii=radii, drag=drag, fixed=x.copy(),
                    sphere_qpos=sphere_qpos, sphere_dof=sphere_dof, muscles=tuple(muscles),
-                   signals=signals, error_states=states)
+                   signals=signals, error_states=states, bends=bends)
 
 
 def with_keyframe(sw: Swimmer, data: mujoco.MjData, name: str = "start") -> str:
@@ -365,4 +373,4 @@ def with_keyframe(sw: Swimmer, data: mujoco.MjData, name: str = "start") -> str:
 
 __all__ = ["build", "layout_for", "with_keyframe", "default_integrator", "implicit_drag_factor",
            "resolve_force_path", "load_frame", "DEFAULT_CE_FRACTION", "SERVO_KV", "SERVO_RATE",
-           "HYDRO_INSTANCE", "MJ_INTEGRATORS"]
+           "HYDRO_INSTANCE", "BEND_INSTANCE", "MJ_INTEGRATORS"]

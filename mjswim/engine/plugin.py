@@ -2,7 +2,7 @@
 
 The C library in ``mjswim/engine/native/`` (laid out as MuJoCo's own ``plugin/`` folder: what the
 plugins share in ``common.h`` / ``common.c``, one file per plugin, the registration in
-``mjswim_plugin.c``) registers three plugins, each configured per instance in the MJCF and
+``mjswim_plugin.c``) registers four plugins, each configured per instance in the MJCF and
 keeping everything it computes in the ``mjData`` it is stepping (so two runs in two threads, or
 many ``mjData`` of one model in ``mujoco.rollout``, never see each other):
 
@@ -12,7 +12,9 @@ many ``mjData`` of one model in ``mujoco.rollout``, never see each other):
 * ``mjswim.signal`` (actuator, ``signal.c``): a Fourier series in time, the active tension
   ``sigma(t) = eps sigma~(t)`` of :class:`mjswim.forcing.Forcing` or a servo's feed-forward;
 * ``mjswim.hill`` (actuator with one activation, the contractile-element length; ``hill.c``): the
-  paper's Hill muscle on a tendon (eqs. ODE3-ODE4).
+  paper's Hill muscle on a tendon (eqs. ODE3-ODE4);
+* ``mjswim.bend`` (passive force, ``bend.c``): bending springs at spheres, energy
+  ``k_b (1 + cos theta)`` per triple of spheres, :meth:`mjswim.swimmers.BendSpec.forces`.
 
 The library also exports ``mjswim_run`` (``run.c``), a whole run of ``mj_step`` with the runner's
 checks in one C call, which :func:`run_chunks` wraps.
@@ -57,7 +59,8 @@ from ..settings import MOBILITIES, WALL_MOBILITIES
 HYDRO = "mjswim.hydro"
 SIGNAL = "mjswim.signal"
 HILL = "mjswim.hill"
-PLUGINS = (HYDRO, SIGNAL, HILL)
+BEND = "mjswim.bend"
+PLUGINS = (HYDRO, SIGNAL, HILL, BEND)
 
 ATTRIBUTES: dict[str, tuple[str, ...]] = {
     # bodies: names of the N sphere bodies; radius, damping: one number or N; viscosity: mu;
@@ -69,12 +72,15 @@ ATTRIBUTES: dict[str, tuple[str, ...]] = {
     # tau = K (L - c - s0), act_dot = c' = (tau - sigma(t) - kp (c - c0)) / B, force = -tau;
     # sigma(t) = sigma0 + sum_j a_j sin(j omega t) + b_j cos(j omega t), "j a_j b_j ...".
     HILL: ("K", "kp", "B", "s0", "c0", "omega", "sigma0", "sigma_harmonics"),
+    # bodies: names of the sphere bodies; bends: triples "i j k" of indices into bodies (the
+    # bend at j, between the directions to i and k); stiffness: k_b, one number or one per bend.
+    BEND: ("bodies", "bends", "stiffness"),
 }
 
 STATE_FIELDS = ("code", "time", "i", "j", "value")
 """Layout of the plugin state of ``mjswim.hydro`` and ``mjswim.hill``: the first error, if any
-(``code`` 0: none).  ``mjswim.signal`` has no state."""
-NSTATE = {HYDRO: len(STATE_FIELDS), SIGNAL: 0, HILL: len(STATE_FIELDS)}
+(``code`` 0: none).  ``mjswim.signal`` and ``mjswim.bend`` have no state."""
+NSTATE = {HYDRO: len(STATE_FIELDS), SIGNAL: 0, HILL: len(STATE_FIELDS), BEND: 0}
 
 MOBILITY_CODES = {name: k for k, name in enumerate(MOBILITIES)}
 """The mobility models by the code the C uses for them (the order of settings.MOBILITIES)."""
@@ -462,6 +468,19 @@ def hill_config(*, K: float, B: float, s0: float, c0: float, kp: float = 0.0, om
             "sigma_harmonics": _harmonics(sigma_harmonics)}
 
 
+def bend_config(bodies, bends, stiffness) -> dict[str, str]:
+    """Config of an ``mjswim.bend`` instance: ``bodies``, the names of the sphere bodies;
+    ``bends``, triples ``(i, j, k)`` of indices into ``bodies`` (the bend at j, between the
+    directions to i and k); ``stiffness``, k_b, one number or one per bend."""
+    triples = []
+    for triple in bends:
+        if len(triple) != 3 or any(int(k) != k or not 0 <= k < len(bodies) for k in triple):
+            raise ParameterError(f"bend {tuple(triple)!r}: must be three indices into the "
+                                 f"{len(bodies)} bodies")
+        triples.append(" ".join(str(int(k)) for k in triple))
+    return {"bodies": " ".join(bodies), "bends": " ".join(triples), "stiffness": _nums(stiffness)}
+
+
 def add_instance(spec: mujoco.MjSpec, plugin: str, name: str, config: dict[str, str]):
     """Declare an instance of ``plugin`` named ``name`` in ``spec`` (its ``<extension>``); the
     plugins are loaded first (:func:`load`)."""
@@ -686,9 +705,14 @@ def _probe_xml() -> str:
     <plugin plugin="{HILL}"><instance name="hill">
       <config key="K" value="1"/><config key="B" value="1"/><config key="s0" value="0.5"/>
       <config key="c0" value="0.5"/></instance></plugin>
+    <plugin plugin="{BEND}"><instance name="bend">
+      <config key="bodies" value="b c e"/><config key="bends" value="0 1 2"/>
+      <config key="stiffness" value="1"/></instance></plugin>
   </extension>
   <worldbody>
     <body name="b"><joint name="x" type="slide"/><geom size="0.1"/></body>
+    <body name="c" pos="1 0 0"><joint type="slide"/><geom size="0.1"/></body>
+    <body name="e" pos="2 0 0"><joint type="slide"/><geom size="0.1"/></body>
   </worldbody>
   <tendon><fixed name="t"><joint joint="x" coef="1"/></fixed></tendon>
   <actuator>
@@ -926,7 +950,7 @@ def warn_fallback(reason: str) -> None:
           "compare/bench_mujoco.py", file=sys.stderr)
 
 
-__all__ = ["HYDRO", "SIGNAL", "HILL", "PLUGINS", "CG_DEFINITE",
+__all__ = ["HYDRO", "SIGNAL", "HILL", "BEND", "PLUGINS", "bend_config", "CG_DEFINITE",
            "CG_CERTIFIED", "CG_MARGIN_FRACTIONS", "CG_ESTIMATE_ITERATIONS", "CG_ROUNDING", "ATTRIBUTES", "STATE_FIELDS", "NSTATE",
            "MOBILITY_CODES", "ERRORS", "ErrorCode", "PluginError", "layout_header",
            "layout_digest", "state", "errors", "first_error", "instance_plugin", "hydro_config",

@@ -30,7 +30,7 @@ from .runner import forward
 from ..errors import DivergenceError, HydroError, NodeCrossingError, ParameterError, SimulationError
 from ..forcing import fourier
 from ..settings import PERIOD, WALL_MOBILITIES
-from ..swimmers import SwimmerSpec
+from ..swimmers import BendSpec, SwimmerSpec
 
 
 @dataclass(frozen=True)
@@ -105,7 +105,9 @@ class Swimmer:
     ``implicit_drag`` times it is joint damping (implicit).  ``signals``: the drives of the
     ``mjswim.signal`` actuators (servo feed-forward, the active tension of node muscles);
     ``muscles``: the Hill elements.  ``spec``: the MjSpec it was compiled from
-    (``spec.to_xml()`` is the swimmer as an MJCF file).
+    (``spec.to_xml()`` is the swimmer as an MJCF file).  ``bends``: the bending springs the
+    model applies (the file's in the space layout; none on a line, where they exert no force),
+    by an ``mjswim.bend`` instance or, on the Python force path, :meth:`apply_python_forces`.
     """
 
     model: mujoco.MjModel = field(repr=False, compare=False)
@@ -129,6 +131,7 @@ class Swimmer:
     muscles: tuple[Muscle, ...]
     signals: tuple[Signal, ...]
     error_states: tuple[int, ...]
+    bends: tuple[BendSpec, ...] = ()
 
     # -- reading the state ----------------------------------------------------------------------
     @property
@@ -203,8 +206,8 @@ class Swimmer:
     def apply_python_forces(self, data: mujoco.MjData) -> None:
         """The Python force path's share of a step: the drives into ``ctrl``, each massless
         muscle's CE rate into its integrator actuator's ``ctrl``, and the fluid force beyond the
-        joint damping, ``-(R v) + b0 v`` (:func:`mjswim.hydro.drag_forces`), into
-        ``qfrc_applied``."""
+        joint damping, ``-(R v) + b0 v`` (:func:`mjswim.hydro.drag_forces`), with the bends'
+        forces (:meth:`mjswim.swimmers.BendSpec.forces`), into ``qfrc_applied``."""
         t = float(data.time)
         for sig in self.signals:
             data.ctrl[sig.actuator] = sig.value(t)
@@ -216,6 +219,8 @@ class Swimmer:
                     data.ctrl[m.actuator] = m.rate(t, L[m.arm], data.act[m.ce_act])
         v = self.velocities(data.qvel)
         f = hydro.drag_forces(x, self.radii, v, 1.0, self.mobility) + (self.implicit_drag * self.drag)[:, None] * v
+        for bend in self.bends:
+            f = f + bend.forces(x)
         data.qfrc_applied[:] = 0.0
         live = self.sphere_dof >= 0
         data.qfrc_applied[self.sphere_dof[live]] = f[live]

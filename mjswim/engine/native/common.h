@@ -1,7 +1,8 @@
 /*
  * What every mjswim plugin uses (C99; common.c): the report of a failed init, the ABI check,
- * config parsing, Fourier series, the plugin-state error record and the actuator helpers; and the
- * registration function of each plugin (hydro.c, signal.c, hill.c), which mjswim_plugin.c calls.
+ * config parsing, Fourier series, the plugin-state error record, the actuator and body helpers;
+ * and the registration function of each plugin (hydro.c, signal.c, hill.c, bend.c), which
+ * mjswim_plugin.c calls.
  *
  * Names, config attributes, the plugin-state layout, the error codes and the mobility codes come
  * from mjswim_layout.h, generated from the table in mjswim/engine/plugin.py.
@@ -143,5 +144,6 @@ void chain_jacobian(const mjModel* m, const mjData* d, int body, const int* chai
 void register_hydro(void);   /* hydro.c: mjswim.hydro */
 void register_signal(void);  /* signal.c: mjswim.signal */
 void register_hill(void);    /* hill.c: mjswim.hill */
+void register_bend(void);    /* bend.c: mjswim.bend */
 
 #endif  /* MJSWIM_COMMON_H_ */

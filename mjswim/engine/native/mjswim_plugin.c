@@ -8,6 +8,7 @@
  *   hydro.c    mjswim.hydro   (passive force) the hydrodynamic force on N spheres in 3D;
  *   signal.c   mjswim.signal  (actuator) a Fourier series in time;
  *   hill.c     mjswim.hill    (actuator, one activation) the paper's Hill muscle on a tendon;
+ *   bend.c     mjswim.bend    (passive force) bending springs, k_b (1 + cos theta) per triple;
  *   run.c      mjswim_run     a whole run of mj_step with the runner's checks, in one call.
  */
 #include "common.h"
@@ -23,4 +24,5 @@ mjPLUGIN_LIB_INIT(mjswim) {
   register_hydro();
   register_signal();
   register_hill();
+  register_bend();
 }
