@@ -101,9 +101,11 @@ decide, as under ``cholesky``.  Not for stokes (which divides).  ``auto``: cg fr
 SOLVER_CODES = {name: k for k, name in enumerate(SOLVERS)}
 
 CG_MIN_SPHERES = 20
-"""From this many spheres on, ``solver="auto"`` takes cg for rpy.  Measured per step on a chain
-whose spheres move a radius across it every period (the reference renewed 18 times a period):
-cg costs 1.1 times a factorisation at N = 10, 0.64 at 20, 0.36 at 30, 0.17 at 120."""
+"""From this many spheres on, ``solver="auto"`` takes cg (every mobility but stokes).  Measured:
+a whole mj_step with cg over one that factorises, on a chain whose spheres move a radius across
+it every period (the reference renewed 20 times a period), rpy 1.07 at N = 10, 0.82 at 20, 0.68
+at 30, 0.35 at 60, 0.22 at 120; oseen, whose certificate holds along that chain (the same
+renewals), 1.14, 0.93, 0.75, 0.32, 0.19."""
 
 CG_TOLERANCE = 1e-10
 """cg stops at ``|r|_D^-1 <= CG_TOLERANCE |v|_D^-1``: the residual ``r = v - M y`` weighted by
@@ -170,6 +172,11 @@ Why not let cg find out (``p^T M p <= 0``, or no convergence): cg on an indefini
 converge without meeting the negative curvature, wherever v has little of the directions
 concerned (a chain sedimenting as a whole is orthogonal to the modes that lose definiteness in
 it), and at v = 0 it has nothing to meet; the factorisation would still refuse the state.
+
+``M_ref`` is kept in single precision (half the bytes to read), its rounding allowed for: the
+sum of ``|fl(M_ref) - M_ref|`` over a row is at most ``FLT_EPSILON / 2`` of that of ``|M_ref|``,
+``rho`` (the largest, computed at the renewal in double), so the allowance grows by
+``FLT_EPSILON rho`` (2e-6 in a cloud of 200 against sigma ~ 0.2).
 
 The sum costs one pass over M and ``M_ref`` a step (about half a cg iteration); a renewal two
 factorisations and four solves instead of one factorisation.  Measured: along a chain of 60 to

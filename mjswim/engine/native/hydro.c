@@ -64,6 +64,9 @@ typedef struct {
   mjtNum* invd;       /* (3n) reciprocals of the Cholesky pivots */
   mjtNum* w;          /* (3n) Cholesky work row; the mobility's pair coefficients */
   mjtNum* xs;         /* (3n) the centres by coordinate, x0[n] x1[n] x2[n], for the assembly */
+  /* wall only */
+  mjtNum* fax;        /* (n) a_i^2 / 6, Faxen's coefficients */
+  mjtNum* co;         /* (7n) the pair coefficients of one row of spheres */
   /* cg only */
   float* L;           /* the unit lower factor L of P = L D L^T, M at the reference configuration,
                        * rows packed below the diagonal (3n (3n - 1) / 2), in single precision:
@@ -87,7 +90,7 @@ static void hydro_free(Hydro* h) {
                      h->node_qpos, h->node_a, h->node_b, h->x, h->v, h->y, h->xs, h->jac, h->M,
                      h->xl,
                      h->vl, h->jl, h->invd, h->w, h->L, h->Pinvd, h->key, h->r, h->z, h->p,
-                     h->q, h->Mref, h->sc};
+                     h->q, h->Mref, h->sc, h->fax, h->co};
   for (size_t k = 0; k < sizeof(buffers) / sizeof(buffers[0]); k++) free(buffers[k]);
   free(h);
 }
@@ -218,6 +221,12 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
   }
   h->free = free_part(h->mobility);
   h->wall = MJSWIM_IS_WALL(h->mobility);
+  if (h->wall) {
+    h->fax = (mjtNum*)malloc(sizeof(mjtNum) * n);
+    h->co = (mjtNum*)malloc(sizeof(mjtNum) * 7 * n);
+    if (!h->fax || !h->co) return fail(P, m, instance, "out of memory for %d spheres", n);
+    for (int i = 0; i < n; i++) h->fax[i] = h->a[i] * h->a[i] / 6.0;
+  }
   const char* solver = config(m, instance, attrs[MJSWIM_HYDRO_SOLVER]);
   char token[64];
   const char* rest = solver;
@@ -352,76 +361,125 @@ static MJSWIM_INLINE void wall_self(const Hydro* h, int i, mjtNum z, mjtNum* Mi,
   }
 }
 
+/* The coefficients of the pair blocks of sphere i with every j < i above the wall (see
+ * hydro_mobility_wall) into co (7 arrays of n: A, B / r^2, and the image's cI, cRR, cRe, ceR,
+ * cee times 1 / (8 pi mu)); rpy: with Faxen's terms (al, be: a^2 / 6 of the receiving sphere j
+ * and the forcing sphere i).  One loop without branches once rpy is a constant, in a function
+ * of its own for each model (wall_coefficients_rpy, _oseen) whose restrict arguments tell the
+ * vectoriser that its twelve arrays do not overlap. */
+static MJSWIM_INLINE void wall_coefficients(
+    int i, int rpy, mjtNum c8, const mjtNum* restrict X0, const mjtNum* restrict X1,
+    const mjtNum* restrict X2, const mjtNum* restrict a, const mjtNum* restrict fax,
+    mjtNum* restrict cA, mjtNum* restrict cB, mjtNum* restrict c0, mjtNum* restrict c1,
+    mjtNum* restrict c2, mjtNum* restrict c3, mjtNum* restrict c4) {
+  const mjtNum xi0 = X0[i], xi1 = X1[i], hf = X2[i], ai2 = a[i] * a[i], be = fax[i];
+  for (int j = 0; j < i; j++) {
+    /* free space: A I + B d d^T / r^2, d = x_i - x_j (pair(), by the model) */
+    const mjtNum d0 = xi0 - X0[j], d1 = xi1 - X1[j], d2 = hf - X2[j];
+    const mjtNum r2 = d0 * d0 + d1 * d1 + d2 * d2;
+    const mjtNum inv_r = 1.0 / sqrt(r2);
+    const mjtNum cr = c8 * inv_r;
+    if (rpy) {
+      const mjtNum s = (a[j] * a[j] + ai2) * inv_r * inv_r;
+      cA[j] = cr * (1.0 + s / 3.0);
+      cB[j] = cr * (1.0 - s) * inv_r * inv_r;
+    } else {
+      cA[j] = cr;
+      cB[j] = cr * inv_r * inv_r;
+    }
+    /* the image, R = x_j - x_i*: (-d0, -d1, t + h) */
+    const mjtNum t = X2[j], R3 = t + hf;
+    const mjtNum u1 = 1.0 / sqrt(d0 * d0 + d1 * d1 + R3 * R3);
+    const mjtNum u2 = u1 * u1, u3 = u1 * u2, u5 = u3 * u2;
+    mjtNum cI = -u1 - 2.0 * hf * t * u3;
+    mjtNum cRR = -u3 + 6.0 * hf * t * u5;
+    mjtNum cRe = 2.0 * hf * u3 - 12.0 * hf * t * R3 * u5;
+    mjtNum ceR = 2.0 * hf * u3;
+    mjtNum cee = -4.0 * hf * hf * u3;
+    if (rpy) {  /* Faxen's Laplacians: al on the receiving sphere j, be on the forcing one i */
+      const mjtNum al = fax[j], ab = al * be;
+      const mjtNum u7 = u5 * u2, u9 = u7 * u2, R3s = R3 * R3;
+      cI = cI + al * (-2.0 * u3 + 12.0 * hf * R3 * u5) + be * (-2.0 * u3 + 12.0 * t * R3 * u5)
+           + ab * (24.0 * u5 - 120.0 * R3s * u7);
+      cRR = cRR + al * (6.0 * u5 - 60.0 * hf * R3 * u7) + be * (6.0 * u5 - 60.0 * t * R3 * u7)
+            + ab * (-120.0 * u7 + 840.0 * R3s * u9);
+      cRe = cRe + al * (-12.0 * hf * u5 + 120.0 * hf * R3s * u7)
+            + be * (-(24.0 * t + 12.0 * hf) * u5 + 120.0 * t * R3s * u7)
+            + ab * (480.0 * R3 * u7 - 1680.0 * R3s * R3 * u9);
+      ceR = ceR + (al - be) * 12.0 * hf * u5 - ab * 240.0 * R3 * u7;
+      cee = cee - al * 48.0 * hf * R3 * u5 + be * 24.0 * R3 * (hf - t) * u5
+            + ab * (-96.0 * u5 + 720.0 * R3s * u7);
+    }
+    c0[j] = c8 * cI;
+    c1[j] = c8 * cRR;
+    c2[j] = c8 * cRe;
+    c3[j] = c8 * ceR;
+    c4[j] = c8 * cee;
+  }
+}
+
+#define WALL_COEFFICIENTS(name, rpy)                                                          \
+  static __attribute__((noinline)) void name(                                                 \
+      int i, mjtNum c8, const mjtNum* restrict X0, const mjtNum* restrict X1,                 \
+      const mjtNum* restrict X2, const mjtNum* restrict a, const mjtNum* restrict fax,        \
+      mjtNum* restrict cA, mjtNum* restrict cB, mjtNum* restrict c0, mjtNum* restrict c1,     \
+      mjtNum* restrict c2, mjtNum* restrict c3, mjtNum* restrict c4) {                        \
+    wall_coefficients(i, rpy, c8, X0, X1, X2, a, fax, cA, cB, c0, c1, c2, c3, c4);            \
+  }
+WALL_COEFFICIENTS(wall_coefficients_rpy, 1)
+WALL_COEFFICIENTS(wall_coefficients_oseen, 0)
+#undef WALL_COEFFICIENTS
+
 /* Lower triangle of the mobility of a wall model (hydro.mobility_3n): the self blocks of
  * hydro.self_blocks, and below the diagonal, at row i > j, the transpose of
  * hydro.pair_blocks(x_j, x_i), as mobility_3n writes it: the free-space block (symmetric), with
  * d = x_i - x_j, A I + B d d^T / r^2, plus the wall's image (hydro.wall_image_blocks) of the force
  * on sphere i seen at sphere j: with R = x_j - x_i* (x_i* the mirror image of x_i), t = z_j,
  * h = z_i, R3 = t + h, the block  cI I + cRR R R^T + cRe R e_z^T + ceR e_z R^T + cee e_z e_z^T
- * (its entry (c, p) into M's (p, c)), the coefficients in the order of the Python terms. */
+ * (its entry (c, p) into M's (p, c)), the coefficients in the order of the Python terms
+ * (wall_coefficients, into h->co). */
 static void hydro_mobility_wall(const Hydro* h, const mjtNum* x, mjtNum* M) {
   const int n = h->n, n3 = 3 * n;
-  const int rpy = h->mobility == MJSWIM_MOBILITY_RPY_WALL;
   by_coordinate(h, x);
   const mjtNum* restrict X0 = h->xs;
   const mjtNum* restrict X1 = h->xs + n;
   const mjtNum* restrict X2 = h->xs + 2 * n;
-  const mjtNum* restrict a = h->a;
-  const mjtNum c8 = h->c;
+  mjtNum* restrict co = h->co;
   for (int i = 0; i < n; i++) {
     mjtNum* restrict Mi = M + (size_t)(3 * i) * n3;
     wall_self(h, i, X2[i], Mi, n3);
+    mjtNum* cA = co;
+    mjtNum* cB = co + n;
+    mjtNum* k0 = co + 2 * n;
+    mjtNum* k1 = co + 3 * n;
+    mjtNum* k2 = co + 4 * n;
+    mjtNum* k3 = co + 5 * n;
+    mjtNum* k4 = co + 6 * n;
+    (h->mobility == MJSWIM_MOBILITY_RPY_WALL ? wall_coefficients_rpy : wall_coefficients_oseen)(
+        i, h->c, X0, X1, X2, h->a, h->fax, cA, cB, k0, k1, k2, k3, k4);
     mjtNum* restrict R0w = Mi;
     mjtNum* restrict R1w = Mi + n3;
     mjtNum* restrict R2w = Mi + 2 * n3;
-    const mjtNum xi0 = X0[i], xi1 = X1[i], hf = X2[i], be = a[i] * a[i] / 6.0;
+    const mjtNum xi0 = X0[i], xi1 = X1[i], hf = X2[i];
     for (int j = 0; j < i; j++) {
-      /* free space */
       const mjtNum d0 = xi0 - X0[j], d1 = xi1 - X1[j], d2 = hf - X2[j];
-      const mjtNum r2 = d0 * d0 + d1 * d1 + d2 * d2;
-      const mjtNum inv_r = 1.0 / sqrt(r2);
-      mjtNum A, B;
-      pair(h, j, i, inv_r, &A, &B);
-      const mjtNum Br2 = B / r2;
-      /* the image */
-      const mjtNum t = X2[j];
-      const mjtNum R0 = X0[j] - xi0, R1 = X1[j] - xi1, R2 = t + hf, R3 = t + hf;
-      const mjtNum u1 = 1.0 / sqrt(R0 * R0 + R1 * R1 + R2 * R2);
-      const mjtNum u2 = u1 * u1, u3 = u1 * u2, u5 = u3 * u2;
-      mjtNum cI = -u1 - 2.0 * hf * t * u3;
-      mjtNum cRR = -u3 + 6.0 * hf * t * u5;
-      mjtNum cRe = 2.0 * hf * u3 - 12.0 * hf * t * R3 * u5;
-      mjtNum ceR = 2.0 * hf * u3;
-      mjtNum cee = -4.0 * hf * hf * u3;
-      if (rpy) {  /* Faxen's Laplacians: al on the receiving sphere j, be on the forcing one i */
-        const mjtNum al = a[j] * a[j] / 6.0, ab = al * be;
-        const mjtNum u7 = u5 * u2, u9 = u7 * u2, R3s = R3 * R3;
-        cI = cI + al * (-2.0 * u3 + 12.0 * hf * R3 * u5) + be * (-2.0 * u3 + 12.0 * t * R3 * u5)
-             + ab * (24.0 * u5 - 120.0 * R3s * u7);
-        cRR = cRR + al * (6.0 * u5 - 60.0 * hf * R3 * u7) + be * (6.0 * u5 - 60.0 * t * R3 * u7)
-              + ab * (-120.0 * u7 + 840.0 * R3s * u9);
-        cRe = cRe + al * (-12.0 * hf * u5 + 120.0 * hf * R3s * u7)
-              + be * (-(24.0 * t + 12.0 * hf) * u5 + 120.0 * t * R3s * u7)
-              + ab * (480.0 * R3 * u7 - 1680.0 * R3s * R3 * u9);
-        ceR = ceR + (al - be) * 12.0 * hf * u5 - ab * 240.0 * R3 * u7;
-        cee = cee - al * 48.0 * hf * R3 * u5 + be * 24.0 * R3 * (hf - t) * u5
-              + ab * (-96.0 * u5 + 720.0 * R3s * u7);
-      }
-      const mjtNum k0 = c8 * cI, k1 = c8 * cRR, k2 = c8 * cRe, k3 = c8 * ceR, k4 = c8 * cee;
+      const mjtNum R0 = -d0, R1 = -d1, R2 = X2[j] + hf;
+      const mjtNum A = cA[j], Br2 = cB[j];
       /* M[3i+p][3j+c] = (Br2 d_c d_p + A [c = p]) + (k1 R_c R_p + k0 [c = p] + k2 R_c [p = z]
        *                 + k3 R_p [c = z] + k4 [c = p = z]) */
       mjtNum* restrict m0 = R0w + 3 * j;
       mjtNum* restrict m1 = R1w + 3 * j;
       mjtNum* restrict m2 = R2w + 3 * j;
-      m0[0] = (Br2 * (d0 * d0) + A) + (k1 * (R0 * R0) + k0);
-      m0[1] = Br2 * (d1 * d0) + k1 * (R1 * R0);
-      m0[2] = Br2 * (d2 * d0) + (k1 * (R2 * R0) + k3 * R0);
-      m1[0] = Br2 * (d0 * d1) + k1 * (R0 * R1);
-      m1[1] = (Br2 * (d1 * d1) + A) + (k1 * (R1 * R1) + k0);
-      m1[2] = Br2 * (d2 * d1) + (k1 * (R2 * R1) + k3 * R1);
-      m2[0] = Br2 * (d0 * d2) + (k1 * (R0 * R2) + k2 * R0);
-      m2[1] = Br2 * (d1 * d2) + (k1 * (R1 * R2) + k2 * R1);
-      m2[2] = (Br2 * (d2 * d2) + A) + ((((k1 * (R2 * R2) + k0) + k2 * R2) + k3 * R2) + k4);
+      m0[0] = (Br2 * (d0 * d0) + A) + (k1[j] * (R0 * R0) + k0[j]);
+      m0[1] = Br2 * (d1 * d0) + k1[j] * (R1 * R0);
+      m0[2] = Br2 * (d2 * d0) + (k1[j] * (R2 * R0) + k3[j] * R0);
+      m1[0] = Br2 * (d0 * d1) + k1[j] * (R0 * R1);
+      m1[1] = (Br2 * (d1 * d1) + A) + (k1[j] * (R1 * R1) + k0[j]);
+      m1[2] = Br2 * (d2 * d1) + (k1[j] * (R2 * R1) + k3[j] * R1);
+      m2[0] = Br2 * (d0 * d2) + (k1[j] * (R0 * R2) + k2[j] * R0);
+      m2[1] = Br2 * (d1 * d2) + (k1[j] * (R1 * R2) + k2[j] * R1);
+      m2[2] = (Br2 * (d2 * d2) + A) + ((((k1[j] * (R2 * R2) + k0[j]) + k2[j] * R2)
+                                        + k3[j] * R2) + k4[j]);
     }
   }
 }
