@@ -10,19 +10,24 @@ shared machine wall time swings by a factor of two between runs); every run star
 state and takes one untimed step first (the first step of a cg run factorises, as a run does
 once where its configuration stays near the reference, ``plugin.CG_REFERENCE_SHIFT``).
 
-* N = 3: the paper's collinear two-muscle swimmer as shipped (``mjcf/two_muscle.xml``: slide
-  joints, muscle nodes, tendons, implicitfast), Oseen, the node lengths checked, with its plugins
-  (hydro and the two muscles' signals) over the same file stripped of them (goal >= 0.95);
+* N = 3: the paper's collinear two-muscle swimmer (Table 1 at eps = 0.7, as the one builder makes
+  it: slide joints, muscle nodes, tendons, implicitfast), Oseen, the node lengths checked, with
+  its plugins (hydro and the two muscles' signals) over the same model without them (the Python
+  force path's) (goal >= 0.95);
 * N = 10, 30, 60, 100, 200: spheres of radius 0.05 on free joints in a 3D cloud, centres at least
   3 radii apart, RPY, the isolated drag as implicit joint damping (goal >= 0.5 at N = 10);
+* oseen-N, N = 3, 10, 30, 60, 200: the same clouds under Oseen (cg with its certificate of
+  definiteness from 20 spheres on, ``plugin.CG_CERTIFIED``);
+* rpy-wall-N and oseen-wall-N, N = 3, 10, 30, 60, 200: the same clouds above the wall z = 0 (the
+  lowest sphere a radius from it);
 * N = 200 chain: spheres of radius 0.05 spaced 0.5 apart on a line, each on three slide joints
   (x, y, z), RPY, the isolated drag as implicit joint damping.
 
 Besides the ratios: the plugin's own share of a step in ms (the plugin's CPU time less bare
-``mj_step``'s, per step; goal <= 2 ms at N = 200), that of the factorisation every step where it
-was replaced, the cost exponents fitted to the cg clouds and to the factorisation
-(``share ~ N^p``), and the largest difference of the plugin's force from the exact one (the same
-state, ``solver="cholesky"``) over the largest force.
+``mj_step``'s, per step; goal <= 2 ms at N = 200 for rpy and oseen), that of the factorisation
+every step where it was replaced, the cost exponents fitted to the cg clouds of each mobility and
+to the factorisation (``share ~ N^p``), and the largest difference of the plugin's force from the
+exact one (the same state, ``solver="cholesky"``) over the largest force.
 
 Prints ratios and fitted numbers; ``--json``: the last line is one JSON object.
 Run: ``python compare/bench_plugin.py [--quick] [--json]``.
@@ -43,11 +48,16 @@ import numpy as np
 from mjswim.engine import builder, plugin
 from mjswim.forcing import table_forcing
 from mjswim.params import TABLE_EPS, table1
+from mjswim.settings import WALL_MOBILITIES
 from mjswim.swimmers import from_params
 
 GOALS = {"3": 0.95, "10": 0.5}
-MS_GOALS = {"200": 2.0, "200-chain": 2.0}
+MS_GOALS = {"200": 2.0, "oseen-200": 2.0, "200-chain": 2.0}
 CLOUDS = (10, 30, 60, 100, 200)
+MOBILITY_CLOUDS = (3, 10, 30, 60, 200)
+FAMILIES = ("oseen", "rpy-wall", "oseen-wall")
+"""The mobilities benchmarked on clouds besides rpy (rows ``{mobility}-{N}``, N of
+MOBILITY_CLOUDS)."""
 RADIUS = 0.05
 
 
@@ -60,10 +70,10 @@ def collinear_swimmer(with_plugin: bool) -> mujoco.MjModel:
     return builder.build(spec, TABLE_EPS, force_path="plugin" if with_plugin else "python").model
 
 
-def _spheres(x: np.ndarray, joint: str, solver: str | None) -> mujoco.MjModel:
+def _spheres(x: np.ndarray, joint: str, solver: str | None, mobility: str = "rpy") -> mujoco.MjModel:
     """Spheres of radius RADIUS at ``x`` on free joints (``joint="free"``) or three slide joints
     each (``"slide"``), the isolated drag as implicit joint damping; with an ``mjswim.hydro``
-    instance (RPY) of ``solver``, or none (None)."""
+    instance of ``mobility`` and ``solver``, or none (None)."""
     spec = mujoco.MjSpec()
     spec.option.timestep = 1e-3
     spec.option.gravity = [0, 0, 0]
@@ -81,7 +91,7 @@ def _spheres(x: np.ndarray, joint: str, solver: str | None) -> mujoco.MjModel:
         body.add_geom(size=[RADIUS, 0, 0], mass=0.05)
     if solver is not None:
         plugin.add_instance(spec, plugin.HYDRO, "hydro", plugin.hydro_config(
-            [f"s{i}" for i in range(len(x))], RADIUS, "rpy", damping=b0, solver=solver))
+            [f"s{i}" for i in range(len(x))], RADIUS, mobility, damping=b0, solver=solver))
     return plugin.compile_spec(spec)
 
 
@@ -97,9 +107,14 @@ def cloud_centres(n: int, seed: int = 1) -> np.ndarray:
     return np.array(x)
 
 
-def cloud(n: int, with_plugin: bool, seed: int = 1, solver: str = "auto") -> mujoco.MjModel:
-    """n spheres of radius 0.05 on free joints, centres at least 3 radii apart in a cube."""
-    return _spheres(cloud_centres(n, seed), "free", solver if with_plugin else None)
+def cloud(n: int, with_plugin: bool, seed: int = 1, solver: str = "auto",
+          mobility: str = "rpy") -> mujoco.MjModel:
+    """n spheres of radius 0.05 on free joints, centres at least 3 radii apart in a cube; above
+    the wall for a wall mobility, the lowest sphere a radius from it."""
+    x = cloud_centres(n, seed)
+    if mobility in WALL_MOBILITIES:
+        x[:, 2] += 2 * RADIUS - x[:, 2].min()
+    return _spheres(x, "free", solver if with_plugin else None, mobility)
 
 
 def chain(n: int, with_plugin: bool, solver: str = "auto") -> mujoco.MjModel:
@@ -109,6 +124,17 @@ def chain(n: int, with_plugin: bool, solver: str = "auto") -> mujoco.MjModel:
     return _spheres(x, "slide", solver if with_plugin else None)
 
 
+def parse(name: str) -> tuple[int, str, str]:
+    """``(N, mobility, kind)`` of a row name: "3" (the paper's swimmer), "N" (an rpy cloud),
+    "{mobility}-N" (a cloud), "N-chain"."""
+    if name == "3":
+        return 3, "oseen", "swimmer"
+    if name.endswith("-chain"):
+        return int(name.split("-")[0]), "rpy", "chain"
+    mobility, _, n = name.rpartition("-")
+    return int(n), mobility or "rpy", "cloud"
+
+
 def start(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     mujoco.mj_resetData(model, data)
     data.qvel[:] = 1e-3 * np.cos(np.arange(model.nv))
@@ -116,11 +142,11 @@ def start(model: mujoco.MjModel, data: mujoco.MjData) -> None:
 
 def _models(name: str) -> list[mujoco.MjModel]:
     """bare, plugin (auto) and, where auto does not factorise, plugin with solver="cholesky"."""
-    if name == "3":
+    n, mobility, kind = parse(name)
+    if kind == "swimmer":
         return [collinear_swimmer(False), collinear_swimmer(True)]
-    n = int(name.split("-")[0])
-    make = (lambda w, s="auto": chain(n, w, s)) if name.endswith("chain") else (
-        lambda w, s="auto": cloud(n, w, solver=s))
+    make = (lambda w, s="auto": chain(n, w, s)) if kind == "chain" else (
+        lambda w, s="auto": cloud(n, w, solver=s, mobility=mobility))
     models = [make(False), make(True)]
     hid = mujoco.mj_name2id(models[1], mujoco.mjtObj.mjOBJ_PLUGIN, "hydro")
     if models[1].plugin_statenum[hid] > plugin.NSTATE[plugin.HYDRO]:  # auto solves by cg
@@ -171,7 +197,8 @@ def measure(name: str, seconds: float, repeats: int) -> dict:
             iterations.append(plugin.solver_state(models[1], datas[1], 0)["iterations"])
     seconds = seconds_per_step
     bare, hydro = (statistics.median(s) for s in seconds[:2])
-    row = {"name": name, "n": 3 if name == "3" else int(name.split("-")[0]),
+    n, mobility, kind = parse(name)
+    row = {"name": name, "n": n, "mobility": mobility, "kind": kind,
            "nv": int(models[1].nv), "solver": "cg" if len(models) == 3 else "cholesky",
            "ratio": bare / hydro, "ms": 1e3 * (hydro - bare), "goal": GOALS.get(name),
            "ms_goal": MS_GOALS.get(name),
@@ -185,10 +212,11 @@ def measure(name: str, seconds: float, repeats: int) -> dict:
     return row
 
 
-def fitted_exponent(rows: list[dict], key: str) -> float:
-    """p of ``share ~ N^p``: least squares of log share against log N over the cg clouds."""
-    pts = [(r["n"], r[key]) for r in rows
-           if r["solver"] == "cg" and not r["name"].endswith("chain") and r[key] > 0]
+def fitted_exponent(rows: list[dict], key: str, mobility: str = "rpy") -> float:
+    """p of ``share ~ N^p``: least squares of log share against log N over the cg clouds of
+    ``mobility``."""
+    pts = [(r["n"], r[key]) for r in rows if r["solver"] == "cg" and r["kind"] == "cloud"
+           and r["mobility"] == mobility and r[key] > 0]
     return float(np.polyfit(np.log([n for n, _ in pts]), np.log([v for _, v in pts]), 1)[0])
 
 
@@ -199,10 +227,12 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     plugin.load()
     repeats = 3 if args.quick else 11
-    names = ["3", *map(str, CLOUDS), "200-chain"]
+    names = ["3", *map(str, CLOUDS), "200-chain",
+             *(f"{m}-{n}" for m in FAMILIES for n in MOBILITY_CLOUDS)]
     rows = [measure(name, 0.01 if args.quick else 0.2, repeats) for name in names]
     exponent = fitted_exponent(rows, "ms")
     exact_exponent = fitted_exponent(rows, "exact_ms")
+    exponents = {m: fitted_exponent(rows, "ms", m) for m in ("rpy", *FAMILIES)}
     print(f"mjswim.hydro plugin: mj_step rate with the force over bare mj_step, and the plugin's "
           f"share of a step (CPU time), median of {repeats} interleaved runs "
           f"(MuJoCo {mujoco.__version__})")
@@ -211,16 +241,17 @@ def main(argv=None) -> int:
                                              f"{'met' if r['ratio'] >= r['goal'] else 'MISSED'}")
         ms_goal = "" if r["ms_goal"] is None else (
             f"  goal <= {r['ms_goal']} ms: {'met' if r['ms'] <= r['ms_goal'] else 'MISSED'}")
-        print(f"  N = {r['name']:>9} (nv = {r['nv']:4d}, {r['solver']:8}): ratio {r['ratio']:.3f}, "
+        print(f"  N = {r['name']:>14} (nv = {r['nv']:4d}, {r['solver']:8}): ratio {r['ratio']:.3f}, "
               f"{r['ms']:.3f} ms{goal}{ms_goal}  (spread of the runs: {r['spread_bare']:.0%} "
               f"bare, {r['spread_plugin']:.0%} plugin)")
         if r["solver"] == "cg":
-            print(f"  {'':13}factorising every step: ratio {r['exact_ratio']:.4f}, "
+            print(f"  {'':18}factorising every step: ratio {r['exact_ratio']:.4f}, "
                   f"{r['exact_ms']:.3f} ms ({r['exact_ms'] / r['ms']:.1f}x cg's); "
                   f"{r['iterations']:.1f} iterations a step; force within "
                   f"{r['force_difference']:.1e} of the exact one")
     print(f"  cost exponent (share ~ N^p over the cg clouds): p = {exponent:.2f} with cg, "
-          f"{exact_exponent:.2f} factorising every step")
+          f"{exact_exponent:.2f} factorising every step (rpy); with cg "
+          + ", ".join(f"{m} {p:.2f}" for m, p in exponents.items() if m != "rpy"))
     if args.json:
         print(json.dumps({"mujoco": mujoco.__version__, "repeats": repeats, "quick": args.quick,
                           "ratios": {r["name"]: r["ratio"] for r in rows},
@@ -232,6 +263,7 @@ def main(argv=None) -> int:
                           "max_force_difference": max(r["force_difference"] for r in rows
                                                       if r["solver"] == "cg"),
                           "exponent": exponent, "exact_exponent": exact_exponent,
+                          "exponents": exponents,
                           "goals": dict(GOALS), "ms_goals": dict(MS_GOALS),
                           "met": {**{n: next(r for r in rows if r["name"] == n)["ratio"] >= g
                                      for n, g in GOALS.items()},

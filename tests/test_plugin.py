@@ -1197,19 +1197,27 @@ def test_benchmark_script_reports_its_ratios_as_json():
                            "--quick", "--json"], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
-    names = {"3", "10", "30", "60", "100", "200", "200-chain"}
-    cg = {name for name in names if name not in ("3", "10")}  # from CG_MIN_SPHERES spheres on
+    order = ["3", "10", "30", "60", "100", "200", "200-chain",
+             *(f"{m}-{n}" for m in ("oseen", "rpy-wall", "oseen-wall") for n in (3, 10, 30, 60, 200))]
+    names = set(order)
+
+    def spheres(name):  # "200-chain", "oseen-wall-30", "60"
+        return int(name.split("-")[0] if name[0].isdigit() else name.rsplit("-", 1)[1])
+
+    cg = {name for name in names if spheres(name) >= plugin.CG_MIN_SPHERES}
     assert set(result["ratios"]) == set(result["ms_per_step"]) == names
     assert set(result["exact_ratios"]) == set(result["exact_ms_per_step"]) == cg
-    assert [r["name"] for r in result["rows"]] == ["3", "10", "30", "60", "100", "200",
-                                                   "200-chain"]
+    assert [r["name"] for r in result["rows"]] == order
+    assert {r["name"] for r in result["rows"] if r["solver"] == "cg"} == cg
+    assert set(result["exponents"]) == {"rpy", "oseen", "rpy-wall", "oseen-wall"}
     numbers = [*result["ratios"].values(), *result["ms_per_step"].values(),
                *result["exact_ratios"].values(), *result["exact_ms_per_step"].values(),
+               *result["exponents"].values(),
                result["exponent"], result["exact_exponent"], result["max_force_difference"]]
     assert all(isinstance(x, float) and math.isfinite(x) and x > 0 for x in numbers), numbers
     assert result["goals"] == {"3": 0.95, "10": 0.5}
-    assert result["ms_goals"] == {"200": 2.0, "200-chain": 2.0}
-    assert set(result["met"]) == {"3", "10", "200 ms", "200-chain ms"}
+    assert result["ms_goals"] == {"200": 2.0, "oseen-200": 2.0, "200-chain": 2.0}
+    assert set(result["met"]) == {"3", "10", "200 ms", "oseen-200 ms", "200-chain ms"}
 
 
 def test_importing_the_plugin_module_first_warns_of_nothing():
