@@ -1210,11 +1210,15 @@ def test_benchmark_script_reports_its_ratios_as_json():
     assert [r["name"] for r in result["rows"]] == order
     assert {r["name"] for r in result["rows"] if r["solver"] == "cg"} == cg
     assert set(result["exponents"]) == {"rpy", "oseen", "rpy-wall", "oseen-wall"}
-    numbers = [*result["ratios"].values(), *result["ms_per_step"].values(),
-               *result["exact_ratios"].values(), *result["exact_ms_per_step"].values(),
-               *result["exponents"].values(),
+    numbers = [*result["ratios"].values(), *result["exact_ratios"].values(),
+               *result["exact_ms_per_step"].values(), *result["exponents"].values(),
                result["exponent"], result["exact_exponent"], result["max_force_difference"]]
     assert all(isinstance(x, float) and math.isfinite(x) and x > 0 for x in numbers), numbers
+    # a share is the difference of two measured times: at N = 3 (a microsecond, the noise of a
+    # loaded machine's quick run) it may come out at or below zero
+    shares = result["ms_per_step"]
+    assert all(isinstance(x, float) and math.isfinite(x) for x in shares.values()), shares
+    assert all(shares[name] > 0 for name in cg), shares
     assert result["goals"] == {"3": 0.95, "10": 0.5}
     assert result["ms_goals"] == {"200": 2.0, "oseen-200": 2.0, "200-chain": 2.0}
     assert set(result["met"]) == {"3", "10", "200 ms", "oseen-200 ms", "200-chain ms"}
