@@ -13,12 +13,14 @@
  * state, (3N)^2 per iteration instead of (3N)^3 / 6 per step; for oseen and oseen-wall every
  * step that iterates carries a certificate that M is positive definite (plugin.CG_CERTIFIED).
  *
- * The free-space models enter through pair(), the coefficients of the block A I + B r r^T / r^2
- * of a pair of spheres, which hydro_mobility() assembles into M.  The wall models add the
- * wall's images to those blocks and a height-dependent self block (hydro_mobility_wall); they
- * leave the collinear reductions (solve_line, which needs M's along-line block to decouple, and
- * hydro_line) to the free-space models: a line parallel to a wall does not stay a line.  The 3D
- * solvers take any M.
+ * The free-space models enter through the coefficients of the block A I + B r r^T / r^2 of a
+ * pair of spheres (hydro.pair_coefficients): pair(), which the collinear solve uses, and the
+ * same formulas written out per model in the loops of hydro_mobility(), which assembles M (so
+ * that they vectorise).  The wall models add the wall's images to those blocks and a
+ * height-dependent self block (hydro_mobility_wall); they leave the collinear reductions
+ * (solve_line, which needs M's along-line block to decouple, and hydro_line) to the free-space
+ * models: a line parallel to a wall does not stay a line.  The 3D solvers take any M.  The
+ * kernels of the cg solve work four rows at a time on pairs of doubles (pair_t).
  *
  * The config is parsed at init into data owned by that mjData (d->plugin_data), together with
  * the work buffers; the step writes only into its own mjData.  The first error is recorded in
@@ -88,9 +90,8 @@ static void hydro_free(Hydro* h) {
   if (!h) return;
   void* buffers[] = {h->body, h->a, h->b0, h->self, h->chainadr, h->chain, h->slide,
                      h->node_qpos, h->node_a, h->node_b, h->x, h->v, h->y, h->xs, h->jac, h->M,
-                     h->xl,
-                     h->vl, h->jl, h->invd, h->w, h->L, h->Pinvd, h->key, h->r, h->z, h->p,
-                     h->q, h->Mref, h->sc, h->fax, h->co};
+                     h->xl, h->vl, h->jl, h->invd, h->w, h->fax, h->co, h->L, h->Pinvd, h->key,
+                     h->r, h->z, h->p, h->q, h->Mref, h->sc};
   for (size_t k = 0; k < sizeof(buffers) / sizeof(buffers[0]); k++) free(buffers[k]);
   free(h);
 }
