@@ -29,8 +29,8 @@ from . import plugin
 from .runner import forward
 from ..errors import DivergenceError, HydroError, NodeCrossingError, ParameterError, SimulationError
 from ..forcing import fourier
-from ..settings import PERIOD
-from ..swimmers import SwimmerSpec
+from ..settings import PERIOD, WALL_MOBILITIES
+from ..swimmers import BendSpec, SwimmerSpec
 
 
 @dataclass(frozen=True)
@@ -105,7 +105,9 @@ class Swimmer:
     ``implicit_drag`` times it is joint damping (implicit).  ``signals``: the drives of the
     ``mjswim.signal`` actuators (servo feed-forward, the active tension of node muscles);
     ``muscles``: the Hill elements.  ``spec``: the MjSpec it was compiled from
-    (``spec.to_xml()`` is the swimmer as an MJCF file).
+    (``spec.to_xml()`` is the swimmer as an MJCF file).  ``bends``: the bending springs the
+    model applies (the file's in the space layout; none on a line, where they exert no force),
+    by an ``mjswim.bend`` instance or, on the Python force path, :meth:`apply_python_forces`.
     """
 
     model: mujoco.MjModel = field(repr=False, compare=False)
@@ -129,6 +131,7 @@ class Swimmer:
     muscles: tuple[Muscle, ...]
     signals: tuple[Signal, ...]
     error_states: tuple[int, ...]
+    bends: tuple[BendSpec, ...] = ()
 
     # -- reading the state ----------------------------------------------------------------------
     @property
@@ -203,8 +206,8 @@ class Swimmer:
     def apply_python_forces(self, data: mujoco.MjData) -> None:
         """The Python force path's share of a step: the drives into ``ctrl``, each massless
         muscle's CE rate into its integrator actuator's ``ctrl``, and the fluid force beyond the
-        joint damping, ``-(R v) + b0 v`` (:func:`mjswim.hydro.drag_forces`), into
-        ``qfrc_applied``."""
+        joint damping, ``-(R v) + b0 v`` (:func:`mjswim.hydro.drag_forces`), with the bends'
+        forces (:meth:`mjswim.swimmers.BendSpec.forces`), into ``qfrc_applied``."""
         t = float(data.time)
         for sig in self.signals:
             data.ctrl[sig.actuator] = sig.value(t)
@@ -216,6 +219,8 @@ class Swimmer:
                     data.ctrl[m.actuator] = m.rate(t, L[m.arm], data.act[m.ce_act])
         v = self.velocities(data.qvel)
         f = hydro.drag_forces(x, self.radii, v, 1.0, self.mobility) + (self.implicit_drag * self.drag)[:, None] * v
+        for bend in self.bends:
+            f = f + bend.forces(x)
         data.qfrc_applied[:] = 0.0
         live = self.sphere_dof >= 0
         data.qfrc_applied[self.sphere_dof[live]] = f[live]
@@ -239,6 +244,10 @@ class Swimmer:
             i, j = np.unravel_index(np.argmin(r + np.diag(np.full(len(x), np.inf))), r.shape)
             self.raise_for(plugin.code("OVERLAP"), t, int(min(i, j)), int(max(i, j)),
                            float(np.linalg.norm(x[j] - x[i])))
+        if self.mobility in WALL_MOBILITIES:
+            low = np.nonzero(~(x[:, 2] > self.radii))[0]
+            if len(low):
+                self.raise_for(plugin.code("WALL"), t, int(low[0]), -1, float(x[low[0], 2]))
         L = self.arm_lengths(x)
         for k, m in enumerate(self.muscles):
             c = m.length(data.qpos, data.act)
@@ -266,10 +275,16 @@ class Swimmer:
                              "than the sum of their radii): the mobility relations hold only for "
                              "separated spheres; reduce the forcing amplitude eps, the stroke or "
                              "the radii")
+        if name == "WALL":
+            raise HydroError(f"sphere {i} touched the wall {where} (centre {value:.6g} above it, "
+                             f"radius {self.radii[i]:.6g}): the {self.mobility} mobility holds only "
+                             "for spheres in the fluid above the wall z = 0; reduce the forcing "
+                             "amplitude eps or the stroke, or start the swimmer higher")
         if name == "INDEFINITE":
             raise HydroError(f"the {self.mobility} mobility matrix is not positive definite {where} "
                              f"(pivot {value:.3g}): the spheres are too close for this mobility "
-                             "model; reduce eps, the stroke or the radii, or use --mobility rpy")
+                             "model; reduce eps, the stroke or the radii, or use --mobility "
+                             f"{'rpy-wall' if self.mobility in WALL_MOBILITIES else 'rpy'}")
         if name in ("CE_LENGTH", "SERIES_LENGTH"):
             muscle = self._muscle_of(i, j)
             part = "contractile element" if name == "CE_LENGTH" else "series spring"
