@@ -61,7 +61,7 @@ def test_frame_picture_is_the_recorded_render():
 
 def test_frame_net_displacement_is_what_the_code_computes():
     from mjswim.cli import build_parser
-    from mjswim.cli.common import swimmer_from_args
+    from mjswim.cli.common import case_from_args
     from mjswim.simulate import simulate
 
     stated = quoted(r"net x = ([+-]\d+\.\d{4}) body lengths")
@@ -69,11 +69,11 @@ def test_frame_net_displacement_is_what_the_code_computes():
     # The render's MuJoCo run stepped by simulate: same model choices, start and time step, so
     # the centroid at the frame's time is the same to round-off (0.1034 needs 5e-5).
     args = build_parser().parse_args(shlex.split(DOCS.COMMANDS["frame"])[1:])
-    params, forcing, eps = swimmer_from_args(args)
+    case = case_from_args(args)
     periods = Fraction(args.periods).limit_denominator(1000)   # 20.25 = 81/4: sample every 1/4 period
-    r = simulate(params, forcing, eps, periods=math.ceil(periods), extrapolation="none",
-                 samples_per_period=periods.denominator, mobility=args.mobility,
-                 stokes_number=args.stokes_number, timestep=args.dt, ce_fraction=args.ce_fraction,
+    r = simulate(case.spec, case.eps, periods=math.ceil(periods), extrapolation="none",
+                 samples_per_period=periods.denominator, stokes_number=args.stokes_number,
+                 timestep=args.dt, ce_fraction=args.ce_fraction, orbit=case.reference_orbit(),
                  start="rest" if args.from_rest else "orbit")
     assert r.t[periods.numerator] == pytest.approx(float(periods) * 2 * math.pi, rel=1e-12)
     moved = r.xi[periods.numerator] - r.xi[0]
