@@ -8,16 +8,17 @@ machine gives to other processes does not count), parallel runs in wall time.
    0.7, as ``mjswim simulate`` builds it: the hydro plugin and the two muscles' signal plugins)
    over the same model without the hydro plugin (goal >= 0.95); ``plugins_over_stripped``: all
    its plugins over the same file stripped of them (the muscles' actuators plain motors with no
-   control); ``runner_over_bare``: the one runner loop as ``simulate`` uses it (chunks, checks,
-   recording) over bare ``mj_step``; ``python_over_bare``: the pure-Python force path;
+   control); ``runner_over_bare``: the one runner loop as ``simulate`` uses it (a whole run
+   stepped in C with its samples, checks and recording) over bare ``mj_step`` (goal >= 0.97);
+   ``python_over_bare``: the pure-Python force path;
    ``python_slowdown``: the runner on the plugins over the runner on the Python path (the figure
    the fallback's warning quotes).
 2. ``threads2_over_threads1``: ``mjswim sweep --route mujoco`` (4 points at its default run,
-   threads) on 2 workers over 1 (goal >= 1.8); ``rollout_threads2_over_threads1``: ``mujoco.rollout`` of 8 states, 100
+   threads) on 2 workers over 1 (goal >= 1.85); ``rollout_threads2_over_threads1``: ``mujoco.rollout`` of 8 states, 100
    periods each (20 in ``--quick``), on 2 threads over 1 (runs much shorter than a second
    measure the thread pool's start rather than the stepping).
 3. ``force_cost_vs_n``: the hydro plugin's step rate over bare for N = 3, 10 and 30 spheres
-   (``compare/bench_plugin.py``; goal >= 0.5 at N = 10).
+   (``compare/bench_plugin.py``, which goes to N = 200; goal >= 0.5 at N = 10).
    With valgrind installed, the same ratios for item 1 are also given in instructions executed
    inside ``mj_step`` (callgrind), which do not depend on the machine's load.
 4. Steps needed for 1e-4 relative agreement of delta_x with the reduced model over 20 periods
@@ -44,14 +45,19 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_plugin  # noqa: E402  (the N-sphere models)
 
-from mjswim import simulate  # noqa: E402
-from mjswim.engine import multibody, plugin  # noqa: E402
-from mjswim.forcing import table_forcing  # noqa: E402
-from mjswim.params import table1  # noqa: E402
-from mjswim.models.reduced import periodic_orbit  # noqa: E402
+from mjswim import presets, simulate  # noqa: E402
+from mjswim.engine import builder, plugin, runner  # noqa: E402
+from mjswim.engine.swimmer import start_state  # noqa: E402
 from mjswim.studies.sweep import Sweep, parse_axis, run_sweep  # noqa: E402
 
-GOALS = {"plugin_over_bare": 0.95, "threads2_over_threads1": 1.8, "force_cost_at_10": 0.5}
+GOALS = {"plugin_over_bare": 0.95, "runner_over_bare": 0.97, "threads2_over_threads1": 1.85,
+         "force_cost_at_10": 0.5}
+
+
+def table1_case():
+    """Table 1 at eps = 0.7 (the shipped mjcf/two_muscle.xml's case) and its reduced-model orbit."""
+    case = presets.case("two_muscle.xml")
+    return case, case.reference_orbit()
 
 
 def _cpu_rate(model, data, start, nstep: int) -> float:
@@ -61,25 +67,27 @@ def _cpu_rate(model, data, start, nstep: int) -> float:
     return nstep / (time.thread_time() - t0)
 
 
+def _without_hydro(sw) -> mujoco.MjModel:
+    # (Through its XML: MjSpec.copy() of mujoco 4.0.1 drops the passive plugin instance.)
+    spec = mujoco.MjSpec.from_string(sw.spec.to_xml())
+    spec.delete(next(q for q in spec.plugins if q.name == builder.HYDRO_INSTANCE))
+    return plugin.compile_spec(spec)
+
+
 def stepping(nstep: int, repeats: int) -> dict:
     """Rates of the Table 1 swimmer with its plugins, without hydro, stripped; runner; Python."""
-    p, f = table1(), table_forcing("two-muscle")
-    orbit = periodic_orbit(p, f, 0.7)
-    sw, _, settings = simulate.swimmer(p, f, 0.7, orbit=orbit, force_path="plugin")
-    py, _, _ = simulate.swimmer(p, f, 0.7, orbit=orbit, force_path="python")
-    # (Through its XML: MjSpec.copy() of mujoco 4.0.1 drops the passive plugin instance.)
-    no_hydro = mujoco.MjSpec.from_string(sw.spec.to_xml())
-    no_hydro.delete(next(q for q in no_hydro.plugins if q.name == multibody.HYDRO_INSTANCE))
-    models = {"plugins": sw.model, "no_hydro": plugin.compile_spec(no_hydro),
-              "stripped": py.model}
+    case, orbit = table1_case()
+    sw, _, settings = simulate.swimmer_model(case.spec, case.eps, orbit=orbit, force_path="plugin")
+    py, _, _ = simulate.swimmer_model(case.spec, case.eps, orbit=orbit, force_path="python")
+    models = {"plugins": sw.model, "no_hydro": _without_hydro(sw), "stripped": py.model}
 
     def start(model, data):
         # The same state for every model: the orbit's start of the plugin swimmer.
-        simulate.set_state(sw, scratch, orbit.lengths_at(0.0), orbit.tensions_at(0.0))
         mujoco.mj_resetData(model, data)
         data.qpos[:], data.qvel[:], data.time = scratch.qpos, scratch.qvel, 0.0
 
     scratch = mujoco.MjData(sw.model)
+    start_state(sw, scratch, orbit)
     datas = {k: plugin.make_data(m) for k, m in models.items()}
     rates = {k: [] for k in (*models, "runner", "python")}
     periods = max(1, nstep // sw.steps_per_period)
@@ -87,15 +95,16 @@ def stepping(nstep: int, repeats: int) -> dict:
         for k, m in models.items():
             rates[k].append(_cpu_rate(m, datas[k], start, nstep))
         t0 = time.thread_time()
-        r = simulate.run(sw, periods, orbit=orbit)
+        r = simulate.run(sw, periods, orbit)
         rates["runner"].append(r.steps / (time.thread_time() - t0))
     t0 = time.thread_time()
-    r = simulate.run(py, 1, orbit=orbit)
+    r = simulate.run(py, 1, orbit)
     rates["python"].append(r.steps / (time.thread_time() - t0))
     med = {k: statistics.median(v) for k, v in rates.items()}
     return {"plugin_over_bare": med["plugins"] / med["no_hydro"],
             "plugins_over_stripped": med["plugins"] / med["stripped"],
             "runner_over_bare": med["runner"] / med["plugins"],
+            "runner_in_c": runner.in_c(sw, [runner.Recorder()]),
             "python_over_bare": med["python"] / med["plugins"],
             "python_slowdown": med["runner"] / med["python"],
             "nv": int(sw.model.nv), "nstep": nstep, "repeats": repeats}
@@ -103,24 +112,20 @@ def stepping(nstep: int, repeats: int) -> dict:
 
 _COUNT = """
 import sys, mujoco
+sys.path.insert(0, sys.argv[3])
+import bench_mujoco as b
 from mjswim import simulate
-from mjswim.engine import multibody, plugin
-from mjswim.forcing import table_forcing
-from mjswim.models.reduced import periodic_orbit
-from mjswim.params import table1
-p, f = table1(), table_forcing("two-muscle")
-orb = periodic_orbit(p, f, 0.7)
-sw, _, _ = simulate.swimmer(p, f, 0.7, orbit=orb, force_path="plugin")
+from mjswim.engine.swimmer import start_state
+case, orbit = b.table1_case()
+sw, _, _ = simulate.swimmer_model(case.spec, case.eps, orbit=orbit, force_path="plugin")
 if sys.argv[1] == "plugins":
     m = sw.model
 elif sys.argv[1] == "stripped":
-    m = simulate.swimmer(p, f, 0.7, orbit=orb, force_path="python")[0].model
+    m = simulate.swimmer_model(case.spec, case.eps, orbit=orbit, force_path="python")[0].model
 else:
-    spec = mujoco.MjSpec.from_string(sw.spec.to_xml())
-    spec.delete(next(q for q in spec.plugins if q.name == multibody.HYDRO_INSTANCE))
-    m = plugin.compile_spec(spec)
+    m = b._without_hydro(sw)
 start = mujoco.MjData(sw.model)
-simulate.set_state(sw, start, orb.lengths_at(0.0), orb.tensions_at(0.0))
+start_state(sw, start, orbit)
 d = mujoco.MjData(m)
 d.qpos[:], d.qvel[:] = start.qpos, start.qvel
 mujoco.mj_step(m, d, nstep=int(sys.argv[2]))
@@ -143,7 +148,8 @@ def instructions(nstep: int) -> dict | None:
             proc = subprocess.run(
                 ["valgrind", "--tool=callgrind", "--toggle-collect=mj_step",
                  f"--callgrind-out-file={tmp}/cg.out", sys.executable, "-c", _COUNT, which,
-                 str(nstep)], capture_output=True, text=True, timeout=1200)
+                 str(nstep), str(Path(__file__).resolve().parent)], capture_output=True, text=True,
+                timeout=1200)
             found = re.search(r"Collected : (\d+)", proc.stderr)
             if proc.returncode != 0 or not found:
                 return None
@@ -171,14 +177,16 @@ def threads(repeats: int, quick: bool) -> dict:
             sweep_ratio.append(wall[1] / wall[2])
     from mujoco import rollout
 
-    p, f = table1(), table_forcing("two-muscle")
-    orbit = periodic_orbit(p, f, 0.7)
-    sw, _, _ = simulate.swimmer(p, f, 0.7, orbit=orbit, force_path="plugin")
+    case, orbit = table1_case()
+    sw, _, _ = simulate.swimmer_model(case.spec, case.eps, orbit=orbit, force_path="plugin")
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     d = mujoco.MjData(sw.model)
     starts = []
+    rng = np.random.default_rng(7)
     for k in range(8):
-        simulate.set_state(sw, d, orbit.lengths_at(0.7 * k), orbit.tensions_at(0.7 * k), t=0.7 * k)
+        start_state(sw, d, orbit)
+        d.time = 0.7 * k
+        d.qvel[:] += 1e-3 * rng.normal(size=sw.model.nv)     # eight different states
         s = np.empty(mujoco.mj_stateSize(sw.model, spec))
         mujoco.mj_getState(sw.model, d, s, spec)
         starts.append(s)
@@ -198,15 +206,14 @@ def threads(repeats: int, quick: bool) -> dict:
 
 
 def steps_for_accuracy(target: float, ns) -> list[dict]:
-    p, f = table1(), table_forcing("two-muscle")
-    orbit = periodic_orbit(p, f, 0.7)
+    case, orbit = table1_case()
     ref = orbit.delta_x
     St_per_dt = 1e-2 / (2 * math.pi / 1000)     # the defaults' ratio
     rows = []
     for levels in (1, 2, 3):
         for n in ns:
             dt = 2 * math.pi / n
-            res = simulate.simulate(p, f, 0.7, periods=20, stokes_number=St_per_dt * dt,
+            res = simulate.simulate(case.spec, case.eps, periods=20, stokes_number=St_per_dt * dt,
                                     timestep=dt, extrapolation="none" if levels == 1 else "joint",
                                     levels=levels, orbit=orbit, samples_per_period=20)
             err = abs(res.delta_x - ref) / abs(ref)
@@ -227,8 +234,8 @@ def main(argv=None) -> int:
     repeats = 3 if args.quick else 15
     step = stepping(4_000 if args.quick else 40_000, repeats)
     par = threads(1 if args.quick else 3, args.quick)
-    forces = [bench_plugin.ratio(n, (200 if args.quick else 4000) // (1 if n < 30 else 10), repeats)
-              for n in (3, 10, 30)]
+    forces = [bench_plugin.measure(name, 0.01 if args.quick else 0.2, repeats)
+              for name in ("3", "10", "30")]
     counted = instructions(200 if args.quick else 2000)
     out = {**step, **par, "force_cost_vs_n": {str(r["n"]): r["ratio"] for r in forces},
            "instructions": counted, "goals": GOALS, "mujoco": mujoco.__version__,
@@ -249,7 +256,7 @@ def main(argv=None) -> int:
         print(f"  by instructions inside mj_step (callgrind): hydro plugin over the model without "
               f"it {counted['plugin_over_bare']:.3f}, all plugins over stripped "
               f"{counted['plugins_over_stripped']:.3f}")
-    print("  hydro plugin over bare, N spheres: " + ", ".join(
+    print("  hydro plugin over bare, N spheres (compare/bench_plugin.py for more): " + ", ".join(
         f"N = {r['n']}: {r['ratio']:.3f}" for r in forces) + f"   goal >= 0.5 at N = 10: "
           f"{'met' if forces[1]['ratio'] >= 0.5 else 'MISSED'}")
     if not args.no_accuracy:

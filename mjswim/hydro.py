@@ -419,6 +419,32 @@ def drag_forces(x, radii, v, mu: float, model: str) -> np.ndarray:
     return -y.reshape(-1, 3)
 
 
+def line_drag_forces(xl, radii, vl, mu: float, model: str) -> np.ndarray:
+    """Forces the fluid exerts on spheres on one line moving along it: ``-R v`` along the line
+    (free space only), for samples at once: positions ``xl`` and velocities ``vl`` along the line
+    (..., N), radii (N,).  The along-line block of :func:`mobility_3n` (self terms
+    ``1/(6 pi mu a_i)``, pair terms ``A + B``), solved by Cholesky: the force of
+    :func:`drag_forces` for such spheres, at the cost of an N x N system (the plugin's collinear
+    path).  Overlap is the caller's to check (:func:`check_spheres`)."""
+    xl, vl = np.asarray(xl, float), np.asarray(vl, float)
+    a = np.broadcast_to(np.asarray(radii, float), xl.shape[-1:])
+    n = xl.shape[-1]
+    d = xl[..., None, :] - xl[..., :, None]
+    off = ~np.eye(n, dtype=bool)
+    r = np.where(off, np.abs(d), 1.0)
+    A, B, _, _ = pair_coefficients(r, a[:, None], a[None, :], mu, model)
+    M = np.where(off, np.broadcast_to(np.asarray(A + B, float), r.shape), 0.0)
+    M = M + np.diag(1.0 / (6.0 * math.pi * mu * a))
+    try:
+        Lc = np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        raise HydroError(f"the {model} mobility of these {n} spheres on a line is not positive "
+                         "definite: they are too close for this mobility model; reduce the "
+                         "amplitude or the radii, or use mobility rpy") from None
+    y = np.linalg.solve(np.swapaxes(Lc, -1, -2), np.linalg.solve(Lc, vl[..., None]))[..., 0]
+    return -y
+
+
 # -- three spheres on a line (the paper's swimmer) ------------------------------------------------
 
 def check_geometry(L1: float, L2: float, a: float) -> None:

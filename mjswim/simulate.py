@@ -151,7 +151,7 @@ def run(sw: Swimmer, periods: int, orbit=None, *, start: str = "orbit",
     steps = runner.run(sw, data, runner.chunks(n, samples_per_period, periods, coarse), [rec, *hooks])
     wall = time.perf_counter() - wall0
     X = sw.positions(rec.qpos)
-    T = np.array([sw.tensions_of(*s) for s in zip(rec.t, rec.qpos, rec.qvel, rec.act)])
+    T = sw.tensions_many(rec.qpos, rec.qvel, rec.act)
     disp, rot = _period_motion(sw.swimmer, sw.eps, X[-samples_per_period - 1], X[-1])
     return Run(t=rec.steps * sw.timestep, positions=X, lengths=sw.arm_lengths(X), tensions=T,
                displacement=disp, rotation=rot, stokes_number=sw.stokes_number,

@@ -18,6 +18,7 @@ length, time t* = omega t).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -175,31 +176,73 @@ class Swimmer:
         d = x[..., pairs[:, 1], :] - x[..., pairs[:, 0], :]
         return np.sqrt(np.sum(d * d, axis=-1))
 
+    @functools.cached_property
+    def _pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every pair of spheres (i < j) and the square of its radii sum (the overlap check)."""
+        i, j = np.triu_indices(len(self.radii), 1)
+        return i, j, (self.radii[i] + self.radii[j]) ** 2
+
+    def fluid_forces(self, x, v) -> np.ndarray:
+        """The forces ``-R v`` (N, 3) the fluid exerts on spheres at ``x`` moving at ``v`` (N, 3),
+        or of samples at once ((S, N, 3)): on a line layout the along-line system
+        (:func:`mjswim.hydro.line_drag_forces`, the plugin's collinear path), else the whole one
+        (:func:`mjswim.hydro.drag_forces`)."""
+        x, v = np.asarray(x, float), np.asarray(v, float)
+        if self.layout == "line":
+            out = np.zeros_like(v)
+            out[..., self.axis] = hydro.line_drag_forces(x[..., self.axis], self.radii,
+                                                         v[..., self.axis], 1.0, self.mobility)
+            return out
+        if x.ndim == 2:
+            return hydro.drag_forces(x, self.radii, v, 1.0, self.mobility)
+        return np.array([hydro.drag_forces(xs, self.radii, vs, 1.0, self.mobility)
+                         for xs, vs in zip(x, v)])
+
     def tensions_of(self, t: float, qpos, qvel, act) -> np.ndarray:
-        """Arm tensions (positive: the arm pulls its spheres together) of the state at ``t``:
-        a spring's ``stiffness (L - rest) + damping L'``, a muscle's ``K (L - c - s0)``, and the
-        prescribed arms' from the force balance of the spheres, the arms' forces against the
-        fluid's ``-R v`` (least squares; the spheres' inertia, O(St), is left to the
-        extrapolation).  Not from the servo law: its velocity gain multiplies the O(dt) error of
-        the tracking velocity by 1e4 times the drag."""
+        """Arm tensions (arms,) of the state at ``t``: :meth:`tensions_many` of one sample."""
+        return self.tensions_many(np.asarray(qpos)[None], np.asarray(qvel)[None],
+                                  np.asarray(act)[None])[0]
+
+    def tensions_many(self, qpos, qvel, act) -> np.ndarray:
+        """Arm tensions (S, arms) of samples (qpos (S, nq), qvel (S, nv), act (S, na)), positive
+        where the arm pulls its spheres together: a spring's ``stiffness (L - rest) + damping
+        L'``, a muscle's ``K (L - c - s0)``, and the prescribed arms' from the force balance of
+        the spheres, the arms' forces and the bends' against the fluid's ``-R v`` (least
+        squares; the spheres' inertia, O(St), is left to the extrapolation).  Not from the servo
+        law: its velocity gain multiplies the O(dt) error of the tracking velocity by 1e4 times
+        the drag."""
+        qpos, qvel, act = (np.asarray(a, float) for a in (qpos, qvel, act))
         x, v = self.positions(qpos), self.velocities(qvel)
-        L = self.arm_lengths(x)
         arms = self.swimmer.arms
-        T = np.zeros(len(arms))
-        B = np.zeros((x.size, len(arms)))            # force on the spheres per unit tension
+        pairs = np.array([arm.spheres for arm in arms])
+        d = x[:, pairs[:, 1]] - x[:, pairs[:, 0]]                  # (S, arms, 3)
+        L = np.sqrt(np.sum(d * d, axis=-1))
+        e = d / L[..., None]
+        T = np.zeros(L.shape)
         for k, arm in enumerate(arms):
-            i, j = arm.spheres
-            e = (x[j] - x[i]) / L[k]
-            B[3 * i:3 * i + 3, k], B[3 * j:3 * j + 3, k] = e, -e
             if arm.kind == "spring":
-                T[k] = arm.stiffness * (L[k] - arm.rest) + arm.damping * float(e @ (v[j] - v[i]))
+                i, j = arm.spheres
+                rate = np.sum(e[:, k] * (v[:, j] - v[:, i]), axis=-1)
+                T[:, k] = arm.stiffness * (L[:, k] - arm.rest) + arm.damping * rate
         for m in self.muscles:
-            T[m.arm] = m.tension(L[m.arm], m.length(qpos, act))
-        prescribed = self.swimmer.prescribed
+            c = qpos[:, m.ce_qpos] if m.ce_qpos is not None else act[:, m.ce_act]
+            T[:, m.arm] = m.tension(L[:, m.arm], c)
+        prescribed = list(self.swimmer.prescribed)
         if prescribed:
-            fluid = hydro.drag_forces(x, self.radii, v, 1.0, self.mobility).ravel()
-            rest = -fluid - B @ T
-            T[list(prescribed)] = np.linalg.lstsq(B[:, list(prescribed)], rest, rcond=None)[0]
+            S, N = x.shape[:2]
+            B = np.zeros((S, N, 3, len(arms)))                    # force on the spheres per unit tension
+            k = np.arange(len(arms))
+            B[:, pairs[:, 0], :, k] = np.swapaxes(e, 0, 1)
+            B[:, pairs[:, 1], :, k] = -np.swapaxes(e, 0, 1)
+            B = B.reshape(S, 3 * N, len(arms))
+            rest = -self.fluid_forces(x, v).reshape(S, -1) - np.einsum("sij,sj->si", B, T)
+            for bend in self.bends:
+                rest = rest - np.array([bend.forces(xs).ravel() for xs in x])
+            Bp = B[:, :, prescribed]
+            # least squares, sample by sample: (Bp^T Bp) T_p = Bp^T rest
+            lhs = np.einsum("sik,sil->skl", Bp, Bp)
+            rhs = np.einsum("sik,si->sk", Bp, rest)
+            T[:, prescribed] = np.linalg.solve(lhs, rhs[..., None])[..., 0]
         return T
 
     # -- the runner's protocol -------------------------------------------------------------------
@@ -218,7 +261,7 @@ class Swimmer:
                 if m.ce_act is not None:
                     data.ctrl[m.actuator] = m.rate(t, L[m.arm], data.act[m.ce_act])
         v = self.velocities(data.qvel)
-        f = hydro.drag_forces(x, self.radii, v, 1.0, self.mobility) + (self.implicit_drag * self.drag)[:, None] * v
+        f = self.fluid_forces(x, v) + (self.implicit_drag * self.drag)[:, None] * v
         for bend in self.bends:
             f = f + bend.forces(x)
         data.qfrc_applied[:] = 0.0
@@ -229,21 +272,20 @@ class Swimmer:
         """The plugins' per-step checks in Python (the Python force path): raise if the state is
         not admissible."""
         t = float(data.time)
-        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+        if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
             self.raise_for(plugin.code("NONFINITE"), t, -1, -1, math.nan)
         v = self.velocities(data.qvel)
-        step = np.sqrt(np.sum(v * v, axis=1)) * self.timestep
-        for i in np.nonzero(step > self.radii)[0]:
-            self.raise_for(plugin.code("UNSTABLE"), t, int(i), -1, float(step[i]))
+        step2 = np.einsum("ij,ij->i", v, v) * self.timestep**2
+        if (step2 > self.radii**2).any():
+            i = int(np.argmax(step2 > self.radii**2))
+            self.raise_for(plugin.code("UNSTABLE"), t, i, -1, math.sqrt(step2[i]))
         x = self.positions(data.qpos)
-        try:
-            hydro.check_spheres(x, self.radii)
-        except HydroError:
-            d = x[:, None, :] - x[None, :, :]
-            r = np.sqrt(np.sum(d * d, axis=-1)) - self.radii[:, None] - self.radii[None, :]
-            i, j = np.unravel_index(np.argmin(r + np.diag(np.full(len(x), np.inf))), r.shape)
-            self.raise_for(plugin.code("OVERLAP"), t, int(min(i, j)), int(max(i, j)),
-                           float(np.linalg.norm(x[j] - x[i])))
+        i, j, contact2 = self._pairs
+        d = x[j] - x[i]
+        r2 = np.einsum("ij,ij->i", d, d)
+        if (r2 <= contact2).any():      # as the plugin: squared distances, no root unless it fails
+            k = int(np.argmax(r2 <= contact2))
+            self.raise_for(plugin.code("OVERLAP"), t, int(i[k]), int(j[k]), math.sqrt(r2[k]))
         if self.mobility in WALL_MOBILITIES:
             low = np.nonzero(~(x[:, 2] > self.radii))[0]
             if len(low):
