@@ -718,7 +718,7 @@ def test_fixed_values_are_checked_with_the_grid_not_with_the_defaults(tmp_path):
 def test_cli_swimmer_file_sweeps_check_eps_as_every_command_does(tmp_path):
     out = tmp_path / "s.csv"
     r = cli("sweep", "--swimmer", "table1", "--param", "arms[0].K=1,2", "--out", str(out))
-    assert r.returncode == 2 and "has muscle arms" in r.stderr and "give eps" in r.stderr
+    assert r.returncode == 2 and "has muscle arms" in r.stderr and "give --eps" in r.stderr
     r = cli("sweep", "--swimmer", "triangle", "--eps", "0.5", "--param", "arms[2].stiffness=1,2",
             "--out", str(out))
     assert r.returncode == 2 and "--eps does not apply" in r.stderr
