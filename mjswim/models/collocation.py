@@ -22,6 +22,19 @@ analytic Jacobian ``D (x) I - diag(J(t_k, u_k))``.  Why this and not shooting:
   trigonometric interpolant, with no residual of a period map leaking into it (at omega = 1e4
   the drift is 1e-12 while the arms move by 1e-4).
 
+The Newton system ``D (x) I - diag(J_k)`` (bordered by the group's columns and phase rows) has
+``(n N)^2`` entries; as one dense matrix it costs ``(n N)^3 / 3`` to factor, 24 s for a chain of
+200 beads on 33 nodes.  It is dense only within a time point (``J_k``) and, in Fourier space,
+diagonal in ``D``, so above :data:`DENSE_LIMIT` unknowns it is solved with that structure:
+flexible GMRES right-preconditioned by the same system with the time-averaged Jacobian, which
+decouples into one ``n x n`` solve per harmonic (:class:`FourierPreconditioner`; each GMRES
+iteration is ``N`` products with the node Jacobians).  Measured on the chains of
+``compare/bench_beads.py --solve`` (one Newton system at 16 harmonics, one BLAS thread): 6 GMRES
+iterations to a relative residual of 1e-12 at every size, against the dense LU 0.003 s / 0.015 s
+at 330 unknowns, 0.025 / 0.011 s at 660, 0.17 / 0.013 s at 1320, 0.52 / 0.012 s at 1980 and
+24 / 0.04 s at 6600; the corrections agree to 1e-12.  Below the limit (every field of the
+paper's tables and the shipped swimmer files) the dense solve is the faster one and is kept.
+
 The harmonics are chosen adaptively: the solve starts with ``OrbitSettings.modes`` harmonics,
 and at least twice the field's highest forcing harmonic (``max_harmonic``), so that the forcing
 and its first products sit at their own harmonics where the tail test sees them: on fewer nodes
@@ -152,6 +165,17 @@ def _tail(u: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
     return float(top[worst]), rate
 
 
+#: Unknowns (n times the nodes) up to which the Newton system is solved as one dense matrix:
+#: below it a dense LU is faster than the structured solve (:class:`FourierPreconditioner`; the
+#: crossover lies between 330 and 660 unknowns, measured on the bead chains of
+#: compare/bench_beads.py --solve, module docstring), and the small fields keep their digits.
+DENSE_LIMIT = 500
+#: GMRES on the structured Newton system: relative residual, Krylov vectors per cycle, cycles.
+GMRES_RTOL = 1e-12
+GMRES_BASIS = 60
+GMRES_CYCLES = 5
+
+
 def _newton(f: PeriodicField, modes: int, u: np.ndarray, xi: np.ndarray, settings: OrbitSettings,
             counts: dict):
     """Newton on D u - f(t, u) (+ xi . w) = 0 at 2 modes + 1 nodes from ``(u, xi)``:
@@ -159,8 +183,6 @@ def _newton(f: PeriodicField, modes: int, u: np.ndarray, xi: np.ndarray, setting
     t = nodes(modes)
     N, n = len(t), f.n
     D = differentiation_matrix(modes)
-    base = np.kron(np.eye(n), D)
-    diag = np.arange(N)
     limit = np.asarray(f.max_step, float)
     p = generators(f)
     ref = np.asarray(f.reference, float)[:, None]
@@ -169,27 +191,18 @@ def _newton(f: PeriodicField, modes: int, u: np.ndarray, xi: np.ndarray, setting
         F, J = CoMoving(f, xi).linearise(t, u)      # w' = f - xi . w where there is a symmetry
         counts["rhs"] += N
         counts["jacobian"] += N
-        A = base.copy()
-        A.reshape(n, N, n, N)[:, diag, :, diag] -= J
         residual = u @ D.T - F
-        if p:
-            # xi is an unknown too: its columns are the generators' action at each node, and
-            # one phase condition per generator keeps the correction orthogonal to the group
-            # orbit (summed over the nodes).
-            Gm = orbit_tangents(f, ref + u).reshape(p, n * N)             # (p, n, N) flattened
-            A = np.block([[A, Gm.T], [Gm / N, np.zeros((p, p))]])
-            rhs = -np.concatenate([residual.ravel(), np.zeros(p)])
+        # xi is an unknown too: its columns are the generators' action at each node, and one
+        # phase condition per generator keeps the correction orthogonal to the group orbit
+        # (summed over the nodes).
+        Gm = orbit_tangents(f, ref + u) if p else None                    # (p, n, N)
+        if n * N <= DENSE_LIMIT:
+            du, dxi = _dense_correction(D, J, residual, Gm)
         else:
-            rhs = -residual.ravel()
-        try:
-            delta = np.linalg.solve(A, rhs)
-        except np.linalg.LinAlgError:
-            raise OrbitError("the collocation equations are singular at this iterate: the orbit "
-                             "may not be isolated here; start from a nearby orbit") from None
-        if not np.all(np.isfinite(delta)):
+            du, dxi = FourierPreconditioner(D, J, Gm).solve(-residual, counts)
+        if not (np.all(np.isfinite(du)) and np.all(np.isfinite(dxi))):
             raise OrbitError("the Newton correction of the collocation equations is not finite")
-        du, dxi = delta[:n * N].reshape(n, N), delta[n * N:]
-        step = float(np.max(np.abs(delta)))
+        step = max(float(np.max(np.abs(du))), float(np.max(np.abs(dxi), initial=0.0)))
         # Damped Newton: no component moves further than the model allows in one step, and an
         # iterate outside the model's domain (overlapping spheres) is pulled back.
         peak = np.max(np.abs(du), axis=1)
@@ -210,6 +223,174 @@ def _newton(f: PeriodicField, modes: int, u: np.ndarray, xi: np.ndarray, setting
                      f"{settings.max_iter} iterations (last correction {step:.3g}); the orbit may not "
                      "exist, or the start is too far from it: continue from a nearby orbit "
                      "(mjswim.models.orbit.continuation) or try a smaller eps")
+
+
+_SINGULAR = ("the collocation equations are singular at this iterate: the orbit may not be "
+             "isolated here; start from a nearby orbit")
+
+
+def _dense_correction(D, J, residual, Gm):
+    """The Newton correction ``(du (n, N), dxi (p,))`` from the whole system as one dense
+    matrix: ``kron(I, D) - blockdiag(J_k)``, bordered by the generators' columns and the phase
+    rows, (n N + p)^2 entries."""
+    n, N = residual.shape
+    A = np.kron(np.eye(n), D)
+    diag = np.arange(N)
+    A.reshape(n, N, n, N)[:, diag, :, diag] -= J
+    if Gm is not None:
+        p = len(Gm)
+        Gf = Gm.reshape(p, n * N)
+        A = np.block([[A, Gf.T], [Gf / N, np.zeros((p, p))]])
+        rhs = -np.concatenate([residual.ravel(), np.zeros(p)])
+    else:
+        rhs = -residual.ravel()
+    try:
+        delta = np.linalg.solve(A, rhs)
+    except np.linalg.LinAlgError:
+        raise OrbitError(_SINGULAR) from None
+    return delta[:n * N].reshape(n, N), delta[n * N:]
+
+
+class FourierPreconditioner:
+    """The Newton system of the collocation solved with its structure: GMRES on
+    ``D du - J_k du_k + G_k^T dxi = r`` (with the phase rows ``sum_k G_k du_k / N = 0``),
+    right-preconditioned by the same system with the time-averaged Jacobian ``J_bar`` and
+    generators ``G_bar``.
+
+    In Fourier space ``D`` is diagonal, so the preconditioner decouples into one ``n x n``
+    system per harmonic: ``(i m - J_bar) c_m = r_m`` for m = 1..K (one complex Schur form of
+    ``J_bar``, then a triangular solve per harmonic) and, for the mean, the bordered
+    ``[[-J_bar, G_bar^T], [G_bar, 0]]`` (one LU).  A product with the system itself is ``N``
+    products with the node Jacobians (the system is block-diagonal in time apart from ``D``, dense
+    only within a time point): O(n^2 N) per GMRES iteration instead of the dense
+    ``(n N)^3 / 3`` factorisation.  The preconditioned operator is the identity plus
+    ``(J_k - J_bar)`` seen through the averaged system, so GMRES needs as many iterations as the
+    Jacobian's variation over the period takes (the module docstring gives the measured counts).
+    """
+
+    def __init__(self, D: np.ndarray, J: np.ndarray, Gm: np.ndarray | None):
+        from scipy.linalg import lu_factor, schur
+
+        self.D, self.J = D, J
+        self.N, self.n = J.shape[0], J.shape[1]
+        self.Gm = Gm
+        self.p = 0 if Gm is None else len(Gm)
+        Jbar = J.mean(axis=0)
+        self._T, self._Z = schur(Jbar, output="complex")
+        n, p = self.n, self.p
+        A0 = np.zeros((n + p, n + p))
+        A0[:n, :n] = -Jbar
+        if p:
+            G0 = Gm.mean(axis=2)                                             # (p, n)
+            A0[:n, n:], A0[n:, :n] = G0.T, G0
+        try:
+            self._mean = lu_factor(A0, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            raise OrbitError(_SINGULAR) from None
+
+    def _split(self, z):
+        nN = self.n * self.N
+        return z[:nN].reshape(self.n, self.N), z[nN:]
+
+    def matvec(self, z: np.ndarray) -> np.ndarray:
+        """The Newton matrix times ``z = (du, dxi)``."""
+        du, dxi = self._split(z)
+        out = du @ self.D.T - np.einsum("kij,jk->ik", self.J, du)
+        if not self.p:
+            return out.ravel()
+        out = out + np.einsum("j,jik->ik", dxi, self.Gm)
+        phase = np.einsum("jik,ik->j", self.Gm, du) / self.N
+        return np.concatenate([out.ravel(), phase])
+
+    def precondition(self, z: np.ndarray) -> np.ndarray:
+        """The averaged system's solution for the right-hand side ``z`` (class docstring)."""
+        from scipy.linalg import lu_solve, solve_triangular
+
+        ru, rp = self._split(z)
+        n, N = self.n, self.N
+        c = np.fft.rfft(ru, axis=1) / N                                       # (n, K + 1)
+        x0 = lu_solve(self._mean, np.concatenate([c[:, 0].real, rp]), check_finite=False)
+        out = np.empty_like(c)
+        out[:, 0] = x0[:n]
+        w = self._Z.conj().T @ c[:, 1:]
+        T = -self._T
+        diag = np.arange(n)
+        base = T[diag, diag].copy()
+        for m in range(1, c.shape[1]):
+            T[diag, diag] = base + 1j * m
+            w[:, m - 1] = solve_triangular(T, w[:, m - 1], check_finite=False)
+        out[:, 1:] = self._Z @ w
+        du = np.fft.irfft(out * N, n=N, axis=1)
+        return np.concatenate([du.ravel(), x0[n:]])
+
+    def solve(self, rhs_u: np.ndarray, counts: dict | None = None):
+        """``(du, dxi)`` with the phase rows' right-hand side zero, by flexible GMRES (restarted
+        every :data:`GMRES_BASIS` vectors, at most :data:`GMRES_CYCLES` cycles) to a relative
+        residual of :data:`GMRES_RTOL`."""
+        b = np.concatenate([rhs_u.ravel(), np.zeros(self.p)])
+        x, iterations, rel = gmres(self.matvec, self.precondition, b, GMRES_RTOL, GMRES_BASIS,
+                                   GMRES_CYCLES)
+        if counts is not None:
+            counts["gmres"] = counts.get("gmres", 0) + iterations
+        if rel > 1e3 * GMRES_RTOL:
+            raise OrbitError(f"GMRES on the collocation's Newton system stalled at a relative "
+                             f"residual {rel:.2g} after {iterations} iterations (the Jacobian varies "
+                             "too much over the period for its average to precondition it): the "
+                             "orbit may be close to a collision; try a smaller amplitude")
+        return self._split(x)
+
+
+def gmres(matvec, precondition, b: np.ndarray, rtol: float, basis: int, cycles: int):
+    """Flexible GMRES (right preconditioning, so the residual is that of the system itself),
+    classical Gram-Schmidt applied twice: ``(x, iterations, relative residual)``."""
+    from scipy.linalg import solve_triangular
+
+    beta0 = float(np.linalg.norm(b))
+    x = np.zeros_like(b)
+    if beta0 == 0.0:
+        return x, 0, 0.0
+    total, r = 0, b.copy()
+    rel = 1.0
+    for _ in range(cycles):
+        beta = float(np.linalg.norm(r))
+        V = np.empty((basis + 1, len(b)))
+        Z = np.empty((basis, len(b)))
+        H = np.zeros((basis + 1, basis))
+        cs, sn = np.zeros(basis), np.zeros(basis)
+        g = np.zeros(basis + 1)
+        g[0] = beta
+        V[0] = r / beta
+        k = 0
+        for j in range(basis):
+            Z[j] = precondition(V[j])
+            w = matvec(Z[j])
+            h = V[:j + 1] @ w
+            w -= h @ V[:j + 1]
+            h2 = V[:j + 1] @ w
+            w -= h2 @ V[:j + 1]
+            H[:j + 1, j] = h + h2
+            H[j + 1, j] = float(np.linalg.norm(w))
+            if H[j + 1, j] > 0.0:
+                V[j + 1] = w / H[j + 1, j]
+            for i in range(j):
+                a, c = H[i, j], H[i + 1, j]
+                H[i, j], H[i + 1, j] = cs[i] * a + sn[i] * c, -sn[i] * a + cs[i] * c
+            rho = math.hypot(H[j, j], H[j + 1, j])
+            cs[j], sn[j] = (1.0, 0.0) if rho == 0.0 else (H[j, j] / rho, H[j + 1, j] / rho)
+            H[j, j], H[j + 1, j] = rho, 0.0
+            g[j + 1] = -sn[j] * g[j]
+            g[j] = cs[j] * g[j]
+            k = j + 1
+            total += 1
+            if abs(g[j + 1]) <= rtol * beta0 or H[j + 1, j] == 0.0 and rho == 0.0:
+                break
+        y = solve_triangular(H[:k, :k], g[:k], check_finite=False)
+        x = x + y @ Z[:k]
+        r = b - matvec(x)
+        rel = float(np.linalg.norm(r)) / beta0
+        if rel <= rtol:
+            break
+    return x, total, rel
 
 
 def _guess_values(f: PeriodicField, guess, modes: int) -> np.ndarray:
@@ -328,7 +509,8 @@ def _solve(f: PeriodicField, settings: OrbitSettings, guess, floquet: bool, mode
         Phi = monodromy(CoMoving(f, xi), u, steps)
         multipliers = largest_first(np.linalg.eigvals(Phi))
         counts["jacobian"] += 3 * steps
-    stats = SolverStats("collocation", iterations, step, counts["rhs"], counts["jacobian"], modes, tail)
+    stats = SolverStats("collocation", iterations, step, counts["rhs"], counts["jacobian"], modes, tail,
+                        counts.get("gmres", 0))
     return PeriodicSolution(path=FourierPath(f, u), reference=np.asarray(f.reference, float).copy(),
                             drift=drift, quadrature_names=tuple(f.quadrature_names),
                             group_velocity=xi, floquet_multipliers=multipliers,
@@ -352,30 +534,45 @@ RADAU_A = np.array([[(88 - 7 * _S6) / 360, (296 - 169 * _S6) / 1800, (-2 + 3 * _
 RADAU_C = np.array([(4 - _S6) / 10, (4 + _S6) / 10, 1.0])
 
 
+#: Bytes the monodromy's stage systems of one chunk of Radau steps may hold (each step: the
+#: 3n x 3n stage matrix, its Jacobians and propagator, ~15 n^2 doubles); more steps than fit are
+#: taken chunk by chunk, their propagators multiplied in order.
+MONODROMY_CHUNK_BYTES = 128 * 2**20
+
+
 def monodromy(f: PeriodicField, u: np.ndarray, steps: int) -> np.ndarray:
     """Monodromy matrix over one period along the orbit with node values ``u``: ``steps`` steps of
     three-stage Radau IIA on ``Phi' = J(t, u(t)) Phi``.
 
     Step m's stages solve ``(I - h A (x) J) X = 1 (x) I`` with J at the stage times; Radau IIA is
-    stiffly accurate, so the last stage is the step's propagator.
+    stiffly accurate, so the last stage is the step's propagator.  The steps are taken in chunks
+    of at most :data:`MONODROMY_CHUNK_BYTES` (all at once for a small state: one chunk).
     """
     n = f.n
     h = PERIOD / steps
-    ts = ((np.arange(steps)[:, None] + RADAU_C[None, :]) * h).ravel()
-    _, J = f.linearise(ts, evaluate(coefficients(u), ts))
-    J = J.reshape(steps, 3, n, n)
-    S = np.broadcast_to(np.eye(3 * n), (steps, 3 * n, 3 * n)).copy()
-    Sv = S.reshape(steps, 3, n, 3, n)
-    for i in range(3):
-        for j in range(3):
-            Sv[:, i, :, j, :] -= h * RADAU_A[i, j] * J[:, j]
-    X = np.linalg.solve(S, np.broadcast_to(np.tile(np.eye(n), (3, 1)), (steps, 3 * n, n)))
-    P = X[:, 2 * n:]
-    # Ordered product P[-1] ... P[0], pairwise so that it costs log2(steps) batched products.
-    while len(P) > 1:
-        odd = P[-1:] if len(P) % 2 else P[:0]
-        P = np.concatenate([P[1::2][: len(P) // 2] @ P[0::2][: len(P) // 2], odd])
-    return P[0]
+    c = coefficients(u)
+    chunk = max(1, min(steps, MONODROMY_CHUNK_BYTES // (8 * 15 * n * n)))
+    Phi = None
+    for first in range(0, steps, chunk):
+        m = min(chunk, steps - first)
+        ts = ((first + np.arange(m)[:, None] + RADAU_C[None, :]) * h).ravel()
+        _, J = f.linearise(ts, evaluate(c, ts))
+        J = J.reshape(m, 3, n, n)
+        S = np.broadcast_to(np.eye(3 * n), (m, 3 * n, 3 * n)).copy()
+        Sv = S.reshape(m, 3, n, 3, n)
+        for i in range(3):
+            for j in range(3):
+                Sv[:, i, :, j, :] -= h * RADAU_A[i, j] * J[:, j]
+        del J
+        X = np.linalg.solve(S, np.broadcast_to(np.tile(np.eye(n), (3, 1)), (m, 3 * n, n)))
+        del S
+        P = X[:, 2 * n:]
+        # Ordered product P[-1] ... P[0], pairwise so that it costs log2(steps) batched products.
+        while len(P) > 1:
+            odd = P[-1:] if len(P) % 2 else P[:0]
+            P = np.concatenate([P[1::2][: len(P) // 2] @ P[0::2][: len(P) // 2], odd])
+        Phi = P[0] if Phi is None else P[0] @ Phi
+    return Phi
 
 
 def floquet_multipliers(f: PeriodicField, u: np.ndarray, steps: int) -> np.ndarray:

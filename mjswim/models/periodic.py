@@ -59,6 +59,9 @@ class PeriodicField(Protocol):
       generators make.  The solution is then relative periodic (module docstring) and
       ``rhs``, ``linearise``, ``quadratures`` and ``check`` see the co-moving state ``w``
       (quadratures must be invariant under the group);
+    * ``act(xi, t, w)`` (optional): ``exp(t xi) . w`` for states ``w`` (n, m) at times ``t``
+      (m,), where the field can apply its group motion more cheaply than the ``(n + 1)^2``
+      exponential of :func:`group_matrix` (a bead swimmer's rigid motion acts sphere by sphere);
     * ``needs_monodromy`` (optional, default True): False where the model's record has no use
       for the Floquet multipliers (a bead swimmer whose shape is all prescribed);
     * ``record(solution, settings)`` (optional): the model's :class:`~mjswim.models.orbit.Orbit`
@@ -218,8 +221,11 @@ class SolverStats:
     node values, or of the start and the group velocity), evaluations of the field per time
     point (``rhs_evaluations``; ``jacobian_evaluations``, each a linearisation), and for the
     collocation the ``modes`` (harmonics) and ``tail`` (the largest share of a component's
-    amplitude in its top quarter of harmonics, the truncation indicator); shooting has
-    ``modes = 0`` and ``tail = None``."""
+    amplitude in its top quarter of harmonics, the truncation indicator) and
+    ``linear_iterations``, the GMRES iterations of its structured Newton solves over all Newton
+    steps (0 where the systems were small enough to solve as one dense matrix,
+    :data:`mjswim.models.collocation.DENSE_LIMIT`); shooting has ``modes = 0`` and
+    ``tail = None``."""
 
     name: str
     newton_iterations: int
@@ -228,12 +234,14 @@ class SolverStats:
     jacobian_evaluations: int
     modes: int = 0
     tail: float | None = None
+    linear_iterations: int = 0
 
     def as_dict(self) -> dict:
         return {"name": self.name, "newton_iterations": int(self.newton_iterations),
                 "residual": float(self.residual), "rhs_evaluations": int(self.rhs_evaluations),
                 "jacobian_evaluations": int(self.jacobian_evaluations), "modes": int(self.modes),
-                "tail": None if self.tail is None else float(self.tail)}
+                "tail": None if self.tail is None else float(self.tail),
+                "linear_iterations": int(self.linear_iterations)}
 
 
 class Path(Protocol):
@@ -283,11 +291,23 @@ class PeriodicSolution:
 
     def lab_state(self, t: float) -> np.ndarray:
         """The state at time ``t`` itself: ``exp(t xi) . w(t)`` (``state(t)`` without symmetry)."""
-        w = self.state(float(t))
+        return self.lab_states(np.array([float(t)]))[:, 0]
+
+    def lab_states(self, t) -> np.ndarray:
+        """:meth:`lab_state` at the times ``t`` (m,): shape (n, m) (by the field's ``act`` where
+        it has one)."""
+        t = np.atleast_1d(np.asarray(t, float))
+        w = self.state(t)
         if len(self.group_velocity) == 0:
             return w
-        M = group_matrix(self.field, self.group_velocity, float(t))
-        return M[:-1, :-1] @ w + M[:-1, -1]
+        act = getattr(self.field, "act", None)
+        if act is not None:
+            return act(self.group_velocity, t, w)
+        out = np.empty_like(w)
+        for k, tk in enumerate(t):
+            M = group_matrix(self.field, self.group_velocity, float(tk))
+            out[:, k] = M[:-1, :-1] @ w[:, k] + M[:-1, -1]
+        return out
 
     def sample(self, t) -> tuple[np.ndarray, np.ndarray]:
         """``(u, Q)`` at the times ``t`` (an array, any reals >= 0): the deviation (n, m) and each
@@ -380,6 +400,6 @@ def largest_first(multipliers: np.ndarray) -> np.ndarray:
     return multipliers[np.argsort(-np.abs(multipliers), kind="stable")]
 
 
-__all__ = ["PeriodicField", "Pointwise", "PeriodicSolution", "SolverStats", "CoMoving", "Path",
-           "group_matrix", "checked_symmetry", "symmetry_of", "generators", "velocity",
+__all__ = ["PeriodicField", "Pointwise", "PeriodicSolution", "SolverStats", "CoMoving",
+           "Path", "group_matrix", "checked_symmetry", "symmetry_of", "generators", "velocity",
            "orbit_tangents", "max_harmonic", "one_blas_thread", "largest_first"]
