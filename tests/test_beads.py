@@ -320,6 +320,6 @@ def test_the_cost_does_not_grow_with_stiffness_and_stays_the_reduced_models():
         ref = reduced.periodic_orbit(table1().at_frequency(omega), table_forcing("two-muscle"), TABLE_EPS)
         assert orb.delta_x == pytest.approx(ref.delta_x, rel=1e-8, abs=1e-16)
         assert orb.work == pytest.approx(ref.work, rel=1e-8)
-        # (each Jacobian is 2 n + 1 evaluations of the field by finite differences)
+        # (each Jacobian analytic, from the point's one mobility: bead_jacobian)
         costs.append(orb.solver.rhs_evaluations + orb.solver.jacobian_evaluations)
     assert max(costs) / min(costs) < 3.0

@@ -1,16 +1,18 @@
 """The general overdamped bead model: N spheres, any graph of prescribed, spring and muscle arms.
 
 Sphere velocities are the full mobility (:func:`mjswim.hydro.mobility_3n`, the one force law)
-times the forces the arms exert, ``v = M(x) B(x) T``: arm k joining spheres i and j with unit
-vector ``e_k = (x_j - x_i) / L_k`` pulls sphere i by ``+T_k e_k`` and sphere j by ``-T_k e_k``
-(``B`` holds those directions), so its length changes as ``L' = G T`` with
-``G = -B^T M B`` (for three spheres on a line this is the reduced model's
-:func:`mjswim.hydro.arm_mobility`).  The tensions ``T`` solve one linear system per evaluation:
+times the forces on the spheres, ``v = M(x) (B(x) T + F_b(x))``: arm k joining spheres i and j
+with unit vector ``e_k = (x_j - x_i) / L_k`` pulls sphere i by ``+T_k e_k`` and sphere j by
+``-T_k e_k`` (``B`` holds those directions), and the bends (:class:`~mjswim.swimmers.BendSpec`)
+add their forces ``F_b``.  The arm lengths change as ``L' = -B^T v = G T - a`` with
+``G = -B^T M B`` (for three spheres on a line the reduced model's
+:func:`mjswim.hydro.arm_mobility`) and ``a = B^T M F_b``.  The tensions ``T`` solve one linear
+system per evaluation:
 
-* prescribed arm p: ``(G T)_p = L_p'(t*) - kappa (L_p - L_p(t*))`` (the prescribed rate; the
+* prescribed arm p: ``L_p' = L_p'(t*) - kappa (L_p - L_p(t*))`` (the prescribed rate; the
   ``kappa`` term, zero on the stroke, pulls a start that is off the stroke back onto it at rate
   kappa, so that Newton's method below sees no neutral directions);
-* spring arm s: ``T_s - damping (G T)_s = stiffness (L_s - rest)``;
+* spring arm s: ``T_s - damping L_s' = stiffness (L_s - rest)``;
 * muscle arm m: ``T_m = tau_m``, a state, with the paper's ``tau' = -(Js + Jp) tau +
   Js eps sigma~ + Jp K (L - rest) + K L'`` (eqs. ODEsystem4-5; reduced.py's ``ReducedModel.rates``
   in the arm's own direction).  The muscle's state is its tension tau, as in the reduced model.
@@ -18,32 +20,41 @@ vector ``e_k = (x_j - x_i) / L_k`` pulls sphere i by ``+T_k e_k`` and sphere j b
 State ``y = (x, tau of the muscle arms)``: the sphere positions in the affine subspace the file's
 configuration spans (a line, a plane or space; the dynamics never leaves it, since every force
 lies in it and the mobility maps such forces to velocities in it), flattened, then the muscle
-tensions.  The work W of the active elements is a quadrature: prescribed arms deliver
-``-T_p L_p'``, muscles ``eps sigma~ (tau'/K - L')`` (reduced.py's eq. power).
+tensions.  The work W of the active elements is a quadrature:
+prescribed arms deliver ``-T_p L_p'``, muscles ``eps sigma~ (tau'/K - L')`` (reduced.py's eq.
+power).
 
-The vector field (:meth:`BeadModel.rhs`) and its Jacobian (:meth:`BeadModel.jacobian`, central
-finite differences of the vector field) are separate methods; :class:`BeadField` is the model as a
+The vector field and its analytic Jacobian are :mod:`mjswim.models.bead_jacobian`'s
+:func:`~mjswim.models.bead_jacobian.evaluate`, vectorised over time points (each point's
+mobility built once for the rates, the Jacobian and the power); :class:`BeadModel` holds the
+swimmer and its coordinates, :class:`BeadField` is the model as a
 :class:`~mjswim.models.periodic.PeriodicField`, which both orbit solvers take.
 
 The field is equivariant under the rigid motions of the subspace (the mobility and the arm forces
 turn and move with the spheres; tensions and lengths do not change), so the steady motion is a
 *relative* periodic orbit: the shape comes back after a period, the positions up to a rigid
 motion.  :func:`periodic_orbit` finds it (:func:`mjswim.models.orbit.periodic_orbit`) with the
-field's :func:`rigid_generators` (translations, and rotations about the subspace's origin) as its
-symmetry: a co-moving state ``w(t)`` and a constant rigid velocity ``xi``,
-``y(t) = exp(t xi) . w(t)``, by Fourier collocation (the default: no time stepping, so its cost
-does not grow with the stiffness of springs or muscles) or by shooting (Newton on the co-moving
-period map; the independent check).
+field's :func:`rigid_generators` as its symmetry: a co-moving state ``w(t)`` and a constant
+rigid velocity ``xi``, ``y(t) = exp(t xi) . w(t)``, by Fourier collocation (the default: no time
+stepping, so its cost does not grow with the stiffness of springs or muscles) or by shooting
+(Newton on the co-moving period map; the independent check).
+
+Refused before Newton starts, with a one-line reason: a swimmer whose arms leave a shape mode
+free (:meth:`BeadModel.free_shape_mode`: the rigidity matrix of the arms and
+bends has rank below ``d N`` less the rigid motions, so that nothing restores that shape and
+Newton would wander).
 
 The Floquet multipliers are those of the shape dynamics: the (co-moving) monodromy restricted to
 the directions that keep the prescribed lengths and are orthogonal to rigid motions (so without
 the trivial multipliers 1 of rigid motions, nor the ``exp(-2 pi kappa)`` of the off-stroke
-directions).  Where nothing but prescribed arms moves the shape there are none, and the period
-is that from the file's configuration (every period is the same up to a rigid motion).
+directions).  Where nothing but
+prescribed arms moves the shape there are none, and the period is that from the file's
+configuration (every period is the same up to a rigid motion).
 
-Outputs (:class:`~mjswim.models.orbit.Orbit`) are in the swimmer's frame at the start of the period: the frame in
-which the period's first configuration, moved by the rigid motion that best fits it (least
-squares over the sphere centres) to the file's configuration, *is* that fit.  Concretely
+Outputs (:class:`~mjswim.models.orbit.Orbit`) are in the swimmer's frame at the start of the
+period: the frame in which the period's first configuration, moved by the rigid motion that best
+fits it (least squares over the sphere centres) to the file's configuration, *is* that fit.
+Concretely
 ``positions[0]`` is the rigid motion of the period's first configuration closest to the file's
 positions (it equals them where nothing but prescribed arms move the shape, and in the first
 period), ``displacement`` is ``centroid(positions[-1]) - centroid(positions[0])`` (the
@@ -59,22 +70,26 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import null_space
+from scipy.linalg import expm, null_space
 from scipy.spatial.transform import Rotation
 
 from .. import hydro
 from ..errors import OrbitError, ParameterError
-from ..settings import PAPER_FORMULA_MOBILITIES, PERIOD, OrbitSettings
-from ..swimmers import SwimmerSpec
+from ..settings import PAPER_FORMULA_MOBILITIES, PERIOD, WALL_MOBILITIES, OrbitSettings
+from ..swimmers import (BendSpec, PrescribedArm, SphereSpec, SpringArm, SwimmerSpec,
+                        collinear_positions)
+from . import bead_jacobian
 from . import orbit as orbits
-from . import shooting
 from .orbit import Orbit
 from .periodic import largest_first
 
 #: Rate at which a prescribed arm's length error decays (see the module docstring).
 KAPPA = 1.0
-# Relative step of the central differences of the Jacobian: truncation ~h^2, rounding ~1e-16/h.
-_FD_STEP = 1e-6
+#: Relative singular value below which a direction counts as free (rigidity matrix).
+RIGIDITY_RTOL = 1e-9
+#: Mobilities that are positive definite for every configuration of separated spheres (above
+#: the wall for rpy-wall; hydro's docstring), so that a record needs no Cholesky check.
+_DEFINITE = ("rpy", "rpy-wall", "stokes")
 
 
 def kabsch(P: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -98,8 +113,29 @@ def _subspace(x: np.ndarray) -> np.ndarray:
     return Vt[:d].T.copy()
 
 
+def chain_spec(N: int, *, rest: float = 0.5, radius: float = 0.05, amplitude: float = 0.05,
+               stiffness: float = 5.0, wave: float = math.pi / 2, mobility: str = "oseen",
+               bend: float | None = None) -> SwimmerSpec:
+    """A straight chain of ``N`` spheres on the x axis, sphere k joined to k + 1 by arm k:
+    prescribed arms (even k, ``rest + amplitude cos(t* + phase)``, the m-th prescribed arm's
+    phase ``m wave``: a travelling wave) alternating with springs of ``stiffness`` (odd k), all
+    of rest length ``rest``, spheres of ``radius``; ``bend``: a bending spring of that stiffness
+    at every inner sphere (None: none).  The scaling benchmark's swimmer
+    (``compare/bench_beads.py``): N = 3 is a prescribed arm behind a passive one."""
+    if isinstance(N, bool) or int(N) != N or N < 2:
+        raise ParameterError(f"N={N!r}: a chain needs an integer number of spheres >= 2")
+    N = int(N)
+    arms = [PrescribedArm((k, k + 1), rest, amplitude, (k // 2) * wave) if k % 2 == 0
+            else SpringArm((k, k + 1), rest, stiffness) for k in range(N - 1)]
+    lengths = [float(a.length(0.0)) if a.kind == "prescribed" else a.rest for a in arms]
+    spheres = tuple(SphereSpec(radius, p) for p in collinear_positions(lengths))
+    bends = () if bend is None else tuple(BendSpec((k - 1, k, k + 1), bend) for k in range(1, N - 1))
+    return SwimmerSpec(spheres, tuple(arms), mobility, f"a chain of {N} spheres", f"chain{N}", bends)
+
+
 class BeadModel:
-    """Vector field of a bead swimmer for one forcing amplitude ``eps`` and mobility model."""
+    """Vector field of a bead swimmer for one forcing amplitude ``eps`` and mobility model (the
+    module docstring; the evaluation is :mod:`mjswim.models.bead_jacobian`'s)."""
 
     def __init__(self, spec: SwimmerSpec, eps: float | None = None, mobility: str | None = None, *,
                  kappa: float = KAPPA):
@@ -112,36 +148,73 @@ class BeadModel:
         if isinstance(eps, bool) or not isinstance(eps, (int, float)) or not (math.isfinite(eps) and eps >= 0):
             raise ParameterError(f"eps={eps!r} must be a finite number >= 0")
         self.spec, self.eps, self.mobility, self.kappa = spec, float(eps), spec.mobility, float(kappa)
+        self.wall = spec.mobility in WALL_MOBILITIES      # (the spheres' heights are checked)
         x0 = spec.positions
         self.origin = x0.mean(axis=0)
         self.basis = _subspace(x0)                       # (3, d)
+        self.identity_basis = bool(np.array_equal(self.basis, np.eye(3)))
         self.d = self.basis.shape[1]
         self.N = len(x0)
         self.radii = spec.radii
-        self.pairs = np.array([arm.spheres for arm in spec.arms], int)
-        self.n_arms = len(spec.arms)
+        arms = spec.arms
+        self.pairs = np.array([arm.spheres for arm in arms], int)
+        self.n_arms = len(arms)
         self.muscles = spec.muscles
         self.prescribed = spec.prescribed
-        self.springs = tuple(k for k, arm in enumerate(spec.arms) if arm.kind == "spring")
+        self.springs = tuple(k for k, arm in enumerate(arms) if arm.kind == "spring")
         self.nx = self.N * self.d
         self.n = self.nx + len(self.muscles)
         self.x_file = (x0 - self.origin) @ self.basis    # (N, d), centroid 0
-        self._P = np.kron(np.eye(self.N), self.basis)    # (3N, N d): subspace -> lab
-        self._key, self._M = None, None
-        self._iu = np.triu_indices(self.N, 1)
-        self._contact = self.radii[self._iu[0]] + self.radii[self._iu[1]]
+        self.iu = np.triu_indices(self.N, 1)
+        self.contact = self.radii[self.iu[0]] + self.radii[self.iu[1]]
+        # the arms' parameters as arrays, by kind (bead_jacobian.evaluate reads them)
+        self.prescribed_idx = np.array(self.prescribed, int)
+        self.spring_idx = np.array(self.springs, int)
+        self.muscle_idx = np.array(self.muscles, int)
+        pres = [arms[k] for k in self.prescribed]
+        self.pres_rest = np.array([a.rest for a in pres])
+        self.pres_amp = np.array([a.amplitude for a in pres])
+        self.pres_phase = np.array([a.phase for a in pres])
+        spr = [arms[k] for k in self.springs]
+        self.spring_rest = np.array([a.rest for a in spr])
+        self.spring_stiffness = np.array([a.stiffness for a in spr])
+        self.spring_damping = np.array([a.damping for a in spr])
+        mus = [arms[k] for k in self.muscles]
+        self.mus_Js, self.mus_Jp, self.mus_K = (np.array([getattr(a, key) for a in mus])
+                                                for key in ("Js", "Jp", "K"))
+        self.mus_rest = np.array([a.rest for a in mus])
+        self.bend_spheres = np.array([b.spheres for b in spec.bends], int).reshape(-1, 3)
+        self.bend_stiffness = np.array([b.stiffness for b in spec.bends])
+        self._cache = None
 
     # -- coordinates ---------------------------------------------------------------------------
     def start(self) -> np.ndarray:
         """The file's configuration with every muscle at zero tension."""
         return np.concatenate([self.x_file.ravel(), np.zeros(len(self.muscles))])
 
+    def state_of(self, positions, muscle_tensions=None) -> np.ndarray:
+        """The state of lab positions (N, 3) (which must lie in the model's subspace) and muscle
+        tensions (default zero)."""
+        x = np.asarray(positions, float)
+        if x.shape != (self.N, 3):
+            raise ParameterError(f"positions: must be an ({self.N}, 3) array, got shape {x.shape}")
+        xd = (x - self.origin) @ self.basis
+        off = float(np.max(np.abs(self.lab(xd) - x)))
+        if off > 1e-9 * (1.0 + float(np.max(np.abs(x)))):
+            raise ParameterError(f"positions: {off:.3g} off the {self.d}D subspace of the file's "
+                                 "configuration (in free space the swimmer never leaves it)")
+        tau = np.zeros(len(self.muscles)) if muscle_tensions is None else np.asarray(muscle_tensions, float)
+        if tau.shape != (len(self.muscles),):
+            raise ParameterError(f"muscle tensions: must be {len(self.muscles)} numbers, got shape "
+                                 f"{tau.shape}")
+        return np.concatenate([xd.ravel(), tau])
+
     def positions(self, y) -> np.ndarray:
         """(N, d) sphere positions in the subspace coordinates."""
         return np.asarray(y[:self.nx]).reshape(self.N, self.d)
 
     def lab(self, xd) -> np.ndarray:
-        """(N, 3) positions of subspace coordinates (N, d)."""
+        """(..., N, 3) positions of subspace coordinates (..., N, d)."""
         return self.origin + np.asarray(xd) @ self.basis.T
 
     def embed(self, vd) -> np.ndarray:
@@ -153,19 +226,48 @@ class BeadModel:
         B = self.basis
         return B @ R @ B.T + (np.eye(3) - B @ B.T)
 
-    # -- pieces --------------------------------------------------------------------------------
-    def mobility_matrix(self, xd) -> np.ndarray:
-        """(N d, N d) mobility in the subspace: :func:`hydro.mobility_3n` projected on it."""
-        key = np.asarray(xd, float).tobytes()
-        if key != self._key:
-            x = self.lab(xd)
-            gap = np.linalg.norm(x[self._iu[0]] - x[self._iu[1]], axis=1) - self._contact
-            if not np.all(gap > 0):
-                hydro.check_spheres(x, self.radii)     # raises, naming the spheres
-            self._M = self._P.T @ hydro.mobility_3n(x, self.radii, 1.0, self.mobility) @ self._P
-            self._key = key
-        return self._M
+    # -- the field -----------------------------------------------------------------------------
+    def sigma(self, t) -> np.ndarray:
+        """Active tensions eps sigma~(t*) of the muscle arms, (m, muscles) for times t (m,)."""
+        t = np.atleast_1d(np.asarray(t, float))
+        arms = self.spec.arms
+        out = np.zeros((len(t), len(self.muscles)))
+        for col, k in enumerate(self.muscles):
+            for j, a, b in arms[k].forcing:
+                out[:, col] += a * np.sin(j * t) + b * np.cos(j * t)
+        return self.eps * out
 
+    def evaluate(self, t, Y, jacobian: bool = False) -> bead_jacobian.Evaluation:
+        """:func:`mjswim.models.bead_jacobian.evaluate` at times ``t`` (m,) and states ``Y``
+        (n, m); the last evaluation is kept, so that the rates, the Jacobian and the quadratures
+        of the same points share one mobility per point."""
+        t = np.atleast_1d(np.asarray(t, float))
+        Y = np.asarray(Y, float).reshape(self.n, len(t))
+        key = (t.tobytes(), Y.tobytes())
+        if self._cache is not None and self._cache[0] == key and (self._cache[1].J is not None or not jacobian):
+            return self._cache[1]
+        out = bead_jacobian.evaluate(self, t, Y, jacobian)
+        self._cache = (key, out)
+        return out
+
+    def rates(self, t: float, y: np.ndarray):
+        """(y', T, L, L', power) at one point: the vector field and the pieces the outputs need."""
+        ev = self.evaluate(t, y)
+        return ev.dy[:, 0], ev.T[0], ev.L[0], ev.dL[0], float(ev.power[0])
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """dy/dt* (the vector field f(t, y))."""
+        return self.evaluate(t, y).dy[:, 0]
+
+    def power(self, t: float, y: np.ndarray) -> float:
+        """Power of the active elements (prescribed arms and muscles' contractile elements)."""
+        return float(self.evaluate(t, y).power[0])
+
+    def jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
+        """d(rhs)/dy, analytic (:mod:`mjswim.models.bead_jacobian`)."""
+        return self.evaluate(t, y, jacobian=True).J[0]
+
+    # -- geometry ------------------------------------------------------------------------------
     def arm_geometry(self, xd):
         """(lengths (n_arms,), unit vectors (n_arms, d) from sphere i to sphere j)."""
         diff = xd[self.pairs[:, 1]] - xd[self.pairs[:, 0]]
@@ -179,82 +281,6 @@ class BeadModel:
         B[self.pairs[:, 0], :, k] = e
         B[self.pairs[:, 1], :, k] = -e
         return B.reshape(self.nx, self.n_arms)
-
-    def sigma(self, t: float) -> np.ndarray:
-        """Active tensions eps sigma~(t*) of the muscle arms."""
-        return np.array([self.eps * self.spec.arms[k].sigma_tilde(t) for k in self.muscles])
-
-    def solve(self, t: float, y: np.ndarray):
-        """(T, v, L, L') at (t, y): arm tensions from the linear system of the module docstring,
-        sphere velocities (N d,), arm lengths and their rates."""
-        xd = self.positions(y)
-        L, e = self.arm_geometry(xd)
-        if np.any(~np.isfinite(L)) or np.any(L <= 0):
-            raise hydro.HydroError("an arm length is not positive: the integration diverged")
-        M = self.mobility_matrix(xd)
-        B = self.directions(e)
-        MB = M @ B
-        G = -B.T @ MB
-        S = np.zeros((self.n_arms, self.n_arms))
-        r = np.zeros(self.n_arms)
-        arms = self.spec.arms
-        for k in self.prescribed:
-            S[k] = G[k]
-            r[k] = arms[k].rate(t) - self.kappa * (L[k] - arms[k].length(t))
-        for k in self.springs:
-            S[k] = -arms[k].damping * G[k]
-            S[k, k] += 1.0
-            r[k] = arms[k].stiffness * (L[k] - arms[k].rest)
-        for q, k in enumerate(self.muscles):
-            S[k, k] = 1.0
-            r[k] = y[self.nx + q]
-        try:
-            T = np.linalg.solve(S, r)
-        except np.linalg.LinAlgError:
-            raise hydro.HydroError(
-                f"the prescribed arms' tensions are not determined at t* = {t:.6g} (their rates "
-                "are not independent in this configuration: are some prescribed arms redundant?)") from None
-        return T, MB @ T, L, G @ T
-
-    # -- vector field ----------------------------------------------------------------------------
-    def rates(self, t: float, y: np.ndarray):
-        """(y', T, L, L', power): the vector field and the pieces the outputs need."""
-        T, v, L, dL = self.solve(t, y)
-        dy = np.empty(self.n)
-        dy[:self.nx] = v
-        power = 0.0
-        arms = self.spec.arms
-        for k in self.prescribed:
-            power -= T[k] * dL[k]
-        if self.muscles:
-            sig = self.sigma(t)
-            for q, k in enumerate(self.muscles):
-                a = arms[k]
-                dtau = (-(a.Js + a.Jp) * T[k] + a.Js * sig[q] + a.Jp * a.K * (L[k] - a.rest)
-                        + a.K * dL[k])
-                dy[self.nx + q] = dtau
-                power += sig[q] * (dtau / a.K - dL[k])
-        return dy, T, L, dL, power
-
-    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        """dy/dt* (the vector field f(t, y))."""
-        return self.rates(t, y)[0]
-
-    def power(self, t: float, y: np.ndarray) -> float:
-        """Power of the active elements (prescribed arms and muscles' contractile elements)."""
-        return self.rates(t, y)[4]
-
-    def jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
-        """d(rhs)/dy by central differences (step 1e-6 (1 + |y_k|): error ~1e-10 relative)."""
-        J = np.empty((self.n, self.n))
-        y = np.asarray(y, float)
-        for k in range(self.n):
-            h = _FD_STEP * (1.0 + abs(y[k]))
-            yp, ym = y.copy(), y.copy()
-            yp[k] += h
-            ym[k] -= h
-            J[:, k] = (self.rhs(t, yp) - self.rhs(t, ym)) / (2.0 * h)
-        return J
 
     # -- gauge -----------------------------------------------------------------------------------
     def rigid_tangents(self, y) -> np.ndarray:
@@ -281,6 +307,133 @@ class BeadModel:
         rows = [self.constraint_rows(y), self.rigid_tangents(y).T]
         return null_space(np.vstack(rows), rcond=1e-10)
 
+    def free_shape_mode(self, y=None) -> str | None:
+        """None where every shape mode of the configuration of ``y`` (default: the file's) is
+        held by something, else the one-line reason why there is no periodic orbit.
+
+        The rigidity matrix has a row per arm that restores its length (prescribed arms through
+        kappa, springs with stiffness > 0, muscles through their parallel spring; a spring of
+        stiffness 0 is a dashpot: it damps its length but does not restore it), the gradient of
+        its length, and per bend the gradient of its angle (near straight, where that gradient
+        vanishes, the directions its energy's Hessian holds).  A shape mode is free where the
+        rank of those rows is below ``d N`` less the rigid motions of each group in the
+        subspace: nothing restores it, the swimmer's shape drifts
+        along it and Newton would wander."""
+        y = self.start() if y is None else np.asarray(y, float)
+        xd = self.positions(y)
+        L, e = self.arm_geometry(xd)
+        B = self.directions(e)
+        keep = [k for k, arm in enumerate(self.spec.arms)
+                if not (arm.kind == "spring" and arm.stiffness == 0.0)]
+        rows = [-B[:, keep].T]
+        if len(self.bend_spheres):
+            rows.append(self._bend_rows(xd))
+        A = np.vstack(rows)
+        rigid = self._rigid_motions(xd)
+        basis = null_space(np.vstack([A, rigid.T]), rcond=RIGIDITY_RTOL)
+        if basis.shape[1] == 0:
+            return None
+        mode = basis[:, 0].reshape(self.N, self.d)
+        moved = np.linalg.norm(mode, axis=1)
+        spheres = [int(i) for i in np.flatnonzero(moved > 1e-6 * moved.max())]
+        shown = ", ".join(map(str, spheres[:8])) + (", ..." if len(spheres) > 8 else "")
+        many = "" if basis.shape[1] == 1 else f"{basis.shape[1]} such modes; "
+        return (f"the arms leave a shape mode free ({many}one moves spheres {shown} and no arm or "
+                "bend restores it, so the shape drifts and has no periodic orbit): "
+                f"{self._hold_hint(xd, mode, L, e)}")
+
+    def _hold_hint(self, xd, mode, L, e) -> str:
+        """What would hold a free shape ``mode`` (N, d): a dashpot's stiffness, where the mode
+        stretches one; else an arm between the two spheres whose distance it changes most; else
+        (a bend of a straight chain changes no distance to first order) a bend."""
+        arms = self.spec.arms
+        stretch = np.abs(np.einsum("kc,kc->k", e, mode[self.pairs[:, 1]] - mode[self.pairs[:, 0]]))
+        dashpots = [k for k, arm in enumerate(arms) if arm.kind == "spring" and arm.stiffness == 0.0]
+        if dashpots and max(stretch[dashpots]) > 1e-6:
+            k = max(dashpots, key=lambda j: stretch[j])
+            return (f"give arms[{k}] a stiffness > 0 (a spring of stiffness 0 is a dashpot: it damps "
+                    "its length but does not restore it)")
+        joined = {frozenset(p) for p in self.pairs.tolist()}
+        best, pair = 1e-6, None
+        for i in range(self.N):
+            for j in range(i + 1, self.N):
+                dx = xd[j] - xd[i]
+                rate = abs(float((mode[j] - mode[i]) @ dx)) / float(np.linalg.norm(dx))
+                if frozenset((i, j)) not in joined and rate > best:
+                    best, pair = rate, (i, j)
+        if pair is not None:
+            return f"add an arm, e.g. a diagonal between spheres {pair[0]} and {pair[1]}"
+        # a bend at the middle of two arms that meet, where the mode bends them most
+        best, triple = 0.0, None
+        for a in range(self.n_arms):
+            for b in range(a + 1, self.n_arms):
+                common = set(self.pairs[a]) & set(self.pairs[b])
+                if len(common) != 1:
+                    continue
+                j = common.pop()
+                i = int(sum(self.pairs[a]) - j)
+                k = int(sum(self.pairs[b]) - j)
+                line = xd[k] - xd[i]
+                line = line / np.linalg.norm(line)
+                off = mode[j] - 0.5 * (mode[i] + mode[k])
+                bend = float(np.linalg.norm(off - line * float(off @ line)))
+                if bend > best:
+                    best, triple = bend, (i, int(j), k)
+        if triple is not None:
+            return (f"add a bend, e.g. \"bends\": [{{\"spheres\": [{triple[0]}, {triple[1]}, "
+                    f"{triple[2]}], \"stiffness\": ...}}], or an arm")
+        return "add an arm or a bend"
+
+    def _bend_rows(self, xd) -> np.ndarray:
+        """Rows (subspace coordinates) of the directions the bends hold at ``xd`` (N, d)."""
+        d = self.d
+        rows = []
+        H = bead_jacobian.bend_hessian(self, xd[None])[0]                # (bends, 3, d, 3, d)
+        for b, (i, j, k) in enumerate(self.bend_spheres):
+            u, w = xd[i] - xd[j], xd[k] - xd[j]
+            lu, lw = np.linalg.norm(u), np.linalg.norm(w)
+            c = float(u @ w) / (lu * lw)
+            local = []
+            if 1.0 - c * c > 1e-12:
+                gi = (w / lw - c * u / lu) / lu
+                gk = (u / lu - c * w / lw) / lw
+                local.append(np.concatenate([gi, -(gi + gk), gk])[None])
+            else:
+                h = H[b].reshape(3 * d, 3 * d)
+                h = 0.5 * (h + h.T)
+                lam, vec = np.linalg.eigh(h)
+                big = np.abs(lam) > 1e-9 * max(float(np.max(np.abs(lam))), 1e-300)
+                local.append(vec[:, big].T)
+            for r in np.vstack(local):
+                row = np.zeros((self.N, d))
+                row[[i, j, k]] = r.reshape(3, d)
+                rows.append(row.ravel())
+        return np.array(rows).reshape(-1, self.nx)
+
+    def _rigid_motions(self, xd) -> np.ndarray:
+        """(N d, r): the rigid motions of each group in the subspace, translations and rotations
+        about the group's centroid (those that move it)."""
+        d = self.d
+        e = np.eye(d)
+        spins = ([np.array([[0.0, -1.0], [1.0, 0.0]])] if d == 2 else
+                 [np.column_stack([np.cross(e[a], e[k]) for k in range(3)]) for a in range(3)] if d == 3
+                 else [])
+        cols = []
+        for members in self.spec.groups:
+            g = list(members)
+            for a in range(d):
+                col = np.zeros((self.N, d))
+                col[g] = e[a]
+                cols.append(col.ravel())
+            centre = xd[g].mean(axis=0)
+            for S in spins:
+                col = np.zeros((self.N, d))
+                col[g] = (xd[g] - centre) @ S.T
+                if np.max(np.abs(col)) > 1e-12:
+                    cols.append(col.ravel())
+        return np.array(cols).T
+
+    # -- the period's motion -----------------------------------------------------------------------
     def period_motion(self, first, last) -> tuple[np.ndarray, np.ndarray]:
         """``(displacement, rotation)`` from the configuration ``first`` to ``last`` ((N, 3) lab
         positions), in the swimmer's frame at ``first`` (the module docstring): the centroid's
@@ -294,24 +447,30 @@ class BeadModel:
                 Rotation.from_matrix(self.rotation_3d(R)).as_rotvec())
 
 
+def _motions(model: BeadModel) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The rigid motions of the subspace: translations (subspace vectors) and rotation
+    generators (d x d skew matrices, about the subspace's origin: one in a plane, three in space,
+    none on a line)."""
+    d = model.d
+    e = np.eye(d)
+    spins = ([np.array([[0.0, -1.0], [1.0, 0.0]])] if d == 2 else
+             [np.column_stack([np.cross(e[a], e[k]) for k in range(3)]) for a in range(3)] if d == 3
+             else [])
+    return list(e), spins
+
+
 def rigid_generators(model: BeadModel) -> tuple[np.ndarray, np.ndarray]:
     """The infinitesimal rigid motions of the subspace acting on the state, ``(L, c)``: motion
-    ``j`` moves a state ``y`` by ``L_j y + c_j`` (translations along each subspace axis, then
-    rotations about the origin: one in a plane, three in space; muscle tensions do not move)."""
-    d, n, nx = model.d, model.n, model.nx
+    ``j`` moves a state ``y`` by ``L_j y + c_j`` (:func:`_motions`: the translations first, then
+    the rotations).  Muscle tensions do not move."""
+    n, nx = model.n, model.nx
+    moves, spins = _motions(model)
     Ls, cs = [], []
-    for a in range(d):
+    for move in moves:
         c = np.zeros(n)
-        c[:nx] = np.tile(np.eye(d)[a], model.N)
+        c[:nx] = np.tile(move, model.N)
         Ls.append(np.zeros((n, n)))
         cs.append(c)
-    if d == 2:
-        spins = [np.array([[0.0, -1.0], [1.0, 0.0]])]
-    elif d == 3:
-        e = np.eye(3)
-        spins = [np.column_stack([np.cross(e[a], e[k]) for k in range(3)]) for a in range(3)]
-    else:
-        spins = []
     for S in spins:
         L = np.zeros((n, n))
         L[:nx, :nx] = np.kron(np.eye(model.N), S)
@@ -321,15 +480,21 @@ def rigid_generators(model: BeadModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 class BeadField:
-    """The bead model as a :class:`~mjswim.models.periodic.PeriodicField` (its Jacobian by the
-    model's finite differences), with the rigid motions of its subspace as the symmetry
-    (:func:`rigid_generators`) and the quadratures, both invariant under them: ``work`` (W of the
+    """The bead model as a :class:`~mjswim.models.periodic.PeriodicField` (its analytic
+    Jacobian, :mod:`mjswim.models.bead_jacobian`), with the rigid motions of its subspace as the
+    symmetry (:func:`rigid_generators`) and the quadratures, both invariant under them: ``work`` (W of the
     active elements) and, for three equal spheres on the x axis, ``xi_paper`` (the paper's
     velocity formula, eq. ODEsystem3, in the arm lengths between neighbours along x: rate
     ``(c(L) - c(L_file)) . L'``, potential ``c(L_file) . L``, as the reduced model splits it).
-    :meth:`record` makes a solution the swimmer's :class:`~mjswim.models.orbit.Orbit`."""
+    :meth:`record` makes a solution the swimmer's :class:`~mjswim.models.orbit.Orbit`.
+
+    Refuses (:class:`~mjswim.errors.OrbitError`, one line) a swimmer whose arms leave a shape
+    mode free (module docstring)."""
 
     def __init__(self, model: BeadModel):
+        free = model.free_shape_mode()
+        if free is not None:
+            raise OrbitError(free)
         self.model = model
         self.n = model.n
         self.reference = model.start()
@@ -363,40 +528,62 @@ class BeadField:
         return self.reference[:, None] + u
 
     def rhs(self, t, u):
-        y = self._states(u)
-        return np.array([self.model.rhs(float(tk), y[:, k]) for k, tk in enumerate(t)]).T.reshape(u.shape)
+        return self.model.evaluate(t, self._states(u)).dy.reshape(u.shape)
 
     def linearise(self, t, u):
-        y = self._states(u)
-        J = np.array([self.model.jacobian(float(tk), y[:, k]) for k, tk in enumerate(t)])
-        return self.rhs(t, u), J.reshape(len(t), self.n, self.n)
+        ev = self.model.evaluate(t, self._states(u), jacobian=True)
+        return ev.dy.reshape(u.shape), ev.J
 
-    def _lengths(self, y):
-        """Arm lengths between neighbours along x (2,) of a state's positions (paper's chain)."""
+    def act(self, xi, t, w):
+        """``exp(t xi) . w`` for states ``w`` (n, m) at times ``t`` (m,): each time's rigid
+        motion of the subspace applied to the positions, (d + 1)^2 exponentials instead of
+        (n + 1)^2 (:meth:`mjswim.models.periodic.PeriodicSolution.lab_state`)."""
+        m, d, nx = self.model, self.model.d, self.model.nx
+        w = np.asarray(w, float).reshape(self.n, -1)
+        t = np.broadcast_to(np.asarray(t, float), (w.shape[1],))
+        moves, spins = _motions(m)
+        X = np.zeros((d + 1, d + 1))
+        for j, move in enumerate(moves):
+            X[:d, d] += xi[j] * move
+        for j, S in enumerate(spins):
+            X[:d, :d] += xi[len(moves) + j] * S
+        out = w.copy()
+        for k, tk in enumerate(t):
+            A = expm(tk * X)
+            out[:nx, k] = (m.positions(w[:, k]) @ A[:d, :d].T + A[:d, d]).ravel()
+        return out
+
+    def _lengths(self, xs):
+        """Arm lengths between neighbours along x (m, 2) of positions (m, 3, 1) (paper's chain)."""
         order, sign = self._paper[0], self._paper[1]
-        return np.diff(sign * self.model.positions(y)[order, 0])
+        return np.diff(sign * xs[:, order, 0], axis=1)
 
     def quadratures(self, t, u, du):
-        y, m = self._states(u), len(t)
+        m = len(t)
         q = len(self.quadrature_names)
         rates, potentials = np.zeros((q, m)), np.zeros((q, m))
-        for k, tk in enumerate(t):
-            rates[0, k] = self.model.power(float(tk), y[:, k])
-            if self._paper is not None:
-                _, _, a, c0 = self._paper
-                L, dL = self._lengths(y[:, k]), self._lengths(du[:, k])
-                rates[1, k] = (hydro.paper_velocity_coefficients(L[0], L[1], a) - c0) @ dL
-                potentials[1, k] = c0 @ L
+        rates[0] = self.model.evaluate(t, self._states(u)).power
+        if self._paper is not None:
+            _, _, a, c0 = self._paper
+            model = self.model
+            y = self._states(u)
+            L = self._lengths(y[:model.nx].T.reshape(m, model.N, 1))
+            dL = self._lengths(du[:model.nx].T.reshape(m, model.N, 1))
+            c = np.array([hydro.paper_velocity_coefficients(L[k, 0], L[k, 1], a) for k in range(m)])
+            rates[1] = np.einsum("mk,mk->m", c - c0, dL)
+            potentials[1] = L @ c0
         return rates, potentials
 
     def check(self, u):
+        model = self.model
         y = self._states(u)
-        for k in range(u.shape[1]):
-            xd = self.model.positions(y[:, k])
-            L, _ = self.model.arm_geometry(xd)
-            if np.any(~np.isfinite(L)) or np.any(L <= 0):
-                raise hydro.HydroError("an arm length is not positive")
-            self.model.mobility_matrix(xd)      # raises for spheres that overlap
+        xs = y[:model.nx].T.reshape(-1, model.N, model.d)
+        diff = xs[:, model.pairs[:, 1]] - xs[:, model.pairs[:, 0]]
+        L = np.sqrt(np.einsum("mkc,mkc->mk", diff, diff))
+        if np.any(~np.isfinite(L)) or np.any(L <= 0):
+            raise hydro.HydroError("an arm length is not positive")
+        x = bead_jacobian.lab_positions(model, xs)
+        bead_jacobian.check_geometry(model, x)      # raises for overlap, or a sphere at the wall
 
     def record(self, solution, settings: OrbitSettings) -> Orbit:
         """The :class:`~mjswim.models.orbit.Orbit` of a solution in the swimmer's frame at the
@@ -408,24 +595,25 @@ class BeadField:
         if self.internal_dof and solution.monodromy_matrix is not None:
             W = model.shape_directions(y0)
             multipliers = largest_first(np.linalg.eigvals(W.T @ solution.monodromy_matrix @ W))
-        ys = np.array([solution.lab_state(tk) for tk in t])
+        ys = solution.lab_states(t)                                    # (n, S)
+        xs0 = model.positions(ys[:, 0])
         # The swimmer's frame: fit the file's configuration onto the first one.
-        R0, b0 = kabsch(model.x_file, model.positions(ys[0]))
+        R0, b0 = kabsch(model.x_file, xs0)
 
         def to_frame(xd):
             return model.lab((np.asarray(xd) - b0) @ R0)          # R0^T (x - b0), then to 3D
 
-        def at(tk, yk):
-            dy, T, L, _, _ = model.rates(tk, yk)
-            v = model.positions(dy[:model.nx])
-            return to_frame(model.positions(yk)), model.embed(v @ R0), L, T
+        def at(tq, Y):
+            ev = model.evaluate(tq, Y)
+            xs = Y[:model.nx].T.reshape(-1, model.N, model.d)
+            v = ev.v.reshape(-1, model.N, model.d)
+            return to_frame(xs), model.embed(v @ R0), ev.L, ev.T
 
-        samples = [at(tk, yk) for tk, yk in zip(t, ys)]
-        positions, velocities, lengths, tensions = (np.array(s) for s in zip(*samples))
-        for yk in ys:
-            hydro.mobility_cholesky(model.lab(model.positions(yk)), model.radii, 1.0, model.mobility)
-        displacement, rotation = model.period_motion(model.lab(model.positions(ys[0])),
-                                                     model.lab(model.positions(ys[-1])))
+        positions, velocities, lengths, tensions = at(t, ys)
+        if model.mobility not in _DEFINITE:
+            _check_definite(model, ys)
+        displacement, rotation = model.period_motion(model.lab(model.positions(ys[:, 0])),
+                                                     model.lab(model.positions(ys[:, -1])))
         collinear_x = model.d == 1 and abs(abs(model.basis[0, 0]) - 1.0) < 1e-12
         xi_paper = dx_paper = None
         if self._paper is not None:
@@ -433,6 +621,11 @@ class BeadField:
             xi_paper = positions[0, :, 0].mean() + Q[1]
             dx_paper = float(solution.drift[1])
         spec = model.spec
+
+        def dense(tq):
+            P, V, Lq, Tq = at(np.array([tq]), solution.lab_states(np.array([tq])))
+            return P[0], V[0], Lq[0], Tq[0]
+
         return Orbit(model="beads", spec=spec, eps=model.eps if spec.muscles else None,
                      mobility=model.mobility, params=None, forcing=None, t=t, positions=positions,
                      velocities=velocities, lengths=lengths, tensions=tensions,
@@ -441,8 +634,22 @@ class BeadField:
                      delta_x_paper=dx_paper, work=float(solution.drift[0]),
                      floquet_multipliers=multipliers, periodic=bool(self.internal_dof),
                      internal_dof=self.internal_dof, dimension=model.d, solver=solution.solver,
-                     settings=settings, solution=solution, xi_paper=xi_paper,
-                     _dense=lambda tq: at(tq, solution.lab_state(tq)))
+                     settings=settings, solution=solution, xi_paper=xi_paper, _dense=dense)
+
+
+def _check_definite(model: BeadModel, ys: np.ndarray) -> None:
+    """Raise (hydro's message) where the full 3N mobility at a state of ``ys`` (n, S) is not
+    positive definite (point forces, ``oseen``, can lose definiteness when spheres come close)."""
+    xs = ys[:model.nx].T.reshape(-1, model.N, model.d)
+    step = max(1, bead_jacobian.CHUNK_BYTES // (8 * 2 * (3 * model.N) ** 2))
+    for k in range(0, len(xs), step):
+        x = bead_jacobian.lab_positions(model, xs[k:k + step])
+        M = bead_jacobian.lab_mobility(model, x)
+        try:
+            np.linalg.cholesky(M)
+        except np.linalg.LinAlgError:
+            for xk in x:
+                hydro.mobility_cholesky(xk, model.radii, 1.0, model.mobility)   # raises
 
 
 def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | None = None, *,
@@ -454,7 +661,7 @@ def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | 
     the file's.  ``settings``: :class:`~mjswim.settings.OrbitSettings` (the solver, its
     tolerances, Newton iterations and number of samples); ``guess``: a neighbouring orbit, or a
     start in the model's subspace coordinates (default: the file's configuration, muscles at
-    zero tension).
+    zero tension).  Refuses a swimmer whose arms leave a shape mode free (:class:`BeadField`).
     """
     return orbits.periodic_orbit(BeadField(BeadModel(spec, eps, mobility)), settings, guess=guess)
 
@@ -479,6 +686,8 @@ def integrate(spec: SwimmerSpec, eps: float | None = None, mobility: str | None 
     ``final_atol``)."""
     from scipy.integrate import solve_ivp
 
+    from . import shooting
+
     if isinstance(periods, bool) or int(periods) != periods or periods < 1:
         raise ParameterError(f"periods={periods!r} must be a positive integer")
     settings = OrbitSettings() if settings is None else settings
@@ -489,12 +698,12 @@ def integrate(spec: SwimmerSpec, eps: float | None = None, mobility: str | None 
                     rtol=settings.final_rtol, atol=settings.final_atol)
     if not sol.success:
         raise OrbitError(f"integration failed: {sol.message}")
-    positions = np.array([model.lab(model.positions(y)) for y in sol.y.T])
-    tensions = np.array([model.solve(tk, y)[0] for tk, y in zip(sol.t, sol.y.T)])
+    ev = model.evaluate(sol.t, sol.y)
+    positions = model.lab(sol.y[:model.nx].T.reshape(-1, model.N, model.d))
     c = positions.mean(axis=1)[::samples_per_period]
-    return BeadTrajectory(t=sol.t, positions=positions, tensions=tensions,
+    return BeadTrajectory(t=sol.t, positions=positions, tensions=ev.T,
                           displacements=np.diff(c, axis=0), rhs_evaluations=sol.nfev)
 
 
-__all__ = ["BeadModel", "BeadField", "BeadTrajectory", "periodic_orbit", "integrate", "kabsch", "KAPPA",
-           "rigid_generators"]
+__all__ = ["BeadModel", "BeadField", "BeadTrajectory", "periodic_orbit", "integrate", "chain_spec",
+           "kabsch", "KAPPA", "rigid_generators"]
