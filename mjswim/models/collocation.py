@@ -79,7 +79,7 @@ import numpy as np
 from ..errors import MjswimError, OrbitError
 from ..settings import PERIOD, OrbitSettings
 from .periodic import (CoMoving, PeriodicField, PeriodicSolution, SolverStats, generators,
-                       largest_first, max_harmonic, one_blas_thread, orbit_tangents)
+                       Unreachable, largest_first, max_harmonic, one_blas_thread, orbit_tangents)
 
 
 # -- Fourier pieces -------------------------------------------------------------------------------
@@ -212,6 +212,8 @@ def _newton(f: PeriodicField, modes: int, u: np.ndarray, xi: np.ndarray, setting
             try:
                 f.check(trial)
                 break
+            except Unreachable:
+                raise
             except MjswimError:
                 if attempt == 11:
                     raise

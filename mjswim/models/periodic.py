@@ -62,6 +62,8 @@ class PeriodicField(Protocol):
     * ``act(xi, t, w)`` (optional): ``exp(t xi) . w`` for states ``w`` (n, m) at times ``t``
       (m,), where the field can apply its group motion more cheaply than the ``(n + 1)^2``
       exponential of :func:`group_matrix` (a bead swimmer's rigid motion acts sphere by sphere);
+    * ``check`` may raise :class:`Unreachable` for an iterate from which the solvers should not
+      go on (no orbit near it): they let it through at once instead of shortening the step;
     * ``needs_monodromy`` (optional, default True): False where the model's record has no use
       for the Floquet multipliers (a bead swimmer whose shape is all prescribed);
     * ``record(solution, settings)`` (optional): the model's :class:`~mjswim.models.orbit.Orbit`
@@ -81,6 +83,12 @@ class PeriodicField(Protocol):
     def quadratures(self, t: np.ndarray, u: np.ndarray, du: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
     def check(self, u: np.ndarray) -> None: ...
+
+
+class Unreachable(OrbitError):
+    """Raised by a field's ``check`` where Newton's iterate has left the region in which the
+    field can have the orbit asked for (a swimmer above a wall whose height has moved far from
+    the start): both solvers stop with it at once, instead of shortening the step."""
 
 
 def max_harmonic(f: PeriodicField) -> int:
@@ -400,6 +408,6 @@ def largest_first(multipliers: np.ndarray) -> np.ndarray:
     return multipliers[np.argsort(-np.abs(multipliers), kind="stable")]
 
 
-__all__ = ["PeriodicField", "Pointwise", "PeriodicSolution", "SolverStats", "CoMoving",
-           "Path", "group_matrix", "checked_symmetry", "symmetry_of", "generators", "velocity",
+__all__ = ["PeriodicField", "Pointwise", "Unreachable", "PeriodicSolution", "SolverStats",
+           "CoMoving", "Path", "group_matrix", "checked_symmetry", "symmetry_of", "generators", "velocity",
            "orbit_tangents", "max_harmonic", "one_blas_thread", "largest_first"]

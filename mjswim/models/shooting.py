@@ -41,7 +41,7 @@ import numpy as np
 from ..errors import MjswimError, OrbitError
 from ..settings import PERIOD, OrbitSettings
 from .periodic import (CoMoving, PeriodicField, PeriodicSolution, SolverStats, generators,
-                       largest_first, max_harmonic, one_blas_thread, orbit_tangents)
+                       Unreachable, largest_first, max_harmonic, one_blas_thread, orbit_tangents)
 
 METHOD = "LSODA"
 
@@ -215,6 +215,8 @@ def _solve(f: PeriodicField, settings: OrbitSettings, guess, floquet: bool) -> P
             try:
                 f.check(trial[:, None])
                 break
+            except Unreachable:
+                raise
             except MjswimError:
                 if attempt == 11:
                     raise
