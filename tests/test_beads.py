@@ -180,7 +180,7 @@ def test_the_3d_swimmer_agrees_with_plain_relaxation_in_the_lab():
     orb = beads.periodic_orbit(spec)
     assert orb.dimension == 3 and orb.internal_dof == 3 and orb.stable
     assert np.linalg.norm(orb.rotation) > 1e-2 and np.linalg.norm(orb.displacement) > 1e-5
-    run = beads.integrate(spec, periods=6, samples_per_period=50)
+    run = beads.trajectory(spec, periods=6, samples_per_period=50)
     start, end = run.positions[-51], run.positions[-1]
     R, b = beads.kabsch(start, end)
     R0, _ = beads.kabsch(spec.positions, start)            # the swimmer's frame at that start

@@ -1,4 +1,5 @@
-"""The general overdamped bead model: N spheres, any graph of prescribed, spring and muscle arms.
+"""The general overdamped bead model: N spheres, any graph of prescribed, spring and muscle arms,
+bending springs, in free space or above a plane wall.
 
 Sphere velocities are the full mobility (:func:`mjswim.hydro.mobility_3n`, the one force law)
 times the forces on the spheres, ``v = M(x) (B(x) T + F_b(x))``: arm k joining spheres i and j
@@ -17,10 +18,15 @@ system per evaluation:
   Js eps sigma~ + Jp K (L - rest) + K L'`` (eqs. ODEsystem4-5; reduced.py's ``ReducedModel.rates``
   in the arm's own direction).  The muscle's state is its tension tau, as in the reduced model.
 
+The bends' forces thus enter the arms' equations too (through ``a``: a prescribed arm's rate
+and a spring's length are those of the total velocities).
+
 State ``y = (x, tau of the muscle arms)``: the sphere positions in the affine subspace the file's
-configuration spans (a line, a plane or space; the dynamics never leaves it, since every force
-lies in it and the mobility maps such forces to velocities in it), flattened, then the muscle
-tensions.  The work W of the active elements is a quadrature:
+configuration spans (a line, a plane or space; in free space the dynamics never leaves it, since
+every force lies in it and the mobility maps such forces to velocities in it), flattened, then
+the muscle tensions.  Above a wall (``rpy-wall``, ``oseen-wall``) the wall breaks that symmetry
+(a force parallel to the wall moves the fluid towards or away from it), so the state is always
+the full 3D positions, in the lab's axes.  The work W of the active elements is a quadrature:
 prescribed arms deliver ``-T_p L_p'``, muscles ``eps sigma~ (tau'/K - L')`` (reduced.py's eq.
 power).
 
@@ -31,30 +37,36 @@ swimmer and its coordinates, :class:`BeadField` is the model as a
 :class:`~mjswim.models.periodic.PeriodicField`, which both orbit solvers take.
 
 The field is equivariant under the rigid motions of the subspace (the mobility and the arm forces
-turn and move with the spheres; tensions and lengths do not change), so the steady motion is a
-*relative* periodic orbit: the shape comes back after a period, the positions up to a rigid
+turn and move with the spheres; tensions and lengths do not change), or above a wall under those
+the wall keeps (translations along x and y, rotations about z), so the steady motion is a
+*relative* periodic orbit: the shape comes back after a period, the positions up to such a
 motion.  :func:`periodic_orbit` finds it (:func:`mjswim.models.orbit.periodic_orbit`) with the
 field's :func:`rigid_generators` as its symmetry: a co-moving state ``w(t)`` and a constant
 rigid velocity ``xi``, ``y(t) = exp(t xi) . w(t)``, by Fourier collocation (the default: no time
 stepping, so its cost does not grow with the stiffness of springs or muscles) or by shooting
-(Newton on the co-moving period map; the independent check).
+(Newton on the co-moving period map; the independent check).  Above a wall such an orbit
+exists only where the swimmer's height (and tilt) come back after a period; most swimmers drift
+towards or away from the wall (:func:`mjswim.models.trajectory.trajectory` follows them,
+:func:`mjswim.models.trajectory.classify_wall_state` names the outcome).
 
-Refused before Newton starts, with a one-line reason: a swimmer whose arms leave a shape mode
-free (:meth:`BeadModel.free_shape_mode`: the rigidity matrix of the arms and
+Refused before Newton starts, each with a one-line reason: a file with several swimmers (groups
+of spheres that no chain of arms joins: they move each with its own rigid motion, so there is no
+periodic orbit of one rigid body: ``mjswim trajectory`` follows them), and a swimmer whose arms
+leave a shape mode free (:meth:`BeadModel.free_shape_mode`: the rigidity matrix of the arms and
 bends has rank below ``d N`` less the rigid motions, so that nothing restores that shape and
 Newton would wander).
 
 The Floquet multipliers are those of the shape dynamics: the (co-moving) monodromy restricted to
-the directions that keep the prescribed lengths and are orthogonal to rigid motions (so without
-the trivial multipliers 1 of rigid motions, nor the ``exp(-2 pi kappa)`` of the off-stroke
-directions).  Where nothing but
+the directions that keep the prescribed lengths and are orthogonal to the symmetry's motions (so
+without the trivial multipliers 1 of rigid motions, nor the ``exp(-2 pi kappa)`` of the
+off-stroke directions; above a wall the height and tilt are among them).  Where nothing but
 prescribed arms moves the shape there are none, and the period is that from the file's
 configuration (every period is the same up to a rigid motion).
 
 Outputs (:class:`~mjswim.models.orbit.Orbit`) are in the swimmer's frame at the start of the
 period: the frame in which the period's first configuration, moved by the rigid motion that best
-fits it (least squares over the sphere centres) to the file's configuration, *is* that fit.
-Concretely
+fits it (least squares over the sphere centres) to the file's configuration, *is* that fit
+(above a wall the fit is among the wall's motions, so that heights stay the lab's).  Concretely
 ``positions[0]`` is the rigid motion of the period's first configuration closest to the file's
 positions (it equals them where nothing but prescribed arms move the shape, and in the first
 period), ``displacement`` is ``centroid(positions[-1]) - centroid(positions[0])`` (the
@@ -67,7 +79,6 @@ file's axes: moving the file by a rigid motion (R, b) turns them by R, and leave
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import expm, null_space
@@ -81,10 +92,13 @@ from ..swimmers import (BendSpec, PrescribedArm, SphereSpec, SpringArm, SwimmerS
 from . import bead_jacobian
 from . import orbit as orbits
 from .orbit import Orbit
-from .periodic import largest_first
+from .periodic import Unreachable, largest_first
 
 #: Rate at which a prescribed arm's length error decays (see the module docstring).
 KAPPA = 1.0
+#: Above a wall, how far (as a fraction of the file's centroid height) Newton's iterates may move
+#: the swimmer's height before the orbit is given up as not near the file's configuration.
+WALL_EXCURSION = 0.5
 #: Relative singular value below which a direction counts as free (rigidity matrix).
 RIGIDITY_RTOL = 1e-9
 #: Mobilities that are positive definite for every configuration of separated spheres (above
@@ -102,6 +116,15 @@ def kabsch(P: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     D[-1, -1] = np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0
     R = Vt.T @ D @ U.T
     return R, qc - R @ pc
+
+
+def wall_kabsch(P: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`kabsch` among the motions a wall at z = 0 keeps (a rotation about z and a
+    translation along x and y) for rows of P, Q in 3D."""
+    R2, b2 = kabsch(P[:, :2], Q[:, :2])
+    R = np.eye(3)
+    R[:2, :2] = R2
+    return R, np.array([b2[0], b2[1], 0.0])
 
 
 def _subspace(x: np.ndarray) -> np.ndarray:
@@ -148,10 +171,12 @@ class BeadModel:
         if isinstance(eps, bool) or not isinstance(eps, (int, float)) or not (math.isfinite(eps) and eps >= 0):
             raise ParameterError(f"eps={eps!r} must be a finite number >= 0")
         self.spec, self.eps, self.mobility, self.kappa = spec, float(eps), spec.mobility, float(kappa)
-        self.wall = spec.mobility in WALL_MOBILITIES      # (the spheres' heights are checked)
+        self.wall = spec.mobility in WALL_MOBILITIES
         x0 = spec.positions
+        if self.wall:
+            hydro.check_spheres(x0, spec.radii, spec.mobility)       # one line: the sphere, "wall"
         self.origin = x0.mean(axis=0)
-        self.basis = _subspace(x0)                       # (3, d)
+        self.basis = np.eye(3) if self.wall else _subspace(x0)      # (3, d)
         self.identity_basis = bool(np.array_equal(self.basis, np.eye(3)))
         self.d = self.basis.shape[1]
         self.N = len(x0)
@@ -226,6 +251,11 @@ class BeadModel:
         B = self.basis
         return B @ R @ B.T + (np.eye(3) - B @ B.T)
 
+    def frame_fit(self, P: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The best fit of subspace points P onto Q among the motions of the field's symmetry
+        (:func:`wall_kabsch` above a wall, else :func:`kabsch`)."""
+        return wall_kabsch(P, Q) if self.wall else kabsch(P, Q)
+
     # -- the field -----------------------------------------------------------------------------
     def sigma(self, t) -> np.ndarray:
         """Active tensions eps sigma~(t*) of the muscle arms, (m, muscles) for times t (m,)."""
@@ -282,10 +312,15 @@ class BeadModel:
         B[self.pairs[:, 1], :, k] = -e
         return B.reshape(self.nx, self.n_arms)
 
+    def heights(self, xd) -> np.ndarray:
+        """Heights (..., N) above the wall z = 0 of subspace coordinates (..., N, d)."""
+        return self.lab(xd)[..., 2]
+
     # -- gauge -----------------------------------------------------------------------------------
     def rigid_tangents(self, y) -> np.ndarray:
-        """Orthonormal basis (n, p) of the infinitesimal rigid motions of the configuration of y
-        (the span of :func:`rigid_generators` at y: translations, and rotations where d > 1)."""
+        """Orthonormal basis (n, p) of the symmetry's infinitesimal motions at the configuration
+        of y (the span of :func:`rigid_generators` at y: translations, and rotations where they
+        move the configuration)."""
         L, c = rigid_generators(self)
         q, r = np.linalg.qr((L @ np.asarray(y, float) + c).T)
         keep = np.abs(np.diag(r)) > 1e-12 * max(1.0, float(np.max(np.abs(r))))
@@ -303,7 +338,8 @@ class BeadModel:
 
     def shape_directions(self, y) -> np.ndarray:
         """Orthonormal basis of the state directions that keep the prescribed lengths and are
-        orthogonal to rigid motions: the internal degrees of freedom (may be empty)."""
+        orthogonal to the symmetry's motions: the internal degrees of freedom (may be empty;
+        above a wall the height and tilt are among them)."""
         rows = [self.constraint_rows(y), self.rigid_tangents(y).T]
         return null_space(np.vstack(rows), rcond=1e-10)
 
@@ -316,8 +352,8 @@ class BeadModel:
         stiffness 0 is a dashpot: it damps its length but does not restore it), the gradient of
         its length, and per bend the gradient of its angle (near straight, where that gradient
         vanishes, the directions its energy's Hessian holds).  A shape mode is free where the
-        rank of those rows is below ``d N`` less the rigid motions of each group in the
-        subspace: nothing restores it, the swimmer's shape drifts
+        rank of those rows is below ``d N`` less the rigid motions of each group (in its
+        subspace, or in space above a wall): nothing restores it, the swimmer's shape drifts
         along it and Newton would wander."""
         y = self.start() if y is None else np.asarray(y, float)
         xd = self.positions(y)
@@ -411,13 +447,13 @@ class BeadModel:
         return np.array(rows).reshape(-1, self.nx)
 
     def _rigid_motions(self, xd) -> np.ndarray:
-        """(N d, r): the rigid motions of each group in the subspace, translations and rotations
-        about the group's centroid (those that move it)."""
+        """(N d, r): the rigid motions of each group in the subspace (above a wall, in space),
+        translations and rotations about the group's centroid (those that move it)."""
         d = self.d
         e = np.eye(d)
         spins = ([np.array([[0.0, -1.0], [1.0, 0.0]])] if d == 2 else
                  [np.column_stack([np.cross(e[a], e[k]) for k in range(3)]) for a in range(3)] if d == 3
-                 else [])
+                 else [])      # every rigid motion, also above a wall: a shape is modulo all
         cols = []
         for members in self.spec.groups:
             g = list(members)
@@ -440,7 +476,7 @@ class BeadModel:
         displacement and the rotation vector of the best rigid fit of ``first`` onto ``last``."""
         xf = (np.asarray(first, float) - self.origin) @ self.basis
         xl = (np.asarray(last, float) - self.origin) @ self.basis
-        R0, b0 = kabsch(self.x_file, xf)
+        R0, b0 = self.frame_fit(self.x_file, xf)
         f, g = (xf - b0) @ R0, (xl - b0) @ R0
         R, _ = kabsch(f, g)
         return (self.embed(g.mean(axis=0) - f.mean(axis=0)),
@@ -448,11 +484,14 @@ class BeadModel:
 
 
 def _motions(model: BeadModel) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """The rigid motions of the subspace: translations (subspace vectors) and rotation
-    generators (d x d skew matrices, about the subspace's origin: one in a plane, three in space,
-    none on a line)."""
+    """The symmetry's translations (subspace vectors) and rotation generators (d x d skew
+    matrices, about the subspace's origin): in free space every rigid motion of the subspace
+    (one rotation in a plane, three in space, none on a line); above a wall those it keeps
+    (translations along x and y, the rotation about z)."""
     d = model.d
     e = np.eye(d)
+    if model.wall:
+        return [e[0], e[1]], [np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])]
     spins = ([np.array([[0.0, -1.0], [1.0, 0.0]])] if d == 2 else
              [np.column_stack([np.cross(e[a], e[k]) for k in range(3)]) for a in range(3)] if d == 3
              else [])
@@ -460,7 +499,7 @@ def _motions(model: BeadModel) -> tuple[list[np.ndarray], list[np.ndarray]]:
 
 
 def rigid_generators(model: BeadModel) -> tuple[np.ndarray, np.ndarray]:
-    """The infinitesimal rigid motions of the subspace acting on the state, ``(L, c)``: motion
+    """The infinitesimal motions of the field's symmetry acting on the state, ``(L, c)``: motion
     ``j`` moves a state ``y`` by ``L_j y + c_j`` (:func:`_motions`: the translations first, then
     the rotations).  Muscle tensions do not move."""
     n, nx = model.n, model.nx
@@ -481,17 +520,25 @@ def rigid_generators(model: BeadModel) -> tuple[np.ndarray, np.ndarray]:
 
 class BeadField:
     """The bead model as a :class:`~mjswim.models.periodic.PeriodicField` (its analytic
-    Jacobian, :mod:`mjswim.models.bead_jacobian`), with the rigid motions of its subspace as the
-    symmetry (:func:`rigid_generators`) and the quadratures, both invariant under them: ``work`` (W of the
+    Jacobian, :mod:`mjswim.models.bead_jacobian`), with the symmetry's motions
+    (:func:`rigid_generators`) and the quadratures, both invariant under them: ``work`` (W of the
     active elements) and, for three equal spheres on the x axis, ``xi_paper`` (the paper's
     velocity formula, eq. ODEsystem3, in the arm lengths between neighbours along x: rate
     ``(c(L) - c(L_file)) . L'``, potential ``c(L_file) . L``, as the reduced model splits it).
     :meth:`record` makes a solution the swimmer's :class:`~mjswim.models.orbit.Orbit`.
 
-    Refuses (:class:`~mjswim.errors.OrbitError`, one line) a swimmer whose arms leave a shape
-    mode free (module docstring)."""
+    Refuses (:class:`~mjswim.errors.OrbitError`, one line) a file with several swimmers and a
+    swimmer whose arms leave a shape mode free (module docstring)."""
 
     def __init__(self, model: BeadModel):
+        groups = model.spec.groups
+        if len(groups) > 1:
+            shown = "; ".join(str(list(g)) if len(g) <= 6 else f"[{g[0]}, ..., {g[-1]}]"
+                              for g in groups[:4]) + ("; ..." if len(groups) > 4 else "")
+            raise OrbitError(f"this file holds {len(groups)} swimmers (spheres {shown}: no chain "
+                             "of arms joins them), which move each with its own rigid motion: "
+                             "there is no periodic orbit of one rigid body; follow them with "
+                             "mjswim trajectory")
         free = model.free_shape_mode()
         if free is not None:
             raise OrbitError(free)
@@ -509,6 +556,7 @@ class BeadField:
         self.needs_monodromy = self.internal_dof > 0
         self._paper = self._paper_chain()
         self.quadrature_names = ("work",) + (() if self._paper is None else ("xi_paper",))
+        self._height = float(model.origin[2]) if model.wall else None
 
     def _paper_chain(self):
         """(sphere order along +x, sign of the subspace axis along x, radius, c at the file's
@@ -584,6 +632,16 @@ class BeadField:
             raise hydro.HydroError("an arm length is not positive")
         x = bead_jacobian.lab_positions(model, xs)
         bead_jacobian.check_geometry(model, x)      # raises for overlap, or a sphere at the wall
+        if self._height is not None:
+            h = x[:, :, 2].mean(axis=1)
+            far = int(np.argmax(np.abs(h - self._height)))
+            if abs(h[far] - self._height) > WALL_EXCURSION * self._height:
+                raise Unreachable(
+                    "above the wall there is no relative periodic orbit near the file's "
+                    f"configuration: Newton's iterates moved the swimmer's height from z = "
+                    f"{self._height:.4g} to {h[far]:.4g} (its height does not come back after a "
+                    "period there: it drifts towards or away from the wall); follow it with "
+                    "mjswim trajectory")
 
     def record(self, solution, settings: OrbitSettings) -> Orbit:
         """The :class:`~mjswim.models.orbit.Orbit` of a solution in the swimmer's frame at the
@@ -598,7 +656,7 @@ class BeadField:
         ys = solution.lab_states(t)                                    # (n, S)
         xs0 = model.positions(ys[:, 0])
         # The swimmer's frame: fit the file's configuration onto the first one.
-        R0, b0 = kabsch(model.x_file, xs0)
+        R0, b0 = model.frame_fit(model.x_file, xs0)
 
         def to_frame(xd):
             return model.lab((np.asarray(xd) - b0) @ R0)          # R0^T (x - b0), then to 3D
@@ -661,49 +719,28 @@ def periodic_orbit(spec: SwimmerSpec, eps: float | None = None, mobility: str | 
     the file's.  ``settings``: :class:`~mjswim.settings.OrbitSettings` (the solver, its
     tolerances, Newton iterations and number of samples); ``guess``: a neighbouring orbit, or a
     start in the model's subspace coordinates (default: the file's configuration, muscles at
-    zero tension).  Refuses a swimmer whose arms leave a shape mode free (:class:`BeadField`).
+    zero tension).  Refuses a file with several swimmers, and a swimmer whose arms leave a shape
+    mode free (:class:`BeadField`); above a wall, where Newton finds no orbit near the file's
+    height, says so (the swimmer drifts: :func:`mjswim.models.trajectory.trajectory`).
     """
-    return orbits.periodic_orbit(BeadField(BeadModel(spec, eps, mobility)), settings, guess=guess)
-
-
-@dataclass(frozen=True)
-class BeadTrajectory:
-    """A run from the file's configuration (lab frame): ``t`` (S,), ``positions`` (S, N, 3),
-    ``tensions`` (S, n_arms), and per period the centroid ``displacements`` (periods, 3)."""
-
-    t: np.ndarray = field(repr=False)
-    positions: np.ndarray = field(repr=False)
-    tensions: np.ndarray = field(repr=False)
-    displacements: np.ndarray
-    rhs_evaluations: int
-
-
-def integrate(spec: SwimmerSpec, eps: float | None = None, mobility: str | None = None, *,
-              periods: int = 1, samples_per_period: int = 200,
-              settings: OrbitSettings | None = None) -> BeadTrajectory:
-    """Integrate from the file's configuration (muscles at zero tension) for ``periods`` periods,
-    by LSODA at the tolerances of the shooting solver's final period (``settings.final_rtol``,
-    ``final_atol``)."""
-    from scipy.integrate import solve_ivp
-
-    from . import shooting
-
-    if isinstance(periods, bool) or int(periods) != periods or periods < 1:
-        raise ParameterError(f"periods={periods!r} must be a positive integer")
-    settings = OrbitSettings() if settings is None else settings
     model = BeadModel(spec, eps, mobility)
-    n_t = int(periods) * samples_per_period + 1
-    t = np.linspace(0.0, periods * PERIOD, n_t)
-    sol = solve_ivp(model.rhs, (0.0, t[-1]), model.start(), method=shooting.METHOD, t_eval=t,
-                    rtol=settings.final_rtol, atol=settings.final_atol)
-    if not sol.success:
-        raise OrbitError(f"integration failed: {sol.message}")
-    ev = model.evaluate(sol.t, sol.y)
-    positions = model.lab(sol.y[:model.nx].T.reshape(-1, model.N, model.d))
-    c = positions.mean(axis=1)[::samples_per_period]
-    return BeadTrajectory(t=sol.t, positions=positions, tensions=ev.T,
-                          displacements=np.diff(c, axis=0), rhs_evaluations=sol.nfev)
+    field = BeadField(model)
+    if not model.wall:
+        return orbits.periodic_orbit(field, settings, guess=guess)
+    try:
+        return orbits.periodic_orbit(field, settings, guess=guess)
+    except Unreachable:
+        raise
+    except (OrbitError, hydro.HydroError) as err:
+        raise OrbitError(f"above the wall Newton found no relative periodic orbit near the file's "
+                         f"configuration ({err}); most swimmers drift towards or away from the "
+                         "wall: follow it with mjswim trajectory") from None
 
 
-__all__ = ["BeadModel", "BeadField", "BeadTrajectory", "periodic_orbit", "integrate", "chain_spec",
-           "kabsch", "KAPPA", "rigid_generators"]
+# The trajectory of a bead swimmer is its own module (an integrator on this model); its names
+# are the bead model's API too (beads.trajectory), so they are imported here, after the model.
+from .trajectory import Trajectory, classify_wall_state, trajectory  # noqa: E402
+
+__all__ = ["BeadModel", "BeadField", "Trajectory", "periodic_orbit", "trajectory",
+           "classify_wall_state", "chain_spec", "kabsch", "wall_kabsch", "KAPPA",
+           "rigid_generators"]
