@@ -16,6 +16,11 @@ is one more entry):
   structured Newton solve (0 where the system is small enough to be solved dense), delta_x, W
   and the largest Floquet multiplier.
 
+``--trajectory``: :func:`mjswim.models.beads.trajectory` of the triangle, the tetrahedron, Table
+1's file (eps = 0.7) and the tetrahedron 1 above a wall (rpy-wall) over --trajectory-periods
+periods at rtol 1e-10 by each integrator of ``trajectory.METHODS``: seconds, steps, rhs and
+Jacobian evaluations, each over LSODA's (the measurement behind the default integrator).
+
 ``--solve``: for N in --solve-sizes, one Newton system of the chain's collocation (16
 harmonics, at a perturbed start) solved as one dense matrix and by the structured solve
 (:class:`mjswim.models.collocation.FourierPreconditioner`): the two times, their ratio, the
@@ -24,6 +29,7 @@ GMRES iterations and the relative difference of the corrections (the measurement
 
     python compare/bench_beads.py [--json] [--sizes 3 10 20 60 200] [--routes ode]
                                   [--repeats 1] [--solve [--solve-sizes 5 10 20 40 60]]
+                                  [--trajectory [--trajectory-periods 5]]
 
 With --json the last line of output is one JSON object with everything.
 """
@@ -126,14 +132,47 @@ def solve_study(sizes) -> list[dict]:
     return out
 
 
+def trajectory_study(periods: int) -> dict:
+    """Each integrator on four swimmers (module docstring)."""
+    from mjswim.models.trajectory import METHODS
+    from mjswim.swimmers import load_swimmer
+
+    cases = {"triangle": (load_swimmer("triangle"), None),
+             "tetrahedron": (load_swimmer("tetrahedron"), None),
+             "table1": (load_swimmer("table1"), 0.7),
+             "tetrahedron above a wall": (load_swimmer("tetrahedron").with_mobility("rpy-wall")
+                                          .moved(np.eye(3), (0.0, 0.0, 1.0)), None)}
+    out = {}
+    for name, (spec, eps) in cases.items():
+        rows = {}
+        for method in METHODS:
+            t0 = time.perf_counter()
+            tr = beads.trajectory(spec, eps, periods, method=method, samples_per_period=4)
+            rows[method] = {"seconds": time.perf_counter() - t0, "steps": tr.solver["steps"],
+                            "rhs_evaluations": tr.solver["rhs_evaluations"],
+                            "jacobian_evaluations": tr.solver["jacobian_evaluations"]}
+        for row in rows.values():
+            row["evaluations_over_lsoda"] = row["rhs_evaluations"] / rows["LSODA"]["rhs_evaluations"]
+            row["seconds_over_lsoda"] = row["seconds"] / rows["LSODA"]["seconds"]
+        out[name] = rows
+        print(f"  trajectory {name}: " + "; ".join(
+            f"{m} {r['seconds']:.2f} s, {r['steps']} steps, {r['rhs_evaluations']} rhs, "
+            f"{r['jacobian_evaluations']} Jacobians ({r['evaluations_over_lsoda']:.1f} x LSODA's)"
+            for m, r in rows.items()), file=sys.stderr, flush=True)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--json", action="store_true", help="end with one JSON line")
     ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
-    ap.add_argument("--routes", nargs="+", choices=sorted(ROUTES), default=["ode"])
+    ap.add_argument("--routes", nargs="*", choices=sorted(ROUTES), default=["ode"],
+                    help="routes to time (none: --routes with no name)")
     ap.add_argument("--repeats", type=int, default=1, help="runs per row (the median is kept)")
     ap.add_argument("--solve", action="store_true", help="also dense against structured Newton solves")
     ap.add_argument("--solve-sizes", type=int, nargs="+", default=[5, 10, 20, 40, 60])
+    ap.add_argument("--trajectory", action="store_true", help="also the integrators of trajectory()")
+    ap.add_argument("--trajectory-periods", type=int, default=5)
     args = ap.parse_args()
     sizes = sorted(set(args.sizes))
     out = {"swimmer": "mjswim.models.beads.chain_spec(N)", "routes": {}}
@@ -147,6 +186,8 @@ def main() -> None:
               if exp is not None else f"{name}: too few sizes for an exponent")
     if args.solve:
         out["solve"] = solve_study(args.solve_sizes)
+    if args.trajectory:
+        out["trajectory"] = trajectory_study(args.trajectory_periods)
     if args.json:
         print(json.dumps(out, default=float))
 

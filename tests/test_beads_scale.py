@@ -170,6 +170,12 @@ def test_a_floppy_square_is_refused_in_one_line_before_newton():
 
 
 def test_other_free_modes_are_named_with_what_would_hold_them():
+    # above a wall a straight three-sphere swimmer bends freely (two modes): a bend holds them
+    ng = load_swimmer("najafi-golestanian").with_mobility("rpy-wall").moved(np.eye(3), (0, 0, 1.0))
+    with pytest.raises(OrbitError, match=r"2 such modes; .*add a bend, e\.g\. .*\[0, 1, 2\]"):
+        beads.periodic_orbit(ng)
+    bent = SwimmerSpec(ng.spheres, ng.arms, ng.mobility, bends=(BendSpec((0, 1, 2), 1.0),))
+    assert beads.BeadModel(bent).free_shape_mode() is None
     # a spring of stiffness 0 is a dashpot: it does not restore its length
     pa = load_swimmer("passive-arm")
     dashpot = SwimmerSpec(pa.spheres, (SpringArm((0, 1), pa.arms[0].rest, 0.0, 1.0), pa.arms[1]))
