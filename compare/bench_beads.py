@@ -63,7 +63,8 @@ def ode_route(N: int) -> dict:
     s = orb.solver
     mult = orb.floquet_multipliers
     return {"seconds": seconds, "newton_iterations": s.newton_iterations, "modes": s.modes,
-            "gmres_iterations": s.linear_iterations, "unknowns": orb.solution.field.n * (2 * s.modes + 1),
+            "gmres_iterations": s.linear_iterations,
+            "unknowns": orb.solution.field.n * (2 * s.modes + 1),
             "delta_x": orb.delta_x, "work": orb.work,
             "floquet_max": float(np.max(np.abs(mult))) if len(mult) else None}
 
@@ -123,7 +124,8 @@ def solve_study(sizes) -> list[dict]:
             t2 = time.perf_counter()
         row = {"N": N, "unknowns": f.n * len(t), "dense_s": t1 - t0, "structured_s": t2 - t1,
                "dense_over_structured": (t1 - t0) / (t2 - t1), "gmres_iterations": counts["gmres"],
-               "relative_difference": float(np.max(np.abs(dense[0] - fast[0])) / np.max(np.abs(dense[0])))}
+               "relative_difference": float(np.max(np.abs(dense[0] - fast[0]))
+                                            / np.max(np.abs(dense[0])))}
         print(f"  solve N = {N:4d} ({row['unknowns']} unknowns): dense {row['dense_s']:.3f} s, "
               f"structured {row['structured_s']:.3f} s ({row['dense_over_structured']:.1f} x), "
               f"{row['gmres_iterations']} GMRES iterations, corrections differ by "

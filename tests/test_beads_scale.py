@@ -36,7 +36,8 @@ def _cases():
     damped = SwimmerSpec(tet.spheres, tet.arms[:3] + tuple(
         SpringArm(a.spheres, a.rest, a.stiffness, 0.4) for a in tet.arms[3:]), "oseen")
     return [("tetrahedron", tet, None), ("table1 (muscles)", load_swimmer("table1"), TABLE_EPS),
-            ("table2", load_swimmer("table2"), TABLE_EPS), ("triangle rpy", load_swimmer("triangle").with_mobility("rpy"), None),
+            ("table2", load_swimmer("table2"), TABLE_EPS),
+            ("triangle rpy", load_swimmer("triangle").with_mobility("rpy"), None),
             ("damped springs", damped, None), ("bends in 3D", bent, None),
             ("rpy-wall", tet.with_mobility("rpy-wall").moved(*above), None),
             ("oseen-wall, chain with bends",

@@ -122,8 +122,9 @@ def test_far_apart_swimmers_move_each_as_alone_to_the_order_of_their_interaction
     for D in Ds:
         run = beads.trajectory(_two(D), periods=2, samples_per_period=4)
         assert run.group_centroids.shape == (2, 3, 3)
+        second = run.positions[:, 3:] - [D, 0.0, 0.0]
         worst.append(max(np.max(np.abs(run.positions[:, :3] - alone.positions)),
-                         np.max(np.abs(run.positions[:, 3:] - D * np.array([1.0, 0, 0]) - alone.positions))))
+                         np.max(np.abs(second - alone.positions))))
         drift.append(np.max(np.abs(run.group_displacements - alone.displacements[None])))
     assert fitted_order(Ds, worst) == pytest.approx(-2.0, abs=0.2)
     assert all(d < w for d, w in zip(drift, worst)) and worst[-1] < 1e-5
@@ -178,3 +179,32 @@ def test_a_bent_chain_straightens():
     # a stiffer bend straightens faster
     stiff = beads.trajectory(_bent_chain(0.4), periods=1, samples_per_period=20)
     assert _bend_angle(stiff.positions[-1]) < _bend_angle(run.positions[20])
+
+
+def test_the_arms_equations_see_the_bends():
+    """A bent chain with strong bends, two prescribed arms and a damped spring: the bends' forces
+    enter the arms' equations, so a prescribed arm keeps its prescribed length (were they left
+    out, the arm's rate would be off by the bends' share and its length would lag behind by
+    that over kappa), and the spring's tension is k (L - rest) + c L' with L' the rate of the
+    run's own lengths."""
+    angles = np.radians([0.0, 30.0, 50.0, 90.0])
+    pts, p = [np.zeros(3)], np.zeros(3)
+    lengths = [0.5 + 0.05, 0.5, 0.5 + 0.05 * math.cos(1.0)]
+    for a, L in zip(angles[1:], lengths):
+        p = p + L * np.array([math.cos(a), math.sin(a), 0.0])
+        pts.append(p)
+    spheres = tuple(SphereSpec(0.05, tuple(q)) for q in pts)
+    arms = (PrescribedArm((0, 1), 0.5, 0.05, 0.0), SpringArm((1, 2), 0.5, 2.0, 0.5),
+            PrescribedArm((2, 3), 0.5, 0.05, 1.0))
+    spec = SwimmerSpec(spheres, arms, "oseen", bends=(BendSpec((0, 1, 2), 3.0), BendSpec((1, 2, 3), 3.0)))
+    run = beads.trajectory(spec, periods=1, samples_per_period=400)
+    for k in (0, 2):
+        assert np.max(np.abs(run.lengths[:, k] - arms[k].length(run.t))) < 1e-8
+    # (after the start-up transient, where the rate changes too fast for central differences)
+    dt = run.t[1] - run.t[0]
+    rate = (run.lengths[2:, 1] - run.lengths[:-2, 1]) / (2 * dt)      # error ~ dt^2 / 6 x L'''
+    want = 2.0 * (run.lengths[1:-1, 1] - 0.5) + 0.5 * rate
+    late = run.t[1:-1] > 1.0
+    assert np.max(np.abs(run.tensions[1:-1, 1] - want)[late]) < 1e-5
+    # and the bends did act: the chain's angles changed
+    assert abs(_bend_angle(run.positions[-1]) - _bend_angle(run.positions[0])) > 1e-2

@@ -51,9 +51,10 @@ def test_a_sphere_into_the_wall_is_one_line():
         beads.BeadModel(spec)
     msg = str(err.value)
     assert "\n" not in msg and msg.startswith("sphere 0 is not above the wall")
+    low = _ng_bent().positions + [0.0, 0.0, 1.0]
+    low[2, 2] = 0.03                                      # below its radius 0.05
     with pytest.raises(HydroError, match="sphere 2 is not above the wall"):
-        beads.trajectory(_ng_bent().moved(UP, (0.0, 0.0, 1.0)),
-                         start=_ng_bent().positions + [0.0, 0.0, 1.0] - [[0, 0, 0], [0, 0, 0], [0, 0, 0.97]])
+        beads.trajectory(_ng_bent().moved(UP, (0.0, 0.0, 1.0)), start=low)
 
 
 def test_far_from_the_wall_a_swimmer_tends_to_free_space():

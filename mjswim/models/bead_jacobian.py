@@ -342,5 +342,5 @@ def _jacobian(model, x, e, L, T, M, MB, G, S, f, v, H) -> np.ndarray:
     return J
 
 
-__all__ = ["Evaluation", "evaluate", "mobility", "lab_mobility", "check_geometry", "lab_positions", "bend_forces",
-           "bend_hessian", "CHUNK_BYTES"]
+__all__ = ["Evaluation", "evaluate", "mobility", "lab_mobility", "check_geometry", "lab_positions",
+           "bend_forces", "bend_hessian", "CHUNK_BYTES"]

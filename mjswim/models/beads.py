@@ -228,7 +228,8 @@ class BeadModel:
         if off > 1e-9 * (1.0 + float(np.max(np.abs(x)))):
             raise ParameterError(f"positions: {off:.3g} off the {self.d}D subspace of the file's "
                                  "configuration (in free space the swimmer never leaves it)")
-        tau = np.zeros(len(self.muscles)) if muscle_tensions is None else np.asarray(muscle_tensions, float)
+        tau = (np.zeros(len(self.muscles)) if muscle_tensions is None
+               else np.asarray(muscle_tensions, float))
         if tau.shape != (len(self.muscles),):
             raise ParameterError(f"muscle tensions: must be {len(self.muscles)} numbers, got shape "
                                  f"{tau.shape}")
@@ -274,8 +275,9 @@ class BeadModel:
         t = np.atleast_1d(np.asarray(t, float))
         Y = np.asarray(Y, float).reshape(self.n, len(t))
         key = (t.tobytes(), Y.tobytes())
-        if self._cache is not None and self._cache[0] == key and (self._cache[1].J is not None or not jacobian):
-            return self._cache[1]
+        if self._cache is not None and self._cache[0] == key:
+            if self._cache[1].J is not None or not jacobian:
+                return self._cache[1]
         out = bead_jacobian.evaluate(self, t, Y, jacobian)
         self._cache = (key, out)
         return out

@@ -77,7 +77,8 @@ class TrajectorySettings:
             v = getattr(self, name)
             if v is None and name == "atol":
                 continue
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+            number = isinstance(v, (int, float)) and not isinstance(v, bool)
+            if not (number and math.isfinite(v) and v > 0):
                 raise ParameterError(f"{name}={v!r} must be a positive number")
         if self.rtol < 1e-13:
             raise ParameterError(f"rtol={self.rtol!r} must be at least 1e-13 (the integrators cannot "
@@ -261,7 +262,8 @@ def _run(model, y0, settings: TrajectorySettings) -> Trajectory:
                     filled += 1
                 break
         while filled < len(grid) and grid[filled] <= solver.t + 1e-12 * t_end:
-            Y[filled] = solver.y if abs(grid[filled] - solver.t) <= 1e-12 * t_end else dense(grid[filled])
+            at_end = abs(grid[filled] - solver.t) <= 1e-12 * t_end
+            Y[filled] = solver.y if at_end else dense(grid[filled])
             filled += 1
     seconds = time.perf_counter() - t0
     Y = Y[:filled]
@@ -279,8 +281,8 @@ def _run(model, y0, settings: TrajectorySettings) -> Trajectory:
         gaps = np.array([(per[:, list(g), 2] - model.radii[list(g)]).min(axis=1) for g in groups])
         tilts = np.array([[_tilt(p[list(g)]) for p in per] for g in groups])
     stats = {"method": settings.method, "steps": steps, "rhs_evaluations": counts["rhs"],
-             "jacobian_evaluations": counts["jacobian"], "lu_decompositions": int(getattr(solver, "nlu", 0)),
-             "seconds": seconds}
+             "jacobian_evaluations": counts["jacobian"],
+             "lu_decompositions": int(getattr(solver, "nlu", 0)), "seconds": seconds}
     return Trajectory(spec=model.spec, eps=model.eps if model.spec.muscles else None,
                       mobility=model.mobility, t=t, positions=positions, lengths=ev.L,
                       tensions=ev.T, muscle_tensions=Y[:, model.nx:], centroids=per.mean(axis=1),
@@ -372,7 +374,8 @@ def classify_heights(heights, tilts=None, gaps=None, radius: float = 0.0,
     """
     h = np.asarray(heights, float)
     if contact is not None:
-        return WallState("trapped", f"trapped: {contact}", float(h[-1]), float(h[-1] - h[-2]) if len(h) > 1 else 0.0)
+        rate = float(h[-1] - h[-2]) if len(h) > 1 else 0.0
+        return WallState("trapped", f"trapped: {contact}", float(h[-1]), rate)
     if len(h) < 3:
         raise ParameterError(f"a state above the wall needs the heights of at least 2 periods, got "
                              f"{len(h) - 1}")
@@ -416,4 +419,5 @@ def classify_wall_state(traj: Trajectory, group: int = 0) -> WallState:
 
 
 __all__ = ["Trajectory", "TrajectorySettings", "WallState", "trajectory", "classify_wall_state",
-           "classify_heights", "METHODS", "RTOL", "CONTACT_GAP", "SETTLED", "NEAR_WALL", "WINDOW", "ESCAPE_RISE"]
+           "classify_heights", "METHODS", "RTOL", "CONTACT_GAP", "SETTLED", "NEAR_WALL", "WINDOW",
+           "ESCAPE_RISE"]
