@@ -180,7 +180,7 @@ def test_the_3d_swimmer_agrees_with_plain_relaxation_in_the_lab():
     orb = beads.periodic_orbit(spec)
     assert orb.dimension == 3 and orb.internal_dof == 3 and orb.stable
     assert np.linalg.norm(orb.rotation) > 1e-2 and np.linalg.norm(orb.displacement) > 1e-5
-    run = beads.integrate(spec, periods=6, samples_per_period=50)
+    run = beads.trajectory(spec, periods=6, samples_per_period=50)
     start, end = run.positions[-51], run.positions[-1]
     R, b = beads.kabsch(start, end)
     R0, _ = beads.kabsch(spec.positions, start)            # the swimmer's frame at that start
@@ -320,6 +320,6 @@ def test_the_cost_does_not_grow_with_stiffness_and_stays_the_reduced_models():
         ref = reduced.periodic_orbit(table1().at_frequency(omega), table_forcing("two-muscle"), TABLE_EPS)
         assert orb.delta_x == pytest.approx(ref.delta_x, rel=1e-8, abs=1e-16)
         assert orb.work == pytest.approx(ref.work, rel=1e-8)
-        # (each Jacobian is 2 n + 1 evaluations of the field by finite differences)
+        # (each Jacobian analytic, from the point's one mobility: bead_jacobian)
         costs.append(orb.solver.rhs_evaluations + orb.solver.jacobian_evaluations)
     assert max(costs) / min(costs) < 3.0
