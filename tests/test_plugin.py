@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from mjswim import hydro
-from mjswim.engine import plugin
+from mjswim.engine import layout, plugin
 from mjswim.errors import HydroError, ParameterError, PluginUnavailable, SimulationError
 from mjswim.forcing import Forcing
 from mjswim.params import Params
@@ -159,7 +159,7 @@ def test_the_library_reports_the_layout_table_it_was_built_from(tmp_path):
         assert ", ".join(f'"{a}"' for a in attributes) in header
     digest = plugin.layout_digest()
     assert f'#define MJSWIM_LAYOUT_DIGEST "{digest}"' in header and len(digest) == 16
-    lib = plugin._loaded[1]
+    lib = plugin.handle()
     assert lib.mjswim_layout_digest().decode() == digest
     assert lib.mjswim_header_version() == mujoco.mj_version()
     assert plugin.STATE_FIELDS == ("code", "time", "i", "j", "value")
@@ -167,8 +167,8 @@ def test_the_library_reports_the_layout_table_it_was_built_from(tmp_path):
     # library belongs, is refused by its digest.
     other, cache = tmp_path / "other", tmp_path / "cache"
     proc = run_python("""
-        from mjswim.engine import plugin
-        plugin.CG_MAX_ITERATIONS += 1
+        from mjswim.engine import layout, plugin
+        layout.CG_MAX_ITERATIONS += 1
         print(plugin.layout_digest(), plugin.build())
         """, env={"MJSWIM_CACHE": str(other)})
     assert proc.returncode == 0, proc.stderr
@@ -191,12 +191,12 @@ def test_the_library_reports_the_layout_table_it_was_built_from(tmp_path):
 
 
 def test_c_names_from_the_table_hold_any_name(monkeypatch):
-    assert plugin._macro("rpy-wall") == "RPY_WALL"
-    assert plugin._macro("mjswim.hydro") == "MJSWIM_HYDRO"
-    monkeypatch.setattr(plugin, "MOBILITY_CODES", {**plugin.MOBILITY_CODES, "rpy-wall": 3})
+    assert layout._macro("rpy-wall") == "RPY_WALL"
+    assert layout._macro("mjswim.hydro") == "MJSWIM_HYDRO"
+    monkeypatch.setattr(layout, "MOBILITY_CODES", {**layout.MOBILITY_CODES, "rpy-wall": 3})
     header = plugin.layout_header()
     assert "#define MJSWIM_MOBILITY_RPY_WALL 3" in header and '"rpy-wall"' in header
-    monkeypatch.setattr(plugin, "MOBILITY_CODES", {**plugin.MOBILITY_CODES, "rpy_wall": 4})
+    monkeypatch.setattr(layout, "MOBILITY_CODES", {**layout.MOBILITY_CODES, "rpy_wall": 4})
     with pytest.raises(ValueError, match="MJSWIM_MOBILITY_RPY_WALL"):
         plugin.layout_header()
 
@@ -1134,7 +1134,7 @@ def test_failed_builds_say_why_in_one_line(tmp_path):
     proc = run_python(f"""
         import os, shutil
         from pathlib import Path
-        from mjswim.engine import plugin
+        from mjswim.engine import library, plugin
         from mjswim.errors import PluginUnavailable
         for cc in ("/nonexistent/cc", {str(fake)!r}):
             os.environ["CC"] = cc
@@ -1150,7 +1150,7 @@ def test_failed_builds_say_why_in_one_line(tmp_path):
         h = inc / "mujoco" / "mujoco.h"
         h.write_text(h.read_text().replace("#define mjVERSION_HEADER",
                                            "#define mjVERSION_HEADER 3999999 //"))
-        plugin.include_dir = lambda: inc
+        library.include_dir = lambda: inc
         try:
             plugin.load()
         except PluginUnavailable as err:

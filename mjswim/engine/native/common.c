@@ -1,7 +1,7 @@
 /*
  * What every mjswim plugin uses (declared in common.h): the report of a failed init, the ABI
  * check, config parsing, Fourier series, the plugin-state reset, the actuator and body helpers,
- * and the functions the library exports for mjswim/engine/plugin.py to read (ctypes).
+ * and the functions the library exports for mjswim/engine/library.py to read (ctypes).
  */
 #include "common.h"
 
@@ -12,7 +12,7 @@
 /*---------------------------------- init errors ----------------------------------------------*/
 
 /* Why the last init in this thread failed: MuJoCo only reports "plugin->init failed for plugin
- * id k", so the reason is also kept here for mjswim.engine.plugin.make_data to raise. */
+ * id k", so the reason is also kept here for mjswim.engine.library.make_data to raise. */
 static MJSWIM_THREAD char init_error[1024];
 
 MJSWIM_EXPORT const char* mjswim_init_error(void) { return init_error; }

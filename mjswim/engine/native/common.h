@@ -5,7 +5,7 @@
  * mjswim_plugin.c calls.
  *
  * Names, config attributes, the plugin-state layout, the error codes and the mobility codes come
- * from mjswim_layout.h, generated from the table in mjswim/engine/plugin.py.
+ * from mjswim_layout.h, generated from the table in mjswim/engine/layout.py.
  */
 #ifndef MJSWIM_COMMON_H_
 #define MJSWIM_COMMON_H_

@@ -1,6 +1,6 @@
 /*
  * The library of mjswim's MuJoCo engine plugins (C99; only the headers and libmujoco of the
- * installed mujoco wheel, plus mjswim_layout.h, which mjswim/engine/plugin.py generates from its
+ * installed mujoco wheel, plus mjswim_layout.h, which mjswim/engine/layout.py generates from its
  * table and writes beside these sources when it builds them).  Organised as MuJoCo's own plugin/
  * folder: what the plugins share in common.h / common.c, one file per plugin, and here the
  * library's registration of them.
