@@ -182,19 +182,39 @@ def test_check_spheres_names_the_first_overlapping_pair():
     hydro.check_spheres(x[:3], 0.05)
 
 
-def test_200_sphere_chain_costs_milliseconds():
-    # N = 200: the pair loop took 0.8 s here (2.4 s with the two cores loaded 2x), the vectorised
-    # law 13-31 ms: 0.25 s (best of three) is 3x below the loop at its fastest and 8x above the
-    # vectorised law at its slowest.
+def test_the_vectorised_law_is_the_pair_loop_and_much_cheaper_than_it():
+    # The 3N x 3N mobility of a 40-sphere chain, built by the vectorised law and pair by pair
+    # through pair_blocks / self_blocks (the same formulas, one pair at a time): equal to
+    # round-off, and the vectorised law at least 5x cheaper in the same run (measured 100x
+    # here; both timed as the best of three, so a loaded machine slows both alike).
     import time
-    x = np.array([[0.25 * k, 0.0, 0.0] for k in range(200)])
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        hydro.check_spheres(x, 0.1)
-        hydro.mobility_3n(x, 0.1, 1.0, "rpy")
-        best = min(best, time.perf_counter() - t0)
-    assert best < 0.25
+    x = np.array([[0.25 * k, 0.01 * (k % 3), 0.0] for k in range(40)])
+    a = np.full(len(x), 0.1)
+
+    def loop():
+        n = len(x)
+        M = np.zeros((3 * n, 3 * n))
+        selfs = hydro.self_blocks(x, a, 1.0, "rpy")
+        for i in range(n):
+            M[3 * i:3 * i + 3, 3 * i:3 * i + 3] = selfs[i]
+            for j in range(n):
+                if i != j:
+                    M[3 * i:3 * i + 3, 3 * j:3 * j + 3] = hydro.pair_blocks(
+                        x[i], x[j], a[i], a[j], 1.0, "rpy")
+        return M
+
+    def best(f):
+        out, t = None, math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            out = f()
+            t = min(t, time.perf_counter() - t0)
+        return out, t
+
+    M_vec, t_vec = best(lambda: hydro.mobility_3n(x, a, 1.0, "rpy"))
+    M_loop, t_loop = best(loop)
+    assert np.abs(M_vec - M_loop).max() <= 1e-13 * np.abs(M_vec).max()
+    assert t_loop > 5 * t_vec
 
 
 @pytest.mark.parametrize("model", hydro.MOBILITIES)
