@@ -165,16 +165,105 @@ def test_every_command_prints_strict_json(tmp_path, command, args):
         out = r.stdout
     d = _strict_json(out)
     assert isinstance(d, dict) and d
-    if command == "simulate":
-        assert d["reference_delta_x"] == 0.0 and d["relative_error"] is None
-        assert d["settings"]["mobility"] == "stokes" and d["settings"]["levels"] == 2
-    if command == "ode":
-        assert d["orbit_settings"]["tol"] == 1e-10
-    if command == "ode-swimmer":
-        # Nothing but prescribed arms: one period from the file, no shape multipliers.
-        assert d["periodic"] is False and d["floquet_multipliers"] == [] and d["zeta"] > 0
-    if command == "simulate-passive-arm":
-        assert d["angle_relative_error"] is None and d["relative_error"] < 1e-3
+    CHECKS[command](d, tmp_path)
+
+
+def _table(variant):
+    from mjswim.studies.crosscheck import table_swimmers
+    return next(t for t in table_swimmers() if t[0].variant == variant)
+
+
+def _check_theory(d, _):
+    # the command's numbers are the library's leading order for Table 2, key for key
+    from mjswim.models.theory import leading_order
+    p, f, _ = _table("muscle-spring")
+    th = leading_order(p, f)
+    assert d["variant"] == "muscle-spring" and d["mobility"] == "oseen"
+    assert d["delta_x_per_eps2"] == pytest.approx(th.delta_x_per_eps2, rel=1e-12)
+    assert d["delta_x_paper_per_eps2"] == pytest.approx(th.delta_x_paper_per_eps2, rel=1e-12)
+    assert d["zeta"] == pytest.approx(th.zeta, rel=1e-12) and d["zeta"] > 0
+
+
+def _check_ode(d, _):
+    # Stokes' mobility (no interaction) does not swim: the exact mean is zero to the solver's
+    # tolerance, the paper's formula (which assumes Oseen) is not offered, zeta is undefined
+    assert d["orbit_settings"]["tol"] == 1e-10 and d["mobility"] == "stokes"
+    assert abs(d["delta_x"]) < 1e-12 and d["delta_x_paper"] is None and d["zeta"] is None
+    assert d["eps"] == 0.3 and d["periodic"] is True and d["stable"] is True
+    assert d["solver"]["residual"] < d["orbit_settings"]["tol"]
+    assert all(m[0] ** 2 + m[1] ** 2 < 1 for m in d["floquet_multipliers"])
+
+
+def _check_optimize(d, _):
+    # The reported optimum is the leading order's delta_x (per eps^2, the paper's formula, eps
+    # fixed) at the reported frequency, and no frequency of the range does better.
+    from mjswim.models.theory import leading_order
+    p, f, _ = _table("two-muscle")
+    assert d["route"] == "theory" and d["velocity"] == "paper" and d["convention"] == "fixed-eps"
+    lo, hi = d["omega_range"]
+    assert lo < d["omega_delta_x"] < hi and not d["omega_delta_x_at_boundary"]
+
+    def dx(omega):
+        return leading_order(p.at_frequency(omega), f).delta_x_paper_per_eps2
+
+    assert d["delta_x_at_optimum"] == pytest.approx(dx(d["omega_delta_x"]), rel=1e-9)
+    for omega in (lo, 0.5, 0.9, 1.1, 2.0, hi):
+        assert abs(dx(omega)) <= abs(d["delta_x_at_optimum"]) * (1 + 1e-12), omega
+    # zeta (the cost of transport) is minimised: no lower at the other optimum's frequency
+    zeta_there = leading_order(p.at_frequency(d["omega_delta_x"]), f).zeta
+    assert 0 < d["zeta_at_optimum"] <= zeta_there and lo < d["omega_zeta"] < hi
+
+
+def _check_sweep(d, tmp_path):
+    import csv
+    assert (d["total"], d["computed"], d["skipped"], d["failed"]) == (3, 3, 0, 0)
+    with open(tmp_path / "s.csv") as fh:
+        rows = [r for r in csv.DictReader(line for line in fh if not line.startswith("#"))]
+    assert [float(r["eps"]) for r in rows] == pytest.approx([0.1, 0.4, 0.7])
+
+
+def _check_sweep_plot(d, tmp_path):
+    assert d["points"] == 3 and d["without_value"] == 0 and d["z"] == "delta_x"
+    assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def _check_theory_passive_arm(d, _):
+    from mjswim.models.passive_arm import PassiveArmParams, leading_order
+    th = leading_order(PassiveArmParams()).as_dict()
+    assert d["leading_arm"] == th["leading_arm"] == "passive (arm 1)"
+    for key in ("delta_x_per_d2sq", "zeta", "H_opt", "delta_x", "eta"):
+        assert d[key] == pytest.approx(th[key], rel=1e-12), key
+
+
+def _check_ode_swimmer(d, _):
+    # Nothing but prescribed arms: one period from the file, no shape multipliers.
+    assert d["periodic"] is False and d["floquet_multipliers"] == [] and d["zeta"] > 0
+    assert d["delta_x"] == pytest.approx(d["displacement"][0], rel=1e-12)
+
+
+def _check_simulate(d, _):
+    assert d["reference_delta_x"] == 0.0 and d["relative_error"] is None
+    assert d["settings"]["mobility"] == "stokes" and d["settings"]["levels"] == 2
+
+
+def _check_simulate_passive_arm(d, _):
+    assert d["angle_relative_error"] is None and d["relative_error"] < 1e-3
+
+
+def _check_render(d, tmp_path):
+    assert (tmp_path / "frame.png").read_bytes()[:4] == b"\x89PNG"
+    assert any(str(tmp_path / "frame.png") == str(v) for v in d.values()), d
+
+
+def _check_crosscheck(d, tmp_path):
+    assert (tmp_path / "cc" / "results.json").exists()
+
+
+CHECKS = {"theory": _check_theory, "ode": _check_ode, "optimize": _check_optimize,
+          "sweep": _check_sweep, "sweep-plot": _check_sweep_plot,
+          "theory-passive-arm": _check_theory_passive_arm, "ode-swimmer": _check_ode_swimmer,
+          "simulate": _check_simulate, "simulate-passive-arm": _check_simulate_passive_arm,
+          "render": _check_render, "crosscheck": _check_crosscheck}
 
 
 def test_eps_zero_is_refused_by_every_command_that_takes_eps(tmp_path):

@@ -140,7 +140,7 @@ def test_bad_parameters_say_what_to_change(fields, message):
 
 def test_results_are_json_numbers():
     import json
-    th = json.loads(json.dumps(leading_order(PassiveArmParams()).as_dict(), default=float))
+    th = json.loads(json.dumps(leading_order(PassiveArmParams()).as_dict(), allow_nan=False))
     assert th["leading_arm"] == "passive (arm 1)" and th["H_opt"] > 0
     orb = json.loads(json.dumps(periodic_orbit(PassiveArmParams()).as_dict(), allow_nan=False))
     assert orb["delta_x"] < 0 and len(orb["floquet_multipliers"]) == 1
