@@ -9,7 +9,8 @@ machine gives to other processes does not count), parallel runs in wall time.
    over the same model without the hydro plugin (goal >= 0.95); ``plugins_over_stripped``: all
    its plugins over the same file stripped of them (the muscles' actuators plain motors with no
    control); ``runner_over_bare``: the one runner loop as ``simulate`` uses it (a whole run
-   stepped in C with its samples, checks and recording) over bare ``mj_step`` (goal >= 0.97);
+   stepped in C with its samples, checks and recording; timed around ``runner.run``, without
+   the run's set-up and analysis) over bare ``mj_step`` (goal >= 0.97);
    ``python_over_bare``: the pure-Python force path;
    ``python_slowdown``: the runner on the plugins over the runner on the Python path (the figure
    the fallback's warning quotes).
@@ -91,15 +92,22 @@ def stepping(nstep: int, repeats: int) -> dict:
     datas = {k: plugin.make_data(m) for k, m in models.items()}
     rates = {k: [] for k in (*models, "runner", "python")}
     periods = max(1, nstep // sw.steps_per_period)
+
+    def runner_rate(s, nperiods):
+        # runner.run as simulate.run calls it (its chunks, 100 samples a period, the Recorder),
+        # timed around the stepping alone: the run's set-up and its analysis are not the loop
+        data = mujoco.MjData(s.model)
+        start_state(s, data, orbit)
+        steps = runner.chunks(s.steps_per_period, 100, nperiods)
+        t0 = time.thread_time()
+        done = runner.run(s, data, steps, [runner.Recorder()])
+        return done / (time.thread_time() - t0)
+
     for _ in range(repeats):
         for k, m in models.items():
             rates[k].append(_cpu_rate(m, datas[k], start, nstep))
-        t0 = time.thread_time()
-        r = simulate.run(sw, periods, orbit)
-        rates["runner"].append(r.steps / (time.thread_time() - t0))
-    t0 = time.thread_time()
-    r = simulate.run(py, 1, orbit)
-    rates["python"].append(r.steps / (time.thread_time() - t0))
+        rates["runner"].append(runner_rate(sw, periods))
+    rates["python"].append(runner_rate(py, 1))
     med = {k: statistics.median(v) for k, v in rates.items()}
     return {"plugin_over_bare": med["plugins"] / med["no_hydro"],
             "plugins_over_stripped": med["plugins"] / med["stripped"],

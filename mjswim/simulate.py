@@ -32,6 +32,7 @@ from .engine import builder, runner
 from .engine.swimmer import Swimmer, start_state
 from .errors import DivergenceError, NodeCrossingError, ParameterError, SimulationError  # noqa: F401  (re-exported)
 from .forcing import fourier
+from .models.orbit import PaperNames
 from .settings import PERIOD, RunSettings
 from .swimmers import SwimmerSpec
 
@@ -244,7 +245,7 @@ class Level:
 
 
 @dataclass(frozen=True)
-class Result:
+class Result(PaperNames):
     """The MuJoCo route on a swimmer, with everything that produced it.
 
     ``displacement`` and ``rotation`` (3,) over the last period extrapolated to St, dt -> 0
@@ -337,22 +338,6 @@ class Result:
     def steps_per_second(self) -> float:
         wall = sum(r.wall_s for r in self.runs)
         return self.steps / wall if wall > 0 else math.inf
-
-    # -- the samples in the paper's names (three spheres on a line) ---------------------------
-    @property
-    def Lambda(self) -> np.ndarray:
-        """Arm lengths (arms, S)."""
-        return self.lengths.T
-
-    @property
-    def tau(self) -> np.ndarray:
-        """Arm tensions (arms, S)."""
-        return self.tensions.T
-
-    @property
-    def xi(self) -> np.ndarray:
-        """The centroid's x (S,)."""
-        return self.positions[:, :, 0].mean(axis=1)
 
     def last_period(self) -> slice:
         """The samples of the last period (endpoints included)."""

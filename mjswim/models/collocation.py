@@ -78,8 +78,8 @@ import numpy as np
 
 from ..errors import MjswimError, OrbitError
 from ..settings import PERIOD, OrbitSettings
-from .periodic import (CoMoving, PeriodicField, PeriodicSolution, SolverStats, generators,
-                       Unreachable, largest_first, max_harmonic, one_blas_thread, orbit_tangents)
+from .periodic import (CoMoving, PeriodicField, PeriodicSolution, SolverStats, damped_step, generators,
+                       largest_first, max_harmonic, one_blas_thread, orbit_tangents)
 
 
 # -- Fourier pieces -------------------------------------------------------------------------------
@@ -203,21 +203,8 @@ def _newton(f: PeriodicField, modes: int, u: np.ndarray, xi: np.ndarray, setting
         if not (np.all(np.isfinite(du)) and np.all(np.isfinite(dxi))):
             raise OrbitError("the Newton correction of the collocation equations is not finite")
         step = max(float(np.max(np.abs(du))), float(np.max(np.abs(dxi), initial=0.0)))
-        # Damped Newton: no component moves further than the model allows in one step, and an
-        # iterate outside the model's domain (overlapping spheres) is pulled back.
-        peak = np.max(np.abs(du), axis=1)
-        scale = min(1.0, float(np.min(np.where(peak > 0, limit / np.maximum(peak, 1e-300), math.inf))))
-        for attempt in range(12):
-            trial = u + scale * du
-            try:
-                f.check(trial)
-                break
-            except Unreachable:
-                raise
-            except MjswimError:
-                if attempt == 11:
-                    raise
-                scale *= 0.5
+        # Damped Newton (periodic.damped_step): bounded moves, pulled back into the domain.
+        trial, scale = damped_step(f, u, du, np.max(np.abs(du), axis=1), limit)
         u, xi = trial, xi + scale * dxi
         if step < settings.tol and scale == 1.0:
             return u, xi, iteration, step

@@ -98,8 +98,28 @@ def continuation(make_field: Callable[[float], PeriodicField], values,
 
 # -- the record -----------------------------------------------------------------------------------
 
+class PaperNames:
+    """The paper's names for samples of a swimmer's motion, on any record that has ``lengths``
+    and ``tensions`` (S, arms) and ``positions`` (S, N, 3): an :class:`Orbit`, a MuJoCo run."""
+
+    @property
+    def Lambda(self) -> np.ndarray:
+        """Arm lengths (arms, S): the paper's Lambda_i(t*)."""
+        return self.lengths.T
+
+    @property
+    def tau(self) -> np.ndarray:
+        """Arm tensions (arms, S): the paper's tau_i(t*)."""
+        return self.tensions.T
+
+    @property
+    def xi(self) -> np.ndarray:
+        """The centroid's x at the samples (S,): the mean of the sphere positions."""
+        return self.positions[:, :, 0].mean(axis=1)
+
+
 @dataclass(frozen=True, eq=False)        # (arrays: compared by identity)
-class Orbit:
+class Orbit(PaperNames):
     """One period of a swimmer on its steady (relative) periodic orbit, whichever model.
 
     The swimmer: ``model`` (``"reduced"``, ``"beads"``, ``"passive-arm"``), ``spec`` (the swimmer
@@ -204,22 +224,6 @@ class Orbit:
         """All multipliers inside the unit circle (True where there are none)."""
         m = self.floquet_multipliers
         return bool(len(m) == 0 or np.max(np.abs(m)) < 1.0)
-
-    # -- the paper's names --------------------------------------------------------------------
-    @property
-    def Lambda(self) -> np.ndarray:
-        """Arm lengths (arms, S): the paper's Lambda_i(t*)."""
-        return self.lengths.T
-
-    @property
-    def tau(self) -> np.ndarray:
-        """Arm tensions (arms, S): the paper's tau_i(t*)."""
-        return self.tensions.T
-
-    @property
-    def xi(self) -> np.ndarray:
-        """The centroid's x over the period (S,), the exact mean of the sphere positions."""
-        return self.positions[:, :, 0].mean(axis=1)
 
     # -- dense access ---------------------------------------------------------------------------
     def _at(self, t, k: int) -> np.ndarray:

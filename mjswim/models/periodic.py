@@ -26,7 +26,7 @@ from typing import Protocol
 
 import numpy as np
 
-from ..errors import OrbitError
+from ..errors import MjswimError, OrbitError
 from ..settings import PERIOD
 
 
@@ -89,6 +89,30 @@ class Unreachable(OrbitError):
     """Raised by a field's ``check`` where Newton's iterate has left the region in which the
     field can have the orbit asked for (a swimmer above a wall whose height has moved far from
     the start): both solvers stop with it at once, instead of shortening the step."""
+
+
+def damped_step(f: PeriodicField, u: np.ndarray, du: np.ndarray, peak: np.ndarray,
+                limit: float, shape=lambda trial: trial) -> tuple[np.ndarray, float]:
+    """The damped Newton step of both solvers: ``(u + scale du, scale)``.
+
+    No component moves further than ``limit`` in one step (``peak``: each component's largest
+    move ``|du|``), and an iterate outside the model's domain (overlapping spheres: ``f.check``
+    raises) is pulled back by halving, up to 11 times; :class:`Unreachable` (the iterate has
+    left the region where an orbit can be) stops at once.  ``shape``: the trial as ``f.check``
+    takes it (states by columns)."""
+    scale = min(1.0, float(np.min(np.where(peak > 0, limit / np.maximum(peak, 1e-300), math.inf))))
+    for attempt in range(12):
+        trial = u + scale * du
+        try:
+            f.check(shape(trial))
+            break
+        except Unreachable:
+            raise
+        except MjswimError:
+            if attempt == 11:
+                raise
+            scale *= 0.5
+    return trial, scale
 
 
 def max_harmonic(f: PeriodicField) -> int:

@@ -38,10 +38,10 @@ import math
 
 import numpy as np
 
-from ..errors import MjswimError, OrbitError
+from ..errors import OrbitError
 from ..settings import PERIOD, OrbitSettings
-from .periodic import (CoMoving, PeriodicField, PeriodicSolution, SolverStats, generators,
-                       Unreachable, largest_first, max_harmonic, one_blas_thread, orbit_tangents)
+from .periodic import (CoMoving, PeriodicField, PeriodicSolution, SolverStats, damped_step, generators,
+                       largest_first, max_harmonic, one_blas_thread, orbit_tangents)
 
 METHOD = "LSODA"
 
@@ -206,21 +206,8 @@ def _solve(f: PeriodicField, settings: OrbitSettings, guess, floquet: bool) -> P
         previous = residual
         du, dxi = _newton_step(f, u0, R, Phi, Psi)
         step = float(np.max(np.abs(np.concatenate([du, dxi]))))
-        # Damped Newton: no component moves further than the model allows in one step, and a
-        # start outside the model's domain (overlapping spheres) is pulled back.
-        peak = np.abs(du)
-        scale = min(1.0, float(np.min(np.where(peak > 0, limit / np.maximum(peak, 1e-300), math.inf))))
-        for attempt in range(12):
-            trial = u0 + scale * du
-            try:
-                f.check(trial[:, None])
-                break
-            except Unreachable:
-                raise
-            except MjswimError:
-                if attempt == 11:
-                    raise
-                scale *= 0.5
+        # Damped Newton (periodic.damped_step): bounded moves, pulled back into the domain.
+        trial, scale = damped_step(f, u0, du, np.abs(du), limit, lambda trial: trial[:, None])
         u0, xi = trial, xi + scale * dxi
         # The Newton correction, as the collocation's: the period map's residual alone does not
         # bound the distance to the orbit where a multiplier is near 1 (it is (1 - mu) times it).
