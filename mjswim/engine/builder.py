@@ -56,7 +56,7 @@ import numpy as np
 from .. import hydro
 from . import plugin
 from .swimmer import Muscle, Signal, Swimmer
-from ..errors import ParameterError
+from ..errors import ParameterError, PluginUnavailable
 from ..settings import FREE_SPACE_MOBILITIES, INTEGRATORS, LAYOUTS, PERIOD, check_choice
 from ..swimmers import SwimmerSpec
 
@@ -138,7 +138,7 @@ def resolve_force_path(force_path: str) -> str:
         return force_path
     try:
         plugin.load()
-    except plugin.PluginUnavailable as err:
+    except PluginUnavailable as err:
         if force_path == "plugin":
             raise
         plugin.warn_fallback(str(err))
