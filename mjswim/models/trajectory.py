@@ -35,7 +35,7 @@ import numpy as np
 from .. import hydro
 from ..errors import OrbitError, ParameterError
 from ..files import json_ready
-from ..settings import PERIOD, check_choice
+from ..settings import PERIOD, WALL_MOBILITIES, check_choice
 from ..swimmers import SwimmerSpec
 
 #: The integrators :func:`trajectory` offers (scipy.integrate's classes).  Measured over 5
@@ -273,21 +273,33 @@ def _run(model, y0, settings: TrajectorySettings) -> Trajectory:
     positions = model.lab(xs)
     done = (filled - 1) // S
     per = positions[: done * S + 1: S]
-    groups = model.spec.groups
-    gc = np.array([per[:, list(g)].mean(axis=1) for g in groups])
-    heights = gaps = tilts = None
-    if model.wall:
-        heights = gc[:, :, 2]
-        gaps = np.array([(per[:, list(g), 2] - model.radii[list(g)]).min(axis=1) for g in groups])
-        tilts = np.array([[_tilt(p[list(g)]) for p in per] for g in groups])
+    centroids, gc, heights, gaps, tilts = period_quantities(model.spec, per)
     stats = {"method": settings.method, "steps": steps, "rhs_evaluations": counts["rhs"],
              "jacobian_evaluations": counts["jacobian"],
              "lu_decompositions": int(getattr(solver, "nlu", 0)), "seconds": seconds}
     return Trajectory(spec=model.spec, eps=model.eps if model.spec.muscles else None,
                       mobility=model.mobility, t=t, positions=positions, lengths=ev.L,
-                      tensions=ev.T, muscle_tensions=Y[:, model.nx:], centroids=per.mean(axis=1),
+                      tensions=ev.T, muscle_tensions=Y[:, model.nx:], centroids=centroids,
                       group_centroids=gc, heights=heights, gaps=gaps, tilts=tilts, periods=done,
                       contact=contact, contact_time=contact_time, solver=stats, settings=settings)
+
+
+def period_quantities(spec: SwimmerSpec, per: np.ndarray):
+    """What a run records per period, from the sphere centres ``per`` (K, N, 3) at t* = 2 pi k
+    (lab frame): ``(centroids (K, 3), group_centroids (groups, K, 3), heights, gaps, tilts)``,
+    the last three (groups, K) above a wall and None in free space (:class:`Trajectory`).  The
+    one definition of these numbers: the MuJoCo route's trajectory
+    (:mod:`mjswim.engine.trajectory`) reads its runs through it too."""
+    per = np.asarray(per, float)
+    groups = spec.groups
+    gc = np.array([per[:, list(g)].mean(axis=1) for g in groups])
+    heights = gaps = tilts = None
+    if spec.mobility in WALL_MOBILITIES:
+        radii = spec.radii
+        heights = gc[:, :, 2]
+        gaps = np.array([(per[:, list(g), 2] - radii[list(g)]).min(axis=1) for g in groups])
+        tilts = np.array([[_tilt(p[list(g)]) for p in per] for g in groups])
+    return per.mean(axis=1), gc, heights, gaps, tilts
 
 
 def _wall_contact(model, dense, t_old, t_new, y_new):
@@ -419,5 +431,6 @@ def classify_wall_state(traj: Trajectory, group: int = 0) -> WallState:
 
 
 __all__ = ["Trajectory", "TrajectorySettings", "WallState", "trajectory", "classify_wall_state",
+           "period_quantities",
            "classify_heights", "METHODS", "RTOL", "CONTACT_GAP", "SETTLED", "NEAR_WALL", "WINDOW",
            "ESCAPE_RISE"]
