@@ -75,6 +75,54 @@ def tetrahedron() -> dict:
             "arms": arms}
 
 
+#: The wall example's height: the centroid 6 radii above the wall z = 0, close enough that the
+#: wall turns and lifts the swimmer visibly within 10 periods, far enough that no sphere reaches it.
+WALL_HEIGHT = 0.3
+
+
+#: Bending stiffness of the chains of the wall and two-swimmer examples (mu omega l^3 per radian).
+BEND = 1.0
+
+
+def najafi_golestanian_wall() -> dict:
+    s = Stroke()
+    data = prescribed_three_sphere(s.alpha, s.lambda1, s.d, s.phi).as_dict()
+    for sphere in data["spheres"]:
+        sphere["position"][2] = WALL_HEIGHT
+    description = (f"The Najafi-Golestanian swimmer of --variant prescribed parallel to a "
+                   f"plane no-slip wall (z = 0), {WALL_HEIGHT:g} above it (Swan & Brady's "
+                   "rpy-wall), kept straight by a bend at its middle sphere: the wall tilts it "
+                   "and changes its height period by period, so it has no periodic orbit; "
+                   "follow it with mjswim trajectory.")
+    # Above a wall the state is 3D and a chain of three can bend (no arm holds the angle at its
+    # middle sphere): a bend keeps it straight, relaxing in about a quarter of a time unit.
+    data = {"description": description, "mobility": "rpy-wall", "spheres": data["spheres"],
+            "arms": data["arms"], "bends": [{"spheres": [0, 1, 2], "stiffness": BEND}]}
+    return data
+
+
+def two_swimmers() -> dict:
+    # Two Najafi-Golestanian swimmers side by side, the second with its phases swapped (it swims
+    # the other way), 0.3 apart across and a quarter body length ahead: no arm joins them, the
+    # fluid couples them.
+    s = Stroke()
+    a = prescribed_three_sphere(s.alpha, s.lambda1, s.d, s.phi).as_dict()
+    b = prescribed_three_sphere(s.alpha, s.lambda1, s.d, s.phi[::-1]).as_dict()
+    n = len(a["spheres"])
+    for sphere in b["spheres"]:
+        x, y, z = sphere["position"]
+        sphere["position"] = [x + 0.25, y + 0.3, z]
+    for arm in b["arms"]:
+        arm["spheres"] = [i + n for i in arm["spheres"]]
+    return {"description": "Two Najafi-Golestanian swimmers in one file, side by side 0.3 apart, "
+                           "the second swimming the other way, each kept straight by a bend: two "
+                           "swimmers that only the fluid couples (no periodic orbit of one rigid body; mjswim trajectory "
+                           "follows each).",
+            "mobility": "oseen", "spheres": a["spheres"] + b["spheres"],
+            "arms": a["arms"] + b["arms"],
+            "bends": [{"spheres": [0, 1, 2], "stiffness": BEND}, {"spheres": [3, 4, 5], "stiffness": BEND}]}
+
+
 def files() -> dict:
     s = Stroke()
     return {
@@ -97,6 +145,8 @@ def files() -> dict:
         "chain4": chain4(),
         "triangle": triangle(),
         "tetrahedron": tetrahedron(),
+        "najafi-golestanian-wall": najafi_golestanian_wall(),
+        "two-swimmers": two_swimmers(),
     }
 
 

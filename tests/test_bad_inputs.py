@@ -228,7 +228,8 @@ CASES = [
      "--damping does not apply to the prescribed swimmer", {}),
     # --swimmer: the file
     ("swimmer-unknown", ["ode", SW, "nosuch"], {}, "swimmer 'nosuch': no such file and no such example "
-     "(examples: chain4, najafi-golestanian, passive-arm, table1, table2, tetrahedron, triangle)", {}),
+     "(examples: chain4, najafi-golestanian, najafi-golestanian-wall, passive-arm, table1, table2, "
+     "tetrahedron, triangle, two-swimmers)", {}),
     ("swimmer-folder", ["ode", SW, "d"], {"d": None}, "swimmer 'd': no such file", {}),
     ("swimmer-not-json", ["ode", SW, "s.json"], {"s.json": '{"spheres": ['},
      "swimmer file s.json, line 1 column 14: not valid JSON", {}),

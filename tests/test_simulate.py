@@ -19,6 +19,7 @@ from mjswim.forcing import table_forcing
 from mjswim.models.orbit import rest_length_split
 from mjswim.models.stroke import Stroke
 from mjswim.params import Params, table1, table2
+from mjswim.settings import WALL_MOBILITIES
 from mjswim.swimmers import example_names, load_swimmer
 
 needs_plugin = pytest.mark.skipif(not plugin.available(), reason="no C compiler")
@@ -186,8 +187,14 @@ def test_the_two_layouts_are_one_model(name, files, paper):
     assert abs(line.delta_x_raw - space.delta_x_raw) > 1e-6   # the node's inertia is St B
 
 
+# The examples with a periodic orbit: one swimmer in free space (the wall example and the file of
+# two swimmers are followed by mjswim trajectory: tests/test_trajectory_cli.py).
+ORBIT_EXAMPLES = [n for n in example_names() if load_swimmer(n).mobility not in WALL_MOBILITIES
+                  and len(load_swimmer(n).groups) == 1]
+
+
 @pytest.mark.parametrize("mobility", ["oseen", "rpy", "stokes"])
-@pytest.mark.parametrize("name", example_names())
+@pytest.mark.parametrize("name", ORBIT_EXAMPLES)
 def test_every_example_agrees_with_the_overdamped_route(name, mobility, files):
     spec, orb = files(name, mobility)
     res = simulate.simulate(spec, _eps(spec), orbit=orb, **RUN)

@@ -196,7 +196,8 @@ def test_a_file_path_loads_like_an_example(tmp_path):
     assert spec.name == "mine" and spec == swimmer_from_dict(BASE)
 
 
-EXAMPLES = ("table1", "table2", "passive-arm", "najafi-golestanian", "chain4", "triangle", "tetrahedron")
+EXAMPLES = ("table1", "table2", "passive-arm", "najafi-golestanian", "chain4", "triangle", "tetrahedron",
+            "najafi-golestanian-wall", "two-swimmers")
 
 
 def test_the_shipped_examples_are_the_ones_documented():
