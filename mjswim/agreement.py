@@ -1,10 +1,14 @@
-"""How a MuJoCo result agrees with an overdamped orbit: the one comparison of the two routes.
+"""How a MuJoCo result agrees with the overdamped route: the one comparison of the two routes.
 
 :func:`agreement` is what ``mjswim simulate`` reports, what a sweep's mujoco route writes beside
 its numbers, and what the cross-check's verdict is made of, for any swimmer: the paper's (against
 the reduced model's orbit, an independent route) and any swimmer file (against the general bead
 model's).  Relative errors are signed, ``(mujoco - reference) / |reference|``, and undefined
 (NaN, ``null`` in JSON) where the reference is 0: there the MuJoCo value itself should vanish.
+
+:func:`trajectory_agreement` compares two runs over whole periods from the same state (the
+overdamped :class:`mjswim.models.trajectory.Trajectory`, the MuJoCo
+:class:`mjswim.engine.trajectory.MujocoTrajectory`), period by period.
 """
 
 from __future__ import annotations
@@ -108,4 +112,103 @@ def agreement(result, reference=None) -> Agreement:
         tension_error=tension(result.tensions), tension_error_raw=tension(r0.tensions))
 
 
-__all__ = ["Agreement", "agreement", "THRESHOLD"]
+#: The largest difference per period of a trajectory's centroid, height or tilt, relative to the
+#: distance travelled, at which the two routes are said to agree (``mjswim trajectory``).
+TRAJECTORY_THRESHOLD = 1e-4
+
+
+def _path_length(c: np.ndarray) -> float:
+    """The length of the polyline of per-period centroids ``c`` (K, 3): the distance travelled."""
+    return float(np.sum(np.linalg.norm(np.diff(c, axis=0), axis=-1)))
+
+
+def _over(diff, scale):
+    return np.asarray(diff, float) / scale if scale > 0 else np.full(np.shape(diff), math.nan)
+
+
+def _largest(a) -> float:
+    a = np.asarray(a, float)
+    return float(np.max(a)) if a.size and np.isfinite(a).all() else math.nan
+
+
+@dataclass(frozen=True)
+class TrajectoryAgreement:
+    """Two runs over ``periods`` periods from the same state, period by period (t* = 2 pi k, k = 0
+    .. periods), MuJoCo against the overdamped reference.
+
+    ``group_distances``: each swimmer's distance travelled in the reference (the length of the
+    path of its per-period centroids), ``distance`` the largest of those and the file's
+    centroid's (two swimmers that swim apart can leave the file's centroid where it was);
+    ``centroid`` (periods + 1,): ``|c_mujoco - c_ode|`` of the file's centroid over ``distance``; ``group_centroid``
+    (groups, periods + 1) each swimmer's over its own distance; above a wall (else None)
+    ``height`` (groups, periods + 1) the difference of each swimmer's height over its distance,
+    ``tilt`` the difference of its tilt in radians and ``tilt_relative`` that times the
+    swimmer's half-length (half the largest distance between its centres in the file: how far
+    the tilt difference moves its ends) over its distance.  ``worst``: the largest of each;
+    ``passed``: the centroids, heights and tilts all within ``threshold``
+    (:data:`TRAJECTORY_THRESHOLD`).  Relative numbers are NaN (null in JSON) where nothing
+    moved, and a NaN measure is left out of ``passed``, as :class:`Agreement` leaves it."""
+
+    periods: int
+    distance: float
+    group_distances: list
+    centroid: list
+    group_centroid: list
+    height: list | None
+    tilt: list | None
+    tilt_relative: list | None
+    threshold: float = TRAJECTORY_THRESHOLD
+
+    @property
+    def worst(self) -> dict:
+        out = {"centroid": max(_largest(self.centroid), _largest(self.group_centroid))}
+        for name in ("height", "tilt", "tilt_relative"):
+            value = getattr(self, name)
+            out[name] = None if value is None else _largest(value)
+        return out
+
+    @property
+    def passed(self) -> bool:
+        w = self.worst
+        measures = [w["centroid"], w["height"], w["tilt_relative"]]
+        return all(m < self.threshold for m in measures if m is not None and math.isfinite(m))
+
+    def as_dict(self) -> dict:
+        from .files import json_ready
+
+        return json_ready({**asdict(self), "worst": self.worst, "passed": self.passed})
+
+
+def trajectory_agreement(mujoco, reference) -> TrajectoryAgreement:
+    """How a :class:`mjswim.engine.trajectory.MujocoTrajectory` agrees period by period with the
+    overdamped :class:`mjswim.models.trajectory.Trajectory` of the same swimmer and start, over
+    the periods both ran."""
+    from .errors import ParameterError
+
+    if mujoco.spec.groups != reference.spec.groups or mujoco.mobility != reference.mobility:
+        raise ParameterError("trajectory_agreement: the two runs are of different swimmers or "
+                             "mobilities")
+    K = min(mujoco.periods, reference.periods) + 1
+    gm, gr = mujoco.group_centroids[:, :K], reference.group_centroids[:, :K]
+    Dg = [_path_length(g) for g in gr]
+    D = max([_path_length(reference.centroids[:K])] + Dg)
+    centroid = _over(np.linalg.norm(mujoco.centroids[:K] - reference.centroids[:K], axis=-1), D)
+    group = np.array([_over(np.linalg.norm(a - b, axis=-1), d) for a, b, d in zip(gm, gr, Dg)])
+    height = tilt = tilt_rel = None
+    if reference.heights is not None:
+        x = reference.spec.positions
+        half = [0.5 * max(float(np.linalg.norm(x[i] - x[j])) for i in g for j in g)
+                for g in reference.spec.groups]
+        dh = np.abs(mujoco.heights[:, :K] - reference.heights[:, :K])
+        height = np.array([_over(h, d) for h, d in zip(dh, Dg)])
+        tilt = np.abs(mujoco.tilts[:, :K] - reference.tilts[:, :K])
+        tilt_rel = np.array([_over(t * s, d) for t, s, d in zip(tilt, half, Dg)])
+    listed = lambda a: None if a is None else np.asarray(a).tolist()
+    return TrajectoryAgreement(periods=K - 1, distance=D, group_distances=Dg,
+                               centroid=listed(centroid), group_centroid=listed(group),
+                               height=listed(height), tilt=listed(tilt),
+                               tilt_relative=listed(tilt_rel))
+
+
+__all__ = ["Agreement", "agreement", "THRESHOLD", "TrajectoryAgreement", "trajectory_agreement",
+           "TRAJECTORY_THRESHOLD"]

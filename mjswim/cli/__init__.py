@@ -33,7 +33,8 @@ work in mu omega l^3.
 
 #: The modules of the commands (COMMANDS, add_parser(subparsers, parents), run(args)), in the
 #: order ``mjswim --help`` lists them.
-PLUGGED = ("crosscheck", "theory", "ode", "optimize", "simulate", "render", "sweep", "view")
+PLUGGED = ("crosscheck", "theory", "ode", "optimize", "simulate", "trajectory", "render", "sweep",
+           "view")
 
 
 def _command_modules():

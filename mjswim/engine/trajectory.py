@@ -22,6 +22,7 @@ wall, and no number is returned.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 
@@ -35,6 +36,8 @@ from ..swimmers import SwimmerSpec
 #: The start every level is set to, named as :class:`mjswim.models.trajectory.TrajectorySettings`
 #: names the overdamped route's.
 START = "file"
+#: Samples a period of the overdamped run that the MuJoCo model is sized on (at least).
+SIZING_SAMPLES = 20
 
 
 @dataclass(frozen=True, eq=False)        # (arrays: compared by identity)
@@ -62,8 +65,11 @@ def run_start(reference) -> RunStart:
     model = BeadModel(reference.spec, reference.eps, reference.mobility)
     ev = model.evaluate(0.0, model.start())
     v = model.embed(ev.v.reshape(model.N, model.d))
-    return RunStart(positions=reference.positions, velocities=v[None], lengths=reference.lengths,
-                    tensions=reference.tensions)
+    # The sizing reads extremes over the run: SIZING_SAMPLES a period see them (a thousand
+    # periods at 100 samples each would cost a second of eigenvalues for nothing).
+    step = max(1, reference.settings.samples_per_period // SIZING_SAMPLES)
+    return RunStart(positions=reference.positions[::step], velocities=v[None],
+                    lengths=reference.lengths[::step], tensions=reference.tensions[::step])
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,9 +179,10 @@ def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int 
     run from rest or from an orbit is :func:`mjswim.simulate.simulate`'s).  ``reference``: the
     overdamped run from the file's state (:func:`mjswim.models.trajectory.trajectory`) that sizes
     the model (computed, at 20 samples a period, unless given; one that reached the wall is
-    refused, naming the sphere).  ``hooks``: more runner hooks for every level;
-    ``progress``: a :class:`mjswim.progress.Progress` over ``levels * periods`` periods' steps
-    (advanced by :class:`~mjswim.engine.runner.ProgressHook`), or None.
+    refused where it did not run the whole periods, naming the sphere).  ``hooks``: more runner
+    hooks for every level; ``progress``: None, or a callable taking the steps of all levels and
+    returning a :class:`mjswim.progress.Progress` (a context manager) that
+    :class:`~mjswim.engine.runner.ProgressHook` advances.
     """
     from ..models.trajectory import period_quantities, trajectory
     from ..simulate import DEFAULTS, richardson, run, swimmer_model
@@ -196,21 +203,25 @@ def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int 
                              "eps > 0 (--eps)")
     eps = float(eps) if spec.muscles else None
     if reference is None:
-        reference = trajectory(spec, eps, periods, samples_per_period=20)
-    if reference.contact is not None:
-        raise ParameterError(f"the overdamped run from the file's state ends at the wall "
-                             f"({reference.contact}): no MuJoCo run over {periods} periods; start "
-                             "the swimmer higher or run fewer periods")
+        reference = trajectory(spec, eps, periods, samples_per_period=SIZING_SAMPLES)
+    if reference.periods < periods:
+        raise ParameterError(f"the overdamped run from the file's state reaches the wall after "
+                             f"{reference.periods} whole periods ({reference.contact}): no MuJoCo "
+                             f"run over {periods}; start the swimmer higher or run fewer periods")
     if reference.spec.positions.tolist() != spec.positions.tolist() or reference.mobility != spec.mobility:
         raise ParameterError("reference: an overdamped run of another swimmer or mobility")
     start = run_start(reference)
     first, _, settings = swimmer_model(spec, eps, settings=settings, orbit=start)
     sws = [first] + [swimmer_model(spec, eps, settings=settings, orbit=start, level=k)[0]
                      for k in range(1, settings.levels)]
-    extra = list(hooks) + ([runner.ProgressHook(progress)] if progress is not None else [])
-    runs = [run(sw, periods, start, start="orbit", samples_per_period=settings.samples_per_period,
-                coarse=first.steps_per_period, hooks=extra)
-            for sw in sws]
+    bar = contextlib.nullcontext()
+    if progress is not None:
+        bar = progress(periods * sum(sw.steps_per_period for sw in sws))
+    with bar:
+        runs = [run(sw, periods, start, start="orbit",
+                    samples_per_period=settings.samples_per_period, coarse=first.steps_per_period,
+                    hooks=[*hooks, *([runner.ProgressHook(bar)] if progress is not None else [])])
+                for sw in sws]
     S = runs[0].samples_per_period
     levels = []
     for r in runs:

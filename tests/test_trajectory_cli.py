@@ -1,0 +1,204 @@
+"""Trajectories on both routes: the MuJoCo route (``mjswim.engine.trajectory``) against the
+overdamped bead model from the same state, above a wall and for two swimmers in one file, its
+extrapolation's order, a sphere reaching the wall, and ``mjswim trajectory`` (``ode`` and
+``simulate`` on a file of several swimmers) through the installed script."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import fitted_order
+from mjswim import simulate
+from mjswim.agreement import TRAJECTORY_THRESHOLD, trajectory_agreement
+from mjswim.engine import trajectory as mjtraj
+from mjswim.errors import HydroError, ParameterError
+from mjswim.models.trajectory import trajectory
+from mjswim.swimmers import load_swimmer
+
+_LOCAL = Path(sys.executable).with_name("mjswim")
+SCRIPT = str(_LOCAL) if _LOCAL.exists() else shutil.which("mjswim")
+WALL, PAIR = "najafi-golestanian-wall", "two-swimmers"
+
+
+def cli(*args, timeout=600):
+    return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def _strict(text: str) -> dict:
+    def refuse(name):
+        raise ValueError(f"not strict JSON: {name}")
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """(overdamped, MuJoCo) runs of the two examples over 2 periods (cached)."""
+    cache = {}
+
+    def get(name, periods=2):
+        if (name, periods) not in cache:
+            spec = load_swimmer(name)
+            ode = trajectory(spec, None, periods)
+            cache[name, periods] = ode, mjtraj.mujoco_trajectory(spec, None, periods, reference=ode)
+        return cache[name, periods]
+    return get
+
+
+# Acceptance: MuJoCo (three levels from St = 1e-2, dt = 2 pi / 1000) agrees with the overdamped
+# route per period on the centroids, heights and tilts to 1e-4 of the distance travelled
+# (TRAJECTORY_THRESHOLD).  Measured over 2 periods: 1.4e-6 (wall: centroid, height; tilt 4e-7) and
+# 1.9e-6 (each of the two swimmers); over 10 periods (the slow test) the same order.
+@pytest.mark.parametrize("name", [WALL, PAIR])
+def test_mujoco_agrees_with_the_overdamped_route_period_by_period(name, runs):
+    ode, mj = runs(name)
+    ag = trajectory_agreement(mj, ode)
+    assert ag.periods == 2 and ag.passed, ag.worst
+    assert ag.worst["centroid"] < TRAJECTORY_THRESHOLD
+    assert mj.centroids.shape == ode.centroids.shape == (3, 3)
+    assert mj.group_centroids.shape == ode.group_centroids.shape
+    assert np.array_equal(mj.centroids[0], ode.centroids[0])        # the same start
+    if name == WALL:
+        assert mj.heights.shape == mj.tilts.shape == (1, 3)
+        assert ag.worst["height"] < TRAJECTORY_THRESHOLD and ag.worst["tilt_relative"] < TRAJECTORY_THRESHOLD
+        # the wall does tilt it (else the tilt check would pass trivially)
+        assert abs(ode.tilts[0, -1]) > 1e-4
+    else:
+        assert mj.heights is None and len(mj.group_centroids) == 2
+        # the two swim opposite ways along x, as the file says
+        assert np.sign(ode.group_displacements[0, 0, 0]) == -np.sign(ode.group_displacements[1, 0, 0])
+
+
+@pytest.mark.parametrize("name", [WALL, PAIR])
+def test_each_level_is_first_order_and_the_extrapolation_beats_the_finest(name, runs):
+    """The levels' centroid errors (St and dt halved together) fall as St^1 (fitted slope within
+    0.15 of 1: measured 0.96-1.0), and the extrapolation is far below the finest level (x 100)."""
+    ode, mj = runs(name)
+    D = trajectory_agreement(mj, ode).distance
+    # each swimmer's centroid (the two swimmers' file centroid stays put by symmetry, to 1e-16)
+    err = [np.max(np.abs(lv.group_centroids - ode.group_centroids)) / D for lv in mj.levels]
+    St = [lv.stokes_number for lv in mj.levels]
+    assert abs(fitted_order(St, err) - 1.0) < 0.15, err
+    assert np.max(np.abs(mj.group_centroids - ode.group_centroids)) / D < err[-1] / 100
+
+
+def test_the_record_is_strict_json_and_says_how_it_was_made(runs):
+    ode, mj = runs(WALL)
+    d = _strict(json.dumps(mj.as_dict(), allow_nan=False))
+    assert d["route"] == "mujoco" and d["start"] == "file" and len(d["levels"]) == 3
+    assert d["settings"]["implicit_drag"] >= 1 and d["layout"] == "space"
+    assert np.allclose(d["heights"], mj.heights)
+
+
+def test_a_sphere_reaching_the_wall_stops_the_run_naming_it():
+    """A MuJoCo run of the wall example started with sphere 2 moving down fast (the hydro
+    plugin's WALL record): one line naming the sphere and the wall, no numbers."""
+    spec = load_swimmer(WALL)
+    start = mjtraj.run_start(trajectory(spec, None, 1, samples_per_period=20))
+    v = start.velocities.copy()
+    # 7 body lengths per time unit down, for an inertial time St = 0.1: it coasts ~0.7 towards a
+    # wall 0.25 below its surface, moving 0.04 (under its radius) a step
+    v[0, 2, 2] = -7.0
+    falling = mjtraj.RunStart(start.positions, v, start.lengths, start.tensions)
+    sw, _, _ = simulate.swimmer_model(spec, None, orbit=falling, stokes_number=0.1)
+    with pytest.raises(HydroError, match=r"^sphere 2 touched the wall at t\* = .*z = 0") as err:
+        simulate.run(sw, 1, falling)
+    assert "\n" not in str(err.value)
+
+
+def test_bad_arguments_are_one_line_errors():
+    spec = load_swimmer(WALL)
+    with pytest.raises(ParameterError, match="periods=0 must be an integer >= 1"):
+        mjtraj.mujoco_trajectory(spec, None, 0)
+    with pytest.raises(ParameterError, match="start= is not a setting"):
+        mjtraj.mujoco_trajectory(spec, None, 1, start="rest")
+    other = trajectory(load_swimmer("najafi-golestanian-wall").with_mobility("rpy"), None, 1,
+                       samples_per_period=4)
+    with pytest.raises(ParameterError, match="another swimmer or mobility"):
+        mjtraj.mujoco_trajectory(spec, None, 1, reference=other)
+    with pytest.raises(ParameterError, match="reaches the wall after 1 whole periods"):
+        mjtraj.mujoco_trajectory(spec, None, 2, reference=trajectory(spec, None, 1, samples_per_period=4))
+
+
+# -- the command ---------------------------------------------------------------------------------
+
+def test_the_command_reports_both_routes_as_strict_json_and_writes_the_npz(tmp_path):
+    out = tmp_path / "traj.npz"
+    r = cli("trajectory", "--swimmer", WALL, "--periods", "2", "--json", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    d = _strict(r.stdout.strip().splitlines()[-1])
+    for route in ("ode", "mujoco"):
+        for key in ("centroids", "group_centroids", "heights", "tilts"):
+            assert key in d[route], (route, key)
+        assert len(d[route]["centroids"]) == 3
+    ag = d["agreement"]
+    assert ag["passed"] and ag["worst"]["centroid"] < TRAJECTORY_THRESHOLD
+    with np.load(out) as z:
+        assert np.allclose(z["ode_heights"], d["ode"]["heights"])
+        assert np.allclose(z["mujoco_tilts"], d["mujoco"]["tilts"])
+        assert json.loads(str(z["summary"]))["route"] == "both"
+    assert "(" not in r.stdout.splitlines()[-1][:1]             # nothing but the JSON on stdout
+
+
+def test_one_route_and_the_table():
+    r = cli("trajectory", "--swimmer", PAIR, "--periods", "1", "--route", "ode")
+    assert r.returncode == 0, r.stderr
+    assert "2 swimmers" in r.stdout and "swimmer 1: centroid moved" in r.stdout
+    assert "mujoco" not in r.stdout and "agreement" not in r.stdout
+
+
+@pytest.mark.parametrize("args, files, message", [
+    (["--swimmer", WALL, "--periods", "0"], {}, "argument --periods: 0 must be at least 1"),
+    (["--swimmer", WALL, "--periods", "1", "--route", "fast"], {}, "invalid choice: 'fast'"),
+    (["--periods", "1"], {}, "give --swimmer NAME|FILE"),
+    (["--swimmer", WALL, "--periods", "1", "--from-rest"], {}, "--from-rest does not apply"),
+    (["--swimmer", WALL, "--periods", "1", "--out", "f/t.npz"], {"f": "x"},
+     "f is a file, not a folder"),
+    (["--swimmer", WALL, "--periods", "1", "--out", "t.csv"], {}, "give a name ending in .npz"),
+    (["--swimmer", "low.json", "--periods", "1"], {"low.json": "LOW"}, "sphere 1"),
+])
+def test_bad_input_is_one_line(tmp_path, args, files, message):
+    for name, text in files.items():
+        if text == "LOW":             # the wall example with its middle sphere in the wall
+            data = load_swimmer(WALL).as_dict()
+            for k, sphere in enumerate(data["spheres"]):
+                sphere["position"][2] = 0.3 if k != 1 else 0.04
+            data["bends"] = []
+            data["arms"] = [{**arm, "kind": "spring", "stiffness": 1.0, "damping": 0.0,
+                             "rest": 0.5} for arm in data["arms"]]
+            for arm in data["arms"]:
+                arm.pop("amplitude"), arm.pop("phase")
+            text = json.dumps(data)
+        (tmp_path / name).write_text(text)
+    r = subprocess.run([SCRIPT, "trajectory", *args], capture_output=True, text=True, timeout=300,
+                       cwd=tmp_path)
+    assert r.returncode == 2 and message in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    if message == "sphere 1":
+        assert "wall" in r.stderr
+
+
+@pytest.mark.parametrize("command", ["ode", "simulate"])
+def test_a_file_of_several_swimmers_points_to_trajectory(command):
+    """``ode`` has no periodic orbit of one rigid body to find; ``simulate`` starts on that orbit
+    and reports the motion per period against it, so it refuses too, before any run (each
+    swimmer's motion period by period is what ``mjswim trajectory`` reports)."""
+    r = cli(command, "--swimmer", PAIR, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "2 swimmers" in r.stderr and "mjswim trajectory" in r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [WALL, PAIR])
+def test_ten_periods_agree(name):
+    """Acceptance over 10 periods: per period centroid, height and tilt within 1e-4 of the
+    distance travelled."""
+    spec = load_swimmer(name)
+    ode = trajectory(spec, None, 10)
+    mj = mjtraj.mujoco_trajectory(spec, None, 10, reference=ode)
+    ag = trajectory_agreement(mj, ode)
+    assert ag.periods == 10 and ag.passed, ag.worst
