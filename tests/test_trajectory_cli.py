@@ -192,6 +192,21 @@ def test_a_file_of_several_swimmers_points_to_trajectory(command):
     assert "2 swimmers" in r.stderr and "mjswim trajectory" in r.stderr
 
 
+def test_the_benchmark_ends_with_one_json_line_of_ratios():
+    bench = Path(__file__).resolve().parents[1] / "compare" / "bench_trajectory.py"
+    r = subprocess.run([sys.executable, str(bench), "--periods", "1", "--json"], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    d = _strict(r.stdout.strip().splitlines()[-1])
+    assert set(d["cases"]) == {"wall", "free", "two-swimmers"}
+    for name, value in d["ratios"].items():
+        assert 0 < value < 1e3, (name, value)
+    # the wall's mobility costs the overdamped route more per evaluation than free space's
+    assert d["cases"]["wall"]["ode_seconds_per_period"] > d["cases"]["free"]["ode_seconds_per_period"]
+
+
+# Measured over 10 periods: wall centroid 4.7e-7, height 2.6e-7, tilt 1.6e-9 rad (9e-8 relative);
+# two swimmers 7.4e-7 (about 45 s a case on two shared cores).
 @pytest.mark.slow
 @pytest.mark.parametrize("name", [WALL, PAIR])
 def test_ten_periods_agree(name):
