@@ -75,7 +75,8 @@ def measure(name: str, mobility: str | None, periods: int) -> dict:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="2 periods a case instead of 10")
     ap.add_argument("--periods", type=int, help="periods a case (overrides --quick)")
     ap.add_argument("--json", action="store_true", help="end with one JSON line")
@@ -90,7 +91,8 @@ def main() -> int:
     w, f = rows["wall"], rows["free"]
     ratios = {"ode_wall_over_free": w["ode_seconds_per_period"] / f["ode_seconds_per_period"],
               "mujoco_wall_over_free": w["mujoco_seconds_per_period"] / f["mujoco_seconds_per_period"],
-              "runner_over_bare_wall": w["runner_over_bare"], "runner_over_bare_free": f["runner_over_bare"],
+              "runner_over_bare_wall": w["runner_over_bare"],
+              "runner_over_bare_free": f["runner_over_bare"],
               **{f"mujoco_over_ode_{k}": r["mujoco_over_ode"] for k, r in rows.items()}}
     print(f"{'case':<14}{'ode s/period':>13}{'rhs/period':>11}{'mj 1 level s/p':>15}"
           f"{'runner/bare':>12}{'mj 3 levels s/p':>16}{'mj/ode':>8}")

@@ -116,11 +116,12 @@ def two_swimmers() -> dict:
         arm["spheres"] = [i + n for i in arm["spheres"]]
     return {"description": "Two Najafi-Golestanian swimmers in one file, side by side 0.3 apart, "
                            "the second swimming the other way, each kept straight by a bend: two "
-                           "swimmers that only the fluid couples (no periodic orbit of one rigid body; mjswim trajectory "
-                           "follows each).",
+                           "swimmers that only the fluid couples (no periodic orbit of one "
+                           "rigid body; mjswim trajectory follows each).",
             "mobility": "oseen", "spheres": a["spheres"] + b["spheres"],
             "arms": a["arms"] + b["arms"],
-            "bends": [{"spheres": [0, 1, 2], "stiffness": BEND}, {"spheres": [3, 4, 5], "stiffness": BEND}]}
+            "bends": [{"spheres": [0, 1, 2], "stiffness": BEND},
+                      {"spheres": [3, 4, 5], "stiffness": BEND}]}
 
 
 def files() -> dict:

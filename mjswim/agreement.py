@@ -139,8 +139,8 @@ class TrajectoryAgreement:
     ``group_distances``: each swimmer's distance travelled in the reference (the length of the
     path of its per-period centroids), ``distance`` the largest of those and the file's
     centroid's (two swimmers that swim apart can leave the file's centroid where it was);
-    ``centroid`` (periods + 1,): ``|c_mujoco - c_ode|`` of the file's centroid over ``distance``; ``group_centroid``
-    (groups, periods + 1) each swimmer's over its own distance; above a wall (else None)
+    ``centroid`` (periods + 1,): ``|c_mujoco - c_ode|`` of the file's centroid over
+    ``distance``; ``group_centroid`` (groups, periods + 1) each swimmer's over its own distance; above a wall (else None)
     ``height`` (groups, periods + 1) the difference of each swimmer's height over its distance,
     ``tilt`` the difference of its tilt in radians and ``tilt_relative`` that times the
     swimmer's half-length (half the largest distance between its centres in the file: how far

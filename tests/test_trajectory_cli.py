@@ -64,7 +64,8 @@ def test_mujoco_agrees_with_the_overdamped_route_period_by_period(name, runs):
     assert np.array_equal(mj.centroids[0], ode.centroids[0])        # the same start
     if name == WALL:
         assert mj.heights.shape == mj.tilts.shape == (1, 3)
-        assert ag.worst["height"] < TRAJECTORY_THRESHOLD and ag.worst["tilt_relative"] < TRAJECTORY_THRESHOLD
+        assert ag.worst["height"] < TRAJECTORY_THRESHOLD
+        assert ag.worst["tilt_relative"] < TRAJECTORY_THRESHOLD
         # the wall does tilt it (else the tilt check would pass trivially)
         assert abs(ode.tilts[0, -1]) > 1e-4
     else:
@@ -84,6 +85,19 @@ def test_each_level_is_first_order_and_the_extrapolation_beats_the_finest(name, 
     St = [lv.stokes_number for lv in mj.levels]
     assert abs(fitted_order(St, err) - 1.0) < 0.15, err
     assert np.max(np.abs(mj.group_centroids - ode.group_centroids)) / D < err[-1] / 100
+
+
+def test_a_collinear_swimmer_above_the_wall_turns_by_its_tilt_not_about_its_own_axis(runs):
+    """Three centres on a line leave the turn about that line free; the fit takes the least
+    rotation (beads.kabsch), so the rotation over the run is the tilt's change about y (measured
+    to 1e-13; before, SVD's arbitrary basis reported turns of up to 90 degrees)."""
+    from mjswim.models.beads import BeadModel
+
+    ode, mj = runs(WALL)
+    for run in (ode, mj):
+        _, rot = BeadModel(run.spec).period_motion(run.positions[0], run.positions[-1])
+        assert abs(rot[0]) < 1e-12 and abs(rot[2]) < 1e-12
+        assert abs(-rot[1] - (run.tilts[0, -1] - run.tilts[0, 0])) < 1e-9
 
 
 def test_the_record_is_strict_json_and_says_how_it_was_made(runs):
@@ -121,7 +135,8 @@ def test_bad_arguments_are_one_line_errors():
     with pytest.raises(ParameterError, match="another swimmer or mobility"):
         mjtraj.mujoco_trajectory(spec, None, 1, reference=other)
     with pytest.raises(ParameterError, match="reaches the wall after 1 whole periods"):
-        mjtraj.mujoco_trajectory(spec, None, 2, reference=trajectory(spec, None, 1, samples_per_period=4))
+        short = trajectory(spec, None, 1, samples_per_period=4)
+        mjtraj.mujoco_trajectory(spec, None, 2, reference=short)
 
 
 # -- the command ---------------------------------------------------------------------------------
@@ -217,3 +232,52 @@ def test_ten_periods_agree(name):
     mj = mjtraj.mujoco_trajectory(spec, None, 10, reference=ode)
     ag = trajectory_agreement(mj, ode)
     assert ag.periods == 10 and ag.passed, ag.worst
+
+
+# -- the video of a trajectory -----------------------------------------------------------------
+
+def _render(tmp_path, name, *args):
+    out = tmp_path / f"{name}.png"
+    r = cli("render", "--swimmer", WALL, "--periods", "4", "--every-periods", "2", "--out",
+            str(out), "--width", "160", "--height", "120", "--no-text", "--json", *args)
+    assert r.returncode == 0, r.stderr
+    from PIL import Image
+
+    return np.asarray(Image.open(out).convert("RGB"), float) / 255, _strict(r.stdout)
+
+
+def _floor_share(img) -> float:
+    """The share of pixels in the frame's lower third that are the wall's blue-grey checks
+    (builder.WALL_COLOURS: rgb (0.55, 0.65, 0.78) and (0.47, 0.57, 0.70), lit): bluer than red by 0.1
+    or more, and neither dark (the empty background) nor saturated (the PUSH colour)."""
+    low = img[2 * len(img) // 3:]
+    r, g, b = low[..., 0], low[..., 1], low[..., 2]
+    floor = (b - r > 0.1) & (r > 0.25) & (g > r) & (b - g < 0.25)
+    return float(floor.mean())
+
+
+@pytest.mark.render
+def test_a_wall_swimmer_renders_above_a_visible_floor(tmp_path):
+    """The wall example (a frame every 2nd period, its own state: it has no periodic orbit)
+    against the same file in free space: the floor fills the lower third of the wall's frame
+    (measured: 1.0) and none of the free one (measured: 0; a dark background)."""
+    wall, d = _render(tmp_path, "wall")
+    free, _ = _render(tmp_path, "free", "--mobility", "rpy")
+    assert d["wall"] and d["start"] == "file" and d["frames"] == 1
+    assert d["video_settings"]["period_stride"] == 2
+    assert _floor_share(wall) > 0.8, _floor_share(wall)
+    assert _floor_share(free) < 0.01, _floor_share(free)
+    # the swimmer is drawn over the floor (its orange spheres are there)
+    orange = (wall[..., 0] > 0.6) & (wall[..., 0] - wall[..., 2] > 0.3)
+    assert orange.sum() > 20
+
+
+def test_a_stroboscopic_time_lapse_has_one_frame_every_k_periods():
+    from mjswim.outputs.video import VideoSettings
+
+    s = VideoSettings(frames_per_period=1, period_stride=5)
+    assert s.frame_count(20) == 5 and s.frame_count(24.9) == 5
+    with pytest.raises(ParameterError, match="frames_per_period must be 1"):
+        VideoSettings(period_stride=5)
+    r = cli("render", "--swimmer", WALL, "--periods", "4", "--every-periods", "1", "--out", "x.png")
+    assert r.returncode == 2 and "--every-periods: 1 must be at least 2" in r.stderr

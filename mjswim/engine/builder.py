@@ -20,7 +20,10 @@ dimensionless units (mu = omega = 1):
 * the ``mjswim.hydro`` plugin over all spheres: the rest of the fluid force,
   ``-(R(x) - kappa B) v`` with ``R = M^-1`` of :mod:`mjswim.hydro`'s mobility;
 * the file's bends (:class:`~mjswim.swimmers.BendSpec`), in the space layout, an ``mjswim.bend``
-  instance over the spheres (on a line every bend is straight and exerts no force).
+  instance over the spheres (on a line every bend is straight and exerts no force);
+* under a wall mobility, the wall z = 0 as a plane geom ``wall`` (drawn only: the model has no
+  contacts, the plugin's mobility is the wall's hydrodynamics), so that a video or the viewer
+  shows the swimmer above its floor.
 
 The joint layout is the builder's choice (:func:`layout_for`), not a second model:
 
@@ -57,7 +60,8 @@ from .. import hydro
 from . import plugin
 from .swimmer import Muscle, Signal, Swimmer
 from ..errors import ParameterError
-from ..settings import FREE_SPACE_MOBILITIES, INTEGRATORS, LAYOUTS, PERIOD, check_choice
+from ..settings import (FREE_SPACE_MOBILITIES, INTEGRATORS, LAYOUTS, PERIOD, WALL_MOBILITIES,
+                        check_choice)
 from ..swimmers import SwimmerSpec
 
 MJ_INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -76,6 +80,13 @@ HYDRO_INSTANCE = "hydro"
 BEND_INSTANCE = "bends"
 #: Radius of a muscle node's drawn sphere, relative to its spheres' (it has no hydrodynamics).
 NODE_RADIUS = 0.2
+#: Half-size of the drawn wall (body lengths) about the swimmer's start, and its grid spacing.
+WALL_HALF_SIZE = 10.0
+WALL_GRID = 0.25
+#: The wall's checks: two blue-greys, a quarter body length across (texture repeats per body
+#: length, two checks each), so that motion over it shows.
+WALL_COLOURS = ((0.55, 0.65, 0.78), (0.47, 0.57, 0.70))
+WALL_CHECKS = 2.0
 
 
 def layout_for(spec: SwimmerSpec, layout: str = "auto") -> tuple[str, int | None]:
@@ -230,6 +241,19 @@ def build(swimmer: SwimmerSpec, eps: float | None = None, *, stokes_number: floa
         body.add_site(name=name)
         bodies.append(body)
 
+    if swimmer.mobility in WALL_MOBILITIES:
+        # Drawn only (the frame's models in free space, and the shipped MJCF, have no wall).
+        spec.add_texture(name="wall", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=list(WALL_COLOURS[0]),
+                         rgb2=list(WALL_COLOURS[1]), width=64, height=64)
+        material = spec.add_material(name="wall", texuniform=True,
+                                     texrepeat=[WALL_CHECKS, WALL_CHECKS], specular=0.1)
+        material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "wall"
+        c = x.mean(axis=0)
+        spec.worldbody.add_geom(name="wall", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                size=[WALL_HALF_SIZE, WALL_HALF_SIZE, WALL_GRID],
+                                pos=[float(c[0]), float(c[1]), 0.0], material="wall")
+
     drives, hills, node_muscles, nodes = [], [], [], []
     for k, arm in enumerate(swimmer.arms):
         i, j = arm.spheres
@@ -375,4 +399,5 @@ def with_keyframe(sw: Swimmer, data: mujoco.MjData, name: str = "start") -> str:
 
 __all__ = ["build", "layout_for", "with_keyframe", "default_integrator", "implicit_drag_factor",
            "resolve_force_path", "load_frame", "DEFAULT_CE_FRACTION", "SERVO_KV", "SERVO_RATE",
-           "HYDRO_INSTANCE", "BEND_INSTANCE", "MJ_INTEGRATORS"]
+           "HYDRO_INSTANCE", "BEND_INSTANCE", "MJ_INTEGRATORS", "WALL_HALF_SIZE", "WALL_GRID",
+           "WALL_COLOURS", "WALL_CHECKS"]

@@ -208,7 +208,8 @@ def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int 
         raise ParameterError(f"the overdamped run from the file's state reaches the wall after "
                              f"{reference.periods} whole periods ({reference.contact}): no MuJoCo "
                              f"run over {periods}; start the swimmer higher or run fewer periods")
-    if reference.spec.positions.tolist() != spec.positions.tolist() or reference.mobility != spec.mobility:
+    if (reference.spec.positions.tolist() != spec.positions.tolist()
+            or reference.mobility != spec.mobility):
         raise ParameterError("reference: an overdamped run of another swimmer or mobility")
     start = run_start(reference)
     first, _, settings = swimmer_model(spec, eps, settings=settings, orbit=start)

@@ -106,14 +106,31 @@ _DEFINITE = ("rpy", "rpy-wall", "stokes")
 
 def kabsch(P: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The proper rigid motion ``(R, b)`` minimising ``sum |R p_i + b - q_i|^2`` (rows of P, Q
-    in d dimensions; for d = 1, R = [[1]])."""
+    in d dimensions; for d = 1, R = [[1]]).  Points on one line in 3D leave the turn about that
+    line free (every such turn fits equally well): the fit is then the least rotation, the one
+    that turns P's line onto Q's about their common normal, so that a collinear swimmer above a
+    wall is not reported as spinning about its own axis."""
     pc, qc = P.mean(axis=0), Q.mean(axis=0)
     H = (P - pc).T @ (Q - qc)
-    U, _, Vt = np.linalg.svd(H)
+    U, s, Vt = np.linalg.svd(H)
+    if len(pc) == 3 and s[1] <= 1e-9 * max(float(s[0]), 1e-300):
+        R = _least_rotation(U[:, 0], Vt[0])
+        return R, qc - R @ pc
     D = np.eye(len(pc))
     D[-1, -1] = np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0
     R = Vt.T @ D @ U.T
     return R, qc - R @ pc
+
+
+def _least_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rotation by the least angle that turns unit vector ``a`` onto ``b`` (Rodrigues)."""
+    v, c = np.cross(a, b), float(a @ b)
+    if c < -1.0 + 1e-12:            # opposite: half a turn about any normal of a
+        n = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        n /= np.linalg.norm(n)
+        return 2.0 * np.outer(n, n) - np.eye(3)
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + K + K @ K / (1.0 + c)
 
 
 def wall_kabsch(P: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -3,7 +3,8 @@
 A swimmer is seen along the normal of the best-fit plane of its sphere centres
 (:func:`view_direction`), from above (a vertical plane: along +y, then +x); a swimmer on a
 line from the side, the perpendicular nearest +y (the paper's side view of a swimmer on the
-x axis: +x to the right, z up).  :class:`Camera` holds that view as MuJoCo's free-camera
+x axis: +x to the right, z up); above a wall, from at least :data:`WALL_ELEVATION` degrees above, so
+that the wall is a floor under it.  :class:`Camera` holds that view as MuJoCo's free-camera
 angles and its (forward, up, right) frame.  numpy only: mujoco's camera object is passed in.
 """
 
@@ -69,6 +70,10 @@ def view_direction(positions) -> tuple[np.ndarray, np.ndarray, np.ndarray | None
     return f, e, None
 
 
+#: Above a wall the camera looks down at least this many degrees below the horizontal.
+WALL_ELEVATION = 30.0
+
+
 @dataclass(frozen=True)
 class Camera:
     """The view of a swimmer (:func:`view_direction` of its positions): MuJoCo's free-camera
@@ -83,9 +88,20 @@ class Camera:
     line: tuple[np.ndarray, np.ndarray] | None
 
     @classmethod
-    def for_positions(cls, positions) -> "Camera":
+    def for_positions(cls, positions, wall: bool = False) -> "Camera":
+        """The view of a swimmer at ``positions`` (N, 3); ``wall``: above the wall z = 0, seen
+        from at least :data:`WALL_ELEVATION` degrees above the horizontal, so that the wall shows
+        as a floor under it rather than edge-on (and with no space-time trace: ``line`` None,
+        the centroid's path is drawn instead)."""
         x = np.asarray(positions, float)
         forward, right, line = view_direction(x)
+        if wall:
+            line = None
+            down = math.sin(math.radians(WALL_ELEVATION))
+            if forward[2] > -down:
+                h = np.array([forward[0], forward[1], 0.0])
+                h = h / np.linalg.norm(h) if np.linalg.norm(h) > 1e-9 else np.array([0.0, 1.0, 0.0])
+                forward = math.sqrt(1.0 - down * down) * h - np.array([0.0, 0.0, down])
         az, el = camera_angles(forward, right)
         f, u, r = camera_frame(az, el)
         if line is not None:
@@ -101,4 +117,4 @@ class Camera:
         cam.lookat[:] = np.asarray(centre, float) + lift * self.up
 
 
-__all__ = ["camera_angles", "camera_frame", "view_direction", "Camera"]
+__all__ = ["camera_angles", "camera_frame", "view_direction", "Camera", "WALL_ELEVATION"]

@@ -28,7 +28,7 @@ from .draw import ShapePanel, draw_texts
 from .scene import Scene
 from .settings import VideoSettings
 from ...errors import ParameterError
-from ...settings import PERIOD
+from ...settings import PERIOD, WALL_MOBILITIES
 
 #: Samples of the centroid a period, at least: enough for its wiggle to be drawn smoothly.
 TRACE_SAMPLES = 64
@@ -140,7 +140,7 @@ class FrameHook:
                  trace: Trace, progress=None, last_only: bool = False):
         self.sw, self.settings, self.every, self.total_time = sw, settings, every, total_time
         self.trace, self.progress, self.last_only = trace, progress, last_only
-        self.camera = Camera.for_positions(sw.swimmer.positions)
+        self.camera = Camera.for_positions(sw.swimmer.positions, wall=sw.mobility in WALL_MOBILITIES)
         self.tension_scale = tension_scale(orbit)
         self.panel = None
         if settings.panel:
@@ -213,7 +213,8 @@ def frames(sw, periods: float, *, orbit, start: str = "orbit",
            last_only: bool = False) -> Iterator[np.ndarray]:
     """Frames (h, w, 3) uint8 of ``sw`` over ``periods`` periods: ``round(periods *
     frames_per_period) + 1`` of them (``settings.frame_count``), the first at t* = 0 and one every
-    2 pi / frames_per_period after it.  ``periods`` may be fractional (end mid-stroke).
+    2 pi / frames_per_period after it (with ``settings.period_stride`` k, one every k periods).
+    ``periods`` may be fractional (end mid-stroke).
 
     ``sw``: a :class:`mjswim.engine.swimmer.Swimmer` (:func:`mjswim.simulate.swimmer_model`);
     ``orbit``: its overdamped orbit (``positions``, ``velocities``, ``lengths``, ``tensions``
@@ -243,11 +244,15 @@ def frames(sw, periods: float, *, orbit, start: str = "orbit",
                              "use fewer frames per period or a smaller time step")
     nframes = settings.frame_count(periods)
     if nframes < 2:
-        raise ParameterError(f"periods={periods!r} at {fpp} frames a period is not one frame "
-                             "step: give more periods or more frames per period")
-    sub = max(1, min(int(math.ceil(TRACE_SAMPLES / fpp)), n // fpp))   # samples a frame
-    steps = runner.chunks(n, fpp * sub, int(math.ceil(periods)))[:(nframes - 1) * sub]
-    hook = FrameHook(sw, orbit, settings, every=sub, total_time=(nframes - 1) * PERIOD / fpp,
+        every = (f"a frame every {settings.period_stride} periods" if settings.period_stride > 1
+                 else f"{fpp} frames a period")
+        raise ParameterError(f"periods={periods!r} at {every} is not one frame step: give more "
+                             "periods or more frames")
+    stride = settings.period_stride
+    sub = max(1, min(int(math.ceil(TRACE_SAMPLES / fpp)), n // fpp))   # samples a frame step
+    steps = runner.chunks(n, fpp * sub, int(math.ceil(periods)))[:(nframes - 1) * sub * stride]
+    hook = FrameHook(sw, orbit, settings, every=sub * stride,
+                     total_time=(nframes - 1) * stride * PERIOD / fpp,
                      trace=Trace() if trace is None else trace, progress=progress,
                      last_only=last_only)
     data = mujoco.MjData(sw.model)

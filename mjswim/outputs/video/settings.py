@@ -16,7 +16,10 @@ from ...errors import ParameterError
 @dataclass(frozen=True)
 class VideoSettings:
     """What a video looks like.  ``frames_per_period``: the time-lapse (a frame every
-    2 pi / frames_per_period of rescaled time); ``periods``: how many periods ``mjswim render``
+    2 pi / frames_per_period of rescaled time); ``period_stride``: for long runs, a frame only
+    every ``period_stride``-th period, at t* = 2 pi k period_stride (a stroboscopic time-lapse: the
+    stroke's phase is the same in every frame, so only the net motion shows; needs
+    ``frames_per_period`` 1); ``periods``: how many periods ``mjswim render``
     shows unless told; ``panel``: add the shape loop beside the frame, ``height`` pixels square;
     ``distance``: camera distance in body lengths; ``text``: the text overlay; ``follow``: the
     camera follows the centroid (else it stays on the start position)."""
@@ -25,6 +28,7 @@ class VideoSettings:
     height: int = 480
     fps: int = 30
     frames_per_period: int = 48
+    period_stride: int = 1
     periods: float = 6
     panel: bool = False
     distance: float = 1.45
@@ -42,6 +46,12 @@ class VideoSettings:
         if int(self.frames_per_period) != self.frames_per_period or self.frames_per_period < 1:
             raise ParameterError(f"frames_per_period={self.frames_per_period!r} must be a positive "
                                  "integer")
+        if int(self.period_stride) != self.period_stride or self.period_stride < 1:
+            raise ParameterError(f"period_stride={self.period_stride!r} must be a positive integer")
+        if self.period_stride > 1 and self.frames_per_period != 1:
+            raise ParameterError(f"period_stride={self.period_stride} takes one frame every "
+                                 f"{self.period_stride} periods: frames_per_period must be 1, not "
+                                 f"{self.frames_per_period}")
         if not (math.isfinite(self.periods) and self.periods > 0):
             raise ParameterError(f"periods={self.periods!r} must be a positive number of periods")
         if not (math.isfinite(self.distance) and self.distance > 0):
@@ -53,7 +63,10 @@ class VideoSettings:
         return (self.width + (self.height if self.panel else 0), self.height)
 
     def frame_count(self, periods: float) -> int:
-        """Frames of a video over ``periods`` periods, the one at t* = 0 included."""
+        """Frames of a video over ``periods`` periods, the one at t* = 0 included (with a
+        ``period_stride``, one every that many whole periods)."""
+        if self.period_stride > 1:
+            return int(math.floor(periods / self.period_stride + 1e-9)) + 1
         return int(round(periods * self.frames_per_period)) + 1
 
     def seconds(self, periods: float) -> float:
