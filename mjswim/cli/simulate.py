@@ -34,7 +34,10 @@ def add_parser(subparsers, parents):
                     "variants, the general bead model otherwise. --variant prescribed is the "
                     "Najafi-Golestanian swimmer with L_i = lambda_i + d_i cos(t* + phi_i), also "
                     "compared with the Golestanian-Ajdari V0. --swimmer FILE: any swimmer file "
-                    "(displacement and rotation per period, in the swimmer's frame).")
+                    "(displacement and rotation per period, in the swimmer's frame). A file of several "
+                    "swimmers, or a swimmer drifting above a wall, has no such orbit to start "
+                    "from and compare with, and is refused in one line: mjswim trajectory "
+                    "follows it from its own state, each swimmer's motion period by period.")
     add_eps_argument(p, help="amplitude of the active tension sigma, > 0 (muscle variants and "
                              "swimmer files with a muscle: required)")
     p.add_argument("--periods", type=int_at_least(1), default=RUN.periods,
