@@ -221,7 +221,7 @@ def test_the_benchmark_ends_with_one_json_line_of_ratios():
 
 
 # Measured over 10 periods: wall centroid 4.7e-7, height 2.6e-7, tilt 1.6e-9 rad (9e-8 relative);
-# two swimmers 7.4e-7 (about 45 s a case on two shared cores).
+# two swimmers 7.4e-7 (the two cases about 30 s together).
 @pytest.mark.slow
 @pytest.mark.parametrize("name", [WALL, PAIR])
 def test_ten_periods_agree(name):
