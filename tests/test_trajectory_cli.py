@@ -170,7 +170,7 @@ def test_one_route_and_the_table():
     (["--swimmer", WALL, "--periods", "0"], {}, "argument --periods: 0 must be at least 1"),
     (["--swimmer", WALL, "--periods", "1", "--route", "fast"], {}, "invalid choice: 'fast'"),
     (["--periods", "1"], {}, "give --swimmer NAME|FILE"),
-    (["--swimmer", WALL, "--periods", "1", "--from-rest"], {}, "--from-rest does not apply"),
+    (["--swimmer", WALL, "--periods", "1", "--from-rest"], {}, "unrecognized arguments: --from-rest"),
     (["--swimmer", WALL, "--periods", "1", "--out", "f/t.npz"], {"f": "x"},
      "f is a file, not a folder"),
     (["--swimmer", WALL, "--periods", "1", "--out", "t.csv"], {}, "give a name ending in .npz"),

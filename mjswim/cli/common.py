@@ -198,8 +198,9 @@ def _mobility_parent() -> argparse.ArgumentParser:
     return p
 
 
-def _mujoco_run_parent() -> argparse.ArgumentParser:
-    """Options of a MuJoCo run.  Defaults None: RunSettings owns the values (quoted here)."""
+def _mujoco_run_parent(start: bool = True) -> argparse.ArgumentParser:
+    """Options of a MuJoCo run.  Defaults None: RunSettings owns the values (quoted here).
+    ``start``: offer ``--from-rest`` (not where a command fixes the start)."""
     p = _parent()
     g = p.add_argument_group("MUJOCO RUN")
     g.add_argument("--stokes-number", type=float, default=None, dest="stokes_number",
@@ -208,9 +209,10 @@ def _mujoco_run_parent() -> argparse.ArgumentParser:
     g.add_argument("--dt", type=float, default=None,
                    help=f"time step of the run (the coarsest, when extrapolated), rounded down "
                         f"to divide 2 pi (default 2 pi / {round(PERIOD / RUN.timestep)})")
-    g.add_argument("--from-rest", action="store_true",
-                   help="start from rest (the swimmer's configuration, every spring at rest) "
-                        "instead of the overdamped periodic orbit")
+    if start:
+        g.add_argument("--from-rest", action="store_true",
+                       help="start from rest (the swimmer's configuration, every spring at rest) "
+                            "instead of the overdamped periodic orbit")
     g.add_argument("--python", action="store_true",
                    help="use the pure-Python hydrodynamic force instead of the engine plugin (slow)")
     g.add_argument("--ce-fraction", type=float, default=None, dest="ce_fraction",
@@ -298,6 +300,7 @@ def parents() -> SimpleNamespace:
                            variant_mujoco=_variant_parent(MUJOCO_VARIANTS),
                            params=_params_parent(), forcing=_forcing_parent(),
                            mobility=_mobility_parent(), mujoco_run=_mujoco_run_parent(),
+                           mujoco_run_from_file=_mujoco_run_parent(start=False),
                            extrapolation=_extrapolation_parent(), stroke=_stroke_parent(),
                            passive=_stroke_parent(prescribed=False), swimmer=_swimmer_parent(),
                            json=_json_parent())
@@ -322,7 +325,7 @@ def run_settings(args, *, case=None, **fixed) -> RunSettings:
     values = dict(stokes_number=args.stokes_number, timestep=args.dt,
                   mobility=args.mobility if given(args, "mobility") else None,
                   ce_fraction=args.ce_fraction, force_path="python" if args.python else "auto",
-                  start="rest" if args.from_rest else "orbit", layout=getattr(args, "layout", None))
+                  start="rest" if getattr(args, "from_rest", False) else "orbit", layout=getattr(args, "layout", None))
     for name in ("extrapolation", "levels", "integrator"):
         if hasattr(args, name):
             values[name] = getattr(args, name)

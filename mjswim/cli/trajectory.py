@@ -23,7 +23,7 @@ ROUTES = ("ode", "mujoco", "both")
 def add_parser(subparsers, parents):
     P = parents
     p = subparsers.add_parser(
-        "trajectory", parents=[P.swimmer, P.mobility, P.mujoco_run, P.extrapolation, P.json],
+        "trajectory", parents=[P.swimmer, P.mobility, P.mujoco_run_from_file, P.extrapolation, P.json],
         help=COMMANDS["trajectory"],
         description="Follow a swimmer file (--swimmer, required) for --periods whole periods "
                     "from its own state: the file's positions, every muscle at zero tension, "
@@ -99,9 +99,6 @@ def run(args) -> int:
     if args.swimmer is None:
         raise ParameterError("give --swimmer NAME|FILE: mjswim trajectory follows a swimmer file "
                              "(the paper's swimmers have periodic orbits: mjswim ode, simulate)")
-    if args.from_rest:
-        raise ParameterError("--from-rest does not apply to mjswim trajectory: both routes start "
-                             "from the file's state (its positions, muscles at zero tension)")
     case = case_from_args(args)
     settings = run_settings(args, case=case)             # checked before mujoco is imported
     spec, eps, quiet = case.spec, case.eps, args.json or args.no_progress
