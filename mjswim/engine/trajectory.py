@@ -52,6 +52,8 @@ class RunStart:
     velocities: np.ndarray
     lengths: np.ndarray
     tensions: np.ndarray
+    #: what a video's shape panel calls the reference loop
+    label: str = "overdamped run from the file's state"
 
 
 def run_start(reference) -> RunStart:

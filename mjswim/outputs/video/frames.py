@@ -148,7 +148,8 @@ class FrameHook:
             if lengths.ndim != 2 or lengths.shape[1] < 2:
                 raise ParameterError("panel=True draws the loop of the lengths of arms[0] and "
                                      "arms[1]: this swimmer has one arm")
-            self.panel = ShapePanel(settings.height, lengths[:, :2].T, "overdamped orbit")
+            self.panel = ShapePanel(settings.height, lengths[:, :2].T,
+                                    getattr(orbit, "label", "overdamped orbit"))
         self.frame = None
         self._gl = None
         self._drawn = 0
