@@ -80,11 +80,15 @@ def _number(value, name: str, *, minimum: float | None = None, strict: bool = Fa
     return value
 
 
-def _keys(data, path: str, required: tuple[str, ...], optional: tuple[str, ...]) -> None:
+def _keys(data, path: str, section: str) -> None:
+    """Check that ``data`` is an object with the keys of ``FILE_KEYS[section]``: none unknown,
+    none of the required ones missing."""
     what = path or "the swimmer file"
     if not isinstance(data, dict):
         raise ParameterError(f"{what}: must be a JSON object, got {_show(data)}")
-    allowed = required + optional
+    keys = FILE_KEYS[section]
+    allowed = tuple(k.name for k in keys)
+    required = tuple(k.name for k in keys if k.required)
     for key in data:
         if key not in allowed:
             raise ParameterError(f"{path + '.' if path else ''}{key}: unknown key (allowed here: "
@@ -92,6 +96,98 @@ def _keys(data, path: str, required: tuple[str, ...], optional: tuple[str, ...])
     for key in required:
         if key not in data:
             raise ParameterError(f"{path + '.' if path else ''}{key}: missing")
+
+
+# -- the file's keys -----------------------------------------------------------------------------
+
+#: The default of a key that has none (it must be given).
+REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class FileKey:
+    """One key of a swimmer file: its JSON type, its unit (in the package's dimensionless units:
+    lengths in l, time t* = omega t, tensions in mu omega l^2), its default (:data:`REQUIRED`
+    where it must be given) and the rule it must meet.  The reader takes the allowed, the
+    required keys and the defaults from :data:`FILE_KEYS`, so this table is the format."""
+
+    name: str
+    type: str
+    unit: str
+    rule: str
+    default: object = REQUIRED
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED
+
+
+_ARM_PAIR = FileKey("spheres", "[int, int]", "-", "two different sphere indices, 0 to N - 1; no "
+                    "pair joined twice")
+_REST = FileKey("rest", "number", "l", "> 0; longer than the radii sum of its spheres")
+
+#: The keys of each object of a swimmer file, by section: ``file`` (the top level), ``sphere``
+#: (an entry of ``spheres``), ``prescribed``, ``spring``, ``muscle`` (an entry of ``arms`` of
+#: that ``kind``) and ``bend`` (an entry of ``bends``).  Order: as a file lists them.
+FILE_KEYS: dict[str, tuple[FileKey, ...]] = {
+    "file": (
+        FileKey("description", "string", "-", "free text", ""),
+        FileKey("mobility", "string", "-", f"one of {', '.join(MOBILITIES)} (the wall "
+                f"mobilities: a no-slip wall at z = 0, every sphere above it)", "oseen"),
+        FileKey("spheres", "list of sphere objects", "-", "at least 2; no two overlapping at "
+                "t* = 0; each joined to another by an arm"),
+        FileKey("arms", "list of arm objects", "-", "at least 1; each with a kind, one of "
+                f"{', '.join(ARM_KINDS)}"),
+        FileKey("bends", "list of bend objects", "-", "each within one swimmer (spheres joined "
+                "by arms)", []),
+    ),
+    "sphere": (
+        FileKey("radius", "number", "l", "> 0"),
+        FileKey("position", "[number, number, number]", "l", "the centre at t* = 0; each "
+                "prescribed arm's length there equal to its spheres' distance (to "
+                "LENGTH_TOLERANCE relative)"),
+    ),
+    "prescribed": (
+        _ARM_PAIR,
+        FileKey("kind", "string", "-", '"prescribed": L = rest + amplitude cos(t* + phase)'),
+        FileKey("rest", "number", "l", "> 0; rest - amplitude longer than the radii sum of its "
+                "spheres"),
+        FileKey("amplitude", "number", "l", ">= 0 and < rest", 0.0),
+        FileKey("phase", "number", "rad", "finite", 0.0),
+    ),
+    "spring": (
+        _ARM_PAIR,
+        FileKey("kind", "string", "-", '"spring": tension stiffness (L - rest) + damping L\''),
+        _REST,
+        FileKey("stiffness", "number", "mu omega l", ">= 0; not 0 with damping 0"),
+        FileKey("damping", "number", "mu l", ">= 0", 0.0),
+    ),
+    "muscle": (
+        _ARM_PAIR,
+        FileKey("kind", "string", "-", '"muscle": the Hill arm, tau\' = -(Js + Jp) tau + '
+                "Js eps sigma~ + Jp K (L - rest) + K L'"),
+        _REST,
+        FileKey("Js", "number", "omega", "> 0 (series rate)"),
+        FileKey("Jp", "number", "omega", "> 0 (parallel rate)"),
+        FileKey("K", "number", "mu omega l", "> 0 (series stiffness)"),
+        FileKey("forcing", "list of [int, number, number]", "mu omega l^2 per unit eps",
+                "harmonics [j, a_j, b_j] of sigma~ = sum a_j sin(j t*) + b_j cos(j t*): j an "
+                "integer >= 1, each j once, not all coefficients 0"),
+    ),
+    "bend": (
+        FileKey("spheres", "[int, int, int]", "-", "three different sphere indices [i, j, k] "
+                "of one swimmer; the bend is at j"),
+        FileKey("stiffness", "number", "mu omega l^3", "> 0; energy stiffness (1 + cos theta)"),
+    ),
+}
+
+
+def default(section: str, name: str):
+    """The default of key ``name`` of ``section`` in :data:`FILE_KEYS`."""
+    key = next(k for k in FILE_KEYS[section] if k.name == name)
+    if key.required:
+        raise KeyError(f"{section}.{name} has no default: it is required")
+    return key.default
 
 
 # -- specs ---------------------------------------------------------------------------------------
@@ -134,8 +230,8 @@ class PrescribedArm:
 
     spheres: tuple[int, int]
     rest: float
-    amplitude: float = 0.0
-    phase: float = 0.0
+    amplitude: float = default("prescribed", "amplitude")
+    phase: float = default("prescribed", "phase")
     kind = "prescribed"
 
     def __post_init__(self) -> None:
@@ -167,7 +263,7 @@ class SpringArm:
     spheres: tuple[int, int]
     rest: float
     stiffness: float
-    damping: float = 0.0
+    damping: float = default("spring", "damping")
     kind = "spring"
 
     def __post_init__(self) -> None:
@@ -291,11 +387,6 @@ class BendSpec:
 
 ArmSpec = Union[PrescribedArm, SpringArm, MuscleArm]
 _ARM_CLASSES = {"prescribed": PrescribedArm, "spring": SpringArm, "muscle": MuscleArm}
-_ARM_FIELDS = {
-    "prescribed": (("spheres", "kind", "rest"), ("amplitude", "phase")),
-    "spring": (("spheres", "kind", "rest", "stiffness"), ("damping",)),
-    "muscle": (("spheres", "kind", "rest", "Js", "Jp", "K", "forcing"), ()),
-}
 
 
 @dataclass(frozen=True)
@@ -314,8 +405,8 @@ class SwimmerSpec:
 
     spheres: tuple[SphereSpec, ...]
     arms: tuple[ArmSpec, ...]
-    mobility: str = "oseen"
-    description: str = field(default="", compare=False)
+    mobility: str = default("file", "mobility")
+    description: str = field(default=default("file", "description"), compare=False)
     name: str | None = field(default=None, compare=False)
     bends: tuple[BendSpec, ...] = ()
 
@@ -489,8 +580,7 @@ def _arm_from_dict(data, k: int) -> ArmSpec:
     kind = data["kind"]
     if kind not in ARM_KINDS:
         raise ParameterError(f"{where}.kind: choose one of {', '.join(ARM_KINDS)}, got {_show(kind)}")
-    required, optional = _ARM_FIELDS[kind]
-    _keys(data, where, required, optional)
+    _keys(data, where, kind)
     fields = {key: value for key, value in data.items() if key != "kind"}
     try:
         return _ARM_CLASSES[kind](**fields)
@@ -500,7 +590,7 @@ def _arm_from_dict(data, k: int) -> ArmSpec:
 
 def swimmer_from_dict(data, name: str | None = None) -> SwimmerSpec:
     """A :class:`SwimmerSpec` from the parsed JSON of a swimmer file (every field checked)."""
-    _keys(data, "", ("spheres", "arms"), ("description", "mobility", "bends"))
+    _keys(data, "", "file")
     spheres_data, arms_data = data["spheres"], data["arms"]
     if not isinstance(spheres_data, list):
         raise ParameterError(f"spheres: must be a list of spheres, got {_show(spheres_data)}")
@@ -508,24 +598,24 @@ def swimmer_from_dict(data, name: str | None = None) -> SwimmerSpec:
         raise ParameterError(f"arms: must be a list of arms, got {_show(arms_data)}")
     spheres = []
     for k, s in enumerate(spheres_data):
-        _keys(s, f"spheres[{k}]", ("radius", "position"), ())
+        _keys(s, f"spheres[{k}]", "sphere")
         try:
             spheres.append(SphereSpec(s["radius"], s["position"]))
         except ParameterError as err:
             raise ParameterError(f"spheres[{k}].{err}") from None
     arms = [_arm_from_dict(a, k) for k, a in enumerate(arms_data)]
-    bends_data = data.get("bends", [])
+    bends_data = data.get("bends", default("file", "bends"))
     if not isinstance(bends_data, list):
         raise ParameterError(f"bends: must be a list of bends, got {_show(bends_data)}")
     bends = []
     for k, b in enumerate(bends_data):
-        _keys(b, f"bends[{k}]", ("spheres", "stiffness"), ())
+        _keys(b, f"bends[{k}]", "bend")
         try:
             bends.append(BendSpec(b["spheres"], b["stiffness"]))
         except ParameterError as err:
             raise ParameterError(f"bends[{k}].{err}") from None
-    return SwimmerSpec(tuple(spheres), tuple(arms), data.get("mobility", "oseen"),
-                       data.get("description", ""), name, tuple(bends))
+    return SwimmerSpec(tuple(spheres), tuple(arms), data.get("mobility", default("file", "mobility")),
+                       data.get("description", default("file", "description")), name, tuple(bends))
 
 
 def example_names() -> tuple[str, ...]:
@@ -597,6 +687,6 @@ def prescribed_three_sphere(alpha: float, lambda1: float, d, phi, description: s
     return SwimmerSpec(spheres, arms, "oseen", description, name)
 
 
-__all__ = ["ARM_KINDS", "LENGTH_TOLERANCE", "SphereSpec", "PrescribedArm", "SpringArm", "MuscleArm",
+__all__ = ["ARM_KINDS", "LENGTH_TOLERANCE", "FILE_KEYS", "FileKey", "REQUIRED", "SphereSpec", "PrescribedArm", "SpringArm", "MuscleArm",
            "ArmSpec", "BendSpec", "SwimmerSpec", "swimmer_from_dict", "load_swimmer", "example_names",
            "example_path", "from_params", "prescribed_three_sphere", "collinear_positions"]
