@@ -227,7 +227,7 @@ def wall_image_blocks(xi, xj, ai, aj, mu: float, model: str) -> np.ndarray:
     the same construction gives the RPY tensor of unequal spheres in free space (Zuk et al. 2014),
     and it is how this function extends Swan & Brady's equal spheres to unequal ones.  With
     ``alpha = a_i^2/6``, ``beta = a_j^2/6`` it adds to the five coefficients above (derived with a
-    computer-algebra system from Blake's tensor):
+    computer-algebra system from Blake's tensor)::
 
         delta_ik:      alpha (-2/s^3 + 12 h R3/s^5) + beta (-2/s^3 + 12 t R3/s^5)
                        + alpha beta (24/s^5 - 120 R3^2/s^7)

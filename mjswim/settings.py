@@ -3,7 +3,7 @@
 One object per stage: :class:`RunSettings` (a MuJoCo run and its extrapolation to the
 overdamped limit), :class:`OrbitSettings` (the periodic-orbit solver).  The command line reads
 its defaults and help texts from here, results echo the settings that produced them
-(:meth:`as_dict`), and every choice is checked where the object is made: a misspelt value is a
+(``as_dict()``), and every choice is checked where the object is made: a misspelt value is a
 :class:`~mjswim.errors.ParameterError` naming the choices, never a silent default.
 
 Kept free of heavy imports (no mujoco, scipy) so that ``mjswim --help`` stays instant.

@@ -13,7 +13,7 @@ lists it.  Defaults and their help texts are read from the settings objects
 (:class:`mjswim.settings.RunSettings`, the paper's tables,
 :class:`mjswim.models.passive_arm.PassiveArmParams`), never written here as literals.
 
-What a command describes (:func:`subject`): one of the paper's swimmers (``--variant
+What a command describes (:func:`kind_of`): one of the paper's swimmers (``--variant
 two-muscle|muscle-spring``), the prescribed stroke, the passive-arm swimmer (``--variant
 passive-arm``) or a swimmer file (``--swimmer``).  Options that do not apply to it are refused
 with a message that names what to use instead; options whose default is a value (``--variant``,

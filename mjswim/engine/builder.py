@@ -11,12 +11,14 @@ dimensionless units (mu = omega = 1):
   implicit; kappa >= 1 from :func:`implicit_drag_factor`), on slide joints whose qpos are the
   centre's absolute coordinates;
 * each arm k, a tendon ``arm{k}`` whose length is the distance of the two centres, and
+
   - a spring arm: the tendon's own stiffness, rest length and damping;
   - a prescribed arm: a stiff servo, the builtin affine bias ``-k_p L - k_v L'`` (implicit in
     the discrete integrator) plus the feed-forward ``k_p L_ref(t) + k_v L_ref'(t)`` of an
     ``mjswim.signal`` actuator;
   - a muscle arm: the paper's Hill element (series spring K, dashpot B = K/Js, parallel spring
     Jp B, active tension eps sigma~(t*)), its tension ``K (L - c - s0)``;
+
 * the ``mjswim.hydro`` plugin over all spheres: the rest of the fluid force,
   ``-(R(x) - kappa B) v`` with ``R = M^-1`` of :mod:`mjswim.hydro`'s mobility;
 * the file's bends (:class:`~mjswim.swimmers.BendSpec`), in the space layout, an ``mjswim.bend``

@@ -96,6 +96,8 @@ def routh_c2_lower_bound(p: Params) -> float:
         (Q^2-R^2)[2 Jp K^4 Q^2 + 2 Jp J~^2 K^2 - 4 Jp Js K^3 Q - 6 Jp^2 K^3 J~ Q]
         - 2 Jp J~ K^3 Q (Q^2-R^2) - 2 Jp J~^3 K Q + 4 (Jp K)^2 J~ Q^2
         + 4 Jp Js J~ (KQ)^2 + 2 (J~ - KQ)(Jp K)^2 R^2
+
+    as printed (erratum 10: it is not a lower bound).
     """
     Js, Jp, K, Jt = _identical(p)
     Q, R = QR(p.alpha)

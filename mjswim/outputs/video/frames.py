@@ -133,7 +133,7 @@ def overlay_texts(sw, data, trace: Trace, camera: Camera, settings: VideoSetting
 class FrameHook:
     """The video's runner hook (:class:`mjswim.engine.runner.Hook`): records every sample into
     ``trace`` and, at every ``every``-th sample (the last only with ``last_only``), renders a
-    frame into :attr:`frame` for :func:`frames` to hand on.  ``progress.update()`` once per
+    frame into ``frame`` for :func:`frames` to hand on.  ``progress.update()`` once per
     frame due (rendered or not)."""
 
     def __init__(self, sw, orbit, settings: VideoSettings, *, every: int, total_time: float,
