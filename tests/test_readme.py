@@ -1,11 +1,15 @@
-"""Every number the README quotes comes from the code.
+"""Every number the README and the documentation's getting-started page quote comes from the
+code, and the README says what a newcomer needs first.
 
-compare/make_docs.py runs the README's own commands and records what they reported in
-docs/numbers.json; here each quoted number is read out of the README and compared with that
-record, and the frame's net displacement also with a MuJoCo run of the test's own (the same
-stepping as the render, without rendering).  After a change that moves a number, rerun
-``python compare/make_report.py`` and ``python compare/make_docs.py`` and copy the phrases it
-prints into the README.
+The README keeps what it is, its two commands (install and run the main job; install and run
+the tests), the picture, the versions tested and how to build the documentation; the rest moved
+to the site (docs/getting-started.md and the pages beside it), whose Python examples run as
+doctests (tests/test_docs.py).  compare/make_docs.py runs the quoted commands and records what
+they reported in docs/numbers.json; here each quoted number is read out of the page that quotes
+it and compared with that record, and the frame's net displacement also with a MuJoCo run of
+the test's own (the same stepping as the render, without rendering).  After a change that moves
+a number, rerun ``python compare/make_report.py`` and ``python compare/make_docs.py`` and copy
+the phrases it prints into the README and docs/getting-started.md.
 """
 
 import hashlib
@@ -21,6 +25,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
+GETTING_STARTED = (ROOT / "docs" / "getting-started.md").read_text()
 NUMBERS = json.loads((ROOT / "docs" / "numbers.json").read_text())
 
 
@@ -34,17 +39,22 @@ def _make_docs():
 DOCS = _make_docs()
 
 
-def quoted(pattern: str):
-    """The one match of ``pattern`` in the README (its groups)."""
-    hits = re.findall(pattern, README)
-    assert len(hits) == 1, f"README: expected one match of {pattern!r}, found {hits}"
+def quoted(pattern: str, text: str = README, where: str = "README"):
+    """The one match of ``pattern`` in ``text`` (its groups)."""
+    hits = re.findall(pattern, text)
+    assert len(hits) == 1, f"{where}: expected one match of {pattern!r}, found {hits}"
     return hits[0]
+
+
+def in_docs(pattern: str):
+    """The one match of ``pattern`` on the getting-started page."""
+    return quoted(pattern, GETTING_STARTED, "docs/getting-started.md")
 
 
 def test_the_record_is_of_the_commands_the_readme_quotes():
     for key, command in DOCS.COMMANDS.items():
         assert NUMBERS[key]["command"] == command, "docs/numbers.json is stale: rerun compare/make_docs.py"
-    assert DOCS.COMMANDS["frame"] in README and DOCS.COMMANDS["video"] in README
+    assert DOCS.COMMANDS["frame"] in GETTING_STARTED and DOCS.COMMANDS["video"] in GETTING_STARTED
     full = json.loads((ROOT / "compare" / "report" / "run.json").read_text())
     assert NUMBERS["full_crosscheck"] == full   # the full run's time as make_report recorded it
 
@@ -64,7 +74,7 @@ def test_frame_net_displacement_is_what_the_code_computes():
     from mjswim.cli.common import case_from_args
     from mjswim.simulate import simulate
 
-    stated = quoted(r"net x = ([+-]\d+\.\d{4}) body lengths")
+    stated = in_docs(r"net x = ([+-]\d+\.\d{4}) body lengths")
     assert stated == DOCS.net_x(NUMBERS["frame"]["delta_x_total"])
     # The render's MuJoCo run stepped by simulate: same model choices, start and time step, so
     # the centroid at the frame's time is the same to round-off (0.1034 needs 5e-5).
@@ -82,7 +92,7 @@ def test_frame_net_displacement_is_what_the_code_computes():
 
 
 def test_video_length_is_the_recorded_one():
-    seconds = quoted(r"--out swim\.mp4\s+# ([\d.]+) s time-lapse")
+    seconds = in_docs(r"--out swim\.mp4\s+# ([\d.]+) s time-lapse")
     assert seconds == f"{NUMBERS['video']['seconds']:.1f}"
     assert NUMBERS["video"]["seconds"] == pytest.approx(NUMBERS["video"]["frames"] / NUMBERS["video"]["fps"])
 
@@ -96,7 +106,8 @@ def test_run_times_are_the_recorded_ones():
     full = NUMBERS["full_crosscheck"]
     assert main_job == DOCS.about(full["wall_s"]) == RUN_TIME["full"]
     assert cores == DOCS.cores(full["cpus"])
-    quick = quoted(r"\(`--quick`: (about \d+ (?:s|min))\)")
+    assert in_docs(r"at eps = [\d.]+, (about \d+ (?:s|min)) on \w+ cores?") == main_job
+    quick = in_docs(r"\(`--quick`: (about \d+ (?:s|min))\)")
     assert quick == DOCS.about(NUMBERS["crosscheck_quick"]["wall_s"]) == RUN_TIME["quick"]
     pyproject = (ROOT / "pyproject.toml").read_text()
     assert f'requires-python = ">={python}"' in pyproject
@@ -105,8 +116,8 @@ def test_run_times_are_the_recorded_ones():
 def test_quoted_eps_and_thresholds_are_the_codes():
     from mjswim.params import TABLE_EPS
 
-    eps = quoted(r"on Table 1 and Table 2 at eps = (\d+(?:\.\d+)?)")
-    threshold = quoted(r"disagree beyond (\d(?:\.\d+)?e-?\d+)")
+    eps = in_docs(r"on Table 1 and Table 2 at eps = (\d+(?:\.\d+)?)")
+    threshold = in_docs(r"disagree beyond (\d(?:\.\d+)?e-?\d+)")
     assert float(eps) == TABLE_EPS
     results = json.loads((ROOT / "compare" / "report" / "results.json").read_text())
     for swimmer in results["swimmers"]:
@@ -119,13 +130,38 @@ def test_about_rounds_run_times_as_the_readme_states_them():
     assert DOCS.cores(2) == "two cores" and DOCS.cores(1) == "one core"
 
 
-def test_the_python_example_runs_and_says_what_it_claims():
-    # The README's Python block, run as written; its comment claims MuJoCo's centroid
-    # displacement is the orbit's exact mean to about 1e-7 (the report's +2.7e-07).
-    blocks = re.findall(r"```python\n(.*?)```", README, re.S)
-    assert len(blocks) == 1
-    scope: dict = {}
-    exec(compile(blocks[0], "README.md", "exec"), scope)
-    orbit, r = scope["orbit"], scope["r"]
-    assert r.force_path in ("plugin", "python")
-    assert abs(r.delta_x / orbit.delta_x - 1) < 1e-6
+def test_the_readme_has_its_two_commands_near_the_top_and_no_more():
+    # A newcomer's two commands, in the form that works on a fresh machine, before the picture.
+    install_run = ("python3 -m venv .venv && .venv/bin/pip install -e . && "
+                   ".venv/bin/mjswim crosscheck")
+    install_test = ("python3 -m venv .venv && .venv/bin/pip install -e '.[test]' && "
+                    ".venv/bin/python -m pytest")
+    picture = README.index("](docs/frame.png)")
+    assert README.index(install_run) < picture and README.index(install_test) < picture
+    assert install_run in GETTING_STARTED and install_test in GETTING_STARTED
+    # The Python example moved to the API page, where it runs as a doctest (tests/test_docs.py).
+    assert "```python" not in README
+    api = (ROOT / "docs" / "api" / "index.rst").read_text()
+    for call in ('periodic_orbit(table1(), table_forcing("two-muscle"), eps=0.7)',
+                 "simulate(spec, 0.7, periods=20, orbit=orbit)", "leading_order(table1()"):
+        assert call in api
+
+
+def test_the_readme_says_how_to_build_the_docs_as_the_docs_do():
+    command = "python -m sphinx -W --keep-going -b html docs docs/_build/html"
+    assert command in README and command in GETTING_STARTED
+    assert command in (ROOT / "docs" / "conf.py").read_text()
+    assert "docs/_build/" in (ROOT / ".gitignore").read_text()
+
+
+def test_the_versions_tested_include_the_full_runs():
+    # The committed full run (compare/report/report.md) is one of the tested combinations.
+    stated = quoted(r"Tested with (Python [\d.]+, mujoco [\d.]+ and [\d.]+, numpy [\d.]+, "
+                    r"scipy [\d.]+, matplotlib [\d.]+)\.")
+    run = quoted(r"Versions: mjswim [\d.]+, mujoco ([\d.]+), numpy ([\d.]+), scipy ([\d.]+), "
+                 r"python (\d+\.\d+)", (ROOT / "compare" / "report" / "report.md").read_text(),
+                 "compare/report/report.md")
+    mujoco, numpy, scipy, python = run
+    assert f"Python {python}," in stated and f"numpy {numpy}," in stated
+    assert f"scipy {scipy}," in stated and re.search(rf"mujoco [\d.]+ and [\d.]+", stated)
+    assert mujoco in stated
