@@ -52,14 +52,15 @@ nitpick_ignore_regex = [
     (r"py:class", r"string"),
 ]
 suppress_warnings = ["myst.header"]
+if "doctest" in sys.argv:   # the doctest build checks the API's examples, not the tutorials,
+    # which it does not run (unexecuted, a notebook has no language for its lexer)
+    suppress_warnings.append("myst-nb.lexer")
 
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 
 # Tutorials: executed every build, a raising cell fails the build (nb_execution_raise_on_error).
-nb_execution_mode = "force"
-if "doctest" in sys.argv:   # the doctest build checks the API's examples, not the tutorials
-    nb_execution_mode = "off"
+nb_execution_mode = "force" if "doctest" not in sys.argv else "off"
 nb_execution_raise_on_error = True
 nb_execution_timeout = 300
 nb_execution_show_tb = True

@@ -42,13 +42,16 @@ GENERATED = DOCS / "_generated"
 #: markdown table it writes is included.
 STUDIES = (
     ("fig_loops.py", ["--quick"]),
-    ("fig_relaxation.py", ["--quick"]),
-    ("fig_time_series.py", ["--quick"]),
     ("fig_frequency.py", ["--quick"]),
     ("tables_budget.py", ["--quick"]),
     ("fig_passive_arm.py", ["--quick"]),
     ("stability.py", ["--eps-max", "2.0", "--step", "0.1"]),
 )
+#: The studies too slow for the build's budget (three minutes on two cores, the whole site):
+#: their figures are those of the committed full run in compare/report/ (the same plotting
+#: code, run by compare/make_report.py).  fig_relaxation.py and fig_time_series.py integrate
+#: from rest in MuJoCo and in the ODE: 40 to 120 s each with --quick on a busy two-core machine.
+FROM_REPORT = ("fig_relaxation.py", "fig_time_series.py")
 #: How many studies run at once (the build's own process reads the pages beside them).
 PARALLEL = int(os.environ.get("MJSWIM_DOCS_JOBS", "2"))
 #: Which option names a study's output folder.
@@ -234,18 +237,35 @@ class Studies:
                         f"`{png.name}`", "```", ""]
             for data in sorted(run["out"].glob("*.csv")):
                 out += [csv_summary(data), ""]
+        report = sorted((ROOT / "compare" / "report").glob("*.png"))
+        for script in FROM_REPORT:
+            stem = script[len("fig_"):-3]
+            shown = [png for png in report if png.name.startswith(stem + "_")]
+            out += [f"## `{script}`", "", _cell(describe.get(script, "")), "",
+                    f"Not run by this build (too slow for its budget of three minutes on two "
+                    f"cores): the figures of the committed full run in `compare/report/`, made by "
+                    f"the same plotting code (`python compare/make_report.py`; "
+                    f"`python compare/{script} --quick` makes the quick version).", ""]
+            for png in shown:
+                out += self._report_figure(png)
         out += ["## The full run (`compare/report/`)", "",
-                "The figures of the committed full `mjswim crosscheck` (all periods and "
+                "The other figures of the committed full `mjswim crosscheck` (all periods and "
                 "frequencies; written by `python compare/make_report.py`, the numbers behind them "
                 "in `compare/report/results.json`), the full versions of the quick figures above:",
                 ""]
-        for png in sorted((ROOT / "compare" / "report").glob("*.png")):
-            target = self.folder / "report" / png.name
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(png, target)
-            out += [f"```{{figure}} /{target.relative_to(DOCS).as_posix()}", f":alt: {png.stem}",
-                    "", f"`compare/report/{png.name}`", "```", ""]
+        stems = tuple(script[len("fig_"):-3] + "_" for script in FROM_REPORT)
+        for png in report:
+            if not png.name.startswith(stems):
+                out += self._report_figure(png)
         return "\n".join(out)
+
+    def _report_figure(self, png: Path) -> list[str]:
+        """A figure of compare/report/, copied into the site."""
+        target = self.folder / "report" / png.name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(png, target)
+        return [f"```{{figure}} /{target.relative_to(DOCS).as_posix()}", f":alt: {png.stem}",
+                "", f"`compare/report/{png.name}`", "```", ""]
 
 
 def csv_summary(path: Path) -> str:
