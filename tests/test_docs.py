@@ -3,7 +3,7 @@
 The build fails on any warning: a broken cross-reference (nitpicky), a docstring that does not
 read as reStructuredText, a command without its page, a study of the gallery that fails, and a
 tutorial cell that raises (MyST-NB's nb_execution_raise_on_error).  It needs the docs extra
-(``pip install -e '.[docs]'``, which .ci/run installs); without it the test is skipped, saying so.
+(``pip install -e '.[docs]'``, part of the test extra that .ci/run installs); without it the test is skipped, saying so.
 """
 
 import importlib.util
