@@ -150,9 +150,16 @@ def fourier(t, harmonics, c0: float = 0.0, omega: float = 1.0, derivative: int =
     drives of the MuJoCo model's actuators (whose engine plugin ``mjswim.signal`` computes the
     same series in C, tested against this) and their derivatives all come from here.
     """
-    t = np.asarray(t, dtype=float)
     if derivative < 0 or int(derivative) != derivative:
         raise ParameterError(f"derivative={derivative!r} must be an integer >= 0")
+    if isinstance(t, float) and derivative == 0:
+        # one time (the Python force path's drive every step): on floats, the same sum
+        value = float(c0)
+        for j, a, b in harmonics:
+            phase = j * omega * t
+            value = value + a * math.sin(phase) + b * math.cos(phase)
+        return np.float64(value)
+    t = np.asarray(t, dtype=float)
     out = np.full(t.shape, float(c0) if derivative == 0 else 0.0)
     for j, a, b in harmonics:
         w = j * omega

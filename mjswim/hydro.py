@@ -429,6 +429,8 @@ def line_drag_forces(xl, radii, vl, mu: float, model: str) -> np.ndarray:
     xl, vl = np.asarray(xl, float), np.asarray(vl, float)
     a = np.broadcast_to(np.asarray(radii, float), xl.shape[-1:])
     n = xl.shape[-1]
+    if xl.ndim == 1 and n <= SMALL_LINE:
+        return _line_drag_one(xl, a, vl, mu, model)
     d = xl[..., None, :] - xl[..., :, None]
     off = ~np.eye(n, dtype=bool)
     r = np.where(off, np.abs(d), 1.0)
@@ -443,6 +445,44 @@ def line_drag_forces(xl, radii, vl, mu: float, model: str) -> np.ndarray:
                          "amplitude or the radii, or use mobility rpy") from None
     y = np.linalg.solve(np.swapaxes(Lc, -1, -2), np.linalg.solve(Lc, vl[..., None]))[..., 0]
     return -y
+
+
+#: Up to this many spheres, one state's along-line system is built, factorised and solved on
+#: Python floats (:func:`_line_drag_one`): the Python force path's step on the paper's three
+#: spheres, where the array version's cost is the count of its operations, not their size
+#: (measured at N = 3: 140 us a call for the arrays, 15 us on floats).
+SMALL_LINE = 8
+
+
+def _line_drag_one(xl: np.ndarray, a: np.ndarray, vl: np.ndarray, mu: float, model: str):
+    """:func:`line_drag_forces` of one state of a few spheres: the same matrix entry by entry,
+    factorised (Cholesky, refusing a pivot that is not positive, as LAPACK does) and solved on
+    Python floats."""
+    n = len(xl)
+    x, r_, v = xl.tolist(), a.tolist(), vl.tolist()
+    M = [[0.0] * n for _ in range(n)]
+    for i in range(n):
+        M[i][i] = 1.0 / (6.0 * math.pi * mu * r_[i])
+        for j in range(i + 1, n):
+            A, B, _, _ = pair_coefficients(abs(x[j] - x[i]), r_[i], r_[j], mu, model)
+            M[i][j] = M[j][i] = A + B
+    L = [[0.0] * n for _ in range(n)]
+    for j in range(n):
+        pivot = M[j][j] - sum(L[j][k] * L[j][k] for k in range(j))
+        if not pivot > 0.0:
+            raise HydroError(f"the {model} mobility of these {n} spheres on a line is not "
+                             "positive definite: they are too close for this mobility model; "
+                             "reduce the amplitude or the radii, or use mobility rpy")
+        L[j][j] = math.sqrt(pivot)
+        for i in range(j + 1, n):
+            L[i][j] = (M[i][j] - sum(L[i][k] * L[j][k] for k in range(j))) / L[j][j]
+    z = [0.0] * n
+    for i in range(n):                                  # L z = v
+        z[i] = (v[i] - sum(L[i][k] * z[k] for k in range(i))) / L[i][i]
+    y = [0.0] * n
+    for i in reversed(range(n)):                        # L^T y = z
+        y[i] = (z[i] - sum(L[k][i] * y[k] for k in range(i + 1, n))) / L[i][i]
+    return -np.array(y)
 
 
 # -- three spheres on a line (the paper's swimmer) ------------------------------------------------

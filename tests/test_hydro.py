@@ -259,3 +259,24 @@ def test_velocity_jacobian_of_two_oseen_spheres_is_the_closed_form():
     assert J[0, 5] == pytest.approx(-1 / (8 * math.pi * r**2), rel=1e-14)
     assert J[2, 3] == pytest.approx(1 / (8 * math.pi * r**2), rel=1e-14)
     assert np.allclose(J[0:3, 0:3], -J[0:3, 3:6], rtol=0, atol=1e-15)
+
+
+def test_one_state_of_a_few_spheres_on_a_line_is_the_array_path():
+    # hydro._line_drag_one (floats, the Python force path's step) against line_drag_forces on a
+    # stack of two states (the array path): the same matrix factorised by another code, so equal
+    # to a few ulps of the force (cond(M) is below 10 here); the same refusal where Oseen is
+    # indefinite (a row of spheres touching: 2 radii apart; overlap is the caller's check).
+    rng = np.random.default_rng(7)
+    for n in range(2, hydro.SMALL_LINE + 1):
+        for _ in range(20):
+            x = np.cumsum(rng.uniform(0.3, 1.0, n))
+            a = rng.uniform(0.05, 0.1, n)
+            v = rng.normal(size=n)
+            for model in hydro.FREE_MOBILITIES:
+                one = hydro.line_drag_forces(x, a, v, 1.3, model)
+                many = hydro.line_drag_forces(np.stack([x, x]), a, np.stack([v, v]), 1.3, model)
+                assert np.abs(one - many[0]).max() <= 1e-14 * np.abs(many[0]).max()
+    x = 0.2 * np.arange(hydro.SMALL_LINE)
+    for states in (x, np.stack([x, x])):
+        with pytest.raises(hydro.HydroError, match="not positive definite"):
+            hydro.line_drag_forces(states, 0.1, np.ones_like(states), 1.0, "oseen")

@@ -90,3 +90,16 @@ def test_forcing_file(tmp_path):
 def test_passive_arm_cannot_be_forced():
     with pytest.raises(ParameterError, match="passive"):
         Forcing.first_harmonic(a1=1.0).check_active(table2().muscle_arms)
+
+
+def test_a_fourier_series_at_one_time_is_the_array_evaluation():
+    # forcing.fourier at a float (the Python force path's drive each step: math.sin on floats)
+    # against the same series at an array of times: the same sum in the same order, so equal
+    # to an ulp or two of the terms' size
+    import numpy as np
+    from mjswim.forcing import fourier
+    harmonics = ((1, 0.7, -0.2), (3, 0.1, 0.05), (10, -0.02, 0.3))
+    t = np.linspace(-20.0, 40.0, 301)
+    many = fourier(t, harmonics, 0.4)
+    one = np.array([fourier(float(tk), harmonics, 0.4) for tk in t])
+    assert np.abs(one - many).max() <= 4e-16 * (0.4 + sum(abs(a) + abs(b) for _, a, b in harmonics))

@@ -153,6 +153,10 @@ class Swimmer:
         q = np.asarray(qpos)
         if self.layout == "space":
             return q[..., self.sphere_qpos]
+        if q.ndim == 1:                               # one state (the Python path's every step)
+            out = self.fixed.copy()
+            out[:, self.axis] = q[self.sphere_qpos[:, self.axis]]
+            return out
         out = np.broadcast_to(self.fixed, q.shape[:-1] + self.fixed.shape).copy()
         out[..., self.axis] = q[..., self.sphere_qpos[:, self.axis]]
         return out
@@ -172,9 +176,25 @@ class Swimmer:
 
     def arm_lengths(self, x) -> np.ndarray:
         """Arm lengths (arms,) of sphere centres ``x`` (N, 3) (or (S, arms) of (S, N, 3))."""
-        pairs = np.array([arm.spheres for arm in self.swimmer.arms])
-        d = x[..., pairs[:, 1], :] - x[..., pairs[:, 0], :]
+        first, second = self._arm_ends
+        d = x[..., second, :] - x[..., first, :]
         return np.sqrt(np.sum(d * d, axis=-1))
+
+    @functools.cached_property
+    def _arm_ends(self) -> tuple[np.ndarray, np.ndarray]:
+        """The arms' first and second spheres (arms,) each."""
+        pairs = np.array([arm.spheres for arm in self.swimmer.arms])
+        return pairs[:, 0], pairs[:, 1]
+
+    @functools.cached_property
+    def _live_dofs(self) -> tuple[np.ndarray, np.ndarray]:
+        """The spheres' degrees of freedom that exist (``sphere_dof >= 0``) and their mask."""
+        live = self.sphere_dof >= 0
+        return self.sphere_dof[live], live
+
+    @functools.cached_property
+    def _radii2(self) -> np.ndarray:
+        return self.radii**2
 
     @functools.cached_property
     def _pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -265,8 +285,8 @@ class Swimmer:
         for bend in self.bends:
             f = f + bend.forces(x)
         data.qfrc_applied[:] = 0.0
-        live = self.sphere_dof >= 0
-        data.qfrc_applied[self.sphere_dof[live]] = f[live]
+        dofs, live = self._live_dofs
+        data.qfrc_applied[dofs] = f[live]
 
     def check_state(self, data: mujoco.MjData) -> None:
         """The plugins' per-step checks in Python (the Python force path): raise if the state is
@@ -275,14 +295,15 @@ class Swimmer:
         if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
             self.raise_for(plugin.code("NONFINITE"), t, -1, -1, math.nan)
         v = self.velocities(data.qvel)
-        step2 = np.einsum("ij,ij->i", v, v) * self.timestep**2
-        if (step2 > self.radii**2).any():
-            i = int(np.argmax(step2 > self.radii**2))
+        step2 = (v * v).sum(axis=1) * self.timestep**2
+        unstable = step2 > self._radii2
+        if unstable.any():
+            i = int(np.argmax(unstable))
             self.raise_for(plugin.code("UNSTABLE"), t, i, -1, math.sqrt(step2[i]))
         x = self.positions(data.qpos)
         i, j, contact2 = self._pairs
         d = x[j] - x[i]
-        r2 = np.einsum("ij,ij->i", d, d)
+        r2 = (d * d).sum(axis=1)
         if (r2 <= contact2).any():      # as the plugin: squared distances, no root unless it fails
             k = int(np.argmax(r2 <= contact2))
             self.raise_for(plugin.code("OVERLAP"), t, int(i[k]), int(j[k]), math.sqrt(r2[k]))
