@@ -179,6 +179,43 @@ def budget_table(comp: SwimmerComparison) -> list[str]:
     return lines
 
 
+def _draw_swimmer(comp: SwimmerComparison, out: Path) -> tuple[dict, dict]:
+    """One swimmer's figures: ``(pngs, layout)``, each PNG's path and its layout problems
+    (:func:`mjswim.outputs.plots.crowded`) by figure, every file written atomically."""
+    pngs, layout = {}, {}
+    for fig in figures_of(comp):
+        pngs[fig] = out / f"{fig}_{comp.variant}.png"
+        with files.atomic_path(pngs[fig]) as tmp:
+            layout[fig] = getattr(plots, fig)(comp, tmp)
+    return pngs, layout
+
+
+def draw_figures(comparisons: list[SwimmerComparison], out: Path) -> list[tuple[dict, dict]]:
+    """:func:`_draw_swimmer` of each comparison, the swimmers in processes of their own where
+    there are several and the machine has the cores (matplotlib draws holding the GIL, and a
+    swimmer's figures take seconds); in this process otherwise, and where worker processes
+    cannot be started.  The figures are the same bits either way (the same code on the same
+    data); an error of a child (e.g. an unwritable file) is raised here as it was raised there."""
+    import concurrent.futures
+    import os
+    import warnings
+
+    workers = min(len(comparisons), os.cpu_count() or 1)
+    if workers > 1:
+        try:
+            # the platform's default start, as the sweep's processes (no thread of this process
+            # is running here: the swimmers' threads have ended)
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message=".*fork.*", category=DeprecationWarning)
+                with concurrent.futures.ProcessPoolExecutor(workers) as pool:
+                    return list(pool.map(_draw_swimmer, comparisons, [out] * len(comparisons)))
+        except (concurrent.futures.process.BrokenProcessPool, OSError) as err:
+            if isinstance(err, files.OutputError):
+                raise                          # a figure that could not be written: say so
+            # no worker process here (or one died): draw them in this process
+    return [_draw_swimmer(c, out) for c in comparisons]
+
+
 def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, out: Path) -> Path:
     """Write DIR/report.md, DIR/results.json, figures and their CSV.  Returns the report path."""
     out.mkdir(parents=True, exist_ok=True)
@@ -191,15 +228,11 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
           f"Settings: {'quick' if settings.quick else 'full'} run, {settings.periods} MuJoCo periods, "
           f"St = {settings.stokes_number:g}, dt = {settings.timestep:.4g}, {settings.levels} levels.", ""]
     results = {"meta": meta, "swimmers": [], "errata": errata}
-    for comp in comparisons:
+    drawn = draw_figures(comparisons, out)
+    for comp, (pngs, layout) in zip(comparisons, drawn):
         v = comp.variant
         figures = figures_of(comp)
         csvs = figure_data(comp, out)
-        pngs, layout = {}, {}
-        for fig in figures:
-            pngs[fig] = out / f"{fig}_{v}.png"
-            with files.atomic_path(pngs[fig]) as tmp:
-                layout[fig] = getattr(plots, fig)(comp, tmp)
         ag = comp.agreement
         md += [f"## {plots.TITLES[v]}, eps = {comp.eps:g}", "",
                f"Parameters: {comp.params.as_dict()}; forcing {comp.forcing.as_dict()}.", "",
