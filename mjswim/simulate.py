@@ -37,6 +37,8 @@ from .settings import PERIOD, RunSettings
 from .swimmers import SwimmerSpec
 
 DEFAULTS = RunSettings()
+#: Seconds of one timed run of bare ``mj_step`` behind :attr:`Result.bare_steps_per_second`.
+BARE_SECONDS = 0.25
 
 
 def timestep_for(dt: float) -> float:
@@ -213,8 +215,11 @@ def swimmer_model(spec: SwimmerSpec, eps: float | None = None, *, settings: RunS
         ce = rest_length_split(spec, orbit)
     kappa = settings.implicit_drag
     if kappa is None:
-        kappa = builder.implicit_drag_factor(spec.radii, spec.mobility,
-                                             np.concatenate([orbit.positions, [spec.positions]]))
+        from .models.periodic import one_blas_thread
+
+        with one_blas_thread():     # many small spectra: threads only wait on each other
+            kappa = builder.implicit_drag_factor(spec.radii, spec.mobility,
+                                                 np.concatenate([orbit.positions, [spec.positions]]))
     settings = settings.replace(ce_fraction=ce, implicit_drag=kappa,
                                 force_path=builder.resolve_force_path(settings.force_path))
     dt = timestep_for(settings.timestep)
@@ -345,10 +350,13 @@ class Result(PaperNames):
 
     @functools.cached_property
     def bare_steps_per_second(self) -> float:
-        """Rate of plain ``mj_step`` (best of 3 x 20 000 steps, no hooks) on the finest run's
-        model, measured when first asked (a report quotes it once; a study of many results need
-        not pay it)."""
-        return bare_steps_per_second(self.finest, 20_000)
+        """Rate of plain ``mj_step`` (best of 3 runs, no hooks) on the finest run's model,
+        measured when first asked (a report quotes it once; a study of many results need not
+        pay it).  Each run takes :data:`BARE_SECONDS` at the runs' own rate (20 000 steps at
+        most, 200 at least): 20 000 steps are 0.5 s on the paper's swimmer but a minute on a
+        chain of 200 spheres."""
+        steps = int(min(20_000, max(200, BARE_SECONDS * self.steps_per_second)))
+        return bare_steps_per_second(self.finest, steps)
 
     def as_dict(self) -> dict:
         """The JSON output of a MuJoCo run (its agreement with the orbit:

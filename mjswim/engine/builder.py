@@ -61,7 +61,7 @@ import numpy as np
 from .. import hydro
 from . import plugin
 from .swimmer import Muscle, Signal, Swimmer
-from ..errors import ParameterError, PluginUnavailable
+from ..errors import HydroError, ParameterError, PluginUnavailable
 from ..settings import (FREE_SPACE_MOBILITIES, INTEGRATORS, LAYOUTS, PERIOD, WALL_MOBILITIES,
                         check_choice)
 from ..swimmers import SwimmerSpec
@@ -131,14 +131,56 @@ def implicit_drag_factor(radii, mobility: str, positions, margin: float = 1.5) -
     make R large (up to 9 times the drag at contact), so kappa is the largest such eigenvalue
     over the configurations ``positions`` (S, N, 3) the run will see, over ``margin``, and at
     least 1: 1 for stokes, 1.33 on Table 1's orbit at eps = 0.7.
+
+    It is found from the mobility, not its inverse: the largest eigenvalue of ``B^-1/2 R B^-1/2``
+    is ``1 / lambda_min(B^1/2 M B^1/2)`` (R = M^-1).  Where every configuration lies on one line
+    parallel to a coordinate axis in free space, M splits exactly into an along-line block (self
+    terms ``1 / (6 pi a_i)``, pairs ``A + B``) and two equal across-line blocks (pairs ``A``),
+    whose N x N spectra are M's: (2/27) of the (3N)^3 work, and none of the 3N x 3N matrix
+    built.  Every configuration counts (a sample left out could be the closest approach).
     """
-    b = np.repeat(6.0 * math.pi * np.asarray(radii, float), 3)
-    s = 1.0 / np.sqrt(b)
-    worst = 0.0
-    for x in positions:
-        R = hydro.resistance_3n(x, radii, 1.0, mobility)
-        worst = max(worst, float(np.linalg.eigvalsh(s[:, None] * R * s[None, :])[-1]))
-    return max(1.0, worst / margin)
+    a = np.asarray(radii, float)
+    X = np.asarray(positions, float)
+    axis = _line_axis(X) if mobility in FREE_SPACE_MOBILITIES else None
+    scale = np.sqrt(6.0 * math.pi * a)
+    smallest = math.inf
+    if axis is not None:
+        n = len(a)
+        off = ~np.eye(n, dtype=bool)
+        for chunk in np.array_split(X, max(1, len(X) * n * n // 2_000_000)):
+            xl = chunk[..., axis]
+            r = np.where(off, np.abs(xl[:, None, :] - xl[:, :, None]), 1.0)
+            bad = ~np.isfinite(xl).all(axis=1) | (off & (r <= a[:, None] + a[None, :])).any(axis=(1, 2))
+            if bad.any():
+                hydro.check_spheres(chunk[np.argmax(bad)], a, mobility)    # raises, naming them
+            A, B, _, _ = hydro.pair_coefficients(r, a[:, None], a[None, :], 1.0, mobility)
+            for pair in (np.asarray(A + B), np.asarray(A)):
+                M = np.where(off, np.broadcast_to(pair, r.shape), 0.0) + np.diag(1.0 / scale**2)
+                M = scale[:, None] * M * scale[None, :]
+                smallest = min(smallest, float(np.linalg.eigvalsh(M)[:, 0].min()))
+    else:
+        s3 = np.repeat(scale, 3)
+        for x in X:
+            hydro.check_spheres(x, a, mobility)
+            M = hydro.mobility_3n(x, a, 1.0, mobility)
+            smallest = min(smallest, float(np.linalg.eigvalsh(s3[:, None] * M * s3[None, :])[0]))
+    if not smallest > 0:
+        raise HydroError(f"the {mobility} mobility matrix of these {len(a)} spheres is not positive "
+                         f"definite on the orbit (smallest eigenvalue {smallest:.3g} of the scaled "
+                         "matrix): the spheres come too close for this mobility model; reduce the "
+                         "amplitude or the radii, or use a Rotne-Prager mobility")
+    return max(1.0, 1.0 / smallest / margin)
+
+
+def _line_axis(X: np.ndarray) -> int | None:
+    """The coordinate axis along which the spheres of every configuration ``X`` (S, N, 3) lie
+    (the other two coordinates the same for all spheres, exactly, as
+    :attr:`mjswim.swimmers.SwimmerSpec.axis`), or None."""
+    for k in range(3):
+        others = [c for c in range(3) if c != k]
+        if np.all(X[:, :, others] == X[:, :1, others]):
+            return k
+    return None
 
 
 def resolve_force_path(force_path: str) -> str:
