@@ -124,6 +124,50 @@ def two_swimmers() -> dict:
                       {"spheres": [3, 4, 5], "stiffness": BEND}]}
 
 
+def flagellum(cells: int = 10, length: float = 0.4, width: float = 0.2, amplitude: float = 0.015,
+              stiffness: float = 5.0, radius: float = 0.05) -> dict:
+    """A bead-spring flagellum: two rows of ``cells + 1`` spheres, a ladder whose rungs and crossed
+    diagonals are springs and whose rails are prescribed arms, the upper and lower rails of a
+    cell in antiphase (one shortens as the other lengthens: the cell bends, as sliding doublets
+    bend an axoneme), the phase falling by 2 pi / cells per cell: one wavelength of a bending wave
+    travels from head (x < 0) to tail each period.  The file format has no prescribed bend (a
+    bend is a passive spring, BendSpec), so the bending is made of prescribed lengths."""
+    step = -2 * math.pi / cells
+    upper = [step * c for c in range(cells)]
+    lower = [step * c + math.pi for c in range(cells)]
+    rows = []
+    for phases in (upper, lower):
+        x = [0.0]
+        for ph in phases:
+            x.append(x[-1] + length + amplitude * math.cos(ph))
+        rows.append(x)
+    centre = sum(map(sum, rows)) / (2 * (cells + 1))
+    spheres = [{"radius": radius, "position": [x - centre, y, 0.0]}
+               for x_row, y in zip(rows, (width / 2, -width / 2)) for x in x_row]
+    up, low = (lambda i: i), (lambda i: cells + 1 + i)
+    diagonal = math.hypot(length, width)
+    arms = []
+    for c in range(cells):
+        arms.append({"spheres": [up(c), up(c + 1)], "kind": "prescribed", "rest": length,
+                     "amplitude": amplitude, "phase": upper[c]})
+        arms.append({"spheres": [low(c), low(c + 1)], "kind": "prescribed", "rest": length,
+                     "amplitude": amplitude, "phase": lower[c]})
+    for c in range(cells + 1):
+        arms.append({"spheres": [up(c), low(c)], "kind": "spring", "rest": width,
+                     "stiffness": stiffness, "damping": 0.0})
+    for c in range(cells):
+        for i, j in ((up(c), low(c + 1)), (low(c), up(c + 1))):
+            arms.append({"spheres": [i, j], "kind": "spring", "rest": diagonal,
+                         "stiffness": stiffness, "damping": 0.0})
+    return {"description": f"A bead-spring flagellum in the xy plane: a ladder of {cells} cells "
+                           f"({2 * (cells + 1)} spheres) whose rungs and crossed diagonals are "
+                           "springs and whose rails are prescribed arms, the two rails of a cell "
+                           "in antiphase so that the cell bends, the phase falling along the body: "
+                           "a bending wave of one wavelength travels head to tail (+x) each period "
+                           "and the swimmer moves the other way, as Taylor's sheet does.",
+            "mobility": "rpy", "spheres": spheres, "arms": arms}
+
+
 def files() -> dict:
     s = Stroke()
     return {
@@ -148,6 +192,7 @@ def files() -> dict:
         "tetrahedron": tetrahedron(),
         "najafi-golestanian-wall": najafi_golestanian_wall(),
         "two-swimmers": two_swimmers(),
+        "flagellum": flagellum(),
     }
 
 

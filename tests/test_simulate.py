@@ -37,6 +37,12 @@ TOL = 2e-5
 # rotating tetrahedron under stokes): below 1e-6 of the swimmer's size, while the translations
 # of the examples under oseen and rpy are 1e-4 to 1e-2 of it.
 ZERO = 1e-6
+# Per example where the servos of its prescribed arms carry large tensions: a servo follows its
+# length to tension / k_p, so MuJoCo's prescribed stroke differs from the overdamped one's by
+# O(1 / builder.SERVO_KV).  The flagellum's rails bend a truss of springs: measured (rpy, 4
+# periods) distance -6.4e-4, W -5.4e-4, and -1.6e-4, -1.35e-4 with SERVO_KV four times larger;
+# the extrapolation's own error estimate is 3e-9.
+EXAMPLE_TOL = {"flagellum": 1e-3}
 
 
 def _eps(spec):
@@ -199,15 +205,16 @@ def test_every_example_agrees_with_the_overdamped_route(name, mobility, files):
     spec, orb = files(name, mobility)
     res = simulate.simulate(spec, _eps(spec), orbit=orb, **RUN)
     ag = agreement(res)
+    tol = EXAMPLE_TOL.get(name, TOL)
     assert res.settings.mobility == mobility
     size = float(np.ptp(spec.positions, axis=0).max())
     for key in ("distance", "angle"):
         if getattr(ag, f"reference_{key}") < 1e-14:     # vanishes (stokes): round-off, ~1e-16
             assert getattr(res, key) < ZERO * (size if key == "distance" else 1.0), (key, ag)
         else:
-            assert abs(getattr(ag, f"{key}_relative_error")) < TOL, (key, ag)
+            assert abs(getattr(ag, f"{key}_relative_error")) < tol, (key, ag)
     if orb.work != 0:
-        assert abs(ag.work_relative_error) < TOL, ag
+        assert abs(ag.work_relative_error) < tol, ag
     if mobility == "stokes":
         # Each sphere feels only its own drag: the drag-weighted centre (here the centroid: equal
         # radii) cannot move; a swimmer whose shape loop encloses area in a plane still turns.

@@ -197,7 +197,7 @@ def test_a_file_path_loads_like_an_example(tmp_path):
 
 
 EXAMPLES = ("table1", "table2", "passive-arm", "najafi-golestanian", "chain4", "triangle", "tetrahedron",
-            "najafi-golestanian-wall", "two-swimmers")
+            "najafi-golestanian-wall", "two-swimmers", "flagellum")
 
 
 def test_the_shipped_examples_are_the_ones_documented():
