@@ -3,18 +3,40 @@
 The swimmer is :func:`mjswim.models.beads.chain_spec` (N spheres of radius 0.05 on the x axis,
 arms of rest length 0.5, prescribed arms of amplitude 0.05 a quarter period apart along the chain,
 springs of stiffness 5; Oseen mobility), the one the tests use too.  For each N in --sizes and
-each route in --routes, one row: the route's time in this process (median of --repeats) and its
-own figures, and the ratio of its time to the smallest N's in the same run; per route the cost
-exponent, the slope of log(time) against log(N) fitted over N >= 20 (where the O(N^2) mobility
-work and the O((N d)^2 arms) products dominate the per-point Python overhead) and over all N.
+each route in --routes, one row: the route's cost in this process (median of --repeats) and its
+own figures, and the ratio of its cost to the smallest N's in the same run; per route the cost
+exponent, the slope of log(cost) against log(N) fitted over N >= 20 (where the O(N^2) mobility
+work and the O((N d)^2) arms' products dominate the per-point Python overhead) and over all N.
+Costs are of this process's CPU (``cpu_seconds``; on a shared machine wall time swings by a
+factor of two from one minute to the next), the ode route's wall clock beside them
+(``seconds``); one untimed orbit first takes the imports and caches of the first.
 
-Routes (``ROUTES``: a function of N giving the row; another route, such as the MuJoCo model's,
-is one more entry):
+Routes (``ROUTES``: a function of N giving the row; ``COST``: the row's entry its exponent is
+fitted to):
 
 * ``ode``: :func:`mjswim.models.beads.periodic_orbit` at its default settings (what
   ``mjswim ode --swimmer`` runs): seconds, Newton iterations, harmonics, GMRES iterations of the
   structured Newton solve (0 where the system is small enough to be solved dense), delta_x, W
-  and the largest Floquet multiplier.
+  and the largest Floquet multiplier (targets: N = 60 in 20 s, N = 200 in 3 minutes);
+* ``mujoco``: the chain's MuJoCo model as ``mjswim simulate`` builds its first level
+  (:func:`mjswim.simulate.swimmer_model`: St and dt of the run settings' defaults, line layout,
+  the engine plugins), started on the ode orbit: CPU time per step of the one stepping loop with
+  its recorder (:func:`mjswim.engine.runner.run`, what :func:`mjswim.simulate.run` steps), of
+  bare ``mj_step`` on the same model, and of the same swimmer built without its plugins
+  (``force_path="python"``, nothing applied: the mechanics alone); ``over_bare`` (the loop over
+  bare ``mj_step``) and ``plugins_ms_per_step``, bare ``mj_step`` less the mechanics (the hydro
+  plugin and the prescribed arms' drives; target <= 2 ms at N = 200 on one core).  The cost
+  fitted is the loop's per step; ``simulate_seconds``: that times the steps of a default
+  ``mjswim simulate`` (20 periods at three levels, 140 000 steps), the MuJoCo route's time to
+  a displacement per period.
+
+``agreement``: the MuJoCo route against the ode route on the displacement per period of the
+chain of --agreement-size spheres (default 20): ``mjswim simulate``'s run (extrapolated to St,
+dt -> 0, :func:`mjswim.simulate.simulate` at its defaults, --agreement-periods periods) started
+on the ode orbit, its delta_x against the orbit's, relative (``relative_error``, goal below
+``AGREEMENT_GOAL`` = 1e-4), with the run's own error estimate and times.
+
+``--quick``: N = 3 and 10, the agreement at N = 10 over 4 periods (a test runs it).
 
 ``--trajectory``: :func:`mjswim.models.beads.trajectory` of the triangle, the tetrahedron, Table
 1's file (eps = 0.7) and the tetrahedron 1 above a wall (rpy-wall) over --trajectory-periods
@@ -27,11 +49,14 @@ harmonics, at a perturbed start) solved as one dense matrix and by the structure
 GMRES iterations and the relative difference of the corrections (the measurement behind
 ``collocation.DENSE_LIMIT``).
 
-    python compare/bench_beads.py [--json] [--sizes 3 10 20 60 200] [--routes ode]
-                                  [--repeats 1] [--solve [--solve-sizes 5 10 20 40 60]]
+    python compare/bench_beads.py [--json] [--quick] [--sizes 3 10 20 60 200]
+                                  [--routes ode mujoco] [--repeats 1]
+                                  [--agreement-size 20] [--agreement-periods 20] [--no-agreement]
+                                  [--solve [--solve-sizes 5 10 20 40 60]]
                                   [--trajectory [--trajectory-periods 5]]
 
-With --json the last line of output is one JSON object with everything.
+With --json the last line of output is one JSON object with everything (compare/make_report.py
+draws its section on the chain's cost from it).
 """
 
 import argparse
@@ -46,7 +71,16 @@ import numpy as np
 from mjswim.models import beads
 
 SIZES = (3, 10, 20, 60, 200)
+QUICK_SIZES = (3, 10)
 FIT_FROM = 20
+#: The largest relative difference of MuJoCo's delta_x from the ode orbit's the benchmark calls
+#: agreement (the extrapolated run's own error is ~1e-9 at N = 20; what remains is the servo's
+#: finite stiffness, ~2e-6).
+AGREEMENT_GOAL = 1e-4
+#: CPU seconds a MuJoCo row's stepping takes, about (its periods are chosen from a probe).
+MUJOCO_SECONDS = 0.5
+#: Steps of a default ``mjswim simulate`` (20 periods, levels of 1000, 2000, 4000 steps).
+SIMULATE_STEPS = 20 * (1000 + 2000 + 4000)
 
 
 def chain(N: int):
@@ -54,23 +88,90 @@ def chain(N: int):
     return beads.chain_spec(N)
 
 
+_ORBITS: dict[int, object] = {}
+
+
+def orbit(N: int):
+    """The chain's ode orbit, computed once per N in this process (the MuJoCo route starts
+    from it)."""
+    if N not in _ORBITS:
+        _ORBITS[N] = beads.periodic_orbit(chain(N))
+    return _ORBITS[N]
+
+
 def ode_route(N: int) -> dict:
     """The chain's periodic orbit by the default solver, timed in this process."""
     spec = chain(N)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     orb = beads.periodic_orbit(spec)
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
+    _ORBITS[N] = orb
     s = orb.solver
     mult = orb.floquet_multipliers
-    return {"seconds": seconds, "newton_iterations": s.newton_iterations, "modes": s.modes,
+    return {"seconds": seconds, "cpu_seconds": cpu,
+            "newton_iterations": s.newton_iterations, "modes": s.modes,
             "gmres_iterations": s.linear_iterations,
             "unknowns": orb.solution.field.n * (2 * s.modes + 1),
             "delta_x": orb.delta_x, "work": orb.work,
             "floquet_max": float(np.max(np.abs(mult))) if len(mult) else None}
 
 
-#: name -> function(N) -> row (a dict with at least "seconds").
-ROUTES = {"ode": ode_route}
+def _per_step(step, steps: int) -> float:
+    """This thread's CPU seconds per step of ``step(steps)``."""
+    t0 = time.thread_time()
+    step(steps)
+    return (time.thread_time() - t0) / steps
+
+
+def mujoco_route(N: int) -> dict:
+    """The chain's MuJoCo model, per step: the stepping loop, bare ``mj_step``, the mechanics
+    alone (module docstring)."""
+    import mujoco
+
+    from mjswim import simulate
+    from mjswim.engine import builder, runner
+    from mjswim.engine.swimmer import start_state
+
+    spec, orb = chain(N), orbit(N)
+    sw, _, settings = simulate.swimmer_model(spec, None, orbit=orb)
+    bare_model = builder.build(spec, None, stokes_number=sw.stokes_number, timestep=sw.timestep,
+                               integrator=sw.integrator, implicit_drag=sw.implicit_drag,
+                               force_path="python").model
+    n = sw.steps_per_period
+
+    def looped(steps):
+        data = mujoco.MjData(sw.model)
+        start_state(sw, data, orb, "orbit")
+        runner.run(sw, data, runner.chunks(n, settings.samples_per_period, steps // n),
+                   [runner.Recorder()])
+
+    def bare(model):
+        data = mujoco.MjData(model)     # the mechanics alone: at the file's configuration
+        if model is sw.model:
+            start_state(sw, data, orb, "orbit")
+
+        def step(steps):
+            mujoco.mj_step(model, data, nstep=steps)
+        return step
+
+    probe = _per_step(bare(sw.model), 20)
+    periods = int(min(20, max(1, math.ceil(MUJOCO_SECONDS / (probe * n)))))
+    steps = periods * n
+    loop = _per_step(looped, steps)
+    plain = _per_step(bare(sw.model), steps)
+    mechanics = _per_step(bare(bare_model), steps)
+    return {"seconds_per_step": loop, "bare_seconds_per_step": plain,
+            "mechanics_seconds_per_step": mechanics, "over_bare": loop / plain,
+            "plugins_ms_per_step": 1e3 * (plain - mechanics), "steps": steps,
+            "simulate_seconds": loop * SIMULATE_STEPS, "layout": sw.layout,
+            "integrator": sw.integrator, "force_path": sw.force_path,
+            "implicit_drag": sw.implicit_drag}
+
+
+#: name -> function(N) -> row.
+ROUTES = {"ode": ode_route, "mujoco": mujoco_route}
+#: name -> the row's entry whose median is kept and whose exponent in N is fitted.
+COST = {"ode": "cpu_seconds", "mujoco": "seconds_per_step"}
 
 
 def fitted_exponent(sizes, seconds, least: int = 0) -> float | None:
@@ -83,22 +184,45 @@ def fitted_exponent(sizes, seconds, least: int = 0) -> float | None:
 
 
 def route_study(name: str, sizes, repeats: int) -> dict:
+    cost = COST[name]
     rows = {}
     for N in sizes:
         runs = [ROUTES[name](N) for _ in range(repeats)]
         row = dict(runs[-1])
-        row["seconds"] = statistics.median(r["seconds"] for r in runs)
+        row[cost] = statistics.median(r[cost] for r in runs)
         rows[N] = row
-        print(f"  {name} N = {N:4d}: {row['seconds']:8.2f} s  " +
+        print(f"  {name} N = {N:4d}: {cost} {row[cost]:.4g}  " +
               "  ".join(f"{k} {v:.6g}" if isinstance(v, float) else f"{k} {v}"
-                        for k, v in row.items() if k != "seconds"), file=sys.stderr, flush=True)
-    base = rows[sizes[0]]["seconds"]
+                        for k, v in row.items() if k != cost), file=sys.stderr, flush=True)
+    base = rows[sizes[0]][cost]
     for row in rows.values():
-        row["seconds_over_smallest"] = row["seconds"] / base
-    secs = [rows[N]["seconds"] for N in sizes]
-    return {"sizes": list(sizes), "rows": {str(N): rows[N] for N in sizes},
-            "exponent": fitted_exponent(sizes, secs, FIT_FROM),
-            "exponent_all": fitted_exponent(sizes, secs)}
+        row["cost_over_smallest"] = row[cost] / base
+    costs = [rows[N][cost] for N in sizes]
+    return {"cost": cost, "sizes": list(sizes), "rows": {str(N): rows[N] for N in sizes},
+            "exponent": fitted_exponent(sizes, costs, FIT_FROM),
+            "exponent_all": fitted_exponent(sizes, costs)}
+
+
+def agreement_study(N: int, periods: int) -> dict:
+    """The MuJoCo route's delta_x against the ode orbit's for the chain of N (module
+    docstring)."""
+    from mjswim.agreement import agreement
+    from mjswim.simulate import simulate
+
+    orb = orbit(N)
+    c0, t0 = time.process_time(), time.perf_counter()
+    res = simulate(chain(N), orbit=orb, periods=periods)
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
+    ag = agreement(res)
+    out = {"N": N, "periods": periods, "delta_x": res.delta_x, "reference_delta_x": orb.delta_x,
+           "relative_error": ag.relative_error, "error_estimate": res.delta_x_error,
+           "loop_error": ag.loop_error, "goal": AGREEMENT_GOAL,
+           "passed": bool(abs(ag.relative_error) < AGREEMENT_GOAL), "steps": res.steps,
+           "seconds": seconds, "cpu_seconds": cpu}
+    print(f"  agreement N = {N}: MuJoCo delta_x {res.delta_x:.10e} (error estimate "
+          f"{res.delta_x_error:.2g}), ode {orb.delta_x:.10e}: relative {ag.relative_error:.2g} "
+          f"(goal {AGREEMENT_GOAL:g}), {res.steps} steps", file=sys.stderr, flush=True)
+    return out
 
 
 def solve_study(sizes) -> list[dict]:
@@ -167,25 +291,53 @@ def trajectory_study(periods: int) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--json", action="store_true", help="end with one JSON line")
-    ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
-    ap.add_argument("--routes", nargs="*", choices=sorted(ROUTES), default=["ode"],
+    ap.add_argument("--quick", action="store_true",
+                    help=f"N = {' and '.join(map(str, QUICK_SIZES))} only, the agreement at N = 10 "
+                         "over 4 periods (seconds)")
+    ap.add_argument("--sizes", type=int, nargs="+", default=None,
+                    help=f"chain sizes (default {' '.join(map(str, SIZES))})")
+    ap.add_argument("--routes", nargs="*", choices=sorted(ROUTES), default=["ode", "mujoco"],
                     help="routes to time (none: --routes with no name)")
+    ap.add_argument("--agreement-size", type=int, default=None, help="the agreement's chain (default 20)")
+    ap.add_argument("--agreement-periods", type=int, default=None,
+                    help="the agreement run's periods (default: mjswim simulate's, 20)")
+    ap.add_argument("--no-agreement", action="store_true", help="leave the agreement out")
     ap.add_argument("--repeats", type=int, default=1, help="runs per row (the median is kept)")
     ap.add_argument("--solve", action="store_true", help="also dense against structured Newton solves")
     ap.add_argument("--solve-sizes", type=int, nargs="+", default=[5, 10, 20, 40, 60])
     ap.add_argument("--trajectory", action="store_true", help="also the integrators of trajectory()")
     ap.add_argument("--trajectory-periods", type=int, default=5)
     args = ap.parse_args()
-    sizes = sorted(set(args.sizes))
-    out = {"swimmer": "mjswim.models.beads.chain_spec(N)", "routes": {}}
+    sizes = sorted(set(args.sizes or (QUICK_SIZES if args.quick else SIZES)))
+    if sizes[0] < 2:
+        ap.error(f"--sizes: a chain needs at least 2 spheres, not {sizes[0]}")
+    a_size = args.agreement_size or (10 if args.quick else 20)
+    from mjswim.settings import RunSettings
+
+    a_periods = args.agreement_periods or (4 if args.quick else RunSettings().periods)
+    if a_size < 2 or a_periods < 1:
+        ap.error("--agreement-size must be at least 2 and --agreement-periods at least 1")
+    out = {"swimmer": "mjswim.models.beads.chain_spec(N)", "quick": args.quick, "fit_from": FIT_FROM,
+           "routes": {}}
+    if args.routes:
+        beads.periodic_orbit(chain(3))      # the first orbit's imports and caches, not timed
     for name in args.routes:
         study = route_study(name, sizes, args.repeats)
         out["routes"][name] = study
         exp = study["exponent"]
         print(f"{name}: cost exponent {exp:.2f} over N >= {FIT_FROM} "
               f"({study['exponent_all']:.2f} over all N); time over N = {sizes[0]}: " +
-              ", ".join(f"N {N}: {study['rows'][str(N)]['seconds_over_smallest']:.1f}" for N in sizes)
+              ", ".join(f"N {N}: {study['rows'][str(N)]['cost_over_smallest']:.1f}" for N in sizes)
               if exp is not None else f"{name}: too few sizes for an exponent")
+    if "mujoco" in out["routes"]:
+        print("mujoco: loop over bare mj_step " + ", ".join(
+            f"N {N}: {r['over_bare']:.2f}" for N, r in out["routes"]["mujoco"]["rows"].items()))
+    if not args.no_agreement:
+        out["agreement"] = agreement_study(a_size, a_periods)
+        ag = out["agreement"]
+        print(f"agreement N = {a_size}: MuJoCo's delta_x over the ode orbit's - 1 = "
+              f"{ag['relative_error']:.2g} ({'within' if ag['passed'] else 'NOT within'} "
+              f"{AGREEMENT_GOAL:g})")
     if args.solve:
         out["solve"] = solve_study(args.solve_sizes)
     if args.trajectory:

@@ -1,4 +1,5 @@
-"""Figures of the cross-check (matplotlib, off-screen).  Each takes a SwimmerComparison.
+"""Figures of the cross-check (matplotlib, off-screen).  Each takes a SwimmerComparison, but
+:func:`chain_cost`, which takes compare/bench_beads.py's JSON.
 
 Every figure function writes one PNG and returns the layout problems it finds in it
 (:func:`crowded`: a legend or label over a curve, two labels over each other, text cut off by
@@ -361,4 +362,38 @@ def frequency(comp, path) -> list[str]:
     fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=8)
     fig.suptitle(f"{TITLES[comp.variant]}, $\\epsilon$ = {comp.eps:g} (fixed), "
                  "physical constants fixed (Js, Jp, K, H ~ 1/omega)", fontsize=9)
+    return _save(fig, path)
+
+
+def chain_cost(bench: dict, path) -> list[str]:
+    """The bead chain's cost against its number of spheres N (``compare/bench_beads.py --json``'s
+    output, ``bench``): the ode orbit's CPU seconds, and the MuJoCo route's for the steps of a
+    default ``mjswim simulate`` at the measured cost per step, with their cost exponents (the
+    fitted slopes, drawn over the sizes they were fitted to)."""
+    routes = bench["routes"]
+    fig, ax = plt.subplots(figsize=(5.6, 4.0), dpi=DPI, layout="constrained")
+    series = {"ode": ("cpu_seconds", "ode orbit (collocation)", dict(color="tab:blue", marker="o")),
+              "mujoco": ("simulate_seconds", "MuJoCo, a default simulate's 140 000 steps",
+                         dict(color="k", marker="s", mfc="none"))}
+    for name, (key, label, style) in series.items():
+        if name not in routes:
+            continue
+        study = routes[name]
+        N = np.array(study["sizes"], float)
+        y = np.array([study["rows"][str(int(n))][key] for n in N])
+        exp = study.get("exponent")
+        text = f"{label}: $N^{{{exp:.2f}}}$" if exp is not None else label
+        ax.plot(N, y, lw=1.2, ms=4, label=text, **style)
+        big = N >= bench.get("fit_from", 20)
+        if exp is not None and big.sum() >= 2:
+            # the fitted line through the points it was fitted to (the geometric mean)
+            n0, y0 = np.exp(np.mean(np.log(N[big]))), np.exp(np.mean(np.log(y[big])))
+            ax.plot(N[big], y0 * (N[big] / n0) ** exp, color=style["color"], lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("N (spheres in the chain)")
+    ax.set_ylabel("CPU seconds")
+    ax.set_title("a chain of N spheres (beads.chain_spec): cost against N", fontsize=9)
+    legend(ax, corners=("upper left", "lower right"), outside="below")
     return _save(fig, path)

@@ -241,3 +241,45 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
     files.write_text(out / "report.md", "\n".join(md) + "\n")
     files.write_text(out / "results.json", files.json_text(results))
     return out / "report.md"
+
+
+def chain_cost_lines(bench: dict, figure: str) -> list[str]:
+    """The report's section on the bead chain's cost against N, from ``compare/bench_beads.py
+    --json``'s output ``bench``, with the figure ``figure`` (:func:`mjswim.outputs.plots.chain_cost`)."""
+    routes = bench["routes"]
+    fit = bench.get("fit_from", 20)
+    md = ["## The bead chain at scale", "",
+          "A straight chain of N spheres (`beads.chain_spec`: prescribed and spring arms "
+          "alternating, Oseen), by each route, measured by `python compare/bench_beads.py "
+          "--json` in one process (CPU seconds: the machine is shared, and its wall clock "
+          "swings by a factor of two and more).", "",
+          f"![cost of the chain against N]({figure})", ""]
+    if "ode" in routes:
+        ode = routes["ode"]
+        md += ["| N | ode orbit, CPU s | wall s | Newton iterations | GMRES iterations | unknowns |"
+               + (" MuJoCo loop, ms/step | over bare mj_step | plugins, ms/step | a simulate's steps, CPU s |"
+                  if "mujoco" in routes else ""),
+               "|---|---|---|---|---|---|" + ("---|---|---|---|" if "mujoco" in routes else "")]
+        for n in ode["sizes"]:
+            r = ode["rows"][str(n)]
+            line = (f"| {n} | {r['cpu_seconds']:.3g} | {r['seconds']:.3g} | {r['newton_iterations']} | "
+                    f"{r['gmres_iterations']} | {r['unknowns']} |")
+            m = routes.get("mujoco", {}).get("rows", {}).get(str(n))
+            if m is not None:
+                line += (f" {1e3 * m['seconds_per_step']:.3g} | {m['over_bare']:.2f} | "
+                         f"{m['plugins_ms_per_step']:.3g} | {m['simulate_seconds']:.3g} |")
+            md.append(line)
+        md.append("")
+    for name, what in (("ode", "the orbit's CPU time"), ("mujoco", "the MuJoCo loop's cost per step")):
+        if name in routes and routes[name].get("exponent") is not None:
+            st = routes[name]
+            md.append(f"- {name}: {what} grows as N^{st['exponent']:.2f} over N >= {fit} "
+                      f"(N^{st['exponent_all']:.2f} over all N).")
+    ag = bench.get("agreement")
+    if ag:
+        md.append(f"- Agreement at N = {ag['N']}: MuJoCo's delta_x (extrapolated to St, dt -> 0, "
+                  f"{ag['periods']} periods) is {ag['delta_x']:.10e}, the ode orbit's "
+                  f"{ag['reference_delta_x']:.10e}: relative difference {ag['relative_error']:.2g} "
+                  f"(goal {ag['goal']:g}; the extrapolation's own error estimate "
+                  f"{ag['error_estimate']:.2g}).")
+    return md + [""]
