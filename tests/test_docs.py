@@ -34,7 +34,7 @@ def test_the_site_builds_without_a_warning(tmp_path):
     assert r.returncode == 0, f"sphinx html failed:\n{r.stdout[-4000:]}\n{r.stderr[-8000:]}"
     html = tmp_path / "html"
     commands = ("crosscheck", "theory", "ode", "optimize", "simulate", "render", "sweep",
-                "sweep-plot", "view")
+                "sweep-plot", "trajectory", "view")
     for name in commands:   # every command has its page, made from its parser
         page = (html / "cli" / f"{name}.html").read_text()
         assert "--help" in page or "-h" in page, name

@@ -3,16 +3,16 @@
 :func:`mujoco_trajectory` is the MuJoCo counterpart of the overdamped
 :func:`mjswim.models.trajectory.trajectory`: the same start (the file's positions, every muscle
 at zero tension, the sphere velocities the overdamped ones of that state, so that no inertial
-transient is carried), the same per-period numbers at t* = 2 pi k (:func:`~mjswim.models.
-trajectory.period_quantities`: the file's centroid, each swimmer's, above a wall each swimmer's
+transient is carried), the same per-period numbers at t* = 2 pi k
+(:func:`~mjswim.models.trajectory.period_quantities`: the file's centroid, each swimmer's, above a wall each swimmer's
 height, lowest gap and tilt), at ``settings.levels`` Stokes numbers St, St/2, St/4 (with the time
 steps halved for ``"joint"``) and extrapolated to St, dt -> 0 as :func:`mjswim.simulate.simulate`
 extrapolates (:func:`mjswim.simulate.richardson`, each per-period number on its own, with its
 error estimate).
 
 Nothing here steps a model: each level is :func:`mjswim.simulate.run` (the one builder through
-:func:`mjswim.simulate.swimmer_model`, the runner's loop and its :class:`~mjswim.engine.runner.
-Recorder`).  The model is sized (the muscles' rest-length split, the implicit share of the drag)
+:func:`mjswim.simulate.swimmer_model`, the runner's loop and its
+:class:`~mjswim.engine.runner.Recorder`).  The model is sized (the muscles' rest-length split, the implicit share of the drag)
 over the overdamped trajectory of the same start, as a periodic run is sized over its orbit.
 
 A sphere that reaches the wall stops the run: the hydro plugin's WALL record (or the Python
@@ -98,8 +98,8 @@ class TrajectoryLevel:
 class MujocoTrajectory:
     """The MuJoCo route over ``periods`` whole periods, extrapolated to St, dt -> 0.
 
-    Per period, at t* = 2 pi k for k = 0 .. ``periods`` (as :class:`mjswim.models.trajectory.
-    Trajectory`): ``centroids`` (periods + 1, 3), ``group_centroids`` (groups, periods + 1, 3);
+    Per period, at t* = 2 pi k for k = 0 .. ``periods`` (as
+    :class:`mjswim.models.trajectory.Trajectory`): ``centroids`` (periods + 1, 3), ``group_centroids`` (groups, periods + 1, 3);
     above a wall (else None) ``heights``, ``gaps`` and ``tilts`` (groups, periods + 1; body
     lengths, radians).  ``*_error``: the extrapolation's estimate, the largest over the array
     (NaN for one level).  ``t`` (S,), ``positions`` (S, N, 3): the samples, extrapolated as the
