@@ -43,7 +43,9 @@ LAYOUTS = ("auto", "line", "space")
 ORBIT_SOLVERS = ("collocation", "shooting")
 SPANS = ("centres", "surfaces")
 """What a muscle arm spans: the distance between sphere centres, or the gap between surfaces."""
-ROUTES = ("theory", "ode", "mujoco")            # leading order, reduced ODE orbit, MuJoCo
+# leading order, reduced ODE orbit, MuJoCo; a sweep's trajectory route: a swimmer file's state
+# above a wall (mjswim.models.trajectory.StateSettings)
+ROUTES = ("theory", "ode", "mujoco", "trajectory")
 VELOCITIES = ("paper", "oseen")                 # delta_x: eq. ODEsystem3, or the exact mean
 CONVENTIONS = ("fixed-eps", "fixed-force")      # forcing amplitude across frequencies
 

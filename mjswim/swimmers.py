@@ -466,6 +466,37 @@ class SwimmerSpec:
         spheres = tuple(SphereSpec(s.radius, tuple(R @ np.array(s.position) + b)) for s in self.spheres)
         return SwimmerSpec(spheres, self.arms, self.mobility, self.description, self.name, self.bends)
 
+    def placed(self, height: float | None = None, tilt: float | None = None) -> "SwimmerSpec":
+        """The swimmer moved rigidly so that its centroid is ``height`` above the plane z = 0
+        (the wall of ``rpy-wall`` and ``oseen-wall``) and its principal axis makes the angle
+        ``tilt`` (radians, :func:`axis_tilt`) with that plane; None keeps the file's.  The tilt
+        turns the swimmer about the horizontal line through its centroid perpendicular to its
+        axis (its heading along the wall is kept).  For one swimmer (a file with several is
+        refused: place each by its positions); a spec with a sphere at or below the wall is
+        still made (the model refuses it, naming the sphere)."""
+        if len(self.groups) > 1:
+            raise ParameterError(f"height, tilt: the file holds {len(self.groups)} swimmers; they "
+                                 "place one swimmer (give the positions of each instead)")
+        x = self.positions
+        centre = x.mean(axis=0)
+        R = np.eye(3)
+        if tilt is not None:
+            tilt = _number(tilt, "tilt")
+            if not abs(tilt) < math.pi / 2:
+                raise ParameterError(f"tilt: must be between -pi/2 and pi/2 radians (the axis' "
+                                     f"angle to the wall), got {tilt:g}")
+            axis = _principal_axis(x)
+            flat = math.hypot(axis[0], axis[1])
+            if flat < 1e-9:
+                raise ParameterError("tilt: the swimmer's axis is normal to the wall, so no "
+                                     "heading along it says which way to tilt; turn it in the file")
+            k = np.cross([axis[0] / flat, axis[1] / flat, 0.0], [0.0, 0.0, 1.0])
+            delta = tilt - math.asin(max(-1.0, min(1.0, axis[2])))
+            K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+            R = np.eye(3) + math.sin(delta) * K + (1.0 - math.cos(delta)) * K @ K   # Rodrigues
+        z = centre[2] if height is None else _number(height, "height", minimum=0.0, strict=True)
+        return self.moved(R, np.array([centre[0], centre[1], z]) - R @ centre)
+
     def as_dict(self) -> dict:
         """The swimmer file (JSON-able), as :func:`swimmer_from_dict` reads it."""
         out = {"description": self.description, "mobility": self.mobility,
@@ -476,6 +507,20 @@ class SwimmerSpec:
         if not self.description:
             del out["description"]
         return out
+
+
+def _principal_axis(x: np.ndarray) -> np.ndarray:
+    """The unit direction of the best-fit line of centres ``x`` (k, 3), oriented from the first
+    centre towards the last."""
+    axis = np.linalg.svd(x - x.mean(axis=0))[2][0]
+    return -axis if axis @ (x[-1] - x[0]) < 0 else axis
+
+
+def axis_tilt(x) -> float:
+    """Angle (radians) of the best-fit line of centres ``x`` (k, 3) to the plane z = 0, positive
+    where it rises from the first centre towards the last (a swimmer's tilt above the wall)."""
+    axis = _principal_axis(np.asarray(x, float))
+    return float(math.asin(max(-1.0, min(1.0, axis[2]))))
 
 
 # -- reading -------------------------------------------------------------------------------------
@@ -599,4 +644,4 @@ def prescribed_three_sphere(alpha: float, lambda1: float, d, phi, description: s
 
 __all__ = ["ARM_KINDS", "LENGTH_TOLERANCE", "SphereSpec", "PrescribedArm", "SpringArm", "MuscleArm",
            "ArmSpec", "BendSpec", "SwimmerSpec", "swimmer_from_dict", "load_swimmer", "example_names",
-           "example_path", "from_params", "prescribed_three_sphere", "collinear_positions"]
+           "example_path", "from_params", "prescribed_three_sphere", "collinear_positions", "axis_tilt"]

@@ -55,6 +55,20 @@ above. Quote a path in the shell. Example:
 
 The mujoco route takes the MUJOCO RUN and EXTRAPOLATION options of 'mjswim simulate'
 (every RunSettings field but the mobility and the force path).
+
+--route trajectory (a swimmer file above a wall, --mobility rpy-wall or oseen-wall): each point
+is run from its configuration for --periods whole periods (default {state_periods}) and its
+'state' column says what it ends in: trapped (a sphere reached the wall, or the height settled
+with the lowest sphere within a radius of it), escaping (rising period after period, not
+slowing geometrically), gliding (height and tilt settled above that) or undetermined (run more
+periods), by the rules of mjswim.models.trajectory.classify_heights; final_height,
+height_rate, final_tilt, tilt_rate, final_gap, drift, periods_run and contact_time back it. A
+point's configuration: 'height' (its centroid above the wall z = 0) and 'tilt' (its axis' angle
+to the wall, radians, > 0 rising from its first sphere to its last), swept names that move the
+file's swimmer rigidly (the heading along the wall is the file's); either not swept keeps the
+file's. Example:
+  mjswim sweep --swimmer najafi-golestanian --mobility rpy-wall --route trajectory \
+    --param height=0.3:1:8 --param tilt=-0.5:0.5:11 --periods 30 --out states.csv
 """
 
 PLOT_DESCRIPTION = """\
@@ -74,6 +88,7 @@ COMMANDS = {"sweep": "grid of parameters/forcing through theory, ode or mujoco -
 def add_parser(subparsers, parents):
     import argparse
 
+    from ..models.trajectory import StateSettings
     from ..studies.sweep import CONNECT_TIMEOUT_S
     from ..studies.sweep.columns import help_text
 
@@ -81,8 +96,9 @@ def add_parser(subparsers, parents):
     p = subparsers.add_parser("sweep", parents=[P.variant, P.params, P.forcing, P.passive, P.swimmer,
                                                 P.mobility, P.mujoco_run, P.extrapolation, P.json],
                               help=COMMANDS["sweep"],
-                              description=SWEEP_DESCRIPTION.format(columns=help_text(),
-                                                                   timeout=CONNECT_TIMEOUT_S),
+                              description=SWEEP_DESCRIPTION.format(
+                                  columns=help_text(), timeout=CONNECT_TIMEOUT_S,
+                                  state_periods=StateSettings().periods),
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--route", choices=ROUTES, default="ode",
                    help="leading order, the overdamped orbit, or MuJoCo (default %(default)s)")
@@ -112,9 +128,14 @@ def add_parser(subparsers, parents):
     from ..settings import ORBIT_SOLVERS, OrbitSettings
     o.add_argument("--solver", choices=ORBIT_SOLVERS, default=None,
                    help=f"periodic-orbit solver (default {OrbitSettings().solver})")
-    m = p.add_argument_group("MUJOCO ROUTE")
+    m = p.add_argument_group("MUJOCO AND TRAJECTORY ROUTES")
     m.add_argument("--periods", type=int_at_least(1), default=None,
-                   help=f"periods per run (default {RUN.periods})")
+                   help=f"mujoco: periods per run (default {RUN.periods}); trajectory: periods run "
+                        f"from each point, whose heights give its state (default "
+                        f"{StateSettings().periods}, at least 2)")
+    m.add_argument("--rtol", type=float, default=None,
+                   help=f"trajectory: the integrator's relative tolerance (default "
+                        f"{StateSettings().rtol:g})")
     p.set_defaults(func=run)
 
     q = subparsers.add_parser("sweep-plot", parents=[P.json],
@@ -144,17 +165,29 @@ def _route_options(args) -> dict:
     if args.python:
         raise ParameterError("--python does not apply to sweep: its mujoco route takes the "
                              "engine plugin where it can be built, as every MuJoCo command does")
-    run = run_settings(args, periods=args.periods).as_dict()
+    if args.rtol is not None and args.route != "trajectory":
+        raise ParameterError("--rtol applies to --route trajectory only")
+    trajectory = args.route == "trajectory"
+    if trajectory:
+        from ..models.trajectory import StateSettings
+
+        given_values = {"periods": args.periods, "rtol": args.rtol}
+        state = StateSettings(**{k: v for k, v in given_values.items() if v is not None})
+        default = StateSettings()
+        options = {k: v for k, v in state.as_dict().items() if v != getattr(default, k)}
+    run = run_settings(args, periods=None if trajectory else args.periods).as_dict()
     mujoco = {k: v for k, v in run.items()
               if k in ROUTE_OPTIONS["mujoco"] and v != getattr(RUN, k)}
     ode = {"solver": args.solver} if args.solver not in (None, OrbitSettings().solver) else {}
+    if trajectory:
+        mujoco.pop("periods", None)
     if args.route != "mujoco" and mujoco:
         name = sorted(mujoco)[0]
         flag = {"timestep": "dt", "start": "from-rest"}.get(name, name.replace("_", "-"))
         raise ParameterError(f"--{flag} applies to --route mujoco only")
     if args.route != "ode" and args.solver is not None:
         raise ParameterError("--solver applies to --route ode only")
-    return {"theory": {}, "ode": ode, "mujoco": mujoco}[args.route]
+    return options if trajectory else {"theory": {}, "ode": ode, "mujoco": mujoco}[args.route]
 
 
 def _sweep_of(args, kind: str, options: dict):
@@ -242,6 +275,10 @@ def run(args) -> int:
 
 
 # -- sweep-plot ---------------------------------------------------------------------------------
+
+#: The colours of the states (mjswim.models.trajectory.STATES: trapped, escaping, gliding,
+#: undetermined) in a heat map of the state column.
+STATE_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#bbbbbb")
 
 #: At most this many labelled decades on a log axis (more are thinned).
 LOG_LABELS = 6
@@ -332,9 +369,18 @@ def figure(selection):
             # A signed output (delta_x): diverging colours centred on zero.
             lim = float(np.max(np.abs(finite)))
             style = {"cmap": "RdBu_r", "vmin": -lim, "vmax": lim}
+        if s.z == "state":
+            # Categories, not a scale: one colour per state, the colour bar naming them.
+            from matplotlib.colors import BoundaryNorm, ListedColormap
+
+            from ..models.trajectory import STATES
+            style = {"cmap": ListedColormap(STATE_COLOURS),
+                     "norm": BoundaryNorm(np.arange(len(STATES) + 1) - 0.5, len(STATES))}
         mesh = ax.pcolormesh(_edges(xs, s.x in logs), _edges(ys, s.y in logs),
                              np.ma.masked_invalid(Z), shading="flat", **style)
-        fig.colorbar(mesh, ax=ax, label=s.z)
+        bar = fig.colorbar(mesh, ax=ax, label=s.z)
+        if s.z == "state":
+            bar.set_ticks(range(len(STATES)), labels=list(STATES))
         ax.set_ylabel(s.y)
         if s.y in logs:
             ax.set_yscale("log")

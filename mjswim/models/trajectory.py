@@ -36,7 +36,7 @@ from .. import hydro
 from ..errors import OrbitError, ParameterError
 from ..files import json_ready
 from ..settings import PERIOD, check_choice
-from ..swimmers import SwimmerSpec
+from ..swimmers import SwimmerSpec, axis_tilt
 
 #: The integrators :func:`trajectory` offers (scipy.integrate's classes).  Measured over 5
 #: periods at rtol 1e-10 (``compare/bench_beads.py --trajectory``; rhs evaluations): the
@@ -309,13 +309,8 @@ def _wall_contact(model, dense, t_old, t_new, y_new):
 
 
 def _tilt(x: np.ndarray) -> float:
-    """Angle (radians) of the best-fit line of centres ``x`` (k, 3) to the plane z = 0, positive
-    where it rises from the first centre towards the last."""
-    X = x - x.mean(axis=0)
-    axis = np.linalg.svd(X)[2][0]
-    if axis @ (x[-1] - x[0]) < 0:
-        axis = -axis
-    return float(math.asin(max(-1.0, min(1.0, axis[2]))))
+    """The tilt of centres ``x`` (k, 3) to the wall (:func:`mjswim.swimmers.axis_tilt`)."""
+    return axis_tilt(x)
 
 
 # -- states above a wall ------------------------------------------------------------------------------
@@ -407,6 +402,37 @@ def classify_heights(heights, tilts=None, gaps=None, radius: float = 0.0,
                      f"period (ratio {r:.3g}); run more periods", float(w[-1]), last)
 
 
+#: The states :func:`classify_heights` names.
+STATES = ("trapped", "escaping", "gliding", "undetermined")
+#: Periods a sweep's trajectory route runs by default (:class:`StateSettings`).
+STATE_PERIODS = 20
+#: Relative tolerance of a sweep's trajectory route by default: the rules read changes of the
+#: height of SETTLED (1e-4) of it per period, which this resolves with three digits to spare.
+STATE_RTOL = 1e-8
+
+
+@dataclass(frozen=True)
+class StateSettings:
+    """How ``mjswim sweep --route trajectory`` classifies a point: ``periods`` integrated from
+    the point's configuration (at least 2: the rules read changes of the per-period height),
+    ``rtol`` and ``method`` of :class:`TrajectorySettings`."""
+
+    periods: int = STATE_PERIODS
+    rtol: float = STATE_RTOL
+    method: str = "LSODA"
+
+    def __post_init__(self) -> None:
+        TrajectorySettings(self.periods, self.method, self.rtol)      # the same checks
+        if self.periods < 2:
+            raise ParameterError(f"periods={self.periods!r}: a state above the wall needs at least "
+                                 "2 periods (it reads the height's changes from period to period)")
+        object.__setattr__(self, "periods", int(self.periods))
+        object.__setattr__(self, "rtol", float(self.rtol))
+
+    def as_dict(self) -> dict:
+        return {"periods": self.periods, "rtol": self.rtol, "method": self.method}
+
+
 def classify_wall_state(traj: Trajectory, group: int = 0) -> WallState:
     """The state above the wall of swimmer ``group`` of a run (:func:`classify_heights` on its
     per-period heights, tilts and gaps)."""
@@ -418,6 +444,7 @@ def classify_wall_state(traj: Trajectory, group: int = 0) -> WallState:
                             float(traj.spec.radii[members].max()), traj.contact)
 
 
-__all__ = ["Trajectory", "TrajectorySettings", "WallState", "trajectory", "classify_wall_state",
+__all__ = ["Trajectory", "TrajectorySettings", "WallState", "StateSettings", "STATES",
+           "STATE_PERIODS", "STATE_RTOL", "trajectory", "classify_wall_state",
            "classify_heights", "METHODS", "RTOL", "CONTACT_GAP", "SETTLED", "NEAR_WALL", "WINDOW",
            "ESCAPE_RISE"]

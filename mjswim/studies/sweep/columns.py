@@ -11,6 +11,9 @@ leaves the cell empty, and a point that failed has ``nan`` in every column it wo
 * A swimmer file's motion (:data:`MOTION`): the displacement and rotation per period in its
   frame, whatever its shape.
 * Each route's own extras (:data:`EXTRAS`).
+* The trajectory route's columns (:data:`TRAJECTORY`, a swimmer file above a wall): the
+  ``state`` the run ends in (:func:`mjswim.models.trajectory.classify_wall_state`) and the
+  numbers it was read from.  ``state`` and ``error`` are text (:data:`TEXT_COLUMNS`).
 """
 
 from __future__ import annotations
@@ -29,10 +32,18 @@ MOTION = ("distance", "angle", "displacement_x", "displacement_y", "displacement
 EXTRAS = {
     "theory": ("max_re_eigenvalue",),
     "ode": ("max_floquet", "min_arm", "newton_iterations", "continued"),
+    "trajectory": (),
     "mujoco": ("delta_x_raw", "displacement_error", "reference_delta_x", "relative_error",
                "reference_distance", "distance_relative_error", "work_relative_error",
                "loop_error", "tension_error", "steps"),
 }
+#: The trajectory route's columns (its only ones: a run above a wall has no periodic orbit,
+#: so none of the per-period measures).
+TRAJECTORY = ("state", "final_height", "height_rate", "final_tilt", "tilt_rate", "final_gap",
+              "drift", "periods_run", "contact_time")
+#: Columns whose cells are text, not numbers.
+TEXT_COLUMNS = ("state", "error")
+
 #: The mujoco route's further columns for a swimmer file (rotations: the paper's swimmers and
 #: the passive arm stay on the x axis and do not turn).
 ROTATION_EXTRAS = ("rotation_error", "reference_angle", "angle_relative_error")
@@ -80,12 +91,30 @@ MEANINGS = {
     "rotation_error": "mujoco: the extrapolation's error estimate of the rotation",
     "reference_angle": "mujoco: the overdamped orbit's angle",
     "angle_relative_error": "mujoco: (angle - reference_angle) / reference_angle",
+    "state": "trajectory: the state above the wall the run ends in (trapped, escaping, gliding, "
+             "undetermined: classify_wall_state's rules over the last periods; nan: the point "
+             "failed)",
+    "final_height": "trajectory: the swimmer's centroid height above the wall after the last "
+                    "whole period (body lengths)",
+    "height_rate": "trajectory: the height's change over the last period (body lengths per "
+                   "period; > 0 rising)",
+    "final_tilt": "trajectory: the angle of the swimmer's axis to the wall after the last period "
+                  "(radians, > 0 where it rises from its first sphere to its last)",
+    "tilt_rate": "trajectory: the tilt's change over the last period (radians per period)",
+    "final_gap": "trajectory: the lowest sphere's gap to the wall (z - a) after the last period",
+    "drift": "trajectory: the centroid's distance along the wall over the last period (body "
+             "lengths per period)",
+    "periods_run": "trajectory: whole periods run (fewer than asked where a sphere reached the "
+                   "wall, which ends the run)",
+    "contact_time": "trajectory: t* where a sphere reached the wall (empty where none did)",
     "error": "why the point failed (empty where it did not)",
 }
 
 
 def outputs(route: str, variant: str) -> tuple[str, ...]:
     """The output columns of a sweep, in the file's order (``error`` last)."""
+    if route == "trajectory":
+        return TRAJECTORY + ("error",)
     if variant == SWIMMER:
         extra = EXTRAS[route] + (ROTATION_EXTRAS if route == "mujoco" else ())
         return MOTION + MEASURES + extra + ("error",)
@@ -95,6 +124,8 @@ def outputs(route: str, variant: str) -> tuple[str, ...]:
 def never_filled(route: str, mobility: str) -> tuple[str, ...]:
     """The columns a sweep's route leaves empty at every point: the paper's formula on the
     mujoco route (MuJoCo measures the centroid) and under a mobility it does not hold for."""
+    if route == "trajectory":
+        return ()
     if route == "mujoco" or mobility not in PAPER_FORMULA_MOBILITIES:
         return PAPER_COLUMNS
     return ()
@@ -112,4 +143,5 @@ def help_text(width: int = 88) -> str:
 
 
 __all__ = ["MEASURES", "PAPER_COLUMNS", "MOTION", "EXTRAS", "ROTATION_EXTRAS", "MEANINGS",
+           "TRAJECTORY", "TEXT_COLUMNS",
            "outputs", "never_filled", "help_text"]

@@ -22,11 +22,11 @@ import numpy as np
 from ...forcing import Forcing
 from ...params import VARIANTS, ParameterError
 from ...settings import MOBILITIES, ROUTES
-from .columns import never_filled
+from .columns import TEXT_COLUMNS, never_filled
 from .errors import SweepError
 from .fields import FIELD_EXAMPLES, is_field_name
-from .grid import (PARAM_NAMES, PASSIVE_ARM, PASSIVE_NAMES, SWEEP_VARIANTS, SWEEPABLE, SWIMMER,
-                   Axis, point_key)
+from .grid import (PARAM_NAMES, PASSIVE_ARM, PASSIVE_NAMES, PLACEMENT_NAMES, SWEEP_VARIANTS,
+                   SWEEPABLE, SWIMMER, Axis, point_key)
 
 FORMAT = "mjswim-sweep"
 #: Version 3: delta_x is the exact mean on every route, the paper's formula delta_x_paper
@@ -73,6 +73,20 @@ def cell_value(text: str) -> float:
     return float(text) if text != "" else math.nan
 
 
+def _states():
+    from ...models.trajectory import STATES
+    return STATES
+
+
+def value_of(name: str, text: str) -> float:
+    """A cell as a number to plot: a numeric cell's value; a ``state`` its index in
+    :data:`mjswim.models.trajectory.STATES` (NaN for a failed point)."""
+    if name == "state":
+        states = _states()
+        return float(states.index(text)) if text in states else math.nan
+    return cell_value(text)
+
+
 @dataclass
 class SweepFile:
     """A sweep's CSV: metadata comment lines, header, rows (dicts of the cells' text)."""
@@ -104,8 +118,8 @@ class SweepFile:
     def column(self, name: str) -> np.ndarray:
         if name not in self.columns:
             raise SweepError(f"{self.path}: no column {name!r}; columns are {', '.join(self.columns)}")
-        if name == "error":
-            return np.array([r["error"] for r in self.rows], dtype=object)
+        if name in TEXT_COLUMNS:
+            return np.array([r[name] for r in self.rows], dtype=object)
         return np.array([cell_value(r[name]) for r in self.rows], float)
 
 
@@ -164,7 +178,9 @@ def check_meta(meta, path) -> None:
         variant, (SWEEPABLE, ", ".join(SWEEPABLE)))
 
     def known(n) -> bool:
-        return n in names if names is not None else isinstance(n, str) and (n == "eps" or is_field_name(n))
+        if names is not None:
+            return n in names
+        return isinstance(n, str) and (n == "eps" or n in PLACEMENT_NAMES or is_field_name(n))
 
     if (not isinstance(inputs, list) or not inputs or len(set(map(str, inputs))) != len(inputs)
             or not all(known(n) for n in inputs)):
@@ -260,13 +276,17 @@ def read_sweep(path: str | Path) -> SweepFile:
         raise SweepError(f"{path} line {header_number}: the header {','.join(columns)} does not "
                          f"match the meta line's inputs and outputs {','.join(expected)}")
     rows = []
-    numeric = columns[:-1]
+    numeric = [c for c in columns if c not in TEXT_COLUMNS]
+    states = set(_states()) | {"nan"}
     for number, line in body[1:]:
         cells = next(csv.reader([line]))
         if len(cells) != len(columns):
             raise SweepError(f"{path} line {number}: {len(cells)} fields, the header has "
                              f"{len(columns)} (the row is damaged: delete that line)")
         row = dict(zip(columns, cells))
+        if "state" in row and row["state"] not in states:
+            raise SweepError(f"{path} line {number}: column state is {row['state']!r}, not one of "
+                             f"{', '.join(sorted(states))} (the row is damaged: delete that line)")
         for name in numeric:
             try:
                 value = cell_value(row[name])
@@ -281,4 +301,4 @@ def read_sweep(path: str | Path) -> SweepFile:
 
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "SweepFile", "read_sweep", "check_meta", "header_text",
-           "format_cell", "cell_value", "latest_rows", "RowFormatter"]
+           "format_cell", "cell_value", "value_of", "latest_rows", "RowFormatter"]

@@ -27,6 +27,9 @@ PASSIVE_ARM = "passive-arm"
 PASSIVE_NAMES = ("H", "damping", "d2", "phi2", "alpha", "lambda1")
 #: A swimmer file's sweep (Sweep.swimmer holds the file).
 SWIMMER = "swimmer"
+#: A swimmer file's placement above a wall (SwimmerSpec.placed): its centroid's height and
+#: its axis' tilt (radians).
+PLACEMENT_NAMES = ("height", "tilt")
 #: Every kind of swimmer a sweep takes.
 SWEEP_VARIANTS = VARIANTS + (PASSIVE_ARM, SWIMMER)
 #: Significant digits that identify a point already in a file.
@@ -35,10 +38,11 @@ KEY_DIGITS = 12
 
 def known_name_problem(name: str) -> str | None:
     """Why no sweep takes ``name``, or None (each sweep checks its own: Sweep.name_problem)."""
-    if name in SWEEPABLE + PASSIVE_NAMES or is_field_name(name):
+    if name in SWEEPABLE + PASSIVE_NAMES + PLACEMENT_NAMES or is_field_name(name):
         return None
     return (f"cannot sweep {name!r}; choose from {', '.join(SWEEPABLE)} (the passive arm: "
-            f"{', '.join(PASSIVE_NAMES)}; a swimmer file: a field path, {FIELD_EXAMPLES})")
+            f"{', '.join(PASSIVE_NAMES)}; a swimmer file: a field path, {FIELD_EXAMPLES}, or "
+            "height, tilt above a wall)")
 
 
 @dataclass(frozen=True)
@@ -154,4 +158,4 @@ def point_order(point: dict, names: Iterable[str]) -> tuple:
 
 __all__ = ["Axis", "SweepError", "parse_axis", "grid_points", "point_key", "point_order",
            "PARAM_NAMES", "FORCING_NAMES", "SWEEPABLE", "PASSIVE_ARM", "PASSIVE_NAMES", "SWIMMER",
-           "SWEEP_VARIANTS", "KEY_DIGITS", "known_name_problem"]
+           "SWEEP_VARIANTS", "KEY_DIGITS", "known_name_problem", "PLACEMENT_NAMES"]

@@ -7,7 +7,11 @@ Each point becomes a :class:`mjswim.cases.Case` (:meth:`Sweep.case`) and goes th
 * ``ode``: the case's own overdamped orbit, :meth:`~mjswim.cases.Case.reference_orbit` (what
   ``mjswim ode`` gives), read from the one :class:`~mjswim.models.orbit.Orbit` record;
 * ``mujoco``: :func:`mjswim.simulate.simulate` started from that orbit, compared with it by
-  :func:`mjswim.agreement.agreement` (what ``mjswim simulate`` gives).
+  :func:`mjswim.agreement.agreement` (what ``mjswim simulate`` gives);
+* ``trajectory`` (a swimmer file above a wall): :func:`mjswim.models.trajectory.trajectory` from
+  the point's configuration over the periods of
+  :class:`~mjswim.models.trajectory.StateSettings`, and the state it ends in
+  (:func:`~mjswim.models.trajectory.classify_wall_state`) with the numbers behind it.
 
 A row is a pure function of the sweep and the point: every orbit starts from the case's own
 start (rest; on failure, continuation in eps from rest), never from another point's orbit, so
@@ -128,7 +132,28 @@ def mujoco_row(sweep, case) -> dict:
             "tension_error": ag.tension_error, "steps": res.steps}
 
 
-ROWS = {"theory": theory_row, "ode": ode_row, "mujoco": mujoco_row}
+def trajectory_row(sweep, case) -> dict:
+    """The state above the wall of a run from the point's configuration, and what backs it:
+    the last per-period height, tilt and gap, their last changes, the drift along the wall over
+    the last period, the periods run and the contact time (None where no sphere reached the
+    wall; the changes None where the run ended within its first period)."""
+    from ...models.trajectory import StateSettings, classify_wall_state, trajectory
+
+    s = StateSettings(**sweep.options)
+    run = trajectory(case.spec, case.eps, s.periods, rtol=s.rtol, method=s.method,
+                     samples_per_period=1)
+    state = classify_wall_state(run)
+    h, tilt, gc = run.heights[0], run.tilts[0], run.group_centroids[0]
+    whole = run.periods >= 1
+    step = gc[-1] - gc[-2] if whole else None
+    return {"state": state.state, "final_height": h[-1],
+            "height_rate": h[-1] - h[-2] if whole else None, "final_tilt": tilt[-1],
+            "tilt_rate": tilt[-1] - tilt[-2] if whole else None, "final_gap": run.gaps[0, -1],
+            "drift": math.hypot(step[0], step[1]) if whole else None,
+            "periods_run": run.periods, "contact_time": run.contact_time}
+
+
+ROWS = {"theory": theory_row, "ode": ode_row, "mujoco": mujoco_row, "trajectory": trajectory_row}
 
 
 def _clean_message(err: BaseException) -> str:
@@ -162,6 +187,8 @@ def evaluate_point(sweep, point: dict) -> dict:
             row[name] = None
         elif values is None:
             row[name] = math.nan
+        elif isinstance(values[name], str):
+            row[name] = values[name]          # a text column (state)
         else:
             row[name] = _number(values[name])
     row["error"] = error
@@ -174,4 +201,5 @@ def evaluate_batch(sweep, points: list[dict]) -> list[dict]:
 
 
 __all__ = ["evaluate_point", "evaluate_batch", "orbit", "theory_row", "ode_row", "mujoco_row",
+           "trajectory_row",
            "ROWS", "CONTINUATION_STEPS"]

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .csvfile import SweepFile, cell_value, latest_rows
+from .csvfile import SweepFile, latest_rows, value_of
 from .errors import SweepError
 
 
@@ -58,7 +58,7 @@ class Selection:
             grp.sort(key=lambda r: float(r[self.x]))
             label = ", ".join(f"{n}={v:.4g}" for n, v in key) or None
             out.append((label, np.array([float(r[self.x]) for r in grp]),
-                        np.array([cell_value(r[self.z]) for r in grp])))
+                        np.array([value_of(self.z, r[self.z]) for r in grp])))
         return out
 
     def grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -68,12 +68,12 @@ class Selection:
         Z = np.full((len(ys), len(xs)), np.nan)
         for r in self.rows:
             Z[np.searchsorted(ys, float(r[self.y])), np.searchsorted(xs, float(r[self.x]))] = \
-                cell_value(r[self.z])
+                value_of(self.z, r[self.z])
         return xs, ys, Z
 
     @property
     def without_value(self) -> int:
-        return sum(1 for r in self.rows if not math.isfinite(cell_value(r[self.z])))
+        return sum(1 for r in self.rows if not math.isfinite(value_of(self.z, r[self.z])))
 
     def title(self) -> str:
         meta = self.file.meta

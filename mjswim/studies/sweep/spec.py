@@ -9,21 +9,23 @@ from dataclasses import dataclass, field, fields
 
 from ...forcing import Forcing
 from ...params import VARIANTS, ParameterError, Params, preset, preset_with
-from ...settings import MOBILITIES, ROUTES, OrbitSettings, RunSettings, check_choice
+from ...models.trajectory import StateSettings
+from ...settings import MOBILITIES, ROUTES, WALL_MOBILITIES, OrbitSettings, RunSettings, check_choice
 from . import columns
 from .errors import SweepError
 from .fields import field_problem, with_field
-from .grid import (PARAM_NAMES, PASSIVE_ARM, PASSIVE_NAMES, SWEEP_VARIANTS, SWEEPABLE, SWIMMER,
-                   Axis, grid_points)
+from .grid import (PARAM_NAMES, PASSIVE_ARM, PASSIVE_NAMES, PLACEMENT_NAMES, SWEEP_VARIANTS,
+                   SWEEPABLE, SWIMMER, Axis, grid_points)
 
 #: Options each route takes, checked when a Sweep is made: ode, the OrbitSettings fields;
 #: mujoco, the RunSettings fields but the mobility (the Sweep's own) and the force path (chosen
-#: as every MuJoCo command chooses it: the plugins where they can be built).  A new field of
-#: either is an option here without a second list.
+#: as every MuJoCo command chooses it: the plugins where they can be built); trajectory, the
+#: StateSettings fields.  A new field of any is an option here without a second list.
 ROUTE_OPTIONS = {
     "theory": (),
     "ode": tuple(f.name for f in fields(OrbitSettings)),
     "mujoco": tuple(f.name for f in fields(RunSettings) if f.name not in ("mobility", "force_path")),
+    "trajectory": tuple(f.name for f in fields(StateSettings)),
 }
 PHASE_CONVENTION = "arm 2 advanced: sigma~_2(t*) -> sigma~_2(t* + phase)"
 
@@ -60,6 +62,9 @@ class Sweep:
             raise SweepError(f"route={self.route!r}: choose one of {', '.join(ROUTES)}")
         if self.variant not in SWEEP_VARIANTS:
             raise SweepError(f"variant={self.variant!r}: choose one of {', '.join(SWEEP_VARIANTS)}")
+        if self.route == "trajectory" and self.variant != SWIMMER:
+            raise SweepError("the trajectory route classifies a swimmer file's state above a wall: "
+                             "give --swimmer NAME|FILE with --mobility rpy-wall or oseen-wall")
         if self.variant == SWIMMER:
             self._init_swimmer()
         elif self.variant == PASSIVE_ARM:
@@ -115,6 +120,14 @@ class Sweep:
         spec = swimmer_from_dict(self.swimmer).with_mobility(self.mobility)
         object.__setattr__(self, "mobility", spec.mobility)
         object.__setattr__(self, "swimmer", json.loads(json.dumps(spec.as_dict())))
+        if self.route == "trajectory":
+            if spec.mobility not in WALL_MOBILITIES:
+                raise SweepError(f"the trajectory route classifies the state above a wall, and "
+                                 f"the mobility is {spec.mobility} (free space): give --mobility "
+                                 f"{' or '.join(WALL_MOBILITIES)}")
+            if len(spec.groups) > 1:
+                raise SweepError(f"the trajectory route classifies one swimmer's state above the "
+                                 f"wall; this file holds {len(spec.groups)} (use mjswim trajectory)")
         if self.eps is not None:
             if not spec.muscles:
                 raise SweepError("eps scales the muscles' forcing: this swimmer file has no muscle "
@@ -135,7 +148,8 @@ class Sweep:
         if self.route != "theory":
             # The file records what changes the numbers: the fields that differ from the
             # defaults, as the settings hold them (extrapolation='none' is levels=1 too).
-            kind = OrbitSettings if self.route == "ode" else RunSettings
+            kind = {"ode": OrbitSettings, "mujoco": RunSettings,
+                    "trajectory": StateSettings}[self.route]
             default = kind().as_dict()
             given = kind(**self.options).as_dict()
             object.__setattr__(self, "options", {k: v for k, v in given.items()
@@ -155,8 +169,22 @@ class Sweep:
                 if self.swimmer_spec().muscles:
                     return None
                 return "cannot sweep 'eps': this swimmer file has no muscle arm"
+            if name in PLACEMENT_NAMES:
+                return self._placement_problem(name)
             return field_problem(self.swimmer, name)
         return None if name in SWEEPABLE else f"cannot sweep {name!r}; choose from {', '.join(SWEEPABLE)}"
+
+    def _placement_problem(self, name: str) -> str | None:
+        """Why a swimmer file's ``height`` or ``tilt`` cannot be swept, or None."""
+        spec = self.swimmer_spec()
+        if self.mobility not in WALL_MOBILITIES:
+            return (f"cannot sweep {name!r}: it places the swimmer above a wall and the mobility "
+                    f"is {self.mobility} (free space, where a rigid move changes nothing); give "
+                    f"--mobility {' or '.join(WALL_MOBILITIES)}")
+        if len(spec.groups) > 1:
+            return (f"cannot sweep {name!r}: the file holds {len(spec.groups)} swimmers and it "
+                    "places one")
+        return None
 
     def outputs(self) -> tuple[str, ...]:
         """The output columns (:func:`mjswim.studies.sweep.columns.outputs`)."""
@@ -281,15 +309,20 @@ class Sweep:
     def swimmer_spec(self, point: dict | None = None):
         """The swimmer file's :class:`~mjswim.swimmers.SwimmerSpec` at a grid point (its fields
         set; checked: an invalid value is a ParameterError naming the field), under the sweep's
-        mobility."""
+        mobility; a point's ``height`` and ``tilt`` then place it above the wall
+        (:meth:`~mjswim.swimmers.SwimmerSpec.placed`)."""
         from ...swimmers import swimmer_from_dict
 
         data = self.swimmer
-        for name, value in (point or {}).items():
-            if name != "eps":
+        point = point or {}
+        for name, value in point.items():
+            if name != "eps" and name not in PLACEMENT_NAMES:
                 data = with_field(data, name, value)
         try:
-            return swimmer_from_dict(data, self.name).with_mobility(self.mobility)
+            spec = swimmer_from_dict(data, self.name).with_mobility(self.mobility)
+            if any(n in point for n in PLACEMENT_NAMES):
+                spec = spec.placed(point.get("height"), point.get("tilt"))
+            return spec
         except ParameterError as err:
             raise ParameterError(f"the swimmer file at this point: {err}") from None
 
@@ -306,7 +339,7 @@ class Sweep:
                "mobility": self.mobility, "options": dict(sorted(self.options.items()))}
         if self.variant == SWIMMER:
             data = {k: v for k, v in self.swimmer.items() if k != "description"}
-            for name in sorted(swept - {"eps"}):
+            for name in sorted(swept - {"eps"} - set(PLACEMENT_NAMES)):
                 data = with_field(data, name, None)
             out["swimmer"] = data
         return out
