@@ -1,0 +1,65 @@
+"""Shared parts of the wall and pair studies (wall_far_field, wall_states, table1_wall,
+ng_pair): the command line (--quick, --out compare/report), the study swimmers, and writing
+the numbers as strict JSON."""
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from mjswim.files import json_ready
+from mjswim.swimmers import BendSpec, SwimmerSpec, prescribed_three_sphere
+
+REPORT = Path(__file__).resolve().parent / "report"
+
+
+def setup(doc: str):
+    """(args, out folder, progress) of a study: ``--quick`` and ``--out`` (default compare/report)."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="a small version (seconds to a minute)")
+    ap.add_argument("--out", default=str(REPORT), help="output folder (default: %(default)s)")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+
+    def progress(msg):
+        print(f"[{time.monotonic() - t0:6.1f}s] {msg}", file=sys.stderr, flush=True)
+
+    return args, out, progress
+
+
+def ng(amplitude: float = 0.05, mobility: str = "rpy-wall", bend: float | None = None,
+       phase: float = math.pi / 2) -> SwimmerSpec:
+    """The Najafi-Golestanian swimmer of the shipped file (spheres of radius 0.05, arms of rest
+    0.5, arm 1 leading by ``phase``) with stroke ``amplitude`` on both arms, under ``mobility``,
+    with a bend of stiffness ``bend`` at its middle sphere (None: none)."""
+    s = prescribed_three_sphere(0.05, 0.5, (amplitude, amplitude), (phase, 0.0), name="ng")
+    bends = () if bend is None else (BendSpec((0, 1, 2), bend),)
+    return SwimmerSpec(s.spheres, s.arms, mobility, f"Najafi-Golestanian, amplitude {amplitude:g}",
+                       "ng", bends)
+
+
+def write_json(path: Path, data: dict) -> None:
+    path.write_text(json.dumps(json_ready(data), indent=1, allow_nan=False) + "\n")
+    print(path)
+
+
+def fit_slope(x, y) -> float:
+    """Slope of log|y| against log x (least squares)."""
+    import numpy as np
+
+    return float(np.polyfit(np.log(x), np.log(np.abs(y)), 1)[0])
+
+
+def mujoco_route():
+    """The MuJoCo route of a trajectory (``mujoco_trajectory``) where this checkout has it, else
+    None and why."""
+    try:
+        from mjswim.engine.trajectory import mujoco_trajectory
+    except ImportError:
+        return None, ("the MuJoCo route of a trajectory (mjswim.engine.trajectory) is not in this "
+                      "checkout yet: no MuJoCo points")
+    return mujoco_trajectory, None

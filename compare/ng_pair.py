@@ -1,0 +1,109 @@
+"""Two Najafi-Golestanian swimmers side by side: their relative drift per period against their
+phase difference (Pooley, Alexander & Yeomans, PRL 99, 228103 (2007)).
+
+One swimmer file with two groups: swimmer A on the x axis, swimmer B the same swimmer moved by
+D along y (side by side, both heading +x), its strokes dphi ahead of A's (A's arms' phases
+pi/2 - dphi/2 and -dphi/2, B's pi/2 + dphi/2 and dphi/2), each kept straight by a bend of
+stiffness 1 at its middle sphere, in free space (oseen, the file's mobility).  Over one period
+from the file's configuration: B's centroid displacement less A's, along the swimming
+direction (dx, > 0: B pulls ahead) and across (dy, > 0: they move apart).
+
+Symmetry: the mirror y -> D - y swaps the swimmers and maps the file of dphi onto that of
+-dphi, so dx is odd in dphi (and zero at dphi = 0) and dy even; the run checks both to the
+integration's tolerance.
+
+Writes ng_pair.png and ng_pair.json into --out.
+
+    python compare/ng_pair.py [--quick]
+"""
+
+import math
+
+import numpy as np
+
+from _wall import mujoco_route, ng, setup, write_json
+from mjswim.models.trajectory import trajectory
+from mjswim.swimmers import BendSpec, SphereSpec, SwimmerSpec, collinear_positions
+
+#: The distance between the swimmers' axes (body lengths).
+D = 1.0
+AMPLITUDE = 0.05
+RTOL = 1e-10
+FULL = np.linspace(-math.pi, math.pi, 13)
+QUICK = np.array([-math.pi / 2, 0.0, math.pi / 2])
+
+
+def _swimmer(phase: float, y: float, first: int, mobility: str):
+    """One swimmer's spheres and arms: its strokes advanced by ``phase``, its axis on the line
+    y = ``y``, its centroid at x = 0 at t* = 0, its spheres numbered from ``first``."""
+    base = ng(AMPLITUDE, mobility, 1.0)
+    arms = tuple(type(arm)((arm.spheres[0] + first, arm.spheres[1] + first), arm.rest,
+                           arm.amplitude, arm.phase + phase) for arm in base.arms)
+    lengths = [float(arm.length(0.0)) for arm in arms]
+    spheres = tuple(SphereSpec(0.05, (p[0], y, 0.0)) for p in collinear_positions(lengths))
+    return spheres, arms
+
+
+def pair(dphi: float, distance: float = D, mobility: str = "oseen") -> SwimmerSpec:
+    """The two swimmers as one file (spheres 0-2 swimmer A, 3-5 swimmer B), B's strokes
+    ``dphi`` ahead of A's: A's advanced by -dphi/2, B's by +dphi/2, so that the mirror that
+    swaps them is the file of -dphi exactly (not only up to a shift of time, which would move
+    their centroids' offset along x by the stroke's own oscillation)."""
+    sa, aa = _swimmer(-dphi / 2, 0.0, 0, mobility)
+    sb, ab = _swimmer(dphi / 2, distance, 3, mobility)
+    return SwimmerSpec(sa + sb, aa + ab, mobility,
+                       f"two Najafi-Golestanian swimmers {distance:g} apart, B {dphi:.4g} ahead",
+                       "ng-pair", (BendSpec((0, 1, 2), 1.0), BendSpec((3, 4, 5), 1.0)))
+
+
+def relative_drift(dphi: float, distance: float = D, rtol: float = RTOL) -> np.ndarray:
+    """B's displacement over one period less A's (3,)."""
+    run = trajectory(pair(dphi, distance), periods=1, samples_per_period=1, rtol=rtol)
+    d = run.group_displacements[:, 0]
+    return d[1] - d[0]
+
+
+def figure(phases, drifts, png):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ax.plot(phases, drifts[:, 0], "o-", ms=4, label="dx (B ahead of A)")
+    ax.plot(phases, drifts[:, 1], "s-", ms=4, label="dy (apart)")
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xlabel("phase difference dphi (rad; B's strokes advanced)")
+    ax.set_ylabel("relative drift per period (body lengths)")
+    ax.set_title(f"two NG swimmers side by side, {D:g} apart (oseen, bead model)", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    print(png)
+
+
+def main():
+    args, out, progress = setup(__doc__)
+    phases = QUICK if args.quick else FULL
+    drifts = []
+    for p in phases:
+        drifts.append(relative_drift(float(p)))
+        progress(f"dphi = {p:+.3f}: dx {drifts[-1][0]:+.3e}, dy {drifts[-1][1]:+.3e}")
+    drifts = np.array(drifts)
+    # the symmetry: dx odd, dy even in dphi (phases symmetric about 0)
+    odd = float(np.max(np.abs(drifts[:, 0] + drifts[::-1, 0])))
+    even = float(np.max(np.abs(drifts[:, 1] - drifts[::-1, 1])))
+    scale = float(np.max(np.abs(drifts[:, :2])))
+    _, why = mujoco_route()
+    name = "ng_pair_quick" if args.quick else "ng_pair"
+    figure(phases, drifts, out / f"{name}.png")
+    write_json(out / f"{name}.json", {
+        "distance": D, "amplitude": AMPLITUDE, "mobility": "oseen", "bend_stiffness": 1.0,
+        "rtol": RTOL, "phases": phases, "dx": drifts[:, 0], "dy": drifts[:, 1],
+        "dz": drifts[:, 2], "dx_odd_residual": odd, "dy_even_residual": even,
+        "largest_drift": scale, "mujoco": None, "mujoco_note": why,
+        "command": "python compare/ng_pair.py" + (" --quick" if args.quick else "")})
+
+
+if __name__ == "__main__":
+    main()

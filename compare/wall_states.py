@@ -1,0 +1,167 @@
+"""The states of a straight three-sphere swimmer above a wall: a state diagram over the initial
+height and tilt, each point classified from its own trajectory by `mjswim sweep --route
+trajectory`, and example trajectories of each state.
+
+The swimmer: the Najafi-Golestanian swimmer (spheres of radius 0.05, arms of rest 0.5, arm 1 a
+quarter period ahead) with a stroke amplitude of 0.3 on both arms (the shipped file's 0.05
+moves 0.001 body lengths a period: the wall's effect on it would need thousands of periods; at
+0.3 it moves 0.047), under rpy-wall, kept straight by a bend at its middle sphere of stiffness
+BEND = 0.1 (mu omega l^3 per radian; its largest bend over the example runs is reported, 0.5
+degree where measured; a stiffer bend makes the field stiff and LSODA slower for no visible
+change of the path).  A point is the file moved rigidly: its centroid at `height` above the
+wall, its axis at `tilt` (radians, > 0 rising towards the leading sphere 2: it swims towards
++x, arm 1 leading).  A point whose lowest sphere would be in the wall fails (an empty cell).
+
+Writes wall_states.csv (the sweep), wall_states.png and wall_states.json (counts per state,
+the grid, the examples, the wall time) into --out.
+
+    python compare/wall_states.py [--quick]
+"""
+
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from _wall import mujoco_route, ng, setup, write_json
+from mjswim.models.trajectory import STATES, classify_wall_state, trajectory
+from mjswim.studies.sweep import read_sweep
+
+#: The bend's stiffness at the middle sphere (mu omega l^3 per radian).
+BEND = 0.1
+#: The stroke amplitude of both arms (rest 0.5).
+AMPLITUDE = 0.3
+#: The integrator's tolerance for the states: heights to 1e-5 of themselves (rtol 1e-4 and 1e-6
+#: runs of this swimmer agree to 1e-5 over 5 periods), below the rules' SETTLED = 1e-4.
+RTOL = 1e-5
+FULL = {"heights": (0.15, 1.05, 20), "tilts": (-0.6, 0.6, 20), "periods": 12}
+QUICK = {"heights": (0.3, 0.9, 3), "tilts": (-0.4, 0.4, 3), "periods": 6}
+
+
+def swimmer():
+    return ng(AMPLITUDE, "rpy-wall", BEND)
+
+
+def run_sweep(path_file, csv, grid, workers=2):
+    """The state diagram through the command line; (wall seconds, the sweep file)."""
+    h, t = grid["heights"], grid["tilts"]
+    cmd = [sys.executable, "-m", "mjswim.cli", "sweep", "--swimmer", str(path_file),
+           "--route", "trajectory", "--param", f"height={h[0]}:{h[1]}:{h[2]}",
+           "--param", f"tilt={t[0]}:{t[1]}:{t[2]}", "--periods", str(grid["periods"]),
+           "--rtol", str(RTOL), "--workers", str(workers), "--out", str(csv), "--quiet"]
+    t0 = time.monotonic()
+    subprocess.run(cmd, check=True)
+    return time.monotonic() - t0, read_sweep(csv)
+
+
+def bend_angle(positions) -> float:
+    """The largest bend (radians from straight) at the middle sphere over a run's samples."""
+    u = positions[:, 0] - positions[:, 1]
+    w = positions[:, 2] - positions[:, 1]
+    c = np.einsum("ij,ij->i", u, w) / np.linalg.norm(u, axis=1) / np.linalg.norm(w, axis=1)
+    return float(np.max(np.pi - np.arccos(np.clip(c, -1.0, 1.0))))
+
+
+def examples(sf, periods):
+    """One point per state found (the one nearest the grid's middle), run again with samples."""
+    rows = [r for r in sf.rows if r["state"] in STATES]
+    h_mid = np.median([float(r["height"]) for r in rows])
+    out = []
+    for state in STATES:
+        mine = [r for r in rows if r["state"] == state]
+        if not mine:
+            continue
+        r = min(mine, key=lambda r: (abs(float(r["height"]) - h_mid) + abs(float(r["tilt"]))))
+        h, tilt = float(r["height"]), float(r["tilt"])
+        run = trajectory(swimmer().placed(h, tilt), None, periods, rtol=RTOL, samples_per_period=8)
+        again = classify_wall_state(run)
+        out.append({"state": state, "height": h, "tilt": tilt, "run": run,
+                    "state_again": again.state, "reason": again.reason,
+                    "max_bend": bend_angle(run.positions)})
+    return out
+
+
+def figure(sf, cases, png):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    from mjswim.cli.sweep import STATE_COLOURS
+
+    hs = np.array(sorted({float(r["height"]) for r in sf.rows}))
+    ts = np.array(sorted({float(r["tilt"]) for r in sf.rows}))
+    Z = np.full((len(hs), len(ts)), np.nan)
+    for r in sf.rows:
+        if r["state"] in STATES:
+            Z[np.searchsorted(hs, float(r["height"])), np.searchsorted(ts, float(r["tilt"]))] = \
+                STATES.index(r["state"])
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.4))
+    def edges(v):
+        if len(v) == 1:
+            return np.array([v[0] - 0.5, v[0] + 0.5])
+        mid = (v[1:] + v[:-1]) / 2
+        return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+    mesh = a.pcolormesh(edges(ts), edges(hs), np.ma.masked_invalid(Z),
+                        cmap=ListedColormap(STATE_COLOURS),
+                        norm=BoundaryNorm(np.arange(len(STATES) + 1) - 0.5, len(STATES)))
+    bar = fig.colorbar(mesh, ax=a)
+    bar.set_ticks(range(len(STATES)), labels=list(STATES))
+    for c in cases:
+        a.plot(c["tilt"], c["height"], "k*", ms=10)
+    a.set_xlabel("initial tilt (rad)")
+    a.set_ylabel("initial height h (body lengths)")
+    a.set_title(f"state after {sf.meta['options'].get('periods')} periods (white: in the wall)",
+                fontsize=9)
+    for c in cases:
+        run = c["run"]
+        gc = run.positions.mean(axis=1)
+        colour = STATE_COLOURS[STATES.index(c["state"])]
+        b.plot(gc[:, 0], gc[:, 2], color=colour,
+               label=f"{c['state']} (h={c['height']:.2f}, tilt={c['tilt']:.2f})")
+        b.plot(gc[0, 0], gc[0, 2], "o", color=colour)
+    b.axhline(0.05, color="k", lw=0.8, ls=":")
+    b.set_xlabel("x (body lengths)")
+    b.set_ylabel("centroid height z")
+    b.set_title("example trajectories (dotted: a sphere's radius above the wall)", fontsize=9)
+    b.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    print(png)
+
+
+def main():
+    args, out, progress = setup(__doc__)
+    grid = QUICK if args.quick else FULL
+    from mjswim.files import atomic_write
+    import json
+    path_file = out / "wall_states_swimmer.json"
+    with atomic_write(path_file, "w") as fh:
+        json.dump(swimmer().as_dict(), fh, indent=1)
+    csv = out / ("wall_states_quick.csv" if args.quick else "wall_states.csv")
+    # An existing file is resumed (the sweep skips its points, whose rows are the same to the
+    # bit): the wall time reported is this call's, for the points it computed.
+    progress(f"sweep of {grid['heights'][2] * grid['tilts'][2]} points, {grid['periods']} periods")
+    wall, sf = run_sweep(path_file, csv, grid)
+    counts = {s: sum(r["state"] == s for r in sf.rows) for s in STATES}
+    counts["failed"] = sum(r["error"] != "" for r in sf.rows)
+    progress(f"counts {counts}")
+    cases = examples(sf, grid["periods"])
+    _, why = mujoco_route()
+    name = "wall_states_quick" if args.quick else "wall_states"
+    figure(sf, cases, out / f"{name}.png")
+    write_json(out / f"{name}.json", {
+        "swimmer": {"amplitude": AMPLITUDE, "bend_stiffness": BEND, "radius": 0.05, "rest": 0.5,
+                    "mobility": "rpy-wall"},
+        "grid": grid, "rtol": RTOL, "points": len(sf.rows), "counts": counts,
+        "sweep_wall_s": wall, "workers": 2,
+        "examples": [{k: v for k, v in c.items() if k != "run"} for c in cases],
+        "mujoco": None, "mujoco_note": why,
+        "command": "python compare/wall_states.py" + (" --quick" if args.quick else "")})
+
+
+if __name__ == "__main__":
+    main()
