@@ -147,25 +147,24 @@ def _norm(d):
     return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
 
 
-def _tensor(cI, cRR, R, cRz=0.0, czR=0.0, czz=0.0) -> np.ndarray:
+def _tensor(cI, cRR, R, cRz=None, czR=None, czz=None) -> np.ndarray:
     """``cI I + cRR R R^T + cRz R e_z^T + czR e_z R^T + czz e_z e_z^T`` (..., 3, 3) for vectors
-    ``R`` (..., 3) and coefficients (...), built entry by entry (faster than broadcast outer
-    products over many small blocks, and it keeps a complex step)."""
-    Rc = [R[..., p] for p in range(3)]
-    shape = np.broadcast_shapes(R.shape[:-1], *(np.shape(c) for c in (cI, cRR, cRz, czR, czz)))
-    out = np.empty(shape + (3, 3), dtype=np.result_type(cI, cRR, R, cRz, czR, czz))
-    for p in range(3):
-        for q in range(3):
-            v = cRR * (Rc[p] * Rc[q])
-            if p == q:
-                v = v + cI
-            if q == 2:
-                v = v + cRz * Rc[p]
-            if p == 2:
-                v = v + czR * Rc[q]
-            if p == q == 2:
-                v = v + czz
-            out[..., p, q] = v
+    ``R`` (..., 3) and coefficients (...) (None: no such term), keeping a complex step.
+
+    Built as one outer product and three strided updates: a dozen array operations whatever
+    the size, where the cost of a bead model's field is the number of operations on small
+    arrays (3 pairs of 3 spheres), not their size.  Each entry is summed in the order
+    ``cRR R_p R_q + cI + cRz R_p + czR R_q + czz``, as an entry-by-entry loop would."""
+    R = np.asarray(R)
+    out = np.asarray(cRR)[..., None, None] * (R[..., :, None] * R[..., None, :])
+    diag = out.reshape(out.shape[:-2] + (9,))[..., ::4]      # a view of the diagonal
+    diag += np.asarray(cI)[..., None]
+    if cRz is not None:
+        out[..., :, 2] += np.asarray(cRz)[..., None] * R
+    if czR is not None:
+        out[..., 2, :] += np.asarray(czR)[..., None] * R
+    if czz is not None:
+        out[..., 2, 2] += czz
     return out
 
 
@@ -247,10 +246,38 @@ def wall_image_blocks(xi, xj, ai, aj, mu: float, model: str) -> np.ndarray:
     if model not in WALL_MOBILITIES:
         return np.zeros(np.broadcast_shapes(xi.shape, xj.shape) + (3,),
                         dtype=np.result_type(xi, xj, float))
-    t, h = xi[..., 2], xj[..., 2]
     R = xi - xj * _MIRROR
+    t, h = xi[..., 2], xj[..., 2]
+    c = 1.0 / (8.0 * math.pi * mu)
+    if R.dtype == float and R.size <= 3 * SMALL_BATCH:
+        # A few pairs (a bead model's field at one time point): the same coefficients on
+        # Python floats, pair by pair, cost some 100 float operations a pair where the array
+        # path costs some 100 array operations whatever the size (each ~1 us on small arrays).
+        # Both evaluate _image_coefficients' expressions in IEEE double: the same numbers.
+        shape = R.shape[:-1]
+        V = np.empty(shape + (7,))
+        V[..., :3] = R
+        V[..., 3], V[..., 4], V[..., 5], V[..., 6] = t, h, ai, aj
+        C = c * np.array([_image_coefficients(ti, hi, 1.0 / math.sqrt(r0 * r0 + r1 * r1 + r2 * r2),
+                                              a_i, a_j, model)
+                          for r0, r1, r2, ti, hi, a_i, a_j in V.reshape(-1, 7).tolist()]
+                         ).reshape(shape + (5,))
+        return _tensor(C[..., 0], C[..., 1], R, C[..., 2], C[..., 3], C[..., 4])
+    cI, cRR, cRe, ceR, cee = _image_coefficients(t, h, 1.0 / _norm(R), np.asarray(ai),
+                                                 np.asarray(aj), model)
+    return _tensor(c * cI, c * cRR, R, c * cRe, c * ceR, c * cee)
+
+
+#: At most this many pairs, :func:`wall_image_blocks` evaluates its coefficients on Python floats
+#: (the same expressions, :func:`_image_coefficients`); above it, on arrays.
+SMALL_BATCH = 16
+
+
+def _image_coefficients(t, h, u1, ai, aj, model: str):
+    """The five coefficients of :func:`wall_image_blocks` times ``8 pi mu`` (``cI``, ``cRR``,
+    ``cRe``, ``ceR``, ``cee``, its docstring's) from ``t = z_i``, ``h = z_j``, ``u1 = 1/|R|`` and
+    the radii: arrays or Python floats alike (operators only)."""
     R3 = t + h
-    u1 = 1.0 / _norm(R)
     u2 = u1 * u1
     u3 = u1 * u2
     u5 = u3 * u2
@@ -262,7 +289,7 @@ def wall_image_blocks(xi, xj, ai, aj, mu: float, model: str) -> np.ndarray:
     cee = -4.0 * h * h * u3
     if model == "rpy-wall":
         # Faxen's Laplacians: alpha on the receiving sphere i, beta on the forcing sphere j
-        al, be = np.asarray(ai) ** 2 / 6.0, np.asarray(aj) ** 2 / 6.0
+        al, be = ai * ai / 6.0, aj * aj / 6.0
         ab = al * be
         u7 = u5 * u2
         u9 = u7 * u2
@@ -277,8 +304,7 @@ def wall_image_blocks(xi, xj, ai, aj, mu: float, model: str) -> np.ndarray:
         ceR = ceR + (al - be) * 12.0 * h * u5 - ab * 240.0 * R3 * u7
         cee = cee - al * 48.0 * h * R3 * u5 + be * 24.0 * R3 * (h - t) * u5 \
             + ab * (-96.0 * u5 + 720.0 * R3s * u7)
-    c = 1.0 / (8.0 * math.pi * mu)
-    return _tensor(c * cI, c * cRR, R, c * cRe, c * ceR, c * cee)
+    return cI, cRR, cRe, ceR, cee
 
 
 def self_blocks(x, radii, mu: float, model: str) -> np.ndarray:
@@ -299,17 +325,20 @@ def self_blocks(x, radii, mu: float, model: str) -> np.ndarray:
     """
     check_mobility(model)
     x = np.asarray(x)
-    a = np.broadcast_to(np.asarray(radii), x.shape[:-1])
-    c = (1.0 / (6.0 * math.pi * mu * a))[..., None]
+    a = np.asarray(radii)
+    c = 1.0 / (6.0 * math.pi * mu * a)          # (N,) or a number: it broadcasts against x
     if model not in WALL_MOBILITIES:
-        diag = c * np.ones(3)
-    else:
-        q = a / x[..., 2]
-        q3 = q * q * q
-        par = 1.0 - 9.0 / 16.0 * q + q3 / 8.0 - q3 * q * q / 16.0
-        perp = 1.0 - 9.0 / 8.0 * q + q3 / 2.0 - q3 * q * q / 8.0
-        diag = c * np.stack([par, par, perp], axis=-1)
-    return diag[..., :, None] * _EYE
+        return np.broadcast_to(c[..., None, None] * _EYE, x.shape + (3,)).copy()
+    q = a / x[..., 2]
+    q3 = q * q * q
+    par = 1.0 - 9.0 / 16.0 * q + q3 / 8.0 - q3 * q * q / 16.0
+    perp = 1.0 - 9.0 / 8.0 * q + q3 / 2.0 - q3 * q * q / 8.0
+    # the diagonal written in place (a few operations on small arrays: their count is the cost)
+    out = np.zeros(x.shape + (3,), dtype=np.result_type(x, c))
+    out[..., 0, 0] = c * par
+    out[..., 1, 1] = out[..., 0, 0]
+    out[..., 2, 2] = c * perp
+    return out
 
 
 def mobility_3n(x, radii, mu: float, model: str) -> np.ndarray:

@@ -79,15 +79,18 @@ def check_geometry(model, x: np.ndarray) -> None:
     """Raise :class:`~mjswim.errors.HydroError` (one line naming the spheres, or the sphere and
     the wall) where spheres at lab positions ``x`` (m, N, 3) overlap, reach the wall, or are not
     finite."""
-    if not np.all(np.isfinite(x)):
+    # (array methods rather than np.all: the field calls this at every evaluation, where the
+    # count of operations on small arrays is the cost)
+    if not np.isfinite(x).all():
         raise hydro.HydroError("a sphere position is not finite: the integration diverged")
     i, j = model.iu
     d = x[:, j] - x[:, i]
     gap = np.sqrt(np.einsum("mpc,mpc->mp", d, d)) - model.contact
-    bad = ~(gap > 0).all(axis=1)
-    if model.wall:
-        bad |= ~(x[:, :, 2] > model.radii).all(axis=1)
-    if np.any(bad):
+    ok = (gap > 0).all() and (not model.wall or (x[:, :, 2] > model.radii).all())
+    if not ok:
+        bad = ~(gap > 0).all(axis=1)
+        if model.wall:
+            bad |= ~(x[:, :, 2] > model.radii).all(axis=1)
         hydro.check_spheres(x[int(np.argmax(bad))], model.radii, model.mobility)   # raises
 
 
@@ -125,25 +128,28 @@ def _bend_local(X: np.ndarray, kb: np.ndarray) -> np.ndarray:
     :meth:`mjswim.swimmers.BendSpec.forces`, written with sums of products so that a complex step
     passes through."""
     u, w = X[..., 0, :] - X[..., 1, :], X[..., 2, :] - X[..., 1, :]
-    lu = np.sqrt(np.sum(u * u, axis=-1))[..., None]
-    lw = np.sqrt(np.sum(w * w, axis=-1))[..., None]
+    lu = np.sqrt((u * u).sum(axis=-1, keepdims=True))
+    lw = np.sqrt((w * w).sum(axis=-1, keepdims=True))
     eu, ew = u / lu, w / lw
-    c = np.sum(eu * ew, axis=-1)[..., None]
+    c = (eu * ew).sum(axis=-1, keepdims=True)
     gi = (ew - c * eu) / lu
     gk = (eu - c * ew) / lw
     k = kb[:, None]
-    return np.stack([-k * gi, k * (gi + gk), -k * gk], axis=-2)
+    out = np.empty(X.shape, dtype=gi.dtype)
+    out[..., 0, :] = -k * gi
+    out[..., 1, :] = k * (gi + gk)
+    out[..., 2, :] = -k * gk
+    return out
 
 
 def bend_forces(model, xs: np.ndarray) -> np.ndarray:
     """(m, N, d) forces of the bends on the spheres at subspace coordinates ``xs`` (m, N, d)."""
-    F = np.zeros(xs.shape)
     if not len(model.bend_spheres):
-        return F
+        return np.zeros(xs.shape)
     local = _bend_local(xs[:, model.bend_spheres], model.bend_stiffness)   # (m, bends, 3, d)
-    for r in range(3):
-        np.add.at(F, (slice(None), model.bend_spheres[:, r]), local[:, :, r])
-    return F
+    m, d = xs.shape[0], xs.shape[2]
+    # each sphere's share, summed by one product with the model's 0/1 scatter (N, bends 3)
+    return model.bend_scatter @ local.reshape(m, -1, d)
 
 
 def bend_hessian(model, xs: np.ndarray) -> np.ndarray:

@@ -225,6 +225,10 @@ class BeadModel:
         self.mus_rest = np.array([a.rest for a in mus])
         self.bend_spheres = np.array([b.spheres for b in spec.bends], int).reshape(-1, 3)
         self.bend_stiffness = np.array([b.stiffness for b in spec.bends])
+        # bead_jacobian.bend_forces: row i sums the bends' forces on sphere i (their spheres in
+        # the order bend 0's three, bend 1's, ...)
+        self.bend_scatter = np.zeros((self.N, 3 * len(spec.bends)))
+        self.bend_scatter[self.bend_spheres.ravel(), np.arange(self.bend_spheres.size)] = 1.0
         self._cache = None
 
     # -- coordinates ---------------------------------------------------------------------------
