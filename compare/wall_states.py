@@ -12,8 +12,17 @@ change of the path).  A point is the file moved rigidly: its centroid at `height
 wall, its axis at `tilt` (radians, > 0 rising towards the leading sphere 2: it swims towards
 +x, arm 1 leading).  A point whose lowest sphere would be in the wall fails (an empty cell).
 
+MuJoCo points: one point per state found is run again on the MuJoCo route
+(mjswim.engine.trajectory.mujoco_trajectory, three Stokes numbers extrapolated to St -> 0) and
+classified by the same rules from its own per-period heights, tilts and gaps
+(classify_heights); beside it the overdamped route over the same periods.  A trapped point
+reached the wall on the overdamped route, which the MuJoCo route does not run into (it refuses a
+run past the overdamped contact): both routes are then classified over the whole periods before
+the contact (the trapped point with the most of them is taken), where the swimmer is still
+falling.  On the diagram a MuJoCo point is a circle filled with the MuJoCo route's state's colour.
+
 Writes wall_states.csv (the sweep), wall_states.png and wall_states.json (counts per state,
-the grid, the examples, the wall time) into --out.
+the grid, the examples, the MuJoCo points, the wall time) into --out.
 
     python compare/wall_states.py [--quick]
 """
@@ -26,7 +35,7 @@ import time
 import numpy as np
 
 from _wall import mujoco_route, ng, setup, write_json
-from mjswim.models.trajectory import STATES, classify_wall_state, trajectory
+from mjswim.models.trajectory import STATES, classify_heights, classify_wall_state, trajectory
 from mjswim.studies.sweep import read_sweep
 
 #: The bend's stiffness at the middle sphere (mu omega l^3 per radian).
@@ -45,15 +54,23 @@ def swimmer():
 
 
 def run_sweep(path_file, csv, grid, workers=2):
-    """The state diagram through the command line; (wall seconds, the sweep file)."""
+    """The state diagram through the command line; (wall seconds, CPU seconds of the sweep's
+    processes, points computed by this call, the sweep file)."""
+    import resource
+
+    before = len(read_sweep(csv).rows) if csv.exists() else 0
     h, t = grid["heights"], grid["tilts"]
     cmd = [sys.executable, "-m", "mjswim.cli", "sweep", "--swimmer", str(path_file),
            "--route", "trajectory", "--param", f"height={h[0]}:{h[1]}:{h[2]}",
            "--param", f"tilt={t[0]}:{t[1]}:{t[2]}", "--periods", str(grid["periods"]),
            "--rtol", str(RTOL), "--workers", str(workers), "--out", str(csv), "--quiet"]
     t0 = time.monotonic()
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run(cmd, check=True)
-    return time.monotonic() - t0, read_sweep(csv)
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+    sf = read_sweep(csv)
+    return time.monotonic() - t0, cpu, len(sf.rows) - before, sf
 
 
 def bend_angle(positions) -> float:
@@ -83,7 +100,44 @@ def examples(sf, periods):
     return out
 
 
-def figure(sf, cases, png):
+def mujoco_points(sf, periods, route):
+    """One point per state found, on both routes over the same periods (module docstring):
+    dicts of the point, the periods, each route's state and reason, the largest difference of
+    the per-period heights and the MuJoCo route's error estimate."""
+    rows = [r for r in sf.rows if r["state"] in STATES]
+    h_mid = np.median([float(r["height"]) for r in rows])
+    out = []
+    for state in STATES:
+        mine = [r for r in rows if r["state"] == state]
+        if not mine:
+            continue
+        near = lambda r: abs(float(r["height"]) - h_mid) + abs(float(r["tilt"]))
+        # a trapped point runs only the periods before its contact: take the longest such run
+        r = min(mine, key=lambda r: (-float(r["periods_run"]), near(r)) if state == "trapped"
+                else near(r))
+        n = periods if r["contact_time"] in ("", None) or not np.isfinite(float(r["contact_time"])) \
+            else int(float(r["periods_run"]))
+        h, tilt = float(r["height"]), float(r["tilt"])
+        point = {"state": state, "height": h, "tilt": tilt, "periods": n}
+        if n < 2:
+            out.append({**point, "mujoco_state": None,
+                        "note": f"the overdamped run reached the wall after {n} whole periods: "
+                                "too few to classify"})
+            continue
+        spec = swimmer().placed(h, tilt)
+        ode = trajectory(spec, None, n, rtol=RTOL, samples_per_period=1)
+        mj = route(spec, None, n)
+        radius = float(spec.radii.max())
+        mstate = classify_heights(mj.heights[0], mj.tilts[0], mj.gaps[0], radius)
+        ostate = classify_wall_state(ode)
+        out.append({**point, "ode_state": ostate.state, "ode_reason": ostate.reason,
+                    "mujoco_state": mstate.state, "mujoco_reason": mstate.reason,
+                    "height_difference": float(np.max(np.abs(mj.heights[0] - ode.heights[0]))),
+                    "mujoco_height_error": mj.height_error, "mujoco_steps": mj.steps})
+    return out
+
+
+def figure(sf, cases, png, mj_points=()):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -111,10 +165,14 @@ def figure(sf, cases, png):
     bar.set_ticks(range(len(STATES)), labels=list(STATES))
     for c in cases:
         a.plot(c["tilt"], c["height"], "k*", ms=10)
+    for c in mj_points:
+        if c.get("mujoco_state") in STATES:
+            a.plot(c["tilt"], c["height"], "o", ms=11, mfc=STATE_COLOURS[STATES.index(c["mujoco_state"])],
+                   mec="k", mew=1.2, alpha=0.9)
     a.set_xlabel("initial tilt (rad)")
     a.set_ylabel("initial height h (body lengths)")
-    a.set_title(f"state after {sf.meta['options'].get('periods')} periods (white: in the wall)",
-                fontsize=9)
+    a.set_title(f"state after {sf.meta['options'].get('periods')} periods (white: in the wall; "
+                "stars: examples; circles: MuJoCo route)", fontsize=9)
     for c in cases:
         run = c["run"]
         gc = run.positions.mean(axis=1)
@@ -143,23 +201,34 @@ def main():
         json.dump(swimmer().as_dict(), fh, indent=1)
     csv = out / ("wall_states_quick.csv" if args.quick else "wall_states.csv")
     # An existing file is resumed (the sweep skips its points, whose rows are the same to the
-    # bit): the wall time reported is this call's, for the points it computed.
+    # bit): the wall and CPU time reported are this call's, for the points it computed.
     progress(f"sweep of {grid['heights'][2] * grid['tilts'][2]} points, {grid['periods']} periods")
-    wall, sf = run_sweep(path_file, csv, grid)
+    wall, cpu, computed, sf = run_sweep(path_file, csv, grid)
+    progress(f"sweep: {computed} points computed in {wall:.0f} s ({cpu:.0f} CPU s)")
     counts = {s: sum(r["state"] == s for r in sf.rows) for s in STATES}
     counts["failed"] = sum(r["error"] != "" for r in sf.rows)
     progress(f"counts {counts}")
     cases = examples(sf, grid["periods"])
-    _, why = mujoco_route()
+    route, why = mujoco_route()
+    mj_points = []
+    if route is not None:
+        progress("MuJoCo points")
+        mj_points = mujoco_points(sf, grid["periods"], route)
+        for c in mj_points:
+            progress(f"  h={c['height']:.3f} tilt={c['tilt']:+.3f} ({c['periods']} periods): ode "
+                     f"{c.get('ode_state')}, MuJoCo {c.get('mujoco_state')}")
     name = "wall_states_quick" if args.quick else "wall_states"
-    figure(sf, cases, out / f"{name}.png")
+    figure(sf, cases, out / f"{name}.png", mj_points)
     write_json(out / f"{name}.json", {
         "swimmer": {"amplitude": AMPLITUDE, "bend_stiffness": BEND, "radius": 0.05, "rest": 0.5,
                     "mobility": "rpy-wall"},
         "grid": grid, "rtol": RTOL, "points": len(sf.rows), "counts": counts,
-        "sweep_wall_s": wall, "workers": 2,
+        "sweep_wall_s": wall, "sweep_cpu_s": cpu, "points_computed": computed, "workers": 2,
         "examples": [{k: v for k, v in c.items() if k != "run"} for c in cases],
-        "mujoco": None, "mujoco_note": why,
+        "mujoco": None if route is None else mj_points,
+        "mujoco_agree": None if route is None else all(
+            c["mujoco_state"] == c["ode_state"] for c in mj_points if c.get("mujoco_state")),
+        "mujoco_note": why,
         "command": "python compare/wall_states.py" + (" --quick" if args.quick else "")})
 
 

@@ -336,3 +336,26 @@ def test_free_space_collinear_helpers_refuse_a_wall_mobility():
         for call in calls:
             with pytest.raises(hydro.HydroError, match="is a wall mobility.*use mobility_3n"):
                 call(model)
+
+
+@pytest.mark.parametrize("model", ["rpy-wall", "oseen-wall"])
+def test_the_few_pairs_path_is_the_array_path(model):
+    """A few pairs (at most hydro.SMALL_BATCH) have their image coefficients evaluated on Python
+    floats, more on arrays: the same expressions in IEEE double, so the same blocks to the bit,
+    for equal and unequal radii, and the complex step (always the array path) agrees with the
+    real blocks' real part."""
+    rng = np.random.default_rng(7)
+    n = hydro.SMALL_BATCH + 5
+    xi = rng.uniform(-1, 1, (n, 3)) + [0, 0, 1.5]
+    xj = rng.uniform(-1, 1, (n, 3)) + [0, 0, 1.5]
+    ai, aj = rng.uniform(0.05, 0.2, n), rng.uniform(0.05, 0.2, n)
+    many = hydro.wall_image_blocks(xi, xj, ai, aj, 1.3, model)          # the array path
+    for k in (slice(0, 1), slice(2, 5), slice(0, hydro.SMALL_BATCH)):
+        few = hydro.wall_image_blocks(xi[k], xj[k], ai[k], aj[k], 1.3, model)
+        assert np.array_equal(few, many[k])
+        same = hydro.wall_image_blocks(xi[k][None], xj[k][None], 0.1, 0.1, 1.3, model)[0]
+        both = hydro.wall_image_blocks(np.concatenate([xi[k]] * 6), np.concatenate([xj[k]] * 6),
+                                       0.1, 0.1, 1.3, model)[:len(xi[k])]
+        assert np.array_equal(same, both)
+    step = hydro.wall_image_blocks(xi[:3] + 1e-30j, xj[:3], ai[:3], aj[:3], 1.3, model)
+    assert np.allclose(step.real, many[:3], rtol=1e-15, atol=0)

@@ -49,14 +49,14 @@ def test_placed_sets_height_and_tilt_and_keeps_the_shape():
 
 # -- the sweep's state column ---------------------------------------------------------------------
 
-def _state_sweep(tmp_path, points, workers, name):
+def _state_sweep(tmp_path, points, workers, name, periods=3):
     """A trajectory-route sweep of the wall_states swimmer over explicit (height, tilt) pairs
     (one axis each: the points are the product)."""
     path = tmp_path / "ng.json"
     path.write_text(json.dumps(wall_states.swimmer().as_dict()))
     spec = load_swimmer(path)
     sweep = Sweep(route="trajectory", variant="swimmer", swimmer=spec.as_dict(), name=spec.name,
-                  options={"periods": 4, "rtol": wall_states.RTOL})
+                  options={"periods": periods, "rtol": wall_states.RTOL})
     axes = [parse_axis(f"height={points[0]}", (), sweep.name_problem),
             parse_axis(f"tilt={points[1]}", (), sweep.name_problem)]
     out = tmp_path / name
@@ -68,17 +68,18 @@ def test_the_state_column_on_clear_cases_and_rows_reproducible(tmp_path):
     """Pitched down by 0.6 rad with its centroid 0.45 above the wall the swimmer (0.047 body
     lengths a period) runs its leading sphere into the wall within a period: trapped, with the
     contact time; pitched up by 0.4 it climbs 0.018 a period, every period, the climb not
-    slowing geometrically: escaping.  The file is the same to the bit from two processes and
-    from one."""
+    slowing geometrically: escaping after 3 periods (the rules' least for a rise of 0.1 of
+    the height, 0.045, at 0.018 a period).  The file is the same to the bit from two processes
+    and from one."""
     two = _state_sweep(tmp_path, ("0.45", "-0.6,0.4"), 2, "two.csv")
     sf = read_sweep(two)
     rows = {(float(r["height"]), float(r["tilt"])): r for r in sf.rows}
     down, up = rows[(0.45, -0.6)], rows[(0.45, 0.4)]
     assert down["state"] == "trapped" and down["contact_time"] != ""
-    assert float(down["periods_run"]) < 4 and float(down["height_rate"] or -1) < 0
+    assert float(down["periods_run"]) < 3 and float(down["height_rate"] or -1) < 0
     assert up["state"] == "escaping" and up["contact_time"] == ""
-    assert float(up["periods_run"]) == 4 and float(up["height_rate"]) > 0.01
-    assert float(up["final_height"]) > 0.45 + 3 * 0.01 and float(up["drift"]) > 0.03
+    assert float(up["periods_run"]) == 3 and float(up["height_rate"]) > 0.01
+    assert float(up["final_height"]) > 0.45 + 2 * 0.01 and float(up["drift"]) > 0.02
     for r in sf.rows:
         assert r["error"] == "" and r["state"] != "nan"
     one = _state_sweep(tmp_path, ("0.45", "-0.6,0.4"), 1, "one.csv")
@@ -135,6 +136,20 @@ def test_ng_pair_drift_is_odd_in_the_phase_difference():
     assert abs(plus[0]) > 1e-3 * scale            # and dx is not zero for a phase difference
 
 
+def test_ng_pair_mujoco_route_agrees_with_the_overdamped_drift():
+    """The MuJoCo route (three Stokes numbers extrapolated to St -> 0) gives the pair's relative
+    drift over a period at dphi = pi/2 within 5% of the overdamped route's, along and across
+    (measured: 2% and 0.7%; the single levels are off by 60 times the drift, so the
+    extrapolation is what is checked)."""
+    route, why = wall_states.mujoco_route()
+    assert route is not None, why
+    ode = ng_pair.relative_drift(math.pi / 2)
+    mj, err = ng_pair.mujoco_drift(route, math.pi / 2)
+    assert np.isfinite(err)
+    assert abs(mj[0] - ode[0]) < 0.05 * abs(ode[0])
+    assert abs(mj[1] - ode[1]) < 0.05 * abs(ode[1])
+
+
 # -- the studies' quick paths (slow: each runs its command) -----------------------------------------
 
 @pytest.mark.slow
@@ -149,6 +164,9 @@ def test_study_quick_path_writes_its_figure_and_numbers(tmp_path, script):
         assert -4.6 < data["exponents"]["omega"] < -3.4
     if script == "ng_pair":
         assert data["dx_odd_residual"] < 1e-6 * data["largest_drift"]
+        assert data["mujoco"]["largest_difference_over_largest_drift"] < 0.05
+    if script == "wall_states":
+        assert data["mujoco"] and data["mujoco_agree"] is True
     if script == "table1_wall":
         assert all(run["state"] in ("trapped", "escaping", "gliding", "undetermined")
                    for run in data["runs"])
