@@ -150,6 +150,24 @@ def test_ng_pair_mujoco_route_agrees_with_the_overdamped_drift():
     assert abs(mj[1] - ode[1]) < 0.05 * abs(ode[1])
 
 
+def test_the_field_benchmark_ends_with_one_json_line_of_shares():
+    """compare/bench_field.py: each part's share of an evaluation is in (0, 1), the parts nest
+    (the wall's images inside the pair blocks inside the mobility), and an evaluation of three
+    spheres costs many small array operations (the premise of its docstring)."""
+    bench = ROOT / "compare" / "bench_field.py"
+    r = subprocess.run([sys.executable, str(bench), "--number", "20", "--periods", "1", "--json"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout.strip().splitlines()[-1])
+    s = d["share_of_one_field_evaluation"]
+    assert all(0 < v < 1 for v in s.values()), s
+    assert s["wall_image_blocks"] < s["pair_blocks"] < s["mobility"]
+    assert d["field_over_one_array_operation"] > 20
+    assert 0 < d["integrator_share_of_a_trajectory"] < 1
+    bad = subprocess.run([sys.executable, str(bench), "--number", "0"], capture_output=True, text=True)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
 # -- the studies' quick paths (slow: each runs its command) -----------------------------------------
 
 @pytest.mark.slow
