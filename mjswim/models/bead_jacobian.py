@@ -197,21 +197,21 @@ def _evaluate(model, t, Y, jacobian):
     tau = Y[nx:].T                                                       # (m, muscles)
     diff = xs[:, pj] - xs[:, pi]
     L = np.sqrt(np.einsum("mkc,mkc->mk", diff, diff))
-    if not (L.min() > 0 and np.isfinite(L.max())):            # (a NaN fails the first)
+    if not np.all(np.isfinite(L) & (L > 0)):
         raise hydro.HydroError("an arm length is not positive: the integration diverged")
     e = diff / L[..., None]                                              # (m, arms, d)
     x = lab_positions(model, xs)
     check_geometry(model, x)
     M = mobility(model, x)                                               # (m, Nd, Nd)
-    # by products with B (m, Nd, arms): a few stacked matmuls, where gathering the arms'
-    # spheres costs many small operations (their count is the cost at one time point)
-    B = _directions(model, e)
-    Bt = np.swapaxes(B, 1, 2)
-    MB = M @ B                                                           # (m, Nd, arms)
-    G = -(Bt @ MB)                                                       # (m, arms, arms)
+    Mr = M.reshape(m, nx, N, d)
+    MB = (np.einsum("mxkc,mkc->mxk", Mr[:, :, pi], e)
+          - np.einsum("mxkc,mkc->mxk", Mr[:, :, pj], e))                 # (m, Nd, arms)
+    MBr = MB.reshape(m, N, d, na)
+    G = -np.einsum("mkc,mkcl->mkl", e, MBr[:, pi] - MBr[:, pj])          # (m, arms, arms)
     Fb = bend_forces(model, xs)                                          # (m, N, d)
-    vb = (M @ Fb.reshape(m, nx, 1))[..., 0]
-    a = (Bt @ vb[..., None])[..., 0]                                     # B^T M F_b
+    vb = np.einsum("mxy,my->mx", M, Fb.reshape(m, nx))
+    vbr = vb.reshape(m, N, d)
+    a = np.einsum("mkc,mkc->mk", e, vbr[:, pi] - vbr[:, pj])             # B^T M F_b
 
     # the arms' linear system S T = r
     S = np.zeros((m, na, na))
@@ -238,8 +238,8 @@ def _evaluate(model, t, Y, jacobian):
         raise hydro.HydroError(
             f"the prescribed arms' tensions are not determined at t* = {t[bad]:.6g} (their rates "
             "are not independent in this configuration: are some prescribed arms redundant?)") from None
-    v = (MB @ T[..., None])[..., 0] + vb
-    dL = (G @ T[..., None])[..., 0] - a
+    v = np.einsum("mxk,mk->mx", MB, T) + vb
+    dL = np.einsum("mkl,ml->mk", G, T) - a
     dy = np.empty((model.n, m))
     dy[:nx] = v.T
     power = -np.einsum("mk,mk->m", T[:, p], dL[:, p]) if len(p) else np.zeros(m)
@@ -251,7 +251,7 @@ def _evaluate(model, t, Y, jacobian):
         power = power + np.sum(sig * (dtau / model.mus_K - dL[:, q]), axis=1)
     J = None
     if jacobian:
-        f = (B @ T[..., None])[..., 0] + Fb.reshape(m, nx)
+        f = (np.einsum("mxk,mk->mx", _directions(model, e), T) + Fb.reshape(m, nx))
         H = bend_hessian(model, xs) if len(model.bend_spheres) else None
         J = np.empty((m, model.n, model.n))
         for k in range(m):
