@@ -94,7 +94,7 @@ def main():
     print(f"{r['swimmer']} at height {POINT[0]}, tilt {POINT[1]} ({r['spheres']} spheres, "
           f"{r['arms']} arms, rtol {r['rtol']:g}): shares of one field evaluation")
     for name, share in r["share_of_one_field_evaluation"].items():
-        print(f"  {name:58s} {share:6.1%}")
+        print(f"  {name:62s} {share:6.1%}")
     print(f"one field evaluation = {r['field_over_one_array_operation']:.0f} small array operations; "
           f"{r['field_evaluations_per_period']:.0f} evaluations a period; the integrator's share of "
           f"a trajectory {r['integrator_share_of_a_trajectory']:.0%}")

@@ -94,8 +94,8 @@ def figure(phases, drifts, png, mj_phases=(), mj_drifts=()):
     ax.axhline(0, color="k", lw=0.6)
     ax.set_xlabel("phase difference dphi (rad; B's strokes advanced)")
     ax.set_ylabel("relative drift per period (body lengths)")
-    ax.set_title(f"two NG swimmers side by side, {D:g} apart (oseen; lines: overdamped bead "
-                 "model, crosses: MuJoCo)", fontsize=9)
+    ax.set_title(f"two NG swimmers side by side, {D:g} apart (oseen)\nlines: overdamped bead "
+                 "model; crosses: MuJoCo route", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(png, dpi=100)

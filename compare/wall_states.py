@@ -35,6 +35,7 @@ import time
 import numpy as np
 
 from _wall import mujoco_route, ng, setup, write_json
+from mjswim.errors import HydroError, ParameterError
 from mjswim.models.trajectory import STATES, classify_heights, classify_wall_state, trajectory
 from mjswim.studies.sweep import read_sweep
 
@@ -126,7 +127,11 @@ def mujoco_points(sf, periods, route):
             continue
         spec = swimmer().placed(h, tilt)
         ode = trajectory(spec, None, n, rtol=RTOL, samples_per_period=1)
-        mj = route(spec, None, n)
+        try:
+            mj = route(spec, None, n)
+        except (ParameterError, HydroError) as err:   # e.g. its own sizing run meets the wall
+            out.append({**point, "mujoco_state": None, "note": f"no MuJoCo run: {err}"})
+            continue
         radius = float(spec.radii.max())
         mstate = classify_heights(mj.heights[0], mj.tilts[0], mj.gaps[0], radius)
         ostate = classify_wall_state(ode)
@@ -163,16 +168,17 @@ def figure(sf, cases, png, mj_points=()):
                         norm=BoundaryNorm(np.arange(len(STATES) + 1) - 0.5, len(STATES)))
     bar = fig.colorbar(mesh, ax=a)
     bar.set_ticks(range(len(STATES)), labels=list(STATES))
-    for c in cases:
-        a.plot(c["tilt"], c["height"], "k*", ms=10)
     for c in mj_points:
         if c.get("mujoco_state") in STATES:
-            a.plot(c["tilt"], c["height"], "o", ms=11, mfc=STATE_COLOURS[STATES.index(c["mujoco_state"])],
-                   mec="k", mew=1.2, alpha=0.9)
+            a.plot(c["tilt"], c["height"], "o", ms=13, mfc=STATE_COLOURS[STATES.index(c["mujoco_state"])],
+                   mec="k", mew=1.2)
+    for c in cases:
+        a.plot(c["tilt"], c["height"], "k*", ms=8)
     a.set_xlabel("initial tilt (rad)")
     a.set_ylabel("initial height h (body lengths)")
-    a.set_title(f"state after {sf.meta['options'].get('periods')} periods (white: in the wall; "
-                "stars: examples; circles: MuJoCo route)", fontsize=9)
+    a.set_title(f"state after {sf.meta['options'].get('periods')} periods (white: in the wall)\n"
+                "stars: examples; circles: the MuJoCo route's state\n(on a trapped cell: over the "
+                "periods before the contact)", fontsize=8)
     for c in cases:
         run = c["run"]
         gc = run.positions.mean(axis=1)
@@ -191,6 +197,27 @@ def figure(sf, cases, png, mj_points=()):
     print(png)
 
 
+def full_sweep(path, grid, wall, cpu, computed, points):
+    """The cost of the sweep that computed every point: this call's where it did, else the one
+    an earlier ``path`` (the same grid and tolerance) recorded, else None (a resumed sweep)."""
+    import json
+
+    if computed == points:
+        return {"wall_s": wall, "cpu_s": cpu, "points": points, "workers": 2}
+    try:
+        prev = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if prev.get("grid") != json.loads(json.dumps(grid)) or prev.get("rtol") != RTOL:
+        return None
+    if prev.get("full_sweep"):
+        return prev["full_sweep"]
+    if prev.get("points_computed") == prev.get("points") == points:
+        return {"wall_s": prev["sweep_wall_s"], "cpu_s": prev["sweep_cpu_s"], "points": points,
+                "workers": prev.get("workers", 2)}
+    return None
+
+
 def main():
     args, out, progress = setup(__doc__)
     grid = QUICK if args.quick else FULL
@@ -201,10 +228,13 @@ def main():
         json.dump(swimmer().as_dict(), fh, indent=1)
     csv = out / ("wall_states_quick.csv" if args.quick else "wall_states.csv")
     # An existing file is resumed (the sweep skips its points, whose rows are the same to the
-    # bit): the wall and CPU time reported are this call's, for the points it computed.
+    # bit): the wall and CPU time reported are this call's, for the points it computed, and
+    # those of the sweep that computed them all ("full_sweep", where known).
     progress(f"sweep of {grid['heights'][2] * grid['tilts'][2]} points, {grid['periods']} periods")
     wall, cpu, computed, sf = run_sweep(path_file, csv, grid)
     progress(f"sweep: {computed} points computed in {wall:.0f} s ({cpu:.0f} CPU s)")
+    name = "wall_states_quick" if args.quick else "wall_states"
+    full = full_sweep(out / f"{name}.json", grid, wall, cpu, computed, len(sf.rows))
     counts = {s: sum(r["state"] == s for r in sf.rows) for s in STATES}
     counts["failed"] = sum(r["error"] != "" for r in sf.rows)
     progress(f"counts {counts}")
@@ -217,13 +247,13 @@ def main():
         for c in mj_points:
             progress(f"  h={c['height']:.3f} tilt={c['tilt']:+.3f} ({c['periods']} periods): ode "
                      f"{c.get('ode_state')}, MuJoCo {c.get('mujoco_state')}")
-    name = "wall_states_quick" if args.quick else "wall_states"
     figure(sf, cases, out / f"{name}.png", mj_points)
     write_json(out / f"{name}.json", {
         "swimmer": {"amplitude": AMPLITUDE, "bend_stiffness": BEND, "radius": 0.05, "rest": 0.5,
                     "mobility": "rpy-wall"},
         "grid": grid, "rtol": RTOL, "points": len(sf.rows), "counts": counts,
         "sweep_wall_s": wall, "sweep_cpu_s": cpu, "points_computed": computed, "workers": 2,
+        "full_sweep": full,
         "examples": [{k: v for k, v in c.items() if k != "run"} for c in cases],
         "mujoco": None if route is None else mj_points,
         "mujoco_agree": None if route is None else all(
