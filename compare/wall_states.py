@@ -6,10 +6,11 @@ The swimmer: the Najafi-Golestanian swimmer (spheres of radius 0.05, arms of res
 quarter period ahead) with a stroke amplitude of 0.3 on both arms (the shipped file's 0.05
 moves 0.001 body lengths a period: the wall's effect on it would need thousands of periods; at
 0.3 it moves 0.047), under rpy-wall, kept straight by a bend at its middle sphere of stiffness
-BEND = 0.1 (mu omega l^3 per radian; its largest bend over the example runs is reported, 0.5
-degree where measured; a stiffer bend makes the field stiff and LSODA slower for no visible
-change of the path).  A point is the file moved rigidly: its centroid at `height` above the
-wall, its axis at `tilt` (radians, > 0 rising towards the leading sphere 2: it swims towards
+BEND = 0.1 (mu omega l^3 per radian; its largest bend over the example runs is reported: 0.3
+degree on the escaping and undetermined examples of the full run, 3.2 degrees on the trapped one
+as its leading sphere meets the wall; a stiffer bend makes the field stiff and LSODA slower
+for no visible change of the path).  A point is the file moved rigidly: its centroid at
+`height` above the wall, its axis at `tilt` (radians, > 0 rising towards the leading sphere 2: it swims towards
 +x, arm 1 leading).  A point whose lowest sphere would be in the wall fails (an empty cell).
 
 MuJoCo points: one point per state found is run again on the MuJoCo route
