@@ -279,12 +279,15 @@ def test_eps_zero_is_refused_by_every_command_that_takes_eps(tmp_path):
 
 
 def test_crosscheck_run_time_is_said_once():
-    """The README and --help quote crosscheck.RUN_TIME (the one place the measured times live)."""
+    """The README, the getting-started page and --help quote crosscheck.RUN_TIME (the one place
+    the measured times live)."""
     from mjswim.studies.crosscheck import RUN_TIME
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text()
+    started = " ".join((root / "docs" / "getting-started.md").read_text().split())
     help_text = " ".join(run("crosscheck", "--help").stdout.split())
-    for text in (f"about {RUN_TIME['full'].removeprefix('about ')} on two cores",
-                 f"`--quick`: {RUN_TIME['quick']}"):
-        assert text in readme, text
+    assert f"about {RUN_TIME['full'].removeprefix('about ')} on two cores" in readme
+    for text in (f"{RUN_TIME['full']} on two cores", f"`--quick`: {RUN_TIME['quick']}"):
+        assert text in started, text
     assert f"{RUN_TIME['full']} on two cores ({RUN_TIME['quick']} with --quick)" in help_text

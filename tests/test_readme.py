@@ -121,7 +121,7 @@ def test_quoted_eps_and_thresholds_are_the_codes():
     assert float(eps) == TABLE_EPS
     results = json.loads((ROOT / "compare" / "report" / "results.json").read_text())
     for swimmer in results["swimmers"]:
-        assert set(swimmer["agreement"]["thresholds"].values()) == {float(threshold)}
+        assert swimmer["agreement"]["threshold"] == float(threshold)
 
 
 def test_about_rounds_run_times_as_the_readme_states_them():

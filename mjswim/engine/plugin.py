@@ -306,7 +306,7 @@ _warned = threading.Event()
 
 #: Steps per second of ``simulate``'s runner on the engine plugins over the same runner on the
 #: pure-Python force path, Table 1 swimmer: ``python_slowdown`` of ``python
-#: compare/bench_mujoco.py`` (41 in this runner's loop timed alone, two cores: the Python path's
+#: compare/bench_mujoco.py`` (41 and 44 in two runs on two cores, the runner timed around its loop: the Python path's
 #: step, about 0.24 ms, is numpy's per-call overhead on arrays of three spheres, against 6 us
 #: for a step on the plugins); the fallback's warning quotes it.
 PYTHON_SLOWDOWN = 40

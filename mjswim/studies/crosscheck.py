@@ -38,7 +38,7 @@ LOOP_EPS = {"two-muscle": (0.1, 0.3, 0.5, 0.7), "muscle-spring": (0.3, 0.5, 0.7,
 #: Wall-clock time of ``mjswim crosscheck`` (full and ``--quick``) on two cores, as
 #: ``compare/make_report.py`` and ``compare/make_docs.py`` record it (8.5 s and 5.2 s on a quiet
 #: machine; it grows with other load); the README and ``--help`` quote these.
-RUN_TIME = {"full": "about 10 s", "quick": "about 10 s"}
+RUN_TIME = {"full": "about 20 s", "quick": "about 10 s"}
 
 _RUN = RunSettings()
 
