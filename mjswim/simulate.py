@@ -293,15 +293,7 @@ class Result(PaperNames):
     samples_per_period: int = 100
     finest: Swimmer | None = field(default=None, repr=False, compare=False)
 
-    # -- per period ---------------------------------------------------------------------------
-    @property
-    def distance(self) -> float:
-        return float(np.linalg.norm(self.displacement))
-
-    @property
-    def angle(self) -> float:
-        return float(np.linalg.norm(self.rotation))
-
+    # -- per period (distance, angle: PaperNames) ---------------------------------------------
     @property
     def delta_x(self) -> float | None:
         return float(self.displacement[0]) if self.spec.collinear_x else None

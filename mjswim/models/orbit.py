@@ -99,8 +99,19 @@ def continuation(make_field: Callable[[float], PeriodicField], values,
 # -- the record -----------------------------------------------------------------------------------
 
 class PaperNames:
-    """The paper's names for samples of a swimmer's motion, on any record that has ``lengths``
-    and ``tensions`` (S, arms) and ``positions`` (S, N, 3): an :class:`Orbit`, a MuJoCo run."""
+    """The paper's names for samples of a swimmer's motion, and the sizes of its motion per
+    period, on any record that has ``lengths`` and ``tensions`` (S, arms), ``positions`` (S, N,
+    3), ``displacement`` and ``rotation`` (3,): an :class:`Orbit`, a MuJoCo result."""
+
+    @property
+    def distance(self) -> float:
+        """|displacement| per period (body lengths)."""
+        return float(np.linalg.norm(self.displacement))
+
+    @property
+    def angle(self) -> float:
+        """|rotation| per period (radians)."""
+        return float(np.linalg.norm(self.rotation))
 
     @property
     def Lambda(self) -> np.ndarray:
@@ -186,16 +197,6 @@ class Orbit(PaperNames):
     _dense: Callable = field(repr=False, compare=False)   # times (m,) -> the 4 samples at them
 
     # -- per period ---------------------------------------------------------------------------
-    @property
-    def distance(self) -> float:
-        """|displacement| per period (body lengths)."""
-        return float(np.linalg.norm(self.displacement))
-
-    @property
-    def angle(self) -> float:
-        """|rotation| per period (radians)."""
-        return float(np.linalg.norm(self.rotation))
-
     @property
     def zeta(self) -> float:
         """W / distance: work per travelled body length (inf for a swimmer that does not move)."""
