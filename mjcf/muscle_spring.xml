@@ -46,7 +46,7 @@
         <config key="radius" value="0.1 0.1 0.1"/>
         <config key="viscosity" value="1.0"/>
         <config key="mobility" value="oseen"/>
-        <config key="damping" value="2.5137135683935243 2.5137135683935243 2.5137135683935243"/>
+        <config key="damping" value="2.5137135683935217 2.5137135683935217 2.5137135683935217"/>
         <config key="nodes" value="ce1 sphere1 sphere2"/>
       </instance>
     </plugin>

@@ -51,7 +51,7 @@
         <config key="radius" value="0.1 0.1 0.1"/>
         <config key="viscosity" value="1.0"/>
         <config key="mobility" value="oseen"/>
-        <config key="damping" value="2.501345263874808 2.501345263874808 2.501345263874808"/>
+        <config key="damping" value="2.501345263874809 2.501345263874809 2.501345263874809"/>
         <config key="nodes" value="ce0 sphere0 sphere1 ce1 sphere1 sphere2"/>
       </instance>
     </plugin>

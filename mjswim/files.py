@@ -186,7 +186,13 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     os.close(fd)
     tmp = Path(name)
     try:
-        yield tmp
+        try:
+            yield tmp
+        except OSError as err:
+            if isinstance(err, MjswimError):
+                raise
+            # the writer's own failure (a full disk, a size limit): one line naming the file
+            raise OutputError(f"cannot write {path} ({err.strerror or err})") from None
         try:
             os.chmod(tmp, _final_mode(path))
             _fsync(tmp)       # the data reaches the disk before the name points at it

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+from mjswim.swimmers import example_names
+
 _LOCAL = Path(sys.executable).with_name("mjswim")
 SCRIPT = str(_LOCAL) if _LOCAL.exists() else shutil.which("mjswim")
 
@@ -228,13 +230,12 @@ CASES = [
      "--damping does not apply to the prescribed swimmer", {}),
     # --swimmer: the file
     ("swimmer-unknown", ["ode", SW, "nosuch"], {}, "swimmer 'nosuch': no such file and no such example "
-     "(examples: chain4, najafi-golestanian, najafi-golestanian-wall, passive-arm, table1, table2, "
-     "tetrahedron, triangle, two-swimmers)", {}),
+     f"(examples: {', '.join(sorted(example_names()))})", {}),
     ("swimmer-folder", ["ode", SW, "d"], {"d": None}, "swimmer 'd': no such file", {}),
     ("swimmer-not-json", ["ode", SW, "s.json"], {"s.json": '{"spheres": ['},
      "swimmer file s.json, line 1 column 14: not valid JSON", {}),
     ("swimmer-unknown-key", ["ode", SW, "s.json"], {"s.json": _swimmer_file(_set(["colour"], "red"))},
-     "swimmer file s.json: colour: unknown key (allowed here: spheres, arms, description, mobility, bends)", {}),
+     "swimmer file s.json: colour: unknown key (allowed here: description, mobility, spheres, arms, bends)", {}),
     ("swimmer-missing-key", ["simulate", SW, "s.json"], {"s.json": _swimmer_file(_drop(["arms", 2, "rest"]))},
      "swimmer file s.json: arms[2].rest: missing", {}),
     ("swimmer-bad-number", ["ode", SW, "s.json"],
