@@ -1,4 +1,4 @@
-"""The swimmer file's key table (mjswim.swimmers.FILE_KEYS) is the format: the reader accepts
+"""The swimmer file's key table (mjswim.swimmer_keys.FILE_KEYS) is the format: the reader accepts
 exactly its keys, requires exactly its required ones, fills in exactly its defaults, and the
 spec classes hold the same fields.  The documentation's format page is generated from it."""
 

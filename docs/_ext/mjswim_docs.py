@@ -3,7 +3,7 @@
 Into ``docs/_generated/`` (not committed; remade every build):
 
 * ``swimmer_keys.md``: the swimmer file's keys, one table per object, from the one table the
-  reader itself uses (:data:`mjswim.swimmers.FILE_KEYS`);
+  reader itself uses (:data:`mjswim.swimmer_keys.FILE_KEYS`);
 * ``swimmer_files.md`` and ``swimmers/NAME.png``: each shipped swimmer file
   (:func:`mjswim.swimmers.example_names`) drawn as it is seen by ``mjswim render`` (along the
   normal of the best-fit plane of its spheres, :func:`mjswim.outputs.video.camera.view_direction`),
