@@ -37,12 +37,13 @@ TOL = 2e-5
 # rotating tetrahedron under stokes): below 1e-6 of the swimmer's size, while the translations
 # of the examples under oseen and rpy are 1e-4 to 1e-2 of it.
 ZERO = 1e-6
-# Per example where the servos of its prescribed arms carry large tensions: a servo follows its
-# length to tension / k_p, so MuJoCo's prescribed stroke differs from the overdamped one's by
-# O(1 / builder.SERVO_KV).  The flagellum's rails bend a truss of springs: measured (rpy, 4
-# periods) distance -6.4e-4, W -5.4e-4, and -1.6e-4, -1.35e-4 with SERVO_KV four times larger;
-# the extrapolation's own error estimate is 3e-9.
-EXAMPLE_TOL = {"flagellum": 1e-3}
+# The examples whose prescribed arms' servos carry large tensions: a servo follows its length to
+# tension / k_p, so MuJoCo's prescribed stroke differs from the overdamped one's by
+# O(1 / builder.SERVO_KV), a modelling gap the extrapolation in St and dt does not remove.  The
+# flagellum's rails bend a truss of springs (measured, rpy, 4 periods: distance -6.4e-4, and
+# -1.6e-4 with SERVO_KV four times larger; the extrapolation's own estimate 3e-9).  It is not
+# held to TOL but checked by that convergence (test_the_flagellums_gap_is_its_servos_first_order).
+SERVO_LIMITED = ("flagellum",)
 
 
 def _eps(spec):
@@ -196,7 +197,7 @@ def test_the_two_layouts_are_one_model(name, files, paper):
 # The examples with a periodic orbit: one swimmer in free space (the wall example and the file of
 # two swimmers are followed by mjswim trajectory: tests/test_trajectory_cli.py).
 ORBIT_EXAMPLES = [n for n in example_names() if load_swimmer(n).mobility not in WALL_MOBILITIES
-                  and len(load_swimmer(n).groups) == 1]
+                  and len(load_swimmer(n).groups) == 1 and n not in SERVO_LIMITED]
 
 
 @pytest.mark.parametrize("mobility", ["oseen", "rpy", "stokes"])
@@ -205,7 +206,7 @@ def test_every_example_agrees_with_the_overdamped_route(name, mobility, files):
     spec, orb = files(name, mobility)
     res = simulate.simulate(spec, _eps(spec), orbit=orb, **RUN)
     ag = agreement(res)
-    tol = EXAMPLE_TOL.get(name, TOL)
+    tol = TOL
     assert res.settings.mobility == mobility
     size = float(np.ptp(spec.positions, axis=0).max())
     for key in ("distance", "angle"):
@@ -221,6 +222,20 @@ def test_every_example_agrees_with_the_overdamped_route(name, mobility, files):
         assert res.distance < ZERO * size
         if name in ("triangle", "tetrahedron"):
             assert res.angle > 0.01
+
+
+def test_the_flagellums_gap_is_its_servos_first_order(files, monkeypatch):
+    # The flagellum against the overdamped route at the servo gain of the runs and at four times
+    # it (2 periods, 2 levels): the gap is first order in 1 / SERVO_KV (measured 6.35e-4 ->
+    # 1.55e-4, a ratio of 4.1; asserted 3 to 5), so it is the servos' and goes to zero with them;
+    # at the runs' gain it is below 1e-3.
+    spec, orb = files("flagellum", "rpy")
+    gaps, kv = [], builder.SERVO_KV
+    for factor in (1.0, 4.0):
+        monkeypatch.setattr(builder, "SERVO_KV", kv * factor)
+        res = simulate.simulate(spec, None, orbit=orb, periods=2, levels=2)
+        gaps.append(abs(agreement(res).distance_relative_error))
+    assert gaps[0] < 1e-3 and 3.0 < gaps[0] / gaps[1] < 5.0, gaps
 
 
 def test_the_same_swimmer_named_two_ways_gives_the_same_numbers(paper, files):
