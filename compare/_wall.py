@@ -2,13 +2,11 @@
 ng_pair): the command line (--quick, --out compare/report), the study swimmers, and writing
 the numbers as strict JSON."""
 
-import argparse
 import json
 import math
-import sys
-import time
 from pathlib import Path
 
+from _common import study_arguments
 from mjswim.files import json_ready
 from mjswim.swimmers import BendSpec, SwimmerSpec, prescribed_three_sphere
 
@@ -17,18 +15,7 @@ REPORT = Path(__file__).resolve().parent / "report"
 
 def setup(doc: str):
     """(args, out folder, progress) of a study: ``--quick`` and ``--out`` (default compare/report)."""
-    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="a small version (seconds to a minute)")
-    ap.add_argument("--out", default=str(REPORT), help="output folder (default: %(default)s)")
-    args = ap.parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.monotonic()
-
-    def progress(msg):
-        print(f"[{time.monotonic() - t0:6.1f}s] {msg}", file=sys.stderr, flush=True)
-
-    return args, out, progress
+    return study_arguments(doc, str(REPORT), "a small version (seconds to a minute)")
 
 
 def ng(amplitude: float = 0.05, mobility: str = "rpy-wall", bend: float | None = None,

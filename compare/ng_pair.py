@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from _common import save_figure
 from _wall import mujoco_route, ng, setup, write_json
 from mjswim.models.trajectory import trajectory
 from mjswim.swimmers import BendSpec, SphereSpec, SwimmerSpec, collinear_positions
@@ -97,10 +98,7 @@ def figure(phases, drifts, png, mj_phases=(), mj_drifts=()):
     ax.set_title(f"two NG swimmers side by side, {D:g} apart (oseen)\nlines: overdamped bead "
                  "model; crosses: MuJoCo route", fontsize=9)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=100)
-    plt.close(fig)
-    print(png)
+    save_figure(fig, png)
 
 
 def main():

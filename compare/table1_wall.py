@@ -16,6 +16,7 @@ Writes table1_wall.png and table1_wall.json into --out.
 
 import numpy as np
 
+from _common import save_figure
 from _wall import setup, write_json
 from mjswim.models.trajectory import classify_wall_state, trajectory
 from mjswim.swimmers import load_swimmer
@@ -50,10 +51,7 @@ def figure(runs, png):
     a.legend(fontsize=7)
     b.legend(fontsize=7)
     fig.suptitle(f"Table 1 swimmer, eps = {EPS}, rpy-wall", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(png, dpi=100)
-    plt.close(fig)
-    print(png)
+    save_figure(fig, png)
 
 
 def main():

@@ -20,6 +20,7 @@ Writes wall_far_field.png and wall_far_field.json into --out.
 
 import numpy as np
 
+from _common import save_figure
 from _wall import fit_slope, ng, setup, write_json
 from mjswim.models.trajectory import trajectory
 
@@ -70,10 +71,7 @@ def figure(heights, par, perp, omega, slopes, png):
     ax.set_ylabel("wall-induced change per period")
     ax.set_title("fitted: " + ", ".join(f"{k} {v:.2f}" for k, v in slopes.items()), fontsize=8)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=100)
-    plt.close(fig)
-    print(png)
+    save_figure(fig, png)
 
 
 def main():

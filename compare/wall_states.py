@@ -28,13 +28,13 @@ the grid, the examples, the MuJoCo points, the wall time) into --out.
     python compare/wall_states.py [--quick]
 """
 
-import math
 import subprocess
 import sys
 import time
 
 import numpy as np
 
+from _common import save_figure
 from _wall import mujoco_route, ng, setup, write_json
 from mjswim.errors import HydroError, ParameterError
 from mjswim.models.trajectory import STATES, classify_heights, classify_wall_state, trajectory
@@ -192,10 +192,7 @@ def figure(sf, cases, png, mj_points=()):
     b.set_ylabel("centroid height z")
     b.set_title("example trajectories (dotted: a sphere's radius above the wall)", fontsize=9)
     b.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=100)
-    plt.close(fig)
-    print(png)
+    save_figure(fig, png)
 
 
 def full_sweep(path, grid, wall, cpu, computed, points):

@@ -469,11 +469,16 @@ def line_drag_forces(xl, radii, vl, mu: float, model: str) -> np.ndarray:
     try:
         Lc = np.linalg.cholesky(M)
     except np.linalg.LinAlgError:
-        raise HydroError(f"the {model} mobility of these {n} spheres on a line is not positive "
-                         "definite: they are too close for this mobility model; reduce the "
-                         "amplitude or the radii, or use mobility rpy") from None
+        raise _line_indefinite(model, n) from None
     y = np.linalg.solve(np.swapaxes(Lc, -1, -2), np.linalg.solve(Lc, vl[..., None]))[..., 0]
     return -y
+
+
+def _line_indefinite(model: str, n: int) -> HydroError:
+    """The refusal of :func:`line_drag_forces` where the along-line mobility is indefinite."""
+    return HydroError(f"the {model} mobility of these {n} spheres on a line is not positive "
+                      "definite: they are too close for this mobility model; reduce the "
+                      "amplitude or the radii, or use mobility rpy")
 
 
 #: Up to this many spheres, one state's along-line system is built, factorised and solved on
@@ -499,9 +504,7 @@ def _line_drag_one(xl: np.ndarray, a: np.ndarray, vl: np.ndarray, mu: float, mod
     for j in range(n):
         pivot = M[j][j] - sum(L[j][k] * L[j][k] for k in range(j))
         if not pivot > 0.0:
-            raise HydroError(f"the {model} mobility of these {n} spheres on a line is not "
-                             "positive definite: they are too close for this mobility model; "
-                             "reduce the amplitude or the radii, or use mobility rpy")
+            raise _line_indefinite(model, n)
         L[j][j] = math.sqrt(pivot)
         for i in range(j + 1, n):
             L[i][j] = (M[i][j] - sum(L[i][k] * L[j][k] for k in range(j))) / L[j][j]

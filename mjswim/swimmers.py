@@ -47,8 +47,8 @@ import numpy as np
 
 from .errors import ParameterError
 from .settings import FREE_SPACE_MOBILITIES, MOBILITIES
-from .swimmer_keys import (ARM_KINDS, FILE_KEYS, REQUIRED, FileKey, check_keys as _keys,  # noqa: F401
-                           default, number as _number, show as _show)
+from .swimmer_keys import (ARM_KINDS, FILE_KEYS, REQUIRED, FileKey, check_keys,  # noqa: F401
+                           default, number, show)
 
 #: Tolerance on a prescribed arm's length at t* = 0 against the file's positions, relative to
 #: the arm's length.  Tight, so that the start is on the stroke to well below the 1e-8 to which
@@ -69,13 +69,13 @@ class SphereSpec:
     position: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _number(self.radius, "radius", minimum=0.0, strict=True))
+        object.__setattr__(self, "radius", number(self.radius, "radius", minimum=0.0, strict=True))
         pos = self.position
         if isinstance(pos, np.ndarray):
             pos = pos.tolist()
         if not isinstance(pos, (list, tuple)) or len(pos) != 3:
-            raise ParameterError(f"position: must be a list of 3 numbers, got {_show(pos)}")
-        object.__setattr__(self, "position", tuple(_number(v, f"position[{k}]")
+            raise ParameterError(f"position: must be a list of 3 numbers, got {show(pos)}")
+        object.__setattr__(self, "position", tuple(number(v, f"position[{k}]")
                                                    for k, v in enumerate(pos)))
 
     def as_dict(self) -> dict:
@@ -85,10 +85,10 @@ class SphereSpec:
 def _sphere_pair(value) -> tuple[int, int]:
     if (not isinstance(value, (list, tuple)) or len(value) != 2
             or any(isinstance(v, bool) or not isinstance(v, int) for v in value)):
-        raise ParameterError(f"spheres: must be a list of two sphere indices, got {_show(value)}")
+        raise ParameterError(f"spheres: must be a list of two sphere indices, got {show(value)}")
     i, j = int(value[0]), int(value[1])
     if i == j:
-        raise ParameterError(f"spheres: an arm joins two different spheres, got {_show(list(value))}")
+        raise ParameterError(f"spheres: an arm joins two different spheres, got {show(list(value))}")
     return (i, j)
 
 
@@ -105,9 +105,9 @@ class PrescribedArm:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "spheres", _sphere_pair(self.spheres))
-        object.__setattr__(self, "rest", _number(self.rest, "rest", minimum=0.0, strict=True))
-        object.__setattr__(self, "amplitude", _number(self.amplitude, "amplitude", minimum=0.0))
-        object.__setattr__(self, "phase", _number(self.phase, "phase"))
+        object.__setattr__(self, "rest", number(self.rest, "rest", minimum=0.0, strict=True))
+        object.__setattr__(self, "amplitude", number(self.amplitude, "amplitude", minimum=0.0))
+        object.__setattr__(self, "phase", number(self.phase, "phase"))
         if self.amplitude >= self.rest:
             raise ParameterError(f"amplitude: must be below rest = {self.rest:g} (the arm's length "
                                  f"would reach zero), got {self.amplitude:g}")
@@ -137,9 +137,9 @@ class SpringArm:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "spheres", _sphere_pair(self.spheres))
-        object.__setattr__(self, "rest", _number(self.rest, "rest", minimum=0.0, strict=True))
-        object.__setattr__(self, "stiffness", _number(self.stiffness, "stiffness", minimum=0.0))
-        object.__setattr__(self, "damping", _number(self.damping, "damping", minimum=0.0))
+        object.__setattr__(self, "rest", number(self.rest, "rest", minimum=0.0, strict=True))
+        object.__setattr__(self, "stiffness", number(self.stiffness, "stiffness", minimum=0.0))
+        object.__setattr__(self, "damping", number(self.damping, "damping", minimum=0.0))
         if self.stiffness == 0.0 and self.damping == 0.0:
             raise ParameterError("stiffness: a spring with stiffness 0 and damping 0 exerts no "
                                  "force; give stiffness > 0 or drop the arm")
@@ -152,22 +152,22 @@ class SpringArm:
 def _harmonics(value) -> tuple[tuple[int, float, float], ...]:
     if not isinstance(value, (list, tuple)) or not value:
         raise ParameterError("forcing: a muscle needs a non-empty list of harmonics [j, a_j, b_j] "
-                             f"(sigma~ = sum a_j sin(j t*) + b_j cos(j t*)), got {_show(value)}")
+                             f"(sigma~ = sum a_j sin(j t*) + b_j cos(j t*)), got {show(value)}")
     out, seen = [], set()
     for k, term in enumerate(value):
         where = f"forcing[{k}]"
         if not isinstance(term, (list, tuple)) or len(term) != 3:
-            raise ParameterError(f"{where}: must be [j, a_j, b_j], got {_show(term)}")
+            raise ParameterError(f"{where}: must be [j, a_j, b_j], got {show(term)}")
         j = term[0]
         if isinstance(j, float) and j.is_integer():
             j = int(j)
         if isinstance(j, bool) or not isinstance(j, int) or j < 1:
             raise ParameterError(f"{where}: the harmonic index j must be an integer >= 1 (sigma~ "
-                                 f"has zero mean), got {_show(term[0])}")
+                                 f"has zero mean), got {show(term[0])}")
         if j in seen:
             raise ParameterError(f"{where}: harmonic j = {j} is given twice")
         seen.add(j)
-        out.append((j, _number(term[1], f"{where}[1]"), _number(term[2], f"{where}[2]")))
+        out.append((j, number(term[1], f"{where}[1]"), number(term[2], f"{where}[2]")))
     if all(a == 0.0 and b == 0.0 for _, a, b in out):
         raise ParameterError("forcing: every coefficient is zero; a muscle needs a non-zero forcing "
                              "(use a spring arm for a passive one)")
@@ -189,9 +189,9 @@ class MuscleArm:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "spheres", _sphere_pair(self.spheres))
-        object.__setattr__(self, "rest", _number(self.rest, "rest", minimum=0.0, strict=True))
+        object.__setattr__(self, "rest", number(self.rest, "rest", minimum=0.0, strict=True))
         for name in ("Js", "Jp", "K"):
-            object.__setattr__(self, name, _number(getattr(self, name), name, minimum=0.0, strict=True))
+            object.__setattr__(self, name, number(getattr(self, name), name, minimum=0.0, strict=True))
         object.__setattr__(self, "forcing", _harmonics(self.forcing))
 
     def sigma_tilde(self, t: float) -> float:
@@ -221,11 +221,11 @@ class BendSpec:
         if (not isinstance(v, (list, tuple)) or len(v) != 3
                 or any(isinstance(k, bool) or not isinstance(k, int) for k in v)):
             raise ParameterError(f"spheres: must be a list of three sphere indices [i, j, k] (the "
-                                 f"bend is at j), got {_show(v)}")
+                                 f"bend is at j), got {show(v)}")
         if len(set(v)) != 3:
-            raise ParameterError(f"spheres: a bend joins three different spheres, got {_show(list(v))}")
+            raise ParameterError(f"spheres: a bend joins three different spheres, got {show(list(v))}")
         object.__setattr__(self, "spheres", tuple(int(k) for k in v))
-        object.__setattr__(self, "stiffness", _number(self.stiffness, "stiffness", minimum=0.0,
+        object.__setattr__(self, "stiffness", number(self.stiffness, "stiffness", minimum=0.0,
                                                       strict=True))
 
     def energy(self, x) -> float:
@@ -285,9 +285,9 @@ class SwimmerSpec:
         object.__setattr__(self, "bends", tuple(self.bends))
         if self.mobility not in MOBILITIES:
             raise ParameterError(f"mobility: choose one of {', '.join(MOBILITIES)}, got "
-                                 f"{_show(self.mobility)}")
+                                 f"{show(self.mobility)}")
         if not isinstance(self.description, str):
-            raise ParameterError(f"description: must be a string, got {_show(self.description)}")
+            raise ParameterError(f"description: must be a string, got {show(self.description)}")
         n = len(self.spheres)
         if n < 2:
             raise ParameterError(f"spheres: a swimmer needs at least 2 spheres, got {n}")
@@ -441,7 +441,7 @@ class SwimmerSpec:
         centre = x.mean(axis=0)
         R = np.eye(3)
         if tilt is not None:
-            tilt = _number(tilt, "tilt")
+            tilt = number(tilt, "tilt")
             if not abs(tilt) < math.pi / 2:
                 raise ParameterError(f"tilt: must be between -pi/2 and pi/2 radians (the axis' "
                                      f"angle to the wall), got {tilt:g}")
@@ -454,7 +454,7 @@ class SwimmerSpec:
             delta = tilt - math.asin(max(-1.0, min(1.0, axis[2])))
             K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
             R = np.eye(3) + math.sin(delta) * K + (1.0 - math.cos(delta)) * K @ K   # Rodrigues
-        z = centre[2] if height is None else _number(height, "height", minimum=0.0, strict=True)
+        z = centre[2] if height is None else number(height, "height", minimum=0.0, strict=True)
         return self.moved(R, np.array([centre[0], centre[1], z]) - R @ centre)
 
     def as_dict(self) -> dict:
@@ -488,13 +488,13 @@ def axis_tilt(x) -> float:
 def _arm_from_dict(data, k: int) -> ArmSpec:
     where = f"arms[{k}]"
     if not isinstance(data, dict):
-        raise ParameterError(f"{where}: must be a JSON object, got {_show(data)}")
+        raise ParameterError(f"{where}: must be a JSON object, got {show(data)}")
     if "kind" not in data:
         raise ParameterError(f"{where}.kind: missing (one of {', '.join(ARM_KINDS)})")
     kind = data["kind"]
     if kind not in ARM_KINDS:
-        raise ParameterError(f"{where}.kind: choose one of {', '.join(ARM_KINDS)}, got {_show(kind)}")
-    _keys(data, where, kind)
+        raise ParameterError(f"{where}.kind: choose one of {', '.join(ARM_KINDS)}, got {show(kind)}")
+    check_keys(data, where, kind)
     fields = {key: value for key, value in data.items() if key != "kind"}
     try:
         return _ARM_CLASSES[kind](**fields)
@@ -504,15 +504,15 @@ def _arm_from_dict(data, k: int) -> ArmSpec:
 
 def swimmer_from_dict(data, name: str | None = None) -> SwimmerSpec:
     """A :class:`SwimmerSpec` from the parsed JSON of a swimmer file (every field checked)."""
-    _keys(data, "", "file")
+    check_keys(data, "", "file")
     spheres_data, arms_data = data["spheres"], data["arms"]
     if not isinstance(spheres_data, list):
-        raise ParameterError(f"spheres: must be a list of spheres, got {_show(spheres_data)}")
+        raise ParameterError(f"spheres: must be a list of spheres, got {show(spheres_data)}")
     if not isinstance(arms_data, list):
-        raise ParameterError(f"arms: must be a list of arms, got {_show(arms_data)}")
+        raise ParameterError(f"arms: must be a list of arms, got {show(arms_data)}")
     spheres = []
     for k, s in enumerate(spheres_data):
-        _keys(s, f"spheres[{k}]", "sphere")
+        check_keys(s, f"spheres[{k}]", "sphere")
         try:
             spheres.append(SphereSpec(s["radius"], s["position"]))
         except ParameterError as err:
@@ -520,10 +520,10 @@ def swimmer_from_dict(data, name: str | None = None) -> SwimmerSpec:
     arms = [_arm_from_dict(a, k) for k, a in enumerate(arms_data)]
     bends_data = data.get("bends", default("file", "bends"))
     if not isinstance(bends_data, list):
-        raise ParameterError(f"bends: must be a list of bends, got {_show(bends_data)}")
+        raise ParameterError(f"bends: must be a list of bends, got {show(bends_data)}")
     bends = []
     for k, b in enumerate(bends_data):
-        _keys(b, f"bends[{k}]", "bend")
+        check_keys(b, f"bends[{k}]", "bend")
         try:
             bends.append(BendSpec(b["spheres"], b["stiffness"]))
         except ParameterError as err:

@@ -8,29 +8,19 @@ import json
 import re
 
 import pytest
+from conftest import CHAIN_FILE
 
 from mjswim.errors import ParameterError
 from mjswim.swimmers import (FILE_KEYS, REQUIRED, BendSpec, MuscleArm, PrescribedArm,
                              SphereSpec, SpringArm, SwimmerSpec, _arm_from_dict, example_names,
                              example_path, swimmer_from_dict)
 
-# One file with every section: a prescribed arm (0.5 + 0.05 cos t*, 0.55 at t* = 0), a spring,
-# a muscle and a bend.
-FULL = {
-    "description": "every key",
-    "mobility": "oseen",
-    "spheres": [{"radius": 0.05, "position": [0.0, 0.0, 0.0]},
-                {"radius": 0.05, "position": [0.55, 0.0, 0.0]},
-                {"radius": 0.05, "position": [1.05, 0.0, 0.0]},
-                {"radius": 0.05, "position": [1.55, 0.0, 0.0]}],
-    "arms": [
-        {"spheres": [0, 1], "kind": "prescribed", "rest": 0.5, "amplitude": 0.05, "phase": 0.0},
-        {"spheres": [1, 2], "kind": "spring", "rest": 0.5, "stiffness": 5.0, "damping": 0.5},
-        {"spheres": [2, 3], "kind": "muscle", "rest": 0.5, "Js": 4, "Jp": 3, "K": 2,
-         "forcing": [[1, 1.0, 0.0]]},
-    ],
-    "bends": [{"spheres": [1, 2, 3], "stiffness": 1.0}],
-}
+# One file with every section: the tests' chain (a prescribed arm, 0.55 long at t* = 0, a
+# spring, a muscle) with a damped spring and a bend.
+FULL = copy.deepcopy(CHAIN_FILE)
+FULL["description"] = "every key"
+FULL["arms"][1]["damping"] = 0.5
+FULL["bends"] = [{"spheres": [1, 2, 3], "stiffness": 1.0}]
 ARM = {"prescribed": 0, "spring": 1, "muscle": 2}
 
 
