@@ -566,15 +566,30 @@ def resistance_matrix(L1: float, L2: float, a: float, mu: float, model: str) -> 
     return np.linalg.inv(M)
 
 
+def arm_block(rows, mean: bool = True):
+    """``-E^T (M E)`` of a symmetric 3x3 matrix ``M`` given by its rows (each three numbers or
+    arrays of one shape), as a 2x2 nested list, and ``1^T M E / 3`` (None unless ``mean``).
+    E's entries are 0 and +-1, so each product is exact and these differences are the matrix
+    products to the last bit (without building the matrices: the reduced model asks at one
+    point at a time, where an array product costs more than its arithmetic)."""
+    me = [(r[0] - r[1], r[1] - r[2]) for r in rows]                       # M E, row by row
+    block = [[-(me[0][k] - me[1][k]) for k in range(2)], [-(me[1][k] - me[2][k]) for k in range(2)]]
+    return block, ([((me[0][k] + me[1][k]) + me[2][k]) / 3.0 for k in range(2)] if mean else None)
+
+
 def arm_mobility(L1: float, L2: float, a: float, mu: float, model: str) -> tuple[np.ndarray, np.ndarray]:
     """``G`` (2x2) and ``w`` (2,) with ``L' = G T`` and ``x' = w . T`` for arm tensions ``T``.
 
     ``x`` is the mean of the three sphere positions.  For ``oseen`` ``G`` is eqs. ODE1-ODE2;
-    ``w`` is the exact Oseen mean velocity (not the paper's small-radius formula V_0).
+    ``w`` is the exact Oseen mean velocity (not the paper's small-radius formula V_0).  The
+    products ``-E^T M E`` and ``1^T M E / 3`` of :func:`mobility_matrix` (:func:`arm_block`).
     """
-    M = mobility_matrix(L1, L2, a, mu, model)
-    ME = M @ E
-    return -E.T @ ME, ME.sum(axis=0) / 3.0
+    s = 1.0 / (6.0 * math.pi * mu * a)
+    m12, _ = pair_mobility(L1, a, mu, model)
+    m23, _ = pair_mobility(L2, a, mu, model)
+    m13, _ = pair_mobility(L1 + L2, a, mu, model)
+    G, w = arm_block([(s, m12, m13), (m12, s, m23), (m13, m23, s)])
+    return np.array(G), np.array(w)
 
 
 def arm_mobility_derivatives(L1: float, L2: float, a: float, mu: float,

@@ -58,17 +58,21 @@ class ReducedModel:
         self.n = 2 + len(self.muscles)
         self._last_key, self._last = None, None
         self.rest = np.array([params.lambda1, params.lambda2] + [0.0] * len(self.muscles))
-        # (j, [a_1j, a_2j], [b_1j, b_2j]) for a fast sigma(t).
-        self._harm = [(j, c[:, 0].copy(), c[:, 1].copy())
+        # (j, (a_1j, a_2j), (b_1j, b_2j)) as floats, for a fast sigma(t)
+        self._harm = [(j, tuple(c[:, 0].tolist()), tuple(c[:, 1].tolist()))
                       for j in forcing.harmonics for c in [forcing.coefficients(j)]]
 
     # -- pieces -----------------------------------------------------------------------------
     def sigma(self, t: float) -> np.ndarray:
         """sigma_1, sigma_2 = eps * sigma~_i(t*)."""
-        out = np.zeros(2)
+        return np.array(self._sigma(t))
+
+    def _sigma(self, t: float) -> list[float]:
+        out = [0.0, 0.0]
         for j, a, b in self._harm:
-            out += a * math.sin(j * t) + b * math.cos(j * t)
-        return self.eps * out
+            s, c = math.sin(j * t), math.cos(j * t)
+            out = [out[i] + (a[i] * s + b[i] * c) for i in range(2)]
+        return [self.eps * v for v in out]
 
     def tensions(self, y: np.ndarray) -> np.ndarray:
         """Arm tensions tau_1, tau_2 (the spring arm from eq. tau1_elastic)."""
@@ -93,21 +97,25 @@ class ReducedModel:
     # -- vector field -----------------------------------------------------------------------
     def rates(self, t: float, y: np.ndarray):
         """(y', Lambda', tau, sigma): the state derivative and the pieces the metrics need."""
+        return tuple(np.array(v) for v in self._rates(t, y))
+
+    def _rates(self, t: float, y: np.ndarray):
+        """:meth:`rates` as lists of floats: the integrators call it at one point at a time,
+        where numpy's scalars cost more than the arithmetic (which is the same, in the same
+        order, as on arrays)."""
         p = self.params
         G, _ = self._geometry(y)
         tau = self.tensions(y)
-        dL = G @ tau
-        sig = self.sigma(t)
-        dy = np.empty(self.n)
-        dy[:2] = dL
-        for k, i in enumerate(self.muscles):
-            dy[2 + k] = (-(p.Js[i] + p.Jp[i]) * tau[i] + p.Js[i] * sig[i]
-                         + p.Jp[i] * p.K[i] * (y[i] - p.lambdas[i]) + p.K[i] * dL[i])
+        dL = (G @ tau).tolist()
+        tau, sig, yl = tau.tolist(), self._sigma(t), y.tolist()
+        dy = dL + [(-(p.Js[i] + p.Jp[i]) * tau[i] + p.Js[i] * sig[i]
+                    + p.Jp[i] * p.K[i] * (yl[i] - p.lambdas[i]) + p.K[i] * dL[i])
+                   for i in self.muscles]
         return dy, dL, tau, sig
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """dy/dt* for y = (Lambda1, Lambda2, tau of the muscle arms), eqs. ODEsystem1-5."""
-        return self.rates(t, y)[0]
+        return np.array(self._rates(t, y)[0])
 
     def jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
         """d(rhs)/dy, analytic (the mobility derivatives come from :mod:`mjswim.hydro`)."""
@@ -135,18 +143,23 @@ class ReducedModel:
 
     def quadrature_rates(self, t: float, y: np.ndarray):
         """(y', [xi' (paper's formula), xi' (exact mean), power])."""
+        dy, dq = self._quadrature_rates(t, y)
+        return np.array(dy), np.array(dq)
+
+    def _quadrature_rates(self, t: float, y: np.ndarray):
         p = self.params
-        dy, dL, tau, sig = self.rates(t, y)
+        dy, dL, tau, sig = self._rates(t, y)
         _, w = self._geometry(y)
-        c = hydro.paper_velocity_coefficients(y[0], y[1], p.alpha)
+        c = hydro.paper_velocity_coefficients(y[0], y[1], p.alpha).tolist()
+        w = w.tolist()
         power = 0.0
         for k, i in enumerate(self.muscles):
             power += sig[i] * (dy[2 + k] / p.K[i] - dL[i])
-        return dy, np.array([c @ dL, w @ tau, power])
+        return dy, [c[0] * dL[0] + c[1] * dL[1], w[0] * tau[0] + w[1] * tau[1], power]
 
     def with_quadratures(self, t: float, z: np.ndarray) -> np.ndarray:
-        dy, dq = self.quadrature_rates(t, z[:self.n])
-        return np.concatenate([dy, dq])
+        dy, dq = self._quadrature_rates(t, z[:self.n])
+        return np.array(dy + dq)
 
 
 def _pairs(L1: np.ndarray, L2: np.ndarray, a: float, mobility: str):
@@ -157,15 +170,6 @@ def _pairs(L1: np.ndarray, L2: np.ndarray, a: float, mobility: str):
     return [(v if np.shape(v) == shape else np.full(shape, v),
              d if np.shape(d) == shape else np.full(shape, d))
             for v, d in (hydro.pair_mobility(r, a, 1.0, mobility) for r in (L1, L2, L1 + L2))]
-
-
-def _arm_block(rows, mean: bool = True):
-    """``-E^T (M E)`` of a symmetric 3x3 matrix given by its rows (each three arrays or numbers),
-    as a 2x2 nested list, and ``1^T M E / 3`` (None unless ``mean``).  E's entries are 0 and +-1,
-    so each product is exact and these differences are the matrix products to the last bit."""
-    me = [(r[0] - r[1], r[1] - r[2]) for r in rows]                       # M E, row by row
-    block = [[-(me[0][k] - me[1][k]) for k in range(2)], [-(me[1][k] - me[2][k]) for k in range(2)]]
-    return block, ([((me[0][k] + me[1][k]) + me[2][k]) / 3.0 for k in range(2)] if mean else None)
 
 
 def _stack2(block, m: int) -> np.ndarray:
@@ -188,13 +192,13 @@ def arm_mobility_many(L1: np.ndarray, L2: np.ndarray, a: float, mobility: str, d
     (m12, d12), (m23, d23), (m13, d13) = _pairs(L1, L2, a, mobility)
     s = 1.0 / (6.0 * math.pi * a)
     m = len(L1)
-    block, w = _arm_block([(s, m12, m13), (m12, s, m23), (m13, m23, s)], mean)
+    block, w = hydro.arm_block([(s, m12, m13), (m12, s, m23), (m13, m23, s)], mean)
     G, w = _stack2(block, m), (np.stack(w, axis=1) if mean else None)
     if not derivatives:
         return G, w, None
     dG = np.empty((2, m, 2, 2))
-    dG[0] = _stack2(_arm_block([(0.0, d12, d13), (d12, 0.0, 0.0), (d13, 0.0, 0.0)])[0], m)
-    dG[1] = _stack2(_arm_block([(0.0, 0.0, d13), (0.0, 0.0, d23), (d13, d23, 0.0)])[0], m)
+    dG[0] = _stack2(hydro.arm_block([(0.0, d12, d13), (d12, 0.0, 0.0), (d13, 0.0, 0.0)])[0], m)
+    dG[1] = _stack2(hydro.arm_block([(0.0, 0.0, d13), (0.0, 0.0, d23), (d13, d23, 0.0)])[0], m)
     return G, w, dG
 
 
@@ -348,7 +352,7 @@ class CollocationField:
         d12 = _pair_difference(u[0], lam[0], a, mobility)
         d23 = _pair_difference(u[1], lam[1], a, mobility)
         d13 = _pair_difference(u[0] + u[1], 1.0, a, mobility)
-        dG, dw = _arm_block([(0.0, d12, d13), (d12, 0.0, d23), (d13, d23, 0.0)])
+        dG, dw = hydro.arm_block([(0.0, d12, d13), (d12, 0.0, d23), (d13, d23, 0.0)])
         # G^T c_e = w and G0^T c_e0 = w0 give G^T (c_e - c_e0) = dw - dG^T c_e0
         c0 = self._ce0
         rhs = np.stack([dw[i] - (dG[0][i] * c0[0] + dG[1][i] * c0[1]) for i in range(2)], axis=1)
