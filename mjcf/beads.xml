@@ -10,12 +10,14 @@
   and prescribed.xml are such files).
 
   Dimensionless units (mu = omega = 1, lengths in the swimmer file's reference length).
+  No contacts and no constraint stage: a swimmer has no joint limits, equalities or contacts
+  (the fluid is the plugin's force), and the stage would cost 6 % of every step for nothing.
 -->
 <mujoco model="mjswim">
   <!-- masses come from the Stokes number (mjswim/engine/builder.py), never from the geoms -->
   <compiler angle="radian" autolimits="true" inertiafromgeom="false" saveinertial="true"/>
   <option timestep="0.002" integrator="discrete" gravity="0 0 0" density="0" viscosity="0">
-    <flag contact="disable" autoreset="disable"/>
+    <flag contact="disable" constraint="disable" autoreset="disable"/>
   </option>
   <statistic center="0 0 0" extent="1.2"/>
   <visual>

@@ -12,7 +12,7 @@
   <compiler angle="radian" inertiafromgeom="false"/>
 
   <option timestep="0.00628319" gravity="0 0 0" integrator="implicitfast">
-    <flag contact="disable" autoreset="disable"/>
+    <flag constraint="disable" contact="disable" autoreset="disable"/>
   </option>
 
   <size nkey="1"/>
