@@ -37,8 +37,11 @@ from .settings import PERIOD, RunSettings
 from .swimmers import SwimmerSpec
 
 DEFAULTS = RunSettings()
-#: Seconds of one timed run of bare ``mj_step`` behind :attr:`Result.bare_steps_per_second`.
-BARE_SECONDS = 0.25
+#: Seconds of one timed run of bare ``mj_step`` behind :attr:`Result.bare_steps_per_second`
+#: (the best of :data:`BARE_REPEATS`: a scheduler's slice of a millisecond or two is what can
+#: slow a run this short, and the best of several misses it).
+BARE_SECONDS = 0.02
+BARE_REPEATS = 5
 
 
 def timestep_for(dt: float) -> float:
@@ -342,13 +345,13 @@ class Result(PaperNames):
 
     @functools.cached_property
     def bare_steps_per_second(self) -> float:
-        """Rate of plain ``mj_step`` (best of 3 runs, no hooks) on the finest run's model,
-        measured when first asked (a report quotes it once; a study of many results need not
-        pay it).  Each run takes :data:`BARE_SECONDS` at the runs' own rate (20 000 steps at
-        most, 200 at least): 20 000 steps are 0.5 s on the paper's swimmer but a minute on a
-        chain of 200 spheres."""
-        steps = int(min(20_000, max(200, BARE_SECONDS * self.steps_per_second)))
-        return bare_steps_per_second(self.finest, steps)
+        """Rate of plain ``mj_step`` (best of :data:`BARE_REPEATS` runs, no hooks) on the finest
+        run's model, measured when first asked (a report quotes it once; a study of many
+        results need not pay it).  Each run takes :data:`BARE_SECONDS` at the runs' own rate
+        (20 000 steps at most, 50 at least): 4 000 steps on the paper's swimmer, 50 on a chain
+        of 200 spheres (0.15 s each)."""
+        steps = int(min(20_000, max(50, BARE_SECONDS * self.steps_per_second)))
+        return bare_steps_per_second(self.finest, steps, BARE_REPEATS)
 
     def as_dict(self) -> dict:
         """The JSON output of a MuJoCo run (its agreement with the orbit:
