@@ -285,3 +285,95 @@ def test_crowded_finds_a_legend_on_a_curve_and_legend_finds_a_free_corner():
     ax.text(0.5, 0.5, "on the line")
     assert "text 'on the line' covers a curve" in plots.crowded(fig)
     plt.close(fig)
+
+
+def test_legend_reads_an_undrawn_figure_as_it_will_be_drawn():
+    # A line from the upper left to the lower right corner of its data: the legend must go to
+    # the upper right.  Read before the pending autoscale, the axes would still show 0..1, the
+    # line would lie outside them and the first corner (upper left, on the line) would do.
+    import matplotlib.pyplot as plt
+
+    from mjswim.outputs import plots
+
+    fig, ax = plt.subplots()
+    x = np.linspace(10.0, 20.0, 50)
+    ax.plot(x, 30.0 - x, label="falling")
+    bb = plots.legend(ax).get_window_extent()
+    assert bb.x0 > ax.bbox.x0 + ax.bbox.width / 2 and bb.y0 > ax.bbox.y0 + ax.bbox.height / 2
+    assert plots.crowded(fig) == []
+    plt.close(fig)
+
+
+def test_densified_lines_keep_every_vertex_and_leave_no_gap_wider_than_the_step():
+    from mjswim.outputs.plots import _densify_many
+
+    line = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 3.0], [10.0, 3.5]])
+    segments = [np.array([[0.0, 5.0], [0.0, 12.0]]), np.array([[4.0, 4.0], [4.0, 4.0]])]
+    single = np.array([[7.0, 7.0]])
+    pts = _densify_many([line, *segments, single], step=2.0)
+    for v in np.vstack([line, *segments, single]):
+        assert np.any(np.all(pts == v, axis=1)), v
+    on_line = pts[(pts[:, 1] == 0.0) & (pts[:, 0] <= 10.0)]
+    assert np.max(np.diff(np.sort(on_line[:, 0]))) <= 2.0
+    up = np.sort(pts[(pts[:, 0] == 0.0) & (pts[:, 1] >= 5.0), 1])
+    assert up[0] == 5.0 and up[-1] == 12.0 and np.max(np.diff(up)) <= 2.0
+    # the points of a line, no more: 5 on the first segment, 2 on the second, 1 on the third
+    assert len(pts) == (5 + 2 + 1 + 1) + (4 + 1) + (1 + 1) + 1
+
+
+def _loops_comparison():
+    from mjswim.studies.crosscheck import SwimmerComparison
+
+    comp = SwimmerComparison("two-muscle", table1(), table_forcing("two-muscle"), 0.7)
+    comp.loops = _ellipses((0.1, 0.3, 0.5), True)
+    return comp
+
+
+def test_a_figure_drawn_by_a_worker_is_the_figure_drawn_here(monkeypatch):
+    from mjswim.outputs import plots, report
+
+    comp = _loops_comparison()
+    here = report.draw(comp, "loops")
+    assert here[0][:8] == b"\x89PNG\r\n\x1a\n" and here[1] == []
+    with report.FigureDrawer(workers=2) as drawer:
+        drawer.submit(comp, "loops")
+        # the figure must come from the worker: drawing it here would now fail
+        monkeypatch.setattr(plots, "loops", lambda comp, path: pytest.fail("drawn here"))
+        assert drawer.get(comp, "loops") == here
+
+
+def test_a_figure_whose_worker_died_or_never_was_is_drawn_here():
+    import os
+
+    from mjswim.outputs import report
+
+    comp = _loops_comparison()
+    here = report.draw(comp, "loops")
+    with report.FigureDrawer(workers=2) as drawer:
+        drawer._pool.submit(os._exit, 1)          # a worker dies: the pool is broken
+        drawer.submit(comp, "loops")
+        assert drawer.get(comp, "loops") == here
+    with report.FigureDrawer(workers=1) as drawer:   # no worker at all
+        drawer.submit(comp, "loops")
+        assert drawer.get(comp, "loops") == here
+
+
+def test_each_figure_is_handed_over_once_its_data_are_complete(monkeypatch):
+    from mjswim.outputs.report import FIGURES
+    from mjswim.studies import crosscheck as cc
+
+    p, f = table1(), table_forcing("two-muscle")
+    first = cc.SwimmerComparison("two-muscle", p, f, 0.7)
+    monkeypatch.setattr(cc, "routes_and_budget", lambda *a, **k: (first, "orbit", "run"))
+    stages = {"frequency_data": "frequency", "time_series_data": "time_series",
+              "relaxation_data": "relaxation", "loop_data": "loops"}
+    for stage, figure in stages.items():
+        monkeypatch.setattr(cc, stage, lambda *a, _figure=figure, **k: {"data of": _figure})
+    seen = []
+
+    def ready(comp, figure):
+        assert comp is first and getattr(comp, figure) == {"data of": figure}
+        seen.append(figure)
+
+    assert cc.compare_swimmer(p, f, 0.7, cc.Settings.make(True), figure_ready=ready) is first
+    assert sorted(seen) == sorted(FIGURES)

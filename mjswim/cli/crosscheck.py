@@ -40,7 +40,7 @@ def add_parser(subparsers, parents):
 def run(args) -> int:
     from ..studies.crosscheck import Settings, SwimmerFailed, compare_swimmers, errata_checks, table_swimmers
     from ..agreement import THRESHOLD
-    from ..outputs.report import routes_table, write
+    from ..outputs.report import FigureDrawer, routes_table, write
 
     settings = Settings.make(args.quick)
     start = time.monotonic()
@@ -51,13 +51,15 @@ def run(args) -> int:
 
     cases = [(params, forcing, args.eps if args.eps is not None else eps)
              for params, forcing, eps in table_swimmers() if args.variant in ("both", params.variant)]
-    try:
-        comparisons = compare_swimmers(cases, settings, progress)   # the two swimmers at once
-    except SwimmerFailed as err:
-        print(f"mjswim crosscheck: {err}", file=sys.stderr)
-        return 3
-    progress("writing the report")
-    report = write(comparisons, errata_checks(comparisons), settings, args.out)
+    # the figures' processes start now and draw each figure while the swimmers compute the rest
+    with FigureDrawer() as drawer:
+        try:
+            comparisons = compare_swimmers(cases, settings, progress, figure_ready=drawer.submit)
+        except SwimmerFailed as err:
+            print(f"mjswim crosscheck: {err}", file=sys.stderr)
+            return 3
+        progress("writing the report")
+        report = write(comparisons, errata_checks(comparisons), settings, args.out, drawer)
     failed = [comp.variant for comp in comparisons if not comp.agreement["passed"]]
     lines = []
     for comp in comparisons:

@@ -20,9 +20,8 @@ from matplotlib.text import Text  # noqa: E402
 from matplotlib.ticker import MaxNLocator, NullFormatter  # noqa: E402
 
 from ..settings import PERIOD  # noqa: E402
+from ..studies.crosscheck import TITLES  # noqa: E402
 
-TITLES = {"two-muscle": "two muscle-like arms (Table 1)",
-          "muscle-spring": "one muscle, one passive spring (Table 2)"}
 STYLE = {"ode": dict(color="tab:blue", lw=1.6, label="reduced ODE, paper's velocity"),
          "lo": dict(color="tab:red", lw=1.4, ls="--", label="leading order"),
          "mj": dict(color="k", marker="o", ms=3.5, ls="none", mfc="none", label="MuJoCo")}
@@ -35,35 +34,45 @@ _PAD_PX = 2.0     # a text closer than this to a curve counts as touching it (ha
 
 # -- layout: where curves are, what covers them ----------------------------------------------------
 
-def _densify(xy: np.ndarray, step: float = 2.0) -> np.ndarray:
-    """Points along the polyline ``xy`` (display pixels) at most ``step`` apart."""
-    if len(xy) < 2:
-        return xy
-    d = np.diff(xy, axis=0)
+def _densify_many(lines: list[np.ndarray], step: float = 2.0) -> np.ndarray:
+    """Points along each polyline of ``lines`` ((k, 2) arrays, display pixels) at most ``step``
+    apart, every vertex kept, all in one (n, 2) array (a point cloud: :func:`_covers` asks
+    only whether a box holds one).  One array operation over every segment of every line (a
+    line collection has a segment per sample)."""
+    lines = [np.asarray(xy, float) for xy in lines]
+    runs = [xy for xy in lines if len(xy) >= 2]
+    ends = [xy[-1:] for xy in runs] + [xy for xy in lines if len(xy) < 2]
+    if not runs:
+        return np.vstack(ends) if ends else np.empty((0, 2))
+    p0 = np.concatenate([xy[:-1] for xy in runs])
+    d = np.concatenate([np.diff(xy, axis=0) for xy in runs])
     n = np.clip(np.ceil(np.hypot(d[:, 0], d[:, 1]) / step), 1, 4000).astype(int)
-    s = np.concatenate([np.arange(m) / m for m in n])
     k = np.repeat(np.arange(len(d)), n)
-    return np.vstack([xy[k] + d[k] * s[:, None], xy[-1:]])
+    first = np.repeat(np.cumsum(n) - n, n)                 # each segment's first point
+    s = (np.arange(len(k)) - first) / n[k]                 # 0, 1/m, ..., (m-1)/m on each
+    return np.vstack([p0[k] + d[k] * s[:, None], *ends])
 
 
 def curve_points(ax) -> np.ndarray:
     """(n, 2) display coordinates of everything drawn as a curve or marker in ``ax``, lines
     filled in between their vertices, clipped to the axes (what a text must not cover)."""
-    parts = []
+    parts, lines = [], []
     for line in ax.get_lines():
         if not line.get_visible():
             continue
         xy = line.get_transform().transform(np.asarray(line.get_xydata(), float))
         xy = xy[np.isfinite(xy).all(axis=1)]
-        if line.get_linestyle() not in ("None", "none", "", " "):
-            xy = _densify(xy)
-        parts.append(xy)
+        (lines if line.get_linestyle() not in ("None", "none", "", " ") else parts).append(xy)
     for coll in ax.collections:
         if isinstance(coll, LineCollection):
-            tr = coll.get_transform()
-            parts += [_densify(tr.transform(np.asarray(seg, float))) for seg in coll.get_segments()]
+            segs = [np.asarray(seg, float) for seg in coll.get_segments()]
+            if segs:                          # one transform for all (a segment per sample)
+                flat = coll.get_transform().transform(np.concatenate(segs))
+                lines += np.split(flat, np.cumsum([len(seg) for seg in segs])[:-1])
         elif isinstance(coll, PathCollection):
             parts.append(coll.get_offset_transform().transform(np.asarray(coll.get_offsets(), float)))
+    if lines:
+        parts.append(_densify_many(lines))
     if not parts:
         return np.empty((0, 2))
     pts = np.vstack(parts)
@@ -128,9 +137,12 @@ def _inside(bb, box) -> bool:
 def legend(ax, corners=CORNERS, outside: str = "right", ncol_outside: int = 1, **kw):
     """A legend in the first corner of ``ax`` where it fits and covers no curve and no other
     text, else outside the axes (``outside``: "right", or "below" in ``ncol_outside`` columns).
-    Call once everything else is drawn and laid out, and lay the figure out again after it."""
+    Call once everything else is drawn and laid out (``tight_layout`` or a draw: the curves and
+    texts are read where that layout put them, without drawing the figure again), and lay the
+    figure out again after it."""
     fig = ax.figure
-    fig.canvas.draw()
+    for a in fig.axes:
+        a.get_xlim()              # applies a pending autoscale: the transforms are the drawn ones
     renderer = fig.canvas.get_renderer()
     pts = curve_points(ax)
     own = f"legend of axes {fig.axes.index(ax)}"
@@ -189,7 +201,7 @@ def _label_loops(ax, labelled: list[tuple[float, np.ndarray]], extent: np.ndarra
     for _ in range(4):  # the labels move the data limits, the limits the pixels per unit
         ax.relim()
         ax.update_datalim(extent.T)
-        fig.canvas.draw()
+        ax.get_xlim()   # a pending autoscale applied (no draw needed: the axes do not move)
         r = fig.canvas.get_renderer()
         ppu = _px_per_unit(ax)
         sizes = np.array([[Text.get_window_extent(a, r).width, Text.get_window_extent(a, r).height]

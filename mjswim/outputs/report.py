@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 
 import numpy as np
 
 from .. import files
-from . import plots
-from ..studies.crosscheck import SwimmerComparison, versions
+from ..studies.crosscheck import TITLES, SwimmerComparison, versions
 
 FIGURES = ("loops", "relaxation", "time_series", "frequency")
 
@@ -179,45 +179,107 @@ def budget_table(comp: SwimmerComparison) -> list[str]:
     return lines
 
 
-def _draw_swimmer(comp: SwimmerComparison, out: Path) -> tuple[dict, dict]:
-    """One swimmer's figures: ``(pngs, layout)``, each PNG's path and its layout problems
-    (:func:`mjswim.outputs.plots.crowded`) by figure, every file written atomically."""
-    pngs, layout = {}, {}
-    for fig in figures_of(comp):
-        pngs[fig] = out / f"{fig}_{comp.variant}.png"
-        with files.atomic_path(pngs[fig]) as tmp:
-            layout[fig] = getattr(plots, fig)(comp, tmp)
-    return pngs, layout
+def draw(comp: SwimmerComparison, figure: str) -> tuple[bytes, list[str]]:
+    """One figure of ``comp`` as PNG bytes, and its layout problems
+    (:func:`mjswim.outputs.plots.crowded`)."""
+    from . import plots          # matplotlib: imported where a figure is drawn, not before
+
+    buf = io.BytesIO()
+    layout = getattr(plots, figure)(comp, buf)
+    return buf.getvalue(), layout
 
 
-def draw_figures(comparisons: list[SwimmerComparison], out: Path) -> list[tuple[dict, dict]]:
-    """:func:`_draw_swimmer` of each comparison, the swimmers in processes of their own where
-    there are several and the machine has the cores (matplotlib draws holding the GIL, and a
-    swimmer's figures take seconds); in this process otherwise, and where worker processes
-    cannot be started.  The figures are the same bits either way (the same code on the same
-    data); an error of a child (e.g. an unwritable file) is raised here as it was raised there."""
-    import concurrent.futures
-    import os
-    import warnings
+def _started() -> None:
+    """A worker's first job: to be started, matplotlib imported, before the first figure comes."""
+    from . import plots  # noqa: F401
 
-    workers = min(len(comparisons), os.cpu_count() or 1)
-    if workers > 1:
+
+class FigureDrawer:
+    """The report's figures drawn in worker processes while the swimmers are still computed.
+
+    :meth:`submit` hands a figure over as soon as its data exist (compare_swimmers'
+    ``figure_ready``); :meth:`get` returns its PNG bytes and layout problems, drawn here if it
+    was never submitted or its worker could not run it.  Nothing is written to disk: :func:`write`
+    puts the figures in place with the rest of the report, so a run that fails later leaves no
+    new figure beside an old report.  matplotlib draws holding the GIL and a figure takes a
+    second, so the figures go to processes.  Where the platform has it, they are forked from a
+    server process that imported matplotlib once (``forkserver``: safe while this process runs
+    threads, and the workers need not import it each); else they start as the platform starts
+    processes.  Either way a worker imports the main module again, as under ``spawn``: a script
+    that makes a drawer outside ``if __name__ == "__main__":`` breaks its workers, and gets
+    every figure drawn in its own process.  ``workers``: at most the machine's cores; 1 (or no
+    worker process to be had) draws every figure in :meth:`get`.  The figures are the same bits
+    either way: the same code on the same data."""
+
+    def __init__(self, workers: int = 2):
+        import concurrent.futures
+        import multiprocessing
+        import os
+
+        self._pool, self._jobs = None, {}
+        workers = min(workers, os.cpu_count() or 1)
+        if workers <= 1:
+            return
+        if "forkserver" in multiprocessing.get_all_start_methods():
+            context = multiprocessing.get_context("forkserver")
+            context.set_forkserver_preload(["mjswim.outputs.plots"])
+        else:
+            context = None
         try:
-            # the platform's default start, as the sweep's processes (no thread of this process
-            # is running here: the swimmers' threads have ended)
-            with warnings.catch_warnings():
-                warnings.filterwarnings("ignore", message=".*fork.*", category=DeprecationWarning)
-                with concurrent.futures.ProcessPoolExecutor(workers) as pool:
-                    return list(pool.map(_draw_swimmer, comparisons, [out] * len(comparisons)))
-        except (concurrent.futures.process.BrokenProcessPool, OSError) as err:
-            if isinstance(err, files.OutputError):
-                raise                          # a figure that could not be written: say so
-            # no worker process here (or one died): draw them in this process
-    return [_draw_swimmer(c, out) for c in comparisons]
+            self._pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=context)
+            for _ in range(workers):      # the workers (and their server) start now
+                self._pool.submit(_started)
+        except OSError:
+            self.close()
+
+    def submit(self, comp: SwimmerComparison, figure: str) -> None:
+        """Start drawing ``figure`` of ``comp`` (a copy of the data it draws goes to a worker)."""
+        import dataclasses
+
+        if self._pool is None:
+            return
+        part = dataclasses.replace(comp, **{f: {} for f in FIGURES if f != figure})
+        try:
+            self._jobs[comp.variant, figure] = self._pool.submit(draw, part, figure)
+        except RuntimeError:         # the pool broke (a worker died): draw it in get
+            pass
+
+    def get(self, comp: SwimmerComparison, figure: str) -> tuple[bytes, list[str]]:
+        """``figure`` of ``comp``: (PNG bytes, layout problems)."""
+        import concurrent.futures
+
+        job = self._jobs.pop((comp.variant, figure), None)
+        if job is not None:
+            try:
+                return job.result()
+            except concurrent.futures.process.BrokenProcessPool:
+                pass                 # its worker died: draw it here
+        return draw(comp, figure)
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool, self._jobs = None, {}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
-def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, out: Path) -> Path:
-    """Write DIR/report.md, DIR/results.json, figures and their CSV.  Returns the report path."""
+def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, out: Path,
+          drawer: FigureDrawer | None = None) -> Path:
+    """Write DIR/report.md, DIR/results.json, figures and their CSV.  Returns the report path.
+
+    ``drawer``: the :class:`FigureDrawer` the figures were submitted to while the comparisons
+    were computed; without one, a drawer is made here and given every figure at once."""
+    if drawer is None:
+        with FigureDrawer() as fresh:
+            for comp in comparisons:
+                for fig in figures_of(comp):
+                    fresh.submit(comp, fig)
+            return write(comparisons, errata, settings, out, fresh)
     out.mkdir(parents=True, exist_ok=True)
     meta = {"versions": versions(), "settings": files.json_ready(settings.__dict__)}
     md = ["# mjswim cross-check", "",
@@ -228,13 +290,16 @@ def write(comparisons: list[SwimmerComparison], errata: list[dict], settings, ou
           f"Settings: {'quick' if settings.quick else 'full'} run, {settings.periods} MuJoCo periods, "
           f"St = {settings.stokes_number:g}, dt = {settings.timestep:.4g}, {settings.levels} levels.", ""]
     results = {"meta": meta, "swimmers": [], "errata": errata}
-    drawn = draw_figures(comparisons, out)
-    for comp, (pngs, layout) in zip(comparisons, drawn):
+    data = [figure_data(comp, out) for comp in comparisons]     # while the last figures draw
+    for comp, csvs in zip(comparisons, data):
         v = comp.variant
         figures = figures_of(comp)
-        csvs = figure_data(comp, out)
+        pngs, layout = {}, {}
+        for fig in figures:
+            png, layout[fig] = drawer.get(comp, fig)
+            pngs[fig] = files.write_bytes(out / f"{fig}_{v}.png", png)
         ag = comp.agreement
-        md += [f"## {plots.TITLES[v]}, eps = {comp.eps:g}", "",
+        md += [f"## {TITLES[v]}, eps = {comp.eps:g}", "",
                f"Parameters: {comp.params.as_dict()}; forcing {comp.forcing.as_dict()}.", "",
                *routes_table(comp), "",
                f"MuJoCo against the reduced model (same Oseen mobility): delta_x relative difference "

@@ -33,6 +33,9 @@ from ..settings import PERIOD, RunSettings
 
 LO_PAPER = "leading order (paper's velocity)"
 LOOP_EPS = {"two-muscle": (0.1, 0.3, 0.5, 0.7), "muscle-spring": (0.3, 0.5, 0.7, 0.9)}
+#: Each swimmer's name in the report's headings and the figures' titles.
+TITLES = {"two-muscle": "two muscle-like arms (Table 1)",
+          "muscle-spring": "one muscle, one passive spring (Table 2)"}
 
 
 #: Wall-clock time of ``mjswim crosscheck`` (full and ``--quick``) on two cores, as
@@ -346,14 +349,23 @@ def frequency_data(params: Params, forcing: Forcing, eps: float, settings: Setti
 
 
 def compare_swimmer(params: Params, forcing: Forcing, eps: float, settings: Settings,
-                    progress=lambda s: None) -> SwimmerComparison:
-    """The three routes on one swimmer: metrics, error budget, agreement and all figure data."""
+                    progress=lambda s: None, figure_ready=lambda comp, figure: None) -> SwimmerComparison:
+    """The three routes on one swimmer: metrics, error budget, agreement and all figure data.
+
+    ``figure_ready(comp, figure)`` is called as each figure's data are complete (the report's
+    figures are drawn meanwhile: :class:`mjswim.outputs.report.FigureDrawer`)."""
+    # The figure that takes longest to draw first, the quickest last: the last is drawn after
+    # the swimmers are done (the stages are independent; their order changes no number).
     comp, orb, mj = routes_and_budget(params, forcing, eps, settings, progress)
-    comp.loops = loop_data(params, forcing, settings, progress, known={eps: (orb, mj)})
+    comp.frequency = frequency_data(params, forcing, eps, settings, progress, mujoco=mj)
+    figure_ready(comp, "frequency")
     comp.time_series = time_series_data(params, forcing, eps, settings, progress, orbit=orb)
+    figure_ready(comp, "time_series")
     comp.relaxation = relaxation_data(params, forcing, eps, settings, progress,
                                       time_series=comp.time_series, orbit=orb)
-    comp.frequency = frequency_data(params, forcing, eps, settings, progress, mujoco=mj)
+    figure_ready(comp, "relaxation")
+    comp.loops = loop_data(params, forcing, settings, progress, known={eps: (orb, mj)})
+    figure_ready(comp, "loops")
     return comp
 
 
@@ -367,13 +379,14 @@ class SwimmerFailed(MjswimError):
         self.variant, self.error, self.stage = variant, error, stage
 
 
-def compare_swimmers(cases, settings: Settings, progress=lambda s: None,
-                     threads: int = 2) -> list[SwimmerComparison]:
+def compare_swimmers(cases, settings: Settings, progress=lambda s: None, threads: int = 2,
+                     figure_ready=lambda comp, figure: None) -> list[SwimmerComparison]:
     """:func:`compare_swimmer` on each ``(params, forcing, eps)`` of ``cases``, the swimmers in
     ``threads`` threads at once (MuJoCo and numpy's linear algebra step outside the GIL, and the
     engine plugins are per model, so concurrent runs give the numbers serial runs give).
     Results in the order of ``cases``; the first failure raises :class:`SwimmerFailed`, which
-    names the stage (route and point) that failed."""
+    names the stage (route and point) that failed.  ``figure_ready``: as in
+    :func:`compare_swimmer`, called from the swimmers' threads."""
     from concurrent.futures import ThreadPoolExecutor
 
     cases = list(cases)
@@ -387,7 +400,7 @@ def compare_swimmers(cases, settings: Settings, progress=lambda s: None,
             progress(msg)
 
         try:
-            return compare_swimmer(params, forcing, eps, settings, tracked)
+            return compare_swimmer(params, forcing, eps, settings, tracked, figure_ready)
         except MjswimError as err:
             raise SwimmerFailed(params.variant, err, stage["now"]) from err
 
