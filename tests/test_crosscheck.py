@@ -1,5 +1,6 @@
 """`mjswim crosscheck --quick` end to end: agreement thresholds and every output file."""
 
+import io
 import json
 import re
 import shutil
@@ -377,3 +378,37 @@ def test_each_figure_is_handed_over_once_its_data_are_complete(monkeypatch):
 
     assert cc.compare_swimmer(p, f, 0.7, cc.Settings.make(True), figure_ready=ready) is first
     assert sorted(seen) == sorted(FIGURES)
+
+
+def test_crowded_finds_a_legend_below_its_axes_on_their_labels():
+    import matplotlib.pyplot as plt
+
+    from mjswim.outputs import plots
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [1, 0], label="falling")
+    ax.set_xlabel("a label the legend must not cover")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.02))      # on the tick labels
+    assert "legend of axes 0 overlaps its own axes 0" in plots.crowded(fig)
+    ax.legend(loc="upper right")                                     # inside, off the line
+    assert plots.crowded(fig) == []
+    plt.close(fig)
+
+
+def test_a_legend_in_a_constrained_figure_is_placed_on_its_layout(monkeypatch):
+    # The chain's cost (compare/report/bench_beads.json): its layout engine runs at each draw,
+    # and read before it, the upper left corner would seem to cover the curves and the legend
+    # would go below the axes, onto their label.
+    import json
+
+    import matplotlib.pyplot as plt
+
+    from mjswim.outputs import plots
+
+    bench = json.loads((Path(__file__).parents[1] / "compare" / "report" / "bench_beads.json").read_text())
+    shown, save = [], plots._save
+    monkeypatch.setattr(plots, "_save", lambda fig, path: (shown.append(fig), save(fig, path))[1])
+    assert plots.chain_cost(bench, io.BytesIO()) == []
+    ax = shown[0].axes[0]
+    assert plots._inside(ax.get_legend().get_window_extent(), ax.bbox)
+    plt.close("all")

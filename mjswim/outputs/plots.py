@@ -15,6 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection, PathCollection  # noqa: E402
+from matplotlib.layout_engine import PlaceHolderLayoutEngine  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.text import Text  # noqa: E402
 from matplotlib.ticker import MaxNLocator, NullFormatter  # noqa: E402
@@ -106,13 +107,14 @@ def _text_boxes(fig, renderer) -> list[tuple[str, object, int | None]]:
 
 def crowded(fig) -> list[str]:
     """Layout problems of ``fig`` as drawn: each legend or free text that covers a curve or
-    marker (of any axes), overlaps another text or another axes (its frame, ticks and labels),
-    or is cut off by the figure's edge."""
+    marker (of any axes), overlaps another text or an axes' frame (the axes with its ticks,
+    tick labels, axis labels and title: another axes', or its own where it stands outside its
+    axes), or is cut off by the figure's edge."""
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     pts = [curve_points(ax) for ax in fig.axes]
     pts = np.vstack(pts) if pts else np.empty((0, 2))
-    frames = [ax.get_tightbbox(renderer) for ax in fig.axes]
+    frames = [ax.get_tightbbox(renderer, bbox_extra_artists=[]) for ax in fig.axes]
     boxes = _text_boxes(fig, renderer)
     problems = []
     fb = fig.bbox
@@ -123,8 +125,10 @@ def crowded(fig) -> list[str]:
             if bb.overlaps(bb2):
                 problems.append(f"{name} overlaps {other}")
         for j, frame in enumerate(frames):
-            if j != owner and bb.overlaps(frame):
-                problems.append(f"{name} overlaps axes {j}")
+            if j == owner and _inside(bb, fig.axes[j].bbox):
+                continue                   # in its own axes: the curves are what it must clear
+            if bb.overlaps(frame):
+                problems.append(f"{name} overlaps {'its own ' if j == owner else ''}axes {j}")
         if bb.x0 < fb.x0 - 1 or bb.y0 < fb.y0 - 1 or bb.x1 > fb.x1 + 1 or bb.y1 > fb.y1 + 1:
             problems.append(f"{name} is cut off by the figure's edge")
     return problems
@@ -137,10 +141,13 @@ def _inside(bb, box) -> bool:
 def legend(ax, corners=CORNERS, outside: str = "right", ncol_outside: int = 1, **kw):
     """A legend in the first corner of ``ax`` where it fits and covers no curve and no other
     text, else outside the axes (``outside``: "right", or "below" in ``ncol_outside`` columns).
-    Call once everything else is drawn and laid out (``tight_layout`` or a draw: the curves and
-    texts are read where that layout put them, without drawing the figure again), and lay the
-    figure out again after it."""
+    Call once everything else is drawn and laid out (``tight_layout``, a draw, or a layout
+    engine that runs at draw, which is run here: the curves and texts are read where that
+    layout put them), and lay the figure out again after it."""
     fig = ax.figure
+    engine = fig.get_layout_engine()
+    if engine is not None and not isinstance(engine, PlaceHolderLayoutEngine):
+        fig.draw_without_rendering()    # a layout that runs at each draw (constrained): run it
     for a in fig.axes:
         a.get_xlim()              # applies a pending autoscale: the transforms are the drawn ones
     renderer = fig.canvas.get_renderer()
