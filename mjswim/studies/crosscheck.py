@@ -39,9 +39,9 @@ TITLES = {"two-muscle": "two muscle-like arms (Table 1)",
 
 
 #: Wall-clock time of ``mjswim crosscheck`` (full and ``--quick``) on two cores, as
-#: ``compare/make_report.py`` and ``compare/make_docs.py`` record it (8.5 s and 5.2 s on a quiet
-#: machine; it grows with other load); the README and ``--help`` quote these.
-RUN_TIME = {"full": "about 20 s", "quick": "about 10 s"}
+#: ``compare/make_report.py`` and ``compare/make_docs.py`` record it (12.7 s and 6.4 s on a
+#: quiet machine; it grows with other load); the README and ``--help`` quote these.
+RUN_TIME = {"full": "about 10 s", "quick": "about 10 s"}
 
 _RUN = RunSettings()
 
