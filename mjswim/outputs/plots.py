@@ -140,13 +140,15 @@ def _inside(bb, box) -> bool:
 
 def legend(ax, corners=CORNERS, outside: str = "right", ncol_outside: int = 1, **kw):
     """A legend in the first corner of ``ax`` where it fits and covers no curve and no other
-    text, else outside the axes (``outside``: "right", or "below" in ``ncol_outside`` columns).
-    Call once everything else is drawn and laid out (``tight_layout``, a draw, or a layout
+    text, else outside the axes (``outside``: "right", or "below" in ``ncol_outside`` columns;
+    where the figure is laid out at each draw, a figure legend that layout keeps clear of the
+    axes and their labels).  Call once everything else is drawn and laid out (``tight_layout``, a draw, or a layout
     engine that runs at draw, which is run here: the curves and texts are read where that
     layout put them), and lay the figure out again after it."""
     fig = ax.figure
     engine = fig.get_layout_engine()
-    if engine is not None and not isinstance(engine, PlaceHolderLayoutEngine):
+    at_draw = engine is not None and not isinstance(engine, PlaceHolderLayoutEngine)
+    if at_draw:
         fig.draw_without_rendering()    # a layout that runs at each draw (constrained): run it
     for a in fig.axes:
         a.get_xlim()              # applies a pending autoscale: the transforms are the drawn ones
@@ -159,6 +161,13 @@ def legend(ax, corners=CORNERS, outside: str = "right", ncol_outside: int = 1, *
         bb = leg.get_window_extent(renderer)
         if _inside(bb, ax.bbox) and not _covers(bb, pts) and not any(bb.overlaps(o) for o in others):
             return leg
+    if at_draw:
+        # the layout engine keeps a figure legend "outside" clear of the axes and their labels
+        # (an anchor at a fraction of the axes lands wherever their label happens to be)
+        ax.get_legend().remove()
+        handles = kw.pop("handles", None) or ax.get_legend_handles_labels()[0]
+        loc, ncol = ("outside lower center", ncol_outside) if outside == "below" else ("outside right upper", 1)
+        return fig.legend(handles=handles, loc=loc, ncol=ncol, **kw)
     if outside == "below":
         return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), borderaxespad=0.0,
                          ncol=ncol_outside, **kw)
