@@ -37,11 +37,8 @@ from .settings import PERIOD, RunSettings
 from .swimmers import SwimmerSpec
 
 DEFAULTS = RunSettings()
-#: Seconds of one timed run of bare ``mj_step`` behind :attr:`Result.bare_steps_per_second`
-#: (the best of :data:`BARE_REPEATS`: a scheduler's slice of a millisecond or two is what can
-#: slow a run this short, and the best of several misses it).
-BARE_SECONDS = 0.02
-BARE_REPEATS = 5
+#: Seconds of one timed run of bare ``mj_step`` behind :attr:`Result.bare_steps_per_second`.
+BARE_SECONDS = 0.25
 
 
 def timestep_for(dt: float) -> float:
@@ -184,6 +181,30 @@ def bare_steps_per_second(sw: Swimmer, steps: int, repeats: int = 3) -> float:
 
 # -- the model of a run ------------------------------------------------------------------------
 
+def prepared(spec: SwimmerSpec, eps: float | None, settings: RunSettings | None,
+             overrides: dict) -> tuple[SwimmerSpec, float | None, RunSettings]:
+    """``(spec, eps, settings)`` as every MuJoCo run takes them, checked before any work: the
+    ``overrides`` applied to the settings, the mobility they name (else the file's) given to
+    the spec, ``eps`` checked (> 0 where the swimmer has muscles; None where it has none)."""
+    settings = (settings or DEFAULTS).replace(**overrides)
+    spec = spec.with_mobility(overrides.get("mobility") or spec.mobility)
+    settings = settings.replace(mobility=spec.mobility)
+    if spec.muscles and not (eps is not None and math.isfinite(eps) and eps > 0):
+        raise ParameterError(f"eps={eps!r}: a swimmer with muscle arms needs an active tension "
+                             "eps > 0 (--eps; at eps = 0 nothing moves and the relative errors "
+                             "are undefined)")
+    return spec, (float(eps) if spec.muscles else None), settings
+
+
+def level_swimmers(spec: SwimmerSpec, eps: float | None, *, settings: RunSettings, orbit,
+                   **overrides) -> tuple[list[Swimmer], object, RunSettings]:
+    """The swimmers of every level of an extrapolation (:func:`swimmer_model` at levels 0 to
+    ``settings.levels - 1``, all sized on the first's orbit and settings)."""
+    first, orbit, settings = swimmer_model(spec, eps, settings=settings, orbit=orbit, **overrides)
+    return ([first] + [swimmer_model(spec, eps, settings=settings, orbit=orbit, level=k)[0]
+                       for k in range(1, settings.levels)], orbit, settings)
+
+
 def swimmer_model(spec: SwimmerSpec, eps: float | None = None, *, settings: RunSettings | None = None,
                   orbit=None, level: int = 0, **overrides) -> tuple[Swimmer, object, RunSettings]:
     """The MuJoCo swimmer of one run as every run is made: ``(swimmer, orbit, settings)``.
@@ -198,15 +219,7 @@ def swimmer_model(spec: SwimmerSpec, eps: float | None = None, *, settings: RunS
     extrapolation, dt / 2^k.  The settings come back with those choices filled in, so a result
     can say how it was obtained.
     """
-    settings = (settings or DEFAULTS).replace(**overrides)
-    spec = spec.with_mobility(overrides.get("mobility") or spec.mobility)
-    settings = settings.replace(mobility=spec.mobility)
-    if spec.muscles and not (eps is not None and math.isfinite(eps) and eps > 0):
-        raise ParameterError(f"eps={eps!r}: a swimmer with muscle arms needs an active tension "
-                             "eps > 0 (at eps = 0 nothing moves and the relative errors are "
-                             "undefined)")
-    if not spec.muscles:
-        eps = None
+    spec, eps, settings = prepared(spec, eps, settings, overrides)
     if orbit is None:
         from .models.beads import periodic_orbit
 
@@ -218,11 +231,8 @@ def swimmer_model(spec: SwimmerSpec, eps: float | None = None, *, settings: RunS
         ce = rest_length_split(spec, orbit)
     kappa = settings.implicit_drag
     if kappa is None:
-        from .models.periodic import one_blas_thread
-
-        with one_blas_thread():     # many small spectra: threads only wait on each other
-            kappa = builder.implicit_drag_factor(spec.radii, spec.mobility,
-                                                 np.concatenate([orbit.positions, [spec.positions]]))
+        kappa = builder.implicit_drag_factor(spec.radii, spec.mobility,
+                                             np.concatenate([orbit.positions, [spec.positions]]))
     settings = settings.replace(ce_fraction=ce, implicit_drag=kappa,
                                 force_path=builder.resolve_force_path(settings.force_path))
     dt = timestep_for(settings.timestep)
@@ -345,13 +355,13 @@ class Result(PaperNames):
 
     @functools.cached_property
     def bare_steps_per_second(self) -> float:
-        """Rate of plain ``mj_step`` (best of :data:`BARE_REPEATS` runs, no hooks) on the finest
-        run's model, measured when first asked (a report quotes it once; a study of many
-        results need not pay it).  Each run takes :data:`BARE_SECONDS` at the runs' own rate
-        (20 000 steps at most, 50 at least): 4 000 steps on the paper's swimmer, 50 on a chain
-        of 200 spheres (0.15 s each)."""
-        steps = int(min(20_000, max(50, BARE_SECONDS * self.steps_per_second)))
-        return bare_steps_per_second(self.finest, steps, BARE_REPEATS)
+        """Rate of plain ``mj_step`` (best of 3 runs, no hooks) on the finest run's model,
+        measured when first asked (a report quotes it once; a study of many results need not
+        pay it).  Each run takes :data:`BARE_SECONDS` at the runs' own rate (20 000 steps at
+        most, 200 at least): 20 000 steps are 0.1 s on the paper's swimmer but a minute on a
+        chain of 200 spheres."""
+        steps = int(min(20_000, max(200, BARE_SECONDS * self.steps_per_second)))
+        return bare_steps_per_second(self.finest, steps)
 
     def as_dict(self) -> dict:
         """The JSON output of a MuJoCo run (its agreement with the orbit:
@@ -381,9 +391,8 @@ def simulate(spec: SwimmerSpec, eps: float | None = None, *, settings: RunSettin
     ``"none"`` one run.  ``orbit``: the overdamped orbit to start from (see
     :func:`swimmer_model`).
     """
-    first, orbit, settings = swimmer_model(spec, eps, settings=settings, orbit=orbit, **overrides)
-    sws = [first] + [swimmer_model(spec, eps, settings=settings, orbit=orbit, level=k)[0]
-                     for k in range(1, settings.levels)]
+    sws, orbit, settings = level_swimmers(spec, eps, settings=settings, orbit=orbit, **overrides)
+    first = sws[0]
     runs = [run(sw, settings.periods, orbit, start=settings.start,
                 samples_per_period=settings.samples_per_period, coarse=first.steps_per_period)
             for sw in sws]
@@ -412,5 +421,5 @@ def simulate(spec: SwimmerSpec, eps: float | None = None, *, settings: RunSettin
         tensions=tensions, samples_per_period=r0.samples_per_period, finest=sws[-1])
 
 
-__all__ = ["simulate", "swimmer_model", "run", "Run", "Result", "Level", "richardson",
+__all__ = ["simulate", "swimmer_model", "level_swimmers", "prepared", "run", "Run", "Result", "Level", "richardson",
            "timestep_for", "work", "bare_steps_per_second", "DEFAULTS"]

@@ -138,9 +138,24 @@ def implicit_drag_factor(radii, mobility: str, positions, margin: float = 1.5) -
     terms ``1 / (6 pi a_i)``, pairs ``A + B``) and two equal across-line blocks (pairs ``A``),
     whose N x N spectra are M's: (2/27) of the (3N)^3 work, and none of the 3N x 3N matrix
     built.  Every configuration counts (a sample left out could be the closest approach).
+    The many small spectra run on one BLAS thread (threads would only wait on each other).
     """
+    from ..models.periodic import one_blas_thread
+
     a = np.asarray(radii, float)
-    X = np.asarray(positions, float)
+    with one_blas_thread():
+        smallest = _smallest_scaled_eigenvalue(a, np.asarray(positions, float), mobility)
+    if not smallest > 0:
+        raise HydroError(f"the {mobility} mobility matrix of these {len(a)} spheres is not positive "
+                         f"definite on the orbit (smallest eigenvalue {smallest:.3g} of the scaled "
+                         "matrix): the spheres come too close for this mobility model; reduce the "
+                         "amplitude or the radii, or use a Rotne-Prager mobility")
+    return max(1.0, 1.0 / smallest / margin)
+
+
+def _smallest_scaled_eigenvalue(a: np.ndarray, X: np.ndarray, mobility: str) -> float:
+    """min over the configurations X (S, N, 3) of lambda_min(B^1/2 M B^1/2)
+    (:func:`implicit_drag_factor`)."""
     axis = _line_axis(X) if mobility in FREE_SPACE_MOBILITIES else None
     scale = np.sqrt(6.0 * math.pi * a)
     smallest = math.inf
@@ -164,12 +179,7 @@ def implicit_drag_factor(radii, mobility: str, positions, margin: float = 1.5) -
             hydro.check_spheres(x, a, mobility)
             M = hydro.mobility_3n(x, a, 1.0, mobility)
             smallest = min(smallest, float(np.linalg.eigvalsh(s3[:, None] * M * s3[None, :])[0]))
-    if not smallest > 0:
-        raise HydroError(f"the {mobility} mobility matrix of these {len(a)} spheres is not positive "
-                         f"definite on the orbit (smallest eigenvalue {smallest:.3g} of the scaled "
-                         "matrix): the spheres come too close for this mobility model; reduce the "
-                         "amplitude or the radii, or use a Rotne-Prager mobility")
-    return max(1.0, 1.0 / smallest / margin)
+    return smallest
 
 
 def _line_axis(X: np.ndarray) -> int | None:

@@ -187,7 +187,7 @@ def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int 
     :class:`~mjswim.engine.runner.ProgressHook` advances.
     """
     from ..models.trajectory import period_quantities, trajectory
-    from ..simulate import DEFAULTS, richardson, run, swimmer_model
+    from ..simulate import level_swimmers, prepared, richardson, run
     from . import runner
 
     if isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 1:
@@ -197,13 +197,8 @@ def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int 
         if name in overrides:
             raise ParameterError(f"{name}= is not a setting of mujoco_trajectory: the run is "
                                  f"{periods} periods from the file's state")
-    settings = (settings or DEFAULTS).replace(**overrides)
-    spec = spec.with_mobility(overrides.get("mobility") or spec.mobility)   # as swimmer_model
-    settings = settings.replace(periods=periods, start="orbit", mobility=spec.mobility)
-    if spec.muscles and not (eps is not None and math.isfinite(eps) and eps > 0):
-        raise ParameterError(f"eps={eps!r}: a swimmer with muscle arms needs an active tension "
-                             "eps > 0 (--eps)")
-    eps = float(eps) if spec.muscles else None
+    spec, eps, settings = prepared(spec, eps, settings, overrides)
+    settings = settings.replace(periods=periods, start="orbit")
     if reference is None:
         reference = trajectory(spec, eps, periods, samples_per_period=SIZING_SAMPLES)
     if reference.periods < periods:
@@ -214,9 +209,8 @@ def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int 
             or reference.mobility != spec.mobility):
         raise ParameterError("reference: an overdamped run of another swimmer or mobility")
     start = run_start(reference)
-    first, _, settings = swimmer_model(spec, eps, settings=settings, orbit=start)
-    sws = [first] + [swimmer_model(spec, eps, settings=settings, orbit=start, level=k)[0]
-                     for k in range(1, settings.levels)]
+    sws, _, settings = level_swimmers(spec, eps, settings=settings, orbit=start)
+    first = sws[0]
     bar = contextlib.nullcontext()
     if progress is not None:
         bar = progress(periods * sum(sw.steps_per_period for sw in sws))
