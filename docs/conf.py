@@ -5,7 +5,7 @@ Build (offline, warnings are errors)::
     python -m sphinx -W --keep-going -b html docs docs/_build/html
 
 The pages that are generated from the code (the command reference from the parsers, the swimmer
-file format from ``mjswim.swimmers.FILE_KEYS``, the pictures of the shipped swimmer files, the
+file format from ``mjswim.swimmer_keys.FILE_KEYS``, the pictures of the shipped swimmer files, the
 gallery of the compare/ studies) are made by the local extension ``_ext/mjswim_docs.py``; the
 tutorials are MyST-NB pages executed at build time (a cell that raises fails the build).
 """

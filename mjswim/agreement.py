@@ -81,8 +81,7 @@ def agreement(result, reference=None) -> Agreement:
     r0 = result.runs[0]
     last = r0.last_period()
     times = r0.t[last]
-    L_ref = orbit.lengths_at(times)
-    T_ref = orbit.tensions_at(times)
+    _, _, L_ref, T_ref = orbit.samples_at(times)       # one evaluation of the orbit for both
     passive = [k for k, arm in enumerate(result.spec.arms) if arm.kind != "prescribed"]
 
     def loop(lengths):

@@ -47,8 +47,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .settings import FREE_SPACE_MOBILITIES, MOBILITIES
-from .swimmer_keys import (ARM_KINDS, FILE_KEYS, REQUIRED, FileKey, check_keys,  # noqa: F401
-                           default, number, show)
+from .swimmer_keys import ARM_KINDS, check_keys, default, number, show
 
 #: Tolerance on a prescribed arm's length at t* = 0 against the file's positions, relative to
 #: the arm's length.  Tight, so that the start is on the stroke to well below the 1e-8 to which
@@ -601,6 +600,6 @@ def prescribed_three_sphere(alpha: float, lambda1: float, d, phi, description: s
     return SwimmerSpec(spheres, arms, "oseen", description, name)
 
 
-__all__ = ["ARM_KINDS", "LENGTH_TOLERANCE", "FILE_KEYS", "FileKey", "REQUIRED", "SphereSpec", "PrescribedArm", "SpringArm", "MuscleArm",
+__all__ = ["ARM_KINDS", "LENGTH_TOLERANCE", "SphereSpec", "PrescribedArm", "SpringArm", "MuscleArm",
            "ArmSpec", "BendSpec", "SwimmerSpec", "swimmer_from_dict", "load_swimmer", "example_names",
            "example_path", "from_params", "prescribed_three_sphere", "collinear_positions", "axis_tilt"]

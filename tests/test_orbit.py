@@ -540,7 +540,9 @@ def test_the_record_is_one_period_of_three_spheres_on_the_x_axis(table):
     assert np.allclose(o.velocities_at(o.t[k]), o.velocities[k], atol=1e-14)
     assert np.allclose(o.lengths_at(o.t[k]), o.lengths[k], atol=1e-14)
     assert np.allclose(o.tensions_at(o.t[k]), o.tensions[k], atol=1e-14)
-    assert np.array_equal(o.state_at(1.0), o.positions_at(1.0))
+    P, V, L, T = o.samples_at(o.t[[k, k + 1]])          # all four at once, times stacked
+    for got, want in ((P, o.positions), (V, o.velocities), (L, o.lengths), (T, o.tensions)):
+        assert np.allclose(got, want[[k, k + 1]], atol=1e-14)
     later = o.positions_at(o.t[k] + 2 * math.pi)
     assert np.allclose(later, o.positions[k] + o.displacement, atol=1e-14)
 

@@ -11,9 +11,10 @@ import pytest
 from conftest import CHAIN_FILE
 
 from mjswim.errors import ParameterError
-from mjswim.swimmers import (FILE_KEYS, REQUIRED, BendSpec, MuscleArm, PrescribedArm,
-                             SphereSpec, SpringArm, SwimmerSpec, _arm_from_dict, example_names,
-                             example_path, swimmer_from_dict)
+from mjswim.swimmer_keys import FILE_KEYS, REQUIRED
+from mjswim.swimmers import (BendSpec, MuscleArm, PrescribedArm, SphereSpec, SpringArm,
+                             SwimmerSpec, _arm_from_dict, example_names, example_path,
+                             swimmer_from_dict)
 
 # One file with every section: the tests' chain (a prescribed arm, 0.55 long at t* = 0, a
 # spring, a muscle) with a damped spring and a bend.

@@ -487,11 +487,12 @@ def echo(args, params, forcing, **extra) -> dict:
     return out
 
 
-def emit(data: dict, as_json: bool, table_lines) -> None:
-    """Print strict JSON (``--json``: NaN and infinities as null) or a human-readable table."""
+def emit(data: dict, as_json: bool, table_lines, indent: int | None = 2) -> None:
+    """Print strict JSON (``--json``: NaN and infinities as null; ``indent`` None: one line)
+    or a human-readable table."""
     if as_json:
         from ..files import json_text
-        sys.stdout.write(json_text(data) + "\n")
+        sys.stdout.write(json_text(data, indent=indent) + "\n")
     else:
         for line in table_lines:
             print(line)

@@ -163,12 +163,5 @@ def run(args) -> int:
         with atomic_write(args.out, "wb") as fh:
             np.savez(fh, summary=json_text(out), **arrays)
         lines.append(f"  wrote {args.out} ({', '.join(sorted(arrays))}, summary)")
-    if args.json:
-        import sys
-
-        from ..files import json_text
-
-        sys.stdout.write(json_text(out, indent=None) + "\n")
-    else:
-        emit(out, False, lines)
+    emit(out, args.json, lines, indent=None)     # a summary per period: one line of JSON
     return 0

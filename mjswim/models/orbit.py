@@ -227,12 +227,15 @@ class Orbit(PaperNames):
         return bool(len(m) == 0 or np.max(np.abs(m)) < 1.0)
 
     # -- dense access ---------------------------------------------------------------------------
-    def _at(self, t, k: int) -> np.ndarray:
-        """Item ``k`` of the dense state at ``t``: a scalar time gives one, an array of times
-        gives them stacked (one evaluation of the orbit for all)."""
+    def samples_at(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(positions, velocities, lengths, tensions) at ``t``, from one evaluation of the
+        orbit: a scalar time gives one of each, an array of times gives them stacked."""
         times = np.asarray(t, float)
-        out = self._dense(np.atleast_1d(times))[k]
-        return out[0] if times.ndim == 0 else out
+        out = self._dense(np.atleast_1d(times))
+        return tuple(o[0] for o in out) if times.ndim == 0 else tuple(out)
+
+    def _at(self, t, k: int) -> np.ndarray:
+        return self.samples_at(t)[k]
 
     def positions_at(self, t) -> np.ndarray:
         """(N, 3) sphere positions at rescaled time t (any t >= 0: a later period is the first
@@ -252,10 +255,6 @@ class Orbit(PaperNames):
     def tensions_at(self, t) -> np.ndarray:
         """(arms,) arm tensions at rescaled time t ((m, arms) at m times)."""
         return self._at(t, 3)
-
-    def state_at(self, t) -> np.ndarray:
-        """:meth:`positions_at` (kept under its earlier name)."""
-        return self.positions_at(t)
 
     # -- realisability --------------------------------------------------------------------------
     @property

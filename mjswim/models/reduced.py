@@ -96,13 +96,9 @@ class ReducedModel:
 
     # -- vector field -----------------------------------------------------------------------
     def rates(self, t: float, y: np.ndarray):
-        """(y', Lambda', tau, sigma): the state derivative and the pieces the metrics need."""
-        return tuple(np.array(v) for v in self._rates(t, y))
-
-    def _rates(self, t: float, y: np.ndarray):
-        """:meth:`rates` as lists of floats: the integrators call it at one point at a time,
-        where numpy's scalars cost more than the arithmetic (which is the same, in the same
-        order, as on arrays)."""
+        """(y', Lambda', tau, sigma): the state derivative and the pieces the metrics need, as
+        lists of floats (the integrators call it at one point at a time, where numpy's scalars
+        cost more than the arithmetic, which is the same, in the same order, as on arrays)."""
         p = self.params
         G, _ = self._geometry(y)
         tau = self.tensions(y)
@@ -115,7 +111,7 @@ class ReducedModel:
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """dy/dt* for y = (Lambda1, Lambda2, tau of the muscle arms), eqs. ODEsystem1-5."""
-        return np.array(self._rates(t, y)[0])
+        return np.array(self.rates(t, y)[0])
 
     def jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
         """d(rhs)/dy, analytic (the mobility derivatives come from :mod:`mjswim.hydro`)."""
@@ -148,7 +144,7 @@ class ReducedModel:
 
     def _quadrature_rates(self, t: float, y: np.ndarray):
         p = self.params
-        dy, dL, tau, sig = self._rates(t, y)
+        dy, dL, tau, sig = self.rates(t, y)
         _, w = self._geometry(y)
         c = hydro.paper_velocity_coefficients(y[0], y[1], p.alpha).tolist()
         w = w.tolist()

@@ -298,7 +298,7 @@ def period_quantities(spec: SwimmerSpec, per: np.ndarray):
         radii = spec.radii
         heights = gc[:, :, 2]
         gaps = np.array([(per[:, list(g), 2] - radii[list(g)]).min(axis=1) for g in groups])
-        tilts = np.array([[_tilt(p[list(g)]) for p in per] for g in groups])
+        tilts = np.array([[axis_tilt(p[list(g)]) for p in per] for g in groups])
     return per.mean(axis=1), gc, heights, gaps, tilts
 
 
@@ -319,10 +319,6 @@ def _wall_contact(model, dense, t_old, t_new, y_new):
     return float(tc), (f"sphere {k} reached the wall at t* = {tc:.6g} (its gap to the wall z = 0 "
                        f"fell to {CONTACT_GAP:g} of its radius {model.radii[k]:.6g})")
 
-
-def _tilt(x: np.ndarray) -> float:
-    """The tilt of centres ``x`` (k, 3) to the wall (:func:`mjswim.swimmers.axis_tilt`)."""
-    return axis_tilt(x)
 
 
 # -- states above a wall ------------------------------------------------------------------------------
