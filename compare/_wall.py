@@ -2,12 +2,11 @@
 ng_pair): the command line (--quick, --out compare/report), the study swimmers, and writing
 the numbers as strict JSON."""
 
-import json
 import math
 from pathlib import Path
 
 from _common import study_arguments
-from mjswim.files import json_ready
+from mjswim import files
 from mjswim.swimmers import BendSpec, SwimmerSpec, prescribed_three_sphere
 
 REPORT = Path(__file__).resolve().parent / "report"
@@ -30,7 +29,8 @@ def ng(amplitude: float = 0.05, mobility: str = "rpy-wall", bend: float | None =
 
 
 def write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(json_ready(data), indent=1, allow_nan=False) + "\n")
+    """Strict JSON of ``data`` to ``path``, atomically (:mod:`mjswim.files`)."""
+    files.write_text(path, files.json_text(data, indent=1) + "\n")
     print(path)
 
 
@@ -39,14 +39,3 @@ def fit_slope(x, y) -> float:
     import numpy as np
 
     return float(np.polyfit(np.log(x), np.log(np.abs(y)), 1)[0])
-
-
-def mujoco_route():
-    """The MuJoCo route of a trajectory (``mujoco_trajectory``) where this checkout has it, else
-    None and why."""
-    try:
-        from mjswim.engine.trajectory import mujoco_trajectory
-    except ImportError:
-        return None, ("the MuJoCo route of a trajectory (mjswim.engine.trajectory) is not in this "
-                      "checkout yet: no MuJoCo points")
-    return mujoco_trajectory, None

@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from _common import save_figure
-from _wall import mujoco_route, ng, setup, write_json
+from _wall import ng, setup, write_json
 from mjswim.models.trajectory import trajectory
 from mjswim.swimmers import BendSpec, SphereSpec, SwimmerSpec, collinear_positions
 
@@ -113,8 +113,9 @@ def main():
     odd = float(np.max(np.abs(drifts[:, 0] + drifts[::-1, 0])))
     even = float(np.max(np.abs(drifts[:, 1] - drifts[::-1, 1])))
     scale = float(np.max(np.abs(drifts[:, :2])))
-    route, why = mujoco_route()
-    mj_phases = (MUJOCO_QUICK if args.quick else MUJOCO_PHASES) if route else np.array([])
+    from mjswim.engine.trajectory import mujoco_trajectory as route
+
+    mj_phases = MUJOCO_QUICK if args.quick else MUJOCO_PHASES
     mj, mj_err, mj_rel = [], [], []
     for p in mj_phases:
         d, err = mujoco_drift(route, float(p))
@@ -133,12 +134,11 @@ def main():
         "rtol": RTOL, "phases": phases, "dx": drifts[:, 0], "dy": drifts[:, 1],
         "dz": drifts[:, 2], "dx_odd_residual": odd, "dy_even_residual": even,
         "largest_drift": scale,
-        "mujoco": None if route is None else {
+        "mujoco": {
             "phases": mj_phases, "dx": mj[:, 0], "dy": mj[:, 1], "dz": mj[:, 2],
             "centroid_error": mj_err, "difference_over_largest_drift": mj_rel,
             "largest_difference_over_largest_drift": max(mj_rel) if mj_rel else None,
             "route": "mujoco_trajectory, default RunSettings (three Stokes numbers, extrapolated)"},
-        "mujoco_note": why,
         "command": "python compare/ng_pair.py" + (" --quick" if args.quick else "")})
 
 

@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 from _common import save_figure
-from _wall import mujoco_route, ng, setup, write_json
+from _wall import ng, setup, write_json
 from mjswim.errors import HydroError, ParameterError
 from mjswim.models.trajectory import STATES, classify_heights, classify_wall_state, trajectory
 from mjswim.studies.sweep import read_sweep
@@ -237,14 +237,13 @@ def main():
     counts["failed"] = sum(r["error"] != "" for r in sf.rows)
     progress(f"counts {counts}")
     cases = examples(sf, grid["periods"])
-    route, why = mujoco_route()
-    mj_points = []
-    if route is not None:
-        progress("MuJoCo points")
-        mj_points = mujoco_points(sf, grid["periods"], route)
-        for c in mj_points:
-            progress(f"  h={c['height']:.3f} tilt={c['tilt']:+.3f} ({c['periods']} periods): ode "
-                     f"{c.get('ode_state')}, MuJoCo {c.get('mujoco_state')}")
+    from mjswim.engine.trajectory import mujoco_trajectory
+
+    progress("MuJoCo points")
+    mj_points = mujoco_points(sf, grid["periods"], mujoco_trajectory)
+    for c in mj_points:
+        progress(f"  h={c['height']:.3f} tilt={c['tilt']:+.3f} ({c['periods']} periods): ode "
+                 f"{c.get('ode_state')}, MuJoCo {c.get('mujoco_state')}")
     figure(sf, cases, out / f"{name}.png", mj_points)
     write_json(out / f"{name}.json", {
         "swimmer": {"amplitude": AMPLITUDE, "bend_stiffness": BEND, "radius": 0.05, "rest": 0.5,
@@ -253,10 +252,9 @@ def main():
         "sweep_wall_s": wall, "sweep_cpu_s": cpu, "points_computed": computed, "workers": 2,
         "full_sweep": full,
         "examples": [{k: v for k, v in c.items() if k != "run"} for c in cases],
-        "mujoco": None if route is None else mj_points,
-        "mujoco_agree": None if route is None else all(
-            c["mujoco_state"] == c["ode_state"] for c in mj_points if c.get("mujoco_state")),
-        "mujoco_note": why,
+        "mujoco": mj_points,
+        "mujoco_agree": all(c["mujoco_state"] == c["ode_state"] for c in mj_points
+                            if c.get("mujoco_state")),
         "command": "python compare/wall_states.py" + (" --quick" if args.quick else "")})
 
 

@@ -141,10 +141,10 @@ def test_ng_pair_mujoco_route_agrees_with_the_overdamped_drift():
     drift over a period at dphi = pi/2 within 5% of the overdamped route's, along and across
     (measured: 2% and 0.7%; the single levels are off by 60 times the drift, so the
     extrapolation is what is checked)."""
-    route, why = wall_states.mujoco_route()
-    assert route is not None, why
+    from mjswim.engine.trajectory import mujoco_trajectory
+
     ode = ng_pair.relative_drift(math.pi / 2)
-    mj, err = ng_pair.mujoco_drift(route, math.pi / 2)
+    mj, err = ng_pair.mujoco_drift(mujoco_trajectory, math.pi / 2)
     assert np.isfinite(err)
     assert abs(mj[0] - ode[0]) < 0.05 * abs(ode[0])
     assert abs(mj[1] - ode[1]) < 0.05 * abs(ode[1])
@@ -184,7 +184,8 @@ def test_study_quick_path_writes_its_figure_and_numbers(tmp_path, script):
         assert data["dx_odd_residual"] < 1e-6 * data["largest_drift"]
         assert data["mujoco"]["largest_difference_over_largest_drift"] < 0.05
     if script == "wall_states":
-        assert data["mujoco"] and data["mujoco_agree"] is True
+        # agreement where MuJoCo gave a state, and it gave one somewhere (all() of none is True)
+        assert data["mujoco_agree"] is True and any(c.get("mujoco_state") for c in data["mujoco"])
     if script == "table1_wall":
         assert all(run["state"] in ("trapped", "escaping", "gliding", "undetermined")
                    for run in data["runs"])
