@@ -6,6 +6,7 @@ tutorial cell that raises (MyST-NB's nb_execution_raise_on_error).  It needs the
 (``pip install -e '.[docs]'``, part of the test extra that .ci/run installs); without it the test is skipped, saying so.
 """
 
+import argparse
 import importlib.util
 import os
 import subprocess
@@ -35,16 +36,21 @@ def test_the_site_builds_without_a_warning(tmp_path):
     html = tmp_path / "html"
     commands = ("crosscheck", "theory", "ode", "optimize", "simulate", "render", "sweep",
                 "sweep-plot", "trajectory", "view")
-    for name in commands:   # every command has its page, made from its parser
+    from mjswim.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    for name in commands:   # every command has its page, made from its parser: each option on it
         page = (html / "cli" / f"{name}.html").read_text()
-        assert "--help" in page or "-h" in page, name
+        options = [o for a in sub.choices[name]._actions for o in a.option_strings if o.startswith("--")]
+        assert options and all(o in page for o in options), (name, [o for o in options if o not in page])
     assert "--eps-max" not in (html / "cli" / "crosscheck.html").read_text()
     gallery = (html / "gallery.html").read_text()
     assert gallery.count("<img") >= 6
     tutorial = (html / "tutorials" / "paper-swimmer.html").read_text()
     assert "integration residual" in tutorial and "<img" in tutorial
     formats = (html / "swimmer-files.html").read_text()
-    from mjswim.swimmers import FILE_KEYS, example_names
+    from mjswim.swimmer_keys import FILE_KEYS
+    from mjswim.swimmers import example_names
 
     for keys in FILE_KEYS.values():
         for key in keys:

@@ -163,8 +163,8 @@ def test_the_versions_tested_include_the_full_runs():
                  "compare/report/report.md")
     mujoco, numpy, scipy, python = run
     assert f"Python {python}," in stated and f"numpy {numpy}," in stated
-    assert f"scipy {scipy}," in stated and re.search(rf"mujoco [\d.]+ and [\d.]+", stated)
-    assert mujoco in stated
+    assert f"scipy {scipy}," in stated
+    assert mujoco in re.search(r"mujoco ([\d.]+) and ([\d.]+)", stated).groups()
 
 
 def test_the_python_force_paths_slowdown_is_the_one_the_warning_quotes():

@@ -76,7 +76,7 @@ def _cell(text: str) -> str:
 
 
 def swimmer_keys_page() -> str:
-    from mjswim.swimmers import FILE_KEYS
+    from mjswim.swimmer_keys import FILE_KEYS
 
     missing = set(FILE_KEYS) ^ set(SECTION_TITLES)
     if missing:
@@ -248,24 +248,38 @@ class Studies:
                     f"`python compare/{script} --quick` makes the quick version).", ""]
             for png in shown:
                 out += self._report_figure(png)
+        stems = tuple(script[len("fig_"):-3] + "_" for script in FROM_REPORT)
+        rest = [png for png in report if not png.name.startswith(stems)]
+        # the crosscheck's figures are those its report links; every other one is a study's
+        linked = set(re.findall(r"\(([\w.-]+\.png)\)", (ROOT / "compare" / "report" / "report.md").read_text()))
         out += ["## The full run (`compare/report/`)", "",
                 "The other figures of the committed full `mjswim crosscheck` (all periods and "
                 "frequencies; written by `python compare/make_report.py`, the numbers behind them "
                 "in `compare/report/results.json`), the full versions of the quick figures above:",
                 ""]
-        stems = tuple(script[len("fig_"):-3] + "_" for script in FROM_REPORT)
-        for png in report:
-            if not png.name.startswith(stems):
+        for png in rest:
+            if png.name in linked:
                 out += self._report_figure(png)
+        out += ["## The other committed studies (`compare/report/`)", "",
+                "Each made by the command under it, with its numbers in the JSON file of the same "
+                "name (the bead chain's cost: `python compare/make_report.py`, from "
+                "`bench_beads.json`):", ""]
+        for png in rest:
+            if png.name not in linked:
+                data = png.with_suffix(".json")
+                command = (json.loads(data.read_text()).get("command") if data.is_file() else None) \
+                    or "python compare/make_report.py"
+                out += self._report_figure(png, f"`{command}`")
         return "\n".join(out)
 
-    def _report_figure(self, png: Path) -> list[str]:
-        """A figure of compare/report/, copied into the site."""
+    def _report_figure(self, png: Path, made_by: str = "") -> list[str]:
+        """A figure of compare/report/, copied into the site (``made_by``: its command)."""
         target = self.folder / "report" / png.name
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(png, target)
+        caption = f"`compare/report/{png.name}`" + (f", made by {made_by}" if made_by else "")
         return [f"```{{figure}} /{target.relative_to(DOCS).as_posix()}", f":alt: {png.stem}",
-                "", f"`compare/report/{png.name}`", "```", ""]
+                "", caption, "```", ""]
 
 
 def csv_summary(path: Path) -> str:
