@@ -41,7 +41,8 @@ def test_the_site_builds_without_a_warning(tmp_path):
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     for name in commands:   # every command has its page, made from its parser: each option on it
         page = (html / "cli" / f"{name}.html").read_text()
-        options = [o for a in sub.choices[name]._actions for o in a.option_strings if o.startswith("--")]
+        options = [o for a in sub.choices[name]._actions if not isinstance(a, argparse._HelpAction)
+                   for o in a.option_strings if o.startswith("--")]
         assert options and all(o in page for o in options), (name, [o for o in options if o not in page])
     assert "--eps-max" not in (html / "cli" / "crosscheck.html").read_text()
     gallery = (html / "gallery.html").read_text()
