@@ -19,6 +19,7 @@ import subprocess
 import sys
 import textwrap
 import threading
+from collections import Counter
 
 import mujoco
 import mujoco.rollout
@@ -31,6 +32,7 @@ from mjswim.errors import HydroError, ParameterError, PluginUnavailable, Simulat
 from mjswim.forcing import Forcing
 from mjswim.params import Params
 from mjswim.models.reduced import ReducedModel
+from mjswim.settings import FREE_SPACE_MOBILITIES
 
 
 
@@ -203,49 +205,60 @@ def test_c_names_from_the_table_hold_any_name(monkeypatch):
 
 # -- mjswim.hydro against mjswim.hydro.drag_forces -----------------------------------------------
 
-def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
-    # Random N, radii, positions down to 1e-6 of the radii from contact, velocities, b0, mu, all
-    # three mobilities, slide and free joints; a quarter of the cases collinear along an axis
-    # (the plugin's along-the-line solve), with three slides, a free joint or one slide along
-    # the axis per sphere (its one-dimensional step); two fifths dense chains of 8 to 12
-    # spheres (where Oseen loses definiteness: both sides must refuse).
-    # Tolerance: both sides solve M y = v by a backward-stable Cholesky, so each has a relative
-    # error of at most about 3N eps cond(M) in y, and they differ by at most twice that
-    # (measured: below 0.3 of one bound); the b0 v term adds eps |b0 v|.  Near a loss of
-    # definiteness the two factorisations may decide differently only if the smallest
-    # eigenvalue of M is within rounding (3N eps |M|) of zero.
-    rng = np.random.default_rng(20240611)
-    counts = {"compared": 0, "refused": 0, "collinear": 0, "line": 0, "near_contact": 0}
-    for case in range(300):
+ON_AXIS_JOINTS = ("slide", "free", "line")
+OFF_AXIS_JOINTS = ("slide", "free")
+
+
+def force_against_drag_forces(seed, mobilities, *, cases=351, place=None, solver="auto"):
+    """The plugin's force against drag_forces + b0 v over ``cases`` random cases (the body of the
+    free-space test below and of the wall's in test_plugin_wall.py): random N, radii, positions
+    down to 1e-6 of the radii from contact, velocities, b0, mu; a third of the cases on a line
+    along a coordinate axis moving along it; two fifths dense chains of 8 to 12 spheres.  The
+    mobility (of ``mobilities``) and the joint layout vary independently, so that each pair
+    runs on and off the line: on it three slides, a free joint or one slide along the axis
+    ("line") per sphere, off it three slides or a free joint.  ``place`` (rng, x, a) -> x moves
+    the spheres (above a wall).  Where one side refuses and the other does not, M's smallest
+    eigenvalue is within rounding (3N eps |M|) of zero; where neither does, the forces differ by
+    at most 2 3N eps cond(M) |drag| + 4 eps (|drag| + |b0 v|) (both sides solve M y = v by a
+    backward-stable Cholesky).  Returns the counts and Counters of the cases run and of those
+    compared (not refused), by (mobility, joint, on a line)."""
+    rng = np.random.default_rng(seed)
+    counts, run, compared = Counter(), Counter(), Counter()
+    for case in range(cases):
         chain = case % 5 < 2
         n = int(rng.integers(8 if chain else 1, 13))
         a = rng.uniform(0.08, 0.12, n) if chain else rng.uniform(0.02, 0.2, n)
-        axis = int(rng.integers(3)) if case % 4 == 0 else None
+        axis = int(rng.integers(3)) if case % 3 == 0 else None
         x = random_spheres(rng, n, a, axis, chain)
-        mobility = hydro.MOBILITIES[case % 3]
-        joint = "free" if case % 2 else "slide"
-        if axis is not None:
-            joint = ("slide", "free", "line")[case // 4 % 3]
+        if place is not None:
+            x = place(rng, x, a)
+        k = case // 3  # mobility k % M, on a line joint k // M % 3: each pair once in 9 M cases
+        mobility = mobilities[k % len(mobilities)]
+        joint = (OFF_AXIS_JOINTS[case % 3 - 1] if axis is None
+                 else ON_AXIS_JOINTS[k // len(mobilities) % 3])
+        run[mobility, joint, axis is not None] += 1
         b0 = rng.uniform(0, 2, n) if rng.random() < 0.7 else float(rng.uniform(0, 2))
         mu = float(rng.uniform(0.5, 2.0))
         v = rng.normal(size=(n, 3))
         if axis is not None:
             v = v * AXES[axis]
             counts["collinear"] += 1
-            counts["line"] += joint == "line"
-        model = hydro_model(x, a, mobility, b0=b0, mu=mu, joint=joint, axis=axis or 0)
+        model = hydro_model(x, a, mobility, b0=b0, mu=mu, joint=joint, axis=axis or 0,
+                            solver=solver)
         data = plugin.make_data(model)
         set_velocities(model, data, v, joint, rng, axis or 0)
         mujoco.mj_forward(model, data)
         xs = data.xpos[1:]
         gaps = [np.linalg.norm(xs[i] - xs[j]) / (a[i] + a[j]) - 1
                 for i in range(n) for j in range(i)]
-        counts["near_contact"] += bool(gaps) and min(gaps) < 1e-4
+        counts["near_contact"] += int(bool(gaps) and min(gaps) < 1e-4)
+        if place is not None:
+            counts["near_wall"] += int(np.min(xs[:, 2] / a) - 1 < 1e-4)
         code = plugin.state(model, data, 0)[0]
         M = hydro.mobility_3n(xs, a, mu, mobility)
         lam = np.linalg.eigvalsh(M)
         try:
-            expected = hydro.drag_forces(xs, a, v, mu, mobility) + np.reshape(b0, (-1, 1)) * v
+            f = hydro.drag_forces(xs, a, v, mu, mobility)
         except HydroError:
             counts["refused"] += 1
             assert code == 3 or abs(lam[0]) <= 3 * n * EPS * lam[-1], (case, code)
@@ -255,16 +268,48 @@ def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
             continue
         assert code == 0, (case, plugin.first_error(model, data).message)
         got = translational(model, data, data.qfrc_passive, joint, axis or 0)
-        drag = np.abs(expected - np.reshape(b0, (-1, 1)) * v).max()
+        expected = f + np.reshape(b0, (-1, 1)) * v
+        if joint == "line":  # one slide along the axis: the force's component along it
+            expected = expected * AXES[axis]
+        drag = np.abs(f * AXES[axis] if joint == "line" else f).max()
         scale = drag + np.abs(np.reshape(b0, (-1, 1)) * v).max()
         tol = 2 * 3 * n * EPS * (lam[-1] / lam[0]) * drag + 4 * EPS * scale
-        assert np.abs(got - expected).max() <= tol, (case, np.abs(got - expected).max() / tol)
+        err = np.abs(got - expected).max()
+        assert err <= tol, (case, mobility, joint, err / tol)
+        counts["worst"] = max(counts["worst"], float(err / tol))
         if joint == "free":  # a force at the body origin has no moment about it
             assert np.all(data.qfrc_passive.reshape(n, 6)[:, 3:] == 0)
+        if axis is not None and n > 1:  # a drag force with components across the line
+            counts["across"] += int(np.abs(np.delete(f, axis, 1)).max() > 1e-3 * np.abs(f).max())
         counts["compared"] += 1
-    assert counts["compared"] > 200 and counts["refused"] >= 5, counts
-    assert counts["collinear"] >= 70 and counts["line"] >= 20, counts
+        compared[mobility, joint, axis is not None] += 1
+    return counts, run, compared
+
+
+def assert_every_pair_covered(run, compared, mobilities, *, runs=8, compares=6):
+    """Every (mobility, joint) pair run at least ``runs`` times on a line and off it, and compared
+    (not refused) at least ``compares`` times: no pair left out by the choice of the cases."""
+    pairs = {(m, j, True) for m in mobilities for j in ON_AXIS_JOINTS} | \
+            {(m, j, False) for m in mobilities for j in OFF_AXIS_JOINTS}
+    assert set(run) == pairs and min(run.values()) >= runs, run
+    assert set(compared) == pairs and min(compared.values()) >= compares, compared
+
+
+def test_hydro_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
+    # force_against_drag_forces over all three mobilities, each with every joint layout on a line
+    # (the plugin's along-the-line solve, and its one-dimensional step with one slide per
+    # sphere) and off it; the dense chains are where Oseen loses definiteness: both sides must
+    # refuse.  On a line moving along it the free-space drag has no component across it.
+    # Tolerance: both sides solve M y = v by a backward-stable Cholesky, so each has a relative
+    # error of at most about 3N eps cond(M) in y, and they differ by at most twice that
+    # (measured: below 0.3 of one bound); the b0 v term adds eps |b0 v|.  Near a loss of
+    # definiteness the two factorisations may decide differently only if the smallest
+    # eigenvalue of M is within rounding (3N eps |M|) of zero.
+    counts, run, compared = force_against_drag_forces(20240611, FREE_SPACE_MOBILITIES)
+    assert counts["compared"] > 250 and counts["refused"] >= 5, counts
+    assert counts["collinear"] >= 100 and counts["across"] == 0, counts
     assert counts["near_contact"] > 20, counts
+    assert_every_pair_covered(run, compared, FREE_SPACE_MOBILITIES)
 
 
 def test_hydro_force_enters_through_the_jacobian_of_any_joint_layout():
@@ -369,6 +414,33 @@ def set_reference(model, data, x_ref):
     plugin.state(model, data, 0)[len(plugin.STATE_FIELDS)] = 1.0  # "reference"
 
 
+def cg_over_random_configurations(seed, mobility, spacing, *, place=None,
+                                  translation=lambda rng: rng.normal(size=3)):
+    """cg_against_exact over 30 clouds of 20 to 48 spheres of unequal radii, near contact
+    (random_spheres) or spaced (spaced_spheres), moved by ``place`` (rng, x, a, case) -> x, the
+    reference shifted by 0.3 to 0.95 of the renewal distance and translated by ``translation``
+    (rng) -> (3,).  Every case iterates (within CG_MAX_ITERATIONS) but an Oseen mobility's near
+    contact, which iterates only on its certificate of definiteness: some cases refused, some
+    solved without iterating."""
+    rng = np.random.default_rng(seed)
+    iterations = []
+    for case in range(30):
+        n = int(rng.integers(plugin.CG_MIN_SPHERES, 49))
+        a = rng.uniform(0.03, 0.08, n)
+        x = random_spheres(rng, n, a) if spacing == "near contact" else spaced_spheres(rng, n, a)
+        if place is not None:
+            x = place(rng, x, a, case)
+        shift_scale = rng.uniform(0.3, 0.95)
+        iterations.append(cg_against_exact(rng, mobility, x, a, shift_scale, translation(rng)))
+    done = [k for k in iterations if k is not None]
+    assert max(done) <= plugin.CG_MAX_ITERATIONS, iterations
+    if not (mobility.startswith("oseen") and spacing == "near contact"):
+        # every case iterated on its reference (incoherent shifts: the hardest kind)
+        assert len(done) == len(iterations) and min(done) > 0, iterations
+    else:
+        assert None in iterations and 0 in done, iterations
+
+
 @pytest.mark.parametrize("mobility, spacing", [("rpy", "near contact"), ("oseen", "spaced"),
                                               ("oseen", "near contact")])
 def test_cg_force_is_the_exact_force_within_its_tolerance_over_random_configurations(mobility,
@@ -381,21 +453,7 @@ def test_cg_force_is_the_exact_force_within_its_tolerance_over_random_configurat
     # certificate of definiteness (plugin.CG_CERTIFIED): near contact, where a shift of half a
     # radius can take M across a loss of definiteness, it rarely has one, and where M is
     # indefinite it records what solver="cholesky" records.
-    rng = np.random.default_rng(7)
-    iterations = []
-    for case in range(30):
-        n = int(rng.integers(plugin.CG_MIN_SPHERES, 49))
-        a = rng.uniform(0.03, 0.08, n)
-        x = random_spheres(rng, n, a) if spacing == "near contact" else spaced_spheres(rng, n, a)
-        iterations.append(cg_against_exact(rng, mobility, x, a, rng.uniform(0.3, 0.95),
-                                           rng.normal(size=3)))
-    done = [k for k in iterations if k is not None]
-    assert max(done) <= plugin.CG_MAX_ITERATIONS, iterations
-    if (mobility, spacing) != ("oseen", "near contact"):
-        # every case iterated on its reference (incoherent shifts: the hardest kind)
-        assert len(done) == len(iterations) and min(done) > 0, iterations
-    else:
-        assert None in iterations and 0 in done, iterations
+    cg_over_random_configurations(7, mobility, spacing)
 
 
 @pytest.mark.parametrize("mobility", ["rpy", "oseen"])

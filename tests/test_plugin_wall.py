@@ -21,8 +21,9 @@ from mjswim.errors import HydroError
 from mjswim.settings import WALL_MOBILITIES
 from mjswim.swimmers import SphereSpec, SpringArm, SwimmerSpec
 
-from test_plugin import (AXES, COMPILER, EPS, REASON, cg_against_exact, hydro_model,
-                         random_spheres, set_velocities, spaced_spheres, translational)
+from test_plugin import (COMPILER, REASON, assert_every_pair_covered,
+                         cg_over_random_configurations, force_against_drag_forces, hydro_model,
+                         random_spheres)
 
 pytestmark = pytest.mark.skipif(COMPILER is None, reason=f"plugins unavailable: {REASON}")
 
@@ -40,75 +41,32 @@ def lift(rng, x, a, near_wall):
 # -- the force against mjswim.hydro ----------------------------------------------------------------
 
 def test_wall_force_is_drag_forces_plus_b0_v_over_the_admissible_domain():
-    # Random N, radii, positions down to 1e-6 of the radii from contact and (half the cases) the
-    # lowest sphere 1e-6 to 0.1 of its radius from the wall, velocities, b0, mu, both wall
-    # mobilities, slide and free joints; a quarter of the cases on a line along a coordinate
-    # axis (parallel to the wall, or normal to it) moving along it, with three slides, a free
-    # joint or one slide along the axis per sphere: the free-space models' collinear solves do
-    # not apply (the wall pulls a line parallel to it out of line), so the force has components
-    # across the line that the full solve gives.  Two fifths dense chains of 8 to 12 spheres.
+    # test_plugin.force_against_drag_forces (random N, radii, positions down to 1e-6 of the radii
+    # from contact, velocities, b0, mu) above the wall, half the cases with the lowest sphere
+    # 1e-6 to 0.1 of its radius from it: both wall mobilities, each with every joint layout on a
+    # line along a coordinate axis (parallel to the wall, or normal to it) moving along it
+    # (three slides, a free joint or one slide along the axis per sphere) and off it.  The
+    # free-space models' collinear solves do not apply (the wall pulls a line parallel to it out
+    # of line), so the force has components across the line that the full solve gives.
     # Tolerance as for the free-space models (test_plugin.py): both sides solve M y = v by a
     # backward-stable Cholesky of M assembled to a few ulps per entry, a relative error of at
     # most about 3N eps cond(M) each in y; the b0 v term adds eps |b0 v|.  Measured: at most
-    # 0.09 of that bound.
-    rng = np.random.default_rng(20250101)
-    counts = {"compared": 0, "refused": 0, "collinear": 0, "across": 0, "near_wall": 0,
-              "near_contact": 0}
-    for case in range(300):
-        chain = case % 5 < 2
-        n = int(rng.integers(8 if chain else 1, 13))
-        a = rng.uniform(0.08, 0.12, n) if chain else rng.uniform(0.02, 0.2, n)
-        axis = int(rng.integers(3)) if case % 4 == 0 else None
-        near_wall = case % 2 == 0
-        x = lift(rng, random_spheres(rng, n, a, axis, chain), a, near_wall)
-        mobility = WALL_MOBILITIES[case % 3 % 2]
-        joint = "free" if case % 3 else "slide"
-        if axis is not None:
-            joint = ("slide", "free", "line")[case // 4 % 3]
-        b0 = rng.uniform(0, 2, n) if rng.random() < 0.7 else float(rng.uniform(0, 2))
-        mu = float(rng.uniform(0.5, 2.0))
-        v = rng.normal(size=(n, 3))
-        if axis is not None:
-            v = v * AXES[axis]
-            counts["collinear"] += 1
-        model = hydro_model(x, a, mobility, b0=b0, mu=mu, joint=joint, axis=axis or 0,
-                            solver="cholesky")
-        data = plugin.make_data(model)
-        set_velocities(model, data, v, joint, rng, axis or 0)
-        mujoco.mj_forward(model, data)
-        xs = data.xpos[1:]
-        gaps = [np.linalg.norm(xs[i] - xs[j]) / (a[i] + a[j]) - 1
-                for i in range(n) for j in range(i)]
-        counts["near_contact"] += bool(gaps) and min(gaps) < 1e-4
-        counts["near_wall"] += np.min(xs[:, 2] / a) - 1 < 1e-4
-        code = plugin.state(model, data, 0)[0]
-        M = hydro.mobility_3n(xs, a, mu, mobility)
-        lam = np.linalg.eigvalsh(M)
-        try:
-            expected = hydro.drag_forces(xs, a, v, mu, mobility) + np.reshape(b0, (-1, 1)) * v
-        except HydroError:
-            counts["refused"] += 1
-            assert code == 3 or abs(lam[0]) <= 3 * n * EPS * lam[-1], (case, code)
-            continue
-        if code == 3:
-            assert abs(lam[0]) <= 3 * n * EPS * lam[-1], case
-            continue
-        assert code == 0, (case, plugin.first_error(model, data).message)
-        got = translational(model, data, data.qfrc_passive, joint, axis or 0)
-        if joint == "line":  # one slide along the axis: the force's component along it
-            expected = expected * AXES[axis]
-        drag = np.abs(expected - np.reshape(b0, (-1, 1)) * v).max()
-        scale = drag + np.abs(np.reshape(b0, (-1, 1)) * v).max()
-        tol = 2 * 3 * n * EPS * (lam[-1] / lam[0]) * drag + 4 * EPS * scale
-        err = np.abs(got - expected).max()
-        assert err <= tol, (case, err / tol)
-        if axis is not None and axis < 2 and n > 1:  # parallel to the wall: forces across it
-            f = hydro.drag_forces(xs, a, v, mu, mobility)
-            counts["across"] += np.abs(f[:, 2]).max() > 1e-3 * np.abs(f).max()
-        counts["compared"] += 1
-    assert counts["compared"] > 200 and counts["refused"] >= 5, counts
-    assert counts["collinear"] >= 70 and counts["across"] >= 20, counts
+    # 0.1 of that bound (0.093: oseen-wall, three slides).
+    counts, run, compared = force_against_drag_forces(
+        20250101, WALL_MOBILITIES, solver="cholesky",
+        place=lambda rng, x, a: lift(rng, x, a, near_wall=rng.random() < 0.5))
+    assert counts["compared"] > 250 and counts["refused"] >= 5, counts
+    assert counts["collinear"] >= 100 and counts["across"] >= 20, counts
     assert counts["near_contact"] > 20 and counts["near_wall"] > 50, counts
+    assert_every_pair_covered(run, compared, WALL_MOBILITIES)
+
+
+def place_above_the_wall(rng, x, a, case):
+    """x lifted above the wall (the lowest sphere near it in the even cases), then by half the
+    renewal distance more: room for the reference's shift."""
+    x = lift(rng, x, a, case % 2 == 0)
+    x[:, 2] += 0.5 * plugin.CG_REFERENCE_SHIFT * a.max()
+    return x
 
 
 @pytest.mark.parametrize("mobility, spacing", [("rpy-wall", "near contact"),
@@ -121,22 +79,8 @@ def test_wall_cg_force_is_the_exact_force_within_its_tolerance(mobility, spacing
     # parallel to the wall (the renewal rule takes out a mean shift along it only: one normal to
     # it changes M), lifted where it would dip into the wall.  oseen-wall iterates only on its
     # certificate of definiteness and otherwise records what solver="cholesky" records.
-    rng = np.random.default_rng(17)
-    iterations = []
-    for case in range(30):
-        n = int(rng.integers(plugin.CG_MIN_SPHERES, 49))
-        a = rng.uniform(0.03, 0.08, n)
-        x = random_spheres(rng, n, a) if spacing == "near contact" else spaced_spheres(rng, n, a)
-        x = lift(rng, x, a, case % 2 == 0)
-        x[:, 2] += 0.5 * plugin.CG_REFERENCE_SHIFT * a.max()  # room for the reference's shift
-        iterations.append(cg_against_exact(rng, mobility, x, a, rng.uniform(0.3, 0.95),
-                                           [*rng.normal(size=2), 0.0]))
-    done = [k for k in iterations if k is not None]
-    assert max(done) <= plugin.CG_MAX_ITERATIONS, iterations
-    if (mobility, spacing) != ("oseen-wall", "near contact"):
-        assert len(done) == len(iterations) and min(done) > 0, iterations
-    else:
-        assert None in iterations and 0 in done, iterations
+    cg_over_random_configurations(17, mobility, spacing, place=place_above_the_wall,
+                                  translation=lambda rng: [*rng.normal(size=2), 0.0])
 
 
 def test_wall_cg_renews_when_the_spheres_move_normal_to_the_wall():
