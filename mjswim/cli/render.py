@@ -124,15 +124,9 @@ def run(args) -> int:
 
     if from_file:
         # the overdamped run from the file's state: where the run starts and what it is sized on
-        from ..engine.trajectory import SIZING_SAMPLES, run_start
-        from ..models.trajectory import trajectory
+        from ..engine.trajectory import file_start
 
-        reference = trajectory(spec, case.eps, int(math.ceil(args.periods)),
-                               samples_per_period=SIZING_SAMPLES)
-        if reference.contact is not None:
-            raise ParameterError(f"the overdamped run from the file's state reaches the wall "
-                                 f"({reference.contact}): render fewer periods or start higher")
-        reference_orbit = run_start(reference)
+        _, reference_orbit = file_start(spec, case.eps, int(math.ceil(args.periods)))
     else:
         reference_orbit = case.reference_orbit()
     # The settings as the run uses them (mobility, rest-length split, drag factor, force path

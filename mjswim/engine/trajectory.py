@@ -168,6 +168,25 @@ def _largest(err) -> float:
     return float(np.nanmax(err)) if err.size and np.isfinite(err).any() else math.nan
 
 
+def file_start(spec: SwimmerSpec, eps: float | None, periods: int, reference=None):
+    """``(reference, start)``: the overdamped run from the file's state over ``periods`` whole
+    periods (:func:`mjswim.models.trajectory.trajectory`, computed unless ``reference`` is given)
+    that a MuJoCo run from that state starts from and is sized on, and its :func:`run_start`;
+    refused where the overdamped run reaches the wall first."""
+    from ..models.trajectory import trajectory
+
+    if reference is None:
+        reference = trajectory(spec, eps, periods, samples_per_period=SIZING_SAMPLES)
+    if reference.periods < periods:
+        raise ParameterError(f"the overdamped run from the file's state reaches the wall after "
+                             f"{reference.periods} whole periods ({reference.contact}): no MuJoCo "
+                             f"run over {periods}; start the swimmer higher or run fewer periods")
+    if (reference.spec.positions.tolist() != spec.positions.tolist()
+            or reference.mobility != spec.mobility):
+        raise ParameterError("reference: an overdamped run of another swimmer or mobility")
+    return reference, run_start(reference)
+
+
 def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int = 1, *,
                       settings: RunSettings | None = None, reference=None, hooks=(),
                       progress=None, **overrides) -> MujocoTrajectory:
@@ -186,7 +205,7 @@ def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int 
     returning a :class:`mjswim.progress.Progress` (a context manager) that
     :class:`~mjswim.engine.runner.ProgressHook` advances.
     """
-    from ..models.trajectory import period_quantities, trajectory
+    from ..models.trajectory import period_quantities
     from ..simulate import level_swimmers, prepared, richardson, run
     from . import runner
 
@@ -199,16 +218,7 @@ def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int 
                                  f"{periods} periods from the file's state")
     spec, eps, settings = prepared(spec, eps, settings, overrides)
     settings = settings.replace(periods=periods, start="orbit")
-    if reference is None:
-        reference = trajectory(spec, eps, periods, samples_per_period=SIZING_SAMPLES)
-    if reference.periods < periods:
-        raise ParameterError(f"the overdamped run from the file's state reaches the wall after "
-                             f"{reference.periods} whole periods ({reference.contact}): no MuJoCo "
-                             f"run over {periods}; start the swimmer higher or run fewer periods")
-    if (reference.spec.positions.tolist() != spec.positions.tolist()
-            or reference.mobility != spec.mobility):
-        raise ParameterError("reference: an overdamped run of another swimmer or mobility")
-    start = run_start(reference)
+    reference, start = file_start(spec, eps, periods, reference)
     sws, _, settings = level_swimmers(spec, eps, settings=settings, orbit=start)
     first = sws[0]
     bar = contextlib.nullcontext()
@@ -249,5 +259,5 @@ def mujoco_trajectory(spec: SwimmerSpec, eps: float | None = None, periods: int 
         reference=reference, finest=sws[-1])
 
 
-__all__ = ["mujoco_trajectory", "MujocoTrajectory", "TrajectoryLevel", "RunStart", "run_start",
+__all__ = ["mujoco_trajectory", "file_start", "MujocoTrajectory", "TrajectoryLevel", "RunStart", "run_start",
            "START"]
