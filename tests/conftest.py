@@ -1,3 +1,8 @@
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -42,3 +47,36 @@ CHAIN_FILE = {
          "forcing": [[1, 1.0, 0.0]]},
     ],
 }
+
+
+# -- the installed command, and sweeps -------------------------------------------------------------
+
+SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
+
+
+def cli(*args, cwd=None):
+    """``mjswim ARGS`` through the installed script (a CompletedProcess, text output)."""
+    return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=300, cwd=cwd)
+
+
+def data_lines(path):
+    """A sweep file's non-comment lines: the header first, then the rows (none for no file)."""
+    if not Path(path).exists():
+        return []
+    return [l for l in Path(path).read_text().splitlines() if l and not l.startswith("#")]
+
+
+def interrupt_after(monkeypatch, points: int) -> None:
+    """Make an in-process sweep (``workers=1``) stop as Ctrl-C stops it once ``points`` points
+    are computed: the next point raises KeyboardInterrupt (``monkeypatch.undo()`` ends it)."""
+    from mjswim.studies.sweep import routes
+
+    real, calls = routes.evaluate_point, []
+
+    def interrupted(sweep, point):
+        calls.append(point)
+        if len(calls) == points + 1:
+            raise KeyboardInterrupt
+        return real(sweep, point)
+
+    monkeypatch.setattr(routes, "evaluate_point", interrupted)

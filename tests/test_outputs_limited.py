@@ -8,16 +8,16 @@ first, so no command compiles under the limit.  Video files have their own test
 
 import os
 import resource
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from conftest import SCRIPT
+
 LIMIT = 512
 PREVIOUS = b"previous contents " * 64          # 1152 bytes: more than the limit, kept whole
-MJSWIM = [shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))]
+MJSWIM = [SCRIPT]
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -39,22 +39,31 @@ def _run(args):
                           preexec_fn=_limited, env=env)
 
 
-def _check(r, kept: Path):
+def _check(r, kept: Path, previous: bytes = PREVIOUS):
     assert r.returncode == 2, r.stdout + r.stderr
     # one line says what failed (a long command's progress lines come before it)
     errors = [ln for ln in r.stderr.splitlines() if "error" in ln.lower()]
     assert len(errors) == 1 and r.stderr.strip().splitlines()[-1] == errors[0], r.stderr
     assert "File too large" in r.stderr or "file size limit" in r.stderr, r.stderr
-    assert kept.read_bytes() == PREVIOUS
+    assert kept.read_bytes() == previous
     assert not [p.name for p in kept.parent.iterdir() if ".tmp" in p.name]
 
 
 def test_a_sweep_csv(tmp_path):
+    # The file the command rewrites: a sweep of one point, which the limited run extends.
     out = tmp_path / "s.csv"
-    out.write_bytes(PREVIOUS)
+    r = subprocess.run(MJSWIM + ["sweep", "--route", "theory", "--param", "eps=0.1", "--workers",
+                                 "1", "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    previous = out.read_bytes()
+    assert len(previous) > LIMIT
     _check(_run(["sweep", "--route", "theory", "--param", "eps=0.1:0.7:3", "--workers", "1",
-                 "--out", str(tmp_path / "new.csv")]), out)
-    assert not (tmp_path / "new.csv").exists() or (tmp_path / "new.csv").stat().st_size <= LIMIT
+                 "--out", str(out)]), out, previous)
+    # ... and a new file: none is left (not even a header cut at the limit).
+    new = tmp_path / "new.csv"
+    _check(_run(["sweep", "--route", "theory", "--param", "eps=0.1:0.7:3", "--workers", "1",
+                 "--out", str(new)]), out, previous)
+    assert not new.exists()
 
 
 def test_a_sweep_plot(tmp_path):

@@ -4,7 +4,6 @@ import csv
 import dataclasses
 import json
 import math
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -18,16 +17,7 @@ from mjswim.studies.sweep import (Sweep, SweepError, advance_arm2, evaluate_poin
                           field_problem, grid_points, parse_axis, read_sweep, run_sweep, with_field)
 from mjswim.models.theory import leading_order
 
-SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
-
-
-def cli(*args, cwd=None):
-    return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=300, cwd=cwd)
-
-
-def data_lines(path):
-    """Non-comment lines: the header first, then the rows."""
-    return [l for l in Path(path).read_text().splitlines() if l and not l.startswith("#")]
+from conftest import SCRIPT, cli, data_lines, interrupt_after
 
 
 # -- grid syntax -----------------------------------------------------------------------------
@@ -212,10 +202,15 @@ def test_swimmer_sweep_point_is_the_bead_orbit_and_the_reduced_model():
 def test_swimmer_sweeps_refuse_what_they_cannot_run(tmp_path):
     with pytest.raises(SweepError, match="sweeps through --route ode or mujoco"):
         Sweep("theory", "swimmer", swimmer=_file())
-    with pytest.raises(SweepError, match="no muscle arm; drop it"):
-        Sweep("ode", "swimmer", swimmer=_file(), eps=0.7)
-    with pytest.raises(SweepError, match="has muscle arms: give eps"):
+    # eps is checked as by every command (cases.file_case), with the grid: it may be swept.
+    with pytest.raises(ParameterError, match="it has no muscle arm .*; drop --eps"):
+        Sweep("ode", "swimmer", swimmer=_file(), eps=0.7).check_axes(
+            [parse_axis("arms[2].stiffness=1:2:2")])
+    with pytest.raises(ParameterError, match=r"has muscle arms \(arms\[0\], arms\[1\]\): give --eps"):
         Sweep("ode", "swimmer", swimmer=_file("table1")).check_axes([parse_axis("arms[0].K=1:2:2")])
+    with pytest.raises(SweepError, match="eps=0.0 must be > 0"):
+        Sweep("ode", "swimmer", swimmer=_file("table1"), eps=0.0).check_axes(
+            [parse_axis("arms[0].K=1:2:2")])
     with pytest.raises(SweepError, match="cannot sweep 'eps': this swimmer file has no muscle arm"):
         parse_axis("eps=0.1:0.2:2", (), Sweep("ode", "swimmer", swimmer=_file()).name_problem)
     with pytest.raises(ParameterError, match="spheres\\[0\\].radius"):
@@ -372,18 +367,7 @@ def test_retry_errors_replaces_the_error_row(tmp_path):
 
 
 def test_an_interrupted_sweep_keeps_whole_rows_and_no_temporary_file(tmp_path, monkeypatch):
-    from mjswim.studies.sweep import routes as sweep_module
-
-    real = sweep_module.evaluate_point
-    calls = []
-
-    def interrupted(sweep, point):
-        calls.append(point)
-        if len(calls) == 3:
-            raise KeyboardInterrupt
-        return real(sweep, point)
-
-    monkeypatch.setattr(sweep_module, "evaluate_point", interrupted)
+    interrupt_after(monkeypatch, 2)
     out = tmp_path / "s.csv"
     with pytest.raises(KeyboardInterrupt):
         run_sweep(Sweep("theory", "two-muscle"), [parse_axis("eps=0.1:0.7:4")], out, workers=1)

@@ -2,7 +2,7 @@
 a sweep killed with SIGKILL, and a meta line that says what is swept and what is fixed."""
 
 import os
-import shutil
+import re
 import signal
 import socket
 import subprocess
@@ -12,20 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from mjswim.studies.sweep import FileBusy, Sweep, parse_axis, read_sweep, run_sweep, store
+from mjswim.studies.sweep import (FileBusy, SchedulerError, Sweep, executors, parse_axis,
+                                  read_sweep, run_sweep, store)
 
-SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
-
-
-def cli(*args):
-    return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=300)
-
-
-def data_lines(path):
-    """Non-comment lines: the header first, then the rows."""
-    if not Path(path).exists():
-        return []
-    return [l for l in Path(path).read_text().splitlines() if l and not l.startswith("#")]
+from conftest import SCRIPT, cli, data_lines
 
 
 def one_line(stderr: str) -> str:
@@ -83,12 +73,16 @@ def test_two_sweeps_racing_onto_one_file_keep_both_grids_or_refuse_one(tmp_path)
     ("http://127.0.0.1:8787", "an http address is a web page (the Dask dashboard's)"),
     ("udp://127.0.0.1:8786", "unknown scheme 'udp'"),
 ])
-def test_a_malformed_scheduler_address_is_one_line_at_once(tmp_path, address, message):
-    t0 = time.monotonic()
+def test_a_malformed_scheduler_address_is_one_line_at_once(tmp_path, monkeypatch, address, message):
     r = cli("sweep", "--route", "theory", "--param", "eps=0.1,0.2", "--scheduler", address,
             "--out", str(tmp_path / "s.csv"))
     assert r.returncode == 2 and message in one_line(r.stderr)
-    assert time.monotonic() - t0 < 15            # the command's start-up; no connection tried
+    assert list(tmp_path.iterdir()) == []
+    # Refused from the address alone: no connection is tried.
+    monkeypatch.setattr(executors, "Dask", lambda *a, **k: pytest.fail("a connection was tried"))
+    with pytest.raises(SchedulerError, match=re.escape(message)):
+        run_sweep(Sweep("theory", "two-muscle"), [parse_axis("eps=0.1,0.2")], tmp_path / "s.csv",
+                  scheduler=address)
     assert list(tmp_path.iterdir()) == []
 
 

@@ -2,20 +2,12 @@
 to the last bit whatever ran it, and the same swimmer named two ways the same columns."""
 
 import math
-import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
 from mjswim.studies.sweep import Sweep, parse_axis, read_sweep, routes, run_sweep
 
-SCRIPT = shutil.which("mjswim") or str(Path(sys.executable).with_name("mjswim"))
-
-
-def cli(*args):
-    return subprocess.run([SCRIPT, *args], capture_output=True, text=True, timeout=300)
+from conftest import cli, interrupt_after
 
 
 def test_the_same_command_gives_the_same_file_whatever_ran_it(tmp_path, monkeypatch):
@@ -31,15 +23,7 @@ def test_the_same_command_gives_the_same_file_whatever_ran_it(tmp_path, monkeypa
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                   dashboard_address=":0") as cluster:
         run_sweep(sweep, axes, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
-    real, calls = routes.evaluate_point, []
-
-    def interrupted(sweep, point):
-        calls.append(point)
-        if len(calls) == 8:
-            raise KeyboardInterrupt
-        return real(sweep, point)
-
-    monkeypatch.setattr(routes, "evaluate_point", interrupted)
+    interrupt_after(monkeypatch, 7)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(sweep, axes, tmp_path / "resumed.csv", workers=1)
     monkeypatch.undo()

@@ -155,10 +155,9 @@ def add_parser(subparsers, parents):
 
 
 def _route_options(args) -> dict:
-    """The route's options the command line gives (those that differ from the defaults: the
-    Sweep keeps those), the others refused."""
+    """The route's options the command line gives (the Sweep keeps those that differ from the
+    defaults), those of another route refused."""
     from ..errors import ParameterError
-    from ..settings import OrbitSettings
     from ..studies.sweep import ROUTE_OPTIONS
     from .common import run_settings
 
@@ -167,27 +166,20 @@ def _route_options(args) -> dict:
                              "engine plugin where it can be built, as every MuJoCo command does")
     if args.rtol is not None and args.route != "trajectory":
         raise ParameterError("--rtol applies to --route trajectory only")
-    trajectory = args.route == "trajectory"
-    if trajectory:
-        from ..models.trajectory import StateSettings
-
-        given_values = {"periods": args.periods, "rtol": args.rtol}
-        state = StateSettings(**{k: v for k, v in given_values.items() if v is not None})
-        default = StateSettings()
-        options = {k: v for k, v in state.as_dict().items() if v != getattr(default, k)}
-    run = run_settings(args, periods=None if trajectory else args.periods).as_dict()
-    mujoco = {k: v for k, v in run.items()
-              if k in ROUTE_OPTIONS["mujoco"] and v != getattr(RUN, k)}
-    ode = {"solver": args.solver} if args.solver not in (None, OrbitSettings().solver) else {}
-    if trajectory:
-        mujoco.pop("periods", None)
+    # --periods is the trajectory route's own there, not a MuJoCo run's.
+    periods = None if args.route == "trajectory" else args.periods
+    run = run_settings(args, periods=periods).as_dict()
+    # A MuJoCo option given is one that moves the run from the defaults.
+    mujoco = {k: v for k, v in run.items() if k in ROUTE_OPTIONS["mujoco"] and v != getattr(RUN, k)}
     if args.route != "mujoco" and mujoco:
         name = sorted(mujoco)[0]
         flag = {"timestep": "dt", "start": "from-rest"}.get(name, name.replace("_", "-"))
         raise ParameterError(f"--{flag} applies to --route mujoco only")
     if args.route != "ode" and args.solver is not None:
         raise ParameterError("--solver applies to --route ode only")
-    return options if trajectory else {"theory": {}, "ode": ode, "mujoco": mujoco}[args.route]
+    options = {"theory": {}, "ode": {"solver": args.solver}, "mujoco": mujoco,
+               "trajectory": {"periods": args.periods, "rtol": args.rtol}}[args.route]
+    return {k: v for k, v in options.items() if v is not None}
 
 
 def _sweep_of(args, kind: str, options: dict):
@@ -200,16 +192,11 @@ def _sweep_of(args, kind: str, options: dict):
         if args.route == "theory":
             raise ParameterError("--route theory is the leading order of the paper's swimmers and "
                                  "the passive arm: sweep a swimmer file through --route ode or mujoco")
-        from ..cases import file_case
         from ..swimmers import load_swimmer
 
         spec = load_swimmer(args.swimmer)
         spec = spec.with_mobility(args.mobility) if given(args, "mobility") else spec
-        # eps: needed when the file has a muscle, unless it is swept (checked with the grid),
-        # refused when it has none (the one check of every command, cases.file_case).
-        swept_eps = any(text.partition("=")[0].strip() == "eps" for text in args.param)
-        if not (swept_eps and spec.muscles):
-            file_case(spec, args.eps)
+        # eps is checked with the grid (Sweep.check_axes): it may be swept.
         return Sweep(route=args.route, variant="swimmer", eps=args.eps, swimmer=spec.as_dict(),
                      name=spec.name, mobility=spec.mobility, options=options)
     if kind == "passive-arm":

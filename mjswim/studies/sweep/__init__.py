@@ -61,7 +61,7 @@ points run), :mod:`.run` (:func:`run_sweep`), :mod:`.select` (what sweep-plot dr
 """
 
 from .columns import EXTRAS, MEANINGS, MEASURES, MOTION, PAPER_COLUMNS, never_filled, outputs
-from .csvfile import (FORMAT, FORMAT_VERSION, SweepFile, cell_value, latest_rows, read_sweep)
+from .csvfile import FORMAT, FORMAT_VERSION, SweepFile, cell_value, read_sweep
 from .errors import FileBusy, SchedulerError, SchedulerLost, SweepError
 from .executors import CONNECT_TIMEOUT_S, batch_size, check_address
 from .fields import field_path, field_problem, with_field
@@ -74,7 +74,7 @@ from .spec import ROUTE_OPTIONS, Sweep, advance_arm2
 
 __all__ = ["Axis", "Sweep", "SweepError", "FileBusy", "SchedulerError", "SchedulerLost",
            "SweepFile", "SweepResult", "Selection", "parse_axis", "grid_points", "point_key",
-           "evaluate_point", "evaluate_batch", "run_sweep", "read_sweep", "latest_rows",
+           "evaluate_point", "evaluate_batch", "run_sweep", "read_sweep",
            "cell_value", "select", "sweep_meta", "advance_arm2", "field_path", "field_problem",
            "with_field", "check_address", "batch_size", "outputs", "never_filled", "MEASURES",
            "MOTION", "EXTRAS", "MEANINGS", "PAPER_COLUMNS", "PARAM_NAMES", "FORCING_NAMES",

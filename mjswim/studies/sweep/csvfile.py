@@ -26,7 +26,7 @@ from .columns import TEXT_COLUMNS, never_filled
 from .errors import SweepError
 from .fields import FIELD_EXAMPLES, is_field_name
 from .grid import (PARAM_NAMES, PASSIVE_ARM, PASSIVE_NAMES, PLACEMENT_NAMES, SWEEP_VARIANTS,
-                   SWEEPABLE, SWIMMER, Axis, point_key)
+                   SWEEPABLE, SWIMMER, Axis)
 
 FORMAT = "mjswim-sweep"
 #: Version 3: delta_x is the exact mean on every route, the paper's formula delta_x_paper
@@ -121,14 +121,6 @@ class SweepFile:
         if name in TEXT_COLUMNS:
             return np.array([r[name] for r in self.rows], dtype=object)
         return np.array([cell_value(r[name]) for r in self.rows], float)
-
-
-def latest_rows(sf: SweepFile) -> list[dict]:
-    """Rows with one per point: the last written (a retried point supersedes its failure)."""
-    keep = {}
-    for r in sf.rows:
-        keep[point_key(r, sf.inputs)] = r
-    return list(keep.values())
 
 
 # -- reading -------------------------------------------------------------------------------------
@@ -301,4 +293,4 @@ def read_sweep(path: str | Path) -> SweepFile:
 
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "SweepFile", "read_sweep", "check_meta", "header_text",
-           "format_cell", "cell_value", "value_of", "latest_rows", "RowFormatter"]
+           "format_cell", "cell_value", "value_of", "RowFormatter"]

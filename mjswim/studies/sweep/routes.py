@@ -26,17 +26,18 @@ import numpy as np
 
 from ...errors import HydroError, MjswimError, OrbitError
 from ...metrics import measures
-from ...settings import PAPER_FORMULA_MOBILITIES, OrbitSettings
+from ...settings import OrbitSettings
 
 #: Steps of the continuation in eps that a paper swimmer's orbit falls back on.
 CONTINUATION_STEPS = 7
 
 
-def _motion(displacement, rotation) -> dict:
-    d, r = np.asarray(displacement, float), np.asarray(rotation, float)
-    out = {"distance": float(np.linalg.norm(d)), "angle": float(np.linalg.norm(r))}
-    out.update({f"displacement_{c}": float(v) for c, v in zip("xyz", d)})
-    out.update({f"rotation_{c}": float(v) for c, v in zip("xyz", r)})
+def _motion(rec) -> dict:
+    """The motion per period of an orbit or a MuJoCo result: its distance and angle
+    (:class:`~mjswim.models.orbit.PaperNames`), the displacement's and rotation's components."""
+    out = {"distance": rec.distance, "angle": rec.angle}
+    out.update({f"displacement_{c}": float(v) for c, v in zip("xyz", rec.displacement)})
+    out.update({f"rotation_{c}": float(v) for c, v in zip("xyz", rec.rotation)})
     return out
 
 
@@ -53,26 +54,26 @@ def _measures(radius: float, delta_x, delta_x_paper, distance: float, work: floa
 
 
 def theory_row(sweep, case) -> dict:
-    """The leading order: ``delta_x`` of the exact mean velocity, ``delta_x_paper`` of the
-    paper's formula (where the mobility is one it holds for), W."""
-    paper = case.mobility in PAPER_FORMULA_MOBILITIES
+    """The leading order (:meth:`~mjswim.models.theory.Theory.at_eps`,
+    :meth:`~mjswim.models.passive_arm.PassiveArmTheory.at_d2`): ``delta_x`` of the exact mean
+    velocity, ``delta_x_paper`` of the paper's formula (None where the mobility is not one it
+    holds for), W.  zeta and eta are those of these numbers (:func:`_measures`, as on every
+    route), not the leading order's ratios, which stay finite where nothing moves (d2 = 0)."""
     if case.kind == "passive-arm":
         from ...models.passive_arm import leading_order
 
         th = leading_order(case.passive, case.mobility)
-        d2 = case.passive.d2
-        dx, W = th.delta_x_per_d2sq * d2**2, th.work_per_d2sq * d2**2
-        dxp = th.delta_x_paper_per_d2sq * d2**2 if paper else None
-        radius, eig = case.passive.alpha, -th.kappa     # the linearised arm: u1' = -kappa u1 + ...
+        at, radius = th.at_d2(case.passive.d2), case.passive.alpha
+        eig = -th.kappa     # the linearised arm: u1' = -kappa u1 + ...
     else:
         from ...models.theory import leading_order
 
         th = leading_order(case.params, case.forcing, case.mobility)
-        e2 = case.eps**2
-        dx, W = th.delta_x_per_eps2 * e2, th.work_per_eps2 * e2
-        dxp = th.delta_x_paper_per_eps2 * e2 if paper else None
-        radius, eig = case.params.alpha, float(np.max(th.eigenvalues.real))
-    return {**_measures(radius, dx, dxp if paper else None, abs(dx), W), "max_re_eigenvalue": eig}
+        at, radius = th.at_eps(case.eps), case.params.alpha
+        eig = float(np.max(th.eigenvalues.real))
+    dx = at["delta_x"]
+    return {**_measures(radius, dx, at["delta_x_paper"], abs(dx), at["work"]),
+            "max_re_eigenvalue": eig}
 
 
 def orbit(case, settings: OrbitSettings | None = None):
@@ -104,7 +105,7 @@ def ode_row(sweep, case) -> dict:
     """The orbit's record: its measures, Floquet multipliers, shortest arm, Newton count."""
     orb, continued = orbit(case, OrbitSettings(**sweep.options))
     m = np.abs(orb.floquet_multipliers)
-    return {**_motion(orb.displacement, orb.rotation),
+    return {**_motion(orb),
             "delta_x": orb.delta_x, "delta_x_paper": orb.delta_x_paper, "work": orb.work,
             "zeta": orb.zeta, "eta": orb.eta, "zeta_paper": orb.zeta_paper,
             "eta_paper": orb.eta_paper, "max_floquet": float(m.max()) if m.size else math.nan,
@@ -121,7 +122,7 @@ def mujoco_row(sweep, case) -> dict:
     res = simulate(case.spec, case.eps, orbit=reference, **sweep.options)
     ag = agreement(res)
     radius = float(np.sum(case.spec.radii)) / 3.0
-    return {**_motion(res.displacement, res.rotation),
+    return {**_motion(res),
             **_measures(radius, res.delta_x, None, res.distance, res.work),
             "delta_x_raw": res.delta_x_raw, "displacement_error": res.displacement_error,
             "rotation_error": res.rotation_error, "reference_delta_x": ag.reference_delta_x,

@@ -99,7 +99,7 @@ def run_sweep(sweep, axes: list[Axis], out: str | Path, *, workers: int | None =
         if out.exists() and out.stat().st_size > 0:
             keys = [*sweep.signature(names), "fixed", "inputs", "outputs"]
             meta, existing = store.resume(out, meta, axes, keys)
-            for r in existing.rows:     # the last row of a key wins
+            for r in existing.rows:
                 rows[point_key(r, names)] = (point_order(r, names), line([r[c] for c in columns]),
                                              r["error"])
             changed = meta != existing.meta

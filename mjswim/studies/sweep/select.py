@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .csvfile import SweepFile, latest_rows, value_of
+from .csvfile import SweepFile, value_of
 from .errors import SweepError
 
 
@@ -115,7 +115,7 @@ def select(sf: SweepFile, x: str, y: str | None = None, z: str | None = None,
         why = (f"the {sf.meta['route']} route leaves it empty" if z in sf.never_filled
                else "no row has a value in it")
         raise SweepError(f"--z {z}: {why} in {sf.path}; choose one of {', '.join(plottable(sf))}")
-    rows = latest_rows(sf)
+    rows = sf.rows
     fixed = _parse_where(where, inputs)
     for name, value in fixed.items():
         vals = np.array(sorted({float(r[name]) for r in rows}))

@@ -128,12 +128,6 @@ class Sweep:
             if len(spec.groups) > 1:
                 raise SweepError(f"the trajectory route classifies one swimmer's state above the "
                                  f"wall; this file holds {len(spec.groups)} (use mjswim trajectory)")
-        if self.eps is not None:
-            if not spec.muscles:
-                raise SweepError("eps scales the muscles' forcing: this swimmer file has no muscle "
-                                 "arm; drop it")
-            if not (math.isfinite(self.eps) and self.eps > 0):
-                raise SweepError(f"eps={self.eps!r} must be > 0 (eps = 0 is no active tension)")
 
     def _check_options(self) -> None:
         """A misspelt or invalid route option is an error now, not a column of failed rows;
@@ -214,11 +208,7 @@ class Sweep:
             self._check_fixed_values(axes)
             return
         if self.variant == SWIMMER:
-            if "eps" in names:
-                self._check_eps_axis(axes)
-            elif self.swimmer_spec().muscles and self.eps is None:
-                raise SweepError("this swimmer file has muscle arms: give eps (--eps), or sweep it "
-                                 "(--param eps=...)")
+            self._check_eps(axes)
             return
         if self.variant == "two-muscle" and "H" in names:
             raise SweepError("cannot sweep H for the two-muscle swimmer (it has no passive spring): "
@@ -228,10 +218,7 @@ class Sweep:
             if bad:
                 raise SweepError(f"cannot sweep {', '.join(bad)} for the muscle-spring swimmer: arm 1 "
                                  "is the passive spring; its muscle is arm 2 (a2, b2)")
-        self._check_eps_axis(axes)
-        if "eps" not in names and not (math.isfinite(self.eps) and self.eps > 0):
-            raise SweepError(f"eps={self.eps!r} must be > 0 (eps = 0 is no active tension: the "
-                             "swimmer stays at rest)")
+        self._check_eps(axes)
         self._check_fixed_values(axes)
 
     def _check_fixed_values(self, axes: list[Axis]) -> None:
@@ -254,14 +241,25 @@ class Sweep:
                 pass
         raise first
 
-    @staticmethod
-    def _check_eps_axis(axes: list[Axis]) -> None:
+    def _check_eps(self, axes: list[Axis]) -> None:
+        """eps swept: every value > 0.  Fixed: a swimmer file's given where the file has a
+        muscle and refused where it has none (:func:`mjswim.cases.file_case`, the check of
+        every command), and > 0."""
         # eps = 0 is refused as by every command: no active tension, the swimmer stays at rest
         # and zeta, eta are undefined.
         for axis in axes:
-            if axis.name == "eps" and not all(v > 0 for v in axis.grid()):
-                raise SweepError(f"--param eps: every value must be > 0 (eps = 0 is no active "
-                                 f"tension: the swimmer stays at rest), got {axis.grid().min():g}")
+            if axis.name == "eps":
+                if not all(v > 0 for v in axis.grid()):
+                    raise SweepError(f"--param eps: every value must be > 0 (eps = 0 is no active "
+                                     f"tension: the swimmer stays at rest), got {axis.grid().min():g}")
+                return
+        if self.variant == SWIMMER:
+            from ...cases import file_case
+
+            file_case(self.swimmer_spec(), self.eps)
+        if self.eps is not None and not (math.isfinite(self.eps) and self.eps > 0):
+            raise SweepError(f"eps={self.eps!r} must be > 0 (eps = 0 is no active tension: the "
+                             "swimmer stays at rest)")
 
     # -- one point -----------------------------------------------------------------------------
     def case(self, point: dict):
