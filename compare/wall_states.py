@@ -47,6 +47,8 @@ AMPLITUDE = 0.3
 #: The integrator's tolerance for the states: heights to 1e-5 of themselves (rtol 1e-4 and 1e-6
 #: runs of this swimmer agree to 1e-5 over 5 periods), below the rules' SETTLED = 1e-4.
 RTOL = 1e-5
+#: The sweep's worker processes (recorded beside its cost).
+WORKERS = 2
 FULL = {"heights": (0.15, 1.05, 20), "tilts": (-0.6, 0.6, 20), "periods": 12}
 QUICK = {"heights": (0.3, 0.9, 3), "tilts": (-0.4, 0.4, 3), "periods": 6}
 
@@ -55,7 +57,7 @@ def swimmer():
     return ng(AMPLITUDE, "rpy-wall", BEND)
 
 
-def run_sweep(path_file, csv, grid, workers=2):
+def run_sweep(path_file, csv, grid, workers=WORKERS):
     """The state diagram through the command line; (wall seconds, CPU seconds of the sweep's
     processes, points computed by this call, the sweep file)."""
     import resource
@@ -83,16 +85,27 @@ def bend_angle(positions) -> float:
     return float(np.max(np.pi - np.arccos(np.clip(c, -1.0, 1.0))))
 
 
-def examples(sf, periods):
-    """One point per state found (the one nearest the grid's middle), run again with samples."""
+def representatives(sf, longest_trapped: bool = False):
+    """``(state, row)``: one point per state found, the one nearest the grid's middle (height
+    at the median, tilt 0); ``longest_trapped``: of the trapped points, the one whose run lasts
+    longest before its contact (then nearest the middle)."""
     rows = [r for r in sf.rows if r["state"] in STATES]
     h_mid = np.median([float(r["height"]) for r in rows])
-    out = []
+
+    def near(r):
+        return abs(float(r["height"]) - h_mid) + abs(float(r["tilt"]))
+
     for state in STATES:
         mine = [r for r in rows if r["state"] == state]
-        if not mine:
-            continue
-        r = min(mine, key=lambda r: (abs(float(r["height"]) - h_mid) + abs(float(r["tilt"]))))
+        if mine:
+            longest = longest_trapped and state == "trapped"
+            yield state, min(mine, key=lambda r: (-float(r["periods_run"]), near(r)) if longest else near(r))
+
+
+def examples(sf, periods):
+    """One point per state found (:func:`representatives`), run again with samples."""
+    out = []
+    for state, r in representatives(sf):
         h, tilt = float(r["height"]), float(r["tilt"])
         run = trajectory(swimmer().placed(h, tilt), None, periods, rtol=RTOL, samples_per_period=8)
         again = classify_wall_state(run)
@@ -106,17 +119,9 @@ def mujoco_points(sf, periods, route):
     """One point per state found, on both routes over the same periods (module docstring):
     dicts of the point, the periods, each route's state and reason, the largest difference of
     the per-period heights and the MuJoCo route's error estimate."""
-    rows = [r for r in sf.rows if r["state"] in STATES]
-    h_mid = np.median([float(r["height"]) for r in rows])
     out = []
-    for state in STATES:
-        mine = [r for r in rows if r["state"] == state]
-        if not mine:
-            continue
-        near = lambda r: abs(float(r["height"]) - h_mid) + abs(float(r["tilt"]))
-        # a trapped point runs only the periods before its contact: take the longest such run
-        r = min(mine, key=lambda r: (-float(r["periods_run"]), near(r)) if state == "trapped"
-                else near(r))
+    # a trapped point runs only the periods before its contact: take the longest such run
+    for state, r in representatives(sf, longest_trapped=True):
         n = periods if r["contact_time"] in ("", None) or not np.isfinite(float(r["contact_time"])) \
             else int(float(r["periods_run"]))
         h, tilt = float(r["height"]), float(r["tilt"])
@@ -201,19 +206,14 @@ def full_sweep(path, grid, wall, cpu, computed, points):
     import json
 
     if computed == points:
-        return {"wall_s": wall, "cpu_s": cpu, "points": points, "workers": 2}
+        return {"wall_s": wall, "cpu_s": cpu, "points": points, "workers": WORKERS}
     try:
         prev = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
     if prev.get("grid") != json.loads(json.dumps(grid)) or prev.get("rtol") != RTOL:
         return None
-    if prev.get("full_sweep"):
-        return prev["full_sweep"]
-    if prev.get("points_computed") == prev.get("points") == points:
-        return {"wall_s": prev["sweep_wall_s"], "cpu_s": prev["sweep_cpu_s"], "points": points,
-                "workers": prev.get("workers", 2)}
-    return None
+    return prev.get("full_sweep")
 
 
 def main():
@@ -249,7 +249,7 @@ def main():
         "swimmer": {"amplitude": AMPLITUDE, "bend_stiffness": BEND, "radius": 0.05, "rest": 0.5,
                     "mobility": "rpy-wall"},
         "grid": grid, "rtol": RTOL, "points": len(sf.rows), "counts": counts,
-        "sweep_wall_s": wall, "sweep_cpu_s": cpu, "points_computed": computed, "workers": 2,
+        "sweep_wall_s": wall, "sweep_cpu_s": cpu, "points_computed": computed, "workers": WORKERS,
         "full_sweep": full,
         "examples": [{k: v for k, v in c.items() if k != "run"} for c in cases],
         "mujoco": mj_points,
