@@ -35,7 +35,6 @@ static void bend_free(Bend* b) {
 static int bend_read(const mjModel* m, int instance, Bend* b) {
   const char* P = MJSWIM_BEND_NAME;
   const char* attrs[] = {MJSWIM_BEND_ATTRIBUTES};
-  char name[512];
   const char* bodies = config(m, instance, attrs[MJSWIM_BEND_BODIES]);
   b->n = count_tokens(bodies);
   if (b->n < 3) {
@@ -47,24 +46,7 @@ static int bend_read(const mjModel* m, int instance, Bend* b) {
   b->chainadr = (int*)malloc(sizeof(int) * (n + 1));
   b->f = (mjtNum*)malloc(sizeof(mjtNum) * 3 * n);
   if (!b->body || !b->chainadr || !b->f) return fail(P, m, instance, "out of memory");
-  const char* s = bodies;
-  b->chainadr[0] = 0;
-  for (int i = 0; i < n; i++) {
-    if (next_token(&s, name, sizeof(name)) <= 0 || (b->body[i] = movable_body(m, name)) < 0) {
-      return fail(P, m, instance, "attribute 'bodies': no movable body named '%s'", name);
-    }
-    for (int k = 0; k < i; k++) {
-      if (b->body[k] == b->body[i]) {
-        return fail(P, m, instance, "attribute 'bodies': body '%s' is given twice", name);
-      }
-    }
-    b->chainadr[i + 1] = b->chainadr[i] + body_chain(m, b->body[i], NULL);
-  }
-  const int nchain = b->chainadr[n];
-  b->chain = (int*)malloc(sizeof(int) * (nchain ? nchain : 1));
-  b->jac = (mjtNum*)malloc(sizeof(mjtNum) * 3 * (nchain ? nchain : 1));
-  if (!b->chain || !b->jac) return fail(P, m, instance, "out of memory");
-  for (int i = 0; i < n; i++) body_chain(m, b->body[i], b->chain + b->chainadr[i]);
+  if (read_bodies(P, m, instance, bodies, n, b->body, b->chainadr, &b->chain, &b->jac)) return -1;
 
   /* bends: triples of indices into bodies */
   const char* bends = config(m, instance, attrs[MJSWIM_BEND_BENDS]);

@@ -271,6 +271,30 @@ int body_chain(const mjModel* m, int body, int* out) {
   return n;
 }
 
+int read_bodies(const char* plugin, const mjModel* m, int instance, const char* bodies, int n,
+                int* body, int* chainadr, int** chain, mjtNum** jac) {
+  char name[512];
+  const char* s = bodies;
+  chainadr[0] = 0;
+  for (int i = 0; i < n; i++) {
+    if (next_token(&s, name, sizeof(name)) <= 0 || (body[i] = movable_body(m, name)) < 0) {
+      return fail(plugin, m, instance, "attribute 'bodies': no movable body named '%s'", name);
+    }
+    for (int k = 0; k < i; k++) {
+      if (body[k] == body[i]) {
+        return fail(plugin, m, instance, "attribute 'bodies': body '%s' is given twice", name);
+      }
+    }
+    chainadr[i + 1] = chainadr[i] + body_chain(m, body[i], NULL);
+  }
+  const int nchain = chainadr[n];
+  *chain = (int*)malloc(sizeof(int) * (nchain ? nchain : 1));
+  *jac = (mjtNum*)malloc(sizeof(mjtNum) * 3 * (nchain ? nchain : 1));
+  if (!*chain || !*jac) return fail(plugin, m, instance, "out of memory for %d spheres", n);
+  for (int i = 0; i < n; i++) body_chain(m, body[i], *chain + chainadr[i]);
+  return 0;
+}
+
 void chain_jacobian(const mjModel* m, const mjData* d, int body, const int* chain, int nchain,
                     mjtNum* J) {
   const mjtNum* x = d->xpos + 3 * body;

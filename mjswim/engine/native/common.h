@@ -139,6 +139,13 @@ int body_chain(const mjModel* m, int body, int* out);
 void chain_jacobian(const mjModel* m, const mjData* d, int body, const int* chain, int nchain,
                     mjtNum* J);
 
+/* The n bodies named in the list ``bodies`` (each movable, none twice) into body[n], the start
+ * of each one's dof chain (body_chain) in chainadr[n + 1], the chains one after another into a
+ * new *chain and a new 3 x (their length) Jacobian buffer *jac (freed by the caller); 0, or -1
+ * after fail(plugin, ...) naming the bad body or the memory. */
+int read_bodies(const char* plugin, const mjModel* m, int instance, const char* bodies, int n,
+                int* body, int* chainadr, int** chain, mjtNum** jac);
+
 /*---------------------------------- the plugins ----------------------------------------------*/
 
 void register_hydro(void);   /* hydro.c: mjswim.hydro */

@@ -169,26 +169,9 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
       !h->invd || !h->w || !h->xs || !h->M || !h->body || !h->slide || !h->chainadr) {
     return fail(P, m, instance, "out of memory for %d spheres", n);
   }
-  const char* s = bodies;
-  h->chainadr[0] = 0;
-  for (int i = 0; i < n; i++) {
-    if (next_token(&s, name, sizeof(name)) <= 0 || (h->body[i] = movable_body(m, name)) < 0) {
-      return fail(P, m, instance, "attribute 'bodies': no movable body named '%s'", name);
-    }
-    for (int k = 0; k < i; k++) {
-      if (h->body[k] == h->body[i]) {
-        return fail(P, m, instance, "attribute 'bodies': body '%s' is given twice", name);
-      }
-    }
-    h->chainadr[i + 1] = h->chainadr[i] + body_chain(m, h->body[i], NULL);
-  }
-  const int nchain = h->chainadr[n];
-  h->chain = (int*)malloc(sizeof(int) * (nchain ? nchain : 1));
-  h->jac = (mjtNum*)malloc(sizeof(mjtNum) * 3 * (nchain ? nchain : 1));
-  if (!h->chain || !h->jac) return fail(P, m, instance, "out of memory for %d spheres", n);
+  if (read_bodies(P, m, instance, bodies, n, h->body, h->chainadr, &h->chain, &h->jac)) return -1;
   h->all_slide = 1;
   for (int i = 0; i < n; i++) {
-    body_chain(m, h->body[i], h->chain + h->chainadr[i]);
     const int dof = h->chain[h->chainadr[i]];
     const int one = h->chainadr[i + 1] - h->chainadr[i] == 1;
     h->slide[i] = one && m->jnt_type[m->dof_jntid[dof]] == mjJNT_SLIDE ? m->dof_jntid[dof] : -1;
@@ -279,7 +262,7 @@ static int hydro_read(const mjModel* m, int instance, Hydro* h) {
   h->node_a = (int*)malloc(sizeof(int) * nn);
   h->node_b = (int*)malloc(sizeof(int) * nn);
   if (!h->node_qpos || !h->node_a || !h->node_b) return fail(P, m, instance, "out of memory");
-  s = nodes;
+  const char* s = nodes;
   for (int k = 0; k < h->nnode; k++) {
     const int found = next_token(&s, name, sizeof(name)) > 0;
     const int jnt = found ? mj_name2id(m, mjOBJ_JOINT, name) : -1;
@@ -1141,31 +1124,24 @@ static void hydro_compute(const mjModel* m, mjData* d, int instance, int capabil
   if (h->all_slide && !h->wall && hydro_line(m, d, h, st)) return;
 
   /* positions of the sphere centres, the nonzero columns of their translational Jacobians
-   * (as mj_jacBody: cdof's linear part plus its angular part cross the offset from the
-   * subtree's centre of mass), and their velocities J qvel.
+   * (chain_jacobian, as mj_jacBody), and their velocities J qvel.
    * (6) a sphere that moves more than its radius in one step is a numerical instability, not
    * physics (swimming speeds are far below a / dt): reported before it shows as an overlap.
    * Squared lengths throughout: no square root unless a check fails. */
   const mjtNum dt2 = m->opt.timestep * m->opt.timestep;
   int on_axis[3] = {1, 1, 1};  /* every centre on the line through sphere 0 along x, y, z */
   for (int i = 0; i < n; i++) {
-    const int body = h->body[i];
-    const mjtNum* com = d->subtree_com + 3 * m->body_rootid[body];
+    const int body = h->body[i], c0 = h->chainadr[i], nc = h->chainadr[i + 1] - c0;
     mjtNum* xi = x + 3 * i;
     mjtNum* vi = v + 3 * i;
     xi[0] = xpos[3 * body];
     xi[1] = xpos[3 * body + 1];
     xi[2] = xpos[3 * body + 2];
-    const mjtNum o0 = xi[0] - com[0], o1 = xi[1] - com[1], o2 = xi[2] - com[2];
+    chain_jacobian(m, d, body, h->chain + c0, nc, jac + 3 * c0);
     mjtNum v0 = 0, v1 = 0, v2 = 0;
-    for (int c = h->chainadr[i]; c < h->chainadr[i + 1]; c++) {
-      const int dof = h->chain[c];
-      const mjtNum* cdof = d->cdof + 6 * dof;
-      const mjtNum qv = qvel[dof];
-      mjtNum* J = jac + 3 * c;
-      J[0] = cdof[3] + (cdof[1] * o2 - cdof[2] * o1);
-      J[1] = cdof[4] + (cdof[2] * o0 - cdof[0] * o2);
-      J[2] = cdof[5] + (cdof[0] * o1 - cdof[1] * o0);
+    for (int c = c0; c < c0 + nc; c++) {
+      const mjtNum qv = qvel[h->chain[c]];
+      const mjtNum* J = jac + 3 * c;
       v0 += J[0] * qv;
       v1 += J[1] * qv;
       v2 += J[2] * qv;
