@@ -172,3 +172,6 @@ def test_the_python_force_paths_slowdown_is_the_one_the_warning_quotes():
     # (mjswim.engine.plugin.PYTHON_SLOWDOWN, from compare/bench_mujoco.py)
     from mjswim.engine import plugin
     assert f"(about {plugin.PYTHON_SLOWDOWN:g}x slower;" in " ".join(GETTING_STARTED.split())
+    # and the figure is the benchmark's, as recorded (compare/report/bench_mujoco.json)
+    bench = json.loads((ROOT / "compare" / "report" / "bench_mujoco.json").read_text())
+    assert plugin.PYTHON_SLOWDOWN == 10 * round(bench["python_slowdown"] / 10)

@@ -306,9 +306,10 @@ _warned = threading.Event()
 
 #: Steps per second of ``simulate``'s runner on the engine plugins over the same runner on the
 #: pure-Python force path, Table 1 swimmer: ``python_slowdown`` of ``python
-#: compare/bench_mujoco.py`` (41 and 44 in two runs on two cores, the runner timed around its loop: the Python path's
-#: step, about 0.24 ms, is numpy's per-call overhead on arrays of three spheres, against 6 us
-#: for a step on the plugins); the fallback's warning quotes it.
+#: compare/bench_mujoco.py --json`` to the nearest ten (42.9 in compare/report/bench_mujoco.json,
+#: its last line on two cores; 41 and 44 before: the Python path's step, about 0.24 ms, is
+#: numpy's per-call overhead on arrays of three spheres, against 6 us for a step on the
+#: plugins); the fallback's warning quotes it.
 PYTHON_SLOWDOWN = 40
 
 
